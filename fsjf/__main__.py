@@ -1,0 +1,7 @@
+"""``python -m fsjf`` is the ``fsjf`` command."""
+
+import sys
+
+from fsjf.cli import main
+
+sys.exit(main())

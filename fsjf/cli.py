@@ -1,0 +1,62 @@
+"""The ``fsjf`` command: one parser with subcommands (``fsjf --help`` lists them).
+
+``main(argv)`` returns the exit status: 0 on success, 1 for a failed check (e.g.
+``fsjf urdf --check`` on a stale file), 2 for bad input with a one-line message.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import re
+import sys
+
+from fsjf.errors import FsjfError
+
+COMMANDS = ("fsjf.commands.urdf_cmd", "fsjf.commands.info")
+
+
+def get_argument_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="fsjf",
+        description="Free-floating space manipulators with free-swinging joint failures.",
+    )
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name in COMMANDS:
+        importlib.import_module(name).register(subparsers)
+    return parser
+
+
+_NEGATIVE_VALUE = re.compile(r"^-\.?\d")
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """``--q-deg -50,-170,...`` -> ``--q-deg=-50,-170,...``.
+
+    argparse takes a token that starts with ``-`` for an option unless it is a single
+    number, so comma-separated lists that start negative need this.
+    """
+    out: list[str] = []
+    for token in argv:
+        if out and _NEGATIVE_VALUE.match(token) and out[-1].startswith("--") and "=" not in out[-1]:
+            out[-1] = f"{out[-1]}={token}"
+        else:
+            out.append(token)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = get_argument_parser()
+    args = parser.parse_args(_join_negative_values(sys.argv[1:] if argv is None else list(argv)))
+    try:
+        return int(args.func(args))
+    except FsjfError as exc:
+        print(f"fsjf {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"fsjf {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

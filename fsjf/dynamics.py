@@ -1,0 +1,286 @@
+"""Second-order (dynamic) coupling: the partitioned Lagrange equations, eqs 29-30 and 45-78.
+
+Everything starts from Pinocchio's ``M`` (CRBA) and ``c`` (``nonLinearEffects`` with zero
+gravity) in its own coordinates (base twist in the LOCAL base frame).  There the
+equations of motion ``M a + c = [tau_b; tau_P; tau_A]`` hold exactly, so the paper's
+algebra is applied there.  The results are then reported in the paper's frames:
+
+- base accelerations ``thetaddot_b`` are INERTIAL: ``R6 a_b + [R_0 (omega_l x v_l); 0]``
+  with ``R6 = blockdiag(R_0, R_0)`` (the second term turns Pinocchio's spatial base
+  acceleration into the classical acceleration of C_0);
+- end-effector accelerations are the classical acceleration of the ``ee`` origin and the
+  angular acceleration, in inertial axes (``LOCAL_WORLD_ALIGNED``).
+
+Joint rows (passive, active) need no change.  All matrix blocks are for the
+:class:`~fsjf.partition.Partition` given, with rows/columns in its sorted joint order.
+
+Two forms (DESIGN.md):
+
+- ``form="exact"`` (default): eq 56, the true elimination of base and passive
+  accelerations; ``M_ptau``/``M_btau`` are then the passive/base rows, active columns of
+  ``M^-1``, and ``M_etau`` is ``J_ee`` times the active columns of ``M^-1``.  These agree
+  with ``pin.aba`` to machine precision.
+- ``form="paper"``: eqs 49 and 52 as printed (pseudo-inverse elimination), and eqs 60 and
+  63 built on them and on the paper's first-order ``J_eA``.  Eq 48 equates the true base
+  acceleration with a minimum-norm solution, so these differ from physics unless the
+  base is very heavy; with one passive joint eq 52 gives a rank-1 ``M_bA``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from fsjf.errors import InvalidArgumentError
+from fsjf.model import Robot
+from fsjf.partition import BASE_INDICES, Partition
+from fsjf.state import base_rotation, base_twist_world_from_local
+from fsjf.validation import as_finite_array
+
+FORMS = ("exact", "paper")
+
+
+def check_form(form: str) -> str:
+    """``form`` if it is ``"exact"`` or ``"paper"``, else :class:`InvalidArgumentError`."""
+    if form not in FORMS:
+        raise InvalidArgumentError("form", form, " or ".join(repr(f) for f in FORMS))
+    return form
+
+
+def check_state(robot: Robot, q, v=None) -> tuple[np.ndarray, np.ndarray | None]:
+    """Validated ``q`` (nq,) and ``v`` (nv,) for ``robot``: right shapes, finite."""
+    q = as_finite_array("q", q, (robot.nq,))
+    if v is not None:
+        v = as_finite_array("v", v, (robot.nv,))
+    return q, v
+
+
+def mass_matrix(robot: Robot, q) -> np.ndarray:
+    """(nv, nv) joint-space inertia M(q) [SI], symmetric, Pinocchio coordinates (local base twist)."""
+    (q, _) = check_state(robot, q)
+    m = pin.crba(robot.model, robot.data, q)
+    return np.triu(m) + np.triu(m, 1).T  # CRBA fills the upper triangle only
+
+
+def bias_forces(robot: Robot, q, v) -> np.ndarray:
+    """(nv,) c(q, v): Coriolis and centrifugal forces (gravity is zero), Pinocchio coordinates."""
+    q, v = check_state(robot, q, v)
+    return pin.nonLinearEffects(robot.model, robot.data, q, v).copy()
+
+
+def base_acceleration_world(q, v, base_acceleration_local) -> np.ndarray:
+    """(6,) paper's thetaddot_b (inertial) from Pinocchio's ``a[:6]`` (spatial, local frame).
+
+    ``[R_0 (a_lin + omega_l x v_l); R_0 alpha_l]``: the classical acceleration of the base
+    origin C_0 and the angular acceleration, inertial axes [m/s^2, rad/s^2].
+    """
+    rot = base_rotation(q)
+    a = np.asarray(base_acceleration_local, float)
+    v = np.asarray(v, float)
+    return np.concatenate([rot @ (a[:3] + np.cross(v[3:6], v[:3])), rot @ a[3:6]])
+
+
+def _base_drift_world(q, v) -> np.ndarray:
+    """(6,) ``[R_0 (omega_l x v_l); 0]``: the bias term of :func:`base_acceleration_world`."""
+    return base_acceleration_world(q, v, np.zeros(6))
+
+
+def ee_jacobian(robot: Robot, q) -> np.ndarray:
+    """(6, nv) Jacobian of the ``ee`` frame: [linear velocity of its origin; angular velocity],
+    inertial axes (``LOCAL_WORLD_ALIGNED``), columns in Pinocchio's v (local base twist)."""
+    (q, _) = check_state(robot, q)
+    return pin.computeFrameJacobian(
+        robot.model, robot.data, q, robot.ee_frame_id, pin.LOCAL_WORLD_ALIGNED
+    ).copy()
+
+
+def ee_acceleration_drift(robot: Robot, q, v) -> np.ndarray:
+    """(6,) classical ``ee`` acceleration at zero joint-space acceleration (``Jdot v``), inertial axes."""
+    q, v = check_state(robot, q, v)
+    pin.forwardKinematics(robot.model, robot.data, q, v, np.zeros(robot.nv))
+    acc = pin.getFrameClassicalAcceleration(
+        robot.model, robot.data, robot.ee_frame_id, pin.LOCAL_WORLD_ALIGNED
+    )
+    return acc.vector.copy()
+
+
+@dataclass(frozen=True)
+class SecondOrderCoupling:
+    """The coupling matrices of Section 4.2 at one state, in one form.
+
+    Accelerations are in the paper's frames (module docstring): base rows inertial,
+    ``ee`` rows inertial axes.  Shapes: p passive, a active joints.
+
+    Attributes:
+        form: ``"exact"`` or ``"paper"``.
+        M_PA, C_PA: (p, a), (p,): thetaddot_P = M_PA thetaddot_A + C_PA (eq 49 / 56).
+        M_bA, C_bA: (6, a), (6,): thetaddot_b = M_bA thetaddot_A + C_bA (eq 52 / 56).
+        M_tauA, C_tauA: (a, a), (a,): tau_A = M_tauA thetaddot_A + C_tauA (eqs 57-59).
+        M_ptau, C_ptau: (p, a), (p,): thetaddot_P = M_ptau tau_A + C_ptau (eq 60).
+        M_btau, C_btau: (6, a), (6,): thetaddot_b = M_btau tau_A + C_btau (eq 60).
+        M_etau, C_etau: (6, a), (6,): [vdot_e; omegadot_e] = M_etau tau_A + C_etau (eq 63).
+    """
+
+    form: str
+    M_PA: np.ndarray
+    C_PA: np.ndarray
+    M_bA: np.ndarray
+    C_bA: np.ndarray
+    M_tauA: np.ndarray
+    C_tauA: np.ndarray
+    M_ptau: np.ndarray
+    C_ptau: np.ndarray
+    M_btau: np.ndarray
+    C_btau: np.ndarray
+    M_etau: np.ndarray
+    C_etau: np.ndarray
+
+    @property
+    def M_bP(self) -> np.ndarray:
+        """(6 + p, a) [M_bA; M_PA] (eq 75)."""
+        return np.vstack([self.M_bA, self.M_PA])
+
+    @property
+    def C_bP(self) -> np.ndarray:
+        """(6 + p,) [C_bA; C_PA] (eq 77)."""
+        return np.concatenate([self.C_bA, self.C_PA])
+
+    @property
+    def M_ttau(self) -> np.ndarray:
+        """(12 + p, a) [M_btau; M_ptau; M_etau] (eq 76)."""
+        return np.vstack([self.M_btau, self.M_ptau, self.M_etau])
+
+    @property
+    def C_ttau(self) -> np.ndarray:
+        """(12 + p,) [C_btau; C_ptau; C_etau] (eq 77)."""
+        return np.concatenate([self.C_btau, self.C_ptau, self.C_etau])
+
+
+def _paper_eliminations(blocks, bias) -> tuple[np.ndarray, ...]:
+    """Eqs 49 and 52 as printed, in Pinocchio's coordinates: (M_PA, C_PA, M_bA_l, C_bA_l)."""
+    pinv = np.linalg.pinv
+    inv_bb = np.linalg.inv(blocks.bb)
+    inv_pp = np.linalg.inv(blocks.PP)
+    pinv_pb = pinv(blocks.Pb)  # M_mbP^+ (6, p)
+    d = pinv(pinv_pb @ blocks.PP - inv_bb @ blocks.bP)  # (p, 6)
+    m_pa = d @ (inv_bb @ blocks.bA - pinv_pb @ blocks.PA)
+    c_pa = d @ (inv_bb @ bias.b - pinv_pb @ bias.P)
+    pinv_bp = pinv(blocks.bP)  # M_bmP^+ (p, 6)
+    e = pinv(inv_pp @ blocks.Pb - pinv_bp @ blocks.bb)  # (6, p)
+    m_ba = e @ (pinv_bp @ blocks.bA - inv_pp @ blocks.PA)
+    c_ba = e @ (pinv_bp @ bias.b - inv_pp @ bias.P)
+    return m_pa, c_pa, m_ba, c_ba
+
+
+def second_order_coupling(
+    robot: Robot, partition: Partition, q, v, form: str = "exact"
+) -> SecondOrderCoupling:
+    """All second-order coupling matrices at state (q (nq,), v (nv,)) for ``partition``.
+
+    See the module docstring for frames and forms.  Raises :class:`InvalidArgumentError`
+    on a bad ``form`` and :class:`~fsjf.errors.PartitionError` when the partition does not
+    fit the robot.
+    """
+    check_form(form)
+    partition.check_robot(robot)
+    q, v = check_state(robot, q, v)
+    m = mass_matrix(robot, q)
+    c = bias_forces(robot, q, v)
+    blocks = partition.split_mass(m)
+    bias = partition.split_bias(c)
+    bp = partition.base_passive_indices
+    act = partition.active_indices
+    p = len(partition.passive)
+    rot6 = base_twist_world_from_local(q)
+    drift_b = _base_drift_world(q, v)
+
+    # Eq 56 (exact): [a_b; a_P] = -M_bP,bP^-1 (M_bP,A a_A + c_bP), local coordinates.
+    m_bpbp = m[np.ix_(bp, bp)]
+    m_bpa = m[np.ix_(bp, act)]
+    solve_bp = np.linalg.solve(m_bpbp, np.column_stack([m_bpa, c[bp]]))
+    exact_m_bp = -solve_bp[:, :-1]
+    exact_c_bp = -solve_bp[:, -1]
+    # Eqs 58-59: tau_A = M_tauA a_A + C_tauA (exact in both forms).
+    m_tau = blocks.AA + m[np.ix_(act, bp)] @ exact_m_bp
+    c_tau = bias.A + m[np.ix_(act, bp)] @ exact_c_bp
+
+    if form == "exact":
+        m_pa, c_pa = exact_m_bp[6:], exact_c_bp[6:]
+        m_ba_l, c_ba_l = exact_m_bp[:6], exact_c_bp[:6]
+    else:
+        m_pa, c_pa, m_ba_l, c_ba_l = _paper_eliminations(blocks, bias)
+    m_ba = rot6 @ m_ba_l
+    c_ba = rot6 @ c_ba_l + drift_b
+
+    # Eq 60: the tau_A maps.  With the exact M_PA these equal the rows of M^-1.
+    inv_tau = np.linalg.inv(m_tau)
+    m_ptau = m_pa @ inv_tau
+    c_ptau = c_pa - m_ptau @ c_tau
+    m_btau = m_ba @ inv_tau
+    c_btau = c_ba - m_btau @ c_tau
+
+    if form == "exact":
+        jac = ee_jacobian(robot, q)
+        m_inv_cols = np.linalg.solve(m, np.eye(robot.nv)[:, act])  # active columns of M^-1
+        m_etau = jac @ m_inv_cols
+        c_etau = ee_acceleration_drift(robot, q, v) - jac @ np.linalg.solve(m, c)
+    else:
+        from fsjf.kinematics import paper_ee_jacobian_and_rate  # first-order J_eA, eq 16
+
+        j_ea, j_ea_dot_rate = paper_ee_jacobian_and_rate(robot, partition, q, v)
+        m_etau = j_ea @ inv_tau
+        c_etau = j_ea_dot_rate - m_etau @ c_tau
+
+    assert m_pa.shape == (p, len(act))
+    return SecondOrderCoupling(
+        form=form,
+        M_PA=m_pa,
+        C_PA=c_pa,
+        M_bA=m_ba,
+        C_bA=c_ba,
+        M_tauA=m_tau,
+        C_tauA=c_tau,
+        M_ptau=m_ptau,
+        C_ptau=c_ptau,
+        M_btau=m_btau,
+        C_btau=c_btau,
+        M_etau=m_etau,
+        C_etau=c_etau,
+    )
+
+
+def base_passive_acceleration(robot: Robot, partition: Partition, q, v, active_acceleration) -> np.ndarray:
+    """(nv,) Pinocchio acceleration ``a`` when the active joints accelerate as given.
+
+    Eq 56 (exact): base and passive accelerations follow from ``tau_b = 0`` and
+    ``tau_P = 0``; ``a`` is in Pinocchio's coordinates (local base frame), ready for
+    ``pin.integrate``-style use.  ``active_acceleration`` is (a,) [rad/s^2].
+    """
+    q, v = check_state(robot, q, v)
+    act = partition.active_indices
+    acc_a = as_finite_array("active_acceleration", active_acceleration, (len(act),))
+    m = mass_matrix(robot, q)
+    c = bias_forces(robot, q, v)
+    bp = partition.base_passive_indices
+    a = np.zeros(robot.nv)
+    a[act] = acc_a
+    a[bp] = -np.linalg.solve(m[np.ix_(bp, bp)], m[np.ix_(bp, act)] @ acc_a + c[bp])
+    return a
+
+
+__all__ = [
+    "BASE_INDICES",
+    "FORMS",
+    "SecondOrderCoupling",
+    "base_acceleration_world",
+    "base_passive_acceleration",
+    "bias_forces",
+    "check_form",
+    "check_state",
+    "ee_acceleration_drift",
+    "ee_jacobian",
+    "mass_matrix",
+    "second_order_coupling",
+]

@@ -1,0 +1,112 @@
+"""The one exception hierarchy of fsjf.
+
+Every error that fsjf raises on bad input is an :class:`FsjfError`.  Each class
+keeps the offending value and, where there is a finite set of them, the allowed
+choices, so that callers can react programmatically and the CLI can print a
+one-line message (exit status 2) instead of a traceback.
+
+The classes also derive from the closest built-in exception (``ValueError``,
+``FileNotFoundError``, ...) so that generic ``except ValueError`` code keeps working.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+
+def _fmt_choices(choices: Iterable[Any]) -> str:
+    return ", ".join(str(c) for c in choices)
+
+
+class FsjfError(Exception):
+    """Base class of every fsjf error.  ``str(err)`` is a one-line message."""
+
+
+class InvalidArgumentError(FsjfError, ValueError):
+    """An argument has a value outside what is allowed.
+
+    Attributes:
+        name: the argument's name, as the user wrote it (e.g. ``"--base-mass"``).
+        value: the bad value.
+        allowed: a human description of what is allowed.
+    """
+
+    def __init__(self, name: str, value: Any, allowed: str):
+        self.name = name
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{name}={value!r} is not allowed: expected {allowed}")
+
+
+class ShapeError(InvalidArgumentError):
+    """An array has the wrong shape."""
+
+    def __init__(self, name: str, shape: tuple[int, ...], expected: str):
+        self.shape = tuple(shape)
+        InvalidArgumentError.__init__(self, name, f"<array of shape {self.shape}>", expected)
+
+
+class NonFiniteError(InvalidArgumentError):
+    """An array that must be finite holds NaN or inf."""
+
+    def __init__(self, name: str, indices: list[int]):
+        self.indices = list(indices)
+        FsjfError.__init__(
+            self,
+            f"{name} holds NaN or inf at index {self.indices[:10]}: every entry must be finite",
+        )
+        self.name, self.value, self.allowed = name, None, "finite values"
+
+
+class InvalidMassError(InvalidArgumentError):
+    """A mass is not a finite positive number [kg]."""
+
+    def __init__(self, name: str, value: Any):
+        InvalidArgumentError.__init__(self, name, value, "a finite mass > 0 kg")
+
+
+class InvalidInertiaError(InvalidArgumentError):
+    """An inertia matrix is not symmetric positive definite (or breaks the triangle inequality)."""
+
+    def __init__(self, name: str, value: Any, reason: str):
+        self.reason = reason
+        FsjfError.__init__(self, f"{name}={value!r} is not a valid inertia [kg m^2]: {reason}")
+        self.name, self.value, self.allowed = name, value, "a symmetric positive definite 3x3"
+
+
+class JointNumberError(InvalidArgumentError):
+    """A joint number (1-based, paper numbering) is out of range."""
+
+    def __init__(self, name: str, value: Any, n_joints: int):
+        self.n_joints = n_joints
+        InvalidArgumentError.__init__(self, name, value, f"a joint number in 1..{n_joints}")
+
+
+class PartitionError(FsjfError, ValueError):
+    """Passive / active / locked joint sets that do not form a valid partition."""
+
+
+class RobotFileError(FsjfError, OSError):
+    """A robot description (URDF or parameter table) that cannot be read or parsed."""
+
+    def __init__(self, path: Any, reason: str):
+        self.path = path
+        self.reason = reason
+        super().__init__(f"cannot use robot file {str(path)!r}: {reason}")
+
+
+class FrameNotFoundError(FsjfError, KeyError):
+    """A frame name that the model does not have."""
+
+    def __init__(self, name: str, frames: Iterable[str]):
+        self.frame = name
+        self.frames = list(frames)
+        super().__init__(f"frame {name!r} is not in the model; frames: {_fmt_choices(self.frames)}")
+
+    def __str__(self) -> str:  # KeyError quotes its message otherwise
+        return self.args[0]
+
+
+class StaleArtifactError(FsjfError):
+    """A generated file differs from what its generator writes now."""

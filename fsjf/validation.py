@@ -1,0 +1,79 @@
+"""Input checks shared by every module: finiteness, shapes, masses, inertias.
+
+Each check returns the validated value (as a float or a float ndarray) or raises a
+subclass of :class:`fsjf.errors.FsjfError` that names the argument and what is allowed.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from fsjf.errors import (
+    InvalidArgumentError,
+    InvalidInertiaError,
+    InvalidMassError,
+    NonFiniteError,
+    ShapeError,
+)
+
+
+def as_finite_array(name: str, value: Any, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    """``value`` as a float64 array, checked for shape (``-1`` is a wildcard) and finiteness."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidArgumentError(name, value, "an array of real numbers") from exc
+    if shape is not None:
+        ok = arr.ndim == len(shape) and all(
+            want in (-1, got) for want, got in zip(shape, arr.shape, strict=True)
+        )
+        if not ok:
+            want = "(" + ", ".join("N" if s == -1 else str(s) for s in shape)
+            want += ",)" if len(shape) == 1 else ")"
+            raise ShapeError(name, arr.shape, f"shape {want}")
+    if not np.all(np.isfinite(arr)):
+        bad = np.flatnonzero(~np.isfinite(arr.ravel())).tolist()
+        raise NonFiniteError(name, bad)
+    return arr
+
+
+def check_mass(name: str, value: Any) -> float:
+    """A finite mass > 0 [kg]."""
+    try:
+        mass = float(value)
+    except (TypeError, ValueError) as exc:
+        raise InvalidMassError(name, value) from exc
+    if not np.isfinite(mass) or mass <= 0.0:
+        raise InvalidMassError(name, value)
+    return mass
+
+
+def check_inertia(name: str, value: Any, *, triangle: bool = True) -> np.ndarray:
+    """A 3x3 rotational inertia [kg m^2] about a centroid: symmetric positive definite.
+
+    ``value`` may be a 3-vector (the diagonal) or a 3x3 matrix.  With ``triangle``
+    the principal moments must also satisfy the triangle inequality
+    (I1 + I2 >= I3 for every permutation), which every physical body does.
+    """
+    arr = as_finite_array(name, value)
+    if arr.shape == (3,):
+        arr = np.diag(arr)
+    if arr.shape != (3, 3):
+        raise ShapeError(name, arr.shape, "a 3-vector (diagonal) or a 3x3 matrix")
+    scale = max(float(np.abs(arr).max()), 1e-300)
+    if not np.allclose(arr, arr.T, rtol=0.0, atol=1e-12 * scale):
+        raise InvalidInertiaError(name, arr.tolist(), "it is not symmetric")
+    moments = np.linalg.eigvalsh(0.5 * (arr + arr.T))
+    if moments[0] <= 0.0:
+        raise InvalidInertiaError(
+            name, arr.tolist(), f"it is not positive definite (eigenvalues {moments.tolist()})"
+        )
+    if triangle and moments[0] + moments[1] < moments[2] * (1.0 - 1e-9):
+        raise InvalidInertiaError(
+            name,
+            arr.tolist(),
+            f"its principal moments {moments.tolist()} break the triangle inequality",
+        )
+    return 0.5 * (arr + arr.T)

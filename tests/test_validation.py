@@ -1,0 +1,33 @@
+"""Shared input checks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fsjf.errors import InvalidInertiaError, InvalidMassError, NonFiniteError, ShapeError
+from fsjf.validation import as_finite_array, check_inertia, check_mass
+
+
+def test_as_finite_array():
+    np.testing.assert_array_equal(as_finite_array("x", [1, 2], (2,)), [1.0, 2.0])
+    assert as_finite_array("x", np.zeros((4, 3)), (-1, 3)).shape == (4, 3)
+    with pytest.raises(ShapeError, match=r"x=.*shape \(3,\).*expected shape \(2,\)"):
+        as_finite_array("x", [1, 2, 3], (2,))
+    with pytest.raises(NonFiniteError, match=r"index \[1\]"):
+        as_finite_array("x", [1, np.inf])
+
+
+def test_mass_and_inertia():
+    assert check_mass("m", "2.5") == 2.5
+    for bad in (0, -1, np.nan, np.inf, "abc", None):
+        with pytest.raises(InvalidMassError):
+            check_mass("m", bad)
+    np.testing.assert_array_equal(check_inertia("I", [1, 2, 2]), np.diag([1.0, 2.0, 2.0]))
+    with pytest.raises(InvalidInertiaError, match="symmetric"):
+        check_inertia("I", [[1, 0.5, 0], [0, 1, 0], [0, 0, 1]])
+    with pytest.raises(InvalidInertiaError, match="triangle"):
+        check_inertia("I", [1, 1, 3])
+    assert check_inertia("I", [1, 1, 3], triangle=False).shape == (3, 3)
+    with pytest.raises(ShapeError):
+        check_inertia("I", [1, 2])
