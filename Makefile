@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.fsjf-installed
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,robots]'
+	$(PY) -m pip install --quiet -e '.[test,robots,distributed]'
 	touch $(STAMP)
 
 demo: $(STAMP)

@@ -13,7 +13,14 @@ import sys
 
 from fsjf.errors import FsjfError
 
-COMMANDS = ("fsjf.commands.urdf_cmd", "fsjf.commands.info")
+
+def command_modules() -> list[str]:
+    """Every module of :mod:`fsjf.commands` (each registers one subcommand)."""
+    import pkgutil
+
+    import fsjf.commands
+
+    return sorted(f"fsjf.commands.{info.name}" for info in pkgutil.iter_modules(fsjf.commands.__path__))
 
 
 def get_argument_parser() -> argparse.ArgumentParser:
@@ -22,7 +29,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
         description="Free-floating space manipulators with free-swinging joint failures.",
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for name in COMMANDS:
+    for name in command_modules():
         importlib.import_module(name).register(subparsers)
     return parser
 

@@ -110,3 +110,36 @@ class FrameNotFoundError(FsjfError, KeyError):
 
 class StaleArtifactError(FsjfError):
     """A generated file differs from what its generator writes now."""
+
+
+class TimeSpanError(InvalidArgumentError):
+    """A time span whose end is not after its start [s]."""
+
+    def __init__(self, name: str, t0: float, t1: float):
+        self.t0, self.t1 = t0, t1
+        InvalidArgumentError.__init__(self, name, (t0, t1), f"t1 > t0 (got t0={t0}, t1={t1})")
+
+
+class ResultFileError(FsjfError, OSError):
+    """A result file (``.npz``) that is missing, corrupt, or does not fit the robot."""
+
+    def __init__(self, path: Any, reason: str):
+        self.path = path
+        self.reason = reason
+        super().__init__(f"cannot use result file {str(path)!r}: {reason}")
+
+
+class ScenarioError(FsjfError, ValueError):
+    """A malformed scenario file; the message names the key."""
+
+
+class UnknownScenarioError(FsjfError, KeyError):
+    """A scenario name that fsjf does not know."""
+
+    def __init__(self, name: str, known: Iterable[str]):
+        self.scenario = name
+        self.known = sorted(known)
+        super().__init__(f"unknown scenario {name!r}; known scenarios: {_fmt_choices(self.known)}")
+
+    def __str__(self) -> str:
+        return self.args[0]
