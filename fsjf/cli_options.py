@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from fsjf.errors import InvalidArgumentError
+from fsjf.errors import InvalidArgumentError, JointNumberError
 from fsjf.model import Robot, load_robot
 from fsjf.partition import Partition
 from fsjf.state import make_configuration
@@ -150,9 +150,11 @@ def configuration_from_args(args: argparse.Namespace, robot: Robot, q_deg: np.nd
 
 def partition_from_args(args: argparse.Namespace, n_joints: int) -> Partition:
     """The :class:`Partition` given by ``--passive``, ``--active`` and ``--lock``."""
-    return Partition.create(
-        n_joints,
-        parse_joints("--passive", args.passive) or [],
-        parse_joints("--active", args.active),
-        parse_joints("--lock", args.lock) or [],
-    )
+    passive = parse_joints("--passive", args.passive) or []
+    active = parse_joints("--active", args.active)
+    locked = parse_joints("--lock", args.lock) or []
+    for option, numbers in (("--passive", passive), ("--active", active or []), ("--lock", locked)):
+        for number in numbers:
+            if not 1 <= number <= n_joints:
+                raise JointNumberError(option, number, n_joints)
+    return Partition.create(n_joints, passive, active, locked)
