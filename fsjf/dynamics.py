@@ -258,6 +258,7 @@ def base_passive_acceleration(robot: Robot, partition: Partition, q, v, active_a
     ``tau_P = 0``; ``a`` is in Pinocchio's coordinates (local base frame), ready for
     ``pin.integrate``-style use.  ``active_acceleration`` is (a,) [rad/s^2].
     """
+    partition.check_robot(robot)
     q, v = check_state(robot, q, v)
     act = partition.active_indices
     acc_a = as_finite_array("active_acceleration", active_acceleration, (len(act),))

@@ -267,6 +267,7 @@ def paper_base_passive_velocity(robot: Robot, partition: Partition, q, active_ra
     """
     from fsjf.validation import as_finite_array
 
+    partition.check_robot(robot)
     (q, _) = check_state(robot, q)
     rates = as_finite_array("active_rates", active_rates, (len(partition.active),))
     j_local = _paper_j_bpa_local(robot, partition, q)
@@ -289,6 +290,7 @@ def paper_ee_jacobian_and_rate(robot: Robot, partition: Partition, q, v, step: f
     The rate is a central difference of J_eA along ``pin.integrate(q, +-step v)``; its
     error is O(step^2).  Used by the paper form of eq 63.
     """
+    partition.check_robot(robot)
     q, v = check_state(robot, q, v)
 
     def j_ea(qq):
