@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fsjf.dynamics import check_form, second_order_coupling
+from fsjf.dynamics import active_elimination, check_form
 from fsjf.errors import InvalidArgumentError
 from fsjf.model import Robot
 from fsjf.partition import Partition
@@ -76,7 +76,7 @@ class PassivePD:
 
     def active_acceleration(self, t: float, q, v) -> tuple[np.ndarray, np.ndarray]:
         """(thetaddot_A (a,), tau_A (a,)) from eqs 82, 49/56 (or 78) and 57."""
-        coupling = second_order_coupling(self.robot, self.partition, q, v, self.form)
+        coupling = active_elimination(self.robot, self.partition, q, v, self.form)
         pinv = np.linalg.pinv(coupling.M_PA)
         acc_a = pinv @ (self.desired_passive_acceleration(t, q, v) - coupling.C_PA)
         if self.null_space is not None:

@@ -60,6 +60,10 @@ def check_state(robot: Robot, q, v=None) -> tuple[np.ndarray, np.ndarray | None]
 def mass_matrix(robot: Robot, q) -> np.ndarray:
     """(nv, nv) joint-space inertia M(q) [SI], symmetric, Pinocchio coordinates (local base twist)."""
     (q, _) = check_state(robot, q)
+    return _mass_matrix(robot, q)
+
+
+def _mass_matrix(robot: Robot, q: np.ndarray) -> np.ndarray:
     m = pin.crba(robot.model, robot.data, q)
     return np.triu(m) + np.triu(m, 1).T  # CRBA fills the upper triangle only
 
@@ -174,6 +178,49 @@ def _paper_eliminations(blocks, bias) -> tuple[np.ndarray, ...]:
     return m_pa, c_pa, m_ba, c_ba
 
 
+@dataclass(frozen=True)
+class ActiveElimination:
+    """Eqs 49/52 (or 56) and 57-59 at one state: what a controller needs, nothing more.
+
+    Attributes (p passive, a active; base rows in Pinocchio's LOCAL frame, spatial):
+        M_PA, C_PA: (p, a), (p,).
+        M_bA_local, C_bA_local: (6, a), (6,).
+        M_tauA, C_tauA: (a, a), (a,) (eq 58 is exact in both forms).
+    """
+
+    M_PA: np.ndarray
+    C_PA: np.ndarray
+    M_bA_local: np.ndarray
+    C_bA_local: np.ndarray
+    M_tauA: np.ndarray
+    C_tauA: np.ndarray
+
+
+def _eliminate(partition: Partition, m: np.ndarray, c: np.ndarray, form: str) -> ActiveElimination:
+    bp = partition.base_passive_indices
+    act = partition.active_indices
+    # Eq 56 (exact): [a_b; a_P] = -M_bP,bP^-1 (M_bP,A a_A + c_bP), local coordinates.
+    solve_bp = np.linalg.solve(m[np.ix_(bp, bp)], np.column_stack([m[np.ix_(bp, act)], c[bp]]))
+    exact_m_bp = -solve_bp[:, :-1]
+    exact_c_bp = -solve_bp[:, -1]
+    # Eqs 58-59: tau_A = M_tauA a_A + C_tauA.
+    m_tau = m[np.ix_(act, act)] + m[np.ix_(act, bp)] @ exact_m_bp
+    c_tau = c[act] + m[np.ix_(act, bp)] @ exact_c_bp
+    if form == "exact":
+        return ActiveElimination(exact_m_bp[6:], exact_c_bp[6:], exact_m_bp[:6], exact_c_bp[:6], m_tau, c_tau)
+    m_pa, c_pa, m_ba, c_ba = _paper_eliminations(partition.split_mass(m), partition.split_bias(c))
+    return ActiveElimination(m_pa, c_pa, m_ba, c_ba, m_tau, c_tau)
+
+
+def active_elimination(robot: Robot, partition: Partition, q, v, form: str = "exact") -> ActiveElimination:
+    """The passive/base elimination and eqs 57-59 at (q (nq,), v (nv,)), without the rest
+    of :func:`second_order_coupling` (no ee terms, no frame change): for controllers."""
+    check_form(form)
+    partition.check_robot(robot)
+    q, v = check_state(robot, q, v)
+    return _eliminate(partition, mass_matrix(robot, q), bias_forces(robot, q, v), form)
+
+
 def second_order_coupling(
     robot: Robot, partition: Partition, q, v, form: str = "exact"
 ) -> SecondOrderCoupling:
@@ -188,31 +235,13 @@ def second_order_coupling(
     q, v = check_state(robot, q, v)
     m = mass_matrix(robot, q)
     c = bias_forces(robot, q, v)
-    blocks = partition.split_mass(m)
-    bias = partition.split_bias(c)
-    bp = partition.base_passive_indices
     act = partition.active_indices
     p = len(partition.passive)
+    elim = _eliminate(partition, m, c, form)
+    m_pa, c_pa, m_tau, c_tau = elim.M_PA, elim.C_PA, elim.M_tauA, elim.C_tauA
     rot6 = base_twist_world_from_local(q)
-    drift_b = _base_drift_world(q, v)
-
-    # Eq 56 (exact): [a_b; a_P] = -M_bP,bP^-1 (M_bP,A a_A + c_bP), local coordinates.
-    m_bpbp = m[np.ix_(bp, bp)]
-    m_bpa = m[np.ix_(bp, act)]
-    solve_bp = np.linalg.solve(m_bpbp, np.column_stack([m_bpa, c[bp]]))
-    exact_m_bp = -solve_bp[:, :-1]
-    exact_c_bp = -solve_bp[:, -1]
-    # Eqs 58-59: tau_A = M_tauA a_A + C_tauA (exact in both forms).
-    m_tau = blocks.AA + m[np.ix_(act, bp)] @ exact_m_bp
-    c_tau = bias.A + m[np.ix_(act, bp)] @ exact_c_bp
-
-    if form == "exact":
-        m_pa, c_pa = exact_m_bp[6:], exact_c_bp[6:]
-        m_ba_l, c_ba_l = exact_m_bp[:6], exact_c_bp[:6]
-    else:
-        m_pa, c_pa, m_ba_l, c_ba_l = _paper_eliminations(blocks, bias)
-    m_ba = rot6 @ m_ba_l
-    c_ba = rot6 @ c_ba_l + drift_b
+    m_ba = rot6 @ elim.M_bA_local
+    c_ba = rot6 @ elim.C_bA_local + _base_drift_world(q, v)
 
     # Eq 60: the tau_A maps.  With the exact M_PA these equal the rows of M^-1.
     inv_tau = np.linalg.inv(m_tau)
@@ -262,8 +291,8 @@ def base_passive_acceleration(robot: Robot, partition: Partition, q, v, active_a
     q, v = check_state(robot, q, v)
     act = partition.active_indices
     acc_a = as_finite_array("active_acceleration", active_acceleration, (len(act),))
-    m = mass_matrix(robot, q)
-    c = bias_forces(robot, q, v)
+    m = _mass_matrix(robot, q)
+    c = pin.nonLinearEffects(robot.model, robot.data, q, v)
     bp = partition.base_passive_indices
     a = np.zeros(robot.nv)
     a[act] = acc_a
@@ -274,7 +303,9 @@ def base_passive_acceleration(robot: Robot, partition: Partition, q, v, active_a
 __all__ = [
     "BASE_INDICES",
     "FORMS",
+    "ActiveElimination",
     "SecondOrderCoupling",
+    "active_elimination",
     "base_acceleration_world",
     "base_passive_acceleration",
     "bias_forces",

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -101,7 +102,7 @@ class Partition:
         return cls.create(robot.n_joints, passive, active, tuple(robot.locked))
 
     # -- index arrays into v ------------------------------------------------------------
-    @property
+    @cached_property
     def model_joints(self) -> tuple[int, ...]:
         """Numbers of the joints in the (reduced) model, in v order."""
         return tuple(sorted(self.passive + self.active))
@@ -114,17 +115,17 @@ class Partition:
         order = self.model_joints
         return np.array([6 + order.index(k) for k in numbers], dtype=int)
 
-    @property
+    @cached_property
     def passive_indices(self) -> np.ndarray:
         """(p,) indices into v of the passive joints."""
         return self._v_indices(self.passive)
 
-    @property
+    @cached_property
     def active_indices(self) -> np.ndarray:
         """(a,) indices into v of the active joints."""
         return self._v_indices(self.active)
 
-    @property
+    @cached_property
     def base_passive_indices(self) -> np.ndarray:
         """(6 + p,) base then passive indices: the unknowns of eqs 14 and 56."""
         return np.concatenate([BASE_INDICES, self.passive_indices])

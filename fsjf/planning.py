@@ -41,6 +41,9 @@ from fsjf.model import Robot
 from fsjf.partition import Partition
 from fsjf.state import base_twist_world_from_local
 
+#: Relative cut-off of the task pseudo-inverse: smaller singular values count as zero.
+PINV_RCOND = 1e-10
+
 TaskVelocity = Callable[[float, np.ndarray], np.ndarray]
 
 
@@ -77,12 +80,18 @@ def solve_task(
     damping: float = 0.0,
     null_velocity: np.ndarray | None = None,
 ) -> np.ndarray:
-    """(a,) thetadot_A from eq 44: ``J^+ v (+ (E - J^+ J) phidot)``; damped when ``damping`` > 0."""
+    """(a,) thetadot_A from eq 44: ``J^+ v (+ (E - J^+ J) phidot)``; damped when ``damping`` > 0.
+
+    ``J^+`` treats singular values below :data:`PINV_RCOND` times the largest as zero: a
+    task row that the physics makes identically zero (e.g. the base rotation about an
+    axis through C_0 of a momentum-conserving joint) then asks for nothing instead of
+    amplifying rounding noise.
+    """
     j = np.asarray(jacobian, dtype=float)
     if damping > 0.0:
         inverse = j.T @ np.linalg.inv(j @ j.T + damping**2 * np.eye(j.shape[0]))
-    else:
-        inverse = np.linalg.pinv(j)
+    else:  # singular values below 1e-10 sigma_max are rank deficiency, not motion
+        inverse = np.linalg.pinv(j, rcond=PINV_RCOND)
     rates = inverse @ task_velocity
     if null_velocity is not None:
         rates = rates + (np.eye(j.shape[1]) - inverse @ j) @ null_velocity

@@ -149,7 +149,8 @@ def test_default_urdf_ships_as_package_data(tmp_path):
     )
     code = (
         "import fsjf, fsjf.model as m; p = m.default_urdf_path(); "
-        f"assert str(p).startswith({str(target)!r}), p; r = fsjf.load_robot(); print(r.nv)"
+        f"assert str(p).startswith({str(target)!r}), p; r = fsjf.load_robot(); "
+        "import fsjf.cli; fsjf.cli.get_argument_parser(); print(r.nv)"
     )
     out = subprocess.run(
         [sys.executable, "-c", code],
