@@ -300,10 +300,40 @@ def base_passive_acceleration(robot: Robot, partition: Partition, q, v, active_a
     return a
 
 
+class MotionDrivenAcceleration:
+    """Eq 56 as a fast callable for integrators: ``(q, v, active_acceleration) -> a (nv,)``.
+
+    The same result as :func:`base_passive_acceleration`, with the index grids built once
+    and no input validation per call (the caller validates its initial state and the
+    prescribed motion).  Uses ``robot.data`` as workspace.
+    """
+
+    def __init__(self, robot: Robot, partition: Partition):
+        partition.check_robot(robot)
+        self.model, self.data = robot.model, robot.data
+        self.nv = robot.nv
+        self.active = partition.active_indices
+        bp = partition.base_passive_indices
+        self.bp = bp
+        self.grid_bpbp = np.ix_(bp, bp)
+        self.grid_bpa = np.ix_(bp, self.active)
+        self.lower = np.tril_indices(robot.nv, -1)
+
+    def __call__(self, q: np.ndarray, v: np.ndarray, active_acceleration: np.ndarray) -> np.ndarray:
+        m = pin.crba(self.model, self.data, q)
+        m[self.lower] = m.T[self.lower]  # CRBA fills the upper triangle only
+        c = pin.nonLinearEffects(self.model, self.data, q, v)
+        a = np.zeros(self.nv)
+        a[self.active] = active_acceleration
+        a[self.bp] = -np.linalg.solve(m[self.grid_bpbp], m[self.grid_bpa] @ active_acceleration + c[self.bp])
+        return a
+
+
 __all__ = [
     "BASE_INDICES",
     "FORMS",
     "ActiveElimination",
+    "MotionDrivenAcceleration",
     "SecondOrderCoupling",
     "active_elimination",
     "base_acceleration_world",

@@ -10,7 +10,7 @@ Two modes:
   the base and the passive joints get zero; ``a = pin.aba(q, v, tau)``.
 - **motion-driven** (:func:`simulate_motion`): the active joints follow a prescribed
   ``theta_A(t)``; base and passive accelerations come from eq 56 (exact form,
-  :func:`fsjf.dynamics.base_passive_acceleration`), and the torques that motion needs
+  :class:`fsjf.dynamics.MotionDrivenAcceleration`), and the torques that motion needs
   come from ``pin.rnea`` (eq 57).  The active entries of the state are integrated too
   (their rates are the prescribed rates), but every right-hand side evaluation, every
   output sample and :meth:`SimulationResult.state_at` use the *prescribed* values;
@@ -50,7 +50,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_ivp
 
-from fsjf.dynamics import base_passive_acceleration, mass_matrix
+from fsjf.dynamics import MotionDrivenAcceleration, mass_matrix
 from fsjf.errors import (
     FsjfError,
     InvalidArgumentError,
@@ -428,6 +428,7 @@ def simulate_motion(
     model, data = robot.model, robot.data
     nq, nv = robot.nq, robot.nv
     act = partition.active_indices
+    base_passive_acceleration = MotionDrivenAcceleration(robot, partition)  # eq 56
     act_q = act + 1  # 1-DOF joints: q index = v index + 1 (the quaternion has 4 coordinates)
     n_act = len(act)
 
@@ -468,7 +469,7 @@ def simulate_motion(
         q, v, acc = state(t, y)
         out = np.empty(nq + nv)
         out[:nq] = configuration_rate(q, v)
-        out[nq:] = base_passive_acceleration(robot, partition, q, v, acc)
+        out[nq:] = base_passive_acceleration(q, v, acc)
         return out
 
     sol = _integrate(rhs, np.concatenate([q0, v0]), t0, t1, t_eval, options, method)
@@ -476,7 +477,7 @@ def simulate_motion(
     qs, vs, taus = np.empty((n, nq)), np.empty((n, nv)), np.empty((n, nv))
     for i, (t, y) in enumerate(zip(sol.t, sol.y.T, strict=True)):
         q, v, acc = state(t, y)
-        a = base_passive_acceleration(robot, partition, q, v, acc)
+        a = base_passive_acceleration(q, v, acc)
         qs[i], vs[i] = q, v
         taus[i] = pin.rnea(model, data, q, v, a)
     raw_q, raw_v = sol.y[:nq].T, sol.y[nq:].T

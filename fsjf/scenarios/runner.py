@@ -1,0 +1,364 @@
+"""One runner for every scenario: plan or control, physics, summary, files.
+
+- ``kind = "plan"``: a first-order plan (:mod:`fsjf.planning`) in the chosen form, then
+  its physics replay (:mod:`fsjf.replay`).  With ``planner="exact"`` and a passive joint
+  that does not conserve its generalized momentum, no exact first-order relation exists:
+  the runner switches to second-order control (eq 82 along the same reference, closed
+  loop on the zero-torque physics) and says so in ``summary["method"]`` and ``notes``.
+- ``kind = "pd"``: the PD law of eq 82 (``planner`` picks eq 56 or eq 49 for M_PA, C_PA)
+  run closed loop in the torque-driven simulator; compared with the closed-form
+  solution of ``e'' + K_D e' + K_P e = 0``.
+
+Outputs (each written atomically) in the output directory: ``result.npz`` (the physics
+run), ``summary.json``, and PNG figures in the style of the paper's figures.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from fsjf.control import PassivePD, pd_error_closed_form, settling_time
+from fsjf.errors import InvalidArgumentError
+from fsjf.fileio import atomic_write_text
+from fsjf.kinematics import NoExactFirstOrderRelation, first_order_coupling
+from fsjf.model import Robot, load_robot
+from fsjf.partition import Partition
+from fsjf.planning import Plan, plan_first_order
+from fsjf.replay import ReplayReport, attitude_change_deg, ee_positions, replay_plan
+from fsjf.scenarios import Scenario
+from fsjf.simulate import SimulationResult, monitor, save_result, simulate_torque
+from fsjf.state import base_rotation, make_configuration
+from fsjf.trajectories import (
+    ArcPath,
+    GeodesicOrientation,
+    LinePath,
+    QuarticSpeedProfile,
+    QuinticProfile,
+    Trajectory,
+)
+
+PLANNERS = ("exact", "paper")
+
+
+@dataclass
+class ScenarioRun:
+    """Everything a scenario run produced (in memory), for figures and reports.
+
+    Attributes:
+        scenario, planner, robot, partition: what was run.
+        physics: the zero-torque simulation (replay of the plan, or the closed loop).
+        plan: the first-order plan (``None`` for second-order runs).
+        replay: the replay report (``None`` for second-order runs).
+        reference: ``t -> (theta_d (p,), ...)`` passive reference [rad] (or ``None``).
+        ee_desired_m: (N, 3) desired ee path at the physics sample times, or ``None``.
+        summary: the ``summary.json`` content.
+    """
+
+    scenario: Scenario
+    planner: str
+    robot: Robot
+    partition: Partition
+    physics: SimulationResult
+    plan: Plan | None = None
+    replay: ReplayReport | None = None
+    reference: object = None
+    ee_desired_m: np.ndarray | None = None
+    summary: dict = field(default_factory=dict)
+
+
+def scenario_robot(scenario: Scenario, robot_path: str | None = None) -> Robot:
+    """The robot of ``scenario`` with its base override."""
+    kwargs = {}
+    if scenario.base_mass_kg is not None:
+        kwargs["base_mass_kg"] = scenario.base_mass_kg
+    if scenario.base_inertia_diag_kg_m2 is not None:
+        kwargs["base_inertia_kg_m2"] = scenario.base_inertia_diag_kg_m2
+    return load_robot(robot_path, **kwargs)
+
+
+def initial_configuration(robot: Robot, scenario: Scenario) -> np.ndarray:
+    """q0 (nq,) from the scenario's joint angles [deg] and base pose [m, deg]."""
+    if len(scenario.q0_deg) != robot.n_joints:
+        raise InvalidArgumentError(
+            f"scenario {scenario.source}: q0_deg",
+            list(scenario.q0_deg),
+            f"{robot.n_joints} joint angles for this robot",
+        )
+    pose = np.asarray(scenario.base_pose)
+    return make_configuration(robot, np.radians(scenario.q0_deg), pose[:3], np.radians(pose[3:]))
+
+
+def _profile(kind: str, duration_s: float, length: float):
+    return (QuarticSpeedProfile if kind == "quartic" else QuinticProfile)(duration_s, length)
+
+
+def passive_reference(robot: Robot, partition: Partition, q0, targets_deg, duration_s, profile: str):
+    """``t -> (theta_d, thetadot_d, thetaddot_d)`` (p,) from q0's passive angles to the targets."""
+    start = q0[[robot.q_index(j) for j in partition.passive]]
+    delta = np.radians(targets_deg) - start
+    timing = _profile(profile, duration_s, 1.0)
+
+    def reference(t: float):
+        s, sdot, sddot = timing(t)
+        return start + delta * s, delta * sdot, delta * sddot
+
+    return reference
+
+
+def _ee_pose(robot: Robot, q) -> pin.SE3:
+    pin.framesForwardKinematics(robot.model, robot.data, q)
+    return robot.data.oMf[robot.ee_frame_id]
+
+
+def _build_task(robot: Robot, partition: Partition, scenario: Scenario, q0):
+    """(rows, task_velocity(t, q), passive reference or None, ee trajectory or None)."""
+    plan = scenario.plan
+    task, gain, duration = plan["task"], plan["feedback_gain"], scenario.duration_s
+    passive_q = [robot.q_index(j) for j in partition.passive]
+    reference = None
+    if "passive_target_deg" in plan:
+        reference = passive_reference(
+            robot, partition, q0, plan["passive_target_deg"], duration, plan["profile"]
+        )
+    trajectory = None
+    if task in ("track-ee", "track-ee-and-regulate"):
+        start = _ee_pose(robot, q0)
+        p0 = start.translation.copy()
+        target = np.asarray(plan["ee_target_m"])
+        path = (
+            ArcPath(p0, np.asarray(plan["ee_mid_m"]), target)
+            if plan["path"] == "arc"
+            else LinePath(p0, target)
+        )
+        orientation = None
+        if task == "track-ee":
+            r1 = pin.rpy.rpyToMatrix(np.radians(plan["ee_target_rpy_deg"]))
+            orientation = GeodesicOrientation(start.rotation.copy(), r1, path.length)
+        trajectory = Trajectory(path, _profile(plan["profile"], duration, path.length), orientation)
+
+    def passive_rate(t, q):
+        theta, rate, _ = reference(t)
+        return rate + gain * (theta - q[passive_q])
+
+    def ee_linear_rate(t, q):
+        point = trajectory(t)
+        return point.velocity + gain * (point.position - _ee_pose(robot, q).translation)
+
+    def task_velocity(t, q):
+        if task == "track-ee":
+            point = trajectory(t)
+            pose = _ee_pose(robot, q)
+            rot_error = pin.log3(point.rotation @ pose.rotation.T)  # inertial axes
+            return np.concatenate(
+                [
+                    point.velocity + gain * (point.position - pose.translation),
+                    point.angular_velocity + gain * rot_error,
+                ]
+            )
+        if task == "regulate-passive":
+            return passive_rate(t, q)
+        if task == "track-ee-and-regulate":
+            return np.concatenate([ee_linear_rate(t, q), passive_rate(t, q)])
+        # regulate-fixed-attitude: passive rates and omega_0 = -gain * attitude error (inertial)
+        attitude_error = pin.log3(base_rotation(q0) @ base_rotation(q).T)
+        return np.concatenate([passive_rate(t, q), gain * attitude_error])
+
+    return tuple(plan["rows"]), task_velocity, reference, trajectory
+
+
+#: Integration tolerances of every scenario simulation.  Momentum drift scales as about
+#: 1e4 x the tolerance for this arm (momentum scale ~1e4 SI), so 1e-12 keeps it ~1e-8.
+SIM_TOL = 1e-12
+#: Output sampling of scenario simulations [samples per second] (the replay's 30 fps).
+SAMPLES_PER_S = 30
+
+
+def _run_pd(robot, partition, q0, duration, reference, kp, kd, form, name, null_damping=0.0):
+    active = partition.active_indices
+    null_space = None if null_damping == 0.0 else (lambda t, q, v: -null_damping * v[active])
+    controller = PassivePD(robot, partition, reference, kp=kp, kd=kd, form=form, null_space=null_space)
+    t_eval = np.linspace(0.0, duration, int(round(duration * SAMPLES_PER_S)) + 1)
+    return simulate_torque(
+        robot,
+        partition,
+        q0,
+        np.zeros(robot.nv),
+        (0.0, duration),
+        controller,
+        t_eval=t_eval,
+        scenario=name,
+        rtol=SIM_TOL,
+        atol=SIM_TOL,
+    )
+
+
+def run_scenario(scenario: Scenario, planner: str = "exact", robot_path: str | None = None) -> ScenarioRun:
+    """Run ``scenario`` with the ``planner`` form (``"exact"`` or ``"paper"``); no files written."""
+    if planner not in PLANNERS:
+        raise InvalidArgumentError("--planner", planner, " or ".join(PLANNERS))
+    start_wall = time.perf_counter()
+    robot = scenario_robot(scenario, robot_path)
+    partition = Partition.for_robot(robot, scenario.passive)
+    q0 = initial_configuration(robot, scenario)
+    duration = scenario.duration_s
+    passive_q = [robot.q_index(j) for j in partition.passive]
+    notes: list[str] = []
+    warnings: list[str] = []
+    plan = replay = trajectory = None
+    summary: dict = {}
+
+    if scenario.kind == "pd":
+        targets = np.radians(scenario.pd["passive_target_deg"])
+        reference = _constant(targets)
+        kp, kd = scenario.pd["kp"], scenario.pd["kd"]
+        physics = _run_pd(robot, partition, q0, duration, reference, kp, kd, planner, scenario.name)
+        method = f"second-order PD (eq 82) with {'eq 56 (exact)' if planner == 'exact' else 'eq 49 (paper)'}"
+        error = targets - physics.q[:, passive_q]
+        closed = np.column_stack(
+            [pd_error_closed_form(physics.t, e0, 0.0, kp, kd) for e0 in targets - q0[passive_q]]
+        )
+        band = math.radians(scenario.pd["settle_band_deg"])
+        summary["pd"] = {
+            "kp": kp,
+            "kd": kd,
+            "closed_form_max_deviation_deg": float(np.degrees(np.abs(error - closed).max())),
+            "settle_band_deg": scenario.pd["settle_band_deg"],
+            "settling_time_s": [settling_time(physics.t, error[:, k], band) for k in range(len(targets))],
+            "closed_form_settling_time_s": [
+                settling_time(physics.t, closed[:, k], band) for k in range(len(targets))
+            ],
+        }
+        replay_summary = {
+            "passive_final_deg": np.degrees(physics.q[-1, passive_q]).tolist(),
+            "passive_error_deg": np.degrees(np.abs(error[-1])).tolist(),
+            "ee_error_m": None,
+            "base_attitude_change_deg": attitude_change_deg(physics.q[0], physics.q[-1]),
+            "passive_torque_required_max_Nm": float(np.abs(physics.tau[:, partition.passive_indices]).max()),
+        }
+        passive_target = scenario.pd["passive_target_deg"]
+        passive_final = replay_summary["passive_final_deg"]
+    else:
+        rows, task_velocity, reference, trajectory = _build_task(robot, partition, scenario, q0)
+        passive_target = scenario.plan.get("passive_target_deg")
+        fallback = None
+        if planner == "exact":
+            check = first_order_coupling(robot, partition, q0, "exact")
+            if not check.exists:
+                fallback = check.reason
+        if fallback is None:
+            try:
+                plan = plan_first_order(
+                    robot,
+                    partition,
+                    q0,
+                    rows,
+                    task_velocity,
+                    duration,
+                    form=planner,
+                    steps=scenario.plan["steps"],
+                    damping=scenario.plan["damping"],
+                )
+            except NoExactFirstOrderRelation as exc:  # lost conservation along the way
+                fallback = str(exc)
+        if fallback is not None:
+            if reference is None:
+                raise InvalidArgumentError(
+                    f"scenario {scenario.name}",
+                    planner,
+                    "a task with a passive reference for the second-order fallback",
+                )
+            kp = scenario.fallback.get("kp", 1.0)
+            kd = scenario.fallback.get("kd", 2.0)
+            null_damping = scenario.fallback.get("null_space_damping", 0.0)
+            notes.append(f"no exact first-order plan: {fallback}")
+            notes.append(
+                f"switched to second-order control: PD (eq 82, exact) along the same reference, "
+                f"K_P = {kp}, K_D = {kd}, eq 78 null-space term zeta = -{null_damping} thetadot_A"
+            )
+            method = "second-order PD fallback (eq 82, exact)"
+            physics = _run_pd(
+                robot, partition, q0, duration, reference, kp, kd, "exact", scenario.name, null_damping
+            )
+            ref = np.array([reference(t)[0] for t in physics.t])
+            replay_summary = {
+                "passive_final_deg": np.degrees(physics.q[-1, passive_q]).tolist(),
+                "passive_error_deg": np.degrees(np.abs(physics.q[:, passive_q] - ref).max(axis=0)).tolist(),
+                "ee_error_m": None,
+                "base_attitude_change_deg": attitude_change_deg(physics.q[0], physics.q[-1]),
+                "passive_torque_required_max_Nm": float(
+                    np.abs(physics.tau[:, partition.passive_indices]).max()
+                ),
+            }
+            passive_final = replay_summary["passive_final_deg"]
+        else:
+            method = f"first-order plan ({'exact relation' if planner == 'exact' else 'eq 14-16, paper'}) + physics replay"
+            warnings.extend(plan.warnings)
+            replay = replay_plan(robot, partition, plan, scenario=scenario.name, rtol=SIM_TOL, atol=SIM_TOL)
+            physics = replay.result
+            replay_summary = replay.summary()
+            if "ee_linear" not in rows:
+                replay_summary["ee_error_m"] = None
+            passive_final = np.degrees(plan.q[-1, passive_q]).tolist()
+
+    mon = monitor(robot, physics)
+    ee_desired = None
+    if trajectory is not None:
+        ee_desired = np.array([trajectory(t).position for t in physics.t])
+        physics.metadata["ee_desired_path_m"] = ee_desired.tolist()
+    physics.metadata["locked_angles_rad"] = {str(k): v for k, v in robot.locked.items()}
+    summary = {
+        "scenario": scenario.name,
+        "title": scenario.title,
+        "planner": planner,
+        "method": method,
+        "passive_joints": list(partition.passive),
+        "active_joints": list(partition.active),
+        "base_mass_kg": robot.base_mass_kg,
+        "passive_target_deg": None if passive_target is None else list(passive_target),
+        "passive_final_deg": passive_final,
+        "replay": replay_summary,
+        "momentum_drift": mon["momentum_drift"],
+        "peak_active_torque_Nm": float(np.abs(physics.tau[:, partition.active_indices]).max()),
+        "wall_s": float(physics.wall_s),
+        "total_wall_s": time.perf_counter() - start_wall,
+        "status": int(physics.status),
+        "message": physics.message,
+        "notes": notes,
+        "warnings": warnings,
+        **summary,
+    }
+    if trajectory is not None:
+        summary["ee_final_m"] = ee_positions(robot, physics.q[-1:])[0].tolist()
+        summary["ee_target_m"] = list(scenario.plan["ee_target_m"])
+    return ScenarioRun(
+        scenario, planner, robot, partition, physics, plan, replay, reference, ee_desired, summary
+    )
+
+
+def _constant(targets):
+    zero = np.zeros_like(targets)
+    return lambda t: (targets, zero, zero)
+
+
+def write_outputs(run: ScenarioRun, out_dir: str | Path, html: bool = False) -> list[Path]:
+    """Write result.npz, summary.json and the figures (and replay.html) into ``out_dir``."""
+    from fsjf.scenario_plots import scenario_figures
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = [save_result(out / "result.npz", run.physics)]
+    written += scenario_figures(run, out)
+    if html:
+        from fsjf.viz import write_replay_html
+
+        written.append(write_replay_html(run.robot, out / "result.npz", out / "replay.html"))
+    run.summary["files"] = [str(p) for p in written] + [str(out / "summary.json")]
+    written.append(atomic_write_text(out / "summary.json", json.dumps(run.summary, indent=2) + "\n"))
+    return written

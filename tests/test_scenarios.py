@@ -1,0 +1,84 @@
+"""Scenario files: every shipped one loads; bad ones are refused by name and key."""
+
+from __future__ import annotations
+
+import pytest
+
+from fsjf.errors import ScenarioError, UnknownScenarioError
+from fsjf.scenarios import known_scenarios, load_scenario, scenario_from_dict
+
+PAPER_SCENARIOS = {
+    "track-ee",
+    "regulate-passive",
+    "track-ee-and-regulate",
+    "regulate-fixed-attitude",
+    "pd-regulate",
+}
+
+
+def test_shipped_scenarios():
+    assert set(known_scenarios()) == PAPER_SCENARIOS
+    for name in PAPER_SCENARIOS:
+        s = load_scenario(name)
+        assert s.name == name and s.duration_s == 40.0
+        assert s.q0_deg == (-50.0, -170.0, 150.0, -60.0, 130.0, 170.0, 0.0)
+    assert load_scenario("regulate-passive").passive == (1, 4)
+    assert load_scenario("regulate-passive").base_mass_kg == 100.0
+    pd = load_scenario("pd-regulate")
+    assert pd.pd["kp"] == 0.1 and pd.pd["kd"] == 0.5 and pd.pd["passive_target_deg"] == (-30.0,)
+    assert pd.base_mass_kg is None  # the Table 2 base of the URDF
+
+
+def test_unknown_scenario_lists_the_known_ones():
+    with pytest.raises(UnknownScenarioError) as info:
+        load_scenario("track-eee")
+    for name in PAPER_SCENARIOS:
+        assert name in str(info.value)
+
+
+def _base():
+    return {
+        "name": "x",
+        "kind": "pd",
+        "duration_s": 10.0,
+        "passive": [1],
+        "q0_deg": [0.0] * 7,
+        "pd": {"passive_target_deg": [1.0], "kp": 1.0, "kd": 1.0},
+    }
+
+
+@pytest.mark.parametrize(
+    ("edit", "key"),
+    [
+        (lambda d: d.pop("duration_s"), "'duration_s': missing"),
+        (lambda d: d.update(duration_s=-1.0), "'duration_s': expected a number > 0"),
+        (lambda d: d.update(duration_s=0.0), "'duration_s'"),
+        (lambda d: d.update(kind="lqr"), "'kind'"),
+        (lambda d: d["pd"].update(kp="fast"), "'pd.kp'"),
+        (
+            lambda d: d["pd"].update(passive_target_deg=[1.0, 2.0]),
+            "'pd.passive_target_deg': expected 1 numbers",
+        ),
+        (lambda d: d.update(passive=[]), "'passive'"),
+        (lambda d: d.pop("pd"), "'pd': missing"),
+    ],
+)
+def test_malformed_scenarios_name_the_key(edit, key):
+    data = _base()
+    edit(data)
+    with pytest.raises(ScenarioError, match=key.replace("(", r"\(")):
+        scenario_from_dict(data, "bad.toml")
+
+
+def test_malformed_file(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("name = 'x'\nkind = ")
+    with pytest.raises(ScenarioError, match="not valid TOML"):
+        load_scenario(bad)
+    plan = tmp_path / "plan.toml"
+    plan.write_text(
+        'name = "p"\nkind = "plan"\nduration_s = 5.0\npassive = [1]\nq0_deg = [0,0,0,0,0,0,0]\n'
+        '[plan]\ntask = "regulate-passive"\nrows = ["passive"]\n'
+    )
+    with pytest.raises(ScenarioError, match="'plan.passive_target_deg': missing"):
+        load_scenario(plan)
