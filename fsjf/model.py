@@ -43,6 +43,9 @@ class Robot:
         base_inertia_kg_m2: (3, 3) I_0 about the base centroid, base axes [kg m^2].
         source: where the description came from (path or name).
         dh: the DH table when the robot was built from one (else ``None``).
+        notes: what loading changed (joints locked off the chain, continuous joints).
+        name: the robot's name (``ssrms``, ``ur5``, ... or the URDF file stem).
+        package_dirs: where ``package://`` mesh URIs resolve (for visualisation).
     """
 
     model: pin.Model
@@ -57,6 +60,8 @@ class Robot:
     source: str
     dh: DHRobot | None = None
     notes: tuple[str, ...] = field(default=())
+    name: str = ""
+    package_dirs: tuple[str, ...] = field(default=())
 
     @property
     def n_joints(self) -> int:
@@ -91,29 +96,6 @@ class Robot:
         return float(pin.computeTotalMass(self.model))
 
 
-def _root_link_inertia(urdf_path: Path) -> tuple[str, pin.Inertia]:
-    """Name and inertia (about the root link frame origin) of the URDF's root link."""
-    import yourdfpy
-
-    try:
-        urdf = yourdfpy.URDF.load(
-            str(urdf_path), build_scene_graph=False, load_meshes=False, load_collision_meshes=False
-        )
-    except Exception as exc:  # yourdfpy raises many kinds
-        raise RobotFileError(urdf_path, f"not a readable URDF ({exc})") from exc
-    children = {j.child for j in urdf.robot.joints}
-    roots = [link.name for link in urdf.robot.links if link.name not in children]
-    if len(roots) != 1:
-        raise RobotFileError(urdf_path, f"expected one root link, found {roots}")
-    inertial = urdf.link_map[roots[0]].inertial
-    if inertial is None:
-        return roots[0], pin.Inertia.Zero()
-    origin = np.eye(4) if inertial.origin is None else np.asarray(inertial.origin)
-    rot = origin[:3, :3]
-    inertia = pin.Inertia(float(inertial.mass), origin[:3, 3], rot @ np.asarray(inertial.inertia) @ rot.T)
-    return roots[0], inertia
-
-
 def _arm_chain(model: pin.Model, ee_frame_id: int) -> list[int]:
     """Joint ids from the root's first child to the joint carrying the ee frame."""
     chain = []
@@ -131,61 +113,106 @@ def default_urdf_path() -> Path:
     return ssrms_urdf_path()
 
 
+def _frame_id(model: pin.Model, name: str) -> int:
+    """Id of frame ``name``; a BODY frame wins when a joint frame has the same name."""
+    matches = [k for k, f in enumerate(model.frames) if f.name == name]
+    bodies = [k for k in matches if model.frames[k].type == pin.FrameType.BODY]
+    return (bodies or matches)[-1]
+
+
+def _pick_ee_frame(model: pin.Model, requested: str | None, default: str | None, path) -> int:
+    """Id of the end-effector frame: the requested one, the source's default, ``ee``, or the
+    unique leaf of the kinematic tree."""
+    for name in (requested, default, None if requested else "ee"):
+        if name is None:
+            continue
+        if model.existFrame(name):
+            return _frame_id(model, name)
+        if name == requested:
+            raise FrameNotFoundError(name, [f.name for f in model.frames if f.type == pin.FrameType.BODY])
+    parents = set(model.parents[2:])
+    leaves = [j for j in range(2, model.njoints) if j not in parents]
+    if len(leaves) != 1:
+        names = [model.names[j] for j in leaves]
+        raise RobotFileError(
+            path,
+            f"no single chain to an end-effector: the tree ends in joints {names}; "
+            "name the end-effector frame (ee_frame / --ee-frame)",
+        )
+    body = [
+        k for k, f in enumerate(model.frames) if f.parentJoint == leaves[0] and f.type == pin.FrameType.BODY
+    ]
+    return body[-1]
+
+
 def load_robot(
     urdf: str | Path | None = None,
     *,
     base_mass_kg: float | None = None,
     base_inertia_kg_m2: Any = None,
     locked: Mapping[int, float] | None = None,
-    ee_frame: str = "ee",
+    ee_frame: str | None = None,
 ) -> Robot:
     """Load an arm on a free-flyer root.
 
     Args:
-        urdf: URDF path; default the shipped SSRMS URDF (``robots/ssrms.urdf``).
+        urdf: a robot name (``ssrms``, the default, or an example-robot-data arm: ``ur5``,
+            ``panda``, ``kinova``, ``z1``; see :mod:`fsjf.catalog`) or a URDF path.
         base_mass_kg: override of the base mass m_0 [kg] (> 0).
         base_inertia_kg_m2: override of I_0 [kg m^2] about the base centroid, base axes:
             a 3-vector (diagonal) or a 3x3 SPD matrix.  Given alone, the URDF mass is kept.
         locked: ``{joint number (1-based): angle [rad]}``; those joints are removed with
             ``pin.buildReducedModel`` at the given angles.
-        ee_frame: name of the end-effector frame (DH frame 7 for SSRMS).
+        ee_frame: name of the end-effector frame (default: the robot's; ``ee`` = DH frame 7
+            for SSRMS; else the unique leaf of the tree).
 
-    The base override replaces the root link's URDF inertial by (m_0, I_0) placed at the
-    root link's URDF centroid (for SSRMS: C_0, the base frame origin); links welded to the
-    root keep theirs.  The URDF file is not touched.
+    The arm's joints are those on the chain from the base to ``ee_frame``, numbered 1..n
+    along it.  Joints off that chain (grippers, fingers) are locked at zero and listed in
+    :attr:`Robot.notes`.  The base override replaces the root link's URDF inertial by
+    (m_0, I_0) placed at the root link's URDF centroid (for SSRMS: C_0, the base frame
+    origin); links welded to the root keep theirs.  The URDF file is not touched.
 
     Raises:
-        RobotFileError: the URDF is missing or unreadable.
-        InvalidMassError, InvalidInertiaError: a bad override.
+        RobotFileError: the URDF is missing, unreadable, hostile or has no single chain.
+        InvalidMassError, InvalidInertiaError: a bad override or a non-physical link.
         JointNumberError: a locked joint number out of range.
         FrameNotFoundError: ``ee_frame`` is not in the model.
     """
-    path = Path(urdf) if urdf is not None else default_urdf_path()
-    if not path.is_file():
-        raise RobotFileError(path, "no such file")
+    from fsjf.catalog import resolve_robot
+    from fsjf.urdf_io import read_urdf
+
+    source = resolve_robot(urdf)
+    doc = read_urdf(source.urdf)
+    path = doc.path
     try:
-        xml = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RobotFileError(path, str(exc)) from exc
-    try:
-        model = pin.buildModelFromXML(xml, pin.JointModelFreeFlyer(), ROOT_JOINT_NAME)
-    except Exception as exc:  # Pinocchio raises ValueError/RuntimeError on bad XML
+        model = pin.buildModelFromXML(doc.xml, pin.JointModelFreeFlyer(), ROOT_JOINT_NAME)
+    except Exception as exc:  # Pinocchio raises ValueError/RuntimeError on bad URDFs
         raise RobotFileError(path, f"not a valid URDF ({exc})") from exc
 
-    if not model.existFrame(ee_frame):
-        raise FrameNotFoundError(ee_frame, [f.name for f in model.frames])
-    ee_id = model.getFrameId(ee_frame)
+    ee_id = _pick_ee_frame(model, ee_frame, source.ee_frame, path)
+    ee_name = model.frames[ee_id].name
     chain = _arm_chain(model, ee_id)
+    if not chain:
+        raise RobotFileError(path, f"frame {ee_name!r} is on the base: the arm has no joint")
     for jid in chain:
         if model.joints[jid].nq != 1 or model.joints[jid].nv != 1:
             raise RobotFileError(
                 path,
                 f"joint {model.names[jid]!r} has nq={model.joints[jid].nq}; only 1-DOF joints "
-                "(revolute or prismatic) are supported on the arm chain",
+                "(revolute, continuous or prismatic) are supported on the arm chain",
             )
     joint_names = tuple(model.names[j] for j in chain)
+    off_chain = [j for j in range(2, model.njoints) if j not in chain]
+    notes = []
+    if doc.continuous_joints:
+        notes.append(f"continuous joints modelled as unbounded revolute: {', '.join(doc.continuous_joints)}")
+    if off_chain:
+        notes.append(
+            "joints off the chain to the end-effector, locked at zero: "
+            + ", ".join(model.names[j] for j in off_chain)
+        )
 
-    _, root_inertia = _root_link_inertia(path)
+    root_inertia = doc.root_inertia
     mass = root_inertia.mass if base_mass_kg is None else check_mass("base_mass_kg", base_mass_kg)
     if base_inertia_kg_m2 is None:
         inertia = root_inertia.inertia
@@ -207,19 +234,22 @@ def load_robot(
             raise JointNumberError("locked joint", number, n)
         as_finite_array(f"locked angle of joint {number}", angle, ())
     model.gravity.setZero()
-    if locked:
+    if locked or off_chain:
         q_ref = pin.neutral(model)
         for number, angle in locked.items():
             q_ref[model.joints[chain[number - 1]].idx_q] = float(angle)
-        model = pin.buildReducedModel(model, [chain[k - 1] for k in sorted(locked)], q_ref)
+        to_lock = sorted([chain[k - 1] for k in locked] + off_chain)
+        model = pin.buildReducedModel(model, to_lock, q_ref)
         model.gravity.setZero()
-        ee_id = model.getFrameId(ee_frame)
+        ee_id = _frame_id(model, ee_name)
 
+    if base_mass_kg is None and base_inertia_kg_m2 is None:  # report the whole base body
+        mass, inertia = model.inertias[1].mass, model.inertias[1].inertia.copy()
     numbers = tuple(k for k in range(1, n + 1) if k not in locked)
     return Robot(
         model=model,
         data=model.createData(),
-        ee_frame=ee_frame,
+        ee_frame=ee_name,
         ee_frame_id=ee_id,
         joint_names=joint_names,
         joint_numbers=numbers,
@@ -227,7 +257,10 @@ def load_robot(
         base_mass_kg=float(mass),
         base_inertia_kg_m2=np.asarray(inertia, float),
         source=str(path),
-        dh=_default_dh_table() if urdf is None else None,
+        dh=_default_dh_table() if source.name == "ssrms" else None,
+        notes=tuple(notes),
+        name=source.name,
+        package_dirs=tuple(str(p) for p in source.package_dirs),
     )
 
 
