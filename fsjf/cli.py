@@ -60,6 +60,8 @@ def main(argv: list[str] | None = None) -> int:
     except FsjfError as exc:
         print(f"fsjf {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # e.g. `fsjf ... | head`
+        return 0
     except KeyboardInterrupt:
         print(f"fsjf {args.command}: interrupted", file=sys.stderr)
         return 130

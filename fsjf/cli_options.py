@@ -56,8 +56,14 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument(
         "--robot",
         default=None,
-        metavar="PATH",
-        help="URDF file of the arm (default: the shipped SSRMS URDF)",
+        metavar="NAME|PATH",
+        help="ssrms (default), an example-robot-data arm (ur5, panda, kinova, z1) or a URDF path",
+    )
+    group.add_argument(
+        "--ee-frame",
+        default=None,
+        metavar="FRAME",
+        help="end-effector frame (default: the robot's; ee for SSRMS)",
     )
     group.add_argument("--base-mass", default=None, metavar="KG", help="override m_0 [kg]")
     group.add_argument(
@@ -121,7 +127,9 @@ def base_override(args: argparse.Namespace) -> dict:
 
 def robot_from_args(args: argparse.Namespace, locked: dict[int, float] | None = None) -> Robot:
     """Load the robot named by ``--robot`` with the base override and ``locked`` joints."""
-    return load_robot(args.robot, locked=locked, **base_override(args))
+    return load_robot(
+        args.robot, locked=locked, ee_frame=getattr(args, "ee_frame", None), **base_override(args)
+    )
 
 
 def joint_angles_deg(args: argparse.Namespace, n_joints: int, is_paper_arm: bool) -> np.ndarray:

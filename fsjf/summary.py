@@ -48,7 +48,7 @@ def model_summary(robot: Robot, q: np.ndarray, q_deg: np.ndarray) -> dict:
     link_masses = [j["mass_kg"] for j in joints]
     pose = ee_pose_world(robot, q)
     return {
-        "robot": robot.dh.name if robot.dh is not None else robot.source,
+        "robot": robot.name or robot.source,
         "source": robot.source,
         "nq": model.nq,
         "nv": model.nv,
@@ -62,6 +62,7 @@ def model_summary(robot: Robot, q: np.ndarray, q_deg: np.ndarray) -> dict:
         "link_masses_kg": link_masses,
         "total_mass_kg": robot.total_mass_kg(),
         "locked": {str(k): math.degrees(v) for k, v in robot.locked.items()},
+        "notes": list(robot.notes),
         "joints": joints,
         "ee": {
             "frame": robot.ee_frame,

@@ -81,7 +81,7 @@ def _segment_visual(start, end, radius: float, material: str, indent: str) -> st
     z0 = np.array([0.0, 0.0, 1.0])
     v = np.cross(z0, z)
     c = float(z0 @ z)
-    if np.linalg.norm(v) < 1e-12:
+    if np.linalg.norm(v) < 1e-9:  # (anti)parallel to z: Rodrigues' formula degenerates
         rot = np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
     else:
         vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])

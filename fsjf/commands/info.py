@@ -56,6 +56,8 @@ def format_summary(robot: Robot, s: dict) -> str:
     ]
     if s["locked"]:
         lines.append(f"locked     {s['locked']}")
+    for note in s["notes"]:
+        lines.append(f"note       {note}")
     lines.append("")
     lines.append(" joint  name     alpha_{i-1}[deg]  a_{i-1}[m]  theta_i[deg]  d_i[m]   m_i[kg]  q_i[deg]")
     for row in s["joints"]:

@@ -73,14 +73,19 @@ class ScenarioRun:
     summary: dict = field(default_factory=dict)
 
 
-def scenario_robot(scenario: Scenario, robot_path: str | None = None) -> Robot:
-    """The robot of ``scenario`` with its base override."""
+def scenario_robot(
+    scenario: Scenario, robot_path: str | None = None, ee_frame: str | None = None, base: dict | None = None
+) -> Robot:
+    """The robot of ``scenario`` with its base override (``base``, the ``load_robot``
+    base keywords, replaces the scenario's when given)."""
     kwargs = {}
     if scenario.base_mass_kg is not None:
         kwargs["base_mass_kg"] = scenario.base_mass_kg
     if scenario.base_inertia_diag_kg_m2 is not None:
         kwargs["base_inertia_kg_m2"] = scenario.base_inertia_diag_kg_m2
-    return load_robot(robot_path, **kwargs)
+    if base:
+        kwargs = dict(base)
+    return load_robot(robot_path, ee_frame=ee_frame, **kwargs)
 
 
 def initial_configuration(robot: Robot, scenario: Scenario) -> np.ndarray:
@@ -199,12 +204,21 @@ def _run_pd(robot, partition, q0, duration, reference, kp, kd, form, name, null_
     )
 
 
-def run_scenario(scenario: Scenario, planner: str = "exact", robot_path: str | None = None) -> ScenarioRun:
-    """Run ``scenario`` with the ``planner`` form (``"exact"`` or ``"paper"``); no files written."""
+def run_scenario(
+    scenario: Scenario,
+    planner: str = "exact",
+    robot_path: str | None = None,
+    ee_frame: str | None = None,
+    base: dict | None = None,
+) -> ScenarioRun:
+    """Run ``scenario`` with the ``planner`` form (``"exact"`` or ``"paper"``); no files written.
+
+    ``robot_path``/``ee_frame``/``base`` choose another arm and base (see :func:`scenario_robot`).
+    """
     if planner not in PLANNERS:
         raise InvalidArgumentError("--planner", planner, " or ".join(PLANNERS))
     start_wall = time.perf_counter()
-    robot = scenario_robot(scenario, robot_path)
+    robot = scenario_robot(scenario, robot_path, ee_frame, base)
     partition = Partition.for_robot(robot, scenario.passive)
     q0 = initial_configuration(robot, scenario)
     duration = scenario.duration_s
