@@ -1,19 +1,94 @@
-"""`make demo`: the main job, run from a fresh clone (see README).
+"""`make demo`: the main job, from a fresh clone (see the README's quick start).
 
-Prints the SSRMS model summary with the 100 kg base of Section 5.  Later stages
-(Table 3 reproduction, scenarios, figures) are added as they land.
+1. the SSRMS model summary (paper Tables 1-2, the 100 kg base of Section 5);
+2. the Table 3 reproduction: printed values against ours, paper and exact forms;
+3. `pd-regulate` (Section 5.2.2) on the true zero-torque physics;
+4. `regulate-passive` (Section 5.1.2) with both planners side by side: how the paper's
+   plan fares under true physics, and what the exact planner does instead;
+5. everything written under out/ (figures, result.npz, summary.json, replay.html),
+   listed at the end.
 """
 
 from __future__ import annotations
 
 import sys
+import time
+from pathlib import Path
 
 from fsjf.cli import main as fsjf_main
+from fsjf.scenarios import load_scenario
+from fsjf.scenarios.runner import run_scenario, write_outputs
+
+OUT = Path("out")
+
+
+def _banner(text: str) -> None:
+    print(f"\n== {text} " + "=" * max(0, 74 - len(text)))
+
+
+def _side_by_side(paper: dict, exact: dict) -> None:
+    rows = [
+        ("method", paper["method"], exact["method"]),
+        ("passive target [deg]", paper["passive_target_deg"], exact["passive_target_deg"]),
+        ("plan/controller final [deg]", paper["passive_final_deg"], exact["passive_final_deg"]),
+        ("physics final [deg]", paper["replay"]["passive_final_deg"], exact["replay"]["passive_final_deg"]),
+        ("physics error [deg]", paper["replay"]["passive_error_deg"], exact["replay"]["passive_error_deg"]),
+        (
+            "passive torque needed [N m]",
+            paper["replay"]["passive_torque_required_max_Nm"],
+            exact["replay"]["passive_torque_required_max_Nm"],
+        ),
+        (
+            "base rotation [deg]",
+            paper["replay"]["base_attitude_change_deg"],
+            exact["replay"]["base_attitude_change_deg"],
+        ),
+    ]
+
+    def fmt(x):
+        if isinstance(x, list):
+            return "[" + ", ".join(f"{v:.3f}" for v in x) + "]"
+        if isinstance(x, float):
+            return f"{x:.4g}"
+        return str(x)
+
+    print(f"{'':30}{'paper planner':>38}  {'exact planner':>38}")
+    for label, a, b in rows:
+        print(f"{label:30}{fmt(a)[:38]:>38}  {fmt(b)[:38]:>38}")
 
 
 def main() -> int:
-    print("== fsjf demo: SSRMS model (paper Tables 1-2, base 100 kg / diag(100) kg m^2) ==")
-    return fsjf_main(["info", "--base-mass", "100", "--base-inertia", "100,100,100"])
+    start = time.perf_counter()
+    written: list[Path] = []
+    _banner("SSRMS model (Tables 1-2; base m_0 = 100 kg, I_0 = diag(100) kg m^2)")
+    status = fsjf_main(["info", "--base-mass", "100", "--base-inertia", "100,100,100"])
+    _banner("Table 3 reproduction: printed vs ours (paper form, exact form)")
+    status |= fsjf_main(["reproduce", "table3"])
+
+    _banner("pd-regulate (Section 5.2.2): PD control of free-swinging joint 1, true physics")
+    pd = run_scenario(load_scenario("pd-regulate"), "exact")
+    written += write_outputs(pd, OUT / "pd-regulate", html=True)
+    s = pd.summary
+    print(
+        f"joint 1: -50 -> {s['replay']['passive_final_deg'][0]:.4f} deg (target -30); matches the closed form of "
+        f"e'' + K_D e' + K_P e = 0 to {s['pd']['closed_form_max_deviation_deg']:.1e} deg; settles within 0.1 deg "
+        f"at {s['pd']['settling_time_s'][0]} s (paper: 28.1 s); simulation {s['wall_s']:.2f} s"
+    )
+
+    _banner("regulate-passive (Section 5.1.2): joints 1 and 4 passive, both planners")
+    runs = {}
+    for planner in ("paper", "exact"):
+        runs[planner] = run_scenario(load_scenario("regulate-passive"), planner)
+        written += write_outputs(runs[planner], OUT / f"regulate-passive-{planner}", html=False)
+    _side_by_side(runs["paper"].summary, runs["exact"].summary)
+    for note in runs["exact"].summary["notes"]:
+        print(f"  exact planner: {note}")
+
+    _banner("written")
+    for path in written:
+        print(f"  {path}")
+    print(f"demo finished in {time.perf_counter() - start:.1f} s")
+    return status
 
 
 if __name__ == "__main__":
