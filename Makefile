@@ -17,6 +17,7 @@ demo: $(STAMP)
 	$(PY) scripts/demo.py
 
 test: $(STAMP)
+	.ci/install-browser.sh
 	$(PY) -m ruff check .
 	$(PY) -m pytest -q
 

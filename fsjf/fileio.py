@@ -18,6 +18,13 @@ def check_output_dir(path: str | Path) -> Path:
     return path
 
 
+def _default_mode() -> int:
+    """0666 less the process umask: the mode ``open()`` would give a new file."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
 def atomic_write_bytes(path: str | Path, payload: bytes) -> Path:
     """Write ``payload`` to ``path`` through a temporary file in the same directory and rename.
 
@@ -26,6 +33,7 @@ def atomic_write_bytes(path: str | Path, payload: bytes) -> Path:
     path = check_output_dir(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, _default_mode())  # mkstemp makes 0600; give the file the usual mode
         with os.fdopen(fd, "wb") as fh:
             fh.write(payload)
             fh.flush()

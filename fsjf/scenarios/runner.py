@@ -326,7 +326,6 @@ def run_scenario(
     if trajectory is not None:
         ee_desired = np.array([trajectory(t).position for t in physics.t])
         physics.metadata["ee_desired_path_m"] = ee_desired.tolist()
-    physics.metadata["locked_angles_rad"] = {str(k): v for k, v in robot.locked.items()}
     summary = {
         "scenario": scenario.name,
         "title": scenario.title,
