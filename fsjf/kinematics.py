@@ -135,7 +135,8 @@ class FirstOrderCoupling:
     Attributes:
         form: ``"paper"`` or ``"exact"``.
         exists: False when ``form="exact"`` and a passive joint is not momentum-conserving;
-            the matrices are then ``None`` and :attr:`reason` says why.
+            every matrix property then raises :class:`NoExactFirstOrderRelation` with
+            :attr:`reason` (never a fallback to the paper's relation).
         J_bPA: (6 + p, a) [thetadot_b; thetadot_P] = J_bPA thetadot_A (eq 14 / exact).
         J_eA: (6, a) [v_e; omega_e] = J_eA thetadot_A (eq 16).
         conservation: the momentum-conservation check of the passive joints.
@@ -144,15 +145,26 @@ class FirstOrderCoupling:
 
     form: str
     exists: bool
-    J_bPA: np.ndarray | None
-    J_eA: np.ndarray | None
+    bpa: np.ndarray | None = field(default=None, repr=False)
+    ea: np.ndarray | None = field(default=None, repr=False)
     conservation: ConservationCheck | None = None
     reason: str = ""
-    _p: int = field(default=0, repr=False)
 
     def _need(self) -> None:
         if not self.exists:
             raise NoExactFirstOrderRelation(self.reason)
+
+    @property
+    def J_bPA(self) -> np.ndarray:
+        """(6 + p, a) [thetadot_b (inertial); thetadot_P] = J_bPA thetadot_A."""
+        self._need()
+        return self.bpa
+
+    @property
+    def J_eA(self) -> np.ndarray:
+        """(6, a) [v_e; omega_e] (inertial axes) = J_eA thetadot_A (eq 16)."""
+        self._need()
+        return self.ea
 
     @property
     def J_bA(self) -> np.ndarray:
@@ -226,15 +238,10 @@ def first_order_coupling(
     check_form(form)
     partition.check_robot(robot)
     (q, _) = check_state(robot, q)
-    p = len(partition.passive)
     if form == "paper":
         j_local = _paper_j_bpa_local(robot, partition, q)
         return FirstOrderCoupling(
-            form,
-            True,
-            _to_inertial_rows(q, j_local),
-            _ee_from_bpa(robot, partition, q, j_local),
-            _p=p,
+            form, True, _to_inertial_rows(q, j_local), _ee_from_bpa(robot, partition, q, j_local)
         )
     check = momentum_conservation(robot, partition, q, rtol=rtol)
     if not check.all_conserving:
@@ -245,17 +252,12 @@ def first_order_coupling(
             "no exact first-order relation exists; use second-order control or replay "
             "the plan through the zero-torque dynamics"
         )
-        return FirstOrderCoupling(form, False, None, None, check, reason, _p=p)
+        return FirstOrderCoupling(form, False, None, None, check, reason)
     m = mass_matrix(robot, q)
     bp, act = partition.base_passive_indices, partition.active_indices
     j_local = -np.linalg.solve(m[np.ix_(bp, bp)], m[np.ix_(bp, act)])
     return FirstOrderCoupling(
-        form,
-        True,
-        _to_inertial_rows(q, j_local),
-        _ee_from_bpa(robot, partition, q, j_local),
-        check,
-        _p=p,
+        form, True, _to_inertial_rows(q, j_local), _ee_from_bpa(robot, partition, q, j_local), check
     )
 
 

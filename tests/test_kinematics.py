@@ -418,9 +418,9 @@ def test_no_exact_relation_for_a_non_conserving_joint(ssrms_light):
         fo = first_order_coupling(robot, Partition.for_robot(robot, passive=passive), q, form="exact")
         assert fo.form == "exact" and not fo.exists
         assert "[4]" in fo.reason and "no exact first-order relation" in fo.reason
-        assert fo.J_bPA is None and fo.J_eA is None  # no silent fallback to the paper's
+        assert fo.bpa is None and fo.ea is None  # no silent fallback to the paper's
         assert fo.conservation.conserving.tolist() == [k != 4 for k in passive]
-        for name in ("J_PA", "J_bA", "J_t"):
+        for name in ("J_PA", "J_bA", "J_t", "J_bPA", "J_eA"):
             with pytest.raises(NoExactFirstOrderRelation):
                 getattr(fo, name)
         with pytest.raises(NoExactFirstOrderRelation):
