@@ -1,0 +1,110 @@
+"""``fsjf select-active``: rank the choices of active joints by a global index (Table 4's use)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from fsjf.cli_options import (
+    add_configuration_options,
+    add_robot_options,
+    base_override,
+    joint_angles_deg,
+    parse_joints,
+    robot_from_args,
+)
+from fsjf.commands.global_cmd import (
+    add_output_options,
+    add_sampling_options,
+    executor_from_args,
+    parse_count,
+    print_json,
+    sampling_from_args,
+)
+from fsjf.dynamics import FORMS
+from fsjf.errors import InvalidArgumentError
+from fsjf.indices import INDEX_NAMES
+from fsjf.partition import Partition
+from fsjf.sampling import RobotSpec
+from fsjf.sweeps import select_active
+
+DEFAULT_SAMPLES = 1024
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "select-active",
+        help="rank every choice of active joints for a failure set by a global index",
+        description=(
+            "For the passive joints of --passive, lock every subset of the healthy joints (at "
+            "their --q-deg angle) that leaves at least --task-dim active joints, compute the "
+            "global indices of each choice from the same samples, and rank them by --rank-by "
+            "(highest first; ties: fewer active joints first)."
+        ),
+    )
+    add_robot_options(parser)
+    add_configuration_options(parser)
+    group = parser.add_argument_group("joint failure")
+    group.add_argument("--passive", default="1", metavar="J", help="free-swinging joints (default 1)")
+    group.add_argument(
+        "--lock", default=None, metavar="J", help="joints locked in every candidate (at their --q-deg angle)"
+    )
+    group.add_argument(
+        "--task-dim",
+        default=None,
+        metavar="F",
+        help="active joints the task needs at least (default: the number of passive joints)",
+    )
+    group.add_argument(
+        "--rank-by",
+        default="eta_ptau",
+        metavar="INDEX",
+        help=f"global index to rank by: {', '.join(INDEX_NAMES)} (default eta_ptau)",
+    )
+    group.add_argument("--rank-form", default="exact", metavar="FORM", help="exact or paper (default exact)")
+    add_sampling_options(parser, DEFAULT_SAMPLES)
+    add_output_options(parser)
+    parser.add_argument("--top", default="20", metavar="K", help="rows of the table (0: all; default 20)")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.rank_by not in INDEX_NAMES:
+        raise InvalidArgumentError("--rank-by", args.rank_by, f"one of {', '.join(INDEX_NAMES)}")
+    if args.rank_form not in FORMS:
+        raise InvalidArgumentError("--rank-form", args.rank_form, " or ".join(FORMS))
+    top = parse_count("--top", args.top, 0)
+    full = robot_from_args(args)
+    q_deg = joint_angles_deg(args, full.n_joints, full.dh is not None)
+    passive = parse_joints("--passive", args.passive) or []
+    fixed = parse_joints("--lock", args.lock) or []
+    healthy = Partition.create(full.n_joints, passive, None, fixed).active  # validates the sets
+    task_dim = None
+    if args.task_dim is not None:
+        task_dim = parse_count("--task-dim", args.task_dim, 1)
+        if task_dim > len(healthy):
+            raise InvalidArgumentError(
+                "--task-dim", args.task_dim, f"at most the number of healthy joints {list(healthy)}"
+            )
+    angles = {j: math.radians(q_deg[j - 1]) for j in range(1, full.n_joints + 1)}
+    spec = RobotSpec.create(
+        args.robot, locked={j: angles[j] for j in fixed}, ee_frame=args.ee_frame, **base_override(args)
+    )
+    options = sampling_from_args(args, full.n_joints)
+    with executor_from_args(args) as where:
+        selection = select_active(
+            spec,
+            passive,
+            task_dim=task_dim,
+            lock_angles_rad=angles,
+            rank_by=args.rank_by,
+            rank_form=args.rank_form,
+            progress=not args.quiet,
+            **options,
+            **where,
+        )
+    if args.json:
+        print_json(selection.to_dict())
+    else:
+        print(selection.format_table(top=None if top == 0 else top))
+    return 0
