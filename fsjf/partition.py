@@ -77,6 +77,8 @@ class Partition:
             active_t = tuple(k for k in range(1, n_joints + 1) if k not in passive_t and k not in locked_t)
         else:
             active_t = _as_numbers("active joint", active, n_joints)
+            if not active_t:
+                raise PartitionError("the active set is empty: at least one joint must be active")
             for other, label in ((passive_t, "passive"), (locked_t, "locked")):
                 overlap = sorted(set(active_t) & set(other))
                 if overlap:
