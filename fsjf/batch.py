@@ -5,8 +5,8 @@ Pinocchio is called once per state: ``crba`` for ``M`` (upper triangle, mirrored
 test adds one ``computeCoriolisMatrix`` per state and tested passive joint (it also leaves
 the joint Jacobians in ``data``, so the frame Jacobian is then only read out).
 ``nonLinearEffects`` is not called: the indices depend on ``M`` and ``J_ee`` only.
-Everything else is numpy over stacks of small matrices; there is no per-state
-pseudo-inverse or SVD in a Python loop.
+Everything else is numpy over stacks of small matrices (:mod:`fsjf.stacked_linalg`); there
+is no per-state pseudo-inverse or SVD in a Python loop.
 
 Notation (Pinocchio coordinates, DESIGN.md): ``W = M_bb^-1 M_b,joints`` (6, n) and
 ``M* = M_joints,joints - M_joints,b W`` (n, n), the joint-space inertia of the free-floating
@@ -23,10 +23,9 @@ arm (Schur complement of the base block).  With ``Sigma = M*_PP``:
   ``N^T N = E + W_P^T W_P >= E``, are never singular, so this equals ``-pinv(H_bP) H_A``
   without a rank guard;
 - paper second order: eqs 49 and 52 as :func:`fsjf.dynamics._paper_eliminations`; their
-  pseudo-inverses go through the normal equations of the row-normalized matrix (unit
-  diagonal Gram), with a rank guard: where that Gram is near singular
-  (``det < r^r 1e-6``, i.e. condition above ~1e6) or a row is (near) zero, those states
-  -- only those -- use ``np.linalg.pinv`` (batched), as the single-state path does.
+  pseudo-inverses are :func:`fsjf.stacked_linalg.pinv_full_rank` (normal equations of the
+  row-normalized matrix, with a rank guard: near-singular states -- only those -- use
+  ``np.linalg.pinv``, as the single-state path does).
   With p passive joints eq 52's ``M_bA`` has rank <= p, so for p < 6 ``eta_bA`` and
   ``eta_btau`` are exactly 0 here (the single-state path returns rounding noise, ~1e-97);
 - the momentum-conservation residual of :func:`fsjf.kinematics.momentum_conservation`,
@@ -36,15 +35,15 @@ arm (Schur complement of the base block).  With ``Sigma = M*_PP``:
   is analytic (Coriolis matrix), where the single-state path uses central differences;
   the residual of a conserving joint is then ~1e-15 instead of ~1e-9, that of a
   non-conserving one agrees to ~1e-5 relative, and the decision (threshold 1e-6) is the
-  same.  Joints that :func:`structurally_conserving` proves conserving at every state
-  (SSRMS joint 1 with an isotropic base, joint 7) are not tested per state (residual 0).
+  same.  Joints that :func:`fsjf.structural_conservation.structurally_conserving` proves
+  conserving at every state (SSRMS joint 1 with an isotropic base, joint 7) are not tested
+  per state (residual 0).
 
-Manipulability (product of singular values; 0 when rows > cols): 1 row -> its norm;
-square -> ``|det|`` (LU); otherwise ``|prod diag R|`` of the QR of ``A^T`` (batched); and
-``manip(A M_tauA^-1) = |det A| / det M_tauA`` for square A.  All are backward stable, so
-they agree with the SVD product to ~eps cond(A).
+Manipulability: :func:`fsjf.stacked_linalg.manipulability_batch` (no SVD, backward stable),
+and ``manip(A M_tauA^-1) = |det A| / det M_tauA`` for square A.
 
-Agreement with :func:`fsjf.indices.local_indices` (tests/test_batch.py, scripts/bench.py):
+Agreement with :func:`fsjf.indices.local_indices` (:func:`compare_with_single_path`, used by
+tests/test_batch.py and scripts/bench.py):
 ``|b - s| <= 1e-10 |s| + 1e-12 sigma_max^k`` (k = rows of the matrix).  Genuine values
 agree to ~1e-14 typically, and at worst ~1e-10 relative for matrices with condition ~1e4
 and more (both paths carry errors ~eps cond there).  The absolute term covers values that
@@ -61,15 +60,25 @@ import pinocchio as pin
 
 from fsjf.dynamics import FORMS, check_form
 from fsjf.errors import InvalidArgumentError, ShapeError
-from fsjf.indices import FIRST_ORDER, INDEX_NAMES
+from fsjf.indices import FIRST_ORDER, INDEX_NAMES, local_indices
 from fsjf.kinematics import CONSERVATION_RTOL
 from fsjf.model import Robot
 from fsjf.partition import Partition
+from fsjf.stacked_linalg import (
+    inv,
+    manipulability_batch,
+    pinv_full_rank,
+    solve,
+    symmetrize_upper,
+    transpose,
+)
+from fsjf.structural_conservation import structurally_conserving
 
 #: States per internal block (bounds memory, keeps stacks in cache).
 BLOCK_SIZE = 1024
-#: Rank guard of the normal-equation pseudo-inverses: ``det(unit-diagonal Gram) < r^r GUARD``.
-PINV_GUARD = 1e-6
+#: Agreement with the single-state path: ``|b - s| <= RTOL |s| + NOISE sigma_max^k``.
+AGREEMENT_RTOL = 1e-10
+AGREEMENT_NOISE = 1e-12
 
 
 @dataclass(frozen=True)
@@ -85,7 +94,8 @@ class BatchIndices:
             passive joint momentum-conserving).  All True when only ``"paper"`` is asked.
         conservation_residual: (N, p) residual of each passive joint (see
             :func:`fsjf.kinematics.momentum_conservation`; analytic ``dM``, and 0 for joints
-            :func:`structurally_conserving` proves conserving), or ``None`` without ``"exact"``.
+            :func:`~fsjf.structural_conservation.structurally_conserving` proves
+            conserving), or ``None`` without ``"exact"``.
         passive: the passive joint numbers (columns of the residual).
     """
 
@@ -114,86 +124,6 @@ class BatchIndices:
         return out
 
 
-# -- stacked linear algebra -------------------------------------------------------------
-def _t(a: np.ndarray) -> np.ndarray:
-    return np.swapaxes(a, -1, -2)
-
-
-def _symmetrize_upper(m: np.ndarray) -> np.ndarray:
-    """(N, n, n) from the upper triangles (CRBA fills only those)."""
-    upper = np.triu(np.ones(m.shape[-2:], dtype=bool))
-    return np.where(upper, m, _t(m))
-
-
-def manipulability_batch(a: np.ndarray) -> np.ndarray:
-    """(N,) product of the singular values of each (r, c) matrix of ``a`` (N, r, c).
-
-    Exactly 0 when r > c (``A A^T`` is singular by shape) or the matrix is empty, as
-    :func:`fsjf.indices.manipulability`.  No SVD: 1 row -> norm, square -> ``|det|``,
-    else ``|prod diag R|`` of ``qr(A^T)``.
-    """
-    a = np.asarray(a, dtype=float)
-    if a.ndim != 3:
-        raise ShapeError("a", a.shape, "(N, rows, cols)")
-    n, rows, cols = a.shape
-    if rows > cols or rows == 0 or cols == 0:
-        return np.zeros(n)
-    if rows == 1:
-        return np.linalg.norm(a[:, 0, :], axis=-1)
-    if rows == cols:
-        return np.abs(np.linalg.det(a))
-    r = np.linalg.qr(_t(a), mode="r")
-    return np.abs(np.prod(np.diagonal(r, axis1=-2, axis2=-1), axis=-1))
-
-
-def _pinv_wide(x: np.ndarray) -> np.ndarray:
-    """(N, c, r) pseudo-inverse of (N, r, c) matrices with r <= c, full row rank expected.
-
-    Normal equations of the row-normalized matrix U = D^-1 X (unit-diagonal Gram
-    G = U U^T): pinv(X) = U^T G^-1 D^-1.  Rank guard: states with a (relatively) zero row
-    or ``det(G) < r^r PINV_GUARD`` (condition of G above ~1/PINV_GUARD) use
-    ``np.linalg.pinv`` (batched over those states), as the single-state path does.
-    """
-    n, rows, _ = x.shape
-    norms = np.linalg.norm(x, axis=-1)  # (N, r)
-    top = norms.max(axis=-1, keepdims=True)
-    ok = np.all(norms > 1e-13 * top, axis=-1) & (top[:, 0] > 0.0)
-    safe = np.where(norms > 0.0, norms, 1.0)
-    u = x / safe[:, :, None]
-    if rows == 1:
-        out = _t(u) / safe[:, None, :]
-    else:
-        gram = u @ _t(u)
-        det = np.linalg.det(gram)
-        ok &= det > rows**rows * PINV_GUARD
-        gram[~ok] = np.eye(rows)
-        out = (_t(u) @ np.linalg.inv(gram)) / safe[:, None, :]
-    if not np.all(ok):
-        bad = ~ok
-        out[bad] = np.linalg.pinv(x[bad])
-    return out
-
-
-def _pinv(x: np.ndarray) -> np.ndarray:
-    """Batched pseudo-inverse of wide or tall full-rank matrices (see :func:`_pinv_wide`)."""
-    if x.shape[-2] <= x.shape[-1]:
-        return _pinv_wide(x)
-    return _t(_pinv_wide(_t(x)))
-
-
-def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Batched ``a^-1 b``; a division when ``a`` is 1x1 (one passive joint)."""
-    if a.shape[-1] == 1:
-        return b / a
-    return np.linalg.solve(a, b)
-
-
-def _inv(a: np.ndarray) -> np.ndarray:
-    if a.shape[-1] == 1:
-        return 1.0 / a
-    return np.linalg.inv(a)
-
-
 # -- Pinocchio, once per state ----------------------------------------------------------
 def _check_configurations(robot: Robot, qs) -> np.ndarray:
     qs = np.ascontiguousarray(qs, dtype=float)
@@ -213,7 +143,7 @@ def stack_mass_and_jacobian(robot: Robot, qs) -> tuple[np.ndarray, np.ndarray]:
     """
     qs = _check_configurations(robot, qs)
     m, jac, _ = _stack(robot, qs, ())
-    return _symmetrize_upper(m), jac
+    return symmetrize_upper(m), jac
 
 
 def mass_derivative(robot: Robot, q, v_index: int) -> np.ndarray:
@@ -257,7 +187,7 @@ def _stack(robot: Robot, qs: np.ndarray, v_indices):
         dms = []
         for out in cs:
             c = np.array(out)
-            dms.append(c + _t(c))
+            dms.append(c + transpose(c))
     else:
         jacobian = pin.computeFrameJacobian
         for q in rows:
@@ -292,18 +222,18 @@ def _times_inv_tau(a: np.ndarray, manip_a: np.ndarray, inv_tau, det_tau) -> np.n
 
 def _block(m, jac, dms, tested, lay: _Layout, forms, rtol) -> tuple[dict, np.ndarray, np.ndarray | None]:
     n = m.shape[0]
-    m_bb = _symmetrize_upper(m[:, :6, :6])
+    m_bb = symmetrize_upper(m[:, :6, :6])
     h_m = m[:, :6, 6:]  # (N, 6, n), in CRBA's upper triangle
-    m_jj = _symmetrize_upper(m[:, 6:, 6:])
+    m_jj = symmetrize_upper(m[:, 6:, 6:])
     w = np.linalg.solve(m_bb, h_m)  # (N, 6, n) = M_bb^-1 M_b,joints
-    m_star = m_jj - _t(h_m) @ w  # (N, n, n)
+    m_star = m_jj - transpose(h_m) @ w  # (N, n, n)
     s_p = m_star[:, lay.pc]
     s_pp, s_pa = s_p[:, :, lay.pc], s_p[:, :, lay.ac]
     s_aa = m_star[:, lay.ac][:, :, lay.ac]
     w_p, w_a = w[:, :, lay.pc], w[:, :, lay.ac]
-    x_p = _solve(s_pp, s_pa)  # (N, p, a)
+    x_p = solve(s_pp, s_pa)  # (N, p, a)
     x_b = w_a - w_p @ x_p  # (N, 6, a)
-    m_tau = s_aa - _t(s_pa) @ x_p  # eq 58
+    m_tau = s_aa - transpose(s_pa) @ x_p  # eq 58
     inv_tau = np.linalg.inv(m_tau)
     det_tau = np.linalg.det(m_tau)
     j_b, j_p, j_a = jac[:, :, :6], jac[:, :, lay.p], jac[:, :, lay.a]
@@ -331,8 +261,8 @@ def _block(m, jac, dms, tested, lay: _Layout, forms, rtol) -> tuple[dict, np.nda
         }
     if "paper" in forms:
         # First order: minimum-norm solution of H_bP x = -H_A (module docstring).
-        gram = np.eye(lay.p.size) + _t(w_p) @ w_p
-        coef = _solve(gram, _t(w_p) @ w_a)  # (N, p, a)
+        gram = np.eye(lay.p.size) + transpose(w_p) @ w_p
+        coef = solve(gram, transpose(w_p) @ w_a)  # (N, p, a)
         xb_paper = w_p @ coef - w_a
         j_ea_paper = j_a + j_b @ xb_paper - j_p @ coef
         m_pa, m_ba = _paper_second_order(m_bb, h_m, m_jj, w_p, w_a, lay)
@@ -361,16 +291,16 @@ def _paper_second_order(m_bb, h_m, m_jj, w_p, w_a, lay: _Layout) -> tuple[np.nda
     and joint blocks of M; ``W_P``, ``W_A`` as in the module docstring.
     """
     m_bp = h_m[:, :, lay.pc]  # M_bmP (N, 6, p)
-    m_pb = _t(m_bp)
+    m_pb = transpose(m_bp)
     m_p = m_jj[:, lay.pc]
     m_pp, m_pa = m_p[:, :, lay.pc], m_p[:, :, lay.ac]
     m_ba = h_m[:, :, lay.ac]
-    inv_pp = _inv(m_pp)
-    pinv_pb = _pinv(m_pb)  # M_mbP^+ (N, 6, p)
-    d = _pinv(pinv_pb @ m_pp - w_p)  # inv_bb @ bP = W_P; (N, p, 6)
+    inv_pp = inv(m_pp)
+    pinv_pb = pinv_full_rank(m_pb)  # M_mbP^+ (N, 6, p)
+    d = pinv_full_rank(pinv_pb @ m_pp - w_p)  # inv_bb @ bP = W_P; (N, p, 6)
     out_pa = d @ (w_a - pinv_pb @ m_pa)  # inv_bb @ bA = W_A
-    pinv_bp = _pinv(m_bp)  # M_bmP^+ (N, p, 6)
-    e = _pinv(inv_pp @ m_pb - pinv_bp @ m_bb)  # (N, 6, p)
+    pinv_bp = pinv_full_rank(m_bp)  # M_bmP^+ (N, p, 6)
+    e = pinv_full_rank(inv_pp @ m_pb - pinv_bp @ m_bb)  # (N, 6, p)
     out_ba = e @ (pinv_bp @ m_ba - inv_pp @ m_pa)
     return out_pa, out_ba
 
@@ -384,79 +314,17 @@ def _conservation(m_star, w, dms) -> np.ndarray:
     n, nj = m_star.shape[0], m_star.shape[-1]
     if not dms:
         return np.zeros((n, 0))
-    w_t = _t(w)
+    w_t = transpose(w)
     g_inv = np.linalg.inv(np.eye(nj) + w_t @ w)
     z = g_inv @ m_star
     denom = np.sqrt(np.einsum("nij,nji->n", z, z))
     out = np.empty((n, len(dms)))
     for k, dm in enumerate(dms):
         cross = w_t @ dm[:, :6, 6:]
-        y = dm[:, 6:, 6:] - cross - _t(cross) + w_t @ dm[:, :6, :6] @ w  # B^T dM B
+        y = dm[:, 6:, 6:] - cross - transpose(cross) + w_t @ dm[:, :6, :6] @ w  # B^T dM B
         z = g_inv @ y
         out[:, k] = np.sqrt(np.abs(np.einsum("nij,nji->n", z, z))) / denom
     return out
-
-
-_AXES = {
-    "JointModelRX": (1.0, 0.0, 0.0),
-    "JointModelRY": (0.0, 1.0, 0.0),
-    "JointModelRZ": (0.0, 0.0, 1.0),
-}
-
-
-def _revolute_axis(joint) -> np.ndarray | None:
-    """Unit axis (joint frame) of a 1-DOF revolute joint model, ``None`` for other kinds."""
-    name = joint.shortname()
-    if name in _AXES:
-        return np.array(_AXES[name])
-    if name == "JointModelRevoluteUnaligned":
-        axis = np.asarray(joint.axis, float)
-        return axis / np.linalg.norm(axis)
-    return None
-
-
-def _axisymmetric(inertia, point: np.ndarray, axis: np.ndarray, rtol: float) -> bool:
-    """The body's centroid is on the line (point, axis) and its inertia is symmetric about it."""
-    offset = np.asarray(inertia.lever, float) - point
-    off_axis = offset - (offset @ axis) * axis
-    if np.linalg.norm(off_axis) > rtol * (1.0 + np.linalg.norm(point) + np.linalg.norm(inertia.lever)):
-        return False
-    i_c = np.asarray(inertia.inertia, float)
-    along = axis @ i_c @ axis
-    alpha = 0.5 * (np.trace(i_c) - along)
-    fitted = alpha * np.eye(3) + (along - alpha) * np.outer(axis, axis)
-    return bool(np.linalg.norm(i_c - fitted) <= rtol * max(np.linalg.norm(i_c), 1e-300))
-
-
-def structurally_conserving(robot: Robot, joint_number: int, *, rtol: float = 1e-12) -> bool:
-    """True when joint ``joint_number`` conserves its generalized momentum at EVERY state by
-    symmetry, so :func:`fsjf.kinematics.momentum_conservation`'s residual is 0 (up to its
-    finite-difference error) everywhere.
-
-    Rotating a revolute joint leaves the free-floating arm's reduced inertia ``M*``
-    unchanged when the bodies on one side of it form a single rigid body without further
-    joints that is symmetric about the joint axis (centroid on the axis, inertia
-    ``alpha E + beta a a^T``, both to ``rtol``):
-
-    - the first joint, when the base body (root, with any welded or locked links) is;
-      e.g. SSRMS joint 1 with an isotropic base (its axis passes through C_0);
-    - the last joint, when the last body is; e.g. SSRMS joint 7.
-
-    Otherwise ``False``: the joint must be tested state by state.
-    """
-    model = robot.model
-    jid = model.getJointId(robot.joint_names[joint_number - 1])
-    axis = _revolute_axis(model.joints[jid])
-    if axis is None:
-        return False
-    parents = list(model.parents)
-    children = [j for j in range(1, model.njoints) if parents[j] == jid]
-    root_children = [j for j in range(1, model.njoints) if parents[j] == 1]
-    if parents[jid] == 1 and root_children == [jid]:
-        placement = model.jointPlacements[jid]
-        if _axisymmetric(model.inertias[1], placement.translation, placement.rotation @ axis, rtol):
-            return True
-    return not children and _axisymmetric(model.inertias[jid], np.zeros(3), axis, rtol)
 
 
 def batch_indices(
@@ -480,8 +348,9 @@ def batch_indices(
             :func:`fsjf.kinematics.momentum_conservation`.
         block_size: states per internal block (bounds memory; results do not depend on it).
         structural: skip the per-state conservation test of passive joints that
-            :func:`structurally_conserving` proves conserving (their residual is reported
-            as 0); ``False`` tests every passive joint at every state.
+            :func:`~fsjf.structural_conservation.structurally_conserving` proves
+            conserving (their residual is reported as 0); ``False`` tests every passive
+            joint at every state.
 
     Returns:
         :class:`BatchIndices`.  Indices depend on the joint angles only (not on the base
@@ -522,10 +391,82 @@ def batch_indices(
     return BatchIndices(forms, values, exists, residual, partition.passive)
 
 
+# -- the check against the single-state path ---------------------------------------------
+@dataclass(frozen=True)
+class SinglePathComparison:
+    """The batched path against :func:`fsjf.indices.local_indices`, value by value.
+
+    A batched value b of a (k, c) matrix whose single-state value is s, with largest
+    singular value sigma_max, agrees when ``|b - s| <= rtol |s| + noise sigma_max^k``
+    (module docstring); where s does not exist, b must be NaN.
+
+    Attributes:
+        batch: the batched values compared.
+        max_normalized_error: the largest ``|b - s| / (rtol |s| + noise sigma_max^k)``
+            (agreement: <= 1); ``inf`` if a value exists in one path only or is not finite.
+        max_relative_error: the largest ``|b - s| / |s|`` over the genuine values.
+        genuine: the number of genuine values (``|s|`` above the noise term), so that a
+            path returning zeros cannot pass unnoticed.
+        noise: the number of values that are rounding noise (``|s|`` within the noise term).
+        mismatches: ``(form, name, state, b, s)`` of every value that does not agree
+            (``s`` is ``None`` where it does not exist).
+    """
+
+    batch: BatchIndices
+    max_normalized_error: float
+    max_relative_error: float
+    genuine: int
+    noise: int
+    mismatches: tuple[tuple, ...]
+
+    @property
+    def agrees(self) -> bool:
+        return not self.mismatches
+
+
+def compare_with_single_path(
+    robot: Robot, partition: Partition, qs, *, rtol: float = AGREEMENT_RTOL, noise: float = AGREEMENT_NOISE
+) -> SinglePathComparison:
+    """:func:`batch_indices` at the configurations ``qs`` (N, nq) against
+    :func:`fsjf.indices.local_indices` at each, both forms and every index (one single-state
+    evaluation per state and form: slow, for tests and benchmarks)."""
+    batch = batch_indices(robot, partition, qs, FORMS)
+    worst_norm, worst_rel, genuine, n_noise = 0.0, 0.0, 0, 0
+    mismatches = []
+    for i, q in enumerate(_check_configurations(robot, qs)):
+        for form in batch.forms:
+            ref = local_indices(robot, partition, q, form)
+            for name in INDEX_NAMES:
+                m = ref.indices[name]
+                got = float(batch.values[form][name][i])
+                if m is None or not np.isfinite(got):
+                    if m is not None or not np.isnan(got):
+                        worst_norm = np.inf
+                        mismatches.append((form, name, i, got, None if m is None else m.value))
+                    continue
+                sigma = m.singular_values[0] if m.singular_values else 0.0
+                atol = noise * sigma ** m.shape[0]
+                err = abs(got - m.value)
+                if not err <= rtol * abs(m.value) + atol:
+                    mismatches.append((form, name, i, got, m.value))
+                worst_norm = max(worst_norm, err / (rtol * abs(m.value) + atol + 1e-300))
+                if abs(m.value) > atol:
+                    genuine += 1
+                    worst_rel = max(worst_rel, err / abs(m.value))
+                else:
+                    n_noise += 1
+    return SinglePathComparison(batch, worst_norm, worst_rel, genuine, n_noise, tuple(mismatches))
+
+
 __all__ = [
+    "AGREEMENT_NOISE",
+    "AGREEMENT_RTOL",
     "BLOCK_SIZE",
     "BatchIndices",
+    "SinglePathComparison",
     "batch_indices",
+    "compare_with_single_path",
     "manipulability_batch",
     "stack_mass_and_jacobian",
+    "structurally_conserving",
 ]

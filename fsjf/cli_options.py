@@ -51,8 +51,13 @@ def parse_joints(option: str, text: str | None) -> list[int] | None:
         raise InvalidArgumentError(option, text, "comma-separated joint numbers, e.g. 1,4") from exc
 
 
-def add_robot_options(parser: argparse.ArgumentParser) -> None:
-    group = parser.add_argument_group("robot")
+def add_robot_options(
+    parser: argparse.ArgumentParser, *, title: str = "robot", with_base: bool = True
+) -> None:
+    """``--robot --ee-frame`` and, ``with_base``, the base override ``--base-mass
+    --base-inertia`` (without it, those are ``None`` in the parsed arguments, as if not
+    given, so :func:`base_override` and :func:`robot_from_args` still work)."""
+    group = parser.add_argument_group(title)
     group.add_argument(
         "--robot",
         default=None,
@@ -65,13 +70,16 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
         metavar="FRAME",
         help="end-effector frame (default: the robot's; ee for SSRMS)",
     )
-    group.add_argument("--base-mass", default=None, metavar="KG", help="override m_0 [kg]")
-    group.add_argument(
-        "--base-inertia",
-        default=None,
-        metavar="I",
-        help="override I_0 about C_0 [kg m^2]: 3 values (diagonal) or 9 (row-major 3x3 SPD)",
-    )
+    if with_base:
+        group.add_argument("--base-mass", default=None, metavar="KG", help="override m_0 [kg]")
+        group.add_argument(
+            "--base-inertia",
+            default=None,
+            metavar="I",
+            help="override I_0 about C_0 [kg m^2]: 3 values (diagonal) or 9 (row-major 3x3 SPD)",
+        )
+    else:
+        parser.set_defaults(base_mass=None, base_inertia=None)
 
 
 def add_configuration_options(parser: argparse.ArgumentParser) -> None:

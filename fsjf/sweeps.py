@@ -22,17 +22,11 @@ import numpy as np
 
 from fsjf.dynamics import FORMS, check_form
 from fsjf.errors import InvalidArgumentError
+from fsjf.global_report import GlobalReport
 from fsjf.indices import INDEX_NAMES
 from fsjf.partition import Partition
-from fsjf.sampling import (
-    DEFAULT_CHUNK_SIZE,
-    GlobalReport,
-    GlobalRequest,
-    RobotSpec,
-    SamplingDomain,
-    cached_robot,
-    evaluate_requests,
-)
+from fsjf.robot_spec import RobotSpec, cached_robot
+from fsjf.sampling import GlobalRequest, evaluate_requests
 
 #: Section 5.2.2's equivalent base masses [kg].
 PAPER_MASSES_KG = (1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7)
@@ -56,7 +50,7 @@ class MassSweep:
 
     Attributes:
         masses_kg: the m_c values [kg], in the order given.
-        reports: one :class:`~fsjf.sampling.GlobalReport` per mass.
+        reports: one :class:`~fsjf.global_report.GlobalReport` per mass.
     """
 
     masses_kg: tuple[float, ...]
@@ -80,17 +74,7 @@ class MassSweep:
     def to_dict(self) -> dict:
         rows = []
         for mass, report in zip(self.masses_kg, self.reports, strict=True):
-            row = {"m_c_kg": mass, "lg_m_c": math.log10(mass), "indices": {}}
-            for f in report.forms:
-                row["indices"][f] = {
-                    name: {
-                        "global": report.indices[f][name].mean,
-                        "stderr": report.indices[f][name].stderr,
-                        "count": report.indices[f][name].count,
-                    }
-                    for name in INDEX_NAMES
-                }
-            rows.append(row)
+            rows.append({"m_c_kg": mass, "lg_m_c": math.log10(mass), "indices": report.global_values()})
         first = self.reports[0]
         return {
             "quantity": "global w_PA^g and eta_PA^g against the base equivalent mass m_c (eq 81, Fig 11)",
@@ -137,38 +121,22 @@ def mass_sweep(
     passive: Sequence[int] = (1,),
     active: Sequence[int] | None = None,
     *,
-    samples: int,
-    domain: SamplingDomain | None = None,
-    sampler: str = "sobol",
-    seed: int = 0,
-    replicates: int = 1,
-    forms: Sequence[str] = FORMS,
     executor: Executor | None = None,
     jobs: int | None = None,
-    chunk_size: int = DEFAULT_CHUNK_SIZE,
     progress: bool = False,
+    **sampling,
 ) -> MassSweep:
     """Global indices for ``m_0 = m_c``, ``I_0 = m_c E`` [kg, kg m^2] for each m_c (eq 81).
 
     ``spec``'s own base override is replaced; its URDF and locked joints are kept.  Every
-    mass uses the same samples (same sampler and seed).  Other arguments as
+    mass uses the same samples (same sampler and seed).  ``executor``, ``jobs``,
+    ``progress`` and the sampling keywords (``samples`` (required), ``domain``,
+    ``sampler``, ``seed``, ``replicates``, ``forms``, ``chunk_size``) as
     :func:`fsjf.sampling.global_indices`.
     """
     masses = _check_masses(masses_kg)
     requests = [
-        GlobalRequest.create(
-            spec.with_base(m, m * np.eye(3)),
-            passive,
-            active,
-            samples=samples,
-            domain=domain,
-            sampler=sampler,
-            seed=seed,
-            replicates=replicates,
-            forms=forms,
-            chunk_size=chunk_size,
-        )
-        for m in masses
+        GlobalRequest.create(spec.with_base(m, m * np.eye(3)), passive, active, **sampling) for m in masses
     ]
     reports = evaluate_requests(
         requests, executor=executor, jobs=jobs, progress=progress, desc="fsjf sweep-mass"
@@ -185,7 +153,7 @@ class ActiveCandidate:
         locked: the healthy joints locked by this choice (besides the robot's own locks).
         active: the active joints left.
         score: the ranking index's global value (``None`` where it does not exist).
-        report: the full :class:`~fsjf.sampling.GlobalReport`.
+        report: the full :class:`~fsjf.global_report.GlobalReport`.
     """
 
     locked: tuple[int, ...]
@@ -223,17 +191,7 @@ class ActiveSelection:
                     "active": list(c.active),
                     "n_active": len(c.active),
                     "score": c.score,
-                    "indices": {
-                        f: {
-                            name: {
-                                "global": c.report.indices[f][name].mean,
-                                "stderr": c.report.indices[f][name].stderr,
-                                "count": c.report.indices[f][name].count,
-                            }
-                            for name in INDEX_NAMES
-                        }
-                        for f in c.report.forms
-                    },
+                    "indices": c.report.global_values(),
                 }
                 for i, c in enumerate(self.candidates)
             ],
@@ -290,16 +248,11 @@ def select_active(
     lock_angles_rad: Mapping[int, float] | None = None,
     rank_by: str = "eta_ptau",
     rank_form: str = "exact",
-    samples: int,
-    domain: SamplingDomain | None = None,
-    sampler: str = "sobol",
-    seed: int = 0,
-    replicates: int = 1,
     forms: Sequence[str] = FORMS,
     executor: Executor | None = None,
     jobs: int | None = None,
-    chunk_size: int = DEFAULT_CHUNK_SIZE,
     progress: bool = False,
+    **sampling,
 ) -> ActiveSelection:
     """Rank every choice of active joints for the failure set ``passive`` (Table 4's use).
 
@@ -309,7 +262,9 @@ def select_active(
     passive joints, e.g. regulating them).  Candidates are ranked by the global value of
     ``rank_by`` in ``rank_form``, highest first; ties (and ``None`` scores, last) by fewer
     active joints, then joint numbers.  Every candidate is sampled with the same sampler and
-    seed.  Other arguments as :func:`fsjf.sampling.global_indices`.
+    seed.  ``forms``, ``executor``, ``jobs``, ``progress`` and the sampling keywords
+    (``samples`` (required), ``domain``, ``sampler``, ``seed``, ``replicates``,
+    ``chunk_size``) as :func:`fsjf.sampling.global_indices`.
     """
     if rank_by not in INDEX_NAMES:
         raise InvalidArgumentError("rank_by", rank_by, f"one of {', '.join(INDEX_NAMES)}")
@@ -336,18 +291,7 @@ def select_active(
         locked = dict(fixed)
         locked.update({j: float(angles.get(j, 0.0)) for j in lock})
         requests.append(
-            GlobalRequest.create(
-                spec.with_locked(locked),
-                base.passive,
-                None,
-                samples=samples,
-                domain=domain,
-                sampler=sampler,
-                seed=seed,
-                replicates=replicates,
-                forms=forms,
-                chunk_size=chunk_size,
-            )
+            GlobalRequest.create(spec.with_locked(locked), base.passive, None, forms=forms, **sampling)
         )
     reports = evaluate_requests(
         requests, executor=executor, jobs=jobs, progress=progress, desc="fsjf select-active"

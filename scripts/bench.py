@@ -3,7 +3,8 @@
 In one run it prints, with medians over repeats (machines are shared and noisy):
 
 1. accuracy: the batched path against the single-state path (fsjf.indices.local_indices)
-   on 1000 random states, both forms, every index (tolerance as in tests/test_batch.py);
+   on 1000 random states, both forms, every index (fsjf.batch.compare_with_single_path,
+   the tolerance of tests/test_batch.py);
 2. microseconds per state of the straightforward loop (local_indices, both forms, per
    state: the reference implementation), of the batched path on one core, and their ratio;
 3. the wall time of a global evaluation on 1 and on 2 worker processes, and the speed-up;
@@ -22,7 +23,6 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
-import math  # noqa: E402
 import resource  # noqa: E402
 import statistics  # noqa: E402
 import subprocess  # noqa: E402
@@ -32,8 +32,8 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from fsjf.batch import batch_indices  # noqa: E402
-from fsjf.indices import INDEX_NAMES, local_indices  # noqa: E402
+from fsjf.batch import batch_indices, compare_with_single_path  # noqa: E402
+from fsjf.indices import local_indices  # noqa: E402
 from fsjf.partition import Partition  # noqa: E402
 from fsjf.sampling import RobotSpec, SamplingDomain, cached_robot, global_indices, unit_samples  # noqa: E402
 
@@ -47,31 +47,9 @@ def _states(robot, n: int, seed: int) -> np.ndarray:
     )
 
 
-def accuracy(robot, partition, n: int = 1000) -> tuple[float, float, int, int]:
-    """(max normalized error, max relative error of genuine values, genuine, noise) over n states."""
-    qs = _states(robot, n, 123)
-    batch = batch_indices(robot, partition, qs)
-    worst_norm, worst_rel, genuine, noise = 0.0, 0.0, 0, 0
-    for i, q in enumerate(qs):
-        for form in ("exact", "paper"):
-            ref = local_indices(robot, partition, q, form)
-            for name in INDEX_NAMES:
-                m = ref.indices[name]
-                got = batch.values[form][name][i]
-                if m is None:
-                    if not np.isnan(got):
-                        return math.inf, math.inf, genuine, noise
-                    continue
-                sigma = m.singular_values[0] if m.singular_values else 0.0
-                atol = 1e-12 * sigma ** m.shape[0]
-                err = abs(got - m.value)
-                worst_norm = max(worst_norm, err / (1e-10 * abs(m.value) + atol + 1e-300))
-                if abs(m.value) > atol:
-                    genuine += 1
-                    worst_rel = max(worst_rel, err / abs(m.value))
-                else:
-                    noise += 1
-    return worst_norm, worst_rel, genuine, noise
+def accuracy(robot, partition, n: int = 1000):
+    """:class:`fsjf.batch.SinglePathComparison` of both forms over n random states."""
+    return compare_with_single_path(robot, partition, _states(robot, n, 123))
 
 
 def per_state_us(fn, n: int, repeats: int) -> tuple[float, float]:
@@ -127,13 +105,12 @@ def main(argv: list[str] | None = None) -> int:
         ("passive [1, 4]", robot, [1, 4]),
         ("passive [1], 4,7 locked", cached_robot(LIGHT.with_locked({4: -1.0, 7: 0.0})), [1]),
     ):
-        norm, rel, genuine, noise = accuracy(
-            rob, Partition.for_robot(rob, passive), 300 if args.quick else 1000
-        )
-        verdict = "ok" if norm <= 1.0 else "FAIL"
+        check = accuracy(rob, Partition.for_robot(rob, passive), 300 if args.quick else 1000)
+        verdict = "ok" if check.agrees else "FAIL"
         print(
-            f"   {label:<24} max normalized error {norm:.2e} ({verdict}); genuine values: "
-            f"{genuine}, max relative error {rel:.1e}; noise values: {noise}"
+            f"   {label:<24} max normalized error {check.max_normalized_error:.2e} ({verdict}); genuine "
+            f"values: {check.genuine}, max relative error {check.max_relative_error:.1e}; noise values: "
+            f"{check.noise}"
         )
 
     print("\n2. microseconds per state, full index set in both forms, one core")

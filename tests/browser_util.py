@@ -45,7 +45,7 @@ FLAGS = (
 )
 
 #: The robot's colours in the viewer (URDF materials of robots/ssrms.urdf and the passive
-#: joint highlights of fsjf.viz), RGB in [0, 1].
+#: joint highlights of fsjf.viz.scene), RGB in [0, 1].
 ROBOT_COLOURS = {
     "base": (0.85, 0.65, 0.13),
     "link": (0.55, 0.60, 0.70),
@@ -113,6 +113,19 @@ def write_result_npz(
     return Path(path)
 
 
+def write_result_40s(folder, robot) -> Path:
+    """``folder/result.npz``: 40 s at 30 fps of ``robot``, joint 4 passive, with a desired path."""
+    metadata = {"ee_desired_path_m": [[6.0, 4.0, 5.0], [5.0, 2.0, 6.0]]}
+    return write_result_npz(Path(folder) / "result.npz", robot, metadata=metadata)
+
+
+def run_fsjf(*argv, **kwargs) -> subprocess.CompletedProcess:
+    """``python -m fsjf ARGV...`` to the end, its output captured as text."""
+    return subprocess.run(
+        [sys.executable, "-m", "fsjf", *map(str, argv)], capture_output=True, text=True, check=False, **kwargs
+    )
+
+
 # -- Chromium -----------------------------------------------------------------------------------
 def chromium() -> Path:
     """Path of headless Chromium, installed with ``.ci/install-browser.sh`` when missing.
@@ -141,15 +154,9 @@ def screenshot(
     of virtual time (the page's clocks, so animations, advance by that much)."""
     png_path = Path(png_path)
     profile = tempfile.mkdtemp(prefix="fsjf-chromium-")
-    args = [
-        str(chromium()),
-        *FLAGS,
-        f"--user-data-dir={profile}",
-        f"--window-size={size[0]},{size[1]}",
-        f"--virtual-time-budget={int(budget_ms)}",
-        f"--screenshot={png_path}",
-        url,
-    ]
+    args = _chromium_args(
+        profile, size, f"--virtual-time-budget={int(budget_ms)}", f"--screenshot={png_path}", url
+    )
     proc = subprocess.Popen(
         args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True
     )
@@ -169,14 +176,7 @@ def screenshot(
 def open_page(url: str, size: tuple[int, int] = (640, 400)):
     """A headless Chromium showing ``url`` for the duration of the ``with`` block."""
     profile = tempfile.mkdtemp(prefix="fsjf-chromium-")
-    args = [
-        str(chromium()),
-        *FLAGS,
-        f"--user-data-dir={profile}",
-        f"--window-size={size[0]},{size[1]}",
-        "--remote-debugging-port=0",  # keeps headless Chromium running
-        url,
-    ]
+    args = _chromium_args(profile, size, "--remote-debugging-port=0", url)  # the port keeps it running
     proc = subprocess.Popen(
         args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
     )
@@ -185,6 +185,17 @@ def open_page(url: str, size: tuple[int, int] = (640, 400)):
     finally:
         _kill_group(proc)
         shutil.rmtree(profile, ignore_errors=True)
+
+
+def _chromium_args(profile: str, size: tuple[int, int], *extra: str) -> list[str]:
+    """Command line of a headless Chromium (:data:`FLAGS`) with its own profile and window size."""
+    return [
+        str(chromium()),
+        *FLAGS,
+        f"--user-data-dir={profile}",
+        f"--window-size={size[0]},{size[1]}",
+        *extra,
+    ]
 
 
 def _kill_group(proc: subprocess.Popen) -> None:

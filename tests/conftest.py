@@ -1,15 +1,30 @@
-"""Shared fixtures.  Every random draw is seeded, so a failure reproduces."""
+"""Shared fixtures and helpers.  Every random draw is seeded, so a failure reproduces."""
 
 from __future__ import annotations
+
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from fsjf.dynamics import mass_matrix  # noqa: F401  (re-exported for tests)
 from fsjf.model import load_robot
+from fsjf.partition import Partition
+from fsjf.simulate import simulate_torque
 from fsjf.state import make_configuration
 
 PAPER_Q_DEG = np.array([-50.0, -170.0, 150.0, -60.0, 130.0, 170.0, 0.0])
+#: The 100 kg, diag(100) kg m^2 base of Sections 5.1.2 and 5.2.1.
+LIGHT_BASE = {"base_mass_kg": 100.0, "base_inertia_kg_m2": [100.0, 100.0, 100.0]}
+#: Joints locked out of the model by the ``light_locked`` fixture [rad].
+LOCKED = {4: 0.3, 7: -0.2}
+
+# A torque-driven run: amplitudes [N m] for joints 2..7, tens of N m on the heavy joints,
+# scaled to each joint's effective inertia so that the arm moves by tens of degrees, not
+# whole turns; periods T_LONG and T_LONG / 2 [s].
+T_LONG = 40.0
+AMPLITUDE = np.array([5.0, -8.0, 30.0, -5.0, 3.0, 0.002])
+OMEGA = 2.0 * np.pi / T_LONG * np.array([1.0, 2.0, 1.0, 2.0, 1.0, 1.0])
 
 
 @pytest.fixture
@@ -26,7 +41,13 @@ def ssrms():
 @pytest.fixture(scope="session")
 def ssrms_light():
     """SSRMS with the 100 kg, diag(100) kg m^2 base of Sections 5.1.2 and 5.2.1."""
-    return load_robot(base_mass_kg=100.0, base_inertia_kg_m2=[100.0, 100.0, 100.0])
+    return load_robot(**LIGHT_BASE)
+
+
+@pytest.fixture(scope="module")
+def light_locked():
+    """Light base, joints 4 and 7 locked out of the model."""
+    return load_robot(**LIGHT_BASE, locked=LOCKED)
 
 
 def random_state(robot, rng, position_scale=1.0, velocity_scale=1.0):
@@ -40,3 +61,31 @@ def random_state(robot, rng, position_scale=1.0, velocity_scale=1.0):
     )
     v = rng.normal(scale=velocity_scale, size=robot.nv)
     return q, v
+
+
+def rel_error(actual, desired, scale=None) -> float:
+    """Normalized error ||actual - desired|| / scale (default ||desired||)."""
+    actual, desired = np.asarray(actual), np.asarray(desired)
+    scale = np.linalg.norm(desired) if scale is None else scale
+    return float(np.linalg.norm(actual - desired) / scale)
+
+
+def sinusoid_torque(t, q, v):
+    """(6,) torques [N m] on joints 2..7 at time ``t`` [s]: ``AMPLITUDE sin(OMEGA t)``."""
+    return AMPLITUDE * np.sin(OMEGA * t)
+
+
+@pytest.fixture(scope="module")
+def closed_loop_run(ssrms_light):
+    """A stand-in for a second-order :class:`~fsjf.scenarios.runner.ScenarioRun` (no plan):
+    2 s from rest at the paper's configuration, joint 1 free-swinging, sinusoidal torques
+    on joints 2..7, 5 samples."""
+    robot = ssrms_light
+    part = Partition.for_robot(robot, [1])
+    q0 = make_configuration(robot, np.radians(PAPER_Q_DEG))
+    physics = simulate_torque(
+        robot, part, q0, np.zeros(robot.nv), (0.0, 2.0), sinusoid_torque, t_eval=np.linspace(0.0, 2.0, 5)
+    )
+    return SimpleNamespace(
+        robot=robot, partition=part, physics=physics, plan=None, reference=None, replay=None
+    )

@@ -1,6 +1,7 @@
 """The batched index path against the single-state reference fsjf.indices.local_indices.
 
-Tolerance (documented in fsjf.batch): a batched value b and the reference s of a (k, c)
+Tolerance (documented in fsjf.batch, checked by fsjf.batch.compare_with_single_path): a
+batched value b and the reference s of a (k, c)
 matrix with largest singular value sigma_max agree when
 ``|b - s| <= 1e-10 |s| + 1e-12 sigma_max^k``.  The second term only matters for values that
 are rounding noise (rank-deficient matrices, e.g. the exact w_bA with joint 1 passive or the
@@ -14,16 +15,14 @@ import numpy as np
 import pytest
 
 from fsjf.batch import (
-    _pinv,
     batch_indices,
-    manipulability_batch,
+    compare_with_single_path,
     mass_derivative,
     stack_mass_and_jacobian,
-    structurally_conserving,
 )
 from fsjf.dynamics import ee_jacobian, mass_matrix
 from fsjf.errors import InvalidArgumentError, ShapeError
-from fsjf.indices import INDEX_NAMES, local_indices, manipulability
+from fsjf.indices import INDEX_NAMES
 from fsjf.kinematics import momentum_conservation
 from fsjf.model import load_robot
 from fsjf.partition import Partition
@@ -49,24 +48,13 @@ def random_configurations(robot, rng, n):
 
 
 def compare_with_single(robot, partition, qs):
-    """Assert agreement on every state, form and index; return the number of genuine values."""
-    batch = batch_indices(robot, partition, qs)
-    genuine = 0
-    for i, q in enumerate(qs):
-        for form in ("exact", "paper"):
-            ref = local_indices(robot, partition, q, form)
-            for name in INDEX_NAMES:
-                m = ref.indices[name]
-                got = batch.values[form][name][i]
-                if m is None:
-                    assert np.isnan(got), (form, name, i)
-                    continue
-                assert np.isfinite(got), (form, name, i)
-                sigma = m.singular_values[0] if m.singular_values else 0.0
-                atol = NOISE * sigma ** m.shape[0]
-                assert abs(got - m.value) <= RTOL * abs(m.value) + atol, (form, name, i, got, m.value)
-                genuine += abs(m.value) > atol
-    return batch, genuine
+    """Assert agreement on every state, form and index (a NaN exactly where the index does
+    not exist, else finite and within tolerance); return the batch and the number of genuine
+    values."""
+    result = compare_with_single_path(robot, partition, qs, rtol=RTOL, noise=NOISE)
+    assert result.batch.forms == ("exact", "paper")
+    assert result.agrees, result.mismatches[:5]  # (form, name, state, batched, single)
+    return result.batch, result.genuine
 
 
 @pytest.fixture(scope="module")
@@ -128,17 +116,6 @@ def test_conservation_decision_matches_single_path():
             np.testing.assert_allclose(full.conservation_residual[i], check.residual, rtol=1e-4, atol=1e-7)
 
 
-def test_structurally_conserving():
-    iso = load_robot(base_mass_kg=100.0, base_inertia_kg_m2=[100.0, 100.0, 100.0])
-    assert [k for k in iso.joint_numbers if structurally_conserving(iso, k)] == [1, 7]
-    axisymmetric = load_robot(base_inertia_kg_m2=[1e6, 1e6, 1.5e6])  # symmetric about joint 1's z
-    assert structurally_conserving(axisymmetric, 1)
-    skew = load_robot(base_inertia_kg_m2=[1e6, 2e6, 1e6])
-    assert not structurally_conserving(skew, 1)
-    locked = load_robot(locked={1: 0.2, 7: 0.1})  # joints 2 and 6 become first and last
-    assert not any(structurally_conserving(locked, k) for k in locked.joint_numbers)
-
-
 def test_mass_derivative_is_the_derivative(light):
     rng = np.random.default_rng(6)
     q = random_configurations(light, rng, 1)[0]
@@ -159,28 +136,6 @@ def test_stack_mass_and_jacobian(light):
     for i, q in enumerate(qs):
         np.testing.assert_array_equal(m[i], mass_matrix(light, q))
         np.testing.assert_array_equal(jac[i], ee_jacobian(light, q))
-
-
-@pytest.mark.parametrize("shape", [(1, 6), (2, 5), (3, 7), (6, 6), (6, 4), (4, 4)])
-def test_manipulability_batch_matches_svd(shape):
-    rng = np.random.default_rng(8)
-    a = rng.normal(size=(20, *shape)) * rng.uniform(0.1, 10.0, size=(20, 1, 1))
-    got = manipulability_batch(a)
-    want = np.array([manipulability(x).value for x in a])
-    np.testing.assert_allclose(got, want, rtol=1e-12)
-    if shape[0] > shape[1]:
-        assert np.all(got == 0.0)
-
-
-def test_pinv_rank_guard_falls_back_to_svd():
-    rng = np.random.default_rng(9)
-    good = rng.normal(size=(3, 2, 6))
-    parallel = np.repeat(rng.normal(size=(1, 1, 6)), 2, axis=1)  # rank 1
-    zero_row = np.vstack([rng.normal(size=(1, 6)), np.zeros((1, 6))])[None]
-    x = np.concatenate([good, parallel, zero_row])
-    np.testing.assert_allclose(_pinv(x), np.linalg.pinv(x), rtol=1e-10, atol=1e-12)
-    tall = np.swapaxes(x, 1, 2)
-    np.testing.assert_allclose(_pinv(tall), np.linalg.pinv(tall), rtol=1e-10, atol=1e-12)
 
 
 def test_results_do_not_depend_on_block_size(light):

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import PAPER_Q_DEG, random_state
+from conftest import PAPER_Q_DEG, random_state, rel_error
 
 from fsjf.dynamics import (
     base_acceleration_world,
@@ -28,8 +28,6 @@ from fsjf.model import load_robot
 from fsjf.partition import Partition
 from fsjf.state import base_twist_world_from_local, make_configuration
 
-LIGHT_BASE = {"base_mass_kg": 100.0, "base_inertia_kg_m2": [100.0, 100.0, 100.0]}
-LOCKED = {4: 0.3, 7: -0.2}
 # (robot fixture, passive joints): the issue's sets on the light base, one on the heavy
 # Table 2 base, and two on the arm with joints 4 and 7 locked.
 CASES = [
@@ -42,19 +40,6 @@ CASES = [
     ("light_locked", [1, 2]),
 ]
 CASE_IDS = [f"{name}-P{''.join(map(str, p))}" for name, p in CASES]
-
-
-@pytest.fixture(scope="module")
-def light_locked():
-    """Light base, joints 4 and 7 locked out of the model."""
-    return load_robot(**LIGHT_BASE, locked=LOCKED)
-
-
-def _rel(actual, desired, scale=None) -> float:
-    """Normalized error ||actual - desired|| / scale (default ||desired||)."""
-    actual, desired = np.asarray(actual), np.asarray(desired)
-    scale = np.linalg.norm(desired) if scale is None else scale
-    return float(np.linalg.norm(actual - desired) / scale)
 
 
 def _random_tau_a(robot, partition, q, rng):
@@ -98,10 +83,10 @@ def test_mass_matrix_is_symmetric_spd_and_equals_rnea_columns(ssrms_light, rng):
         cols = np.column_stack(
             [pin.rnea(robot.model, robot.data, q, np.zeros(robot.nv), e) for e in np.eye(robot.nv)]
         )
-        assert _rel(m, cols) < 1e-12
+        assert rel_error(m, cols) < 1e-12
         # c(q, v) = rnea(q, v, 0), and there is no gravity: rnea(q, 0, 0) = 0
         c_rnea = pin.rnea(robot.model, robot.data, q, v, np.zeros(robot.nv))
-        assert _rel(bias_forces(robot, q, v), c_rnea) < 1e-12
+        assert rel_error(bias_forces(robot, q, v), c_rnea) < 1e-12
         assert np.abs(pin.rnea(robot.model, robot.data, q, np.zeros(robot.nv), np.zeros(robot.nv))).max() == 0
 
 
@@ -122,18 +107,18 @@ def test_base_acceleration_world_is_the_classical_acceleration_of_c0(ssrms_light
         h = 1e-5
         qp, qm = pin.integrate(robot.model, q, h * v), pin.integrate(robot.model, q, -h * v)
         fd = (twist_world(qp, v + h * a) - twist_world(qm, v - h * a)) / (2 * h)
-        assert _rel(got, fd) < 1e-7
+        assert rel_error(got, fd) < 1e-7
 
         # second difference of r_0: q(t +- h) to second order in h
         h = 1e-4
         qp = pin.integrate(robot.model, q, h * v + 0.5 * h**2 * a)
         qm = pin.integrate(robot.model, q, -h * v + 0.5 * h**2 * a)
         fd_pos = (qp[:3] - 2 * q[:3] + qm[:3]) / h**2
-        assert _rel(got[:3], fd_pos) < 1e-5
+        assert rel_error(got[:3], fd_pos) < 1e-5
 
         pin.forwardKinematics(robot.model, robot.data, q, v, a)
         acc = pin.getFrameClassicalAcceleration(robot.model, robot.data, root, pin.LOCAL_WORLD_ALIGNED)
-        assert _rel(got, acc.vector) < 1e-12
+        assert rel_error(got, acc.vector) < 1e-12
 
 
 def test_ee_jacobian_and_drift_against_finite_differences(ssrms_light, rng):
@@ -146,16 +131,16 @@ def test_ee_jacobian_and_drift_against_finite_differences(ssrms_light, rng):
         qp, qm = pin.integrate(robot.model, q, h * v), pin.integrate(robot.model, q, -h * v)
         fd = (ee_jacobian(robot, qp) @ (v + h * a) - ee_jacobian(robot, qm) @ (v - h * a)) / (2 * h)
         got = ee_jacobian(robot, q) @ a + ee_acceleration_drift(robot, q, v)
-        assert _rel(got, fd) < 1e-7
-        assert _rel(got, _ee_classical_acceleration(robot, q, v, a)) < 1e-12
+        assert rel_error(got, fd) < 1e-7
+        assert rel_error(got, _ee_classical_acceleration(robot, q, v, a)) < 1e-12
         # the Jacobian is that of the ee pose: origin velocity and angular velocity
         pin.framesForwardKinematics(robot.model, robot.data, qp)
         pose_p = robot.data.oMf[robot.ee_frame_id].copy()
         pin.framesForwardKinematics(robot.model, robot.data, qm)
         pose_m = robot.data.oMf[robot.ee_frame_id].copy()
         twist = ee_jacobian(robot, q) @ v
-        assert _rel((pose_p.translation - pose_m.translation) / (2 * h), twist[:3]) < 1e-7
-        assert _rel(pin.log3(pose_p.rotation @ pose_m.rotation.T) / (2 * h), twist[3:]) < 1e-7
+        assert rel_error((pose_p.translation - pose_m.translation) / (2 * h), twist[:3]) < 1e-7
+        assert rel_error(pin.log3(pose_p.rotation @ pose_m.rotation.T) / (2 * h), twist[3:]) < 1e-7
 
 
 # -- eq 56-63, exact form: agreement with ABA ----------------------------------------------
@@ -176,20 +161,20 @@ def test_exact_form_reproduces_aba(request, rng, robot_name, passive):
         ee = _ee_classical_acceleration(robot, q, v, a)
 
         # eq 60: tau_A -> passive and (inertial, classical) base accelerations
-        assert _rel(s.M_ptau @ tau_a + s.C_ptau, a[ip]) < 1e-9
-        assert _rel(s.M_btau @ tau_a + s.C_btau, base_world) < 1e-9
+        assert rel_error(s.M_ptau @ tau_a + s.C_ptau, a[ip]) < 1e-9
+        assert rel_error(s.M_btau @ tau_a + s.C_btau, base_world) < 1e-9
         # eq 57: active accelerations
-        assert _rel(np.linalg.solve(s.M_tauA, tau_a - s.C_tauA), a[ia]) < 1e-9
+        assert rel_error(np.linalg.solve(s.M_tauA, tau_a - s.C_tauA), a[ia]) < 1e-9
         # eq 63 (exact): ee classical acceleration, inertial axes
-        assert _rel(s.M_etau @ tau_a + s.C_etau, ee) < 1e-9
+        assert rel_error(s.M_etau @ tau_a + s.C_etau, ee) < 1e-9
         # eq 56: the active accelerations of ABA give back its base and passive ones
-        assert _rel(s.M_PA @ a[ia] + s.C_PA, a[ip]) < 1e-9
-        assert _rel(s.M_bA @ a[ia] + s.C_bA, base_world) < 1e-9
+        assert rel_error(s.M_PA @ a[ia] + s.C_PA, a[ip]) < 1e-9
+        assert rel_error(s.M_bA @ a[ia] + s.C_bA, base_world) < 1e-9
         # eqs 75-77: the stacks
-        assert _rel(s.M_bP @ a[ia] + s.C_bP, np.concatenate([base_world, a[ip]])) < 1e-9
-        assert _rel(s.M_ttau @ tau_a + s.C_ttau, np.concatenate([base_world, a[ip], ee])) < 1e-9
+        assert rel_error(s.M_bP @ a[ia] + s.C_bP, np.concatenate([base_world, a[ip]])) < 1e-9
+        assert rel_error(s.M_ttau @ tau_a + s.C_ttau, np.concatenate([base_world, a[ip], ee])) < 1e-9
         # base_passive_acceleration: the whole Pinocchio a from the active part
-        assert _rel(base_passive_acceleration(robot, part, q, v, a[ia]), a) < 1e-9
+        assert rel_error(base_passive_acceleration(robot, part, q, v, a[ia]), a) < 1e-9
 
 
 def test_random_passive_sets_reproduce_aba(ssrms_light, rng):
@@ -203,7 +188,7 @@ def test_random_passive_sets_reproduce_aba(ssrms_light, rng):
         tau_a = _random_tau_a(robot, part, q, rng)
         a = pin.aba(robot.model, robot.data, q, v, _full_tau(robot, part, tau_a))
         assert (
-            _rel(
+            rel_error(
                 s.M_ttau @ tau_a + s.C_ttau,
                 np.concatenate(
                     [
@@ -229,12 +214,12 @@ def test_exact_matrices_are_blocks_of_the_inverse_mass_matrix(request, rng, robo
     m_inv = np.linalg.inv(mass_matrix(robot, q))
 
     m_tau = s.M_tauA
-    assert _rel(m_tau, m_tau.T) < 1e-12
+    assert rel_error(m_tau, m_tau.T) < 1e-12
     assert np.linalg.eigvalsh(0.5 * (m_tau + m_tau.T)).min() > 0.0
-    assert _rel(np.linalg.inv(m_tau), m_inv[np.ix_(ia, ia)]) < 1e-9
-    assert _rel(s.M_ptau, m_inv[np.ix_(ip, ia)]) < 1e-9
-    assert _rel(s.M_btau, base_twist_world_from_local(q) @ m_inv[np.ix_(ib, ia)]) < 1e-9
-    assert _rel(s.M_etau, ee_jacobian(robot, q) @ m_inv[:, ia]) < 1e-9
+    assert rel_error(np.linalg.inv(m_tau), m_inv[np.ix_(ia, ia)]) < 1e-9
+    assert rel_error(s.M_ptau, m_inv[np.ix_(ip, ia)]) < 1e-9
+    assert rel_error(s.M_btau, base_twist_world_from_local(q) @ m_inv[np.ix_(ib, ia)]) < 1e-9
+    assert rel_error(s.M_etau, ee_jacobian(robot, q) @ m_inv[:, ia]) < 1e-9
     # M_tauA is bounded by the active block of M (eliminating free coordinates lowers inertia)
     m_aa = mass_matrix(robot, q)[np.ix_(ia, ia)]
     assert np.linalg.eigvalsh(m_aa - m_tau).min() > -1e-9 * np.linalg.norm(m_aa)
@@ -246,8 +231,8 @@ def test_exact_matrices_are_blocks_of_the_inverse_mass_matrix(request, rng, robo
     assert np.array_equal(a[ia], acc_a)
     tau = pin.rnea(robot.model, robot.data, q, v, a)
     scale = np.linalg.norm(tau)
-    assert _rel(tau[np.r_[ib, ip]], 0.0, scale) < 1e-10
-    assert _rel(s.M_tauA @ acc_a + s.C_tauA, tau[ia]) < 1e-9
+    assert rel_error(tau[np.r_[ib, ip]], 0.0, scale) < 1e-10
+    assert rel_error(s.M_tauA @ acc_a + s.C_tauA, tau[ia]) < 1e-9
 
 
 def test_m_tau_a_is_the_same_in_both_forms(ssrms_light, rng):
@@ -258,8 +243,8 @@ def test_m_tau_a_is_the_same_in_both_forms(ssrms_light, rng):
     exact = second_order_coupling(robot, part, q, v, form="exact")
     paper = second_order_coupling(robot, part, q, v, form="paper")
     assert paper.form == "paper"
-    assert _rel(paper.M_tauA, exact.M_tauA) < 1e-14
-    assert _rel(paper.C_tauA, exact.C_tauA) < 1e-14
+    assert rel_error(paper.M_tauA, exact.M_tauA) < 1e-14
+    assert rel_error(paper.C_tauA, exact.C_tauA) < 1e-14
 
 
 # -- base-pose invariance -------------------------------------------------------------------
@@ -278,12 +263,12 @@ def test_coupling_matrices_do_not_depend_on_base_pose(ssrms_light, rng, form):
     s1 = second_order_coupling(robot, part, q1, v, form)
     s2 = second_order_coupling(robot, part, q2, v, form)
     rel6 = base_twist_world_from_local(q2) @ base_twist_world_from_local(q1).T
-    assert _rel(rel6[:3, :3], np.eye(3)) > 0.1  # the two attitudes really differ
+    assert rel_error(rel6[:3, :3], np.eye(3)) > 0.1  # the two attitudes really differ
 
     for name in ("M_PA", "C_PA", "M_tauA", "C_tauA", "M_ptau", "C_ptau"):
-        assert _rel(getattr(s2, name), getattr(s1, name)) < 1e-9, name
+        assert rel_error(getattr(s2, name), getattr(s1, name)) < 1e-9, name
     for name in ("M_bA", "C_bA", "M_btau", "C_btau", "M_etau", "C_etau"):
-        assert _rel(getattr(s2, name), rel6 @ getattr(s1, name)) < 1e-9, name
+        assert rel_error(getattr(s2, name), rel6 @ getattr(s1, name)) < 1e-9, name
     for name in ("M_PA", "M_bA", "M_ptau", "M_btau", "M_etau"):
         sv1 = np.linalg.svd(getattr(s1, name), compute_uv=False)
         sv2 = np.linalg.svd(getattr(s2, name), compute_uv=False)
@@ -316,9 +301,9 @@ def test_paper_form_is_eqs_49_and_52_as_printed(ssrms_light, rng, passive):
         eq49 = pinv(pinv(m_pb) @ m_pp - inv(m_b) @ m_bp) @ (inv(m_b) @ m_ba - pinv(m_pb) @ m_pa)
         eq52 = pinv(inv(m_pp) @ m_pb - pinv(m_bp) @ m_b) @ (pinv(m_bp) @ m_ba - inv(m_pp) @ m_pa)
         paper = second_order_coupling(robot, part, q, v, "paper")
-        assert _rel(paper.M_PA, eq49) < 1e-9
-        assert _rel(paper.M_bA, eq52) < 1e-9
-        assert _rel(paper.M_ptau, eq49 @ inv(paper.M_tauA)) < 1e-9  # eq 60
+        assert rel_error(paper.M_PA, eq49) < 1e-9
+        assert rel_error(paper.M_bA, eq52) < 1e-9
+        assert rel_error(paper.M_ptau, eq49 @ inv(paper.M_tauA)) < 1e-9  # eq 60
 
 
 @pytest.mark.parametrize("passive", [[1], [1, 4], [2, 5, 6]])
@@ -339,8 +324,8 @@ def test_paper_form_approaches_exact_only_for_a_heavy_base(ssrms_light, ssrms, p
         v = np.zeros(robot.nv)
         exact = second_order_coupling(robot, part, q, v, "exact")
         paper = second_order_coupling(robot, part, q, v, "paper")
-        d_pa.append(_rel(paper.M_PA, exact.M_PA))
-        d_ptau.append(_rel(paper.M_ptau, exact.M_ptau))
+        d_pa.append(rel_error(paper.M_PA, exact.M_PA))
+        d_ptau.append(rel_error(paper.M_ptau, exact.M_ptau))
     assert all(np.diff(d_pa) < 0), d_pa
     assert all(np.diff(d_ptau) < 0), d_ptau
     # a 100 kg base is lighter than the 355 kg arm: the minimum norm is far from physics

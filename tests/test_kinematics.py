@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import PAPER_Q_DEG, random_state
+from conftest import PAPER_Q_DEG, random_state, rel_error
 
 from fsjf.dynamics import ee_acceleration_drift, ee_jacobian, mass_matrix
 from fsjf.errors import InvalidArgumentError, NonFiniteError, PartitionError
@@ -29,8 +29,6 @@ from fsjf.model import load_robot
 from fsjf.partition import Partition
 from fsjf.state import base_twist_world_from_local, make_configuration
 
-LIGHT_BASE = {"base_mass_kg": 100.0, "base_inertia_kg_m2": [100.0, 100.0, 100.0]}
-LOCKED = {4: 0.3, 7: -0.2}
 # (robot fixture, passive joints, form): the exact form only where every passive joint is
 # momentum-conserving (1 with an isotropic base, 7 always).
 CASES = [
@@ -46,19 +44,6 @@ CASES = [
     ("light_locked", [1], "exact"),
 ]
 CASE_IDS = [f"{name}-P{''.join(map(str, p))}-{form}" for name, p, form in CASES]
-
-
-@pytest.fixture(scope="module")
-def light_locked():
-    """Light base, joints 4 and 7 locked out of the model."""
-    return load_robot(**LIGHT_BASE, locked=LOCKED)
-
-
-def _rel(actual, desired, scale=None) -> float:
-    """Normalized error ||actual - desired|| / scale (default ||desired||)."""
-    actual, desired = np.asarray(actual), np.asarray(desired)
-    scale = np.linalg.norm(desired) if scale is None else scale
-    return float(np.linalg.norm(actual - desired) / scale)
 
 
 def _full_v(robot, partition, q, bp_rates, active_rates) -> np.ndarray:
@@ -109,13 +94,13 @@ def test_momentum_world_by_summing_the_bodies(ssrms_light, rng):
         for j in range(1, model.njoints):
             total += data.oMi[j].act(model.inertias[j] * data.v[j])
         h = momentum_world(robot, q, v)
-        assert _rel(h, total.vector) < 1e-12
+        assert rel_error(h, total.vector) < 1e-12
         # P = M_total v_com
         pin.centerOfMass(model, data, q, v)
-        assert _rel(h[:3], robot.total_mass_kg() * data.vcom[0]) < 1e-12
+        assert rel_error(h[:3], robot.total_mass_kg() * data.vcom[0]) < 1e-12
         # about the (moving) base origin: R6 M[0:6, :] v
         h_base = momentum_world(robot, q, v, point=q[:3])
-        assert _rel(h_base, base_twist_world_from_local(q) @ momentum_matrix(robot, q) @ v) < 1e-12
+        assert rel_error(h_base, base_twist_world_from_local(q) @ momentum_matrix(robot, q) @ v) < 1e-12
         assert np.array_equal(momentum_matrix(robot, q), mass_matrix(robot, q)[:6])
 
 
@@ -145,7 +130,7 @@ def test_relation_velocities_carry_zero_momentum(request, rng, robot_name, passi
             assert np.linalg.norm(m[ip] @ v) < 1e-10 * p_scale
         else:  # the minimum-norm choice is not what a free joint does
             assert np.linalg.norm(m[ip] @ v) > 1e-4 * p_scale
-        assert _rel(fo.J_eA @ rates, ee_jacobian(robot, q) @ v) < 1e-12
+        assert rel_error(fo.J_eA @ rates, ee_jacobian(robot, q) @ v) < 1e-12
         assert fo.J_bA.shape == (6, len(ia)) and fo.J_PA.shape == (len(ip), len(ia))
 
 
@@ -161,15 +146,15 @@ def test_paper_form_is_eq_14_in_inertial_coordinates(ssrms_light, rng, passive):
         h = _paper_h(robot, q)
         expected = -np.linalg.pinv(h[:, bp]) @ h[:, ia]
         fo = first_order_coupling(robot, part, q, "paper")
-        assert _rel(fo.J_bPA, expected) < 1e-9
+        assert rel_error(fo.J_bPA, expected) < 1e-9
         # eq 14 with xi: the null-space term is the projection of xi on ker(H_bP)
         rates, xi = rng.normal(size=len(ia)), rng.normal(size=len(bp))
         without = paper_base_passive_velocity(robot, part, q, rates)
-        assert _rel(without, expected @ rates) < 1e-9
+        assert rel_error(without, expected @ rates) < 1e-9
         with_xi = paper_base_passive_velocity(robot, part, q, rates, xi)
         null_part = (np.eye(len(bp)) - np.linalg.pinv(h[:, bp]) @ h[:, bp]) @ xi
         assert np.linalg.norm(null_part) > 1e-3 * np.linalg.norm(xi)  # a p-dim null space
-        assert _rel(with_xi - without, null_part) < 1e-8
+        assert rel_error(with_xi - without, null_part) < 1e-8
         # and any xi keeps the momentum zero
         v = _full_v(robot, part, q, with_xi, rates)
         v_act = np.zeros(robot.nv)
@@ -190,8 +175,8 @@ def test_paper_relation_is_the_minimum_norm_part_of_the_exact_one(ssrms_light, r
         h_bp = _paper_h(robot, q)[:, bp]
         exact = first_order_coupling(robot, part, q, "exact").J_bPA
         paper = first_order_coupling(robot, part, q, "paper").J_bPA
-        assert _rel(np.linalg.pinv(h_bp) @ h_bp @ exact, paper) < 1e-9
-        assert _rel(h_bp @ (exact - paper), 0.0, np.linalg.norm(h_bp @ exact)) < 1e-10
+        assert rel_error(np.linalg.pinv(h_bp) @ h_bp @ exact, paper) < 1e-9
+        assert rel_error(h_bp @ (exact - paper), 0.0, np.linalg.norm(h_bp @ exact)) < 1e-10
         assert np.all(np.linalg.norm(paper, axis=0) <= np.linalg.norm(exact, axis=0) * (1 + 1e-12))
 
 
@@ -203,7 +188,7 @@ def test_without_passive_joints_both_forms_are_the_unique_solution(ssrms_light, 
     unique = base_twist_world_from_local(q) @ -np.linalg.solve(m[:6, :6], m[:6, 6:])
     for form in ("exact", "paper"):
         fo = first_order_coupling(robot, part, q, form)
-        assert _rel(fo.J_bPA, unique) < 1e-9
+        assert rel_error(fo.J_bPA, unique) < 1e-9
         assert fo.J_PA.shape == (0, 7)
 
 
@@ -289,7 +274,7 @@ def test_free_joint_momentum_rate_is_dT_dtheta(ssrms_light, rng):
             dm = (mass_matrix(robot, q + dq) - mass_matrix(robot, q - dq)) / (2 * h)
             dtdq.append(0.5 * v @ dm @ v)
             bound.append(0.5 * np.linalg.norm(dm, 2) * (v @ v))  # |1/2 v^T dM v| <= this
-        assert _rel(rate, dtdq, max(bound)) < 1e-7
+        assert rel_error(rate, dtdq, max(bound)) < 1e-7
         if zero_momentum:
             assert abs(dtdq[0]) < 1e-8 * bound[0]  # joint 1, although dM/dtheta_1 != 0
             assert abs(dtdq[1]) > 1e-5 * bound[1]  # joint 4: many orders above joint 1
@@ -371,7 +356,7 @@ def test_simulated_free_joint_1_keeps_zero_momentum_joint_4_does_not(ssrms_light
         rate.append(0.5 * v @ ((mass_matrix(robot, q + dq) - mass_matrix(robot, q - dq)) / (2 * step)) @ v)
     t = np.array([s[0] for s in run4])
     integral = np.concatenate([[0.0], np.cumsum(0.5 * (np.array(rate[1:]) + rate[:-1]) * np.diff(t))])
-    assert _rel(p4, integral) < 1e-3
+    assert rel_error(p4, integral) < 1e-3
 
 
 @pytest.mark.parametrize("robot_name", ["ssrms_light", "ssrms"])
@@ -389,10 +374,10 @@ def test_exact_relation_predicts_the_simulated_velocities_and_the_paper_does_not
         simulated = np.concatenate([base_twist_world_from_local(q) @ v[:6], v[ip]])
         exact = first_order_coupling(robot, part, q, "exact")
         paper = first_order_coupling(robot, part, q, "paper")
-        err_exact.append(_rel(exact.J_bPA @ v[ia], simulated))
-        err_paper.append(_rel(paper.J_bPA @ v[ia], simulated))
-        err_paper_p.append(_rel(paper.J_PA @ v[ia], v[ip]))
-        assert _rel(exact.J_eA @ v[ia], ee_jacobian(robot, q) @ v) < 1e-6
+        err_exact.append(rel_error(exact.J_bPA @ v[ia], simulated))
+        err_paper.append(rel_error(paper.J_bPA @ v[ia], simulated))
+        err_paper_p.append(rel_error(paper.J_PA @ v[ia], v[ip]))
+        assert rel_error(exact.J_eA @ v[ia], ee_jacobian(robot, q) @ v) < 1e-6
     assert max(err_exact) < 1e-6
     assert max(err_paper) > 1e-2
     assert max(err_paper_p) > 0.1
@@ -447,8 +432,8 @@ def test_j_ea_matches_finite_differences_of_the_ee_pose(request, rng, robot_name
         plus = _ee_pose(robot, pin.integrate(robot.model, q, dt * v))
         minus = _ee_pose(robot, pin.integrate(robot.model, q, -dt * v))
         twist = fo.J_eA @ rates
-        assert _rel((plus.translation - minus.translation) / (2 * dt), twist[:3]) < 1e-7
-        assert _rel(pin.log3(plus.rotation @ minus.rotation.T) / (2 * dt), twist[3:]) < 1e-7
+        assert rel_error((plus.translation - minus.translation) / (2 * dt), twist[:3]) < 1e-7
+        assert rel_error(pin.log3(plus.rotation @ minus.rotation.T) / (2 * dt), twist[3:]) < 1e-7
 
 
 def test_paper_ee_rate_is_the_ee_acceleration_along_the_paper_flow(ssrms_light, rng):
@@ -470,8 +455,8 @@ def test_paper_ee_rate_is_the_ee_acceleration_along_the_paper_flow(ssrms_light, 
         )
         ee_acc = ee_jacobian(robot, q) @ a + ee_acceleration_drift(robot, q, v)
         j_ea, rate = paper_ee_jacobian_and_rate(robot, part, q, v)
-        assert _rel(j_ea, first_order_coupling(robot, part, q, "paper").J_eA) < 1e-12
-        assert _rel(rate, ee_acc) < 1e-5
+        assert rel_error(j_ea, first_order_coupling(robot, part, q, "paper").J_eA) < 1e-12
+        assert rel_error(rate, ee_acc) < 1e-5
 
 
 # -- eqs 31 and 42 ----------------------------------------------------------------------------
@@ -505,10 +490,10 @@ def test_first_order_matrices_do_not_depend_on_base_pose(ssrms_light, rng, form)
     q2 = make_configuration(robot, angles, [-0.9, 0.5, 0.8], [-1.1, 0.6, -2.5])
     f1, f2 = first_order_coupling(robot, part, q1, form), first_order_coupling(robot, part, q2, form)
     rel6 = base_twist_world_from_local(q2) @ base_twist_world_from_local(q1).T
-    assert _rel(rel6[:3, :3], np.eye(3)) > 0.1
-    assert _rel(f2.J_PA, f1.J_PA) < 1e-9
-    assert _rel(f2.J_bA, rel6 @ f1.J_bA) < 1e-9
-    assert _rel(f2.J_eA, rel6 @ f1.J_eA) < 1e-9
+    assert rel_error(rel6[:3, :3], np.eye(3)) > 0.1
+    assert rel_error(f2.J_PA, f1.J_PA) < 1e-9
+    assert rel_error(f2.J_bA, rel6 @ f1.J_bA) < 1e-9
+    assert rel_error(f2.J_eA, rel6 @ f1.J_eA) < 1e-9
     for name in ("J_PA", "J_bA", "J_eA"):
         sv1 = np.linalg.svd(getattr(f1, name), compute_uv=False)
         sv2 = np.linalg.svd(getattr(f2, name), compute_uv=False)

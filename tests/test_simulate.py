@@ -1,48 +1,25 @@
-"""Zero-torque forward dynamics: conservation laws, closed forms, two routes that must agree, files."""
+"""Zero-torque forward dynamics: conservation laws, closed forms, two routes that must agree, bad inputs."""
 
 from __future__ import annotations
-
-import json
 
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import PAPER_Q_DEG
+from conftest import PAPER_Q_DEG, T_LONG, sinusoid_torque
 from scipy.integrate import quad
 
 from fsjf.dynamics import base_passive_acceleration, mass_matrix
 from fsjf.errors import (
-    FsjfError,
     InvalidArgumentError,
     NonFiniteError,
     PartitionError,
-    ResultFileError,
     ShapeError,
     TimeSpanError,
 )
 from fsjf.model import load_robot
 from fsjf.partition import Partition
-from fsjf.simulate import (
-    RESULT_KEYS,
-    NoDenseOutputError,
-    configuration_rate,
-    load_result,
-    monitor,
-    save_result,
-    simulate_motion,
-    simulate_torque,
-)
+from fsjf.simulate import monitor, simulate_motion, simulate_torque
 from fsjf.state import base_rotation, make_configuration
-
-T_LONG = 40.0
-# Torque amplitudes [N m] for joints 2..7: tens of N m on the heavy joints, scaled to each
-# joint's effective inertia so that the arm moves by tens of degrees, not whole turns.
-AMPLITUDE = np.array([5.0, -8.0, 30.0, -5.0, 3.0, 0.002])
-OMEGA = 2.0 * np.pi / T_LONG * np.array([1.0, 2.0, 1.0, 2.0, 1.0, 1.0])
-
-
-def sinusoid_torque(t, q, v):
-    return AMPLITUDE * np.sin(OMEGA * t)
 
 
 @pytest.fixture(scope="module")
@@ -80,15 +57,6 @@ def prescribed_motion(q0, partition, amplitude_deg, period_s):
         return theta0 + amp * (1.0 - np.cos(w * t)), amp * w * np.sin(w * t), amp * w * w * np.cos(w * t)
 
     return theta
-
-
-# -- state kinematics ---------------------------------------------------------------------
-def test_configuration_rate_matches_pin_integrate(robot, rng):
-    q = make_configuration(robot, rng.uniform(-3, 3, 7), rng.uniform(-2, 2, 3), [0.4, -0.7, 2.0])
-    v = rng.normal(size=robot.nv)
-    h = 1e-6
-    fd = (pin.integrate(robot.model, q, v * h) - pin.integrate(robot.model, q, -v * h)) / (2 * h)
-    assert np.allclose(configuration_rate(q, v), fd, atol=1e-8)
 
 
 # -- conservation over the 40 s run -------------------------------------------------------
@@ -337,77 +305,3 @@ def test_partition_must_fit_robot(q0):
 def test_bad_solver_options(robot, partition, q0, kwargs):
     with pytest.raises(InvalidArgumentError):
         simulate_torque(robot, partition, q0, np.zeros(robot.nv), (0.0, 1.0), sinusoid_torque, **kwargs)
-
-
-def test_state_at_outside_span(robot, partition, q0):
-    res = simulate_torque(robot, partition, q0, np.zeros(robot.nv), (0.0, 0.5), sinusoid_torque)
-    with pytest.raises(InvalidArgumentError):
-        res.state_at(0.6)
-
-
-# -- files --------------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def short_run(robot, partition, q0):
-    return simulate_torque(
-        robot,
-        partition,
-        q0,
-        np.zeros(robot.nv),
-        (0.0, 2.0),
-        sinusoid_torque,
-        t_eval=np.linspace(0, 2, 9),
-        scenario="unit-test",
-    )
-
-
-def test_save_load_round_trip(robot, short_run, tmp_path):
-    path = save_result(tmp_path / "run.npz", short_run)
-    with np.load(path, allow_pickle=False) as npz:
-        assert sorted(npz.files) == sorted(RESULT_KEYS)
-        meta = json.loads(str(npz["metadata"]))
-    assert meta["passive"] == [1] and meta["active"] == [2, 3, 4, 5, 6, 7] and meta["scenario"] == "unit-test"
-    assert meta["base_mass_kg"] == 100.0 and meta["mode"] == "torque"
-    back = load_result(path, robot)
-    for key in ("t", "q", "v", "tau"):
-        assert np.array_equal(getattr(back, key), getattr(short_run, key)), key
-    assert back.status == short_run.status and back.message == short_run.message
-    assert back.metadata == short_run.metadata and back.wall_s == short_run.wall_s
-    with pytest.raises(NoDenseOutputError):
-        back.state_at(1.0)
-    mon = monitor(robot, back)
-    assert np.allclose(mon["momentum"], monitor(robot, short_run)["momentum"])
-
-
-def test_load_missing_and_corrupt_files(short_run, tmp_path):
-    with pytest.raises(ResultFileError, match="no such file"):
-        load_result(tmp_path / "nope.npz")
-    junk = tmp_path / "junk.npz"
-    junk.write_bytes(b"this is not a zip archive" * 10)
-    with pytest.raises(ResultFileError):
-        load_result(junk)
-    good = save_result(tmp_path / "good.npz", short_run).read_bytes()
-    truncated = tmp_path / "truncated.npz"
-    truncated.write_bytes(good[: len(good) // 2])
-    with pytest.raises(ResultFileError):
-        load_result(truncated)
-
-
-def test_load_missing_key_and_pickled_metadata(short_run, tmp_path):
-    arrays = {"t": short_run.t, "q": short_run.q, "v": short_run.v, "tau": short_run.tau, "status": 0}
-    np.savez(tmp_path / "missing.npz", **arrays)
-    with pytest.raises(ResultFileError, match="message"):
-        load_result(tmp_path / "missing.npz")
-    np.savez(tmp_path / "pickled.npz", **arrays, message="ok", metadata=np.array([{"a": 1}], dtype=object))
-    with pytest.raises(ResultFileError):
-        load_result(tmp_path / "pickled.npz")
-
-
-def test_load_rejects_wrong_robot(short_run, tmp_path):
-    path = save_result(tmp_path / "run.npz", short_run)
-    locked = load_robot(base_mass_kg=100.0, base_inertia_kg_m2=[100.0] * 3, locked={7: 0.0})
-    with pytest.raises(ResultFileError, match="nq"):
-        load_result(path, locked)
-
-
-def test_errors_are_fsjf_errors():
-    assert issubclass(NoDenseOutputError, FsjfError)

@@ -1,7 +1,9 @@
 """``fsjf global``: global coupling indices (eq 79) by sampling, Table 3's layout.
 
-Also home of the sampling options shared by ``fsjf sweep-mass`` and ``fsjf select-active``
-(:func:`add_sampling_options`, :func:`sampling_from_args`, :func:`executor_from_args`).
+Also home of what the three sampling commands (``fsjf global``, ``fsjf sweep-mass`` and
+``fsjf select-active``) share: their parser (:func:`add_sampling_command`, with
+:func:`add_sampling_options`), the robot they evaluate (:func:`robot_setup`) and the
+keyword arguments of the evaluation (:func:`evaluation_from_args`).
 """
 
 from __future__ import annotations
@@ -26,23 +28,23 @@ from fsjf.cli_options import (
     robot_from_args,
 )
 from fsjf.errors import InvalidArgumentError
-from fsjf.sampling import (
+from fsjf.partition import Partition
+from fsjf.robot_spec import RobotSpec, cached_robot
+from fsjf.sampling import DEFAULT_CHUNK_SIZE, global_indices
+from fsjf.sampling_domain import (
     DEFAULT_BASE_ATTITUDE_BOUND_DEG,
     DEFAULT_BASE_POSITION_BOUND_M,
-    DEFAULT_CHUNK_SIZE,
     DEFAULT_JOINT_RANGE_DEG,
     SAMPLERS,
-    RobotSpec,
     SamplingDomain,
-    cached_robot,
-    global_indices,
 )
 
 DEFAULT_SAMPLES = 16384
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser(
+    add_sampling_command(
+        subparsers,
         "global",
         help="global coupling indices (eq 79) by sampling the state space",
         description=(
@@ -54,16 +56,37 @@ def register(subparsers) -> None:
             "the statistics for that state; 'count' says at how many states they existed "
             "(null statistics where none)."
         ),
+        default_samples=DEFAULT_SAMPLES,
+        run=run,
     )
-    add_robot_options(parser)
+
+
+# -- shared by the sampling commands --------------------------------------------------------
+def add_sampling_command(
+    subparsers,
+    name: str,
+    *,
+    help: str,
+    description: str,
+    default_samples: int,
+    run,
+    robot_options=add_robot_options,
+    failure_options=add_partition_options,
+) -> argparse.ArgumentParser:
+    """The subcommand ``name``, which samples global indices: its robot, state, joint-failure,
+    sampling (eq 79) and output options, in that order.  ``robot_options(parser)`` and
+    ``failure_options(parser)`` add the robot and joint-failure groups.  Returns the parser,
+    for options of the command's own."""
+    parser = subparsers.add_parser(name, help=help, description=description)
+    robot_options(parser)
     add_configuration_options(parser)
-    add_partition_options(parser)
-    add_sampling_options(parser, DEFAULT_SAMPLES)
+    failure_options(parser)
+    add_sampling_options(parser, default_samples)
     add_output_options(parser)
     parser.set_defaults(func=run)
+    return parser
 
 
-# -- shared options -----------------------------------------------------------------------
 def add_sampling_options(parser: argparse.ArgumentParser, default_samples: int) -> None:
     """``--samples --seed --sampler --replicates --jobs --scheduler --chunk-size`` and the domain."""
     group = parser.add_argument_group("sampling (eq 79)")
@@ -223,15 +246,31 @@ def executor_from_args(args: argparse.Namespace):
         client.close()
 
 
-def robot_setup(args: argparse.Namespace):
-    """``(spec, robot, partition, q_deg)``: --lock'ed joints are locked at their --q-deg angle."""
+@contextlib.contextmanager
+def evaluation_from_args(args: argparse.Namespace, n_joints: int):
+    """Yields the keyword arguments of :func:`fsjf.sampling.global_indices` (and the sweeps)
+    but the robot and its joints: the sampling options (:func:`sampling_from_args`), where
+    to run (:func:`executor_from_args`) and ``progress`` (no ``--quiet``)."""
+    options = sampling_from_args(args, n_joints)
+    with executor_from_args(args) as where:
+        yield {**options, **where, "progress": not args.quiet}
+
+
+def robot_setup(
+    args: argparse.Namespace, partition_of=partition_from_args
+) -> tuple[RobotSpec, Partition, np.ndarray]:
+    """``(spec, partition, q_deg)`` from the robot, state and joint-failure options.
+
+    ``q_deg`` (n_joints,) [deg] are the full arm's angles (``--q-deg``), ``partition`` is
+    ``partition_of(args, n_joints)`` and ``spec`` the robot of ``--robot`` (with the base
+    override) whose locked joints are locked at their ``q_deg`` angle.
+    """
     full = robot_from_args(args)
     q_deg = joint_angles_deg(args, full.n_joints, full.dh is not None)
-    partition = partition_from_args(args, full.n_joints)
+    partition = partition_of(args, full.n_joints)
     locked = {j: math.radians(q_deg[j - 1]) for j in partition.locked}
     spec = RobotSpec.create(args.robot, locked=locked, ee_frame=args.ee_frame, **base_override(args))
-    robot = cached_robot(spec)
-    return spec, robot, partition, q_deg
+    return spec, partition, q_deg
 
 
 def print_json(payload: dict) -> None:
@@ -240,19 +279,11 @@ def print_json(payload: dict) -> None:
 
 # -- fsjf global ------------------------------------------------------------------------------
 def run(args: argparse.Namespace) -> int:
-    spec, robot, partition, q_deg = robot_setup(args)
-    options = sampling_from_args(args, robot.n_joints)
+    spec, partition, q_deg = robot_setup(args)
+    robot = cached_robot(spec)
     q = configuration_from_args(args, robot, q_deg)
-    with executor_from_args(args) as where:
-        report = global_indices(
-            spec,
-            partition.passive,
-            partition.active,
-            single_q=q,
-            progress=not args.quiet,
-            **options,
-            **where,
-        )
+    with evaluation_from_args(args, robot.n_joints) as evaluation:
+        report = global_indices(spec, partition.passive, partition.active, single_q=q, **evaluation)
     if args.json:
         payload = report.to_dict()
         position, rpy = base_pose(args)

@@ -5,34 +5,26 @@ from __future__ import annotations
 import argparse
 import math
 
-from fsjf.cli_options import (
-    add_configuration_options,
-    add_robot_options,
-    base_override,
-    joint_angles_deg,
-    parse_joints,
-    robot_from_args,
-)
+from fsjf.cli_options import parse_joints
 from fsjf.commands.global_cmd import (
-    add_output_options,
-    add_sampling_options,
-    executor_from_args,
+    add_sampling_command,
+    evaluation_from_args,
     parse_count,
     print_json,
-    sampling_from_args,
+    robot_setup,
 )
 from fsjf.dynamics import FORMS
 from fsjf.errors import InvalidArgumentError
 from fsjf.indices import INDEX_NAMES
 from fsjf.partition import Partition
-from fsjf.sampling import RobotSpec
 from fsjf.sweeps import select_active
 
 DEFAULT_SAMPLES = 1024
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser(
+    parser = add_sampling_command(
+        subparsers,
         "select-active",
         help="rank every choice of active joints for a failure set by a global index",
         description=(
@@ -41,9 +33,14 @@ def register(subparsers) -> None:
             "global indices of each choice from the same samples, and rank them by --rank-by "
             "(highest first; ties: fewer active joints first)."
         ),
+        default_samples=DEFAULT_SAMPLES,
+        run=run,
+        failure_options=_add_failure_options,
     )
-    add_robot_options(parser)
-    add_configuration_options(parser)
+    parser.add_argument("--top", default="20", metavar="K", help="rows of the table (0: all; default 20)")
+
+
+def _add_failure_options(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("joint failure")
     group.add_argument("--passive", default="1", metavar="J", help="free-swinging joints (default 1)")
     group.add_argument(
@@ -62,10 +59,13 @@ def register(subparsers) -> None:
         help=f"global index to rank by: {', '.join(INDEX_NAMES)} (default eta_ptau)",
     )
     group.add_argument("--rank-form", default="exact", metavar="FORM", help="exact or paper (default exact)")
-    add_sampling_options(parser, DEFAULT_SAMPLES)
-    add_output_options(parser)
-    parser.add_argument("--top", default="20", metavar="K", help="rows of the table (0: all; default 20)")
-    parser.set_defaults(func=run)
+
+
+def _failure_partition(args: argparse.Namespace, n_joints: int) -> Partition:
+    """Passive: ``--passive``; locked in every candidate: ``--lock``; the rest healthy (active)."""
+    passive = parse_joints("--passive", args.passive) or []
+    fixed = parse_joints("--lock", args.lock) or []
+    return Partition.create(n_joints, passive, None, fixed)  # validates the sets
 
 
 def run(args: argparse.Namespace) -> int:
@@ -74,11 +74,8 @@ def run(args: argparse.Namespace) -> int:
     if args.rank_form not in FORMS:
         raise InvalidArgumentError("--rank-form", args.rank_form, " or ".join(FORMS))
     top = parse_count("--top", args.top, 0)
-    full = robot_from_args(args)
-    q_deg = joint_angles_deg(args, full.n_joints, full.dh is not None)
-    passive = parse_joints("--passive", args.passive) or []
-    fixed = parse_joints("--lock", args.lock) or []
-    healthy = Partition.create(full.n_joints, passive, None, fixed).active  # validates the sets
+    spec, partition, q_deg = robot_setup(args, _failure_partition)
+    healthy = partition.active
     task_dim = None
     if args.task_dim is not None:
         task_dim = parse_count("--task-dim", args.task_dim, 1)
@@ -86,22 +83,16 @@ def run(args: argparse.Namespace) -> int:
             raise InvalidArgumentError(
                 "--task-dim", args.task_dim, f"at most the number of healthy joints {list(healthy)}"
             )
-    angles = {j: math.radians(q_deg[j - 1]) for j in range(1, full.n_joints + 1)}
-    spec = RobotSpec.create(
-        args.robot, locked={j: angles[j] for j in fixed}, ee_frame=args.ee_frame, **base_override(args)
-    )
-    options = sampling_from_args(args, full.n_joints)
-    with executor_from_args(args) as where:
+    angles = {j: math.radians(q_deg[j - 1]) for j in range(1, partition.n_joints + 1)}
+    with evaluation_from_args(args, partition.n_joints) as evaluation:
         selection = select_active(
             spec,
-            passive,
+            partition.passive,
             task_dim=task_dim,
             lock_angles_rad=angles,
             rank_by=args.rank_by,
             rank_form=args.rank_form,
-            progress=not args.quiet,
-            **options,
-            **where,
+            **evaluation,
         )
     if args.json:
         print_json(selection.to_dict())

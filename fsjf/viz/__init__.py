@@ -1,0 +1,75 @@
+"""Meshcat views of fsjf results: the arm, its passive joints, the ee frame and path, the CoM.
+
+One module per concept; every public name is re-exported here, so ``from fsjf.viz import
+write_replay_html`` and ``fsjf.viz.LiveViewer`` keep working:
+
+- :mod:`fsjf.viz.replay_data`: result files (``.npz`` of :func:`fsjf.simulate.save_result`,
+  read without unpickling), :func:`robot_for_result`, :func:`resample`;
+- :mod:`fsjf.viz.scene`: :class:`ArmScene` (what is drawn, in which colours, and the camera);
+- :mod:`fsjf.viz.page`: :func:`write_replay_html`, a self-contained HTML page that plays
+  from ``file://`` with no network (``#t=12.5`` opens paused there, ``#legend=0`` hides the
+  legend);
+- :mod:`fsjf.viz.live`: :class:`LiveViewer` + :func:`play`, meshcat's server bound to
+  127.0.0.1 only, in a child process that never outlives its parent.
+
+``python -m fsjf.viz`` is that child (a loopback meshcat server); people use ``fsjf view``.
+"""
+
+from __future__ import annotations
+
+from fsjf.viz.live import LiveViewer, play, serve_loopback
+from fsjf.viz.page import replay_html, write_replay_html
+from fsjf.viz.replay_data import (
+    RESULT_KEYS,
+    ReplayData,
+    as_replay,
+    check_fits,
+    load_replay,
+    resample,
+    robot_for_result,
+)
+from fsjf.viz.scene import (
+    BACKGROUND_BOTTOM_RGB,
+    BACKGROUND_TOP_RGB,
+    CAMERA_FOV_DEG,
+    COM_RADIUS_M,
+    COM_RGB,
+    DESIRED_PATH_RGB,
+    EE_PATH_RGB,
+    LOCKED_JOINT_RGBA,
+    PASSIVE_JOINT_RGBA,
+    PASSIVE_LINK_RGBA,
+    TRIAD_SCALE_M,
+    ArmScene,
+    ViewerError,
+    camera_position,
+)
+
+__all__ = [
+    "BACKGROUND_BOTTOM_RGB",
+    "BACKGROUND_TOP_RGB",
+    "CAMERA_FOV_DEG",
+    "COM_RADIUS_M",
+    "COM_RGB",
+    "DESIRED_PATH_RGB",
+    "EE_PATH_RGB",
+    "LOCKED_JOINT_RGBA",
+    "PASSIVE_JOINT_RGBA",
+    "PASSIVE_LINK_RGBA",
+    "RESULT_KEYS",
+    "TRIAD_SCALE_M",
+    "ArmScene",
+    "LiveViewer",
+    "ReplayData",
+    "ViewerError",
+    "as_replay",
+    "camera_position",
+    "check_fits",
+    "load_replay",
+    "play",
+    "replay_html",
+    "resample",
+    "robot_for_result",
+    "serve_loopback",
+    "write_replay_html",
+]

@@ -1,0 +1,238 @@
+"""Result files for the viewers: load and check them, find their robot, resample them.
+
+A result file is the ``.npz`` of :func:`fsjf.simulate.save_result` (keys ``t, q, v, tau,
+status, message, metadata``); :func:`load_replay` reads it without unpickling and checks
+shapes and values, :func:`as_replay` also takes arrays or result objects, and
+:func:`robot_for_result` rebuilds the robot the result was computed with (base override,
+locked joints) from its metadata.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fsjf.errors import FsjfError, ResultFileError
+from fsjf.model import Robot, default_urdf_path, load_robot
+
+RESULT_KEYS = ("t", "q", "v", "tau", "status", "message", "metadata")
+
+
+@dataclass(frozen=True)
+class ReplayData:
+    """The part of a result that a view needs.
+
+    Attributes:
+        t: (N,) sample times [s], non-decreasing.
+        q: (N, nq) configurations, Pinocchio's free-flyer layout ``[r_0 (3) inertial [m],
+            quaternion x y z w (4), joint angles [rad]]``.
+        metadata: the result's metadata (``robot``, ``base_mass_kg``, ``partition`` ...).
+        source: the file it came from, or ``"<arrays>"``.
+        status, message: the simulation's (``status < 0``: it stopped early).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    metadata: dict = field(default_factory=dict)
+    source: str = "<arrays>"
+    status: int = 0
+    message: str = ""
+
+    def joints(self, kind: str) -> tuple[int, ...]:
+        """1-based numbers of the ``"passive"``, ``"active"`` or ``"locked"`` joints (metadata)."""
+        part = self.metadata.get("partition")
+        values = part.get(kind) if isinstance(part, Mapping) else self.metadata.get(kind)
+        if values is None:
+            return ()
+        try:
+            return tuple(sorted(int(k) for k in values))
+        except (TypeError, ValueError) as exc:
+            raise ResultFileError(self.source, f"metadata {kind} joints {values!r} are not numbers") from exc
+
+    def ee_desired_path(self) -> np.ndarray | None:
+        """(M, 3) desired end-effector path [m] (inertial frame), or ``None``."""
+        raw = self.metadata.get("ee_desired_path_m")
+        if raw is None:
+            return None
+        try:
+            path = np.asarray(raw, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ResultFileError(self.source, "metadata ee_desired_path_m is not numbers") from exc
+        if path.ndim != 2 or path.shape[1] != 3 or not np.isfinite(path).all():
+            raise ResultFileError(
+                self.source, f"metadata ee_desired_path_m has shape {path.shape}: expected finite (M, 3)"
+            )
+        return path
+
+
+def load_replay(path: str | Path) -> ReplayData:
+    """Read a result ``.npz`` (keys ``t, q, v, tau, status, message, metadata``) without pickle.
+
+    Raises:
+        ResultFileError: missing or corrupt file, missing keys, bad shapes or values, or
+            metadata that is not a JSON object.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ResultFileError(path, "no such file")
+    try:
+        with path.open("rb") as fh:
+            magic = fh.read(6)
+    except OSError as exc:
+        raise ResultFileError(path, f"unreadable ({exc.strerror or exc})") from exc
+    if magic == b"\x93NUMPY":
+        raise ResultFileError(path, "a single .npy array, not an .npz archive")
+    if not magic.startswith(b"PK"):
+        raise ResultFileError(path, "corrupt: not an .npz (zip) archive")
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            missing = [k for k in RESULT_KEYS if k not in npz.files]
+            if missing:
+                raise ResultFileError(path, f"missing keys {missing} (it has {sorted(npz.files)})")
+            t, q, v = (np.asarray(npz[k], dtype=float) for k in ("t", "q", "v"))
+            meta_text = str(npz["metadata"][()])
+            status, message = int(npz["status"]), str(npz["message"][()])
+    except ResultFileError:
+        raise
+    except Exception as exc:  # BadZipFile, zlib.error, ValueError (object arrays), OSError ...
+        kind = "truncated or damaged archive" if isinstance(exc, zipfile.BadZipFile) else "unreadable"
+        raise ResultFileError(path, f"corrupt .npz file, {kind} ({type(exc).__name__}: {exc})") from exc
+    try:
+        meta = json.loads(meta_text)
+    except ValueError as exc:
+        raise ResultFileError(path, f"metadata is not JSON ({exc})") from exc
+    if not isinstance(meta, dict):
+        raise ResultFileError(path, "metadata is not a JSON object")
+    replay = ReplayData(t=t, q=q, metadata=meta, source=str(path), status=status, message=message)
+    return _checked(replay, v_rows=v.shape[0] if v.ndim else -1)
+
+
+def _checked(replay: ReplayData, v_rows: int | None = None) -> ReplayData:
+    t, q, src = replay.t, replay.q, replay.source
+    if t.ndim != 1 or t.size == 0 or q.ndim != 2 or q.shape[0] != t.size or q.shape[1] < 7:
+        raise ResultFileError(src, f"t has shape {t.shape} and q {q.shape}: expected (N,) and (N, nq >= 7)")
+    if v_rows is not None and v_rows != t.size:
+        raise ResultFileError(src, f"v has {v_rows} rows but t has {t.size} samples")
+    if not (np.isfinite(t).all() and np.isfinite(q).all()):
+        bad = int(np.flatnonzero(~(np.isfinite(t) & np.isfinite(q).all(axis=1)))[0])
+        raise ResultFileError(src, f"t or q holds NaN or inf (first at sample {bad})")
+    if np.any(np.diff(t) < 0):
+        raise ResultFileError(src, "t is not non-decreasing")
+    if np.any(np.linalg.norm(q[:, 3:7], axis=1) < 1e-9):
+        raise ResultFileError(src, "q holds a zero base quaternion (q[:, 3:7])")
+    return replay
+
+
+def as_replay(result: Any) -> ReplayData:
+    """A :class:`ReplayData` from a result path, a ``{"t", "q", "metadata"}`` mapping, or an
+    object with ``t``, ``q`` and ``metadata`` attributes (e.g. a ``SimulationResult``)."""
+    if isinstance(result, ReplayData):
+        return result
+    if isinstance(result, (str, Path)):
+        return load_replay(result)
+    get = result.get if isinstance(result, Mapping) else lambda k, d=None: getattr(result, k, d)
+    t, q, meta = get("t"), get("q"), get("metadata", {})
+    status, message = get("status", 0), get("message", "")
+    if t is None or q is None:
+        raise ResultFileError("<arrays>", "need t (N,) and q (N, nq)")
+    if isinstance(meta, (str, bytes, np.ndarray)):
+        try:
+            meta = json.loads(str(np.asarray(meta)[()]) if isinstance(meta, np.ndarray) else meta)
+        except ValueError as exc:
+            raise ResultFileError("<arrays>", f"metadata is not JSON ({exc})") from exc
+    if not isinstance(meta, Mapping):
+        raise ResultFileError("<arrays>", "metadata is not a mapping")
+    try:
+        arrays = np.asarray(t, dtype=float), np.asarray(q, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ResultFileError("<arrays>", f"t or q is not numbers ({exc})") from exc
+    try:
+        status, message = int(np.asarray(status)), str(np.asarray(message)[()])
+    except (TypeError, ValueError) as exc:
+        raise ResultFileError("<arrays>", f"status {status!r} is not an integer") from exc
+    return _checked(ReplayData(arrays[0], arrays[1], dict(meta), "<arrays>", status, message))
+
+
+def _resolve_urdf(name: Any, source: str) -> Path:
+    if name in (None, ""):
+        return default_urdf_path()
+    given = Path(str(name))
+    here = Path(source).parent if source != "<arrays>" else Path.cwd()
+    for candidate in [given] if given.is_absolute() else [given, here / given]:
+        if candidate.is_file():
+            return candidate
+    shipped = default_urdf_path().parent / f"{given.stem}.urdf"  # "ssrms", or a path on another machine
+    if shipped.is_file():
+        return shipped
+    raise ResultFileError(source, f"its robot {str(name)!r} is neither a file here nor a shipped robot")
+
+
+def robot_for_result(result: Any, urdf: str | Path | None = None) -> Robot:
+    """Load the robot a result was computed with, and check that its q fits.
+
+    Uses the metadata's ``robot`` (a URDF path, relative to the working directory or to the
+    result file, or a shipped robot's name such as ``"ssrms"``; ``urdf`` overrides it),
+    ``base_mass_kg`` and ``base_inertia_kg_m2`` (the base override) and the locked joints
+    (``partition.locked`` with their angles in ``locked_angles_rad``, ``{"4": angle}``).
+
+    Raises:
+        ResultFileError: the robot cannot be found or built from the metadata, or the
+            result's q (N, nq) does not fit its nq.
+    """
+    replay = as_replay(result)
+    meta, src = replay.metadata, replay.source
+    path = Path(urdf) if urdf is not None else _resolve_urdf(meta.get("robot"), src)
+    angles = meta.get("locked_angles_rad") or {}
+    locked_numbers = replay.joints("locked")
+    try:
+        locked = {int(k): float(angles[str(k)] if str(k) in angles else angles[k]) for k in locked_numbers}
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ResultFileError(
+            src, f"metadata locks joints {list(locked_numbers)} but locked_angles_rad is {angles!r}"
+        ) from exc
+    kwargs = {k: meta[k] for k in ("base_mass_kg", "base_inertia_kg_m2") if meta.get(k) is not None}
+    try:
+        robot = load_robot(path, locked=locked, **kwargs)
+    except FsjfError as exc:
+        raise ResultFileError(src, f"cannot build its robot: {exc}") from exc
+    check_fits(robot, replay)
+    return robot
+
+
+def check_fits(robot: Robot, result: Any) -> None:
+    """Raise :class:`ResultFileError` unless the result's q has ``robot.nq`` columns."""
+    replay = as_replay(result)
+    if replay.q.shape[1] != robot.nq:
+        raise ResultFileError(
+            replay.source,
+            f"q has {replay.q.shape[1]} columns but robot {Path(robot.source).name!r} has nq = {robot.nq}"
+            f" (7 + {robot.nq - 7} joints): another robot, or other locked joints?",
+        )
+    for number in replay.joints("passive") + replay.joints("locked"):
+        if not 1 <= number <= robot.n_joints:
+            raise ResultFileError(
+                replay.source, f"metadata names joint {number}; the robot has 1..{robot.n_joints}"
+            )
+
+
+def resample(replay: ReplayData, fps: float, speed: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """``(t_sim (K,), q (K, nq))`` at ``fps`` frames per second of playback at ``speed``.
+
+    Frame k shows simulation time ``t[0] + k * speed / fps``; positions and joint angles are
+    interpolated linearly, the quaternion by normalized linear interpolation.
+    """
+    t, q = replay.t, replay.q.copy()
+    quat = q[:, 3:7]
+    flips = np.cumprod(np.where(np.einsum("ij,ij->i", quat[1:], quat[:-1]) < 0, -1.0, 1.0))
+    quat[1:] *= flips[:, None]  # one hemisphere, so that interpolation takes the short way
+    count = int(np.floor((t[-1] - t[0]) * fps / speed + 1e-9)) + 1
+    times = t[0] + np.arange(count) * speed / fps
+    out = np.column_stack([np.interp(times, t, q[:, j]) for j in range(q.shape[1])])
+    out[:, 3:7] /= np.linalg.norm(out[:, 3:7], axis=1, keepdims=True)
+    return times, out
