@@ -81,8 +81,10 @@ def _segment_visual(start, end, radius: float, material: str, indent: str) -> st
     z0 = np.array([0.0, 0.0, 1.0])
     v = np.cross(z0, z)
     c = float(z0 @ z)
-    if np.linalg.norm(v) < 1e-9:  # (anti)parallel to z: Rodrigues' formula degenerates
-        rot = np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    if c < -1.0 + 1e-9:  # antiparallel to z: Rodrigues' formula below divides by 1 + c = 0
+        rot = np.diag([1.0, -1.0, -1.0])
+    elif np.linalg.norm(v) < 1e-12:  # parallel to z
+        rot = np.eye(3)
     else:
         vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
         rot = np.eye(3) + vx + vx @ vx / (1.0 + c)
