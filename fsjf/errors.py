@@ -143,3 +143,17 @@ class UnknownScenarioError(FsjfError, KeyError):
 
     def __str__(self) -> str:
         return self.args[0]
+
+
+class NoExactFirstOrderRelation(FsjfError):
+    """The exact first-order relation does not exist (a passive joint does not conserve
+    its generalized momentum), so first-order matrices in the exact form are undefined."""
+
+
+class NoDenseOutputError(FsjfError):
+    """A result without dense output (e.g. loaded from a file) was asked for a state between samples."""
+
+
+class ViewerError(FsjfError, RuntimeError):
+    """A view could not be set up: the robot's visuals are unreadable, or the meshcat server
+    did not start or stopped answering."""

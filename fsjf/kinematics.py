@@ -30,7 +30,7 @@ import numpy as np
 import pinocchio as pin
 
 from fsjf.dynamics import check_form, check_state, ee_jacobian, mass_matrix
-from fsjf.errors import FsjfError, InvalidArgumentError
+from fsjf.errors import InvalidArgumentError, NoExactFirstOrderRelation
 from fsjf.model import Robot
 from fsjf.partition import Partition
 from fsjf.state import base_twist_world_from_local
@@ -39,11 +39,6 @@ from fsjf.state import base_twist_world_from_local
 CONSERVATION_RTOL = 1e-6
 
 TASK_ROWS = ("base_linear", "base_angular", "passive", "ee_linear", "ee_angular")
-
-
-class NoExactFirstOrderRelation(FsjfError):
-    """The exact first-order relation does not exist (a passive joint does not conserve
-    its generalized momentum), so first-order matrices in the exact form are undefined."""
 
 
 def momentum_matrix(robot: Robot, q) -> np.ndarray:

@@ -21,16 +21,12 @@ from typing import Any
 
 import numpy as np
 
-from fsjf.errors import FsjfError, InvalidArgumentError, ResultFileError
+from fsjf.errors import InvalidArgumentError, NoDenseOutputError, ResultFileError
 from fsjf.fileio import atomic_write_bytes
 from fsjf.model import Robot
 from fsjf.validation import as_finite_array
 
 RESULT_KEYS = ("t", "q", "v", "tau", "status", "message", "metadata")
-
-
-class NoDenseOutputError(FsjfError):
-    """A result without dense output (e.g. loaded from a file) was asked for a state between samples."""
 
 
 @dataclass(eq=False)

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from fsjf.errors import FsjfError
+from fsjf.errors import ViewerError
 from fsjf.model import Robot
 from fsjf.viz.replay_data import ReplayData
 
@@ -45,11 +45,6 @@ TRIAD_SCALE_M = 1.5
 CAMERA_FOV_DEG = 75.0  # meshcat's default camera
 _HOUSING_MATERIAL = "fsjf_joint"  # robots/ssrms.urdf: the visual that is a joint's housing
 _ROOT = "fsjf"
-
-
-class ViewerError(FsjfError, RuntimeError):
-    """A view could not be set up: the robot's visuals are unreadable, or the meshcat server
-    did not start or stopped answering."""
 
 
 def _hex(rgb) -> int:
