@@ -6,6 +6,7 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+import fsjf.errors
 import fsjf.viz
 from fsjf.viz import live, page, replay_data, scene
 
@@ -26,9 +27,16 @@ def defined_names(module) -> set[str]:
     return {name for name in names if not name.startswith("_")}
 
 
+#: Errors of the one hierarchy in fsjf/errors.py that fsjf.viz re-exports for its users.
+REEXPORTED_ERRORS = {"ViewerError"}
+
+
 def test_package_reexports_every_public_name_of_its_modules():
     modules = (replay_data, scene, page, live)
-    assert sorted(fsjf.viz.__all__) == sorted(name for module in modules for name in defined_names(module))
+    defined = {name for module in modules for name in defined_names(module)}
+    assert sorted(fsjf.viz.__all__) == sorted(defined | REEXPORTED_ERRORS)
+    for name in REEXPORTED_ERRORS:
+        assert getattr(fsjf.viz, name) is getattr(fsjf.errors, name)
     assert USED_ELSEWHERE <= set(fsjf.viz.__all__)
     for module in modules:
         for name in defined_names(module):
