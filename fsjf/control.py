@@ -64,12 +64,26 @@ class PassivePD:
         check_form(self.form)
         self.partition.check_robot(self.robot)
         for name, gain in (("kp", self.kp), ("kd", self.kd)):
-            if not np.isfinite(gain) or gain < 0:
+            try:
+                ok = np.isfinite(float(gain)) and float(gain) >= 0
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
                 raise InvalidArgumentError(name, gain, "a finite gain >= 0")
+        p, a = len(self.partition.passive), len(self.partition.active)
+        if p > a:
+            raise InvalidArgumentError(
+                "partition",
+                f"{p} passive, {a} active",
+                "at least as many active joints as passive ones (eq 49)",
+            )
 
     def desired_passive_acceleration(self, t: float, q, v) -> np.ndarray:
         """(p,) thetaddot_P* of eq 82 [rad/s^2]."""
-        theta_d, rate_d, acc_d = self.reference(t)
+        p = len(self.partition.passive)
+        theta_d, rate_d, acc_d = (
+            as_finite_array(f"reference(t={t:.6g})[{k}]", x, (p,)) for k, x in enumerate(self.reference(t))
+        )
         theta = q[[self.robot.q_index(j) for j in self.partition.passive]]
         rate = v[self.partition.passive_indices]
         return acc_d + self.kd * (rate_d - rate) + self.kp * (theta_d - theta)

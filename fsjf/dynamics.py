@@ -1,13 +1,15 @@
 """Second-order (dynamic) coupling: the partitioned Lagrange equations, eqs 29-30 and 45-78.
 
 Everything starts from Pinocchio's ``M`` (CRBA) and ``c`` (``nonLinearEffects`` with zero
-gravity) in its own coordinates (base twist in the LOCAL base frame).  There the
-equations of motion ``M a + c = [tau_b; tau_P; tau_A]`` hold exactly, so the paper's
-algebra is applied there.  The results are then reported in the paper's frames:
+gravity) in its own coordinates (base twist in the LOCAL base frame), where the equations
+of motion ``M a + c = [tau_b; tau_P; tau_A]`` hold exactly.  The exact elimination is the
+same in any coordinates; the paper's pseudo-inverse elimination is not, so it is applied
+in the paper's own coordinates (inertial base rates, :func:`paper_coordinates`).  The
+results are reported in the paper's frames:
 
 - base accelerations ``thetaddot_b`` are INERTIAL: ``R6 a_b + [R_0 (omega_l x v_l); 0]``
   with ``R6 = blockdiag(R_0, R_0)`` (the second term turns Pinocchio's spatial base
-  acceleration into the classical acceleration of C_0);
+  acceleration into the classical acceleration of the base origin, which is C_0 for SSRMS);
 - end-effector accelerations are the classical acceleration of the ``ee`` origin and the
   angular acceleration, in inertial axes (``LOCAL_WORLD_ALIGNED``).
 
@@ -49,12 +51,32 @@ def check_form(form: str) -> str:
     return form
 
 
+#: Largest accepted deviation of the base quaternion's norm from 1 (Pinocchio uses the
+#: quaternion as given, so a non-unit one would silently scale rotations).
+QUATERNION_NORM_TOL = 1e-6
+
+
 def check_state(robot: Robot, q, v=None) -> tuple[np.ndarray, np.ndarray | None]:
-    """Validated ``q`` (nq,) and ``v`` (nv,) for ``robot``: right shapes, finite."""
+    """Validated ``q`` (nq,) and ``v`` (nv,) for ``robot``: right shapes, finite, and a unit
+    base quaternion ``q[3:7]`` (within :data:`QUATERNION_NORM_TOL`)."""
     q = as_finite_array("q", q, (robot.nq,))
+    check_unit_quaternion("q", q[np.newaxis])
     if v is not None:
         v = as_finite_array("v", v, (robot.nv,))
     return q, v
+
+
+def check_unit_quaternion(name: str, qs: np.ndarray) -> None:
+    """Raise :class:`InvalidArgumentError` unless every row of ``qs`` (N, nq) has a unit
+    base quaternion in columns 3:7 (x y z w)."""
+    norms = np.linalg.norm(np.asarray(qs)[:, 3:7], axis=1)
+    bad = np.flatnonzero(np.abs(norms - 1.0) > QUATERNION_NORM_TOL)
+    if bad.size:
+        raise InvalidArgumentError(
+            f"{name}[3:7]" if len(norms) == 1 else f"{name}[{int(bad[0])}, 3:7]",
+            f"<quaternion of norm {norms[bad[0]]:.9g}>",
+            "a unit quaternion x y z w (normalize it, e.g. with pin.normalize)",
+        )
 
 
 def mass_matrix(robot: Robot, q) -> np.ndarray:
@@ -81,8 +103,12 @@ def base_acceleration_world(q, v, base_acceleration_local) -> np.ndarray:
     origin C_0 and the angular acceleration, inertial axes [m/s^2, rad/s^2].
     """
     rot = base_rotation(q)
-    a = np.asarray(base_acceleration_local, float)
-    v = np.asarray(v, float)
+    a = as_finite_array("base_acceleration_local", base_acceleration_local)
+    v = as_finite_array("v", v)
+    if a.shape[0] < 6 or v.shape[0] < 6 or a.ndim != 1 or v.ndim != 1:
+        raise InvalidArgumentError(
+            "base_acceleration_local/v", (a.shape, v.shape), "vectors of at least 6 entries"
+        )
     return np.concatenate([rot @ (a[:3] + np.cross(v[3:6], v[:3])), rot @ a[3:6]])
 
 
@@ -196,7 +222,30 @@ class ActiveElimination:
     C_tauA: np.ndarray
 
 
-def _eliminate(partition: Partition, m: np.ndarray, c: np.ndarray, form: str) -> ActiveElimination:
+def paper_coordinates(q, v, m: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """M and c in the paper's coordinates, base rates INERTIAL: ``(T M T^T, T (c - M[:, :3] (omega_l x v_l)))``.
+
+    With ``T = blockdiag(R_0, R_0, E)``, Pinocchio's ``v_l = T^T v_w``; differentiating,
+    ``a_l = T^T a_w - [omega_l x v_l; 0; 0]``, so ``M a_l + c = tau`` becomes
+    ``(T M T^T) a_w + T (c - M[:, :3] (omega_l x v_l)) = T tau``, in which ``a_w``'s base
+    part is the paper's thetaddot_b (the classical acceleration of the base origin).
+    """
+    rot = base_rotation(q)
+    t = np.eye(len(c))
+    t[:3, :3] = rot
+    t[3:6, 3:6] = rot
+    v = np.asarray(v, float)
+    return t @ m @ t.T, t @ (c - m[:, :3] @ np.cross(v[3:6], v[:3]))
+
+
+def _eliminate(
+    partition: Partition, m: np.ndarray, c: np.ndarray, form: str, q=None, v=None
+) -> ActiveElimination:
+    """Eq 56 (exact) or eqs 49/52 (paper), and eqs 57-59.  The paper form is applied in the
+    paper's own coordinates (:func:`paper_coordinates`, needs ``q`` and ``v``): its
+    pseudo-inverse elimination is not invariant under the change of base coordinates,
+    so its C terms depend on where it is applied.  Base rows are returned in Pinocchio's
+    local spatial form either way."""
     bp = partition.base_passive_indices
     act = partition.active_indices
     # Eq 56 (exact): [a_b; a_P] = -M_bP,bP^-1 (M_bP,A a_A + c_bP), local coordinates.
@@ -208,7 +257,11 @@ def _eliminate(partition: Partition, m: np.ndarray, c: np.ndarray, form: str) ->
     c_tau = c[act] + m[np.ix_(act, bp)] @ exact_c_bp
     if form == "exact":
         return ActiveElimination(exact_m_bp[6:], exact_c_bp[6:], exact_m_bp[:6], exact_c_bp[:6], m_tau, c_tau)
-    m_pa, c_pa, m_ba, c_ba = _paper_eliminations(partition.split_mass(m), partition.split_bias(c))
+    m_w, c_w = paper_coordinates(q, v, m, c)
+    m_pa, c_pa, m_ba_w, c_ba_w = _paper_eliminations(partition.split_mass(m_w), partition.split_bias(c_w))
+    rot6_t = base_twist_world_from_local(q).T  # inertial thetaddot_b -> local spatial a_b
+    m_ba = rot6_t @ m_ba_w
+    c_ba = rot6_t @ (c_ba_w - _base_drift_world(q, v))
     return ActiveElimination(m_pa, c_pa, m_ba, c_ba, m_tau, c_tau)
 
 
@@ -218,7 +271,7 @@ def active_elimination(robot: Robot, partition: Partition, q, v, form: str = "ex
     check_form(form)
     partition.check_robot(robot)
     q, v = check_state(robot, q, v)
-    return _eliminate(partition, mass_matrix(robot, q), bias_forces(robot, q, v), form)
+    return _eliminate(partition, mass_matrix(robot, q), bias_forces(robot, q, v), form, q, v)
 
 
 def second_order_coupling(
@@ -237,7 +290,7 @@ def second_order_coupling(
     c = bias_forces(robot, q, v)
     act = partition.active_indices
     p = len(partition.passive)
-    elim = _eliminate(partition, m, c, form)
+    elim = _eliminate(partition, m, c, form, q, v)
     m_pa, c_pa, m_tau, c_tau = elim.M_PA, elim.C_PA, elim.M_tauA, elim.C_tauA
     rot6 = base_twist_world_from_local(q)
     m_ba = rot6 @ elim.M_bA_local

@@ -34,6 +34,7 @@ from fsjf.errors import InvalidArgumentError, NoExactFirstOrderRelation
 from fsjf.model import Robot
 from fsjf.partition import Partition
 from fsjf.state import base_twist_world_from_local
+from fsjf.validation import as_finite_array
 
 #: Relative threshold of :func:`momentum_conservation` (see its docstring).
 CONSERVATION_RTOL = 1e-6
@@ -57,7 +58,7 @@ def momentum_world(robot: Robot, q, v, point=(0.0, 0.0, 0.0)) -> np.ndarray:
     h = pin.computeCentroidalMomentum(robot.model, robot.data, q, v)
     com = robot.data.com[0]
     linear = h.linear.copy()
-    angular = h.angular + np.cross(com - np.asarray(point, float), linear)
+    angular = h.angular + np.cross(com - as_finite_array("point", point, (3,)), linear)
     return np.concatenate([linear, angular])
 
 
@@ -262,8 +263,6 @@ def paper_base_passive_velocity(robot: Robot, partition: Partition, q, active_ra
     ``active_rates`` (a,) [rad/s]; ``xi`` (6 + p,) an arbitrary vector in the same
     (inertial) coordinates as the result, default zero.
     """
-    from fsjf.validation import as_finite_array
-
     partition.check_robot(robot)
     (q, _) = check_state(robot, q)
     rates = as_finite_array("active_rates", active_rates, (len(partition.active),))

@@ -40,6 +40,7 @@ from fsjf.kinematics import first_order_coupling
 from fsjf.model import Robot
 from fsjf.partition import Partition
 from fsjf.state import base_twist_world_from_local
+from fsjf.validation import as_finite_array
 
 #: Relative cut-off of the task pseudo-inverse: smaller singular values count as zero.
 PINV_RCOND = 1e-10
@@ -140,9 +141,9 @@ def plan_first_order(
     (q0, _) = check_state(robot, q0)
     if not np.isfinite(duration_s) or duration_s <= 0:
         raise InvalidArgumentError("duration_s", duration_s, "a duration > 0 s")
-    if int(steps) < 1:
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
         raise InvalidArgumentError("steps", steps, "an integer >= 1")
-    if damping < 0 or not np.isfinite(damping):
+    if not isinstance(damping, (int, float, np.floating)) or not np.isfinite(damping) or damping < 0:
         raise InvalidArgumentError("damping", damping, "a damping factor >= 0")
     rows = tuple(rows)
     dt = duration_s / steps
@@ -152,7 +153,10 @@ def plan_first_order(
         coupling = first_order_coupling(robot, partition, q, form)
         jac = coupling.task_jacobian(rows)
         phidot = None if null_velocity is None else null_velocity(t, q)
-        rates = solve_task(jac, np.asarray(task_velocity(t, q), float), damping, phidot)
+        wanted = as_finite_array(f"task_velocity(t={t:.6g})", task_velocity(t, q), (jac.shape[0],))
+        if phidot is not None:
+            phidot = as_finite_array(f"null_velocity(t={t:.6g})", phidot, (jac.shape[1],))
+        rates = solve_task(jac, wanted, damping, phidot)
         v, _ = velocity_from_active_rates(robot, partition, q, rates, form)
         return v, rates, manipulability(jac).value
 

@@ -6,8 +6,8 @@ tau_b = 0 and tau_P = 0 make them (eq 56).  The report says how far the passive 
 the end-effector and the base end up from the plan, and which passive torque the plan
 would have needed (inverse dynamics of the planned motion, ``pin.rnea``).
 
-The active motion is rebuilt from the plan's samples: a cubic spline through the planned
-active rates (C2), its antiderivative for the angles (anchored at the plan's initial
+The active motion is rebuilt from the plan's samples: a quintic spline through the planned
+active rates (C4), its antiderivative for the angles (anchored at the plan's initial
 angles) and its derivative for the accelerations.  The same spline differentiates the
 plan's v to get the planned accelerations for the inverse dynamics.
 """
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from scipy.interpolate import CubicSpline, PPoly
+from scipy.interpolate import CubicSpline, PPoly, make_interp_spline
 
 from fsjf.model import Robot
 from fsjf.partition import Partition
@@ -91,10 +91,13 @@ def planned_torques(robot: Robot, plan: Plan) -> np.ndarray:
 def _active_motion_spline(t: np.ndarray, rates: np.ndarray) -> PPoly:
     """One piecewise polynomial giving [angle - angle(t0), rate, acceleration] (3a,) at t.
 
-    A C2 cubic spline through the rates, its antiderivative and its derivative, stacked
+    A quintic interpolating spline through the rates (C4: the integrator meets no
+    discontinuity below the 5th derivative of the rates at the knots, which keeps the
+    replay's momentum drift small), its antiderivative and its derivative, stacked
     (lower-degree coefficients padded with zeros) so that one evaluation gives all three.
     """
-    rate = CubicSpline(t, rates, axis=0)
+    columns = [PPoly.from_spline(make_interp_spline(t, rates[:, k], k=5)) for k in range(rates.shape[1])]
+    rate = PPoly(np.stack([c.c for c in columns], axis=-1), columns[0].x)
     parts = [rate.antiderivative(), rate, rate.derivative()]
     order = max(p.c.shape[0] for p in parts)
     coeffs = [np.concatenate([np.zeros((order - p.c.shape[0], *p.c.shape[1:])), p.c]) for p in parts]

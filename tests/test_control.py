@@ -84,3 +84,27 @@ def test_bad_gains(ssrms_light):
         PassivePD(ssrms_light, part, constant_reference([0.0]), kp=-1.0, kd=0.5)
     with pytest.raises(InvalidArgumentError, match="form"):
         PassivePD(ssrms_light, part, constant_reference([0.0]), kp=1.0, kd=0.5, form="nope")
+
+
+def test_closed_loop_pd_on_a_light_base_tells_the_forms_apart(ssrms_light):
+    """On the true zero-torque physics (pin.aba, scipy), the exact form meets the closed form
+    of e'' + K_D e' + K_P e = 0; the paper's eq 49 does not on the 100 kg base."""
+    from fsjf.simulate import simulate_torque
+    from fsjf.state import make_configuration
+
+    robot = ssrms_light
+    part = Partition.for_robot(robot, [1])
+    q0 = make_configuration(robot, np.radians([-50, -170, 150, -60, 130, 170, 0]))
+    kp, kd, target, total = 0.1, 0.5, np.radians(-30.0), 20.0
+    t = np.linspace(0.0, total, 201)
+    closed = pd_error_closed_form(t, target - q0[robot.q_index(1)], 0.0, kp, kd)
+    deviation = {}
+    for form in ("exact", "paper"):
+        pd = PassivePD(robot, part, constant_reference([target]), kp=kp, kd=kd, form=form)
+        run = simulate_torque(
+            robot, part, q0, np.zeros(robot.nv), (0.0, total), pd, t_eval=t, rtol=1e-11, atol=1e-11
+        )
+        assert run.success
+        deviation[form] = np.degrees(np.abs(target - run.q[:, robot.q_index(1)] - closed).max())
+    assert deviation["exact"] < 1e-6
+    assert deviation["paper"] > 0.1

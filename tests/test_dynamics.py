@@ -304,6 +304,19 @@ def test_paper_form_is_eqs_49_and_52_as_printed(ssrms_light, rng, passive):
         assert rel_error(paper.M_PA, eq49) < 1e-9
         assert rel_error(paper.M_bA, eq52) < 1e-9
         assert rel_error(paper.M_ptau, eq49 @ inv(paper.M_tauA)) < 1e-9  # eq 60
+        # The C terms, from c in the paper's coordinates, found by a second route: the
+        # inverse dynamics.  For any inertial acceleration a_w (base part = classical
+        # acceleration of the base origin), M_paper a_w + c_paper = S^T rnea(q, v, a_l)
+        # with a_l = S a_w - [omega_l x v_l; 0] (Pinocchio's spatial base acceleration).
+        a_w = rng.normal(size=robot.nv)
+        a_l = s_map @ a_w
+        a_l[:3] -= np.cross(v[3:6], v[:3])
+        c = s_map.T @ pin.rnea(robot.model, robot.data, q, v, a_l) - m @ a_w
+        c_b, c_p = c[ib], c[ip]
+        c49 = pinv(pinv(m_pb) @ m_pp - inv(m_b) @ m_bp) @ (inv(m_b) @ c_b - pinv(m_pb) @ c_p)
+        c52 = pinv(inv(m_pp) @ m_pb - pinv(m_bp) @ m_b) @ (pinv(m_bp) @ c_b - inv(m_pp) @ c_p)
+        assert rel_error(paper.C_PA, c49) < 1e-8
+        assert rel_error(paper.C_bA, c52) < 1e-8
 
 
 @pytest.mark.parametrize("passive", [[1], [1, 4], [2, 5, 6]])

@@ -7,6 +7,8 @@ import pinocchio as pin
 import pytest
 from conftest import PAPER_Q_DEG
 
+from fsjf.dynamics import mass_matrix
+from fsjf.kinematics import momentum_world
 from fsjf.partition import Partition
 from fsjf.planning import plan_first_order
 from fsjf.replay import _active_motion_spline, attitude_change_deg, replay_plan
@@ -42,6 +44,15 @@ def test_exact_plan_replays_to_itself(plans):
     assert rep.base_attitude_change_deg == pytest.approx(rep.plan_base_attitude_change_deg, abs=1e-3)
     # the replay's passive torque is zero and its momentum stays zero
     np.testing.assert_allclose(rep.result.tau[:, part.passive_indices], 0.0, atol=1e-8)
+    momentum = np.array(
+        [momentum_world(robot, q, v) for q, v in zip(rep.result.q, rep.result.v, strict=True)]
+    )
+    # relative to the momentum the active joints alone carry (the terms that must cancel)
+    scale = max(
+        np.abs(mass_matrix(robot, q)[:6, part.active_indices] @ v[part.active_indices]).max()
+        for q, v in zip(rep.result.q, rep.result.v, strict=True)
+    )
+    assert np.abs(momentum).max() < 1e-7 * scale
 
 
 def test_paper_plan_is_not_what_the_physics_does(plans):

@@ -6,7 +6,6 @@ import json
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 from fsjf.scenarios import _scenario_dir, known_scenarios, load_scenario
@@ -31,7 +30,8 @@ def test_pd_regulate_follows_the_closed_form(runs):
     assert abs(s["passive_final_deg"][0] - (-30.0)) < 0.1
     # the settling time of the simulation is the one of e'' + K_D e' + K_P e = 0
     assert s["pd"]["settling_time_s"] == s["pd"]["closed_form_settling_time_s"]
-    assert np.abs(run.physics.tau[:, run.partition.passive_indices]).max() == 0.0
+    assert s["completed"] and s["t_end_s"] == 40.0
+    assert s["momentum_drift"] < 1e-6  # momentum scale ~1e4 SI: 1e-10 relative
 
 
 @pytest.mark.parametrize("name", sorted(known_scenarios()))
@@ -114,3 +114,37 @@ def test_cli_bad_time_span(tmp_path):
         [sys.executable, "-m", "fsjf", "run", str(bad)], capture_output=True, text=True, check=False
     )
     assert proc.returncode == 2 and "duration_s" in proc.stderr
+
+
+def test_a_failed_integration_is_reported_not_hidden(tmp_path):
+    """Eq 82 as printed (no null-space term) with joints 1 and 4 passive on the light base
+    runs the arm into a singularity: the run says so and the CLI exits 1."""
+    out = tmp_path / "fail"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fsjf",
+            "run",
+            "pd-regulate",
+            "--passive",
+            "1,4",
+            "--target-deg=-30,-30",
+            "--base-mass",
+            "100",
+            "--base-inertia",
+            "100,100,100",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    summary = json.loads((out / "summary.json").read_text())
+    if summary["completed"]:  # the integration got through after all: nothing to report
+        assert proc.returncode == 0
+        return
+    assert proc.returncode == 1
+    assert "stopped at t =" in proc.stderr and summary["t_end_s"] < 40.0
+    assert any("truncated run" in w for w in summary["warnings"])

@@ -78,3 +78,13 @@ def test_bad_states(ssrms):
         make_configuration(ssrms, [0, 0, np.nan, 0, 0, 0, 0])
     with pytest.raises(NonFiniteError, match=r"^v holds NaN"):
         paper_from_pinocchio(ssrms, pin.neutral(ssrms.model), np.full(13, np.inf))
+
+
+def test_non_unit_quaternion_is_refused(ssrms):
+    from fsjf.dynamics import mass_matrix
+    from fsjf.errors import InvalidArgumentError
+
+    q = make_configuration(ssrms, np.zeros(7))
+    q[3:7] *= 3.0
+    with pytest.raises(InvalidArgumentError, match=r"q\[3:7\].*norm 3"):
+        mass_matrix(ssrms, q)

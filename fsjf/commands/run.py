@@ -105,6 +105,9 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(format_summary(result.summary))
         print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr)
+    if not result.summary["completed"]:
+        print(f"fsjf run: warning: {result.summary['warnings'][-1]}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -121,7 +124,11 @@ def format_summary(s: dict) -> str:
         f"  physics: passive final {_deg(r['passive_final_deg'])} deg, error {_deg(r['passive_error_deg'])} deg, "
         f"ee error {'n/a' if r['ee_error_m'] is None else format(r['ee_error_m'], '.3g') + ' m'}, "
         f"base rotated {r['base_attitude_change_deg']:.4g} deg, "
-        f"passive torque the plan needs {r['passive_torque_required_max_Nm']:.3g} N m",
+        + (
+            f"passive torque the plan needs {r['passive_torque_required_max_Nm']:.3g} N m"
+            if s["method"].startswith("first-order")
+            else "passive torque 0 N m (free-swinging, closed loop)"
+        ),
         f"  momentum drift {s['momentum_drift']:.2e}, peak active torque {s['peak_active_torque_Nm']:.3g} N m, "
         f"simulation {s['wall_s']:.2f} s",
     ]

@@ -17,7 +17,9 @@ Schema (every scenario)::
                                   (damped least squares, default 0)
     [fallback] kp, kd, null_space_damping   (optional) PD gains of the second-order
                                   fallback, and eq 78's zeta = -c thetadot_A
-    [pd]    (kind = "pd")         passive_target_deg, kp [1/s^2], kd [1/s], settle_band_deg
+    [pd]    (kind = "pd")         passive_target_deg, kp [1/s^2], kd [1/s], settle_band_deg,
+                                  null_space_damping (eq 78's zeta = -c thetadot_A; default 0,
+                                  eq 82 as printed)
 
 Errors name the file and the key (:class:`~fsjf.errors.ScenarioError`).
 """
@@ -173,6 +175,7 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
             "kp": pd.number("kp", non_negative=True),
             "kd": pd.number("kd", non_negative=True),
             "settle_band_deg": pd.number("settle_band_deg", 0.1, positive=True),
+            "null_space_damping": pd.number("null_space_damping", 0.0, non_negative=True),
         }
     return Scenario(
         name=top.get("name", kind=str),

@@ -232,8 +232,13 @@ def run_scenario(
         targets = np.radians(scenario.pd["passive_target_deg"])
         reference = _constant(targets)
         kp, kd = scenario.pd["kp"], scenario.pd["kd"]
-        physics = _run_pd(robot, partition, q0, duration, reference, kp, kd, planner, scenario.name)
+        null_damping = scenario.pd.get("null_space_damping", 0.0)
+        physics = _run_pd(
+            robot, partition, q0, duration, reference, kp, kd, planner, scenario.name, null_damping
+        )
         method = f"second-order PD (eq 82) with {'eq 56 (exact)' if planner == 'exact' else 'eq 49 (paper)'}"
+        if null_damping:
+            method += f" and eq 78's null-space term zeta = -{null_damping} thetadot_A"
         error = targets - physics.q[:, passive_q]
         closed = np.column_stack(
             [pd_error_closed_form(physics.t, e0, 0.0, kp, kd) for e0 in targets - q0[passive_q]]
@@ -252,6 +257,7 @@ def run_scenario(
         replay_summary = {
             "passive_final_deg": np.degrees(physics.q[-1, passive_q]).tolist(),
             "passive_error_deg": np.degrees(np.abs(error[-1])).tolist(),
+            "passive_error_meaning": "|target - physics| at the end",
             "ee_error_m": None,
             "base_attitude_change_deg": attitude_change_deg(physics.q[0], physics.q[-1]),
             "passive_torque_required_max_Nm": float(np.abs(physics.tau[:, partition.passive_indices]).max()),
@@ -304,6 +310,7 @@ def run_scenario(
             replay_summary = {
                 "passive_final_deg": np.degrees(physics.q[-1, passive_q]).tolist(),
                 "passive_error_deg": np.degrees(np.abs(physics.q[:, passive_q] - ref).max(axis=0)).tolist(),
+                "passive_error_meaning": "max over time of |physics - reference|",
                 "ee_error_m": None,
                 "base_attitude_change_deg": attitude_change_deg(physics.q[0], physics.q[-1]),
                 "passive_torque_required_max_Nm": float(
@@ -317,10 +324,17 @@ def run_scenario(
             replay = replay_plan(robot, partition, plan, scenario=scenario.name, rtol=SIM_TOL, atol=SIM_TOL)
             physics = replay.result
             replay_summary = replay.summary()
+            replay_summary["passive_error_meaning"] = "max over time of |physics - plan|"
             if "ee_linear" not in rows:
                 replay_summary["ee_error_m"] = None
             passive_final = np.degrees(plan.q[-1, passive_q]).tolist()
 
+    completed = physics.success and abs(float(physics.t[-1]) - duration) <= 1e-9 * max(1.0, duration)
+    if not completed:
+        warnings.append(
+            f"the simulation stopped at t = {float(physics.t[-1]):.4g} s of {duration:g} s "
+            f"({physics.message}): every number in this summary describes the truncated run"
+        )
     mon = monitor(robot, physics)
     ee_desired = None
     if trajectory is not None:
@@ -341,6 +355,8 @@ def run_scenario(
         "peak_active_torque_Nm": float(np.abs(physics.tau[:, partition.active_indices]).max()),
         "wall_s": float(physics.wall_s),
         "total_wall_s": time.perf_counter() - start_wall,
+        "completed": bool(completed),
+        "t_end_s": float(physics.t[-1]),
         "status": int(physics.status),
         "message": physics.message,
         "notes": notes,
