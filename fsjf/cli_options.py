@@ -45,8 +45,13 @@ def parse_joints(option: str, text: str | None) -> list[int] | None:
         return None
     if text.strip() in ("", "none"):
         return []
+    tokens = text.replace(" ", "").split(",")
+    if "" in tokens:
+        raise InvalidArgumentError(
+            option, text, "comma-separated joint numbers without empty entries, e.g. 1,4"
+        )
     try:
-        return [int(x) for x in text.replace(" ", "").split(",") if x != ""]
+        return [int(x) for x in tokens]
     except ValueError as exc:
         raise InvalidArgumentError(option, text, "comma-separated joint numbers, e.g. 1,4") from exc
 
@@ -167,6 +172,10 @@ def configuration_from_args(args: argparse.Namespace, robot: Robot, q_deg: np.nd
 def partition_from_args(args: argparse.Namespace, n_joints: int) -> Partition:
     """The :class:`Partition` given by ``--passive``, ``--active`` and ``--lock``."""
     passive = parse_joints("--passive", args.passive) or []
+    if not passive:
+        raise InvalidArgumentError(
+            "--passive", args.passive, "at least one passive (free-swinging) joint, e.g. 1"
+        )
     active = parse_joints("--active", args.active)
     locked = parse_joints("--lock", args.lock) or []
     for option, numbers in (("--passive", passive), ("--active", active or []), ("--lock", locked)):

@@ -1,28 +1,85 @@
-"""Atomic file writes: a file is either its old self or completely new, never half-written."""
+"""Atomic writes: a file (or an output directory) is either its old self or completely new,
+never half-written."""
 
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from fsjf.errors import InvalidArgumentError
 
 
 def check_output_dir(path: str | Path) -> Path:
-    """``path`` as a Path whose parent directory exists (else :class:`InvalidArgumentError`)."""
+    """``path`` as a Path for a new or replaced *file* whose parent directory exists
+    (else :class:`InvalidArgumentError`)."""
+    if str(path) == "":
+        raise InvalidArgumentError("output path", "", "a file path")
     path = Path(path)
+    if path.is_dir():
+        raise InvalidArgumentError("output path", str(path), "a file path (this is a directory)")
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
         raise InvalidArgumentError("output path", str(path), "a path in an existing directory")
     return path
 
 
-def _default_mode() -> int:
-    """0666 less the process umask: the mode ``open()`` would give a new file."""
+@contextmanager
+def atomic_output_dir(path: str | Path, marker: str = "summary.json") -> Iterator[Path]:
+    """Fill a temporary sibling directory, then swap it in for ``path`` in one rename.
+
+    Yields the temporary directory.  On success it replaces ``path`` (an earlier output
+    directory is removed only after the new one is in place); on any exception, including
+    Ctrl-C, ``path`` is left as it was and the temporary directory is removed.  ``path``'s
+    parent must exist.  An existing, non-empty ``path`` must be an earlier output directory
+    (it holds ``marker``): fsjf never replaces a directory it did not write.
+    """
+    if str(path) == "":
+        raise InvalidArgumentError("output directory", "", "a directory path")
+    path = Path(path)
+    here = Path.cwd().resolve()
+    if path.resolve() == here or path.resolve() in here.parents:
+        raise InvalidArgumentError(
+            "output directory", str(path), "a directory other than the working directory"
+        )
+    if path.exists() and not path.is_dir():
+        raise InvalidArgumentError("output directory", str(path), "a directory (this path is a file)")
+    if path.is_dir() and any(path.iterdir()) and not (path / marker).is_file():
+        raise InvalidArgumentError(
+            "output directory", str(path), f"a new directory or an earlier fsjf output (one with {marker})"
+        )
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise InvalidArgumentError("output directory", str(path), "a directory whose parent exists")
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=parent))
+    try:
+        os.chmod(tmp, 0o777 & ~_umask())
+        yield tmp
+        old = None
+        if path.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".old", dir=parent))
+            os.rmdir(old)
+            os.replace(path, old)
+        os.replace(tmp, path)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _umask() -> int:
     umask = os.umask(0)
     os.umask(umask)
-    return 0o666 & ~umask
+    return umask
+
+
+def _default_mode() -> int:
+    """0666 less the process umask: the mode ``open()`` would give a new file."""
+    return 0o666 & ~_umask()
 
 
 def atomic_write_bytes(path: str | Path, payload: bytes) -> Path:

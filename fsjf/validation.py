@@ -39,14 +39,24 @@ def as_finite_array(name: str, value: Any, shape: tuple[int, ...] | None = None)
     return arr
 
 
+#: Range of masses accepted [kg]: from a gram's millionth to ten times a space station
+#: squared; outside it the dynamics overflow or underflow double precision.
+MASS_RANGE_KG = (1e-9, 1e12)
+#: Largest principal moment of inertia accepted [kg m^2].
+MAX_INERTIA_KG_M2 = 1e15
+
+
 def check_mass(name: str, value: Any) -> float:
-    """A finite mass > 0 [kg]."""
+    """A finite mass in :data:`MASS_RANGE_KG` [kg] (> 0)."""
     try:
         mass = float(value)
     except (TypeError, ValueError) as exc:
         raise InvalidMassError(name, value) from exc
     if not np.isfinite(mass) or mass <= 0.0:
         raise InvalidMassError(name, value)
+    low, high = MASS_RANGE_KG
+    if not low <= mass <= high:
+        raise InvalidArgumentError(name, mass, f"a mass in [{low:g}, {high:g}] kg")
     return mass
 
 
@@ -66,6 +76,10 @@ def check_inertia(name: str, value: Any, *, triangle: bool = True) -> np.ndarray
     if not np.allclose(arr, arr.T, rtol=0.0, atol=1e-12 * scale):
         raise InvalidInertiaError(name, arr.tolist(), "it is not symmetric")
     moments = np.linalg.eigvalsh(0.5 * (arr + arr.T))
+    if moments[-1] > MAX_INERTIA_KG_M2:
+        raise InvalidInertiaError(
+            name, arr.tolist(), f"a principal moment above {MAX_INERTIA_KG_M2:g} kg m^2"
+        )
     if moments[0] <= 0.0:
         raise InvalidInertiaError(
             name, arr.tolist(), f"it is not positive definite (eigenvalues {moments.tolist()})"

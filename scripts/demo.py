@@ -19,7 +19,7 @@ from fsjf.cli import main as fsjf_main
 from fsjf.scenarios import load_scenario
 from fsjf.scenarios.runner import run_scenario, write_outputs
 
-OUT = Path("out")
+OUT = Path("out")  # created by main()
 
 
 def _banner(text: str) -> None:
@@ -52,13 +52,14 @@ def _side_by_side(paper: dict, exact: dict) -> None:
             return f"{x:.4g}"
         return str(x)
 
-    print(f"{'':30}{'paper planner':>38}  {'exact planner':>38}")
+    print(f"{'':30}{'paper planner':>44}  {'exact planner':>44}")
     for label, a, b in rows:
-        print(f"{label:30}{fmt(a)[:38]:>38}  {fmt(b)[:38]:>38}")
+        print(f"{label:30}{fmt(a):>44}  {fmt(b):>44}")
 
 
 def main() -> int:
     start = time.perf_counter()
+    OUT.mkdir(exist_ok=True)
     written: list[Path] = []
     _banner("SSRMS model (Tables 1-2; base m_0 = 100 kg, I_0 = diag(100) kg m^2)")
     status = fsjf_main(["info", "--base-mass", "100", "--base-inertia", "100,100,100"])

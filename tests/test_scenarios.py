@@ -61,6 +61,8 @@ def _base():
         ),
         (lambda d: d.update(passive=[]), "'passive'"),
         (lambda d: d.pop("pd"), "'pd': missing"),
+        (lambda d: d["pd"].update(kpp=1.0), "'pd.kpp': unknown"),
+        (lambda d: d.update(durations=1.0), "'durations': unknown"),
     ],
 )
 def test_malformed_scenarios_name_the_key(edit, key):

@@ -31,3 +31,14 @@ def test_mass_and_inertia():
     assert check_inertia("I", [1, 1, 3], triangle=False).shape == (3, 3)
     with pytest.raises(ShapeError):
         check_inertia("I", [1, 2])
+
+
+def test_physical_ranges():
+    from fsjf.errors import InvalidArgumentError
+
+    with pytest.raises(InvalidArgumentError, match=r"\[1e-09, 1e\+12\] kg"):
+        check_mass("m", 1e300)
+    with pytest.raises(InvalidArgumentError, match="kg"):
+        check_mass("m", 1e-300)
+    with pytest.raises(InvalidInertiaError, match="above"):
+        check_inertia("I", [1e300, 1e300, 1e300])

@@ -134,3 +134,66 @@ def test_resample_hits_the_samples_and_keeps_unit_quaternions(result_40s):
     times, qs = resample(replay, fps=10, speed=4.0)
     assert len(times) == 101 and times[-1] == pytest.approx(40.0)
     np.testing.assert_allclose(np.linalg.norm(qs[:, 3:7], axis=1), 1.0)
+
+
+def _arm_result(tmp_path, name: str, **meta) -> Path:
+    """A 1 s result file of the example-robot-data arm ``name`` at rest, as fsjf.simulate
+    writes it (metadata ``robot`` is a path on another machine)."""
+    import pinocchio as pin
+
+    robot = load_robot(name)
+    t = np.linspace(0.0, 1.0, 11)
+    q = np.tile(pin.neutral(robot.model), (len(t), 1))
+    metadata = {
+        "robot": f"/elsewhere/{Path(robot.source).name}",
+        "robot_name": robot.name,
+        "ee_frame": robot.ee_frame,
+        "base_mass_kg": robot.base_mass_kg,
+        "base_inertia_kg_m2": np.asarray(robot.base_inertia_kg_m2).tolist(),
+        "passive": [2],
+        "active": [k for k in range(1, robot.n_joints + 1) if k != 2],
+        "locked": [],
+        "locked_angles_rad": {},
+        **meta,
+    }
+    path = tmp_path / f"{name}.npz"
+    zeros = np.zeros((len(t), robot.nv))
+    np.savez(path, t=t, q=q, v=zeros, tau=zeros, status=np.array(0), message=np.array(""),
+             metadata=np.array(json.dumps(metadata)))  # fmt: skip
+    return path
+
+
+@pytest.mark.parametrize("name", ["panda", "ur5"])
+def test_robot_for_result_uses_robot_name_and_ee_frame(tmp_path, name):
+    robot = robot_for_result(_arm_result(tmp_path, name))
+    assert robot.name == name and robot.ee_frame == load_robot(name).ee_frame
+
+
+def test_robot_for_result_ee_frame_override(tmp_path):
+    path = _arm_result(tmp_path, "panda", ee_frame="panda_link8")
+    assert robot_for_result(path).ee_frame == "panda_link8"
+    assert robot_for_result(path, ee_frame="panda_hand").ee_frame == "panda_hand"
+    proc = run_fsjf("view", path, "--ee-frame", "panda_link7", "--html", tmp_path / "p.html")
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "p.html").stat().st_size > 1e5
+
+
+def test_result_of_another_robot_is_refused(tmp_path, ssrms):
+    path = _arm_result(tmp_path, "panda")
+    needle = "result was computed for robot 'panda', not 'ssrms'"
+    with pytest.raises(ResultFileError, match=re.escape(needle)):
+        robot_for_result(path, urdf=ssrms.source)
+    with pytest.raises(ResultFileError, match=re.escape(needle)):
+        check_fits(ssrms, path)  # same nq (14): the names decide
+    proc = run_fsjf("view", path, "--robot", ssrms.source, "--html", tmp_path / "out.html")
+    assert proc.returncode == 2 and needle in proc.stderr, proc.stderr
+    assert robot_for_result(path, urdf=load_robot("panda").source).name == "panda"  # its URDF by path
+
+
+def test_joint_names_in_metadata_must_match(tmp_path):
+    panda = load_robot("panda")
+    good = _arm_result(tmp_path, "panda", joint_names=list(panda.joint_names))
+    assert robot_for_result(good).joint_names == panda.joint_names
+    bad = _arm_result(tmp_path, "panda", joint_names=["a", "b", "c", "d", "e", "f", "g"])
+    with pytest.raises(ResultFileError, match="result's joints"):
+        robot_for_result(bad)

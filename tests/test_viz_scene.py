@@ -9,6 +9,7 @@ import pinocchio as pin
 import pytest
 
 from fsjf.model import load_robot
+from fsjf.viz.page import _Recorder
 from fsjf.viz.scene import (
     CAMERA_FOV_DEG,
     LOCKED_JOINT_RGBA,
@@ -83,3 +84,41 @@ def test_camera_sees_every_point(rng):
     half = np.tan(np.radians(CAMERA_FOV_DEG) / 2)
     assert (depth > 0).all()
     assert (np.abs(rel @ right) / depth <= half).all() and (np.abs(rel @ up) / depth <= half).all()
+
+
+@pytest.mark.parametrize("name", ["panda", "ur5"])
+def test_example_robot_meshes_are_drawn_and_the_page_renders(name):
+    import meshcat.geometry as mg
+
+    from fsjf.viz import replay_html
+
+    robot = load_robot(name)
+    assert robot.package_dirs
+    scene = ArmScene(robot, passive=(2,))
+    assert scene.geom_model.ngeoms > 0
+    converted = [_meshcat_geometry(obj) for obj in scene.geom_model.geometryObjects]
+    assert all(c is not None and isinstance(c[0], mg.MeshGeometry) for c in converted)
+    scene.draw(meshcat.Visualizer(window=_Recorder()))
+    assert scene.skipped == []
+    t = np.linspace(0.0, 0.5, 6)
+    q = np.tile(pin.neutral(robot.model), (len(t), 1))
+    metadata = {
+        "robot": robot.source,
+        "robot_name": robot.name,
+        "ee_frame": robot.ee_frame,
+        "passive": [2],
+        "active": [k for k in range(1, robot.n_joints + 1) if k != 2],
+        "locked": [],
+    }
+    page = replay_html(robot, {"t": t, "q": q, "metadata": metadata}, fps=10)
+    assert page.startswith("<!DOCTYPE html>") and len(page) > 1e5
+
+
+def test_unsupported_mesh_is_skipped_not_fatal():
+    scene = ArmScene(load_robot("panda"))
+    obj = scene.geom_model.geometryObjects[0]
+    obj.meshPath = "/nowhere/link0.ply"  # an unsupported format, and missing
+    scene.geom_model.geometryObjects[0] = obj
+    assert _meshcat_geometry(scene.geom_model.geometryObjects[0]) is None
+    scene.draw(meshcat.Visualizer(window=_Recorder()))
+    assert scene.skipped == [obj.name]

@@ -158,14 +158,21 @@ def add_output_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
 
 
-def parse_count(option: str, text: str, minimum: int) -> int:
-    """An integer >= ``minimum`` (``1e5`` is accepted when integral)."""
+#: Largest --samples accepted: 1e8 states are ~1000 s of CPU; more is a typo, not a study.
+MAX_SAMPLES = 100_000_000
+#: Largest --chunk-size accepted (a chunk's stacked arrays must fit in memory).
+MAX_CHUNK_SIZE = 1_000_000
+
+
+def parse_count(option: str, text: str, minimum: int, maximum: int | None = None) -> int:
+    """An integer in [``minimum``, ``maximum``] (``1e5`` is accepted when integral)."""
     try:
         value = float(text)
     except (TypeError, ValueError):
         value = math.nan
-    if not math.isfinite(value) or value != int(value) or value < minimum:
-        raise InvalidArgumentError(option, text, f"an integer >= {minimum}")
+    if not math.isfinite(value) or value != int(value) or value < minimum or (maximum is not None and value > maximum):
+        allowed = f"an integer >= {minimum}" if maximum is None else f"an integer in [{minimum}, {maximum:g}]"
+        raise InvalidArgumentError(option, text, allowed)
     return int(value)
 
 
@@ -206,7 +213,7 @@ def sampling_from_args(args: argparse.Namespace, n_joints: int) -> dict:
     sampler = args.sampler
     if sampler not in SAMPLERS:
         raise InvalidArgumentError("--sampler", sampler, " or ".join(SAMPLERS))
-    samples = parse_count("--samples", args.samples, 1)
+    samples = parse_count("--samples", args.samples, 1, MAX_SAMPLES)
     replicates = parse_count("--replicates", args.replicates, 1)
     if replicates > samples:
         raise InvalidArgumentError("--replicates", args.replicates, f"at most --samples ({samples})")
@@ -215,7 +222,7 @@ def sampling_from_args(args: argparse.Namespace, n_joints: int) -> dict:
         "seed": parse_count("--seed", args.seed, 0),
         "sampler": sampler,
         "replicates": replicates,
-        "chunk_size": parse_count("--chunk-size", args.chunk_size, 1),
+        "chunk_size": parse_count("--chunk-size", args.chunk_size, 1, MAX_CHUNK_SIZE),
         "domain": domain_from_args(args, n_joints),
     }
 

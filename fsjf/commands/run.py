@@ -57,6 +57,10 @@ def apply_overrides(scenario: Scenario, args: argparse.Namespace, n_joints: int,
     changes: dict = {}
     passive = parse_joints("--passive", args.passive)
     if passive is not None:
+        if not passive:
+            raise InvalidArgumentError("--passive", args.passive, "at least one passive joint")
+        if len(set(passive)) != len(passive):
+            raise InvalidArgumentError("--passive", args.passive, "each joint once")
         for joint in passive:
             if not 1 <= joint <= n_joints:
                 raise JointNumberError("--passive", joint, n_joints)
@@ -64,6 +68,8 @@ def apply_overrides(scenario: Scenario, args: argparse.Namespace, n_joints: int,
     n_passive = len(changes.get("passive", scenario.passive))
     if args.target_deg is not None:
         target = tuple(parse_floats("--target-deg", args.target_deg, n_passive))
+        if any(abs(x) > 360.0 for x in target):
+            raise InvalidArgumentError("--target-deg", args.target_deg, "angles within [-360, 360] deg")
         if scenario.kind == "pd":
             changes["pd"] = {**scenario.pd, "passive_target_deg": target}
         elif "passive_target_deg" in scenario.plan:
@@ -89,11 +95,15 @@ def apply_overrides(scenario: Scenario, args: argparse.Namespace, n_joints: int,
 
 def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    out = args.out if args.out is not None else Path("out") / f"{scenario.name}-{args.planner}"
-    if out.exists() and not out.is_dir():
-        raise InvalidArgumentError("--out", str(out), "a directory (this path is a file)")
-    if not out.parent.is_dir() and str(out.parent) not in ("", "."):
-        raise InvalidArgumentError("--out", str(out), "a directory whose parent exists")
+    if args.out is None:  # the default out/NAME-PLANNER: create out/ when missing
+        out = Path("out") / f"{scenario.name}-{args.planner}"
+        out.parent.mkdir(exist_ok=True)
+    else:
+        out = args.out
+    if str(out) in ("", ".") or (out.exists() and not out.is_dir()) or not out.parent.is_dir():
+        raise InvalidArgumentError(
+            "--out", str(out), "a directory (new, or an earlier fsjf output) whose parent exists"
+        )
     probe = robot_from_args(args)
     scenario = apply_overrides(scenario, args, probe.n_joints, probe.name == "ssrms")
     result = run_scenario(
@@ -101,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
     )
     written = write_outputs(result, out, html=args.html)
     if args.json:
-        print(json.dumps(result.summary, indent=2))
+        print(json.dumps(result.summary, indent=2, allow_nan=False))
     else:
         print(format_summary(result.summary))
         print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr)
@@ -136,7 +146,12 @@ def format_summary(s: dict) -> str:
         pd = s["pd"]
         lines.append(
             f"  PD: |theta_P - closed form| <= {pd['closed_form_max_deviation_deg']:.2e} deg; settles within "
-            f"{pd['settle_band_deg']} deg at {pd['settling_time_s']} s (paper: 28.1 s)"
+            f"{pd['settle_band_deg']} deg at {[None if x is None else round(x, 2) for x in pd['settling_time_s']]} s"
+            + (
+                " (paper, joint 1 on SSRMS: 28.1 s)"
+                if s["scenario"] == "pd-regulate" and s["passive_joints"] == [1]
+                else ""
+            )
         )
     lines += [f"  note: {n}" for n in s["notes"]]
     lines += [f"  warning: {w}" for w in s["warnings"]]

@@ -39,7 +39,12 @@ def register(subparsers) -> None:
         "--speed", default="1", metavar="X", help="playback speed (sim s per wall s, default 1)"
     )
     parser.add_argument("--fps", default="30", metavar="N", help="frames per second (default 30)")
-    parser.add_argument("--robot", default=None, metavar="PATH", help="URDF to use instead of the result's")
+    parser.add_argument(
+        "--robot", default=None, metavar="PATH", help="URDF (or robot name) to use instead of the result's"
+    )
+    parser.add_argument(
+        "--ee-frame", default=None, metavar="FRAME", help="end-effector frame (default: the result's)"
+    )
     live = parser.add_argument_group("live viewer")
     live.add_argument("--loop", action="store_true", help="replay until Ctrl-C")
     live.add_argument("--no-wait", action="store_true", help="play at once, without waiting for a browser")
@@ -67,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     if args.html is not None:
         check_output_dir(args.html)
     replay = viz.load_replay(args.result)
-    robot = viz.robot_for_result(replay, urdf=args.robot)
+    robot = viz.robot_for_result(replay, urdf=args.robot, ee_frame=args.ee_frame)
     if args.html is not None:
         path = viz.write_replay_html(robot, replay, args.html, fps=fps, speed=speed)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
@@ -88,7 +93,8 @@ def _live(viz, robot, replay, args, speed: float, fps: float) -> int:
                 scene.show(vis, replay.q[0])
             if scene.skipped:
                 print(
-                    f"fsjf view: note: not drawn (meshes are not supported): {scene.skipped}", file=sys.stderr
+                    f"fsjf view: note: not drawn (unsupported or unreadable geometry): {scene.skipped}",
+                    file=sys.stderr,
                 )
             if replay.status < 0:
                 print(f"fsjf view: note: the simulation stopped early: {replay.message}", file=sys.stderr)

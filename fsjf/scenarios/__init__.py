@@ -134,8 +134,57 @@ def _check_joint_list(reader: _Reader, key: str) -> tuple[int, ...]:
     return tuple(value)
 
 
+#: The keys each table may hold; any other key is a typo and is refused by name.
+ALLOWED_KEYS = {
+    "": {
+        "name",
+        "title",
+        "section",
+        "kind",
+        "duration_s",
+        "passive",
+        "q0_deg",
+        "base_pose",
+        "base",
+        "plan",
+        "fallback",
+        "pd",
+    },
+    "base": {"mass_kg", "inertia_diag_kg_m2"},
+    "plan": {
+        "task",
+        "rows",
+        "profile",
+        "feedback_gain",
+        "steps",
+        "damping",
+        "passive_target_deg",
+        "path",
+        "ee_target_m",
+        "ee_mid_m",
+        "ee_target_rpy_deg",
+    },
+    "fallback": {"kp", "kd", "null_space_damping"},
+    "pd": {"passive_target_deg", "kp", "kd", "settle_band_deg", "null_space_damping"},
+}
+
+
+def _check_keys(data: dict, source: str) -> None:
+    for table, allowed in ALLOWED_KEYS.items():
+        values = data if table == "" else data.get(table, {})
+        if not isinstance(values, dict):
+            continue
+        for key in values:
+            if key not in allowed:
+                name = key if table == "" else f"{table}.{key}"
+                raise ScenarioError(
+                    f"scenario {source}: key {name!r}: unknown; allowed: {', '.join(sorted(allowed))}"
+                )
+
+
 def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
     """Validate a scenario table (the schema of the module docstring)."""
+    _check_keys(data, source)
     top = _Reader(data, source)
     kind = top.choice("kind", KINDS)
     passive = _check_joint_list(top, "passive")

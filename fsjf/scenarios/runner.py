@@ -26,7 +26,7 @@ import pinocchio as pin
 
 from fsjf.control import PassivePD, pd_error_closed_form, settling_time
 from fsjf.errors import InvalidArgumentError
-from fsjf.fileio import atomic_write_text
+from fsjf.fileio import atomic_output_dir, atomic_write_text
 from fsjf.kinematics import NoExactFirstOrderRelation, first_order_coupling
 from fsjf.model import Robot, load_robot
 from fsjf.partition import Partition
@@ -377,17 +377,22 @@ def _constant(targets):
 
 
 def write_outputs(run: ScenarioRun, out_dir: str | Path, html: bool = False) -> list[Path]:
-    """Write result.npz, summary.json and the figures (and replay.html) into ``out_dir``."""
+    """Write result.npz, the figures, replay.html (with ``html``) and summary.json into ``out_dir``.
+
+    All or nothing (:func:`fsjf.fileio.atomic_output_dir`): a failure or Ctrl-C part-way
+    leaves ``out_dir`` as it was, never a mix of two runs.
+    """
     from fsjf.scenario_plots import scenario_figures
 
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    written = [save_result(out / "result.npz", run.physics)]
-    written += scenario_figures(run, out)
-    if html:
-        from fsjf.viz import write_replay_html
+    with atomic_output_dir(out) as tmp:
+        names = [save_result(tmp / "result.npz", run.physics).name]
+        names += [p.name for p in scenario_figures(run, tmp)]
+        if html:
+            from fsjf.viz import write_replay_html
 
-        written.append(write_replay_html(run.robot, out / "result.npz", out / "replay.html"))
-    run.summary["files"] = [str(p) for p in written] + [str(out / "summary.json")]
-    written.append(atomic_write_text(out / "summary.json", json.dumps(run.summary, indent=2) + "\n"))
-    return written
+            names.append(write_replay_html(run.robot, tmp / "result.npz", tmp / "replay.html").name)
+        names.append("summary.json")
+        run.summary["files"] = [str(out / name) for name in names]
+        atomic_write_text(tmp / "summary.json", json.dumps(run.summary, indent=2, allow_nan=False) + "\n")
+    return [out / name for name in names]

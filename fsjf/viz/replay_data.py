@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from fsjf.catalog import known_robots, resolve_robot
 from fsjf.errors import FsjfError, ResultFileError
 from fsjf.model import Robot, default_urdf_path, load_robot
 
@@ -159,35 +160,79 @@ def as_replay(result: Any) -> ReplayData:
     return _checked(ReplayData(arrays[0], arrays[1], dict(meta), "<arrays>", status, message))
 
 
-def _resolve_urdf(name: Any, source: str) -> Path:
+def _resolve_urdf(name: Any, source: str, robot_name: Any = None) -> str | Path:
+    """A URDF path or a known robot's name (``load_robot``'s first argument) for the metadata's
+    ``robot`` (a path) and ``robot_name``."""
+    known = robot_name if isinstance(robot_name, str) and robot_name in known_robots() else None
     if name in (None, ""):
-        return default_urdf_path()
+        return known or default_urdf_path()
     given = Path(str(name))
     here = Path(source).parent if source != "<arrays>" else Path.cwd()
     for candidate in [given] if given.is_absolute() else [given, here / given]:
         if candidate.is_file():
-            return candidate
+            return _by_name_if_known(candidate, known)
+    if known is not None:  # a path on another machine: load the known robot by name
+        return known
+    if str(name) in known_robots():
+        return str(name)
     shipped = default_urdf_path().parent / f"{given.stem}.urdf"  # "ssrms", or a path on another machine
     if shipped.is_file():
         return shipped
     raise ResultFileError(source, f"its robot {str(name)!r} is neither a file here nor a shipped robot")
 
 
-def robot_for_result(result: Any, urdf: str | Path | None = None) -> Robot:
+def _by_name_if_known(path: Path, known: str | None) -> str | Path:
+    """``known`` if ``path`` is that robot's own URDF (so that the loaded robot has its name
+    and default ee frame), else ``path``."""
+    if known is None:
+        return path
+    try:
+        if resolve_robot(known).urdf.resolve() == path.resolve():
+            return known
+    except (FsjfError, OSError):
+        pass
+    return path
+
+
+def _is_known_urdf(path: str, name: Any) -> bool:
+    """Whether ``path`` is the URDF of the known robot ``name`` (loaded by path, not by name)."""
+    return isinstance(name, str) and name in known_robots() and _by_name_if_known(Path(path), name) == name
+
+
+def _source_name(target: str | Path) -> str | None:
+    try:
+        return resolve_robot(target).name
+    except FsjfError:
+        return None  # load_robot says why
+
+
+def robot_for_result(result: Any, urdf: str | Path | None = None, ee_frame: str | None = None) -> Robot:
     """Load the robot a result was computed with, and check that its q fits.
 
     Uses the metadata's ``robot`` (a URDF path, relative to the working directory or to the
-    result file, or a shipped robot's name such as ``"ssrms"``; ``urdf`` overrides it),
+    result file, or a shipped robot's name such as ``"ssrms"``; ``urdf`` overrides it) and
+    ``robot_name`` (a known robot, :func:`fsjf.catalog.known_robots`, is loaded by name
+    when its path is not a file here), ``ee_frame`` (``ee_frame`` overrides it),
     ``base_mass_kg`` and ``base_inertia_kg_m2`` (the base override) and the locked joints
     (``partition.locked`` with their angles in ``locked_angles_rad``, ``{"4": angle}``).
 
     Raises:
-        ResultFileError: the robot cannot be found or built from the metadata, or the
-            result's q (N, nq) does not fit its nq.
+        ResultFileError: the robot cannot be found or built from the metadata, it is not
+            the metadata's ``robot_name``, or the result's q (N, nq) does not fit its nq.
     """
     replay = as_replay(result)
     meta, src = replay.metadata, replay.source
-    path = Path(urdf) if urdf is not None else _resolve_urdf(meta.get("robot"), src)
+    robot_name = meta.get("robot_name")
+    known = robot_name if isinstance(robot_name, str) and robot_name in known_robots() else None
+    if urdf is None:
+        target = _resolve_urdf(meta.get("robot"), src, robot_name)
+    elif str(urdf) in known_robots():
+        target = str(urdf)
+    else:
+        target = _by_name_if_known(Path(urdf), known)
+    name = _source_name(target)
+    if robot_name and name not in (None, robot_name) and not _is_known_urdf(str(target), robot_name):
+        raise ResultFileError(src, f"result was computed for robot {robot_name!r}, not {name!r}")
     angles = meta.get("locked_angles_rad") or {}
     locked_numbers = replay.joints("locked")
     try:
@@ -198,7 +243,7 @@ def robot_for_result(result: Any, urdf: str | Path | None = None) -> Robot:
         ) from exc
     kwargs = {k: meta[k] for k in ("base_mass_kg", "base_inertia_kg_m2") if meta.get(k) is not None}
     try:
-        robot = load_robot(path, locked=locked, **kwargs)
+        robot = load_robot(target, locked=locked, ee_frame=ee_frame or meta.get("ee_frame") or None, **kwargs)
     except FsjfError as exc:
         raise ResultFileError(src, f"cannot build its robot: {exc}") from exc
     check_fits(robot, replay)
@@ -206,8 +251,27 @@ def robot_for_result(result: Any, urdf: str | Path | None = None) -> Robot:
 
 
 def check_fits(robot: Robot, result: Any) -> None:
-    """Raise :class:`ResultFileError` unless the result's q has ``robot.nq`` columns."""
+    """Raise :class:`ResultFileError` unless the result fits ``robot``: the metadata's
+    ``robot_name`` (and ``joint_names``, when there) are the robot's, and q has ``robot.nq``
+    columns."""
     replay = as_replay(result)
+    meta = replay.metadata
+    robot_name = meta.get("robot_name")
+    if (
+        robot_name
+        and robot.name
+        and robot.name != robot_name
+        and not _is_known_urdf(robot.source, robot_name)
+    ):
+        raise ResultFileError(
+            replay.source, f"result was computed for robot {robot_name!r}, not {robot.name!r}"
+        )
+    joint_names = meta.get("joint_names")
+    if joint_names is not None and tuple(map(str, joint_names)) != tuple(robot.joint_names):
+        raise ResultFileError(
+            replay.source,
+            f"result's joints {list(joint_names)} are not robot {robot.name!r}'s {list(robot.joint_names)}",
+        )
     if replay.q.shape[1] != robot.nq:
         raise ResultFileError(
             replay.source,

@@ -5,7 +5,9 @@ What is drawn (world = inertial frame, metres):
 - the base box and the links, from the URDF's visual primitives (Pinocchio's VISUAL
   ``GeometryModel``; URDF box / cylinder / sphere -> meshcat ``Box`` / ``Cylinder`` /
   ``Sphere``; a URDF cylinder's axis is z, meshcat's is y, so cylinders get a +90 deg
-  turn about x), in the URDF's material colours;
+  turn about x), and its mesh files (``.dae`` / ``.stl`` / ``.obj``, ``package://`` URIs
+  resolved in ``Robot.package_dirs``) as meshcat mesh geometry, in the URDF's material
+  colours; other geometry is left out and listed in :attr:`ArmScene.skipped`;
 - each passive (free-swinging) joint highlighted: its housing in :data:`PASSIVE_JOINT_RGBA`
   (red) and the rest of the link it drives in :data:`PASSIVE_LINK_RGBA` (orange); the
   housings of locked joints in :data:`LOCKED_JOINT_RGBA` (dark grey);
@@ -23,6 +25,7 @@ camera is backed off until every joint position of the motion is in view.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -81,7 +84,29 @@ def _meshcat_geometry(obj) -> tuple[Any, np.ndarray] | None:
         return mg.Cylinder(2.0 * float(geom.halfLength), float(geom.radius)), turn
     if kind == "Sphere":
         return mg.Sphere(float(geom.radius)), np.eye(4)
-    return None
+    loader = _MESH_LOADERS.get(Path(obj.meshPath or "").suffix.lower())
+    if loader is None or not Path(obj.meshPath).is_file():
+        return None
+    try:
+        mesh = getattr(mg, loader).from_file(obj.meshPath)
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    return mesh, np.diag([*np.asarray(obj.meshScale, dtype=float), 1.0])
+
+
+#: mesh file suffix -> meshcat geometry class that reads it (``from_file``)
+_MESH_LOADERS = {".dae": "DaeMeshGeometry", ".stl": "StlMeshGeometry", ".obj": "ObjMeshGeometry"}
+
+
+def _package_dirs(robot: Robot) -> list[str]:
+    """``robot.package_dirs`` and their two parents: example-robot-data's URIs are
+    ``package://example-robot-data/robots/...`` with ``.../example-robot-data/robots`` given."""
+    out: list[str] = []
+    for folder in robot.package_dirs:
+        for candidate in (Path(folder), *list(Path(folder).parents)[:2]):
+            if str(candidate) not in out:
+                out.append(str(candidate))
+    return out
 
 
 class ArmScene:
@@ -99,7 +124,9 @@ class ArmScene:
         self.passive = tuple(passive)
         self.locked = tuple(locked)
         try:
-            self.geom_model = pin.buildGeomFromUrdf(self.model, robot.source, pin.GeometryType.VISUAL)
+            self.geom_model = pin.buildGeomFromUrdf(
+                self.model, robot.source, pin.GeometryType.VISUAL, package_dirs=_package_dirs(robot)
+            )
         except (RuntimeError, ValueError, OSError) as exc:
             raise ViewerError(f"cannot read the visuals of {robot.source!r}: {exc}") from exc
         self.skipped: list[str] = []
@@ -142,6 +169,7 @@ class ArmScene:
         import meshcat.geometry as mg
 
         vis[_ROOT].delete()
+        self.skipped = []
         for obj, rgba in zip(self.geom_model.geometryObjects, self._colours(), strict=True):
             converted = _meshcat_geometry(obj)
             if converted is None:
