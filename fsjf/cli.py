@@ -61,7 +61,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"fsjf {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except MemoryError:
-        print(f"fsjf {args.command}: error: out of memory: ask for less work (e.g. fewer --samples)", file=sys.stderr)
+        print(
+            f"fsjf {args.command}: error: out of memory: ask for less work (e.g. fewer --samples)",
+            file=sys.stderr,
+        )
         return 2
     except BrokenPipeError:  # e.g. `fsjf ... | head`
         return 0

@@ -170,7 +170,12 @@ def parse_count(option: str, text: str, minimum: int, maximum: int | None = None
         value = float(text)
     except (TypeError, ValueError):
         value = math.nan
-    if not math.isfinite(value) or value != int(value) or value < minimum or (maximum is not None and value > maximum):
+    if (
+        not math.isfinite(value)
+        or value != int(value)
+        or value < minimum
+        or (maximum is not None and value > maximum)
+    ):
         allowed = f"an integer >= {minimum}" if maximum is None else f"an integer in [{minimum}, {maximum:g}]"
         raise InvalidArgumentError(option, text, allowed)
     return int(value)
