@@ -72,7 +72,7 @@ REASONS = {
         "w_pA": _EXACT_FIRST_ORDER,
         "w_bA": (
             "paper form: printed value not reproducible (J_bA's smallest singular value is "
-            "~1e-5, so the product is very sensitive); exact: joint 1's zero momentum forces "
+            "~2e-5, so the product is very sensitive); exact: joint 1's zero momentum forces "
             "omega_0 . z_1 = 0, so J_bA has rank 5 and the index is rounding noise"
         ),
         "eta_pA": (
