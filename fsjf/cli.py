@@ -24,6 +24,7 @@ def command_modules() -> list[str]:
 
 
 def get_argument_parser() -> argparse.ArgumentParser:
+    """The ``fsjf`` parser with every subcommand of :mod:`fsjf.commands` registered."""
     parser = argparse.ArgumentParser(
         prog="fsjf",
         description="Free-floating space manipulators with free-swinging joint failures.",
@@ -53,6 +54,11 @@ def _join_negative_values(argv: list[str]) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run ``fsjf`` with ``argv`` (default ``sys.argv[1:]``); return the exit status.
+
+    0 success, 1 a failed check or a truncated run, 2 bad input (one line on stderr, from
+    any :class:`~fsjf.errors.FsjfError`), 130 interrupted.
+    """
     parser = get_argument_parser()
     args = parser.parse_args(_join_negative_values(sys.argv[1:] if argv is None else list(argv)))
     try:

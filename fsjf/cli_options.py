@@ -88,6 +88,7 @@ def add_robot_options(
 
 
 def add_configuration_options(parser: argparse.ArgumentParser) -> None:
+    """``--q-deg`` (joint angles [deg]) and ``--base-pose`` (x,y,z [m], roll,pitch,yaw [deg])."""
     group = parser.add_argument_group("state")
     group.add_argument(
         "--q-deg",
@@ -106,6 +107,7 @@ def add_configuration_options(parser: argparse.ArgumentParser) -> None:
 
 
 def add_partition_options(parser: argparse.ArgumentParser, default_passive: str = "1") -> None:
+    """``--passive``, ``--active`` and ``--lock``: 1-based joint numbers, comma-separated."""
     group = parser.add_argument_group("joint failure")
     group.add_argument(
         "--passive",
