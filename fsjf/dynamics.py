@@ -93,6 +93,10 @@ def _mass_matrix(robot: Robot, q: np.ndarray) -> np.ndarray:
 def bias_forces(robot: Robot, q, v) -> np.ndarray:
     """(nv,) c(q, v): Coriolis and centrifugal forces (gravity is zero), Pinocchio coordinates."""
     q, v = check_state(robot, q, v)
+    return _bias_forces(robot, q, v)
+
+
+def _bias_forces(robot: Robot, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return pin.nonLinearEffects(robot.model, robot.data, q, v).copy()
 
 
@@ -271,7 +275,7 @@ def active_elimination(robot: Robot, partition: Partition, q, v, form: str = "ex
     check_form(form)
     partition.check_robot(robot)
     q, v = check_state(robot, q, v)
-    return _eliminate(partition, mass_matrix(robot, q), bias_forces(robot, q, v), form, q, v)
+    return _eliminate(partition, _mass_matrix(robot, q), _bias_forces(robot, q, v), form, q, v)
 
 
 def second_order_coupling(
@@ -286,8 +290,8 @@ def second_order_coupling(
     check_form(form)
     partition.check_robot(robot)
     q, v = check_state(robot, q, v)
-    m = mass_matrix(robot, q)
-    c = bias_forces(robot, q, v)
+    m = _mass_matrix(robot, q)  # q, v validated above
+    c = _bias_forces(robot, q, v)
     act = partition.active_indices
     p = len(partition.passive)
     elim = _eliminate(partition, m, c, form, q, v)
@@ -345,7 +349,7 @@ def base_passive_acceleration(robot: Robot, partition: Partition, q, v, active_a
     act = partition.active_indices
     acc_a = as_finite_array("active_acceleration", active_acceleration, (len(act),))
     m = _mass_matrix(robot, q)
-    c = pin.nonLinearEffects(robot.model, robot.data, q, v)
+    c = _bias_forces(robot, q, v)
     bp = partition.base_passive_indices
     a = np.zeros(robot.nv)
     a[act] = acc_a
