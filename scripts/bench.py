@@ -2,8 +2,8 @@
 
 In one run it prints, with medians over repeats (machines are shared and noisy):
 
-1. accuracy: the batched path against the single-state path (fsjf.indices.local_indices)
-   on 1000 random states, both forms, every index (fsjf.batch.compare_with_single_path,
+1. accuracy: the batched path against the single-state path (fsjf.coupling.indices.local_indices)
+   on 1000 random states, both forms, every index (fsjf.coupling.batch_check.compare_with_single_path,
    the tolerance of tests/test_batch.py);
 2. microseconds per state of the straightforward loop (local_indices, both forms, per
    state: the reference implementation), of the batched path on one core, and their ratio;
@@ -32,10 +32,11 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from fsjf.batch import batch_indices, compare_with_single_path  # noqa: E402
-from fsjf.indices import local_indices  # noqa: E402
-from fsjf.partition import Partition  # noqa: E402
-from fsjf.sampling import RobotSpec, SamplingDomain, cached_robot, global_indices, unit_samples  # noqa: E402
+from fsjf.analysis.sampling import RobotSpec, SamplingDomain, cached_robot, global_indices, unit_samples  # noqa: E402
+from fsjf.coupling.batch import batch_indices  # noqa: E402
+from fsjf.coupling.batch_check import compare_with_single_path  # noqa: E402
+from fsjf.coupling.indices import local_indices  # noqa: E402
+from fsjf.coupling.partition import Partition  # noqa: E402
 
 LIGHT = RobotSpec.create(base_mass_kg=100.0, base_inertia_kg_m2=[100.0, 100.0, 100.0])
 
@@ -48,7 +49,7 @@ def _states(robot, n: int, seed: int) -> np.ndarray:
 
 
 def accuracy(robot, partition, n: int = 1000):
-    """:class:`fsjf.batch.SinglePathComparison` of both forms over n random states."""
+    """:class:`fsjf.coupling.batch.SinglePathComparison` of both forms over n random states."""
     return compare_with_single_path(robot, partition, _states(robot, n, 123))
 
 
@@ -129,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
     ref_us, ref_best = per_state_us(reference_loop, n_ref, repeats)
     print(f"   straightforward loop (local_indices x 2 forms): {ref_us:9.1f} us/state (best {ref_best:.1f})")
     print(
-        f"   batched path (fsjf.batch.batch_indices):        {batch_us:9.2f} us/state (best {batch_best:.2f})"
+        f"   batched path (fsjf.coupling.batch.batch_indices):        {batch_us:9.2f} us/state (best {batch_best:.2f})"
     )
     print(f"   speed-up (medians): {ref_us / batch_us:.0f}x")
 

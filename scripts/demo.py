@@ -17,7 +17,9 @@ from pathlib import Path
 
 from fsjf.cli import main as fsjf_main
 from fsjf.scenarios import load_scenario
-from fsjf.scenarios.runner import run_scenario, write_outputs
+from fsjf.scenarios.outputs import write_outputs
+from fsjf.scenarios.runner import run_scenario
+from fsjf.viz import write_replay_html
 
 OUT = Path("out")  # created by main()
 
@@ -68,7 +70,7 @@ def main() -> int:
 
     _banner("pd-regulate (Section 5.2.2): PD control of free-swinging joint 1, true physics")
     pd = run_scenario(load_scenario("pd-regulate"), "exact")
-    written += write_outputs(pd, OUT / "pd-regulate", html=True)
+    written += write_outputs(pd, OUT / "pd-regulate", html_writer=write_replay_html)
     s = pd.summary
     print(
         f"joint 1: -50 -> {s['replay']['passive_final_deg'][0]:.4f} deg (target -30); matches the closed form of "
@@ -80,7 +82,7 @@ def main() -> int:
     runs = {}
     for planner in ("paper", "exact"):
         runs[planner] = run_scenario(load_scenario("regulate-passive"), planner)
-        written += write_outputs(runs[planner], OUT / f"regulate-passive-{planner}", html=False)
+        written += write_outputs(runs[planner], OUT / f"regulate-passive-{planner}")
     _side_by_side(runs["paper"].summary, runs["exact"].summary)
     for note in runs["exact"].summary["notes"]:
         print(f"  exact planner: {note}")

@@ -7,11 +7,11 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from fsjf.dynamics import mass_matrix  # noqa: F401  (re-exported for tests)
-from fsjf.model import load_robot
-from fsjf.partition import Partition
-from fsjf.simulate import simulate_torque
-from fsjf.state import make_configuration
+from fsjf.coupling.partition import Partition
+from fsjf.coupling.terms import mass_matrix  # noqa: F401  (re-exported for tests)
+from fsjf.robot.model import load_robot
+from fsjf.robot.state import make_configuration
+from fsjf.sim.simulate import simulate_torque
 
 PAPER_Q_DEG = np.array([-50.0, -170.0, 150.0, -60.0, 130.0, 170.0, 0.0])
 #: The 100 kg, diag(100) kg m^2 base of Sections 5.1.2 and 5.2.1.

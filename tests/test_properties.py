@@ -17,15 +17,16 @@ import pinocchio as pin
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from fsjf.dh import DHRobot, DHRow
-from fsjf.dynamics import base_acceleration_world, bias_forces, mass_matrix, second_order_coupling
-from fsjf.indices import INDEX_NAMES, local_indices
-from fsjf.kinematics import momentum_conservation, momentum_world
-from fsjf.model import load_robot
-from fsjf.partition import Partition
-from fsjf.simulate import simulate_motion, simulate_torque
-from fsjf.state import make_configuration
-from fsjf.urdf import dh_to_urdf
+from fsjf.coupling.conservation import momentum_conservation
+from fsjf.coupling.indices import INDEX_NAMES, local_indices
+from fsjf.coupling.partition import Partition
+from fsjf.coupling.second_order import second_order_coupling
+from fsjf.coupling.terms import base_acceleration_world, bias_forces, mass_matrix, momentum_world
+from fsjf.robot.dh import DHRobot, DHRow
+from fsjf.robot.model import load_robot
+from fsjf.robot.state import make_configuration
+from fsjf.robot.urdf_writer import dh_to_urdf
+from fsjf.sim.simulate import simulate_motion, simulate_torque
 
 #: Examples per property in CI.
 EXAMPLES = 50

@@ -1,7 +1,7 @@
 """One runner for every scenario: plan or control, physics, summary, files.
 
-- ``kind = "plan"``: a first-order plan (:mod:`fsjf.planning`) in the chosen form, then
-  its physics replay (:mod:`fsjf.replay`).  With ``planner="exact"`` and a passive joint
+- ``kind = "plan"``: a first-order plan (:mod:`fsjf.motion.first_order_planner`) in the chosen form, then
+  its physics replay (:mod:`fsjf.sim.replay`).  With ``planner="exact"`` and a passive joint
   that does not conserve its generalized momentum, no exact first-order relation exists:
   the runner switches to second-order control (eq 82 along the same reference, closed
   loop on the zero-torque physics) and says so in ``summary["method"]`` and ``notes``.
@@ -15,27 +15,19 @@ run), ``summary.json``, and PNG figures in the style of the paper's figures.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from fsjf.control import PassivePD, pd_error_closed_form, settling_time
+from fsjf.coupling.first_order import NoExactFirstOrderRelation, first_order_coupling
+from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
-from fsjf.fileio import atomic_output_dir, atomic_write_text
-from fsjf.kinematics import NoExactFirstOrderRelation, first_order_coupling
-from fsjf.model import Robot, load_robot
-from fsjf.partition import Partition
-from fsjf.planning import Plan, plan_first_order
-from fsjf.replay import ReplayReport, attitude_change_deg, ee_positions, replay_plan
-from fsjf.scenarios import Scenario
-from fsjf.simulate import SimulationResult, monitor, save_result, simulate_torque
-from fsjf.state import base_rotation, make_configuration
-from fsjf.trajectories import (
+from fsjf.motion.first_order_planner import Plan, plan_first_order
+from fsjf.motion.passive_pd import PassivePD, pd_error_closed_form, settling_time
+from fsjf.motion.trajectories import (
     ArcPath,
     GeodesicOrientation,
     LinePath,
@@ -43,6 +35,11 @@ from fsjf.trajectories import (
     QuinticProfile,
     Trajectory,
 )
+from fsjf.robot.model import Robot, load_robot
+from fsjf.robot.state import base_rotation, make_configuration
+from fsjf.scenarios.spec import Scenario
+from fsjf.sim.replay import ReplayReport, attitude_change_deg, ee_positions, replay_plan
+from fsjf.sim.simulate import SimulationResult, monitor, simulate_torque
 
 PLANNERS = ("exact", "paper")
 
@@ -374,25 +371,3 @@ def run_scenario(
 def _constant(targets):
     zero = np.zeros_like(targets)
     return lambda t: (targets, zero, zero)
-
-
-def write_outputs(run: ScenarioRun, out_dir: str | Path, html: bool = False) -> list[Path]:
-    """Write result.npz, the figures, replay.html (with ``html``) and summary.json into ``out_dir``.
-
-    All or nothing (:func:`fsjf.fileio.atomic_output_dir`): a failure or Ctrl-C part-way
-    leaves ``out_dir`` as it was, never a mix of two runs.
-    """
-    from fsjf.scenario_plots import scenario_figures
-
-    out = Path(out_dir)
-    with atomic_output_dir(out) as tmp:
-        names = [save_result(tmp / "result.npz", run.physics).name]
-        names += [p.name for p in scenario_figures(run, tmp)]
-        if html:
-            from fsjf.viz import write_replay_html
-
-            names.append(write_replay_html(run.robot, tmp / "result.npz", tmp / "replay.html").name)
-        names.append("summary.json")
-        run.summary["files"] = [str(out / name) for name in names]
-        atomic_write_text(tmp / "summary.json", json.dumps(run.summary, indent=2, allow_nan=False) + "\n")
-    return [out / name for name in names]

@@ -3,7 +3,7 @@
 One module per concept; every public name is re-exported here, so ``from fsjf.viz import
 write_replay_html`` and ``fsjf.viz.LiveViewer`` keep working:
 
-- :mod:`fsjf.viz.replay_data`: result files (``.npz`` of :func:`fsjf.simulate.save_result`,
+- :mod:`fsjf.viz.replay_data`: result files (``.npz`` of :func:`fsjf.sim.simulate.save_result`,
   read without unpickling), :func:`robot_for_result`, :func:`resample`;
 - :mod:`fsjf.viz.scene`: :class:`ArmScene` (what is drawn, in which colours, and the camera);
 - :mod:`fsjf.viz.page`: :func:`write_replay_html`, a self-contained HTML page that plays

@@ -18,7 +18,7 @@ import numpy as np
 
 from fsjf.errors import InvalidArgumentError
 from fsjf.fileio import atomic_write_text, check_output_dir
-from fsjf.model import Robot
+from fsjf.robot.model import Robot
 from fsjf.viz.replay_data import ReplayData, as_replay, check_fits, resample
 from fsjf.viz.scene import (
     COM_RGB,

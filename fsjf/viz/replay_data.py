@@ -1,6 +1,6 @@
 """Result files for the viewers: load and check them, find their robot, resample them.
 
-A result file is the ``.npz`` of :func:`fsjf.simulate.save_result` (keys ``t, q, v, tau,
+A result file is the ``.npz`` of :func:`fsjf.sim.simulate.save_result` (keys ``t, q, v, tau,
 status, message, metadata``); :func:`load_replay` reads it without unpickling and checks
 shapes and values, :func:`as_replay` also takes arrays or result objects, and
 :func:`robot_for_result` rebuilds the robot the result was computed with (base override,
@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
-from fsjf.catalog import known_robots, resolve_robot
 from fsjf.errors import FsjfError, ResultFileError
-from fsjf.model import Robot, default_urdf_path, load_robot
+from fsjf.robot.catalog import known_robots, resolve_robot
+from fsjf.robot.model import Robot, default_urdf_path, load_robot
 
 RESULT_KEYS = ("t", "q", "v", "tau", "status", "message", "metadata")
 
@@ -211,7 +211,7 @@ def robot_for_result(result: Any, urdf: str | Path | None = None, ee_frame: str 
 
     Uses the metadata's ``robot`` (a URDF path, relative to the working directory or to the
     result file, or a shipped robot's name such as ``"ssrms"``; ``urdf`` overrides it) and
-    ``robot_name`` (a known robot, :func:`fsjf.catalog.known_robots`, is loaded by name
+    ``robot_name`` (a known robot, :func:`fsjf.robot.catalog.known_robots`, is loaded by name
     when its path is not a file here), ``ee_frame`` (``ee_frame`` overrides it),
     ``base_mass_kg`` and ``base_inertia_kg_m2`` (the base override) and the locked joints
     (``partition.locked`` with their angles in ``locked_angles_rad``, ``{"4": angle}``).

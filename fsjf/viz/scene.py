@@ -32,7 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from fsjf.errors import ViewerError
-from fsjf.model import Robot
+from fsjf.robot.model import Robot
 from fsjf.viz.replay_data import ReplayData
 
 BACKGROUND_TOP_RGB = (0.97, 0.97, 0.97)

@@ -1,0 +1,310 @@
+"""``fsjf global``: global coupling indices (eq 79) by sampling, Table 3's layout.
+
+Also home of what the three sampling commands (``fsjf global``, ``fsjf sweep-mass`` and
+``fsjf select-active``) share: their parser (:func:`add_sampling_command`, with
+:func:`add_sampling_options`), the robot they evaluate (:func:`robot_setup`) and the
+keyword arguments of the evaluation (:func:`evaluation_from_args`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+
+import numpy as np
+
+from fsjf.analysis.domain import (
+    DEFAULT_BASE_ATTITUDE_BOUND_DEG,
+    DEFAULT_BASE_POSITION_BOUND_M,
+    DEFAULT_JOINT_RANGE_DEG,
+    SAMPLERS,
+    SamplingDomain,
+)
+from fsjf.analysis.sampling import DEFAULT_CHUNK_SIZE, global_indices
+from fsjf.cli.options import (
+    add_configuration_options,
+    add_partition_options,
+    add_robot_options,
+    base_override,
+    base_pose,
+    configuration_from_args,
+    joint_angles_deg,
+    parse_floats,
+    partition_from_args,
+    robot_from_args,
+)
+from fsjf.coupling.partition import Partition
+from fsjf.errors import InvalidArgumentError
+from fsjf.robot.robot_spec import RobotSpec, cached_robot
+
+DEFAULT_SAMPLES = 16384
+
+
+def register(subparsers) -> None:
+    add_sampling_command(
+        subparsers,
+        "global",
+        help="global coupling indices (eq 79) by sampling the state space",
+        description=(
+            "Every local coupling index, exact and paper forms, averaged over sampled states "
+            "(eq 79), in Table 3's layout: the value at --q-deg, the maximum and minimum over "
+            "the samples (with their states in --json), the global value and its standard "
+            "error.  Exact form: where no exact first-order relation exists (a passive joint "
+            "that does not conserve its generalized momentum) w_eA, w_pA, w_bA are left out of "
+            "the statistics for that state; 'count' says at how many states they existed "
+            "(null statistics where none)."
+        ),
+        default_samples=DEFAULT_SAMPLES,
+        run=run,
+    )
+
+
+# -- shared by the sampling commands --------------------------------------------------------
+def add_sampling_command(
+    subparsers,
+    name: str,
+    *,
+    help: str,
+    description: str,
+    default_samples: int,
+    run,
+    robot_options=add_robot_options,
+    failure_options=add_partition_options,
+) -> argparse.ArgumentParser:
+    """The subcommand ``name``, which samples global indices: its robot, state, joint-failure,
+    sampling (eq 79) and output options, in that order.  ``robot_options(parser)`` and
+    ``failure_options(parser)`` add the robot and joint-failure groups.  Returns the parser,
+    for options of the command's own."""
+    parser = subparsers.add_parser(name, help=help, description=description)
+    robot_options(parser)
+    add_configuration_options(parser)
+    failure_options(parser)
+    add_sampling_options(parser, default_samples)
+    add_output_options(parser)
+    parser.set_defaults(func=run)
+    return parser
+
+
+def add_sampling_options(parser: argparse.ArgumentParser, default_samples: int) -> None:
+    """``--samples --seed --sampler --replicates --jobs --scheduler --chunk-size`` and the domain."""
+    group = parser.add_argument_group("sampling (eq 79)")
+    group.add_argument(
+        "--samples",
+        default=str(default_samples),
+        metavar="N",
+        help=f"states sampled (default {default_samples})",
+    )
+    group.add_argument("--seed", default="0", metavar="S", help="seed of the sampler, >= 0 (default 0)")
+    group.add_argument(
+        "--sampler",
+        default="sobol",
+        metavar="KIND",
+        help="random (uniform) or sobol (scrambled Sobol'; best with a power of 2 samples) (default sobol)",
+    )
+    group.add_argument(
+        "--replicates",
+        default="1",
+        metavar="R",
+        help="independent streams; with R >= 2 the standard error is the spread of their means "
+        "(honest for Sobol'), else the i.i.d. std/sqrt(N) (default 1)",
+    )
+    group.add_argument(
+        "--jobs",
+        default=None,
+        metavar="J",
+        help="worker processes (default: every local core; 1: in-process)",
+    )
+    group.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on a Dask cluster (e.g. tcp://host:8786) through Client.get_executor(); "
+        "needs the 'distributed' extra",
+    )
+    group.add_argument(
+        "--chunk-size",
+        default=str(DEFAULT_CHUNK_SIZE),
+        metavar="N",
+        help="states per task (default %(default)s)",
+    )
+    lo, hi = DEFAULT_JOINT_RANGE_DEG
+    group.add_argument(
+        "--joint-range-deg",
+        default=None,
+        metavar="MIN,MAX",
+        help=f"joint range [deg] for every joint, or 2n values MIN1,MAX1,... (default {lo:g},{hi:g})",
+    )
+    group.add_argument(
+        "--base-position-bound-m",
+        default=None,
+        metavar="B",
+        help="base position bound [m] per axis: B (= -B,B), MIN,MAX, or 6 values "
+        f"(default {DEFAULT_BASE_POSITION_BOUND_M[1]:g})",
+    )
+    group.add_argument(
+        "--base-attitude-bound-deg",
+        default=None,
+        metavar="B",
+        help="base roll/pitch/yaw bound [deg]: B (= -B,B), MIN,MAX, or 6 values "
+        f"(default {DEFAULT_BASE_ATTITUDE_BOUND_DEG[1]:g})",
+    )
+
+
+def add_output_options(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("output")
+    group.add_argument("--json", action="store_true", help="print JSON (stdout only) instead of a table")
+    group.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+
+
+#: Largest --samples accepted: 1e8 states are ~1000 s of CPU; more is a typo, not a study.
+MAX_SAMPLES = 100_000_000
+#: Largest --chunk-size accepted (a chunk's stacked arrays must fit in memory).
+MAX_CHUNK_SIZE = 1_000_000
+
+
+def parse_count(option: str, text: str, minimum: int, maximum: int | None = None) -> int:
+    """An integer in [``minimum``, ``maximum``] (``1e5`` is accepted when integral)."""
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        value = math.nan
+    if (
+        not math.isfinite(value)
+        or value != int(value)
+        or value < minimum
+        or (maximum is not None and value > maximum)
+    ):
+        allowed = f"an integer >= {minimum}" if maximum is None else f"an integer in [{minimum}, {maximum:g}]"
+        raise InvalidArgumentError(option, text, allowed)
+    return int(value)
+
+
+def _pairs(option: str, text: str | None, rows: int, symmetric_ok: bool) -> np.ndarray | None:
+    """(rows, 2) (min, max) from 1 value B (-B, B), 2 values, or 2 * rows values."""
+    if text is None:
+        return None
+    counts = (1, 2, 2 * rows) if symmetric_ok else (2, 2 * rows)
+    values = parse_floats(option, text, tuple(sorted(set(counts))))
+    if len(values) == 1:
+        if values[0] < 0:
+            raise InvalidArgumentError(option, text, "a bound B >= 0 (meaning -B,B), or MIN,MAX")
+        values = [-values[0], values[0]]
+    pairs = np.array(values, dtype=float).reshape(-1, 2)
+    bad = np.flatnonzero(pairs[:, 0] > pairs[:, 1])
+    if bad.size:
+        raise InvalidArgumentError(
+            option, text, f"MIN,MAX pairs with MIN <= MAX (pair {int(bad[0]) + 1} has MIN > MAX)"
+        )
+    return pairs if pairs.shape[0] == rows else np.tile(pairs, (rows, 1))
+
+
+def domain_from_args(args: argparse.Namespace, n_joints: int) -> SamplingDomain:
+    joints = _pairs("--joint-range-deg", args.joint_range_deg, n_joints, symmetric_ok=True)
+    position = _pairs("--base-position-bound-m", args.base_position_bound_m, 3, symmetric_ok=True)
+    attitude = _pairs("--base-attitude-bound-deg", args.base_attitude_bound_deg, 3, symmetric_ok=True)
+    return SamplingDomain.create(
+        n_joints,
+        None if joints is None else np.radians(joints),
+        position,
+        None if attitude is None else np.radians(attitude),
+    )
+
+
+def sampling_from_args(args: argparse.Namespace, n_joints: int) -> dict:
+    """Keyword arguments of :func:`fsjf.analysis.sampling.global_indices` (and the sweeps) from the
+    sampling options, all validated (bad values: exit status 2)."""
+    sampler = args.sampler
+    if sampler not in SAMPLERS:
+        raise InvalidArgumentError("--sampler", sampler, " or ".join(SAMPLERS))
+    samples = parse_count("--samples", args.samples, 1, MAX_SAMPLES)
+    replicates = parse_count("--replicates", args.replicates, 1)
+    if replicates > samples:
+        raise InvalidArgumentError("--replicates", args.replicates, f"at most --samples ({samples})")
+    return {
+        "samples": samples,
+        "seed": parse_count("--seed", args.seed, 0),
+        "sampler": sampler,
+        "replicates": replicates,
+        "chunk_size": parse_count("--chunk-size", args.chunk_size, 1, MAX_CHUNK_SIZE),
+        "domain": domain_from_args(args, n_joints),
+    }
+
+
+@contextlib.contextmanager
+def executor_from_args(args: argparse.Namespace):
+    """Yields ``{"executor": ..., "jobs": ...}`` for the evaluation: a Dask executor for
+    ``--scheduler`` (closed afterwards), else local processes (``--jobs``)."""
+    jobs = None if args.jobs is None else parse_count("--jobs", args.jobs, 1)
+    if args.scheduler is None:
+        yield {"executor": None, "jobs": jobs}
+        return
+    try:
+        from distributed import Client
+    except ImportError as exc:
+        raise InvalidArgumentError(
+            "--scheduler", args.scheduler, "dask.distributed installed: pip install 'fsjf[distributed]'"
+        ) from exc
+    try:
+        client = Client(args.scheduler, timeout=10)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InvalidArgumentError(
+            "--scheduler", args.scheduler, f"the address of a reachable Dask scheduler ({exc})"
+        ) from exc
+    try:
+        yield {"executor": client.get_executor(), "jobs": None}
+    finally:
+        client.close()
+
+
+@contextlib.contextmanager
+def evaluation_from_args(args: argparse.Namespace, n_joints: int):
+    """Yields the keyword arguments of :func:`fsjf.analysis.sampling.global_indices` (and the sweeps)
+    but the robot and its joints: the sampling options (:func:`sampling_from_args`), where
+    to run (:func:`executor_from_args`) and ``progress`` (no ``--quiet``)."""
+    options = sampling_from_args(args, n_joints)
+    with executor_from_args(args) as where:
+        yield {**options, **where, "progress": not args.quiet}
+
+
+def robot_setup(
+    args: argparse.Namespace, partition_of=partition_from_args
+) -> tuple[RobotSpec, Partition, np.ndarray]:
+    """``(spec, partition, q_deg)`` from the robot, state and joint-failure options.
+
+    ``q_deg`` (n_joints,) [deg] are the full arm's angles (``--q-deg``), ``partition`` is
+    ``partition_of(args, n_joints)`` and ``spec`` the robot of ``--robot`` (with the base
+    override) whose locked joints are locked at their ``q_deg`` angle.
+    """
+    full = robot_from_args(args)
+    q_deg = joint_angles_deg(args, full.n_joints, full.dh is not None)
+    partition = partition_of(args, full.n_joints)
+    locked = {j: math.radians(q_deg[j - 1]) for j in partition.locked}
+    spec = RobotSpec.create(args.robot, locked=locked, ee_frame=args.ee_frame, **base_override(args))
+    return spec, partition, q_deg
+
+
+def print_json(payload: dict) -> None:
+    print(json.dumps(payload, indent=2))
+
+
+# -- fsjf global ------------------------------------------------------------------------------
+def run(args: argparse.Namespace) -> int:
+    spec, partition, q_deg = robot_setup(args)
+    robot = cached_robot(spec)
+    q = configuration_from_args(args, robot, q_deg)
+    with evaluation_from_args(args, robot.n_joints) as evaluation:
+        report = global_indices(spec, partition.passive, partition.active, single_q=q, **evaluation)
+    if args.json:
+        payload = report.to_dict()
+        position, rpy = base_pose(args)
+        payload["single_state"] = {
+            "q_deg": [float(x) for x in q_deg],
+            "base_position_m": position.tolist(),
+            "base_rpy_deg": np.degrees(rpy).tolist(),
+        }
+        print_json(payload)
+    else:
+        print(report.format_table())
+    return 0

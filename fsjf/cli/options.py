@@ -1,0 +1,187 @@
+"""Options shared by the CLI subcommands, and their conversion to fsjf objects.
+
+Values are parsed here, not by argparse ``type=`` callables, so that every bad value
+raises an :class:`fsjf.errors.FsjfError` naming the option (exit status 2).
+Angles are in degrees at this edge, radians inside.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from fsjf.coupling.partition import Partition
+from fsjf.errors import InvalidArgumentError, JointNumberError
+from fsjf.robot.model import Robot, load_robot
+from fsjf.robot.state import make_configuration
+from fsjf.validation import check_inertia, check_mass
+
+#: The configuration quoted throughout Section 5 of the paper [deg].
+PAPER_Q_DEG = (-50.0, -170.0, 150.0, -60.0, 130.0, 170.0, 0.0)
+
+
+def parse_floats(option: str, text: str | None, count: int | tuple[int, ...] | None = None):
+    """Comma-separated floats; ``count`` is the allowed number (or numbers) of values."""
+    if text is None:
+        return None
+    try:
+        values = [float(x) for x in str(text).replace(" ", "").split(",") if x != ""]
+    except ValueError as exc:
+        raise InvalidArgumentError(option, text, "comma-separated numbers") from exc
+    counts = (count,) if isinstance(count, int) else count
+    if counts is not None and len(values) not in counts:
+        want = " or ".join(str(c) for c in counts)
+        raise InvalidArgumentError(option, text, f"{want} comma-separated values (got {len(values)})")
+    if not all(math.isfinite(x) for x in values):
+        raise InvalidArgumentError(option, text, "finite numbers")
+    return values
+
+
+def parse_joints(option: str, text: str | None) -> list[int] | None:
+    """Comma-separated joint numbers (1-based); range checks happen in :class:`Partition`."""
+    if text is None:
+        return None
+    if text.strip() in ("", "none"):
+        return []
+    tokens = text.replace(" ", "").split(",")
+    if "" in tokens:
+        raise InvalidArgumentError(
+            option, text, "comma-separated joint numbers without empty entries, e.g. 1,4"
+        )
+    try:
+        return [int(x) for x in tokens]
+    except ValueError as exc:
+        raise InvalidArgumentError(option, text, "comma-separated joint numbers, e.g. 1,4") from exc
+
+
+def add_robot_options(
+    parser: argparse.ArgumentParser, *, title: str = "robot", with_base: bool = True
+) -> None:
+    """``--robot --ee-frame`` and, ``with_base``, the base override ``--base-mass
+    --base-inertia`` (without it, those are ``None`` in the parsed arguments, as if not
+    given, so :func:`base_override` and :func:`robot_from_args` still work)."""
+    group = parser.add_argument_group(title)
+    group.add_argument(
+        "--robot",
+        default=None,
+        metavar="NAME|PATH",
+        help="ssrms (default), an example-robot-data arm (ur5, panda, kinova, z1) or a URDF path",
+    )
+    group.add_argument(
+        "--ee-frame",
+        default=None,
+        metavar="FRAME",
+        help="end-effector frame (default: the robot's; ee for SSRMS)",
+    )
+    if with_base:
+        group.add_argument("--base-mass", default=None, metavar="KG", help="override m_0 [kg]")
+        group.add_argument(
+            "--base-inertia",
+            default=None,
+            metavar="I",
+            help="override I_0 about C_0 [kg m^2]: 3 values (diagonal) or 9 (row-major 3x3 SPD)",
+        )
+    else:
+        parser.set_defaults(base_mass=None, base_inertia=None)
+
+
+def add_configuration_options(parser: argparse.ArgumentParser) -> None:
+    """``--q-deg`` (joint angles [deg]) and ``--base-pose`` (x,y,z [m], roll,pitch,yaw [deg])."""
+    group = parser.add_argument_group("state")
+    group.add_argument(
+        "--q-deg",
+        default=None,
+        metavar="Q",
+        help="joint angles q_1..q_n [deg], comma-separated (default: the paper's "
+        + ",".join(f"{x:g}" for x in PAPER_Q_DEG)
+        + " for SSRMS, else zeros)",
+    )
+    group.add_argument(
+        "--base-pose",
+        default=None,
+        metavar="POSE",
+        help="base pose x,y,z [m],roll,pitch,yaw [deg] (pin.rpy; default all zero)",
+    )
+
+
+def add_partition_options(parser: argparse.ArgumentParser, default_passive: str = "1") -> None:
+    """``--passive``, ``--active`` and ``--lock``: 1-based joint numbers, comma-separated."""
+    group = parser.add_argument_group("joint failure")
+    group.add_argument(
+        "--passive",
+        default=default_passive,
+        metavar="J",
+        help=f"free-swinging (passive) joints, e.g. 1,4 (default {default_passive})",
+    )
+    group.add_argument(
+        "--active", default=None, metavar="J", help="active joints (default: every healthy joint)"
+    )
+    group.add_argument(
+        "--lock", default=None, metavar="J", help="joints locked at their current angle, e.g. 4,7"
+    )
+
+
+def base_override(args: argparse.Namespace) -> dict:
+    """``load_robot`` keyword arguments for ``--base-mass`` / ``--base-inertia``."""
+    out: dict = {}
+    if args.base_mass is not None:
+        try:
+            out["base_mass_kg"] = check_mass("--base-mass", float(args.base_mass))
+        except ValueError as exc:
+            if isinstance(exc, InvalidArgumentError):
+                raise
+            raise InvalidArgumentError("--base-mass", args.base_mass, "a mass > 0 kg") from exc
+    if args.base_inertia is not None:
+        values = parse_floats("--base-inertia", args.base_inertia, (3, 9))
+        matrix = np.diag(values) if len(values) == 3 else np.reshape(values, (3, 3))
+        out["base_inertia_kg_m2"] = check_inertia("--base-inertia", matrix)
+    return out
+
+
+def robot_from_args(args: argparse.Namespace, locked: dict[int, float] | None = None) -> Robot:
+    """Load the robot named by ``--robot`` with the base override and ``locked`` joints."""
+    return load_robot(
+        args.robot, locked=locked, ee_frame=getattr(args, "ee_frame", None), **base_override(args)
+    )
+
+
+def joint_angles_deg(args: argparse.Namespace, n_joints: int, is_paper_arm: bool) -> np.ndarray:
+    """(n_joints,) angles [deg] from ``--q-deg`` (default: the paper's configuration)."""
+    if args.q_deg is None:
+        if is_paper_arm and n_joints == len(PAPER_Q_DEG):
+            return np.array(PAPER_Q_DEG)
+        return np.zeros(n_joints)
+    return np.array(parse_floats("--q-deg", args.q_deg, n_joints))
+
+
+def base_pose(args: argparse.Namespace) -> tuple[np.ndarray, np.ndarray]:
+    """Base position (3,) [m] and roll-pitch-yaw (3,) [rad] from ``--base-pose``."""
+    if getattr(args, "base_pose", None) is None:
+        return np.zeros(3), np.zeros(3)
+    values = parse_floats("--base-pose", args.base_pose, 6)
+    return np.array(values[:3]), np.radians(values[3:])
+
+
+def configuration_from_args(args: argparse.Namespace, robot: Robot, q_deg: np.ndarray):
+    """Pinocchio q for ``robot`` from full-arm angles ``q_deg`` (n_joints,) and ``--base-pose``."""
+    model_angles = np.radians([q_deg[k - 1] for k in robot.joint_numbers])
+    position, rpy = base_pose(args)
+    return make_configuration(robot, model_angles, position, rpy)
+
+
+def partition_from_args(args: argparse.Namespace, n_joints: int) -> Partition:
+    """The :class:`Partition` given by ``--passive``, ``--active`` and ``--lock``."""
+    passive = parse_joints("--passive", args.passive) or []
+    if not passive:
+        raise InvalidArgumentError(
+            "--passive", args.passive, "at least one passive (free-swinging) joint, e.g. 1"
+        )
+    active = parse_joints("--active", args.active)
+    locked = parse_joints("--lock", args.lock) or []
+    for option, numbers in (("--passive", passive), ("--active", active or []), ("--lock", locked)):
+        for number in numbers:
+            if not 1 <= number <= n_joints:
+                raise JointNumberError(option, number, n_joints)
+    return Partition.create(n_joints, passive, active, locked)

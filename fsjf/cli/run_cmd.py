@@ -1,0 +1,160 @@
+"""``fsjf run NAME``: run one of the paper's Section 5 task scenarios."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+from fsjf.cli.options import add_robot_options, base_override, parse_floats, parse_joints, robot_from_args
+from fsjf.errors import InvalidArgumentError, JointNumberError
+from fsjf.scenarios.outputs import write_outputs
+from fsjf.scenarios.runner import PLANNERS, run_scenario
+from fsjf.scenarios.spec import Scenario, known_scenarios, load_scenario
+from fsjf.viz import write_replay_html
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "run",
+        help="run a task scenario of Section 5 (plan or control, physics replay, figures)",
+        description=(
+            "Run a scenario: " + ", ".join(known_scenarios()) + ", or a scenario .toml file. "
+            "Writes result.npz, summary.json and figures to --out."
+        ),
+    )
+    parser.add_argument("scenario", metavar="NAME", help="scenario name or path to a .toml file")
+    parser.add_argument(
+        "--planner",
+        choices=PLANNERS,
+        default="exact",
+        help="exact: the physics (default); paper: the printed relations",
+    )
+    parser.add_argument("--out", type=Path, default=None, help="output directory (default out/NAME-PLANNER)")
+    parser.add_argument("--json", action="store_true", help="print summary.json to stdout")
+    parser.add_argument(
+        "--html", action="store_true", help="also write replay.html (offline meshcat animation)"
+    )
+    add_robot_options(parser)
+    group = parser.add_argument_group("scenario overrides (e.g. to run pd-regulate on another arm)")
+    group.add_argument(
+        "--passive", default=None, metavar="J", help="passive joints instead of the scenario's"
+    )
+    group.add_argument(
+        "--target-deg", default=None, metavar="DEG", help="passive target angles [deg], one per passive joint"
+    )
+    group.add_argument(
+        "--q-deg",
+        default=None,
+        metavar="Q",
+        help="initial joint angles [deg] (default: the scenario's for SSRMS, zeros for other arms)",
+    )
+    parser.set_defaults(func=run)
+
+
+def apply_overrides(scenario: Scenario, args: argparse.Namespace, n_joints: int, is_ssrms: bool) -> Scenario:
+    """The scenario with ``--passive``, ``--target-deg`` and ``--q-deg`` applied."""
+    changes: dict = {}
+    passive = parse_joints("--passive", args.passive)
+    if passive is not None:
+        if not passive:
+            raise InvalidArgumentError("--passive", args.passive, "at least one passive joint")
+        if len(set(passive)) != len(passive):
+            raise InvalidArgumentError("--passive", args.passive, "each joint once")
+        for joint in passive:
+            if not 1 <= joint <= n_joints:
+                raise JointNumberError("--passive", joint, n_joints)
+        changes["passive"] = tuple(passive)
+    n_passive = len(changes.get("passive", scenario.passive))
+    if args.target_deg is not None:
+        target = tuple(parse_floats("--target-deg", args.target_deg, n_passive))
+        if any(abs(x) > 360.0 for x in target):
+            raise InvalidArgumentError("--target-deg", args.target_deg, "angles within [-360, 360] deg")
+        if scenario.kind == "pd":
+            changes["pd"] = {**scenario.pd, "passive_target_deg": target}
+        elif "passive_target_deg" in scenario.plan:
+            changes["plan"] = {**scenario.plan, "passive_target_deg": target}
+        else:
+            raise InvalidArgumentError(
+                "--target-deg", args.target_deg, f"no passive target in scenario {scenario.name}"
+            )
+    elif passive is not None:
+        current = scenario.pd.get("passive_target_deg") or scenario.plan.get("passive_target_deg")
+        if current is not None and len(current) != n_passive:
+            raise InvalidArgumentError(
+                "--passive",
+                args.passive,
+                f"--target-deg with {n_passive} values for {n_passive} passive joints",
+            )
+    if args.q_deg is not None:
+        changes["q0_deg"] = tuple(parse_floats("--q-deg", args.q_deg, n_joints))
+    elif not is_ssrms:
+        changes["q0_deg"] = (0.0,) * n_joints
+    return dataclasses.replace(scenario, **changes) if changes else scenario
+
+
+def run(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.scenario)
+    if args.out is None:  # the default out/NAME-PLANNER: create out/ when missing
+        out = Path("out") / f"{scenario.name}-{args.planner}"
+        out.parent.mkdir(exist_ok=True)
+    else:
+        out = args.out
+    if str(out) in ("", ".") or (out.exists() and not out.is_dir()) or not out.parent.is_dir():
+        raise InvalidArgumentError(
+            "--out", str(out), "a directory (new, or an earlier fsjf output) whose parent exists"
+        )
+    probe = robot_from_args(args)
+    scenario = apply_overrides(scenario, args, probe.n_joints, probe.name == "ssrms")
+    result = run_scenario(
+        scenario, args.planner, robot_path=args.robot, ee_frame=args.ee_frame, base=base_override(args)
+    )
+    written = write_outputs(result, out, html_writer=write_replay_html if args.html else None)
+    if args.json:
+        print(json.dumps(result.summary, indent=2, allow_nan=False))
+    else:
+        print(format_summary(result.summary))
+        print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr)
+    if not result.summary["completed"]:
+        print(f"fsjf run: warning: {result.summary['warnings'][-1]}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _deg(values) -> str:
+    return "None" if values is None else "[" + ", ".join(f"{x:.4f}" for x in values) + "]"
+
+
+def format_summary(s: dict) -> str:
+    r = s["replay"]
+    lines = [
+        f"{s['scenario']} ({s['planner']} planner): {s['method']}",
+        f"  passive joints {s['passive_joints']}: target {_deg(s['passive_target_deg'])} deg, "
+        f"planned/controlled final {_deg(s['passive_final_deg'])} deg",
+        f"  physics: passive final {_deg(r['passive_final_deg'])} deg, error {_deg(r['passive_error_deg'])} deg, "
+        f"ee error {'n/a' if r['ee_error_m'] is None else format(r['ee_error_m'], '.3g') + ' m'}, "
+        f"base rotated {r['base_attitude_change_deg']:.4g} deg, "
+        + (
+            f"passive torque the plan needs {r['passive_torque_required_max_Nm']:.3g} N m"
+            if s["method"].startswith("first-order")
+            else "passive torque 0 N m (free-swinging, closed loop)"
+        ),
+        f"  momentum drift {s['momentum_drift']:.2e}, peak active torque {s['peak_active_torque_Nm']:.3g} N m, "
+        f"simulation {s['wall_s']:.2f} s",
+    ]
+    if "pd" in s:
+        pd = s["pd"]
+        lines.append(
+            f"  PD: |theta_P - closed form| <= {pd['closed_form_max_deviation_deg']:.2e} deg; settles within "
+            f"{pd['settle_band_deg']} deg at {[None if x is None else round(x, 2) for x in pd['settling_time_s']]} s"
+            + (
+                " (paper, joint 1 on SSRMS: 28.1 s)"
+                if s["scenario"] == "pd-regulate" and s["passive_joints"] == [1]
+                else ""
+            )
+        )
+    lines += [f"  note: {n}" for n in s["notes"]]
+    lines += [f"  warning: {w}" for w in s["warnings"]]
+    return "\n".join(lines)

@@ -1,0 +1,44 @@
+"""The robot: its description (DH tables, URDF writer and safe reader, catalogue of named
+arms), the Pinocchio model on a free-flyer root, and the state conventions.
+
+- :mod:`~fsjf.robot.dh`: modified-DH tables (``robots/ssrms.toml``);
+- :mod:`~fsjf.robot.urdf_writer`, :mod:`~fsjf.robot.urdf_reader`: URDF out and (screened) in;
+- :mod:`~fsjf.robot.catalog`: named arms (SSRMS, example-robot-data's);
+- :mod:`~fsjf.robot.model`: :func:`load_robot`, the :class:`Robot` (free flyer, gravity zero);
+- :mod:`~fsjf.robot.robot_spec`: a picklable recipe for a robot (for worker processes);
+- :mod:`~fsjf.robot.free_flyer`, :mod:`~fsjf.robot.state`: configuration algebra, the paper's
+  state against Pinocchio's, and state validation;
+- :mod:`~fsjf.robot.summary`: the model summary of ``fsjf info``.
+"""
+
+from fsjf.robot.catalog import known_robots, resolve_robot
+from fsjf.robot.dh import DHRobot, load_dh_table
+from fsjf.robot.model import Robot, load_robot
+from fsjf.robot.robot_spec import RobotSpec, cached_robot
+from fsjf.robot.state import (
+    PaperState,
+    base_rotation,
+    check_state,
+    make_configuration,
+    paper_from_pinocchio,
+    pinocchio_from_paper,
+)
+from fsjf.robot.summary import model_summary
+
+__all__ = [
+    "base_rotation",
+    "cached_robot",
+    "check_state",
+    "DHRobot",
+    "known_robots",
+    "load_dh_table",
+    "load_robot",
+    "make_configuration",
+    "model_summary",
+    "paper_from_pinocchio",
+    "PaperState",
+    "pinocchio_from_paper",
+    "resolve_robot",
+    "Robot",
+    "RobotSpec",
+]

@@ -1,0 +1,144 @@
+"""Base pose and twist: the paper's conventions <-> Pinocchio's (q, v).
+
+Paper state (Section 2):
+    r_0 (3) [m] base centroid position, inertial frame;
+    attitude as roll-pitch-yaw (3) [rad], ``R_0 = Rz(yaw) Ry(pitch) Rx(roll)`` (``pin.rpy``);
+    theta (n) [rad] joint angles;
+    thetadot_b = [v_0; omega_0] (6) [m/s, rad/s], both in the INERTIAL frame;
+    thetadot (n) [rad/s] joint rates.
+
+Pinocchio state (free flyer):
+    q = [r_0 (3), quaternion x y z w (4), theta (n)];
+    v = [v_0, omega_0 in the LOCAL base frame (6), thetadot (n)].
+
+So ``thetadot_b = blockdiag(R_0, R_0) @ v[:6]``: see :func:`base_twist_world_from_local`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from fsjf.errors import InvalidArgumentError, ShapeError
+from fsjf.robot.model import Robot
+from fsjf.validation import as_finite_array
+
+
+@dataclass(frozen=True)
+class PaperState:
+    """A state in the paper's convention (see the module docstring).
+
+    Attributes:
+        base_position_m: (3,) r_0, inertial frame [m].
+        base_rpy_rad: (3,) roll, pitch, yaw of the base [rad].
+        joint_angles_rad: (n,) theta, for the joints in the model, in v order [rad].
+        base_twist_world: (6,) [v_0; omega_0] in the inertial frame [m/s, rad/s].
+        joint_rates_rad_s: (n,) thetadot [rad/s].
+    """
+
+    base_position_m: np.ndarray
+    base_rpy_rad: np.ndarray
+    joint_angles_rad: np.ndarray
+    base_twist_world: np.ndarray
+    joint_rates_rad_s: np.ndarray
+
+
+def _n_arm(robot: Robot) -> int:
+    return robot.nv - 6
+
+
+def base_rotation(q: np.ndarray) -> np.ndarray:
+    """(3, 3) R_0: base axes -> inertial axes, from the quaternion in ``q[3:7]`` (x y z w)."""
+    quat = pin.Quaternion(np.array(q[3:7], dtype=float))  # Eigen coeffs order: x y z w
+    quat.normalize()
+    return quat.toRotationMatrix()
+
+
+def base_twist_world_from_local(q: np.ndarray) -> np.ndarray:
+    """(6, 6) ``blockdiag(R_0, R_0)``: maps Pinocchio's local ``v[:6]`` to the paper's thetadot_b."""
+    rot = base_rotation(q)
+    out = np.zeros((6, 6))
+    out[:3, :3] = rot
+    out[3:, 3:] = rot
+    return out
+
+
+def make_configuration(
+    robot: Robot,
+    joint_angles_rad,
+    base_position_m=(0.0, 0.0, 0.0),
+    base_rpy_rad=(0.0, 0.0, 0.0),
+) -> np.ndarray:
+    """Pinocchio ``q`` (nq,) from joint angles (n,) [rad], base position (3,) [m] and RPY (3,) [rad]."""
+    state = PaperState(
+        base_position_m=np.asarray(base_position_m, float),
+        base_rpy_rad=np.asarray(base_rpy_rad, float),
+        joint_angles_rad=np.asarray(joint_angles_rad, float),
+        base_twist_world=np.zeros(6),
+        joint_rates_rad_s=np.zeros(_n_arm(robot)),
+    )
+    return pinocchio_from_paper(robot, state)[0]
+
+
+def pinocchio_from_paper(robot: Robot, state: PaperState) -> tuple[np.ndarray, np.ndarray]:
+    """``(q (nq,), v (nv,))`` in Pinocchio's layout from a :class:`PaperState`."""
+    n = _n_arm(robot)
+    r0 = as_finite_array("base_position_m", state.base_position_m, (3,))
+    rpy = as_finite_array("base_rpy_rad", state.base_rpy_rad, (3,))
+    theta = as_finite_array("joint_angles_rad", state.joint_angles_rad)
+    if theta.shape != (n,):
+        raise ShapeError("joint_angles_rad", theta.shape, f"({n},), one angle per model joint")
+    twist = as_finite_array("base_twist_world", state.base_twist_world, (6,))
+    rates = as_finite_array("joint_rates_rad_s", state.joint_rates_rad_s)
+    if rates.shape != (n,):
+        raise ShapeError("joint_rates_rad_s", rates.shape, f"({n},), one rate per model joint")
+    rot = pin.rpy.rpyToMatrix(rpy)
+    quat = pin.Quaternion(rot)
+    quat.normalize()
+    q = np.concatenate([r0, quat.coeffs(), theta])
+    v = np.concatenate([rot.T @ twist[:3], rot.T @ twist[3:], rates])
+    return q, v
+
+
+def paper_from_pinocchio(robot: Robot, q, v) -> PaperState:
+    """The :class:`PaperState` of Pinocchio's ``q`` (nq,) and ``v`` (nv,)."""
+    q = as_finite_array("q", q, (robot.nq,))
+    v = as_finite_array("v", v, (robot.nv,))
+    rot = base_rotation(q)
+    return PaperState(
+        base_position_m=q[:3].copy(),
+        base_rpy_rad=np.asarray(pin.rpy.matrixToRpy(rot)),
+        joint_angles_rad=q[7:].copy(),
+        base_twist_world=np.concatenate([rot @ v[:3], rot @ v[3:6]]),
+        joint_rates_rad_s=v[6:].copy(),
+    )
+
+
+#: Largest accepted deviation of the base quaternion's norm from 1 (Pinocchio uses the
+#: quaternion as given, so a non-unit one would silently scale rotations).
+QUATERNION_NORM_TOL = 1e-6
+
+
+def check_state(robot: Robot, q, v=None) -> tuple[np.ndarray, np.ndarray | None]:
+    """Validated ``q`` (nq,) and ``v`` (nv,) for ``robot``: right shapes, finite, and a unit
+    base quaternion ``q[3:7]`` (within :data:`QUATERNION_NORM_TOL`)."""
+    q = as_finite_array("q", q, (robot.nq,))
+    check_unit_quaternion("q", q[np.newaxis])
+    if v is not None:
+        v = as_finite_array("v", v, (robot.nv,))
+    return q, v
+
+
+def check_unit_quaternion(name: str, qs: np.ndarray) -> None:
+    """Raise :class:`InvalidArgumentError` unless every row of ``qs`` (N, nq) has a unit
+    base quaternion in columns 3:7 (x y z w)."""
+    norms = np.linalg.norm(np.asarray(qs)[:, 3:7], axis=1)
+    bad = np.flatnonzero(np.abs(norms - 1.0) > QUATERNION_NORM_TOL)
+    if bad.size:
+        raise InvalidArgumentError(
+            f"{name}[3:7]" if len(norms) == 1 else f"{name}[{int(bad[0])}, 3:7]",
+            f"<quaternion of norm {norms[bad[0]]:.9g}>",
+            "a unit quaternion x y z w (normalize it, e.g. with pin.normalize)",
+        )

@@ -1,0 +1,72 @@
+"""A model summary as plain data (JSON-ready), for ``fsjf info`` and the demo."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from fsjf.robot.model import Robot
+from fsjf.robot.state import base_rotation
+
+
+def ee_pose_world(robot: Robot, q: np.ndarray) -> pin.SE3:
+    """Pose of the ``ee`` frame in the inertial frame at configuration ``q`` (nq,)."""
+    pin.framesForwardKinematics(robot.model, robot.data, q)
+    return robot.data.oMf[robot.ee_frame_id].copy()
+
+
+def model_summary(robot: Robot, q: np.ndarray, q_deg: np.ndarray) -> dict:
+    """Masses [kg], sizes, joint table (with DH rows when known), base and ee pose at ``q``.
+
+    ``q_deg`` (n_joints,) are the full-arm joint angles [deg] that ``q`` was built from
+    (locked joints included, at their locked angles).
+    """
+    model = robot.model
+    joints = []
+    for number in range(1, robot.n_joints + 1):
+        entry: dict = {"number": number, "name": robot.joint_names[number - 1]}
+        if number in robot.locked:
+            entry["locked_at_deg"] = math.degrees(robot.locked[number])
+            entry["q_deg"] = math.degrees(robot.locked[number])
+        else:
+            entry["q_deg"] = float(q_deg[number - 1])
+        if robot.dh is not None:
+            row = robot.dh.rows[number - 1]
+            entry["dh"] = {
+                "alpha_prev_deg": round(math.degrees(row.alpha_prev_rad), 12),
+                "a_prev_m": row.a_prev_m,
+                "theta_offset_deg": round(math.degrees(row.theta_offset_rad), 12),
+                "d_m": row.d_m,
+            }
+            entry["mass_kg"] = row.mass_kg
+        else:
+            jid = model.getJointId(robot.joint_names[number - 1]) if number not in robot.locked else 0
+            entry["mass_kg"] = float(model.inertias[jid].mass) if jid else float("nan")
+        joints.append(entry)
+    link_masses = [j["mass_kg"] for j in joints]
+    pose = ee_pose_world(robot, q)
+    return {
+        "robot": robot.name or robot.source,
+        "source": robot.source,
+        "nq": model.nq,
+        "nv": model.nv,
+        "gravity": model.gravity.linear.tolist(),
+        "base": {
+            "mass_kg": robot.base_mass_kg,
+            "inertia_kg_m2": np.asarray(robot.base_inertia_kg_m2).tolist(),
+            "position_m": q[:3].tolist(),
+            "rpy_deg": np.degrees(pin.rpy.matrixToRpy(base_rotation(q))).tolist(),
+        },
+        "link_masses_kg": link_masses,
+        "total_mass_kg": robot.total_mass_kg(),
+        "locked": {str(k): math.degrees(v) for k, v in robot.locked.items()},
+        "notes": list(robot.notes),
+        "joints": joints,
+        "ee": {
+            "frame": robot.ee_frame,
+            "position_m": pose.translation.tolist(),
+            "rpy_deg": np.degrees(pin.rpy.matrixToRpy(pose.rotation)).tolist(),
+        },
+    }

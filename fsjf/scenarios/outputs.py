@@ -1,0 +1,44 @@
+"""The files of a scenario run: ``result.npz``, the figures, ``replay.html`` and ``summary.json``."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+from fsjf.fileio import atomic_output_dir, atomic_write_text
+from fsjf.robot.model import Robot
+from fsjf.scenarios.figures import scenario_figures
+from fsjf.scenarios.runner import ScenarioRun
+from fsjf.sim.results import save_result
+
+#: ``(robot, result_npz_path, html_path) -> html_path``: e.g. :func:`fsjf.viz.write_replay_html`.
+HtmlWriter = Callable[[Robot, Path, Path], Path]
+
+
+def write_outputs(run: ScenarioRun, out_dir: str | Path, html_writer: HtmlWriter | None = None) -> list[Path]:
+    """Write result.npz, the figures, replay.html (with ``html_writer``) and summary.json into ``out_dir``.
+
+    Args:
+        run: what :func:`fsjf.scenarios.runner.run_scenario` returned.
+        out_dir: the output directory; created, or replaced as a whole.
+        html_writer: writes the self-contained replay page, usually
+            :func:`fsjf.viz.write_replay_html` (the viewer is a layer above the scenarios,
+            so it is handed in); ``None`` writes no page.
+
+    Returns:
+        The paths written, ``summary.json`` last.
+
+    All or nothing (:func:`fsjf.fileio.atomic_output_dir`): a failure or Ctrl-C part-way
+    leaves ``out_dir`` as it was, never a mix of two runs.
+    """
+    out = Path(out_dir)
+    with atomic_output_dir(out) as tmp:
+        names = [save_result(tmp / "result.npz", run.physics).name]
+        names += [p.name for p in scenario_figures(run, tmp)]
+        if html_writer is not None:
+            names.append(html_writer(run.robot, tmp / "result.npz", tmp / "replay.html").name)
+        names.append("summary.json")
+        run.summary["files"] = [str(out / name) for name in names]
+        atomic_write_text(tmp / "summary.json", json.dumps(run.summary, indent=2, allow_nan=False) + "\n")
+    return [out / name for name in names]

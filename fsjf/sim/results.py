@@ -1,0 +1,196 @@
+"""The samples of a simulation (:class:`SimulationResult`) and its ``.npz`` result files.
+
+State and frames (DESIGN.md): Pinocchio's free-flyer layout, ``q = [r_0 (3) inertial
+frame [m], quaternion x y z w (4), joint angles [rad]]`` and ``v = [v_0, omega_0 (LOCAL
+base frame) [m/s, rad/s], joint rates [rad/s]]``.
+
+Files (:func:`save_result`, :func:`load_result`): ``.npz`` with the keys ``t, q, v,
+tau, status, message`` (Pinocchio's layout) and ``metadata`` (a JSON string).  Loading
+never unpickles; a loaded result has no dense output.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import zipfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fsjf.errors import InvalidArgumentError, NoDenseOutputError, ResultFileError
+from fsjf.fileio import atomic_write_bytes
+from fsjf.robot.model import Robot
+from fsjf.validation import as_finite_array
+
+RESULT_KEYS = ("t", "q", "v", "tau", "status", "message", "metadata")
+
+
+@dataclass(eq=False)
+class SimulationResult:
+    """Samples of a simulation, with solve_ivp's status.
+
+    Attributes:
+        t: (N,) sample times [s].
+        q: (N, nq) configurations, Pinocchio layout, unit quaternions.
+        v: (N, nv) velocities, Pinocchio layout (base twist in the LOCAL base frame).
+        tau: (N, nv) generalized forces acting: torque mode, ``tau_A`` on the active rows
+            and exactly zero elsewhere; motion mode, ``pin.rnea(q, v, a)``, whose base
+            (local spatial wrench [N, N m]) and passive rows are the residual that should
+            be ~0.  Joint rows [N m].
+        status: solve_ivp's status (0: reached the end, -1: integration failed).
+        message: solve_ivp's message.
+        metadata: JSON-ready dict: robot, base mass, partition (1-based joint numbers),
+            scenario, mode, solver settings, ``nfev``; motion mode adds
+            ``active_consistency``.
+        wall_s: wall-clock time of the simulation [s].
+        dense: ``t -> (q, v)`` normalized dense output, or ``None`` (loaded results).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    tau: np.ndarray
+    status: int
+    message: str
+    metadata: dict = field(default_factory=dict)
+    wall_s: float = 0.0
+    dense: Callable[[float], tuple[np.ndarray, np.ndarray]] | None = field(default=None, repr=False)
+
+    @property
+    def success(self) -> bool:
+        """True when the integration reached the end of the span (``status >= 0``)."""
+        return self.status >= 0
+
+    @property
+    def passive_indices(self) -> np.ndarray:
+        """(p,) indices into v of the passive joints (from ``metadata``)."""
+        return self._indices("passive")
+
+    @property
+    def active_indices(self) -> np.ndarray:
+        """(a,) indices into v of the active joints (from ``metadata``)."""
+        return self._indices("active")
+
+    def _indices(self, key: str) -> np.ndarray:
+        try:
+            order = sorted(self.metadata["passive"] + self.metadata["active"])
+            return np.array([6 + order.index(k) for k in self.metadata[key]], dtype=int)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InvalidArgumentError(
+                "result.metadata", self.metadata, "passive/active joint lists"
+            ) from exc
+
+    def state_at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(q (nq,), v (nv,))`` at scalar time ``t`` [s] in the span, from the dense output.
+
+        Unit quaternion; in motion mode the active entries are the prescribed ones.
+        Raises :class:`NoDenseOutputError` when there is no dense output and
+        :class:`InvalidArgumentError` when ``t`` is outside the simulated span.
+        """
+        t = float(as_finite_array("t", t, ()))
+        if self.dense is None:
+            raise NoDenseOutputError(
+                "this result has no dense output (loaded from a file?): use the samples t, q, v"
+            )
+        lo, hi = float(self.t[0]), float(self.t[-1])
+        slack = 1e-12 * max(1.0, abs(lo), abs(hi))
+        if not lo - slack <= t <= hi + slack:
+            raise InvalidArgumentError("t", t, f"a time in the simulated span [{lo}, {hi}] s")
+        return self.dense(min(max(t, lo), hi))
+
+
+# -- files --------------------------------------------------------------------------------
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"{type(value).__name__} is not JSON serializable")
+
+
+def save_result(path: str | Path, result: SimulationResult) -> Path:
+    """Write ``result`` to ``path`` (``.npz``) atomically.
+
+    Keys: ``t (N,)``, ``q (N, nq)``, ``v (N, nv)``, ``tau (N, nv)``, ``status`` (int),
+    ``message`` (str) and ``metadata`` (JSON string of ``result.metadata`` plus
+    ``wall_s``).  The dense output is not saved.
+    """
+    meta = dict(result.metadata)
+    meta["wall_s"] = float(result.wall_s)
+    buffer = io.BytesIO()
+    np.savez(
+        buffer,
+        t=np.asarray(result.t, float),
+        q=np.asarray(result.q, float),
+        v=np.asarray(result.v, float),
+        tau=np.asarray(result.tau, float),
+        status=np.array(int(result.status)),
+        message=np.array(str(result.message)),
+        metadata=np.array(json.dumps(meta, default=_json_default, sort_keys=True, allow_nan=False)),
+    )
+    return atomic_write_bytes(path, buffer.getvalue())
+
+
+def load_result(path: str | Path, robot: Robot | None = None) -> SimulationResult:
+    """Read a result written by :func:`save_result` (never unpickles).
+
+    With ``robot``, the arrays must fit it (q (N, nq), v and tau (N, nv)).
+
+    Raises:
+        ResultFileError: missing or corrupt file, missing keys, bad shapes, bad metadata,
+            or arrays that do not fit ``robot``.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ResultFileError(path, "no such file")
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            if not hasattr(npz, "files"):
+                raise ResultFileError(path, "not an .npz archive (a single array?)")
+            missing = [k for k in RESULT_KEYS if k not in npz.files]
+            if missing:
+                raise ResultFileError(path, f"missing keys {missing} (has {sorted(npz.files)})")
+            arrays = {k: npz[k] for k in RESULT_KEYS}
+    except ResultFileError:
+        raise
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
+        raise ResultFileError(path, f"corrupt or not an .npz file ({type(exc).__name__}: {exc})") from exc
+    except Exception as exc:  # zlib.error and friends from a damaged archive
+        raise ResultFileError(path, f"corrupt .npz file ({type(exc).__name__}: {exc})") from exc
+
+    try:
+        t = np.asarray(arrays["t"], dtype=float)
+        q = np.asarray(arrays["q"], dtype=float)
+        v = np.asarray(arrays["v"], dtype=float)
+        tau = np.asarray(arrays["tau"], dtype=float)
+        status = int(arrays["status"])
+        message = str(arrays["message"][()])
+        meta = json.loads(str(arrays["metadata"][()]))
+    except (TypeError, ValueError) as exc:
+        raise ResultFileError(path, f"bad value ({exc})") from exc
+    if not isinstance(meta, dict):
+        raise ResultFileError(path, "metadata is not a JSON object")
+    n = t.shape[0] if t.ndim == 1 else -1
+    if n < 0 or q.ndim != 2 or v.ndim != 2 or q.shape[0] != n or v.shape[0] != n or tau.shape != v.shape:
+        raise ResultFileError(
+            path,
+            f"inconsistent shapes t {t.shape}, q {q.shape}, v {v.shape}, tau {tau.shape}: "
+            "expected (N,), (N, nq), (N, nv), (N, nv)",
+        )
+    if robot is not None and (q.shape[1] != robot.nq or v.shape[1] != robot.nv):
+        raise ResultFileError(
+            path,
+            f"q has {q.shape[1]} and v {v.shape[1]} columns but the robot has nq = {robot.nq}, "
+            f"nv = {robot.nv} (another robot or locked joints?)",
+        )
+    wall_s = float(meta.pop("wall_s", 0.0))
+    return SimulationResult(
+        t=t, q=q, v=v, tau=tau, status=status, message=message, metadata=meta, wall_s=wall_s
+    )
+
+
+__all__ = ["RESULT_KEYS", "NoDenseOutputError", "SimulationResult", "load_result", "save_result"]

@@ -1,0 +1,300 @@
+"""Forward dynamics of the free-floating arm with zero base wrench and zero passive torques.
+
+State and frames (DESIGN.md): Pinocchio's free-flyer layout, ``q = [r_0 (3) inertial
+frame [m], quaternion x y z w (4), joint angles [rad]]`` and ``v = [v_0, omega_0 (LOCAL
+base frame) [m/s, rad/s], joint rates [rad/s]]``.  Gravity is zero in every model.
+
+Two modes:
+
+- **torque-driven** (:func:`simulate_torque`): the active joints get ``tau_A(t, q, v)``;
+  the base and the passive joints get zero; ``a = pin.aba(q, v, tau)``.
+- **motion-driven** (:func:`simulate_motion`): the active joints follow a prescribed
+  ``theta_A(t)``; base and passive accelerations come from eq 56 (exact form,
+  :class:`fsjf.coupling.second_order.MotionDrivenAcceleration`), and the torques that motion needs
+  come from ``pin.rnea`` (eq 57).  The active entries of the state are integrated too
+  (their rates are the prescribed rates), but every right-hand side evaluation, every
+  output sample and :meth:`SimulationResult.state_at` use the *prescribed* values;
+  the largest difference between integrated and prescribed values is recorded in
+  ``metadata["active_consistency"]`` as a check of the integration.
+
+Integration: :func:`scipy.integrate.solve_ivp` (DOP853 by default) on
+``y = [q (nq), v (nv)]`` with the exact kinematic relation ``qdot``
+(:func:`configuration_rate`): ``rdot_0 = R_0 v_0``, ``quatdot = 1/2 quat (x) [omega_0, 0]``,
+joint angle rates = joint rates.  The quaternion is integrated in R^4 and normalized
+wherever it is used: on entry to every right-hand side evaluation and in every output
+sample (so ``result.q[:, 3:7]`` has unit norm).  The flow of ``quatdot`` preserves the
+norm, so the renormalization only removes the integrator's error.  The dense output is
+kept: :meth:`SimulationResult.state_at` gives normalized ``(q, v)`` at any time in the span.
+
+The pieces live in their own modules and are re-exported here: the state kinematics in
+:mod:`fsjf.robot.free_flyer`, the argument checks in :mod:`fsjf.sim.setup`, the result
+and its ``.npz`` files (:func:`save_result`, :func:`load_result`) in :mod:`fsjf.sim.results`,
+and the momentum / energy / torque monitors (:func:`monitor`) in :mod:`fsjf.sim.monitors`.
+
+Not thread-safe: the right-hand side uses ``robot.data`` as workspace.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from scipy.integrate import solve_ivp
+
+from fsjf.coupling.partition import Partition
+from fsjf.coupling.second_order import MotionDrivenAcceleration
+from fsjf.errors import InvalidArgumentError
+from fsjf.robot.free_flyer import configuration_rate, normalize_configuration
+from fsjf.robot.model import Robot
+from fsjf.sim.monitors import monitor
+from fsjf.sim.results import RESULT_KEYS, NoDenseOutputError, SimulationResult, load_result, save_result
+from fsjf.sim.setup import METHODS, MODES, SimulationSetup, check_callable, check_vector
+from fsjf.validation import as_finite_array
+
+#: ``tau_active(t, q, v) -> (a,)`` active joint torques [N m].
+TorqueFunction = Callable[[float, np.ndarray, np.ndarray], Any]
+#: ``theta_A(t) -> (position (a,) [rad], velocity (a,) [rad/s], acceleration (a,) [rad/s^2])``.
+MotionFunction = Callable[[float], tuple[Any, Any, Any]]
+
+
+def _integrate(rhs, setup: SimulationSetup):
+    """solve_ivp on ``y = [q0, v0]`` over the span, with dense output."""
+    return solve_ivp(
+        rhs,
+        (setup.t0, setup.t1),
+        np.concatenate([setup.q0, setup.v0]),
+        method=setup.method,
+        t_eval=setup.t_eval,
+        dense_output=True,
+        rtol=setup.options["rtol"],
+        atol=setup.options["atol"],
+        max_step=setup.options["max_step"],
+    )
+
+
+def _result(setup: SimulationSetup, mode: str, sol, qs, vs, taus, dense, **extra) -> SimulationResult:
+    """Package the samples of ``sol``; ``extra`` entries are added to the metadata after ``nfev``."""
+    meta = setup.metadata(mode)
+    meta["nfev"] = int(sol.nfev)
+    meta.update(extra)
+    return SimulationResult(
+        t=np.asarray(sol.t, float).copy(),
+        q=qs,
+        v=vs,
+        tau=taus,
+        status=int(sol.status),
+        message=str(sol.message),
+        metadata=meta,
+        wall_s=time.perf_counter() - setup.start,
+        dense=dense if sol.sol is not None else None,
+    )
+
+
+def simulate_torque(
+    robot: Robot,
+    partition: Partition,
+    q0: Any,
+    v0: Any,
+    t_span: Any,
+    tau_active: TorqueFunction,
+    *,
+    rtol: float = 1e-10,
+    atol: float = 1e-10,
+    method: str = "DOP853",
+    t_eval: Any = None,
+    max_step: float = np.inf,
+    scenario: str | None = None,
+) -> SimulationResult:
+    """Torque-driven forward dynamics: tau_A on the active joints, zero elsewhere.
+
+    Args:
+        robot: the free-floating arm (gravity zero).
+        partition: passive / active / locked joints; must fit ``robot``.
+        q0: (nq,) initial configuration (the quaternion is normalized).
+        v0: (nv,) initial velocity, base twist in the LOCAL base frame.
+        t_span: (t0, t1) [s], t1 > t0.
+        tau_active: ``tau_active(t, q, v) -> (a,)`` active torques [N m], in the
+            partition's active order; ``q`` has a unit quaternion.
+        rtol, atol: solve_ivp tolerances (atol applies to every state component, SI).
+            The momentum drift scales with them: for SSRMS with a 100 kg base and tens
+            of N m for 40 s it is about 1e4 x tol (8e-7 at 1e-10, 8e-10 at 1e-13), so a
+            1e-8 conservation budget needs about 1e-13.
+        method: a solve_ivp method (default DOP853).
+        t_eval: (N,) output times within t_span, or ``None`` for the solver's steps.
+        max_step: largest step [s].
+        scenario: a name stored in the metadata.
+
+    Returns:
+        A :class:`SimulationResult`; ``tau`` is zero on the base and passive rows.
+
+    Raises:
+        TimeSpanError, NonFiniteError, ShapeError, InvalidArgumentError, PartitionError on
+        bad inputs; ShapeError / NonFiniteError naming ``tau_active`` when the callback
+        returns a bad value.
+    """
+    setup = SimulationSetup.check(
+        robot, partition, q0, v0, t_span, rtol, atol, method, t_eval, max_step, scenario
+    )
+    check_callable("tau_active", tau_active, "a callable tau_active(t, q, v) -> (a,)")
+    model, data = robot.model, robot.data
+    nq, nv = robot.nq, robot.nv
+    act = partition.active_indices
+    n_act = len(act)
+
+    def torques(t, q, v):
+        tau_a = check_vector(f"tau_active(t={t:.6g})", tau_active(t, q.copy(), v.copy()), n_act)
+        tau = np.zeros(nv)
+        tau[act] = tau_a
+        return tau
+
+    def rhs(t, y):
+        q = normalize_configuration(y[:nq])
+        v = y[nq:]
+        out = np.empty(nq + nv)
+        out[:nq] = configuration_rate(q, v)
+        out[nq:] = pin.aba(model, data, q, v, torques(t, q, v))
+        return out
+
+    sol = _integrate(rhs, setup)
+    qs = np.array([normalize_configuration(y) for y in sol.y[:nq].T]).reshape(-1, nq)
+    vs = sol.y[nq:].T.copy()
+    taus = np.array([torques(t, q, v) for t, q, v in zip(sol.t, qs, vs, strict=True)]).reshape(-1, nv)
+
+    def dense(t):
+        y = sol.sol(t)
+        return normalize_configuration(y[:nq]), y[nq:].copy()
+
+    return _result(setup, "torque", sol, qs, vs, taus, dense)
+
+
+def simulate_motion(
+    robot: Robot,
+    partition: Partition,
+    q0: Any,
+    v0: Any,
+    t_span: Any,
+    theta_active: MotionFunction,
+    *,
+    rtol: float = 1e-10,
+    atol: float = 1e-10,
+    method: str = "DOP853",
+    t_eval: Any = None,
+    max_step: float = np.inf,
+    scenario: str | None = None,
+    consistency_tol: float = 1e-9,
+) -> SimulationResult:
+    """Motion-driven forward dynamics: active joints follow ``theta_active``, eq 56 for the rest.
+
+    Args:
+        robot, partition, t_span, rtol, atol, method, t_eval, max_step, scenario: as in
+            :func:`simulate_torque`.
+        q0: (nq,) initial configuration; its active entries must equal the prescribed
+            positions at t0 (within ``consistency_tol``).
+        v0: (nv,) initial velocity (LOCAL base twist); its active entries must equal the
+            prescribed rates at t0.
+        theta_active: ``theta_active(t) -> (pos (a,) [rad], vel (a,) [rad/s], acc (a,)
+            [rad/s^2])`` for the active joints, in the partition's active order.
+        consistency_tol: allowed mismatch of q0/v0 with the prescribed motion at t0.
+
+    Returns:
+        A :class:`SimulationResult`; ``tau`` is ``pin.rnea(q, v, a)``: its active rows
+        are the torques tau_A the motion needs (eq 57), its base and passive rows the
+        residual (~0).  ``metadata["active_consistency"]`` holds the largest difference
+        between the integrated and the prescribed active positions [rad] and rates [rad/s].
+
+    Raises:
+        As :func:`simulate_torque`, plus InvalidArgumentError when q0/v0 disagree with
+        the prescribed motion at t0.
+    """
+    setup = SimulationSetup.check(
+        robot, partition, q0, v0, t_span, rtol, atol, method, t_eval, max_step, scenario
+    )
+    check_callable("theta_active", theta_active, "a callable theta_active(t) -> (pos, vel, acc)")
+    q0, v0 = setup.q0, setup.v0
+    model, data = robot.model, robot.data
+    nq, nv = robot.nq, robot.nv
+    act = partition.active_indices
+    base_passive_acceleration = MotionDrivenAcceleration(robot, partition)  # eq 56
+    act_q = act + 1  # 1-DOF joints: q index = v index + 1 (the quaternion has 4 coordinates)
+    n_act = len(act)
+
+    def prescribed(t):
+        out = theta_active(t)
+        try:
+            pos, vel, acc = out
+        except (TypeError, ValueError) as exc:
+            raise InvalidArgumentError(
+                f"theta_active(t={t:.6g})", type(out).__name__, "a (pos, vel, acc) tuple"
+            ) from exc
+        name = f"theta_active(t={t:.6g})"
+        return (
+            check_vector(f"{name} position", pos, n_act),
+            check_vector(f"{name} velocity", vel, n_act),
+            check_vector(f"{name} acceleration", acc, n_act),
+        )
+
+    def state(t, y):
+        pos, vel, acc = prescribed(t)
+        q = normalize_configuration(y[:nq])
+        v = np.array(y[nq:], dtype=float)
+        q[act_q] = pos
+        v[act] = vel
+        return q, v, acc
+
+    pos0, vel0, _ = prescribed(setup.t0)
+    tol = float(as_finite_array("consistency_tol", consistency_tol, ()))
+    mismatch = max(np.max(np.abs(q0[act_q] - pos0)), np.max(np.abs(v0[act] - vel0)))
+    if mismatch > tol:
+        raise InvalidArgumentError(
+            "q0/v0",
+            f"<active entries off by {mismatch:.3g}>",
+            f"active positions and rates equal to theta_active(t0) within {tol:g}",
+        )
+
+    def rhs(t, y):
+        q, v, acc = state(t, y)
+        out = np.empty(nq + nv)
+        out[:nq] = configuration_rate(q, v)
+        out[nq:] = base_passive_acceleration(q, v, acc)
+        return out
+
+    sol = _integrate(rhs, setup)
+    n = len(sol.t)
+    qs, vs, taus = np.empty((n, nq)), np.empty((n, nv)), np.empty((n, nv))
+    for i, (t, y) in enumerate(zip(sol.t, sol.y.T, strict=True)):
+        q, v, acc = state(t, y)
+        a = base_passive_acceleration(q, v, acc)
+        qs[i], vs[i] = q, v
+        taus[i] = pin.rnea(model, data, q, v, a)
+    raw_q, raw_v = sol.y[:nq].T, sol.y[nq:].T
+
+    def dense(t):
+        q, v, _ = state(t, sol.sol(t))
+        return q, v
+
+    consistency = {
+        "position_rad": float(np.max(np.abs(raw_q[:, act_q] - qs[:, act_q]))) if n else 0.0,
+        "velocity_rad_s": float(np.max(np.abs(raw_v[:, act] - vs[:, act]))) if n else 0.0,
+    }
+    return _result(setup, "motion", sol, qs, vs, taus, dense, active_consistency=consistency)
+
+
+__all__ = [
+    "METHODS",
+    "MODES",
+    "RESULT_KEYS",
+    "MotionFunction",
+    "NoDenseOutputError",
+    "SimulationResult",
+    "TorqueFunction",
+    "configuration_rate",
+    "load_result",
+    "monitor",
+    "normalize_configuration",
+    "save_result",
+    "simulate_motion",
+    "simulate_torque",
+]

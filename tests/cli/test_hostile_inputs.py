@@ -1,0 +1,118 @@
+"""Hostile and broken inputs through the CLI: a specific FsjfError, exit status 2, one line,
+no traceback, and no partial output file (issue 7's table)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+
+from fsjf.cli import main
+from fsjf.scenarios.spec import scenario_dir
+
+GOOD_LINK = '<link name="{n}"><inertial><mass value="{m}"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+
+
+def _robot(mass="1.0"):
+    return (
+        '<robot name="t">'
+        + GOOD_LINK.format(n="base", m="10")
+        + GOOD_LINK.format(n="l1", m=mass)
+        + '<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>'
+        '<limit lower="-3" upper="3" effort="1" velocity="1"/></joint></robot>'
+    )
+
+
+LAUGHS = (
+    '<?xml version="1.0"?><!DOCTYPE l [<!ENTITY a "aaaaaaaaaa">'
+    + "".join(f'<!ENTITY a{k} "{("&a" + (str(k - 1) if k > 1 else "") + ";") * 10}">' for k in range(1, 10))
+    + ']><robot name="&a9;"><link name="b"/></robot>'
+)
+
+
+def _cli(*argv, cwd=None):
+    start = time.perf_counter()
+    proc = subprocess.run(
+        [sys.executable, "-m", "fsjf", *argv], capture_output=True, text=True, check=False, cwd=cwd
+    )
+    return proc, time.perf_counter() - start
+
+
+def _assert_refused(proc, needle):
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    assert "Traceback" not in proc.stderr
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and needle in lines[0], proc.stderr
+
+
+@pytest.mark.parametrize(
+    ("content", "needle"),
+    [
+        ("<robot name='x'><link name='a'></robot>", "malformed XML"),
+        (LAUGHS, "DTD or entity declarations are not allowed"),
+        (
+            '<?xml version="1.0"?><!DOCTYPE r [<!ENTITY x SYSTEM "file:///etc/passwd">]><robot name="&x;"/>',
+            "DTD or entity declarations are not allowed",
+        ),
+        (_robot(mass="-2"), "link 'l1' mass=-2.0"),
+        (_robot(mass="0"), "link 'l1' mass=0.0"),
+    ],
+)
+def test_hostile_urdfs(tmp_path, content, needle):
+    path = tmp_path / "robot.urdf"
+    path.write_text(content)
+    for command in (["info"], ["indices", "--passive", "1"]):
+        proc, seconds = _cli(*command, "--robot", str(path), "--ee-frame", "l1")
+        _assert_refused(proc, needle)
+        assert seconds < 20 and "root:" not in proc.stderr
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["info", "--base-mass", "0"], "finite mass > 0 kg"),
+        (["info", "--base-inertia", "1,2,10"], "triangle inequality"),
+        (["info", "--base-inertia", "1,0,0,0,1,0,0,0,-1"], "not positive definite"),
+        (["info", "--q-deg", "nan,0,0,0,0,0,0"], "finite numbers"),
+        (["indices", "--q-deg", "0,0,inf,0,0,0,0"], "finite numbers"),
+        (["indices", "--passive", "1,2,3,4,5,6,7"], "no active joint"),
+        (["indices", "--passive", "1", "--active", ""], "the active set is empty"),
+    ],
+)
+def test_bad_values(argv, needle):
+    _assert_refused(_cli(*argv)[0], needle)
+
+
+def test_reversed_time_span_in_a_scenario(tmp_path):
+    bad = tmp_path / "reversed.toml"
+    bad.write_text(
+        scenario_dir()
+        .joinpath("pd-regulate.toml")
+        .read_text()
+        .replace("duration_s = 40.0", "duration_s = -40.0")
+    )
+    out = tmp_path / "out"
+    _assert_refused(_cli("run", str(bad), "--out", str(out))[0], "'duration_s': expected a number > 0")
+    assert not out.exists()
+
+
+def test_interrupted_run_leaves_no_partial_file(tmp_path, monkeypatch, capsys):
+    """Ctrl-C while summary.json is being written: exit 130, the old summary intact, no temp file."""
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "summary.json").write_text('{"old": true}\n')
+    real_replace = os.replace
+
+    def interrupt_on_summary(src, dst):
+        if str(dst).endswith("summary.json"):
+            raise KeyboardInterrupt
+        return real_replace(src, dst)
+
+    monkeypatch.setattr(os, "replace", interrupt_on_summary)
+    assert main(["run", "pd-regulate", "--out", str(out)]) == 130
+    assert (out / "summary.json").read_text() == '{"old": true}\n'
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temporary files left
+    assert "interrupted" in capsys.readouterr().err

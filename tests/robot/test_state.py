@@ -1,0 +1,90 @@
+"""Paper state <-> Pinocchio (q, v): exact round trips, and the frame of the base twist."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import random_state
+
+from fsjf.errors import NonFiniteError, ShapeError
+from fsjf.robot.state import (
+    PaperState,
+    base_rotation,
+    base_twist_world_from_local,
+    make_configuration,
+    paper_from_pinocchio,
+    pinocchio_from_paper,
+)
+
+
+def _random_paper_state(rng, n=7):
+    return PaperState(
+        base_position_m=rng.uniform(-1, 1, 3),
+        base_rpy_rad=rng.uniform(-np.pi, np.pi, 3) * [1, 0.49, 1],
+        joint_angles_rad=rng.uniform(-np.pi, np.pi, n),
+        base_twist_world=rng.normal(size=6),
+        joint_rates_rad_s=rng.normal(size=n),
+    )
+
+
+def test_paper_to_pinocchio_round_trip(ssrms, rng):
+    for _ in range(100):
+        s = _random_paper_state(rng)
+        q, v = pinocchio_from_paper(ssrms, s)
+        back = paper_from_pinocchio(ssrms, q, v)
+        for field in (
+            "base_position_m",
+            "base_rpy_rad",
+            "joint_angles_rad",
+            "base_twist_world",
+            "joint_rates_rad_s",
+        ):
+            np.testing.assert_allclose(getattr(back, field), getattr(s, field), rtol=0, atol=1e-13)
+
+
+def test_pinocchio_to_paper_round_trip(ssrms, rng):
+    for _ in range(100):
+        q, v = random_state(ssrms, rng)
+        q2, v2 = pinocchio_from_paper(ssrms, paper_from_pinocchio(ssrms, q, v))
+        # a quaternion and its negative are one attitude: compare rotations
+        np.testing.assert_allclose(base_rotation(q2), base_rotation(q), atol=1e-13)
+        np.testing.assert_allclose(q2[np.r_[0:3, 7:14]], q[np.r_[0:3, 7:14]], atol=1e-13)
+        np.testing.assert_allclose(v2, v, atol=1e-13)
+
+
+def test_world_twist_is_the_velocity_of_the_base_origin(ssrms, rng):
+    """v_0 world = d r_0 / dt: check against a finite difference of pin.integrate."""
+    q, v = random_state(ssrms, rng)
+    dt = 1e-7
+    q_next = pin.integrate(ssrms.model, q, v * dt)
+    s = paper_from_pinocchio(ssrms, q, v)
+    np.testing.assert_allclose((q_next[:3] - q[:3]) / dt, s.base_twist_world[:3], rtol=1e-5)
+    np.testing.assert_allclose(base_twist_world_from_local(q) @ v[:6], s.base_twist_world)
+    rot_dot = (base_rotation(q_next) - base_rotation(q)) / dt
+    omega_world = pin.unSkew(rot_dot @ base_rotation(q).T)
+    np.testing.assert_allclose(omega_world, s.base_twist_world[3:], rtol=1e-5, atol=1e-6)
+
+
+def test_rpy_convention_is_pin_rpy(ssrms):
+    q = make_configuration(ssrms, np.zeros(7), base_rpy_rad=[0.1, 0.2, 0.3])
+    np.testing.assert_allclose(base_rotation(q), pin.rpy.rpyToMatrix(0.1, 0.2, 0.3), atol=1e-15)
+
+
+def test_bad_states(ssrms):
+    with pytest.raises(ShapeError, match="joint_angles_rad"):
+        make_configuration(ssrms, np.zeros(6))
+    with pytest.raises(NonFiniteError, match="joint_angles_rad"):
+        make_configuration(ssrms, [0, 0, np.nan, 0, 0, 0, 0])
+    with pytest.raises(NonFiniteError, match=r"^v holds NaN"):
+        paper_from_pinocchio(ssrms, pin.neutral(ssrms.model), np.full(13, np.inf))
+
+
+def test_non_unit_quaternion_is_refused(ssrms):
+    from fsjf.coupling.terms import mass_matrix
+    from fsjf.errors import InvalidArgumentError
+
+    q = make_configuration(ssrms, np.zeros(7))
+    q[3:7] *= 3.0
+    with pytest.raises(InvalidArgumentError, match=r"q\[3:7\].*norm 3"):
+        mass_matrix(ssrms, q)

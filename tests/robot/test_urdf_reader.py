@@ -1,0 +1,103 @@
+"""Hostile and broken URDFs are refused before any parser expands or reads anything."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from fsjf.errors import InvalidInertiaError, InvalidMassError, RobotFileError
+from fsjf.robot.model import load_robot
+from fsjf.robot.urdf_reader import read_urdf
+
+LINK = '<link name="{name}"><inertial><mass value="{mass}"/><inertia ixx="{i}" iyy="{i}" izz="{i}" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+
+
+def _chain(*, mass="1.0", inertia="0.1", joint_type="revolute", extra=""):
+    return (
+        '<robot name="t">'
+        + LINK.format(name="base", mass="10", i="1")
+        + LINK.format(name="l1", mass=mass, i=inertia)
+        + f'<joint name="j1" type="{joint_type}"><parent link="base"/><child link="l1"/>'
+        '<axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>'
+        + extra
+        + "</robot>"
+    )
+
+
+def _write(tmp_path, text, name="r.urdf"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+BILLION_LAUGHS = (
+    '<?xml version="1.0"?><!DOCTYPE lolz [<!ENTITY lol "lol">'
+    + "".join(
+        f'<!ENTITY lol{k} "{("&lol" + (str(k - 1) if k > 1 else "") + ";") * 10}">' for k in range(1, 10)
+    )
+    + ']><robot name="&lol9;"><link name="base"/></robot>'
+)
+XXE = '<?xml version="1.0"?><!DOCTYPE r [<!ENTITY x SYSTEM "file:///etc/passwd">]><robot name="&x;"><link name="a"/></robot>'
+
+
+@pytest.mark.parametrize("text", [BILLION_LAUGHS, XXE])
+def test_entity_attacks_are_refused_fast(tmp_path, text):
+    path = _write(tmp_path, text)
+    start = time.perf_counter()
+    with pytest.raises(RobotFileError, match="DTD or entity declarations are not allowed") as info:
+        load_robot(path)
+    assert time.perf_counter() - start < 2.0
+    assert "root:" not in str(info.value)  # nothing of /etc/passwd leaked into the message
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "needle"),
+    [
+        ({"mass": "-1"}, InvalidMassError, "link 'l1' mass=-1.0"),
+        ({"mass": "0"}, InvalidMassError, "link 'l1' mass=0.0"),
+        ({"mass": "nan"}, InvalidMassError, "link 'l1'"),
+        ({"inertia": "-0.1"}, InvalidInertiaError, "not positive definite"),
+    ],
+)
+def test_non_physical_links(tmp_path, kwargs, error, needle):
+    with pytest.raises(error, match=needle):
+        load_robot(_write(tmp_path, _chain(**kwargs)), ee_frame="l1")
+
+
+def test_malformed_and_missing(tmp_path):
+    with pytest.raises(RobotFileError, match="malformed XML"):
+        read_urdf(_write(tmp_path, "<robot><link name='a'></robot>"))
+    with pytest.raises(RobotFileError, match="not <robot>"):
+        read_urdf(_write(tmp_path, "<sdf/>"))
+    with pytest.raises(RobotFileError, match="no such file"):
+        read_urdf(tmp_path / "none.urdf")
+    with pytest.raises(RobotFileError, match="not a URDF path nor a known robot name"):
+        load_robot("no_such_robot")
+
+
+def test_massless_welded_frame_is_fine(tmp_path):
+    extra = (
+        '<link name="tool"><inertial><mass value="0"/><inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/>'
+        '</inertial></link><joint name="jt" type="fixed"><parent link="l1"/><child link="tool"/></joint>'
+    )
+    robot = load_robot(_write(tmp_path, _chain(extra=extra)), ee_frame="tool")
+    assert robot.nv == 7 and robot.ee_frame == "tool"
+
+
+def test_continuous_joint_becomes_one_angle(tmp_path):
+    robot = load_robot(_write(tmp_path, _chain(joint_type="continuous")), ee_frame="l1")
+    assert robot.nq == 8 and robot.nv == 7
+    assert any("continuous" in note for note in robot.notes)
+
+
+def test_no_single_chain(tmp_path):
+    extra = LINK.format(name="l2", mass="1", i="0.1") + (
+        '<joint name="j2" type="revolute"><parent link="base"/><child link="l2"/>'
+        '<axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>'
+    )
+    path = _write(tmp_path, _chain(extra=extra))
+    with pytest.raises(RobotFileError, match="no single chain"):
+        load_robot(path)
+    robot = load_robot(path, ee_frame="l2")  # naming the end-effector picks the chain
+    assert robot.joint_names == ("j2",) and any("j1" in note for note in robot.notes)

@@ -1,0 +1,41 @@
+"""Drawing helpers of the scenario figures: line styles, labels, legends, log-axis masking."""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from fsjf.scenarios.figures import drawing
+from fsjf.scenarios.figures.data import RunData
+
+
+def _axes():
+    fig = Figure()
+    FigureCanvasAgg(fig)
+    return fig.add_subplot()
+
+
+def test_positive_masks_what_a_log_axis_cannot_show():
+    values = np.array([1e-3, 0.0, -2.0, 5.0])
+    out = drawing.positive(values)
+    assert np.array_equal(out[[0, 3]], values[[0, 3]]) and np.isnan(out[[1, 2]]).all()
+    assert values[1] == 0.0  # the input is not modified
+
+
+def test_joints_are_labelled_with_the_paper_numbers(closed_loop_run):
+    assert drawing.joint_label(3) == "joint 3" and drawing.joint_label(1, passive=True) == "joint 1 (passive)"
+    data = RunData(closed_loop_run)
+    ax = _axes()
+    drawing.plot_joints(ax, data, (1, 2, 3), data.angles_deg, highlight=(1,))
+    lines = ax.get_lines()
+    assert [line.get_label() for line in lines] == ["joint 1 (passive)", "joint 2", "joint 3"]
+    assert [line.get_linewidth() for line in lines] == [3.2, 1.6, 1.6]  # the passive joint stands out
+    assert all(line.get_linestyle() == drawing.PHYSICS["linestyle"] for line in lines)
+    assert [line.get_color() for line in lines] == list(drawing.COLORS[:3])
+    assert np.array_equal(lines[1].get_ydata(), np.degrees(closed_loop_run.physics.q[:, 8]))
+    drawing.add_legend(ax, data, "reference", outside=True)
+    texts = [text.get_text() for text in ax.get_legend().get_texts()]
+    assert texts[:3] == ["joint 1 (passive)", "joint 2", "joint 3"] and texts[-1] == "reference"
+    drawing.panel_title(ax, "b", "angles")
+    assert ax.get_title(loc="left") == "(b) angles"

@@ -1,0 +1,94 @@
+"""Scenario figures: the expected PNGs, valid, of the stated size, not blank, written atomically."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import matplotlib
+import matplotlib.image
+import numpy as np
+import pytest
+
+from fsjf.scenarios import load_scenario
+from fsjf.scenarios.figures import figure_names, figure_size_px, scenario_figures
+from fsjf.scenarios.runner import run_scenario
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+EXPECTED = {
+    # second-order PD run (no plan)
+    "pd-regulate": ["fig12_passive_pd.png", "fig13_active_pd.png", "physics_check.png"],
+    # first-order plan + physics replay (plan dashed, physics solid)
+    "track-ee-and-regulate": ["fig08_ee_position_passive.png", "fig09_ee_path.png", "physics_check.png"],
+    # exact planner with joint 4 passive: second-order fallback, run.plan is None
+    "regulate-passive": ["fig06_passive_joints.png", "fig07_active_joints.png", "physics_check.png"],
+}
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return {name: run_scenario(load_scenario(name), "exact") for name in EXPECTED}
+
+
+@pytest.fixture(scope="module")
+def written(runs, tmp_path_factory):
+    """{scenario: (out_dir, returned paths, rcParams before)}."""
+    out = {}
+    for name, run in runs.items():
+        directory = tmp_path_factory.mktemp(name)
+        before = dict(matplotlib.rcParams)
+        out[name] = (directory, scenario_figures(run, directory), before)
+    return out
+
+
+def test_runs_are_the_intended_kinds(runs):
+    assert runs["pd-regulate"].plan is None and runs["pd-regulate"].scenario.kind == "pd"
+    assert runs["track-ee-and-regulate"].plan is not None
+    fallback = runs["regulate-passive"]
+    assert fallback.plan is None and fallback.scenario.kind == "plan" and fallback.reference is not None
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_expected_files_written(name, runs, written):
+    directory, paths, _ = written[name]
+    assert figure_names(runs[name]) == EXPECTED[name]
+    assert [p.name for p in paths] == EXPECTED[name]
+    assert sorted(p.name for p in directory.iterdir()) == sorted(EXPECTED[name])  # no temporary left over
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_pngs_valid_sized_and_not_blank(name, written):
+    _, paths, _ = written[name]
+    for path in paths:
+        raw = path.read_bytes()
+        assert raw.startswith(PNG_SIGNATURE), path.name
+        image = matplotlib.image.imread(path)
+        width, height = figure_size_px(path.name)
+        assert image.shape[:2] == (height, width), path.name
+        rgb = image[..., :3]
+        assert float(rgb.var()) > 1e-3, f"{path.name} looks blank"
+        ink = np.mean(rgb.min(axis=2) < 0.9)  # fraction of pixels that are not (near) white
+        assert 0.01 < ink < 0.6, f"{path.name}: ink fraction {ink:.3f}"
+        assert width >= 800 and height >= 500
+
+
+def test_no_global_matplotlib_state(written):
+    for _, _, before in written.values():
+        assert dict(matplotlib.rcParams) == before
+    if "matplotlib.pyplot" in sys.modules:  # imported by someone else: no figure of ours is registered
+        assert sys.modules["matplotlib.pyplot"].get_fignums() == []
+
+
+def test_failed_write_leaves_no_partial_file(runs, tmp_path, monkeypatch):
+    run = runs["pd-regulate"]
+    old = tmp_path / "fig12_passive_pd.png"
+    old.write_bytes(b"old")
+
+    def failing_replace(src, dst):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(os, "replace", failing_replace)
+    with pytest.raises(OSError, match="disk full"):
+        scenario_figures(run, tmp_path)
+    assert [p.name for p in tmp_path.iterdir()] == ["fig12_passive_pd.png"]
+    assert old.read_bytes() == b"old"

@@ -1,0 +1,151 @@
+"""Scenario runs judged by the zero-torque physics (issue 5's acceptance checks)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from fsjf.scenarios import known_scenarios, load_scenario
+from fsjf.scenarios.runner import run_scenario
+from fsjf.scenarios.spec import scenario_dir
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return {}
+
+
+def _run(runs, name, planner):
+    if (name, planner) not in runs:
+        runs[name, planner] = run_scenario(load_scenario(name), planner)
+    return runs[name, planner]
+
+
+def test_pd_regulate_follows_the_closed_form(runs):
+    run = _run(runs, "pd-regulate", "exact")
+    s = run.summary
+    assert s["pd"]["closed_form_max_deviation_deg"] < 1e-4
+    assert abs(s["passive_final_deg"][0] - (-30.0)) < 0.1
+    # the settling time of the simulation is the one of e'' + K_D e' + K_P e = 0
+    assert s["pd"]["settling_time_s"] == s["pd"]["closed_form_settling_time_s"]
+    assert s["completed"] and s["t_end_s"] == 40.0
+    assert s["momentum_drift"] < 1e-6  # momentum scale ~1e4 SI: 1e-10 relative
+
+
+@pytest.mark.parametrize("name", sorted(known_scenarios()))
+def test_exact_planner_meets_the_physics(runs, name):
+    s = _run(runs, name, "exact").summary
+    assert max(s["replay"]["passive_error_deg"]) <= 0.05, s["replay"]
+    if s["replay"]["ee_error_m"] is not None:
+        assert s["replay"]["ee_error_m"] <= 1e-3
+    assert s["status"] == 0
+
+
+def test_exact_planner_switches_to_second_order_for_joint_4(runs):
+    s = _run(runs, "regulate-passive", "exact").summary
+    assert "second-order" in s["method"]
+    assert any("[4]" in note for note in s["notes"])
+    assert s["replay"]["passive_final_deg"] == pytest.approx([-30.0, -30.0], abs=0.05)
+
+
+@pytest.mark.parametrize("name", ["regulate-passive", "track-ee-and-regulate"])
+def test_paper_planner_reports_its_replay_errors(runs, name):
+    s = _run(runs, name, "paper").summary
+    assert "paper" in s["method"]
+    # the plan meets its own target, the physics does not: both are reported
+    assert s["passive_final_deg"] == pytest.approx(s["passive_target_deg"], abs=1e-3)
+    assert max(s["replay"]["passive_error_deg"]) > 1.0
+    assert s["replay"]["passive_torque_required_max_Nm"] > 0.0
+
+
+def test_cli_run_writes_outputs(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.run(
+        [sys.executable, "-m", "fsjf", "run", "pd-regulate", "--out", str(out), "--json"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout)
+    for key in (
+        "scenario",
+        "planner",
+        "passive_joints",
+        "passive_target_deg",
+        "passive_final_deg",
+        "replay",
+        "momentum_drift",
+        "peak_active_torque_Nm",
+        "wall_s",
+    ):
+        assert key in summary
+    for key in (
+        "passive_final_deg",
+        "passive_error_deg",
+        "ee_error_m",
+        "base_attitude_change_deg",
+        "passive_torque_required_max_Nm",
+    ):
+        assert key in summary["replay"]
+    assert json.loads((out / "summary.json").read_text()) == summary | {"files": summary["files"]}
+    assert (out / "result.npz").is_file() and list(out.glob("*.png"))
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["run", "nope"], "known scenarios: pd-regulate"),
+        (["run", "pd-regulate", "--planner", "magic"], "invalid choice"),
+    ],
+)
+def test_cli_bad_input(argv, needle):
+    proc = subprocess.run([sys.executable, "-m", "fsjf", *argv], capture_output=True, text=True, check=False)
+    assert proc.returncode == 2 and needle in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_cli_bad_time_span(tmp_path):
+    bad = tmp_path / "short.toml"
+    text = scenario_dir().joinpath("pd-regulate.toml").read_text()
+    bad.write_text(text.replace("duration_s = 40.0", "duration_s = 0.0"))
+    proc = subprocess.run(
+        [sys.executable, "-m", "fsjf", "run", str(bad)], capture_output=True, text=True, check=False
+    )
+    assert proc.returncode == 2 and "duration_s" in proc.stderr
+
+
+def test_a_failed_integration_is_reported_not_hidden(tmp_path):
+    """Eq 82 as printed (no null-space term) with joints 1 and 4 passive on the light base
+    runs the arm into a singularity: the run says so and the CLI exits 1."""
+    out = tmp_path / "fail"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fsjf",
+            "run",
+            "pd-regulate",
+            "--passive",
+            "1,4",
+            "--target-deg=-30,-30",
+            "--base-mass",
+            "100",
+            "--base-inertia",
+            "100,100,100",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    summary = json.loads((out / "summary.json").read_text())
+    if summary["completed"]:  # the integration got through after all: nothing to report
+        assert proc.returncode == 0
+        return
+    assert proc.returncode == 1
+    assert "stopped at t =" in proc.stderr and summary["t_end_s"] < 40.0
+    assert any("truncated run" in w for w in summary["warnings"])

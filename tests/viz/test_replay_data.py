@@ -1,0 +1,201 @@
+"""fsjf.viz.replay_data: reading and checking result files, their robot, resampling; and
+``fsjf view`` on bad result files (one-line errors, exit status 2)."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from browser_util import run_fsjf, write_result_40s, write_result_npz
+
+from fsjf.errors import ResultFileError
+from fsjf.robot.model import load_robot
+from fsjf.viz.replay_data import check_fits, load_replay, resample, robot_for_result
+
+
+@pytest.fixture(scope="module")
+def result_40s(tmp_path_factory, ssrms_light):
+    """40 s at 30 fps of the SSRMS arm (100 kg base), joint 4 passive, with a desired path."""
+    return write_result_40s(tmp_path_factory.mktemp("viz"), ssrms_light)
+
+
+def test_load_replay_reads_the_format(result_40s, ssrms_light):
+    replay = load_replay(result_40s)
+    assert replay.t.shape == (1201,) and replay.q.shape == (1201, ssrms_light.nq)
+    assert replay.joints("passive") == (4,) and replay.joints("locked") == ()
+    assert replay.ee_desired_path().shape == (2, 3)
+    robot = robot_for_result(replay)
+    assert robot.base_mass_kg == pytest.approx(100.0)
+    np.testing.assert_allclose(robot.base_inertia_kg_m2, np.diag([100.0] * 3))
+
+
+def test_top_level_partition_keys_are_read_too(tmp_path, ssrms):
+    path = write_result_npz(tmp_path / "r.npz", ssrms, duration_s=1, passive=(2,))
+    data = dict(np.load(path))
+    meta = json.loads(str(data["metadata"]))
+    meta.update(
+        meta.pop("partition")
+    )  # fsjf.sim.simulate's current layout: passive/active/locked at top level
+    data["metadata"] = np.array(json.dumps(meta))
+    np.savez(path, **data)
+    assert load_replay(path).joints("passive") == (2,)
+
+
+def _damage(path: Path, how: str, robot) -> Path:
+    if how == "missing":
+        path.unlink()
+    elif how == "truncated":
+        path.write_bytes(path.read_bytes()[:400])
+    elif how == "garbage":
+        path.write_bytes(b"not a result at all\n" * 10)
+    elif how == "npy":
+        with path.open("wb") as fh:
+            np.save(fh, np.zeros(3))
+    else:
+        data = dict(np.load(path))
+        if how == "no_metadata":
+            del data["metadata"]
+        elif how == "narrow_q":
+            data["q"] = data["q"][:, :10]
+        elif how == "nan":
+            data["q"][3, 9] = np.nan
+        elif how == "pickled":
+            data["metadata"] = np.array([{"a": 1}], dtype=object)
+        elif how == "bad_json":
+            data["metadata"] = np.array("{not json")
+        elif how == "locked_without_angle":
+            meta = json.loads(str(data["metadata"]))
+            meta["partition"]["locked"] = [4]
+            data["metadata"] = np.array(json.dumps(meta))
+        elif how == "unknown_robot":
+            meta = json.loads(str(data["metadata"]))
+            meta["robot"] = "/nowhere/nobot.urdf"
+            data["metadata"] = np.array(json.dumps(meta))
+        np.savez(path, **data)
+    return path
+
+
+BAD = [
+    ("missing", "no such file"),
+    ("truncated", "corrupt .npz file"),
+    ("garbage", "not an .npz (zip) archive"),
+    ("npy", "a single .npy array"),
+    ("no_metadata", "missing keys ['metadata']"),
+    ("narrow_q", "q has 10 columns but robot 'ssrms.urdf' has nq = 14"),
+    ("nan", "NaN or inf (first at sample 3)"),
+    ("pickled", "corrupt .npz file"),
+    ("bad_json", "metadata is not JSON"),
+    ("locked_without_angle", "locks joints [4] but locked_angles_rad"),
+    ("unknown_robot", "'/nowhere/nobot.urdf' is neither a file here nor a shipped robot"),
+]
+
+
+@pytest.mark.parametrize(("how", "needle"), BAD)
+def test_bad_result_files_raise_result_file_error(tmp_path, ssrms, how, needle):
+    path = _damage(write_result_npz(tmp_path / "r.npz", ssrms, duration_s=1), how, ssrms)
+    with pytest.raises(ResultFileError, match=re.escape(needle)) as info:
+        robot_for_result(load_replay(path))
+    assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize(("how", "needle"), [b for b in BAD if b[0] in ("missing", "truncated", "narrow_q")])
+def test_fsjf_view_bad_input_one_line_exit_2(tmp_path, ssrms, how, needle):
+    path = _damage(write_result_npz(tmp_path / "r.npz", ssrms, duration_s=1), how, ssrms)
+    proc = run_fsjf("view", path, "--html", tmp_path / "out.html")
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stdout == ""
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert lines[0].startswith("fsjf view: error: cannot use result file") and needle in lines[0]
+    assert not (tmp_path / "out.html").exists()
+
+
+def test_robot_for_result_builds_locked_and_named_robots(tmp_path):
+    locked = load_robot(locked={4: 0.3})
+    path = write_result_npz(tmp_path / "r.npz", locked, duration_s=1, passive=(1,), locked={4: 0.3})
+    robot = robot_for_result(path)
+    assert robot.locked == {4: 0.3} and robot.nq == 13
+    data = dict(np.load(path))
+    meta = json.loads(str(data["metadata"]))
+    meta["robot"] = "ssrms"  # a shipped robot by name
+    data["metadata"] = np.array(json.dumps(meta))
+    np.savez(path, **data)
+    assert robot_for_result(path).nq == 13
+    with pytest.raises(ResultFileError, match="nq = 14"):
+        check_fits(load_robot(), path)
+
+
+def test_resample_hits_the_samples_and_keeps_unit_quaternions(result_40s):
+    replay = load_replay(result_40s)
+    times, qs = resample(replay, fps=30)
+    assert times.shape == (1201,)
+    np.testing.assert_allclose(qs, replay.q, atol=1e-12)
+    times, qs = resample(replay, fps=10, speed=4.0)
+    assert len(times) == 101 and times[-1] == pytest.approx(40.0)
+    np.testing.assert_allclose(np.linalg.norm(qs[:, 3:7], axis=1), 1.0)
+
+
+def _arm_result(tmp_path, name: str, **meta) -> Path:
+    """A 1 s result file of the example-robot-data arm ``name`` at rest, as fsjf.sim.simulate
+    writes it (metadata ``robot`` is a path on another machine)."""
+    import pinocchio as pin
+
+    robot = load_robot(name)
+    t = np.linspace(0.0, 1.0, 11)
+    q = np.tile(pin.neutral(robot.model), (len(t), 1))
+    metadata = {
+        "robot": f"/elsewhere/{Path(robot.source).name}",
+        "robot_name": robot.name,
+        "ee_frame": robot.ee_frame,
+        "base_mass_kg": robot.base_mass_kg,
+        "base_inertia_kg_m2": np.asarray(robot.base_inertia_kg_m2).tolist(),
+        "passive": [2],
+        "active": [k for k in range(1, robot.n_joints + 1) if k != 2],
+        "locked": [],
+        "locked_angles_rad": {},
+        **meta,
+    }
+    path = tmp_path / f"{name}.npz"
+    zeros = np.zeros((len(t), robot.nv))
+    np.savez(path, t=t, q=q, v=zeros, tau=zeros, status=np.array(0), message=np.array(""),
+             metadata=np.array(json.dumps(metadata)))  # fmt: skip
+    return path
+
+
+@pytest.mark.parametrize("name", ["panda", "ur5"])
+def test_robot_for_result_uses_robot_name_and_ee_frame(tmp_path, name):
+    robot = robot_for_result(_arm_result(tmp_path, name))
+    assert robot.name == name and robot.ee_frame == load_robot(name).ee_frame
+
+
+def test_robot_for_result_ee_frame_override(tmp_path):
+    path = _arm_result(tmp_path, "panda", ee_frame="panda_link8")
+    assert robot_for_result(path).ee_frame == "panda_link8"
+    assert robot_for_result(path, ee_frame="panda_hand").ee_frame == "panda_hand"
+    proc = run_fsjf("view", path, "--ee-frame", "panda_link7", "--html", tmp_path / "p.html")
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "p.html").stat().st_size > 1e5
+
+
+def test_result_of_another_robot_is_refused(tmp_path, ssrms):
+    path = _arm_result(tmp_path, "panda")
+    needle = "result was computed for robot 'panda', not 'ssrms'"
+    with pytest.raises(ResultFileError, match=re.escape(needle)):
+        robot_for_result(path, urdf=ssrms.source)
+    with pytest.raises(ResultFileError, match=re.escape(needle)):
+        check_fits(ssrms, path)  # same nq (14): the names decide
+    proc = run_fsjf("view", path, "--robot", ssrms.source, "--html", tmp_path / "out.html")
+    assert proc.returncode == 2 and needle in proc.stderr, proc.stderr
+    assert robot_for_result(path, urdf=load_robot("panda").source).name == "panda"  # its URDF by path
+
+
+def test_joint_names_in_metadata_must_match(tmp_path):
+    panda = load_robot("panda")
+    good = _arm_result(tmp_path, "panda", joint_names=list(panda.joint_names))
+    assert robot_for_result(good).joint_names == panda.joint_names
+    bad = _arm_result(tmp_path, "panda", joint_names=["a", "b", "c", "d", "e", "f", "g"])
+    with pytest.raises(ResultFileError, match="result's joints"):
+        robot_for_result(bad)
