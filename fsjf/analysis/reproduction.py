@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fsjf.coupling.indices import INDEX_NAMES, local_indices
+from fsjf.coupling.indices import INDEX_NAMES, index_terms, local_indices
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.model import load_robot
@@ -159,7 +159,10 @@ def reproduce_table(name: str) -> list[ReproducedRow]:
     )
     partition = Partition.for_robot(robot, passive=[1])
     q = make_configuration(robot, np.radians([q_deg[j - 1] for j in robot.joint_numbers]))
-    ours = {form: local_indices(robot, partition, q, form).values() for form in ("paper", "exact")}
+    terms = index_terms(robot, partition, q)  # one crba for both forms
+    ours = {
+        form: local_indices(robot, partition, q, form, terms=terms).values() for form in ("paper", "exact")
+    }
     rows = []
     for index in INDEX_NAMES:
         printed = printed_table[index][0]

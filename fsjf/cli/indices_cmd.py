@@ -17,7 +17,7 @@ from fsjf.cli.options import (
     partition_from_args,
     robot_from_args,
 )
-from fsjf.coupling.indices import INDEX_NAMES, LocalIndices, local_indices
+from fsjf.coupling.indices import INDEX_NAMES, LocalIndices, index_terms, local_indices
 from fsjf.coupling.partition import Partition
 from fsjf.robot.model import Robot
 
@@ -62,7 +62,8 @@ def robot_partition_state(args: argparse.Namespace) -> tuple[Robot, Partition, n
 
 def run(args: argparse.Namespace) -> int:
     robot, partition, q, _ = robot_partition_state(args)
-    results = {form: local_indices(robot, partition, q, form) for form in forms_of(args)}
+    terms = index_terms(robot, partition, q)  # one crba for both forms
+    results = {form: local_indices(robot, partition, q, form, terms=terms) for form in forms_of(args)}
     if args.json:
         print(json.dumps(indices_json(partition, results), indent=2))
     else:

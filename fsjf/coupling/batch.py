@@ -146,23 +146,11 @@ def stack_mass_and_jacobian(robot: Robot, qs) -> tuple[np.ndarray, np.ndarray]:
     return symmetrize_upper(m), jac
 
 
-def mass_derivative(robot: Robot, q, v_index: int) -> np.ndarray:
-    """(nv, nv) ``dM/dq_k`` at ``q`` (nq,) for the 1-DOF coordinate with v index ``v_index``.
-
-    Analytic: with ``C(q, v)`` Pinocchio's Coriolis matrix, ``Mdot = C + C^T``, so
-    ``dM/dq_k = C(q, e_k) + C(q, e_k)^T``.
-    """
-    e = np.zeros(robot.nv)
-    e[v_index] = 1.0
-    c = pin.computeCoriolisMatrix(robot.model, robot.data, np.asarray(q, float), e)
-    return c + c.T
-
-
 def _stack(robot: Robot, qs: np.ndarray, v_indices):
     """``M`` (N, nv, nv) (upper triangles only, as CRBA fills them), ``J_ee`` (N, 6, nv) and
     ``[dM/dq_k (N, nv, nv)]`` (symmetric) for each v index.
 
-    One pass over the states.  ``dM/dq_k`` is analytic (:func:`mass_derivative`); the
+    One pass over the states.  ``dM/dq_k`` is analytic (:func:`fsjf.coupling.terms.mass_derivative`); the
     Coriolis pass also leaves the joint Jacobians in ``data``, so the frame Jacobian is then
     read with ``getFrameJacobian`` instead of recomputed.
     """

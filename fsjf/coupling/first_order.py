@@ -1,4 +1,4 @@
-"""First-order (kinematic) coupling: momentum conservation, eqs 6-16, 31 and 42.
+"""First-order (kinematic) coupling from momentum conservation: eqs 6-16, 31 and 42.
 
 Frames: the momentum matrix is taken in Pinocchio's coordinates, ``H = M[0:6, :]``
 (spatial momentum of the whole system at the base origin, LOCAL base axes, columns in
@@ -14,7 +14,7 @@ Forms (DESIGN.md):
 - ``form="paper"``: eq 14 with xi = 0, the minimum-norm choice ``J_bPA = -H_bP^+ H_A``.
   That is a choice, not physics: 6 momentum equations for 6 + p unknowns.
 - ``form="exact"`` (default): a free-swinging joint obeys tau_P = 0.  Where every
-  passive joint is *momentum-conserving* (:func:`momentum_conservation`) and starts at
+  passive joint is *momentum-conserving* (:mod:`fsjf.coupling.conservation`) and starts at
   rest, its generalized momentum ``M[P, :] v`` stays zero and
   ``[thetadot_b; thetadot_P] = -[H_bP; M_P,bP]^-1 [H_A; M_P,A] thetadot_A`` is exact.
   Where one is not, no first-order relation exists; the result says so
@@ -29,10 +29,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from fsjf.coupling.conservation import CONSERVATION_RTOL, ConservationCheck, momentum_conservation
+from fsjf.coupling.conservation import CONSERVATION_RTOL, ConservationCheck, conservation_from_terms
 from fsjf.coupling.forms import check_form
 from fsjf.coupling.partition import Partition
-from fsjf.coupling.terms import ee_jacobian, mass_matrix, momentum_matrix
+from fsjf.coupling.terms import StateTerms, ee_jacobian, momentum_matrix
 from fsjf.errors import InvalidArgumentError, NoExactFirstOrderRelation
 from fsjf.robot.model import Robot
 from fsjf.robot.state import base_twist_world_from_local, check_state
@@ -128,37 +128,50 @@ def _to_inertial_rows(q, j_bpa_local: np.ndarray) -> np.ndarray:
     return out
 
 
-def _ee_from_bpa(robot: Robot, partition: Partition, q, j_bpa_local: np.ndarray) -> np.ndarray:
-    """Eq 16: J_eA = J_bP J_bPA + J_mA, all in Pinocchio's columns."""
-    jac = ee_jacobian(robot, q)
+def _ee_from_bpa(jac: np.ndarray, partition: Partition, j_bpa_local: np.ndarray) -> np.ndarray:
+    """Eq 16: J_eA = J_bP J_bPA + J_mA, all in Pinocchio's columns (``jac`` (6, nv): the ee Jacobian)."""
     return jac[:, partition.base_passive_indices] @ j_bpa_local + jac[:, partition.active_indices]
 
 
-def _paper_j_bpa_local(robot: Robot, partition: Partition, q) -> np.ndarray:
-    h = momentum_matrix(robot, q)
+def _paper_j_bpa_local(h: np.ndarray, partition: Partition) -> np.ndarray:
+    """Eq 14 with xi = 0 from the momentum matrix ``h`` (6, nv), Pinocchio's columns."""
     cols = partition.split_columns(h)
     h_bp = np.hstack([cols.b, cols.P])
     return -np.linalg.pinv(h_bp) @ cols.A
 
 
 def first_order_coupling(
-    robot: Robot, partition: Partition, q, form: str = "exact", *, rtol: float = CONSERVATION_RTOL
+    robot: Robot,
+    partition: Partition,
+    q,
+    form: str = "exact",
+    *,
+    rtol: float = CONSERVATION_RTOL,
+    terms: StateTerms | None = None,
 ) -> FirstOrderCoupling:
     """First-order coupling matrices at configuration ``q`` (nq,) for ``partition``.
 
     ``form="paper"``: eq 14 with xi = 0.  ``form="exact"``: the exact relation when every
     passive joint is momentum-conserving (threshold ``rtol``, see
-    :func:`momentum_conservation`); otherwise ``exists=False`` with the reason.
+    :func:`~fsjf.coupling.conservation.momentum_conservation`); otherwise ``exists=False``
+    with the reason.  ``terms``: the state's :class:`~fsjf.coupling.terms.StateTerms` to
+    reuse (the exact form needs ``dM/dq`` of the passive joints in it); by default they
+    are computed here.
     """
     check_form(form)
     partition.check_robot(robot)
-    (q, _) = check_state(robot, q)
+    if terms is None:
+        joints = partition.passive if form == "exact" else ()
+        terms = StateTerms.compute(robot, q, mass_derivative_joints=joints)
+    else:
+        terms.check_for(robot, q)
+    q = terms.q
     if form == "paper":
-        j_local = _paper_j_bpa_local(robot, partition, q)
+        j_local = _paper_j_bpa_local(terms.H, partition)
         return FirstOrderCoupling(
-            form, True, _to_inertial_rows(q, j_local), _ee_from_bpa(robot, partition, q, j_local)
+            form, True, _to_inertial_rows(q, j_local), _ee_from_bpa(terms.J_ee, partition, j_local)
         )
-    check = momentum_conservation(robot, partition, q, rtol=rtol)
+    check = conservation_from_terms(terms, partition, rtol)
     if not check.all_conserving:
         bad = [j for j, ok in zip(check.joints, check.conserving, strict=True) if not ok]
         reason = (
@@ -168,11 +181,11 @@ def first_order_coupling(
             "the plan through the zero-torque dynamics"
         )
         return FirstOrderCoupling(form, False, None, None, check, reason)
-    m = mass_matrix(robot, q)
+    m = terms.M
     bp, act = partition.base_passive_indices, partition.active_indices
     j_local = -np.linalg.solve(m[np.ix_(bp, bp)], m[np.ix_(bp, act)])
     return FirstOrderCoupling(
-        form, True, _to_inertial_rows(q, j_local), _ee_from_bpa(robot, partition, q, j_local), check
+        form, True, _to_inertial_rows(q, j_local), _ee_from_bpa(terms.J_ee, partition, j_local), check
     )
 
 
@@ -185,11 +198,11 @@ def paper_base_passive_velocity(robot: Robot, partition: Partition, q, active_ra
     partition.check_robot(robot)
     (q, _) = check_state(robot, q)
     rates = as_finite_array("active_rates", active_rates, (len(partition.active),))
-    j_local = _paper_j_bpa_local(robot, partition, q)
+    h = momentum_matrix(robot, q)
+    j_local = _paper_j_bpa_local(h, partition)
     out = _to_inertial_rows(q, j_local) @ rates
     if xi is not None:
         xi = as_finite_array("xi", xi, (6 + len(partition.passive),))
-        h = momentum_matrix(robot, q)
         bp = partition.base_passive_indices
         h_bp = h[:, bp]
         rot = np.eye(len(bp))
@@ -199,20 +212,34 @@ def paper_base_passive_velocity(robot: Robot, partition: Partition, q, active_ra
     return out
 
 
-def paper_ee_jacobian_and_rate(robot: Robot, partition: Partition, q, v, step: float = 1e-6):
-    """The paper's J_eA (6, a) at q, and ``Jdot_eA thetadot_A`` (6,) along v (eq 62).
+def paper_ee_jacobian_and_rate(
+    robot: Robot, partition: Partition, q, v, step: float = 1e-6, *, terms: StateTerms | None = None
+):
+    """The paper's J_eA (6, a) at q (nq,), and ``Jdot_eA thetadot_A`` (6,) along v (nv,) (eq 62).
 
     The rate is a central difference of J_eA along ``pin.integrate(q, +-step v)``; its
-    error is O(step^2).  Used by the paper form of eq 63.
+    error is O(step^2).  Where the active rates are zero the rate is exactly zero and no
+    difference is taken.  Used by the paper form of eq 63.  ``terms``: the state's
+    :class:`~fsjf.coupling.terms.StateTerms` to reuse for J_eA at q.
     """
     partition.check_robot(robot)
-    q, v = check_state(robot, q, v)
+    if terms is None:
+        terms = StateTerms.compute(robot, q)
+    else:
+        terms.check_for(robot, q)
+    q = terms.q
+    (_, v) = check_state(robot, q, v)
 
-    def j_ea(qq):
-        return _ee_from_bpa(robot, partition, qq, _paper_j_bpa_local(robot, partition, qq))
+    def j_ea(h: np.ndarray, jac: np.ndarray) -> np.ndarray:
+        return _ee_from_bpa(jac, partition, _paper_j_bpa_local(h, partition))
+
+    def j_ea_at(qq: np.ndarray) -> np.ndarray:
+        return j_ea(momentum_matrix(robot, qq), ee_jacobian(robot, qq))
 
     rates = v[partition.active_indices]
+    if not np.any(rates):
+        return j_ea(terms.H, terms.J_ee), np.zeros(6)
     qp = pin.integrate(robot.model, q, v * step)
     qm = pin.integrate(robot.model, q, -v * step)
-    rate = (j_ea(qp) - j_ea(qm)) @ rates / (2.0 * step)
-    return j_ea(q), rate
+    rate = (j_ea_at(qp) - j_ea_at(qm)) @ rates / (2.0 * step)
+    return j_ea(terms.H, terms.J_ee), rate

@@ -37,6 +37,7 @@ from fsjf.coupling.first_order import first_order_coupling
 from fsjf.coupling.forms import check_form
 from fsjf.coupling.partition import Partition
 from fsjf.coupling.second_order import second_order_coupling
+from fsjf.coupling.terms import StateTerms
 from fsjf.robot.model import Robot
 
 INDEX_NAMES = ("w_eA", "w_pA", "w_bA", "eta_pA", "eta_bA", "eta_ptau", "eta_btau", "eta_etau")
@@ -100,11 +101,27 @@ class LocalIndices:
         return None if m is None else m.value
 
 
-def local_indices(robot: Robot, partition: Partition, q, form: str = "exact") -> LocalIndices:
-    """Every local index at configuration ``q`` (nq,).  The indices depend on q only."""
+def index_terms(robot: Robot, partition: Partition, q) -> StateTerms:
+    """The :class:`~fsjf.coupling.terms.StateTerms` every index at ``q`` (nq,) needs, in both
+    forms: at rest (v = 0; the indices depend on q only), with ``dM/dq`` of the passive joints."""
+    return StateTerms.compute(robot, q, np.zeros(robot.nv), mass_derivative_joints=partition.passive)
+
+
+def local_indices(
+    robot: Robot, partition: Partition, q, form: str = "exact", *, terms: StateTerms | None = None
+) -> LocalIndices:
+    """Every local index at configuration ``q`` (nq,).  The indices depend on q only.
+
+    ``terms``: :func:`index_terms` of the state, to share between the two forms (one
+    ``crba`` for both); by default they are computed here.
+    """
     check_form(form)
-    first = first_order_coupling(robot, partition, q, form)
-    second = second_order_coupling(robot, partition, q, np.zeros(robot.nv), form)
+    partition.check_robot(robot)
+    terms = (
+        index_terms(robot, partition, q) if terms is None else terms.check_for(robot, q, needs_velocity=True)
+    )
+    first = first_order_coupling(robot, partition, terms.q, form, terms=terms)
+    second = second_order_coupling(robot, partition, terms.q, None, form, terms=terms)
     out: dict = {}
     if first.exists:
         out["w_eA"] = manipulability(first.J_eA)

@@ -38,13 +38,8 @@ import pinocchio as pin
 from fsjf.coupling.first_order import paper_ee_jacobian_and_rate  # first-order J_eA, eq 16
 from fsjf.coupling.forms import check_form
 from fsjf.coupling.partition import BASE_INDICES, Partition
-from fsjf.coupling.terms import (
-    _base_drift_world,
-    _bias_forces,
-    _mass_matrix,
-    ee_acceleration_drift,
-    ee_jacobian,
-)
+from fsjf.coupling.terms import StateTerms, _base_drift_world, _bias_forces, _mass_matrix
+from fsjf.errors import InvalidArgumentError
 from fsjf.robot.model import Robot
 from fsjf.robot.state import base_rotation, base_twist_world_from_local, check_state
 from fsjf.validation import as_finite_array
@@ -189,19 +184,33 @@ def active_elimination(robot: Robot, partition: Partition, q, v, form: str = "ex
 
 
 def second_order_coupling(
-    robot: Robot, partition: Partition, q, v, form: str = "exact"
+    robot: Robot, partition: Partition, q, v=None, form: str = "exact", *, terms: StateTerms | None = None
 ) -> SecondOrderCoupling:
     """All second-order coupling matrices at state (q (nq,), v (nv,)) for ``partition``.
 
-    See the module docstring for frames and forms.  Raises :class:`InvalidArgumentError`
-    on a bad ``form`` and :class:`~fsjf.errors.PartitionError` when the partition does not
-    fit the robot.
+    Args:
+        robot, partition: the robot and its failure set.
+        q: (nq,) configuration (free-flyer layout).
+        v: (nv,) velocity (base twist in the LOCAL base frame) [m/s, rad/s]; the M
+            matrices do not depend on it, the C terms do.  ``None``: at rest (zero v).
+        form: ``"exact"`` (default) or ``"paper"``; see the module docstring for frames.
+        terms: the state's :class:`~fsjf.coupling.terms.StateTerms` (computed with a
+            velocity) to reuse instead of recomputing M, c and the ee Jacobian.
+
+    Raises :class:`InvalidArgumentError` on a bad ``form`` and
+    :class:`~fsjf.errors.PartitionError` when the partition does not fit the robot.
     """
     check_form(form)
     partition.check_robot(robot)
-    q, v = check_state(robot, q, v)
-    m = _mass_matrix(robot, q)  # q, v validated above
-    c = _bias_forces(robot, q, v)
+    if terms is None:
+        terms = StateTerms.compute(robot, q, np.zeros(robot.nv) if v is None else v)
+    else:
+        terms.check_for(robot, q, needs_velocity=True)
+        if v is not None and not np.array_equal(np.asarray(v, dtype=float), terms.v):
+            raise InvalidArgumentError(
+                "terms", "<terms at another velocity>", "StateTerms computed at this v"
+            )
+    q, v, m, c = terms.q, terms.v, terms.M, terms.c
     act = partition.active_indices
     p = len(partition.passive)
     elim = _eliminate(partition, m, c, form, q, v)
@@ -218,12 +227,12 @@ def second_order_coupling(
     c_btau = c_ba - m_btau @ c_tau
 
     if form == "exact":
-        jac = ee_jacobian(robot, q)
+        jac = terms.J_ee
         m_inv_cols = np.linalg.solve(m, np.eye(robot.nv)[:, act])  # active columns of M^-1
         m_etau = jac @ m_inv_cols
-        c_etau = ee_acceleration_drift(robot, q, v) - jac @ np.linalg.solve(m, c)
+        c_etau = terms.ee_drift - jac @ np.linalg.solve(m, c)
     else:
-        j_ea, j_ea_dot_rate = paper_ee_jacobian_and_rate(robot, partition, q, v)
+        j_ea, j_ea_dot_rate = paper_ee_jacobian_and_rate(robot, partition, q, v, terms=terms)
         m_etau = j_ea @ inv_tau
         c_etau = j_ea_dot_rate - m_etau @ c_tau
 

@@ -16,14 +16,13 @@ import pytest
 
 from fsjf.coupling.batch import (
     batch_indices,
-    mass_derivative,
     stack_mass_and_jacobian,
 )
 from fsjf.coupling.batch_check import compare_with_single_path
 from fsjf.coupling.conservation import momentum_conservation
 from fsjf.coupling.indices import INDEX_NAMES
 from fsjf.coupling.partition import Partition
-from fsjf.coupling.terms import ee_jacobian, mass_matrix
+from fsjf.coupling.terms import ee_jacobian, mass_derivative, mass_matrix
 from fsjf.errors import InvalidArgumentError, ShapeError
 from fsjf.robot.model import load_robot
 from fsjf.robot.state import make_configuration

@@ -1,0 +1,55 @@
+"""The files of a scenario run: written all or nothing, the HTML page only when a writer is handed in."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from fsjf.scenarios import load_scenario, run_scenario, write_outputs
+from fsjf.sim.results import load_result
+
+
+@pytest.fixture(scope="module")
+def short_run():
+    scenario = dataclasses.replace(load_scenario("pd-regulate"), duration_s=2.0)
+    return run_scenario(scenario, "exact")
+
+
+def test_files_without_a_page(short_run, tmp_path):
+    out = tmp_path / "run"
+    written = write_outputs(short_run, out)
+    names = [p.name for p in written]
+    assert names[0] == "result.npz" and names[-1] == "summary.json" and "replay.html" not in names
+    assert sorted(p.name for p in out.iterdir()) == sorted(names)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["files"] == [str(p) for p in written]
+    np.testing.assert_array_equal(load_result(out / "result.npz").q, short_run.physics.q)
+
+
+def test_the_handed_in_writer_makes_the_page(short_run, tmp_path):
+    seen = []
+
+    def writer(robot, npz, html):
+        seen.append((robot, npz.name))
+        html.write_text("<html></html>")
+        return html
+
+    names = [p.name for p in write_outputs(short_run, tmp_path / "run", html_writer=writer)]
+    assert "replay.html" in names and seen == [(short_run.robot, "result.npz")]
+
+
+def test_a_failing_writer_leaves_the_earlier_run_as_it_was(short_run, tmp_path):
+    out = tmp_path / "run"
+    write_outputs(short_run, out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+
+    def broken(robot, npz, html):
+        raise RuntimeError("disk full")
+
+    with pytest.raises(RuntimeError, match="disk full"):
+        write_outputs(short_run, out, html_writer=broken)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert [p.name for p in tmp_path.iterdir()] == ["run"]  # no stray temporary directory
