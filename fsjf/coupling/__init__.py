@@ -8,6 +8,7 @@ batched over many.
 - :mod:`~fsjf.coupling.first_order`, :mod:`~fsjf.coupling.second_order`: the coupling
   matrices in both forms (:mod:`~fsjf.coupling.forms`);
 - :mod:`~fsjf.coupling.indices`: local coupling indices;
+- :mod:`~fsjf.coupling.labels`: what each matrix's rows and columns stand for (joint numbers);
 - :mod:`~fsjf.coupling.batch`: the same indices over stacks of states (numpy, no loop).
 """
 
@@ -15,13 +16,25 @@ from fsjf.coupling.batch import BatchIndices, batch_indices
 from fsjf.coupling.conservation import ConservationCheck, momentum_conservation
 from fsjf.coupling.first_order import FirstOrderCoupling, first_order_coupling
 from fsjf.coupling.forms import FORMS
-from fsjf.coupling.indices import INDEX_NAMES, LocalIndices, local_indices, manipulability
+from fsjf.coupling.indices import INDEX_NAMES, LocalIndices, index_terms, local_indices, manipulability
+from fsjf.coupling.labels import BASE_ROWS, EE_ROWS
 from fsjf.coupling.partition import Partition
 from fsjf.coupling.second_order import SecondOrderCoupling, active_elimination, second_order_coupling
 from fsjf.coupling.structural_conservation import structurally_conserving
-from fsjf.coupling.terms import bias_forces, ee_jacobian, mass_matrix, momentum_matrix, momentum_world
+from fsjf.coupling.terms import (
+    StateTerms,
+    bias_forces,
+    ee_jacobian,
+    mass_matrix,
+    momentum_matrix,
+    momentum_world,
+)
 
 __all__ = [
+    "BASE_ROWS",
+    "EE_ROWS",
+    "StateTerms",
+    "index_terms",
     "active_elimination",
     "batch_indices",
     "BatchIndices",

@@ -31,6 +31,7 @@ import pinocchio as pin
 
 from fsjf.coupling.conservation import CONSERVATION_RTOL, ConservationCheck, conservation_from_terms
 from fsjf.coupling.forms import check_form
+from fsjf.coupling.labels import Labelled
 from fsjf.coupling.partition import Partition
 from fsjf.coupling.terms import StateTerms, ee_jacobian, momentum_matrix
 from fsjf.errors import InvalidArgumentError, NoExactFirstOrderRelation
@@ -42,7 +43,7 @@ TASK_ROWS = ("base_linear", "base_angular", "passive", "ee_linear", "ee_angular"
 
 
 @dataclass(frozen=True)
-class FirstOrderCoupling:
+class FirstOrderCoupling(Labelled):
     """First-order coupling at one configuration, in one form (see the module docstring).
 
     Shapes: p passive, a active joints.  Base rows inertial, ``ee`` rows inertial axes.
@@ -56,6 +57,10 @@ class FirstOrderCoupling:
         J_eA: (6, a) [v_e; omega_e] = J_eA thetadot_A (eq 16).
         conservation: the momentum-conservation check of the passive joints.
         reason: why the exact relation does not exist ('' when it does).
+        partition: the failure set; ``rows(name)``/``cols(name)`` give the joint numbers
+            (or base/ee axis names) of each matrix's rows and columns
+            (:mod:`fsjf.coupling.labels`), e.g. ``cols("J_PA")`` are the active joints.
+        q: (nq,) the configuration they were computed at (read-only).
     """
 
     form: str
@@ -64,6 +69,8 @@ class FirstOrderCoupling:
     ea: np.ndarray | None = field(default=None, repr=False)
     conservation: ConservationCheck | None = None
     reason: str = ""
+    partition: Partition | None = None
+    q: np.ndarray | None = field(default=None, repr=False)
 
     def _need(self) -> None:
         if not self.exists:
@@ -180,13 +187,12 @@ def first_order_coupling(
             "no exact first-order relation exists; use second-order control or replay "
             "the plan through the zero-torque dynamics"
         )
-        return FirstOrderCoupling(form, False, None, None, check, reason)
+        return FirstOrderCoupling(form, False, None, None, check, reason, partition, q)
     m = terms.M
     bp, act = partition.base_passive_indices, partition.active_indices
     j_local = -np.linalg.solve(m[np.ix_(bp, bp)], m[np.ix_(bp, act)])
-    return FirstOrderCoupling(
-        form, True, _to_inertial_rows(q, j_local), _ee_from_bpa(terms.J_ee, partition, j_local), check
-    )
+    bpa, ea = _to_inertial_rows(q, j_local), _ee_from_bpa(terms.J_ee, partition, j_local)
+    return FirstOrderCoupling(form, True, bpa, ea, check, partition=partition, q=q)
 
 
 def paper_base_passive_velocity(robot: Robot, partition: Partition, q, active_rates, xi=None) -> np.ndarray:

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -86,11 +86,15 @@ class LocalIndices:
         form: ``"exact"`` or ``"paper"``.
         indices: ``{name: Manipulability or None}`` for every name in :data:`INDEX_NAMES`.
         reason: why first-order indices are ``None`` ('' when they are not).
+        partition: the failure set (``partition.passive``, ``partition.active``: joint numbers).
+        q: (nq,) the configuration (read-only).
     """
 
     form: str
     indices: dict
     reason: str = ""
+    partition: Partition | None = None
+    q: np.ndarray | None = field(default=None, repr=False)
 
     def values(self) -> dict:
         """``{name: float or None}``: the manipulability values."""
@@ -134,7 +138,7 @@ def local_indices(
     out["eta_ptau"] = manipulability(second.M_ptau)
     out["eta_btau"] = manipulability(second.M_btau)
     out["eta_etau"] = manipulability(second.M_etau)
-    return LocalIndices(form, {k: out[k] for k in INDEX_NAMES}, first.reason)
+    return LocalIndices(form, {k: out[k] for k in INDEX_NAMES}, first.reason, partition, terms.q)
 
 
 def task_index(

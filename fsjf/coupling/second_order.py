@@ -30,13 +30,14 @@ Two forms (DESIGN.md):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 
 from fsjf.coupling.first_order import paper_ee_jacobian_and_rate  # first-order J_eA, eq 16
 from fsjf.coupling.forms import check_form
+from fsjf.coupling.labels import Labelled
 from fsjf.coupling.partition import BASE_INDICES, Partition
 from fsjf.coupling.terms import StateTerms, _base_drift_world, _bias_forces, _mass_matrix
 from fsjf.errors import InvalidArgumentError
@@ -46,7 +47,7 @@ from fsjf.validation import as_finite_array
 
 
 @dataclass(frozen=True)
-class SecondOrderCoupling:
+class SecondOrderCoupling(Labelled):
     """The coupling matrices of Section 4.2 at one state, in one form.
 
     Accelerations are in the paper's frames (module docstring): base rows inertial,
@@ -60,6 +61,10 @@ class SecondOrderCoupling:
         M_ptau, C_ptau: (p, a), (p,): thetaddot_P = M_ptau tau_A + C_ptau (eq 60).
         M_btau, C_btau: (6, a), (6,): thetaddot_b = M_btau tau_A + C_btau (eq 60).
         M_etau, C_etau: (6, a), (6,): [vdot_e; omegadot_e] = M_etau tau_A + C_etau (eq 63).
+        partition: the failure set; ``rows(name)``/``cols(name)`` give the joint numbers
+            (or base/ee axis names) of each quantity's rows and columns
+            (:mod:`fsjf.coupling.labels`), e.g. ``rows("M_PA")`` are the passive joints.
+        q, v: (nq,), (nv,) the state they were computed at (read-only).
     """
 
     form: str
@@ -75,6 +80,9 @@ class SecondOrderCoupling:
     C_btau: np.ndarray
     M_etau: np.ndarray
     C_etau: np.ndarray
+    partition: Partition | None = None
+    q: np.ndarray | None = field(default=None, repr=False)
+    v: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def M_bP(self) -> np.ndarray:
@@ -251,6 +259,9 @@ def second_order_coupling(
         C_btau=c_btau,
         M_etau=m_etau,
         C_etau=c_etau,
+        partition=partition,
+        q=q,
+        v=v,
     )
 
 
