@@ -1,7 +1,7 @@
 """Robots by name: the shipped SSRMS and arms of ``example-robot-data``.
 
-``example-robot-data`` 6.0.0 ships no Python module: its URDFs live in the installed
-package data, under ``<site-packages>/cmeel.prefix/share/example-robot-data/robots``.
+``example-robot-data`` ships no Python module (5.0.0, the version crocoddyl's loaders pin,
+and 6.0.0 alike): its URDFs live in the installed package data, under ``<site-packages>/cmeel.prefix/share/example-robot-data/robots``.
 That directory is also the mesh package path (``package://<pkg>/...`` resolves inside it).
 Install it with the ``robots`` extra (``pip install 'fsjf[robots]'``).
 """
