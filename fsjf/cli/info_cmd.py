@@ -22,7 +22,7 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "info",
         help="print the model summary",
-        description="Masses, nq/nv, the joint table with its DH rows, the base, and the ee pose.",
+        description="Masses, nq/nv, the joint table with its DH rows and limits (deg, deg/s, N m), the base, and the ee pose.",
     )
     add_robot_options(parser)
     add_configuration_options(parser)
@@ -44,6 +44,10 @@ def run(args: argparse.Namespace) -> int:
 
 def _fmt(values, digits: int = 4) -> str:
     return "[" + ", ".join(f"{v:.{digits}f}" for v in values) + "]"
+
+
+def _bound(value) -> str:
+    return "unbounded" if value is None else f"{value:g}"
 
 
 def format_summary(robot: Robot, s: dict) -> str:
@@ -71,6 +75,23 @@ def format_summary(robot: Robot, s: dict) -> str:
         lines.append(
             f" {row['number']:>5}  {row['name']:<7}  {cells}  {row['mass_kg']:>8g}  {row['q_deg']:>8g}"
         )
+    lines.append("")
+    lines.append(" joint  limits: position [deg]       velocity [deg/s]  effort [N m]")
+    for row in s["joints"]:
+        lim = row["limits"]
+        if lim is None:
+            lines.append(f" {row['number']:>5}  (locked)")
+        elif "lower_deg" in lim:
+            position = f"[{_bound(lim['lower_deg'])}, {_bound(lim['upper_deg'])}]"
+            lines.append(
+                f" {row['number']:>5}  {position:<26}  {_bound(lim['velocity_deg_s']):>16}"
+                f"  {_bound(lim['effort_Nm']):>12}"
+            )
+        else:  # prismatic: m, m/s, N
+            lines.append(
+                f" {row['number']:>5}  [{_bound(lim['lower_m'])}, {_bound(lim['upper_m'])}] m"
+                f"  {_bound(lim['velocity_m_s'])} m/s  {_bound(lim['effort_N'])} N"
+            )
     ee = s["ee"]
     lines.append("")
     lines.append(

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from fsjf.errors import RobotFileError
+from fsjf.robot.limits import check_joint_limit
 from fsjf.validation import as_finite_array, check_inertia, check_mass
 
 if sys.version_info >= (3, 11):
@@ -40,6 +41,9 @@ class DHRow:
         mass_kg: link mass m_i [kg].
         inertia_kg_m2: (3, 3) inertia about the link centroid, in frame-i axes [kg m^2].
         centroid_m: (3,) link centroid P_cii in frame i [m].
+        position_limit_rad: (lower, upper) of q_i [rad]; default Section 5.2.1's [-180, 180] deg.
+        velocity_limit_rad_s: largest |qdot_i| [rad/s] (``inf``: unbounded, the default).
+        effort_limit_Nm: largest |tau_i| [N m] (``inf``: unbounded, the default).
     """
 
     number: int
@@ -50,6 +54,13 @@ class DHRow:
     mass_kg: float
     inertia_kg_m2: np.ndarray
     centroid_m: np.ndarray
+    position_limit_rad: tuple[float, float] = (-math.pi, math.pi)
+    velocity_limit_rad_s: float = math.inf
+    effort_limit_Nm: float = math.inf
+
+
+#: Position range of a joint whose table row gives none [deg] (the paper's, Section 5.2.1).
+DEFAULT_POSITION_LIMIT_DEG = (-180.0, 180.0)
 
 
 @dataclass(frozen=True)
@@ -144,6 +155,7 @@ def dh_robot_from_dict(data: dict, source: Any = "<dict>") -> DHRobot:
                     centroid_m=as_finite_array(
                         f"{where}centroid_m", _get(raw, "centroid_m", source, where), (3,)
                     ),
+                    **_row_limits(raw, f"joint {number}"),
                 )
             )
         if not rows:
@@ -163,6 +175,20 @@ def dh_robot_from_dict(data: dict, source: Any = "<dict>") -> DHRobot:
         )
     except (TypeError, AttributeError) as exc:
         raise RobotFileError(source, f"malformed table: {exc}") from exc
+
+
+def _row_limits(raw: dict, where: str) -> dict:
+    """The optional limits of one table row: ``position_limit_deg = [min, max]``,
+    ``velocity_limit_deg_s`` and ``effort_limit_Nm`` (absent: Section 5.2.1's range,
+    unbounded velocity and effort)."""
+    lower_deg, upper_deg = as_finite_array(
+        f"{where} position_limit_deg", raw.get("position_limit_deg", DEFAULT_POSITION_LIMIT_DEG), (2,)
+    )
+    velocity = math.radians(float(raw.get("velocity_limit_deg_s", math.inf)))
+    effort = float(raw.get("effort_limit_Nm", math.inf))
+    lower, upper = math.radians(lower_deg), math.radians(upper_deg)
+    check_joint_limit(where, lower, upper, velocity, effort)
+    return {"position_limit_rad": (lower, upper), "velocity_limit_rad_s": velocity, "effort_limit_Nm": effort}
 
 
 def load_dh_table(path: str | Path) -> DHRobot:

@@ -21,6 +21,7 @@ import pinocchio as pin
 
 from fsjf.errors import FrameNotFoundError, JointNumberError, RobotFileError
 from fsjf.robot.dh import DHRobot, load_dh_table
+from fsjf.robot.limits import JointLimits
 from fsjf.validation import as_finite_array, check_inertia, check_mass
 
 ROOT_JOINT_NAME = "root_joint"
@@ -42,6 +43,8 @@ class Robot:
         base_mass_kg: m_0 [kg] in use (URDF value or override).
         base_inertia_kg_m2: (3, 3) I_0 about the base centroid, base axes [kg m^2].
         source: where the description came from (path or name).
+        limits: position [rad], velocity [rad/s] and effort [N m] limits of the joints in
+            ``joint_numbers`` (locked joints are rigid and have none), from the URDF.
         dh: the DH table when the robot was built from one (else ``None``).
         notes: what loading changed (joints locked off the chain, continuous joints).
         name: the robot's name (``ssrms``, ``ur5``, ... or the URDF file stem).
@@ -58,6 +61,7 @@ class Robot:
     base_mass_kg: float
     base_inertia_kg_m2: np.ndarray
     source: str
+    limits: JointLimits
     dh: DHRobot | None = None
     notes: tuple[str, ...] = field(default=())
     name: str = ""
@@ -246,6 +250,16 @@ def load_robot(
     if base_mass_kg is None and base_inertia_kg_m2 is None:  # report the whole base body
         mass, inertia = model.inertias[1].mass, model.inertias[1].inertia.copy()
     numbers = tuple(k for k in range(1, n + 1) if k not in locked)
+    chain_limits = [doc.joint_limits[joint_names[k - 1]] for k in numbers]
+    limits = JointLimits.create(
+        numbers,
+        [joint_names[k - 1] for k in numbers],
+        [lim.type for lim in chain_limits],
+        [lim.lower for lim in chain_limits],
+        [lim.upper for lim in chain_limits],
+        [lim.velocity for lim in chain_limits],
+        [lim.effort for lim in chain_limits],
+    )
     return Robot(
         model=model,
         data=model.createData(),
@@ -257,6 +271,7 @@ def load_robot(
         base_mass_kg=float(mass),
         base_inertia_kg_m2=np.asarray(inertia, float),
         source=str(path),
+        limits=limits,
         dh=_default_dh_table() if source.name == "ssrms" else None,
         notes=tuple(notes),
         name=source.name,

@@ -18,12 +18,17 @@ def ee_pose_world(robot: Robot, q: np.ndarray) -> pin.SE3:
 
 
 def model_summary(robot: Robot, q: np.ndarray, q_deg: np.ndarray) -> dict:
-    """Masses [kg], sizes, joint table (with DH rows when known), base and ee pose at ``q``.
+    """Masses [kg], sizes, joint table (with DH rows and limits), base and ee pose at ``q``.
+
+    Each joint's ``limits``: position [deg], velocity [deg/s and rad/s], effort [N m], each
+    ``None`` when unbounded (:meth:`fsjf.robot.limits.JointLimits.to_dict`); ``None`` for a
+    locked joint.
 
     ``q_deg`` (n_joints,) are the full-arm joint angles [deg] that ``q`` was built from
     (locked joints included, at their locked angles).
     """
     model = robot.model
+    limits = {entry["number"]: entry for entry in robot.limits.to_dict()}
     joints = []
     for number in range(1, robot.n_joints + 1):
         entry: dict = {"number": number, "name": robot.joint_names[number - 1]}
@@ -44,6 +49,8 @@ def model_summary(robot: Robot, q: np.ndarray, q_deg: np.ndarray) -> dict:
         else:
             jid = model.getJointId(robot.joint_names[number - 1]) if number not in robot.locked else 0
             entry["mass_kg"] = float(model.inertias[jid].mass) if jid else float("nan")
+        # locked joints are rigid: no limits; unbounded limits are None
+        entry["limits"] = {k: v for k, v in limits.get(number, {}).items() if k not in ("number", "name")} or None
         joints.append(entry)
     link_masses = [j["mass_kg"] for j in joints]
     pose = ee_pose_world(robot, q)

@@ -1,30 +1,46 @@
-"""Reading URDF files safely, before Pinocchio sees them.
+"""Reading URDF files safely, through yourdfpy, before Pinocchio sees them.
 
-- **Hostile XML:** a URDF never needs a DTD.  Any ``<!DOCTYPE`` or ``<!ENTITY``
-  declaration is refused before parsing, so entity expansion ("billion laughs") cannot
-  hang the parser and external entities cannot read local files.
-- **Physics:** every ``<inertial>`` must have a finite mass > 0 and a symmetric positive
-  definite inertia.  Massless frames are fine: links without ``<inertial>``, and links
-  welded by a fixed joint whose inertial is exactly zero (mass 0, inertia 0).
-- **Continuous joints** become revolute joints without limits, so every arm joint has one
-  angle coordinate (Pinocchio would otherwise use (cos, sin), nq = 2).
+In this order:
 
-:func:`read_urdf` returns the checked XML text for ``pin.buildModelFromXML`` and the
-root link's inertia (for the base override).
+1. **Screen** the raw bytes: size cap, and any ``<!DOCTYPE`` or ``<!ENTITY`` declaration is
+   refused before any parser runs (a URDF never needs a DTD), so entity expansion ("billion
+   laughs") cannot hang the parser and external entities cannot read local files.
+2. **Parse** with a strict lxml parser that resolves, loads and fetches nothing and
+   recovers from nothing (``yourdfpy.URDF.load`` is not used: it silently re-parses
+   malformed XML in recovery mode).  yourdfpy builds its typed object model from the tree
+   (``Robot``, ``Link``, ``Joint``, ``Limit``, ``Inertial``); no mesh file is opened.
+3. **Limits**, joint by joint (named): a revolute or prismatic joint needs a ``<limit>``
+   with lower <= upper, velocity >= 0 and effort >= 0, all finite (urdfdom refuses
+   ``inf``); a continuous joint's position is unbounded; velocity and effort values >=
+   :data:`~fsjf.robot.limits.UNBOUNDED_SENTINEL` mean unbounded.
+4. **Physics**: every ``<inertial>`` has a finite mass > 0 and a symmetric positive definite
+   inertia (the triangle inequality of the principal moments is enforced on DH tables,
+   not on URDFs, whose exported inertias often miss it by rounding).  Massless frames are
+   fine: links without ``<inertial>``, and links welded by a fixed joint whose inertial is
+   exactly zero (mass 0, inertia 0).
+5. **Continuous joints** become revolute joints with limits +-:data:`UNBOUNDED_RAD` in the
+   text handed to Pinocchio (one angle in q, not Pinocchio's (cos, sin)); the object model
+   is edited and written by yourdfpy.
+
+:func:`read_urdf` returns a :class:`UrdfDocument`.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 import re
-import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+import yourdfpy
+from lxml import etree
 
-from fsjf.errors import InvalidInertiaError, InvalidMassError, RobotFileError
+from fsjf.errors import InvalidArgumentError, InvalidMassError, RobotFileError
+from fsjf.robot.limits import check_joint_limit, unbounded_if_sentinel
 from fsjf.validation import check_inertia
 
 _DTD = re.compile(rb"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
@@ -32,6 +48,19 @@ _DTD = re.compile(rb"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
 MAX_URDF_BYTES = 20_000_000
 #: Limits written for continuous joints turned revolute [rad] (dynamics ignore limits).
 UNBOUNDED_RAD = 1e6
+#: Joint types with one coordinate.
+ONE_DOF = ("revolute", "continuous", "prismatic")
+
+
+@dataclass(frozen=True)
+class UrdfJointLimit:
+    """One 1-DOF joint's type and limits as the URDF gives them (SI; ``inf``: unbounded)."""
+
+    type: str
+    lower: float
+    upper: float
+    velocity: float
+    effort: float
 
 
 @dataclass(frozen=True)
@@ -41,87 +70,23 @@ class UrdfDocument:
     Attributes:
         path: the file.
         xml: the XML text to give Pinocchio (continuous joints turned revolute).
+        urdf: yourdfpy's URDF (object model only: no scene graph, no meshes loaded).
         root_link: name of the root link.
         root_inertia: the root link's inertia about its frame origin (zero if massless).
         continuous_joints: names of the joints that were continuous.
+        joint_limits: ``{joint name: UrdfJointLimit}`` of every 1-DOF joint.
     """
 
     path: Path
     xml: str
+    urdf: yourdfpy.URDF
     root_link: str
     root_inertia: pin.Inertia
     continuous_joints: tuple[str, ...]
+    joint_limits: Mapping[str, UrdfJointLimit]
 
 
-def _floats(text: str | None, count: int, default: float, where: str, path: Path) -> np.ndarray:
-    if text is None:
-        return np.full(count, default)
-    try:
-        values = np.array([float(x) for x in text.split()])
-    except ValueError as exc:
-        raise RobotFileError(path, f"{where}: {text!r} is not {count} numbers") from exc
-    if values.shape != (count,) or not np.all(np.isfinite(values)):
-        raise RobotFileError(path, f"{where}: {text!r} is not {count} finite numbers")
-    return values
-
-
-def _link_inertia(link: ET.Element, path: Path, welded: bool) -> pin.Inertia:
-    """The link's inertia about its frame origin.  ``welded``: attached by a fixed joint
-    (or the root), where an explicit zero mass with zero inertia marks a massless frame."""
-    name = link.get("name")
-    inertial = link.find("inertial")
-    if inertial is None:
-        return pin.Inertia.Zero()
-    mass_el = inertial.find("mass")
-    if mass_el is None:
-        raise RobotFileError(path, f"link {name!r}: <inertial> without <mass>")
-    try:
-        mass = float(mass_el.get("value"))
-    except (TypeError, ValueError):
-        raise InvalidMassError(f"link {name!r} mass", mass_el.get("value")) from None
-    tensor = inertial.find("inertia")
-    if mass == 0.0 and welded and _all_zero(tensor):
-        return pin.Inertia.Zero()
-    if not math.isfinite(mass) or mass <= 0.0:
-        raise InvalidMassError(f"link {name!r} mass", mass)
-    if tensor is None:
-        raise RobotFileError(path, f"link {name!r}: <inertial> without <inertia>")
-    try:
-        i = {k: float(tensor.get(k, "0")) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
-    except ValueError as exc:
-        raise RobotFileError(path, f"link {name!r}: inertia values are not numbers") from exc
-    matrix = np.array(
-        [[i["ixx"], i["ixy"], i["ixz"]], [i["ixy"], i["iyy"], i["iyz"]], [i["ixz"], i["iyz"], i["izz"]]]
-    )
-    try:
-        check_inertia(f"link {name!r} inertia", matrix, triangle=False)
-    except InvalidInertiaError:
-        raise
-    origin = inertial.find("origin")
-    xyz = _floats(None if origin is None else origin.get("xyz"), 3, 0.0, f"link {name!r} inertial xyz", path)
-    rpy = _floats(None if origin is None else origin.get("rpy"), 3, 0.0, f"link {name!r} inertial rpy", path)
-    rot = pin.rpy.rpyToMatrix(rpy)
-    return pin.Inertia(mass, xyz, rot @ matrix @ rot.T)
-
-
-def _all_zero(tensor: ET.Element | None) -> bool:
-    if tensor is None:
-        return True
-    try:
-        return all(float(tensor.get(k, "0")) == 0.0 for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))
-    except ValueError:
-        return False
-
-
-def read_urdf(path: str | Path) -> UrdfDocument:
-    """Read and check a URDF (see the module docstring).
-
-    Raises:
-        RobotFileError: missing, unreadable, too large, DTD/entities, malformed XML, no
-            single root link.
-        InvalidMassError, InvalidInertiaError: a link with a non-physical inertial.
-    """
-    path = Path(path)
+def _screened_bytes(path: Path) -> bytes:
     if not path.is_file():
         raise RobotFileError(path, "no such file")
     try:
@@ -137,35 +102,136 @@ def read_urdf(path: str | Path) -> UrdfDocument:
             "DTD or entity declarations are not allowed in a URDF (they enable entity-expansion "
             "and external-entity attacks); remove the <!DOCTYPE>/<!ENTITY> lines",
         )
+    return raw
+
+
+def _parse(raw: bytes, path: Path) -> yourdfpy.URDF:
+    """Screened bytes -> yourdfpy's URDF (strict parser; no scene graph, no mesh I/O)."""
+    parser = etree.XMLParser(
+        resolve_entities=False,
+        load_dtd=False,
+        no_network=True,
+        huge_tree=False,
+        remove_comments=True,  # yourdfpy reads <geometry>'s first child: no comments there
+        remove_pis=True,
+        recover=False,
+    )
     try:
-        root = ET.fromstring(raw)
-    except ET.ParseError as exc:
+        root = etree.fromstring(raw, parser)
+    except etree.XMLSyntaxError as exc:
         raise RobotFileError(path, f"malformed XML ({exc})") from exc
     if root.tag != "robot":
         raise RobotFileError(path, f"the root element is <{root.tag}>, not <robot>")
-    links = {link.get("name"): link for link in root.findall("link")}
-    if not links:
+    try:
+        robot = yourdfpy.URDF._parse_robot(xml_element=root)
+    except (KeyError, AttributeError, IndexError, TypeError, ValueError) as exc:
+        # a <link>/<joint> without a name, a joint without <parent>/<child>, an empty
+        # <geometry>, a value that is not a number
+        raise RobotFileError(path, f"not a valid URDF ({type(exc).__name__}: {exc})") from exc
+    if not robot.links:
         raise RobotFileError(path, "the URDF has no <link>")
-    children: dict[str, str] = {}
-    continuous = []
-    for joint in root.findall("joint"):
-        child = joint.find("child")
-        if child is not None:
-            children[child.get("link")] = joint.get("type", "")
-        if joint.get("type") == "continuous":
-            joint.set("type", "revolute")
-            limit = joint.find("limit")
-            if limit is None:
-                limit = ET.SubElement(joint, "limit", {"effort": "0", "velocity": "0"})
-            limit.set("lower", repr(-UNBOUNDED_RAD))
-            limit.set("upper", repr(UNBOUNDED_RAD))
-            continuous.append(joint.get("name"))
+    return yourdfpy.URDF(
+        robot=robot, build_scene_graph=False, load_meshes=False, filename_handler=yourdfpy.filename_handler_null
+    )
+
+
+def _joint_limit(joint: yourdfpy.Joint, path: Path) -> UrdfJointLimit:
+    """The checked limits of a 1-DOF joint (errors name the joint)."""
+    where = f"joint {joint.name!r}"
+    limit = joint.limit
+    if limit is None and joint.type != "continuous":
+        raise RobotFileError(path, f"{where} ({joint.type}) has no <limit>")
+    if limit is not None:
+        for attr in ("velocity", "effort"):
+            if getattr(limit, attr) is None:  # urdfdom refuses a <limit> without them
+                raise RobotFileError(path, f"{where}: <limit> has no {attr}")
+    if joint.type == "continuous":
+        lower, upper = -math.inf, math.inf
+    elif limit.lower is None or limit.upper is None:  # urdfdom would take 0: refuse to guess
+        raise RobotFileError(path, f"{where}: <limit> needs both lower and upper")
+    else:
+        lower, upper = float(limit.lower), float(limit.upper)
+        if not (math.isfinite(lower) and math.isfinite(upper)):
+            raise RobotFileError(path, f"{where}: position limits ({lower}, {upper}) are not finite numbers")
+    velocity = math.inf if limit is None else unbounded_if_sentinel(float(limit.velocity))
+    effort = math.inf if limit is None else unbounded_if_sentinel(float(limit.effort))
+    try:
+        check_joint_limit(where, lower, upper, velocity, effort)
+    except InvalidArgumentError as exc:
+        raise RobotFileError(path, str(exc)) from None
+    return UrdfJointLimit(joint.type, lower, upper, velocity, effort)
+
+
+def _link_inertia(link: yourdfpy.Link, path: Path, welded: bool) -> pin.Inertia:
+    """The link's checked inertia about its frame origin.  ``welded``: attached by a fixed
+    joint (or the root), where an explicit zero mass with zero inertia marks a massless frame."""
+    inertial = link.inertial
+    if inertial is None:
+        return pin.Inertia.Zero()
+    where = f"link {link.name!r}"
+    if inertial.mass is None:
+        raise RobotFileError(path, f"{where}: <inertial> without <mass>")
+    mass, tensor = float(inertial.mass), inertial.inertia
+    if mass == 0.0 and welded and (tensor is None or not np.any(tensor)):
+        return pin.Inertia.Zero()
+    if not math.isfinite(mass) or mass <= 0.0:
+        raise InvalidMassError(f"{where} mass", mass)
+    if tensor is None:
+        raise RobotFileError(path, f"{where}: <inertial> without <inertia>")
+    matrix = check_inertia(f"{where} inertia", tensor, triangle=False)
+    origin = np.eye(4) if inertial.origin is None else np.asarray(inertial.origin, float)
+    if not np.all(np.isfinite(origin)):
+        raise RobotFileError(path, f"{where}: the inertial <origin> is not finite")
+    rot = origin[:3, :3]
+    return pin.Inertia(mass, origin[:3, 3].copy(), rot @ matrix @ rot.T)
+
+
+def _pinocchio_xml(urdf: yourdfpy.URDF, raw: bytes) -> str:
+    """Text for Pinocchio: the file itself, or (with continuous joints) a copy of the object
+    model with them as revolute +-UNBOUNDED_RAD, written by yourdfpy."""
+    if not any(j.type == "continuous" for j in urdf.robot.joints):
+        return raw.decode("utf-8")
+    robot = copy.deepcopy(urdf.robot)
+    for joint in robot.joints:
+        if joint.type == "continuous":
+            old = joint.limit or yourdfpy.Limit(effort=0.0, velocity=0.0)
+            joint.type = "revolute"
+            joint.limit = yourdfpy.Limit(
+                effort=old.effort, velocity=old.velocity, lower=-UNBOUNDED_RAD, upper=UNBOUNDED_RAD
+            )
+    copy_urdf = yourdfpy.URDF(
+        robot=robot, build_scene_graph=False, load_meshes=False, filename_handler=yourdfpy.filename_handler_null
+    )
+    return etree.tostring(copy_urdf.write_xml(), encoding="unicode")
+
+
+def read_urdf(path: str | Path) -> UrdfDocument:
+    """Read and check a URDF (see the module docstring).
+
+    Raises:
+        RobotFileError: missing, unreadable, too large, DTD/entities, malformed XML, not a
+            URDF, no single root link, a joint's limits missing or non-physical (named).
+        InvalidMassError, InvalidInertiaError: a link with a non-physical inertial.
+    """
+    path = Path(path)
+    raw = _screened_bytes(path)
+    urdf = _parse(raw, path)
+    robot = urdf.robot
+    limits = {j.name: _joint_limit(j, path) for j in robot.joints if j.type in ONE_DOF}
+    if not urdf.validate():  # yourdfpy's own checks: names, joint types, parent and child
+        raise RobotFileError(path, "not a valid URDF: " + "; ".join(str(e) for e in urdf.errors))
+    child_type = {j.child: j.type for j in robot.joints}
     inertias = {
-        name: _link_inertia(link, path, welded=children.get(name, "fixed") == "fixed")
-        for name, link in links.items()
+        link.name: _link_inertia(link, path, welded=child_type.get(link.name, "fixed") == "fixed")
+        for link in robot.links
     }
-    roots = [name for name in links if name not in children]
+    roots = [link.name for link in robot.links if link.name not in child_type]
     if len(roots) != 1:
         raise RobotFileError(path, f"expected one root link, found {roots}")
-    xml = ET.tostring(root, encoding="unicode") if continuous else raw.decode("utf-8")
-    return UrdfDocument(path, xml, roots[0], inertias[roots[0]], tuple(continuous))
+    continuous = tuple(j.name for j in robot.joints if j.type == "continuous")
+    return UrdfDocument(
+        path, _pinocchio_xml(urdf, raw), urdf, roots[0], inertias[roots[0]], continuous, limits
+    )
+
+
+__all__ = ["MAX_URDF_BYTES", "UNBOUNDED_RAD", "UrdfDocument", "UrdfJointLimit", "read_urdf"]

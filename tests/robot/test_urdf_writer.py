@@ -17,7 +17,10 @@ from fsjf.cli import main
 from fsjf.robot.dh import load_dh_table
 from fsjf.robot.model import load_robot
 from fsjf.robot.state import make_configuration
-from fsjf.robot.urdf_writer import dh_to_urdf, rotation_to_rpy
+import yourdfpy
+
+from fsjf.robot.limits import UNBOUNDED_SENTINEL
+from fsjf.robot.urdf_writer import dh_to_urdf, segment_rotation, yourdfpy_to_text
 
 
 def _dh_product(table_rows, q):
@@ -101,7 +104,11 @@ def test_urdf_content_primitives_inertials_ee():
     assert links["base"].find("visual/geometry/box") is not None
     joints = {j.get("name"): j for j in root.findall("joint")}
     for i in range(1, 8):
-        assert joints[f"joint{i}"].find("axis").get("xyz") == "0 0 1"
+        axis = [float(x) for x in joints[f"joint{i}"].find("axis").get("xyz").split()]
+        assert axis == [0.0, 0.0, 1.0]
+        limit = joints[f"joint{i}"].find("limit")
+        assert float(limit.get("lower")) == -math.pi and float(limit.get("upper")) == math.pi
+        assert float(limit.get("effort")) == UNBOUNDED_SENTINEL == float(limit.get("velocity"))
     assert joints["ee_joint"].get("type") == "fixed"
     assert joints["ee_joint"].find("parent").get("link") == "link7"
 
@@ -118,8 +125,49 @@ def test_urdf_content_primitives_inertials_ee():
         ]
     ],
 )
-def test_rotation_to_rpy_round_trip(rotation):
-    np.testing.assert_allclose(pin.rpy.rpyToMatrix(rotation_to_rpy(rotation)), rotation, atol=1e-12)
+def test_written_rpy_round_trip(rotation):
+    """yourdfpy writes an <origin>'s rpy from the 4x4 matrix; the URDF convention
+    R = Rz(yaw) Ry(pitch) Rx(roll) gives the matrix back (gimbal lock included)."""
+    pose = np.eye(4)
+    pose[:3, :3] = rotation
+    model = yourdfpy.Robot(
+        name="r",
+        links=[yourdfpy.Link(name="a"), yourdfpy.Link(name="b")],
+        joints=[yourdfpy.Joint(name="j", type="fixed", parent="a", child="b", origin=pose)],
+    )
+    origin = ET.fromstring(yourdfpy_to_text(model).encode()).find("joint/origin")
+    rpy = [float(x) for x in origin.get("rpy").split()]
+    np.testing.assert_allclose(pin.rpy.rpyToMatrix(np.array(rpy)), rotation, atol=1e-12)
+
+
+@pytest.mark.parametrize("direction", [(0, 0, 1), (0, 0, -1), (1, 0, 0), (0.3, -0.4, 0.5)])
+def test_segment_rotation_takes_z_onto_direction(direction):
+    d = np.asarray(direction, float) / np.linalg.norm(direction)
+    rot = segment_rotation(d)
+    np.testing.assert_allclose(rot @ [0.0, 0.0, 1.0], d, atol=1e-12)
+    np.testing.assert_allclose(rot.T @ rot, np.eye(3), atol=1e-12)
+    assert np.linalg.det(rot) == pytest.approx(1.0)
+
+
+def test_table_limits_reach_the_robot(tmp_path):
+    """Limits given in the DH table go through the URDF into Robot.limits; absent ones are
+    the paper's [-180, 180] deg range and unbounded velocity and effort."""
+    table = tmp_path / "t.toml"
+    text = ssrms_table_path().read_text()
+    marker = "number = 2\n"
+    text = text.replace(
+        marker, marker + "position_limit_deg = [-10.0, 20.0]\nvelocity_limit_deg_s = 5.0\neffort_limit_Nm = 300.0\n"
+    )
+    table.write_text(text)
+    urdf = tmp_path / "t.urdf"
+    assert main(["urdf", "--table", str(table), "--out", str(urdf)]) == 0
+    limits = load_robot(urdf).limits
+    np.testing.assert_allclose(limits.position_range_rad(2), np.radians([-10.0, 20.0]), rtol=1e-15)
+    assert limits.velocity_rad_s[1] == pytest.approx(math.radians(5.0), rel=1e-15)
+    assert limits.effort_Nm[1] == 300.0
+    for k in (1, 3, 4, 5, 6, 7):
+        assert limits.position_range_rad(k) == (-math.pi, math.pi)
+    assert np.isinf(np.delete(limits.velocity_rad_s, 1)).all() and np.isinf(np.delete(limits.effort_Nm, 1)).all()
 
 
 def test_urdf_check_cli_passes_on_main(capsys):
