@@ -49,7 +49,9 @@ def check_joint_limit(where: str, lower: float, upper: float, velocity: float, e
         if math.isnan(value):
             raise InvalidArgumentError(f"{where} {name} limit", value, "a number, not NaN")
     if lower == math.inf or upper == -math.inf:
-        raise InvalidArgumentError(f"{where} position limits", (lower, upper), "lower < +inf and upper > -inf")
+        raise InvalidArgumentError(
+            f"{where} position limits", (lower, upper), "lower < +inf and upper > -inf"
+        )
     if lower > upper:
         raise InvalidArgumentError(f"{where} position limits", (lower, upper), "lower <= upper")
     for name, value in (("velocity", velocity), ("effort", effort)):
@@ -105,10 +107,18 @@ class JointLimits:
     def tightened(self, *, effort_Nm=None, velocity_rad_s=None) -> JointLimits:
         """These limits with velocity/effort limits lowered to ``min(own, given)`` (a scalar
         for every joint or one value per joint); never loosened."""
-        velocity = self.velocity_rad_s if velocity_rad_s is None else np.minimum(self.velocity_rad_s, velocity_rad_s)
+        velocity = (
+            self.velocity_rad_s if velocity_rad_s is None else np.minimum(self.velocity_rad_s, velocity_rad_s)
+        )
         effort = self.effort_Nm if effort_Nm is None else np.minimum(self.effort_Nm, effort_Nm)
         return JointLimits.create(
-            self.joint_numbers, self.joint_names, self.joint_types, self.lower_rad, self.upper_rad, velocity, effort
+            self.joint_numbers,
+            self.joint_names,
+            self.joint_types,
+            self.lower_rad,
+            self.upper_rad,
+            velocity,
+            effort,
         )
 
     def to_dict(self) -> list[dict]:
@@ -128,7 +138,9 @@ class JointLimits:
                     velocity_rad_s=velocity,
                     effort_Nm=self.effort_Nm[k],
                 )
-            out.append({key: _finite(v) if key not in ("number", "name", "type") else v for key, v in entry.items()})
+            out.append(
+                {key: _finite(v) if key not in ("number", "name", "type") else v for key, v in entry.items()}
+            )
         return out
 
 

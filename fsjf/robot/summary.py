@@ -50,7 +50,9 @@ def model_summary(robot: Robot, q: np.ndarray, q_deg: np.ndarray) -> dict:
             jid = model.getJointId(robot.joint_names[number - 1]) if number not in robot.locked else 0
             entry["mass_kg"] = float(model.inertias[jid].mass) if jid else float("nan")
         # locked joints are rigid: no limits; unbounded limits are None
-        entry["limits"] = {k: v for k, v in limits.get(number, {}).items() if k not in ("number", "name")} or None
+        entry["limits"] = {
+            k: v for k, v in limits.get(number, {}).items() if k not in ("number", "name")
+        } or None
         joints.append(entry)
     link_masses = [j["mass_kg"] for j in joints]
     pose = ee_pose_world(robot, q)

@@ -131,7 +131,10 @@ def _parse(raw: bytes, path: Path) -> yourdfpy.URDF:
     if not robot.links:
         raise RobotFileError(path, "the URDF has no <link>")
     return yourdfpy.URDF(
-        robot=robot, build_scene_graph=False, load_meshes=False, filename_handler=yourdfpy.filename_handler_null
+        robot=robot,
+        build_scene_graph=False,
+        load_meshes=False,
+        filename_handler=yourdfpy.filename_handler_null,
     )
 
 
@@ -200,7 +203,10 @@ def _pinocchio_xml(urdf: yourdfpy.URDF, raw: bytes) -> str:
                 effort=old.effort, velocity=old.velocity, lower=-UNBOUNDED_RAD, upper=UNBOUNDED_RAD
             )
     copy_urdf = yourdfpy.URDF(
-        robot=robot, build_scene_graph=False, load_meshes=False, filename_handler=yourdfpy.filename_handler_null
+        robot=robot,
+        build_scene_graph=False,
+        load_meshes=False,
+        filename_handler=yourdfpy.filename_handler_null,
     )
     return etree.tostring(copy_urdf.write_xml(), encoding="unicode")
 

@@ -143,7 +143,9 @@ def dh_to_yourdfpy(robot: DHRobot) -> yourdfpy.Robot:
             visuals += _segment((0, 0, 0), 2.0 * row.centroid_m, r_link)
         links.append(
             yourdfpy.Link(
-                name=child, inertial=_inertial(row.mass_kg, row.centroid_m, row.inertia_kg_m2), visuals=visuals
+                name=child,
+                inertial=_inertial(row.mass_kg, row.centroid_m, row.inertia_kg_m2),
+                visuals=visuals,
             )
         )
     joints.append(
@@ -157,7 +159,8 @@ def dh_to_yourdfpy(robot: DHRobot) -> yourdfpy.Robot:
     )
     links.append(yourdfpy.Link(name=robot.ee_frame))
     materials = [
-        yourdfpy.Material(name=name, color=yourdfpy.Color(rgba=np.array(rgba))) for name, rgba in COLOURS.items()
+        yourdfpy.Material(name=name, color=yourdfpy.Color(rgba=np.array(rgba)))
+        for name, rgba in COLOURS.items()
     ]
     return yourdfpy.Robot(name=robot.name, links=links, joints=joints, materials=materials)
 
@@ -173,7 +176,10 @@ def yourdfpy_to_text(model: yourdfpy.Robot, comment: str | None = None) -> str:
         ValueError: yourdfpy's own validation refuses the model.
     """
     urdf = yourdfpy.URDF(
-        robot=model, build_scene_graph=False, load_meshes=False, filename_handler=yourdfpy.filename_handler_null
+        robot=model,
+        build_scene_graph=False,
+        load_meshes=False,
+        filename_handler=yourdfpy.filename_handler_null,
     )
     if not urdf.validate():
         raise ValueError(f"yourdfpy refuses the URDF model {model.name!r}: {urdf.errors}")

@@ -16,13 +16,13 @@ from fsjf.scenarios.spec import scenario_dir
 GOOD_LINK = '<link name="{n}"><inertial><mass value="{m}"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>'
 
 
-def _robot(mass="1.0"):
+def _robot(mass="1.0", limit='lower="-3" upper="3" effort="1" velocity="1"'):
     return (
         '<robot name="t">'
         + GOOD_LINK.format(n="base", m="10")
         + GOOD_LINK.format(n="l1", m=mass)
         + '<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>'
-        '<limit lower="-3" upper="3" effort="1" velocity="1"/></joint></robot>'
+        f"<limit {limit}/></joint></robot>"
     )
 
 
@@ -59,6 +59,9 @@ def _assert_refused(proc, needle):
         ),
         (_robot(mass="-2"), "link 'l1' mass=-2.0"),
         (_robot(mass="0"), "link 'l1' mass=0.0"),
+        (_robot(limit='lower="0.2" upper="-0.2" effort="1" velocity="1"'), "joint 'j1' position limits"),
+        (_robot(limit='lower="-1" upper="1" effort="-5" velocity="1"'), "joint 'j1' effort limit=-5.0"),
+        (_robot(limit='lower="-1" upper="1" effort="5" velocity="-1"'), "joint 'j1' velocity limit=-1.0"),
     ],
 )
 def test_hostile_urdfs(tmp_path, content, needle):

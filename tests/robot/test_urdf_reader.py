@@ -2,26 +2,31 @@
 
 from __future__ import annotations
 
+import math
+import re
 import time
 
+import numpy as np
 import pytest
 
-from fsjf.errors import InvalidInertiaError, InvalidMassError, RobotFileError
+from fsjf.errors import InvalidInertiaError, InvalidMassError, JointNumberError, RobotFileError
+from fsjf.robot.limits import UNBOUNDED_SENTINEL
 from fsjf.robot.model import load_robot
 from fsjf.robot.urdf_reader import read_urdf
 
 LINK = '<link name="{name}"><inertial><mass value="{mass}"/><inertia ixx="{i}" iyy="{i}" izz="{i}" ixy="0" ixz="0" iyz="0"/></inertial></link>'
 
 
-def _chain(*, mass="1.0", inertia="0.1", joint_type="revolute", extra=""):
+LIMIT = '<limit lower="-3" upper="3" effort="1" velocity="1"/>'
+
+
+def _chain(*, mass="1.0", inertia="0.1", joint_type="revolute", extra="", limit=LIMIT):
     return (
         '<robot name="t">'
         + LINK.format(name="base", mass="10", i="1")
         + LINK.format(name="l1", mass=mass, i=inertia)
         + f'<joint name="j1" type="{joint_type}"><parent link="base"/><child link="l1"/>'
-        '<axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>'
-        + extra
-        + "</robot>"
+        '<axis xyz="0 0 1"/>' + limit + "</joint>" + extra + "</robot>"
     )
 
 
@@ -101,3 +106,63 @@ def test_no_single_chain(tmp_path):
         load_robot(path)
     robot = load_robot(path, ee_frame="l2")  # naming the end-effector picks the chain
     assert robot.joint_names == ("j2",) and any("j1" in note for note in robot.notes)
+
+
+@pytest.mark.parametrize(
+    ("limit", "needle"),
+    [
+        (
+            '<limit lower="0.2" upper="-0.2" effort="1" velocity="1"/>',
+            "joint 'j1' position limits=(0.2, -0.2)",
+        ),
+        ('<limit lower="-1" upper="1" effort="-5" velocity="1"/>', "joint 'j1' effort limit=-5.0"),
+        ('<limit lower="-1" upper="1" effort="5" velocity="-1"/>', "joint 'j1' velocity limit=-1.0"),
+        ('<limit lower="nan" upper="1" effort="5" velocity="1"/>', "joint 'j1'"),
+        ('<limit lower="-1" upper="1" effort="5"/>', "joint 'j1': <limit> has no velocity"),
+        ('<limit lower="-1" effort="5" velocity="1"/>', "joint 'j1': <limit> needs both lower and upper"),
+        ("", "joint 'j1' (revolute) has no <limit>"),
+        ('<limit lower="-1" upper="one" effort="5" velocity="1"/>', "not a valid URDF"),
+    ],
+)
+def test_bad_limits_name_the_joint(tmp_path, limit, needle):
+    with pytest.raises(RobotFileError, match=re.escape(needle)):
+        load_robot(_write(tmp_path, _chain(limit=limit)), ee_frame="l1")
+
+
+def test_limits_reach_the_robot(tmp_path):
+    robot = load_robot(
+        _write(tmp_path, _chain(limit='<limit lower="-0.5" upper="1.5" effort="7" velocity="2"/>')),
+        ee_frame="l1",
+    )
+    lim = robot.limits
+    assert lim.joint_numbers == (1,) and lim.joint_names == ("j1",)
+    assert (lim.lower_rad[0], lim.upper_rad[0], lim.velocity_rad_s[0], lim.effort_Nm[0]) == (
+        -0.5,
+        1.5,
+        2.0,
+        7.0,
+    )
+    # the sentinel reads back as unbounded; a continuous joint's position is unbounded
+    sentinel = (
+        f'<limit lower="-1" upper="1" effort="{UNBOUNDED_SENTINEL!r}" velocity="{UNBOUNDED_SENTINEL!r}"/>'
+    )
+    lim = load_robot(_write(tmp_path, _chain(limit=sentinel)), ee_frame="l1").limits
+    assert np.isinf(lim.effort_Nm[0]) and np.isinf(lim.velocity_rad_s[0])
+    lim = load_robot(_write(tmp_path, _chain(joint_type="continuous", limit="")), ee_frame="l1").limits
+    assert lim.joint_types == ("continuous",)
+    assert lim.lower_rad[0] == -math.inf and lim.upper_rad[0] == math.inf and np.isinf(lim.effort_Nm[0])
+
+
+def test_malformed_xml_is_not_recovered(tmp_path):
+    """yourdfpy's own loader re-parses broken XML in recovery mode; ours refuses it."""
+    text = _chain().replace("</robot>", "<link name='x'></robot>")
+    with pytest.raises(RobotFileError, match="malformed XML"):
+        read_urdf(_write(tmp_path, text))
+
+
+def test_locked_joint_has_no_limits(ssrms):
+    robot = load_robot(locked={3: 0.2})
+    assert robot.limits.joint_numbers == (1, 2, 4, 5, 6, 7)
+    with pytest.raises(JointNumberError):
+        robot.limits.index(3)
+    assert ssrms.limits.position_range_rad(3) == (-math.pi, math.pi)

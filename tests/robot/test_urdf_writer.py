@@ -156,7 +156,8 @@ def test_table_limits_reach_the_robot(tmp_path):
     text = ssrms_table_path().read_text()
     marker = "number = 2\n"
     text = text.replace(
-        marker, marker + "position_limit_deg = [-10.0, 20.0]\nvelocity_limit_deg_s = 5.0\neffort_limit_Nm = 300.0\n"
+        marker,
+        marker + "position_limit_deg = [-10.0, 20.0]\nvelocity_limit_deg_s = 5.0\neffort_limit_Nm = 300.0\n",
     )
     table.write_text(text)
     urdf = tmp_path / "t.urdf"
@@ -167,7 +168,9 @@ def test_table_limits_reach_the_robot(tmp_path):
     assert limits.effort_Nm[1] == 300.0
     for k in (1, 3, 4, 5, 6, 7):
         assert limits.position_range_rad(k) == (-math.pi, math.pi)
-    assert np.isinf(np.delete(limits.velocity_rad_s, 1)).all() and np.isinf(np.delete(limits.effort_Nm, 1)).all()
+    assert (
+        np.isinf(np.delete(limits.velocity_rad_s, 1)).all() and np.isinf(np.delete(limits.effort_Nm, 1)).all()
+    )
 
 
 def test_urdf_check_cli_passes_on_main(capsys):
