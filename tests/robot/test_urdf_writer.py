@@ -11,15 +11,14 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pinocchio as pin
 import pytest
+import yourdfpy
 from fsjf.robots import ssrms_table_path, ssrms_urdf_path
 
 from fsjf.cli import main
 from fsjf.robot.dh import load_dh_table
+from fsjf.robot.limits import UNBOUNDED_SENTINEL
 from fsjf.robot.model import load_robot
 from fsjf.robot.state import make_configuration
-import yourdfpy
-
-from fsjf.robot.limits import UNBOUNDED_SENTINEL
 from fsjf.robot.urdf_writer import dh_to_urdf, segment_rotation, yourdfpy_to_text
 
 
