@@ -1,8 +1,10 @@
 """The sampled state space of eq 79 and its seeded samplers.
 
-The domain (:class:`SamplingDomain`) is a box: joint ranges (default [-180, 180] deg each),
-base position bounds (default +-1 m per axis) and base attitude bounds (roll, pitch, yaw,
-default +-20 deg), as in Section 5.2.1.  The indices do not depend on the base pose, but it
+The domain (:class:`SamplingDomain`) is a box: joint ranges, base position bounds (default +-1 m per axis) and base attitude bounds (roll, pitch, yaw,
+default +-20 deg), as in Section 5.2.1.  For a robot (:meth:`SamplingDomain.for_robot`) each
+joint's default range is its own position range (:attr:`fsjf.robot.model.Robot.limits`), and
+[-180, 180] deg (Section 5.2.1) where that is unbounded; a requested range is clipped to the
+limits unless they are ignored.  The indices do not depend on the base pose, but it
 is sampled anyway, so that the reported states are states of the whole system.
 
 Samplers (both seeded): ``"random"`` (uniform, PCG64) and ``"sobol"`` (scrambled Sobol',
@@ -21,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fsjf.errors import InvalidArgumentError
+from fsjf.robot.model import Robot
 
 SAMPLERS = ("random", "sobol")
 #: Section 5.2.1's domain: joint range [deg], base position bound [m], attitude bound [deg].
@@ -62,11 +65,15 @@ class SamplingDomain:
             are ignored: they stay at their locked angle).
         base_position_bounds_m: (min, max) [m] of r_0 along x, y, z (inertial frame).
         base_attitude_bounds_rad: (min, max) [rad] of roll, pitch, yaw (``pin.rpy``).
+        joint_range_sources: for each joint, where its range came from (``limits``,
+            ``default``, ``requested``, ``requested, clipped to limits``, ``locked``), or
+            empty when not known.
     """
 
     joint_ranges_rad: tuple[tuple[float, float], ...]
     base_position_bounds_m: tuple[tuple[float, float], ...]
     base_attitude_bounds_rad: tuple[tuple[float, float], ...]
+    joint_range_sources: tuple[str, ...] = ()
 
     @classmethod
     def create(
@@ -90,6 +97,69 @@ class SamplingDomain:
             _bounds("joint_range_rad", joint_range_rad, n_joints),
             _bounds("base_position_bounds_m", base_position_bounds_m, 3),
             _bounds("base_attitude_bounds_rad", base_attitude_bounds_rad, 3),
+        )
+
+    @classmethod
+    def for_robot(
+        cls,
+        robot: Robot,
+        joint_range_rad=None,
+        *,
+        ignore_limits: bool = False,
+        base_position_bounds_m=None,
+        base_attitude_bounds_rad=None,
+    ) -> SamplingDomain:
+        """The domain for ``robot``: each joint's range is
+
+        - without ``joint_range_rad``: its position limits (``robot.limits``), with
+          [-180, 180] deg (Section 5.2.1) for an unbounded side (continuous joints), or that
+          default for every joint with ``ignore_limits``;
+        - with ``joint_range_rad`` (one (min, max) pair [rad] or one per joint 1..n): that
+          range clipped to the limits, or as given with ``ignore_limits``.
+
+        Locked joints keep their lock angle (their range is not used).
+
+        Raises:
+            InvalidArgumentError: bad bounds, or a requested range outside a joint's limits
+                (naming the joint).
+        """
+        n = robot.n_joints
+        requested = None if joint_range_rad is None else _bounds("joint_range_rad", joint_range_rad, n)
+        default = tuple(float(x) for x in np.radians(DEFAULT_JOINT_RANGE_DEG))
+        ranges, sources = [], []
+        for k in range(1, n + 1):
+            wanted = default if requested is None else requested[k - 1]
+            if k in robot.locked:
+                ranges.append(wanted)
+                sources.append("locked")
+                continue
+            if ignore_limits:
+                ranges.append(wanted)
+                sources.append("default" if requested is None else "requested")
+                continue
+            lower, upper = robot.limits.position_range_rad(k)
+            if requested is None:
+                lo = lower if np.isfinite(lower) else default[0]
+                hi = upper if np.isfinite(upper) else default[1]
+                source = "limits" if np.isfinite(lower) and np.isfinite(upper) else "default"
+            else:
+                lo, hi = max(wanted[0], lower), min(wanted[1], upper)
+                source = "requested" if (lo, hi) == wanted else "requested, clipped to limits"
+                if lo > hi:
+                    raise InvalidArgumentError(
+                        f"joint {k} range [deg]",
+                        np.degrees(wanted).tolist(),
+                        f"a range that meets joint {k}'s limits {np.degrees([lower, upper]).tolist()} deg "
+                        "(or ignore the limits)",
+                    )
+            ranges.append((float(lo), float(hi)))
+            sources.append(source)
+        plain = cls.create(n, ranges, base_position_bounds_m, base_attitude_bounds_rad)
+        return cls(
+            plain.joint_ranges_rad,
+            plain.base_position_bounds_m,
+            plain.base_attitude_bounds_rad,
+            tuple(sources),
         )
 
     @property
@@ -122,8 +192,19 @@ class SamplingDomain:
 
     def to_dict(self) -> dict:
         """JSON-ready, in the units people read: joint ranges and attitude bounds [deg],
-        position bounds [m]."""
+        position bounds [m]; ``joints`` lists the joint ranges joint by joint (1..n) with
+        where each came from."""
+        joints = [
+            {
+                "joint": k,
+                "min_deg": float(np.degrees(lo)),
+                "max_deg": float(np.degrees(hi)),
+                **({"source": self.joint_range_sources[k - 1]} if self.joint_range_sources else {}),
+            }
+            for k, (lo, hi) in enumerate(self.joint_ranges_rad, start=1)
+        ]
         return {
+            "joints": joints,
             "joint_ranges_deg": np.degrees(self.joint_ranges_rad).tolist(),
             "base_position_bounds_m": [list(b) for b in self.base_position_bounds_m],
             "base_attitude_bounds_deg": np.degrees(self.base_attitude_bounds_rad).tolist(),

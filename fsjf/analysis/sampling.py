@@ -103,7 +103,8 @@ class GlobalRequest:
             passive, active: joint numbers (``active=None``: every healthy joint); at least
                 one passive joint.
             samples: number of states (>= 1).
-            domain: the sampled box (default Section 5.2.1's, :meth:`SamplingDomain.create`).
+            domain: the sampled box (default :meth:`SamplingDomain.for_robot`: each joint's
+                position limits, Section 5.2.1's base bounds).
             sampler: ``"random"`` or ``"sobol"``; ``seed`` (>= 0) makes it reproducible.
             replicates: independent streams for the standard error (1 <= R <= samples;
                 :mod:`fsjf.analysis.global_report`).
@@ -129,7 +130,7 @@ class GlobalRequest:
         if not partition.passive:
             raise InvalidArgumentError("passive", [], "at least one passive (free-swinging) joint")
         if domain is None:
-            domain = SamplingDomain.create(robot.n_joints)
+            domain = SamplingDomain.for_robot(robot)
         if domain.n_joints != robot.n_joints:
             raise InvalidArgumentError("domain", domain.n_joints, f"ranges for {robot.n_joints} joints")
         if single_q is not None:

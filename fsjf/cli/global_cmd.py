@@ -37,6 +37,7 @@ from fsjf.cli.options import (
 )
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
+from fsjf.robot.model import Robot
 from fsjf.robot.robot_spec import RobotSpec, cached_robot
 
 DEFAULT_SAMPLES = 16384
@@ -134,7 +135,13 @@ def add_sampling_options(parser: argparse.ArgumentParser, default_samples: int) 
         "--joint-range-deg",
         default=None,
         metavar="MIN,MAX",
-        help=f"joint range [deg] for every joint, or 2n values MIN1,MAX1,... (default {lo:g},{hi:g})",
+        help="joint range [deg] for every joint, or 2n values MIN1,MAX1,..., clipped to each joint's "
+        f"position limits (default: the limits; {lo:g},{hi:g} where a joint has none)",
+    )
+    group.add_argument(
+        "--ignore-limits",
+        action="store_true",
+        help=f"sample --joint-range-deg (default {lo:g},{hi:g}) as given, not clipped to the joint limits",
     )
     group.add_argument(
         "--base-position-bound-m",
@@ -200,21 +207,25 @@ def _pairs(option: str, text: str | None, rows: int, symmetric_ok: bool) -> np.n
     return pairs if pairs.shape[0] == rows else np.tile(pairs, (rows, 1))
 
 
-def domain_from_args(args: argparse.Namespace, n_joints: int) -> SamplingDomain:
-    joints = _pairs("--joint-range-deg", args.joint_range_deg, n_joints, symmetric_ok=True)
+def domain_from_args(args: argparse.Namespace, robot: Robot) -> SamplingDomain:
+    """The sampled box for ``robot`` (:meth:`SamplingDomain.for_robot`): ``--joint-range-deg``
+    clipped to the joint limits unless ``--ignore-limits``, and the base bounds."""
+    joints = _pairs("--joint-range-deg", args.joint_range_deg, robot.n_joints, symmetric_ok=True)
     position = _pairs("--base-position-bound-m", args.base_position_bound_m, 3, symmetric_ok=True)
     attitude = _pairs("--base-attitude-bound-deg", args.base_attitude_bound_deg, 3, symmetric_ok=True)
-    return SamplingDomain.create(
-        n_joints,
+    return SamplingDomain.for_robot(
+        robot,
         None if joints is None else np.radians(joints),
-        position,
-        None if attitude is None else np.radians(attitude),
+        ignore_limits=args.ignore_limits,
+        base_position_bounds_m=position,
+        base_attitude_bounds_rad=None if attitude is None else np.radians(attitude),
     )
 
 
-def sampling_from_args(args: argparse.Namespace, n_joints: int) -> dict:
+def sampling_from_args(args: argparse.Namespace, robot: Robot) -> dict:
     """Keyword arguments of :func:`fsjf.analysis.sampling.global_indices` (and the sweeps) from the
-    sampling options, all validated (bad values: exit status 2)."""
+    sampling options, all validated (bad values: exit status 2).  ``robot``: the robot
+    sampled (its limits bound the joint ranges)."""
     sampler = args.sampler
     if sampler not in SAMPLERS:
         raise InvalidArgumentError("--sampler", sampler, " or ".join(SAMPLERS))
@@ -228,7 +239,7 @@ def sampling_from_args(args: argparse.Namespace, n_joints: int) -> dict:
         "sampler": sampler,
         "replicates": replicates,
         "chunk_size": parse_count("--chunk-size", args.chunk_size, 1, MAX_CHUNK_SIZE),
-        "domain": domain_from_args(args, n_joints),
+        "domain": domain_from_args(args, robot),
     }
 
 
@@ -259,11 +270,11 @@ def executor_from_args(args: argparse.Namespace):
 
 
 @contextlib.contextmanager
-def evaluation_from_args(args: argparse.Namespace, n_joints: int):
+def evaluation_from_args(args: argparse.Namespace, robot: Robot):
     """Yields the keyword arguments of :func:`fsjf.analysis.sampling.global_indices` (and the sweeps)
     but the robot and its joints: the sampling options (:func:`sampling_from_args`), where
     to run (:func:`executor_from_args`) and ``progress`` (no ``--quiet``)."""
-    options = sampling_from_args(args, n_joints)
+    options = sampling_from_args(args, robot)
     with executor_from_args(args) as where:
         yield {**options, **where, "progress": not args.quiet}
 
@@ -294,7 +305,7 @@ def run(args: argparse.Namespace) -> int:
     spec, partition, q_deg = robot_setup(args)
     robot = cached_robot(spec)
     q = configuration_from_args(args, robot, q_deg)
-    with evaluation_from_args(args, robot.n_joints) as evaluation:
+    with evaluation_from_args(args, robot) as evaluation:
         report = global_indices(spec, partition.passive, partition.active, single_q=q, **evaluation)
     if args.json:
         payload = report.to_dict()

@@ -18,6 +18,7 @@ from fsjf.coupling.forms import FORMS
 from fsjf.coupling.indices import INDEX_NAMES
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
+from fsjf.robot.robot_spec import cached_robot
 
 DEFAULT_SAMPLES = 1024
 
@@ -84,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
                 "--task-dim", args.task_dim, f"at most the number of healthy joints {list(healthy)}"
             )
     angles = {j: math.radians(q_deg[j - 1]) for j in range(1, partition.n_joints + 1)}
-    with evaluation_from_args(args, partition.n_joints) as evaluation:
+    with evaluation_from_args(args, cached_robot(spec)) as evaluation:
         selection = select_active(
             spec,
             partition.passive,

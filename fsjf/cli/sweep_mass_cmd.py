@@ -9,6 +9,7 @@ from fsjf.cli.global_cmd import add_sampling_command, evaluation_from_args, prin
 from fsjf.cli.options import add_robot_options, parse_floats
 from fsjf.errors import InvalidArgumentError
 from fsjf.fileio import check_output_dir
+from fsjf.robot.robot_spec import cached_robot
 
 DEFAULT_SAMPLES = 8192
 
@@ -47,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     if args.png is not None:
         check_output_dir(args.png)  # fail before the sweep, not after
     spec, partition, _ = robot_setup(args)
-    with evaluation_from_args(args, partition.n_joints) as evaluation:
+    with evaluation_from_args(args, cached_robot(spec)) as evaluation:
         sweep = mass_sweep(spec, masses, partition.passive, partition.active, **evaluation)
     if args.png is not None:
         from fsjf.viz.mass_sweep_figure import write_mass_sweep_png

@@ -79,3 +79,61 @@ def test_sampler_and_integer_checks():
     for bad in (0, 2.0, True, "3"):
         with pytest.raises(InvalidArgumentError):
             check_int("n", bad, 1)
+
+
+@pytest.fixture(scope="module")
+def narrow_joint2_urdf(tmp_path_factory):
+    """The SSRMS table with joint 2 limited to [-10, 10] deg, written as a URDF by ``fsjf urdf``."""
+    from fsjf.robots import ssrms_table_path
+
+    from fsjf.cli import main
+
+    tmp = tmp_path_factory.mktemp("narrow")
+    table = tmp / "narrow.toml"
+    table.write_text(
+        ssrms_table_path()
+        .read_text()
+        .replace("number = 2\n", "number = 2\nposition_limit_deg = [-10.0, 10.0]\n")
+    )
+    urdf = tmp / "narrow.urdf"
+    assert main(["urdf", "--table", str(table), "--out", str(urdf)]) == 0
+    return urdf
+
+
+def test_sampled_states_respect_a_narrow_joint_limit(narrow_joint2_urdf):
+    from fsjf.robot.model import load_robot
+
+    robot = load_robot(narrow_joint2_urdf)
+    assert robot.limits.position_range_rad(2) == pytest.approx(np.radians([-10.0, 10.0]), rel=1e-15)
+    domain = SamplingDomain.for_robot(robot)
+    assert domain.joint_range_sources == ("limits",) * 7
+    for sampler in ("random", "sobol"):
+        unit = unit_samples(sampler, domain.dimension(robot.joint_numbers), seed=5, start=0, count=2048)
+        joint2 = np.degrees(domain.configurations(unit, robot.joint_numbers)[:, robot.q_index(2)])
+        assert joint2.min() >= -10.0 and joint2.max() <= 10.0
+        assert joint2.min() < -9.9 and joint2.max() > 9.9  # the whole range is used
+    # a requested range is clipped to the limits, unless they are ignored
+    wide = SamplingDomain.for_robot(robot, np.radians([-90.0, 90.0]))
+    assert np.degrees(wide.joint_ranges_rad[1]) == pytest.approx([-10.0, 10.0])
+    assert wide.joint_range_sources[1] == "requested, clipped to limits"
+    assert np.degrees(wide.joint_ranges_rad[0]) == pytest.approx([-90.0, 90.0])
+    ignored = SamplingDomain.for_robot(robot, np.radians([-90.0, 90.0]), ignore_limits=True)
+    assert np.degrees(ignored.joint_ranges_rad[1]) == pytest.approx([-90.0, 90.0])
+    with pytest.raises(InvalidArgumentError, match="joint 2 range"):
+        SamplingDomain.for_robot(robot, np.radians([20.0, 30.0]))
+
+
+def test_domain_defaults_for_unbounded_and_locked_joints():
+    from fsjf.robot.model import load_robot
+
+    kinova = load_robot("kinova")  # joints 1, 4, 6 are continuous
+    domain = SamplingDomain.for_robot(kinova)
+    for k, (lo, hi) in enumerate(domain.joint_ranges_rad, start=1):
+        if kinova.limits.joint_types[k - 1] == "continuous":
+            assert (lo, hi) == (-math.pi, math.pi) and domain.joint_range_sources[k - 1] == "default"
+        else:
+            assert (lo, hi) == kinova.limits.position_range_rad(k)
+    locked = load_robot(locked={3: 0.5})
+    assert SamplingDomain.for_robot(locked).joint_range_sources[2] == "locked"
+    entry = SamplingDomain.for_robot(locked).to_dict()["joints"][2]
+    assert entry == {"joint": 3, "min_deg": -180.0, "max_deg": 180.0, "source": "locked"}

@@ -105,3 +105,42 @@ def test_select_active_table_and_json(capsys):
     assert code == 2 and "--rank-by" in err
     code, _, err = run(capsys, ["select-active", "--task-dim", "7", "--quiet"])
     assert code == 2 and "--task-dim" in err
+
+
+def test_global_reports_the_domain_used_and_stays_inside_it(capsys, tmp_path):
+    """A URDF whose joint 2 may move within [-10, 10] deg: the reported domain is that range
+    and every reported extreme state lies inside it; --ignore-limits samples as asked."""
+    from fsjf.robots import ssrms_table_path
+
+    table = tmp_path / "narrow.toml"
+    table.write_text(
+        ssrms_table_path()
+        .read_text()
+        .replace("number = 2\n", "number = 2\nposition_limit_deg = [-10.0, 10.0]\n")
+    )
+    urdf = tmp_path / "narrow.urdf"
+    assert main(["urdf", "--table", str(table), "--out", str(urdf)]) == 0
+    capsys.readouterr()
+    common = ["global", "--robot", str(urdf), "--passive", "2", "--samples", "256", "--jobs", "1", "--quiet"]
+    assert main([*common, "--json", "--joint-range-deg", "-90,90"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    joints = payload["domain"]["joints"]
+    assert joints[1]["min_deg"] == pytest.approx(-10.0) and joints[1]["max_deg"] == pytest.approx(10.0)
+    assert joints[1]["source"] == "requested, clipped to limits"
+    assert joints[0]["min_deg"] == -90.0 and joints[0]["source"] == "requested"
+    states = [
+        s[key]
+        for form in payload["indices"].values()
+        for s in form.values()
+        for key in ("max_state", "min_state")
+        if s[key] is not None
+    ]
+    assert states
+    for state in states:
+        assert -10.0 <= state["joint_angles_deg"][1] <= 10.0
+        assert -90.0 <= state["joint_angles_deg"][0] <= 90.0
+    assert main([*common, "--json", "--ignore-limits"]) == 0
+    joints = json.loads(capsys.readouterr().out)["domain"]["joints"]
+    assert [(j["min_deg"], j["max_deg"], j["source"]) for j in joints] == [(-180.0, 180.0, "default")] * 7
+    code, out, err = run(capsys, [*common, "--joint-range-deg", "20,30"])
+    assert code == 2 and out == "" and err.count("\n") == 1 and "joint 2 range" in err
