@@ -50,6 +50,22 @@ def light_locked():
     return load_robot(**LIGHT_BASE, locked=LOCKED)
 
 
+def ssrms_urdf_with_limits(directory, joint: int, toml_lines: str):
+    """Path of an SSRMS URDF, written by ``fsjf urdf`` into ``directory``, whose table row
+    ``joint`` has the extra TOML ``toml_lines`` (e.g. ``position_limit_deg = [-10.0, 10.0]``)."""
+    from fsjf.robots import ssrms_table_path
+
+    from fsjf.cli import main
+
+    table = directory / "limited.toml"
+    marker = f"number = {joint}\n"
+    table.write_text(ssrms_table_path().read_text().replace(marker, marker + toml_lines.rstrip("\n") + "\n"))
+    urdf = directory / "limited.urdf"
+    if main(["urdf", "--table", str(table), "--out", str(urdf)]) != 0:
+        raise RuntimeError(f"fsjf urdf failed on {table}")
+    return urdf
+
+
 def random_state(robot, rng, position_scale=1.0, velocity_scale=1.0):
     """A random (q, v): base anywhere within +-position_scale m and any attitude."""
     n = robot.nv - 6

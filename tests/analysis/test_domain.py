@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import ssrms_urdf_with_limits
 
 from fsjf.analysis.domain import SamplingDomain, check_int, quaternion_from_rpy, unit_samples
 from fsjf.errors import InvalidArgumentError
@@ -84,20 +85,7 @@ def test_sampler_and_integer_checks():
 @pytest.fixture(scope="module")
 def narrow_joint2_urdf(tmp_path_factory):
     """The SSRMS table with joint 2 limited to [-10, 10] deg, written as a URDF by ``fsjf urdf``."""
-    from fsjf.robots import ssrms_table_path
-
-    from fsjf.cli import main
-
-    tmp = tmp_path_factory.mktemp("narrow")
-    table = tmp / "narrow.toml"
-    table.write_text(
-        ssrms_table_path()
-        .read_text()
-        .replace("number = 2\n", "number = 2\nposition_limit_deg = [-10.0, 10.0]\n")
-    )
-    urdf = tmp / "narrow.urdf"
-    assert main(["urdf", "--table", str(table), "--out", str(urdf)]) == 0
-    return urdf
+    return ssrms_urdf_with_limits(tmp_path_factory.mktemp("narrow"), 2, "position_limit_deg = [-10.0, 10.0]")
 
 
 def test_sampled_states_respect_a_narrow_joint_limit(narrow_joint2_urdf):

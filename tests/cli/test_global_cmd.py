@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
+from conftest import ssrms_urdf_with_limits
 
 from fsjf.cli import main
 from fsjf.coupling.indices import INDEX_NAMES
@@ -110,16 +111,7 @@ def test_select_active_table_and_json(capsys):
 def test_global_reports_the_domain_used_and_stays_inside_it(capsys, tmp_path):
     """A URDF whose joint 2 may move within [-10, 10] deg: the reported domain is that range
     and every reported extreme state lies inside it; --ignore-limits samples as asked."""
-    from fsjf.robots import ssrms_table_path
-
-    table = tmp_path / "narrow.toml"
-    table.write_text(
-        ssrms_table_path()
-        .read_text()
-        .replace("number = 2\n", "number = 2\nposition_limit_deg = [-10.0, 10.0]\n")
-    )
-    urdf = tmp_path / "narrow.urdf"
-    assert main(["urdf", "--table", str(table), "--out", str(urdf)]) == 0
+    urdf = ssrms_urdf_with_limits(tmp_path, 2, "position_limit_deg = [-10.0, 10.0]")
     capsys.readouterr()
     common = ["global", "--robot", str(urdf), "--passive", "2", "--samples", "256", "--jobs", "1", "--quiet"]
     assert main([*common, "--json", "--joint-range-deg", "-90,90"]) == 0

@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yourdfpy
+from conftest import ssrms_urdf_with_limits
 from fsjf.robots import ssrms_table_path, ssrms_urdf_path
 
 from fsjf.cli import main
@@ -151,16 +152,8 @@ def test_segment_rotation_takes_z_onto_direction(direction):
 def test_table_limits_reach_the_robot(tmp_path):
     """Limits given in the DH table go through the URDF into Robot.limits; absent ones are
     the paper's [-180, 180] deg range and unbounded velocity and effort."""
-    table = tmp_path / "t.toml"
-    text = ssrms_table_path().read_text()
-    marker = "number = 2\n"
-    text = text.replace(
-        marker,
-        marker + "position_limit_deg = [-10.0, 20.0]\nvelocity_limit_deg_s = 5.0\neffort_limit_Nm = 300.0\n",
-    )
-    table.write_text(text)
-    urdf = tmp_path / "t.urdf"
-    assert main(["urdf", "--table", str(table), "--out", str(urdf)]) == 0
+    extra = "position_limit_deg = [-10.0, 20.0]\nvelocity_limit_deg_s = 5.0\neffort_limit_Nm = 300.0"
+    urdf = ssrms_urdf_with_limits(tmp_path, 2, extra)
     limits = load_robot(urdf).limits
     np.testing.assert_allclose(limits.position_range_rad(2), np.radians([-10.0, 20.0]), rtol=1e-15)
     assert limits.velocity_rad_s[1] == pytest.approx(math.radians(5.0), rel=1e-15)

@@ -6,9 +6,8 @@ import math
 
 import numpy as np
 import pytest
-from conftest import LIGHT_BASE, PAPER_Q_DEG
+from conftest import LIGHT_BASE, PAPER_Q_DEG, ssrms_urdf_with_limits
 
-from fsjf.cli import main
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.limits import JointLimits
@@ -26,14 +25,8 @@ T_END = 3.0
 def tight_robot(tmp_path_factory):
     """SSRMS (light base) whose URDF limits joint 2 to [-175, -165] deg (+-5 deg about the
     paper's q_2 = -170 deg), 1 deg/s and 15 N m."""
-    from fsjf.robots import ssrms_table_path
-
-    tmp = tmp_path_factory.mktemp("tight")
-    table = tmp / "tight.toml"
-    extra = "position_limit_deg = [-175.0, -165.0]\neffort_limit_Nm = 15.0\nvelocity_limit_deg_s = 1.0\n"
-    table.write_text(ssrms_table_path().read_text().replace("number = 2\n", "number = 2\n" + extra))
-    urdf = tmp / "tight.urdf"
-    assert main(["urdf", "--table", str(table), "--out", str(urdf)]) == 0
+    extra = "position_limit_deg = [-175.0, -165.0]\neffort_limit_Nm = 15.0\nvelocity_limit_deg_s = 1.0"
+    urdf = ssrms_urdf_with_limits(tmp_path_factory.mktemp("tight"), 2, extra)
     return load_robot(urdf, **LIGHT_BASE)
 
 

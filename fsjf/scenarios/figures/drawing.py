@@ -94,6 +94,41 @@ def plot_targets(ax, data: RunData) -> None:
         )
 
 
+#: A limit is drawn when it lies within this fraction of the plotted span beyond the data.
+LIMIT_MARGIN = 0.5
+
+
+def plot_limits(ax, data: RunData, joints, kind: str) -> None:
+    """Thin dashed lines at the joints' limits, in each joint's colour: ``kind`` is
+    ``"position"`` (angles [deg]) or ``"effort"`` (torques +-limit [N m]).
+
+    Unbounded limits draw nothing, and so does a limit farther from the plotted data than
+    :data:`LIMIT_MARGIN` of their span (a +-180 deg line would flatten a 10 deg motion);
+    the limit monitor (:func:`fsjf.sim.limit_monitor.monitor_limits`) reports them all.
+    Call after the data are plotted.
+    """
+    limits = data.robot.limits
+    low, high = ax.dataLim.intervaly
+    span = max(high - low, 1e-9)
+    for k, joint in enumerate(joints):
+        if joint not in limits.joint_numbers:
+            continue
+        i = limits.index(joint)
+        if kind == "position":
+            values = np.degrees([limits.lower_rad[i], limits.upper_rad[i]])
+        else:
+            values = np.array([-limits.effort_Nm[i], limits.effort_Nm[i]])
+        for n, value in enumerate(values):
+            if np.isfinite(value) and low - LIMIT_MARGIN * span <= value <= high + LIMIT_MARGIN * span:
+                ax.axhline(
+                    value,
+                    color=COLORS[k % len(COLORS)],
+                    linestyle=(0, (1, 3)),
+                    linewidth=1.0,
+                    label=f"limit joint {joint}" if n == 0 or not np.isfinite(values[0]) else None,
+                )
+
+
 def time_axis(ax) -> None:
     ax.set_xlabel("time t [s]")
 

@@ -21,6 +21,7 @@ from fsjf.scenarios.figures.drawing import (
     joint_label,
     panel_title,
     plot_joints,
+    plot_limits,
     plot_targets,
     time_axis,
 )
@@ -127,6 +128,7 @@ def fig12(fig: Figure, data: RunData) -> None:
 def fig13(fig: Figure, data: RunData) -> None:
     ax_q, ax_a, ax_tau = fig.subplots(3, 1, sharex=True)
     plot_joints(ax_q, data, data.active, data.angles_deg)
+    plot_limits(ax_q, data, data.active, "position")
     panel_title(ax_q, "a", "active joint angles $\\theta_A$")
     ax_q.set_ylabel("angle [deg]")
     plot_joints(ax_a, data, data.active, data.accels_deg)
@@ -138,6 +140,7 @@ def fig13(fig: Figure, data: RunData) -> None:
         ax_tau.plot(
             data.physics.t, tau[:, k], color=COLORS[k % len(COLORS)], **PHYSICS, label=joint_label(joint)
         )
+    plot_limits(ax_tau, data, data.active, "effort")
     panel_title(ax_tau, "c", "active joint torques $\\tau_A$")
     ax_tau.set_ylabel("torque [N m]")
     time_axis(ax_tau)

@@ -23,6 +23,7 @@ from fsjf.scenarios.figures.drawing import (
     panel_title,
     plot_components,
     plot_joints,
+    plot_limits,
     plot_reference,
     plot_targets,
     positive,
@@ -156,6 +157,7 @@ def joint_figure(fig: Figure, data: RunData, joints, highlight, reference: bool)
     """Figs 5, 6, 7: joint angles and velocities vs time."""
     ax_q, ax_v = fig.subplots(2, 1, sharex=True)
     plot_joints(ax_q, data, joints, data.angles_deg, highlight)
+    plot_limits(ax_q, data, joints, "position")
     plot_joints(ax_v, data, joints, data.rates_deg, highlight)
     ref_label = None
     if reference and data.reference is not None:
@@ -187,6 +189,7 @@ def fig07(fig: Figure, data: RunData) -> None:
 
 def passive_angle_panel(ax, data: RunData, letter: str) -> None:
     plot_joints(ax, data, data.passive, data.angles_deg)
+    plot_limits(ax, data, data.passive, "position")
     ref_label = None
     if data.reference is not None:
         plot_reference(ax, data, data.reference[0], data.passive)

@@ -39,3 +39,28 @@ def test_joints_are_labelled_with_the_paper_numbers(closed_loop_run):
     assert texts[:3] == ["joint 1 (passive)", "joint 2", "joint 3"] and texts[-1] == "reference"
     drawing.panel_title(ax, "b", "angles")
     assert ax.get_title(loc="left") == "(b) angles"
+
+
+def test_limits_are_drawn_near_the_data_only(closed_loop_run):
+    from types import SimpleNamespace
+
+    from fsjf.robot.limits import JointLimits
+
+    data = RunData(closed_loop_run)
+    ax = _axes()
+    drawing.plot_joints(ax, data, (2, 3), data.angles_deg)
+    drawing.plot_limits(ax, data, (2, 3), "position")  # SSRMS: the paper's [-180, 180] deg
+    limit_lines = ax.get_lines()[2:]
+    assert sorted(line.get_ydata()[0] for line in limit_lines) == [-180.0, -180.0, 180.0, 180.0]
+    assert [line.get_color() for line in limit_lines] == [drawing.COLORS[0]] * 2 + [drawing.COLORS[1]] * 2
+    drawing.plot_limits(ax, data, (2, 3), "effort")  # unbounded: nothing drawn
+    assert len(ax.get_lines()) == 6
+    # a limit far from the data is left out; a near one is drawn
+    limits = JointLimits.create((1,), ("j",), ("revolute",), [-np.pi], [0.01], [1.0], [0.3])
+    fake = SimpleNamespace(robot=SimpleNamespace(limits=limits))
+    ax = _axes()
+    ax.plot([0.0, 1.0], [0.0, 1.0])
+    drawing.plot_limits(ax, fake, (1,), "position")
+    assert [line.get_ydata()[0] for line in ax.get_lines()[1:]] == [np.degrees(0.01)]
+    drawing.plot_limits(ax, fake, (1,), "effort")
+    assert [line.get_ydata()[0] for line in ax.get_lines()[2:]] == [-0.3, 0.3]
