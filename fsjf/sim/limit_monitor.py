@@ -13,6 +13,14 @@ limits) over the samples of a :class:`~fsjf.sim.results.SimulationResult`:
 
 The samples are what is judged: a limit crossed and left between two samples is missed, so
 sample densely (``t_eval``) where that matters.
+
+Wiring into a scenario run (each violation is a missed task target)::
+
+    limits = run.robot.limits.tightened(effort_Nm=scenario_effort_Nm)   # [limits] of the file
+    report = monitor_limits(run.robot, run.physics, run.partition, limits=limits)
+    summary["limits"] = report.to_dict()                                # JSON-ready
+    for v in report.violations():   # LimitViolation(joint, kind, value, limit, time_s)
+        ...  # target "joint {v.joint} {v.kind}": wanted within v.limit, reached v.value, met False
 """
 
 from __future__ import annotations
