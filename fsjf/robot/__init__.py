@@ -2,7 +2,9 @@
 arms), the Pinocchio model on a free-flyer root, and the state conventions.
 
 - :mod:`~fsjf.robot.dh`: modified-DH tables (``robots/ssrms.toml``);
-- :mod:`~fsjf.robot.urdf_writer`, :mod:`~fsjf.robot.urdf_reader`: URDF out and (screened) in;
+- :mod:`~fsjf.robot.urdf_writer`, :mod:`~fsjf.robot.urdf_reader`: URDF out and (screened) in,
+  both through yourdfpy's object model;
+- :mod:`~fsjf.robot.limits`: the joints' position, velocity and effort limits;
 - :mod:`~fsjf.robot.catalog`: named arms (SSRMS, example-robot-data's);
 - :mod:`~fsjf.robot.model`: :func:`load_robot`, the :class:`Robot` (free flyer, gravity zero);
 - :mod:`~fsjf.robot.robot_spec`: a picklable recipe for a robot (for worker processes);
@@ -13,6 +15,7 @@ arms), the Pinocchio model on a free-flyer root, and the state conventions.
 
 from fsjf.robot.catalog import known_robots, resolve_robot
 from fsjf.robot.dh import DHRobot, load_dh_table
+from fsjf.robot.limits import JointLimits
 from fsjf.robot.model import Robot, load_robot
 from fsjf.robot.robot_spec import RobotSpec, cached_robot
 from fsjf.robot.state import (
@@ -30,6 +33,7 @@ __all__ = [
     "cached_robot",
     "check_state",
     "DHRobot",
+    "JointLimits",
     "known_robots",
     "load_dh_table",
     "load_robot",
