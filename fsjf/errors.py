@@ -78,9 +78,27 @@ class InvalidInertiaError(InvalidArgumentError):
 class JointNumberError(InvalidArgumentError):
     """A joint number (1-based, paper numbering) is out of range."""
 
-    def __init__(self, name: str, value: Any, n_joints: int):
+    def __init__(self, name: str, value: Any, n_joints: int, allowed: str | None = None):
         self.n_joints = n_joints
-        InvalidArgumentError.__init__(self, name, value, f"a joint number in 1..{n_joints}")
+        InvalidArgumentError.__init__(self, name, value, allowed or f"a joint number in 1..{n_joints}")
+
+
+class IncompleteBaseError(InvalidArgumentError):
+    """One half of a base override (m_0 or I_0) was given without the other.
+
+    Attributes:
+        name: the half that was given (as the caller spelt it); ``value``: its value;
+        missing: the half that is missing.
+    """
+
+    def __init__(self, name: str, value: Any, missing: str, example: str):
+        self.missing = missing
+        FsjfError.__init__(
+            self,
+            f"{name}={value!r} needs {missing} too (else the URDF's would be kept silently): "
+            f"pass e.g. {example}",
+        )
+        self.name, self.value, self.allowed = name, value, f"{name} together with {missing}"
 
 
 class PartitionError(FsjfError, ValueError):

@@ -6,6 +6,8 @@ subclass of :class:`fsjf.errors.FsjfError` that names the argument and what is a
 
 from __future__ import annotations
 
+import warnings
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -14,6 +16,7 @@ from fsjf.errors import (
     InvalidArgumentError,
     InvalidInertiaError,
     InvalidMassError,
+    JointNumberError,
     NonFiniteError,
     ShapeError,
 )
@@ -91,3 +94,57 @@ def check_inertia(name: str, value: Any, *, triangle: bool = True) -> np.ndarray
             f"its principal moments {moments.tolist()} break the triangle inequality",
         )
     return 0.5 * (arr + arr.T)
+
+
+#: Marks a keyword argument the caller did not pass (``None`` may be a real value).
+UNSET: Any = type("Unset", (), {"__repr__": lambda self: "<unset>"})()
+
+
+def renamed_keyword(function: str, old: str, old_value: Any, new: str, new_value: Any) -> Any:
+    """The value of keyword ``new`` when the caller may still use its old name ``old``.
+
+    ``old_value`` is :data:`UNSET` unless the old name was passed; then a
+    :class:`DeprecationWarning` says to use ``new`` (the old name goes in the next release),
+    and passing both is an :class:`InvalidArgumentError`.
+    """
+    if old_value is UNSET:
+        return new_value
+    if new_value is not None:
+        raise InvalidArgumentError(old, old_value, f"{new}= alone ({old}= is its old name)")
+    warnings.warn(
+        f"{function}({old}=...) is deprecated: use {new}=...; the old name goes in the next release",
+        DeprecationWarning,
+        stacklevel=3,
+    )
+    return old_value
+
+
+def per_joint_values(
+    name: str, value: Any, numbers: tuple[int, ...], n_joints: int, *, default: float = 0.0, what: str = "joint"
+) -> np.ndarray:
+    """``(len(numbers),)`` floats, one per joint of ``numbers`` (1-based), in that order.
+
+    ``value`` is either an array in the order of ``numbers`` or a ``{joint number: value}``
+    mapping; joints the mapping leaves out get ``default``.
+
+    Raises:
+        JointNumberError: a mapping key that is not one of ``numbers`` (``what`` says which
+            joints are allowed, e.g. ``"active joint"``).
+        ShapeError, NonFiniteError, InvalidArgumentError: a bad array or value.
+    """
+    if isinstance(value, Mapping):
+        out = np.full(len(numbers), float(default))
+        for key, x in value.items():
+            if isinstance(key, bool) or not isinstance(key, (int, np.integer)) or int(key) not in numbers:
+                raise JointNumberError(
+                    f"{name} key", key, n_joints, f"the number of a{'n' if what[0] in 'aeiou' else ''} "
+                    f"{what}: one of {list(numbers)}"
+                )
+            out[numbers.index(int(key))] = float(as_finite_array(f"{name}[{int(key)}]", x, ()))
+        return out
+    arr = as_finite_array(name, value)
+    if arr.shape != (len(numbers),):
+        raise ShapeError(
+            name, arr.shape, f"({len(numbers)},), one value per {what} {list(numbers)}, or a {{joint number: value}} mapping"
+        )
+    return arr

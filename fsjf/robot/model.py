@@ -19,9 +19,10 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from fsjf.errors import FrameNotFoundError, JointNumberError, RobotFileError
+from fsjf.errors import FrameNotFoundError, InvalidArgumentError, JointNumberError, RobotFileError
+from fsjf.robot.base import resolve_base
 from fsjf.robot.dh import DHRobot, load_dh_table
-from fsjf.validation import as_finite_array, check_inertia, check_mass
+from fsjf.validation import UNSET, as_finite_array, renamed_keyword
 
 ROOT_JOINT_NAME = "root_joint"
 
@@ -46,6 +47,11 @@ class Robot:
         notes: what loading changed (joints locked off the chain, continuous joints).
         name: the robot's name (``ssrms``, ``ur5``, ... or the URDF file stem).
         package_dirs: where ``package://`` mesh URIs resolve (for visualisation).
+        recipe: the :func:`load_robot` arguments it was built from (``robot``,
+            ``base_mass_kg``, ``base_inertia_kg_m2`` (3, 3) or ``None``, ``locked``,
+            ``ee_frame``), so that it can be rebuilt elsewhere (worker processes).
+
+    ``repr(robot)`` is a one-line summary (name, nq, nv, base, ee frame).
     """
 
     model: pin.Model
@@ -62,6 +68,18 @@ class Robot:
     notes: tuple[str, ...] = field(default=())
     name: str = ""
     package_dirs: tuple[str, ...] = field(default=())
+    recipe: Mapping[str, Any] = field(default_factory=dict, repr=False)
+
+    def __repr__(self) -> str:
+        inertia = np.asarray(self.base_inertia_kg_m2, float)
+        diagonal = np.allclose(inertia, np.diag(np.diag(inertia)), rtol=0.0, atol=1e-12 * np.abs(inertia).max())
+        shown = f"diag({', '.join(f'{x:g}' for x in np.diag(inertia))})" if diagonal else str(inertia.tolist())
+        locked = f", locked={sorted(self.locked)}" if self.locked else ""
+        return (
+            f"Robot({self.name or Path(self.source).stem!r}, nq={self.nq}, nv={self.nv}, "
+            f"base_mass_kg={self.base_mass_kg:g}, base_inertia_kg_m2={shown}, "
+            f"ee_frame={self.ee_frame!r}{locked})"
+        )
 
     @property
     def n_joints(self) -> int:
@@ -146,21 +164,29 @@ def _pick_ee_frame(model: pin.Model, requested: str | None, default: str | None,
 
 
 def load_robot(
-    urdf: str | Path | None = None,
+    robot: str | Path | None = None,
     *,
+    base: str | Mapping[str, Any] | None = None,
     base_mass_kg: float | None = None,
     base_inertia_kg_m2: Any = None,
     locked: Mapping[int, float] | None = None,
     ee_frame: str | None = None,
+    urdf: Any = UNSET,
 ) -> Robot:
-    """Load an arm on a free-flyer root.
+    """Load an arm on a free-flyer root (gravity zero), optionally with another base.
 
     Args:
-        urdf: a robot name (``ssrms``, the default, or an example-robot-data arm: ``ur5``,
-            ``panda``, ``kinova``, ``z1``; see :mod:`fsjf.robot.catalog`) or a URDF path.
-        base_mass_kg: override of the base mass m_0 [kg] (> 0).
+        robot: a robot name (``ssrms``, the default, or an example-robot-data arm: ``ur5``,
+            ``panda``, ``kinova``, ``z1``; see :func:`fsjf.robot.catalog.known_robots`) or a
+            URDF path.  (``urdf=`` is its deprecated old name.)
+        base: a named base (``"paper-light"``: the paper's 100 kg, diag(100) kg m^2;
+            ``"paper-heavy"``: Table 2's 1e6 kg, diag(1e6); :data:`fsjf.robot.base.BASE_PRESETS`)
+            or a mapping ``{"base_mass_kg": ..., "base_inertia_kg_m2": ...}``.
+        base_mass_kg: override of the base mass m_0 [kg] (> 0); only together with
+            ``base_inertia_kg_m2`` (one half alone is an error: the URDF's other half would
+            describe another body).
         base_inertia_kg_m2: override of I_0 [kg m^2] about the base centroid, base axes:
-            a 3-vector (diagonal) or a 3x3 SPD matrix.  Given alone, the URDF mass is kept.
+            a 3-vector (diagonal) or a 3x3 SPD matrix.
         locked: ``{joint number (1-based): angle [rad]}``; those joints are removed with
             ``pin.buildReducedModel`` at the given angles.
         ee_frame: name of the end-effector frame (default: the robot's; ``ee`` = DH frame 7
@@ -172,16 +198,29 @@ def load_robot(
     (m_0, I_0) placed at the root link's URDF centroid (for SSRMS: C_0, the base frame
     origin); links welded to the root keep theirs.  The URDF file is not touched.
 
+    Returns:
+        A :class:`Robot`.
+
     Raises:
         RobotFileError: the URDF is missing, unreadable, hostile or has no single chain.
         InvalidMassError, InvalidInertiaError: a bad override or a non-physical link.
+        IncompleteBaseError: ``base_mass_kg`` without ``base_inertia_kg_m2`` or the reverse.
+        InvalidArgumentError: an unknown ``base`` preset or key.
         JointNumberError: a locked joint number out of range.
         FrameNotFoundError: ``ee_frame`` is not in the model.
+
+    Example::
+
+        robot = load_robot("ssrms", base="paper-light", locked={7: 0.0})
     """
     from fsjf.robot.catalog import resolve_robot
     from fsjf.robot.urdf_reader import read_urdf
 
-    source = resolve_robot(urdf)
+    robot = renamed_keyword("load_robot", "urdf", urdf, "robot", robot)
+    base_mass_kg, base_inertia_kg_m2 = resolve_base(base, base_mass_kg, base_inertia_kg_m2)
+    if locked is not None and not isinstance(locked, Mapping):
+        raise InvalidArgumentError("locked", locked, "a mapping {joint number (1-based): angle [rad]}")
+    source = resolve_robot(robot)
     doc = read_urdf(source.urdf)
     path = doc.path
     try:
@@ -213,12 +252,9 @@ def load_robot(
         )
 
     root_inertia = doc.root_inertia
-    mass = root_inertia.mass if base_mass_kg is None else check_mass("base_mass_kg", base_mass_kg)
-    if base_inertia_kg_m2 is None:
-        inertia = root_inertia.inertia
-    else:
-        inertia = check_inertia("base_inertia_kg_m2", base_inertia_kg_m2)
-    if base_mass_kg is not None or base_inertia_kg_m2 is not None:
+    mass = root_inertia.mass if base_mass_kg is None else base_mass_kg
+    inertia = root_inertia.inertia if base_inertia_kg_m2 is None else base_inertia_kg_m2
+    if base_mass_kg is not None:
         new_base = pin.Inertia(mass, root_inertia.lever.copy(), np.asarray(inertia, float))
         params = (
             model.inertias[1].toDynamicParameters()
@@ -243,7 +279,7 @@ def load_robot(
         model.gravity.setZero()
         ee_id = _frame_id(model, ee_name)
 
-    if base_mass_kg is None and base_inertia_kg_m2 is None:  # report the whole base body
+    if base_mass_kg is None:  # report the whole base body
         mass, inertia = model.inertias[1].mass, model.inertias[1].inertia.copy()
     numbers = tuple(k for k in range(1, n + 1) if k not in locked)
     return Robot(
@@ -261,6 +297,13 @@ def load_robot(
         notes=tuple(notes),
         name=source.name,
         package_dirs=tuple(str(p) for p in source.package_dirs),
+        recipe={
+            "robot": None if robot is None else str(robot),
+            "base_mass_kg": base_mass_kg,
+            "base_inertia_kg_m2": None if base_inertia_kg_m2 is None else np.array(base_inertia_kg_m2, float),
+            "locked": {k: float(locked[k]) for k in sorted(locked)},
+            "ee_frame": ee_frame,
+        },
     )
 
 

@@ -17,13 +17,14 @@ So ``thetadot_b = blockdiag(R_0, R_0) @ v[:6]``: see :func:`base_twist_world_fro
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from fsjf.errors import InvalidArgumentError, ShapeError
 from fsjf.robot.model import Robot
-from fsjf.validation import as_finite_array
+from fsjf.validation import as_finite_array, per_joint_values
 
 
 @dataclass(frozen=True)
@@ -67,19 +68,65 @@ def base_twist_world_from_local(q: np.ndarray) -> np.ndarray:
 
 def make_configuration(
     robot: Robot,
-    joint_angles_rad,
-    base_position_m=(0.0, 0.0, 0.0),
-    base_rpy_rad=(0.0, 0.0, 0.0),
+    joint_angles_rad: Any = None,
+    base_position_m: Any = (0.0, 0.0, 0.0),
+    base_rpy_rad: Any = None,
+    *,
+    joint_angles_deg: Any = None,
+    base_rpy_deg: Any = None,
 ) -> np.ndarray:
-    """Pinocchio ``q`` (nq,) from joint angles (n,) [rad], base position (3,) [m] and RPY (3,) [rad]."""
+    """Pinocchio's configuration ``q`` (nq,) from joint angles and a base pose.
+
+    Args:
+        robot: a :class:`Robot`, a robot name or a URDF path (see :func:`fsjf.robot.resolve.as_robot`).
+        joint_angles_rad: (n,) joint angles [rad] of the joints in the model, in joint-number
+            order (``robot.joint_numbers``), or a ``{joint number: angle [rad]}`` mapping
+            (joints left out are at 0).  Default all zero.
+        base_position_m: (3,) r_0, inertial frame [m].
+        base_rpy_rad: (3,) base roll, pitch, yaw [rad] (``pin.rpy``: R = Rz Ry Rx); default 0.
+        joint_angles_deg: the joint angles in degrees instead (array or mapping) [deg].
+        base_rpy_deg: the base attitude in degrees instead [deg].
+
+    Returns:
+        (nq,) ``q = [r_0 (3), quaternion x y z w (4), joint angles (n)]``.
+
+    Raises:
+        InvalidArgumentError: both the radian and the degree form of one input.
+        ShapeError, NonFiniteError: a bad array; JointNumberError: a mapping key that is not a
+        joint of the model.
+
+    Example::
+
+        q = make_configuration(robot, joint_angles_deg=[-50, -170, 150, -60, 130, 170, 0])
+    """
+    from fsjf.robot.resolve import as_robot
+
+    robot = as_robot(robot)
+    angles = _radians("joint_angles", joint_angles_rad, joint_angles_deg, robot, joint=True)
+    rpy = _radians("base_rpy", base_rpy_rad, base_rpy_deg, robot, joint=False)
     state = PaperState(
-        base_position_m=np.asarray(base_position_m, float),
-        base_rpy_rad=np.asarray(base_rpy_rad, float),
-        joint_angles_rad=np.asarray(joint_angles_rad, float),
+        base_position_m=np.asarray(as_finite_array("base_position_m", base_position_m, (3,))),
+        base_rpy_rad=rpy,
+        joint_angles_rad=angles,
         base_twist_world=np.zeros(6),
         joint_rates_rad_s=np.zeros(_n_arm(robot)),
     )
     return pinocchio_from_paper(robot, state)[0]
+
+
+def _radians(stem: str, rad: Any, deg: Any, robot: Robot, *, joint: bool) -> np.ndarray:
+    """The ``<stem>_rad`` input, or ``<stem>_deg`` converted; zeros when neither is given."""
+    if rad is not None and deg is not None:
+        raise InvalidArgumentError(f"{stem}_deg", deg, f"{stem}_rad or {stem}_deg, not both")
+    value, unit = (rad, "rad") if deg is None else (deg, "deg")
+    name = f"{stem}_{unit}"
+    if value is None:
+        return np.zeros(_n_arm(robot) if joint else 3)
+    if joint:
+        out = per_joint_values(name, value, robot.joint_numbers, robot.n_joints, what="joint of the model")
+    else:
+        out = as_finite_array(name, value, (3,))
+    return np.radians(out) if unit == "deg" else np.asarray(out, float)
 
 
 def pinocchio_from_paper(robot: Robot, state: PaperState) -> tuple[np.ndarray, np.ndarray]:

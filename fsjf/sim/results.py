@@ -48,6 +48,7 @@ class SimulationResult:
             ``active_consistency``.
         wall_s: wall-clock time of the simulation [s].
         dense: ``t -> (q, v)`` normalized dense output, or ``None`` (loaded results).
+        source: the file it was loaded from (``""`` for a fresh simulation).
     """
 
     t: np.ndarray
@@ -59,6 +60,7 @@ class SimulationResult:
     metadata: dict = field(default_factory=dict)
     wall_s: float = 0.0
     dense: Callable[[float], tuple[np.ndarray, np.ndarray]] | None = field(default=None, repr=False)
+    source: str = ""
 
     @property
     def success(self) -> bool:
@@ -136,32 +138,27 @@ def save_result(path: str | Path, result: SimulationResult) -> Path:
 
 
 def load_result(path: str | Path, robot: Robot | None = None) -> SimulationResult:
-    """Read a result written by :func:`save_result` (never unpickles).
+    """Read a result file written by :func:`save_result` (the one loader; never unpickles).
 
-    With ``robot``, the arrays must fit it (q (N, nq), v and tau (N, nv)).
+    Args:
+        path: the ``.npz`` file (keys ``t (N,), q (N, nq), v (N, nv), tau (N, nv), status,
+            message, metadata``; Pinocchio's layout, SI units).
+        robot: when given, the arrays must fit it (q (N, nq), v and tau (N, nv)).
+
+    Returns:
+        A :class:`SimulationResult` without dense output; ``source`` is the file.
 
     Raises:
-        ResultFileError: missing or corrupt file, missing keys, bad shapes, bad metadata,
+        ResultFileError: missing or corrupt file, missing keys, bad shapes, NaN/inf in t or
+            q, decreasing times, a zero base quaternion, metadata that is not a JSON object,
             or arrays that do not fit ``robot``.
+
+    Example::
+
+        result = load_result("out/pd-regulate-exact/result.npz")
     """
     path = Path(path)
-    if not path.is_file():
-        raise ResultFileError(path, "no such file")
-    try:
-        with np.load(path, allow_pickle=False) as npz:
-            if not hasattr(npz, "files"):
-                raise ResultFileError(path, "not an .npz archive (a single array?)")
-            missing = [k for k in RESULT_KEYS if k not in npz.files]
-            if missing:
-                raise ResultFileError(path, f"missing keys {missing} (has {sorted(npz.files)})")
-            arrays = {k: npz[k] for k in RESULT_KEYS}
-    except ResultFileError:
-        raise
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError) as exc:
-        raise ResultFileError(path, f"corrupt or not an .npz file ({type(exc).__name__}: {exc})") from exc
-    except Exception as exc:  # zlib.error and friends from a damaged archive
-        raise ResultFileError(path, f"corrupt .npz file ({type(exc).__name__}: {exc})") from exc
-
+    arrays = _read_arrays(path)
     try:
         t = np.asarray(arrays["t"], dtype=float)
         q = np.asarray(arrays["q"], dtype=float)
@@ -169,18 +166,16 @@ def load_result(path: str | Path, robot: Robot | None = None) -> SimulationResul
         tau = np.asarray(arrays["tau"], dtype=float)
         status = int(arrays["status"])
         message = str(arrays["message"][()])
-        meta = json.loads(str(arrays["metadata"][()]))
+        meta_text = str(arrays["metadata"][()])
     except (TypeError, ValueError) as exc:
         raise ResultFileError(path, f"bad value ({exc})") from exc
+    try:
+        meta = json.loads(meta_text)
+    except ValueError as exc:
+        raise ResultFileError(path, f"metadata is not JSON ({exc})") from exc
     if not isinstance(meta, dict):
         raise ResultFileError(path, "metadata is not a JSON object")
-    n = t.shape[0] if t.ndim == 1 else -1
-    if n < 0 or q.ndim != 2 or v.ndim != 2 or q.shape[0] != n or v.shape[0] != n or tau.shape != v.shape:
-        raise ResultFileError(
-            path,
-            f"inconsistent shapes t {t.shape}, q {q.shape}, v {v.shape}, tau {tau.shape}: "
-            "expected (N,), (N, nq), (N, nv), (N, nv)",
-        )
+    _check_samples(path, t, q, v, tau)
     if robot is not None and (q.shape[1] != robot.nq or v.shape[1] != robot.nv):
         raise ResultFileError(
             path,
@@ -189,8 +184,56 @@ def load_result(path: str | Path, robot: Robot | None = None) -> SimulationResul
         )
     wall_s = float(meta.pop("wall_s", 0.0))
     return SimulationResult(
-        t=t, q=q, v=v, tau=tau, status=status, message=message, metadata=meta, wall_s=wall_s
+        t=t, q=q, v=v, tau=tau, status=status, message=message, metadata=meta, wall_s=wall_s, source=str(path)
     )
 
 
-__all__ = ["RESULT_KEYS", "NoDenseOutputError", "SimulationResult", "load_result", "save_result"]
+def _read_arrays(path: Path) -> dict:
+    """The arrays of :data:`RESULT_KEYS` from ``path`` (no pickle), or :class:`ResultFileError`."""
+    if not path.is_file():
+        raise ResultFileError(path, "no such file")
+    try:
+        with path.open("rb") as fh:
+            magic = fh.read(6)
+    except OSError as exc:
+        raise ResultFileError(path, f"unreadable ({exc.strerror or exc})") from exc
+    if magic == b"\x93NUMPY":
+        raise ResultFileError(path, "a single .npy array, not an .npz archive")
+    if not magic.startswith(b"PK"):
+        raise ResultFileError(path, "corrupt: not an .npz (zip) archive")
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            missing = [k for k in RESULT_KEYS if k not in npz.files]
+            if missing:
+                raise ResultFileError(path, f"missing keys {missing} (it has {sorted(npz.files)})")
+            return {k: npz[k] for k in RESULT_KEYS}
+    except ResultFileError:
+        raise
+    except Exception as exc:  # BadZipFile, zlib.error, ValueError (object arrays), OSError ...
+        kind = "truncated or damaged archive" if isinstance(exc, zipfile.BadZipFile) else "unreadable"
+        raise ResultFileError(path, f"corrupt .npz file, {kind} ({type(exc).__name__}: {exc})") from exc
+
+
+def _check_samples(path: Path, t: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> None:
+    check_trajectory(path, t, q)
+    if v.ndim != 2 or v.shape[0] != t.size or tau.shape != v.shape:
+        raise ResultFileError(
+            path, f"v has shape {v.shape} and tau {tau.shape} for {t.size} samples: expected (N, nv) both"
+        )
+
+
+def check_trajectory(source: Any, t: np.ndarray, q: np.ndarray) -> None:
+    """Raise :class:`ResultFileError` (naming ``source``) unless ``t`` (N,) [s] and ``q``
+    (N, nq >= 7) are finite, ``t`` is non-decreasing and no base quaternion is zero."""
+    if t.ndim != 1 or t.size == 0 or q.ndim != 2 or q.shape[0] != t.size or q.shape[1] < 7:
+        raise ResultFileError(source, f"t has shape {t.shape} and q {q.shape}: expected (N,) and (N, nq >= 7)")
+    if not (np.isfinite(t).all() and np.isfinite(q).all()):
+        bad = int(np.flatnonzero(~(np.isfinite(t) & np.isfinite(q).all(axis=1)))[0])
+        raise ResultFileError(source, f"t or q holds NaN or inf (first at sample {bad})")
+    if np.any(np.diff(t) < 0):
+        raise ResultFileError(source, "t is not non-decreasing")
+    if np.any(np.linalg.norm(q[:, 3:7], axis=1) < 1e-9):
+        raise ResultFileError(source, "q holds a zero base quaternion (q[:, 3:7])")
+
+
+__all__ = ["RESULT_KEYS", "NoDenseOutputError", "SimulationResult", "check_trajectory", "load_result", "save_result"]

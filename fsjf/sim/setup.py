@@ -11,6 +11,7 @@ normalized here) and, while integrating, every value a callback returns
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,7 +21,8 @@ from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError, NonFiniteError, ShapeError, TimeSpanError
 from fsjf.robot.free_flyer import normalize_configuration
 from fsjf.robot.model import Robot
-from fsjf.validation import as_finite_array
+from fsjf.robot.resolve import as_robot
+from fsjf.validation import as_finite_array, per_joint_values
 
 METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 MODES = ("torque", "motion")
@@ -78,6 +80,29 @@ def check_t_eval(t_eval: Any, t0: float, t1: float) -> np.ndarray | None:
             "t_eval", f"<array of {te.size} times>", f"increasing times inside t_span [{t0}, {t1}] s"
         )
     return te
+
+
+def as_partition(robot: Robot, partition: Any) -> Partition:
+    """``partition`` as a :class:`Partition` of ``robot``: a Partition as it is, or the passive
+    joint numbers (an int or an iterable of ints; every other healthy joint is active)."""
+    if isinstance(partition, Partition):
+        return partition
+    if isinstance(partition, (int, np.integer)) and not isinstance(partition, bool):
+        partition = (int(partition),)
+    if isinstance(partition, (str, bytes)) or not hasattr(partition, "__iter__"):
+        raise InvalidArgumentError(
+            "partition", partition, "a Partition or the passive joint numbers (an int or a list of ints)"
+        )
+    return Partition.for_robot(robot, tuple(partition))
+
+
+def active_torques(robot: Robot, partition: Partition, name: str, value: Any) -> np.ndarray:
+    """(a,) active torques [N m] in the partition's active order from a callback's output:
+    an array in that order, or a ``{joint number: torque [N m]}`` mapping (active joints it
+    leaves out get 0).  A mapping naming a passive, locked or unknown joint is refused."""
+    if isinstance(value, Mapping):
+        return per_joint_values(name, value, partition.active, robot.n_joints, what="active joint")
+    return check_vector(name, value, len(partition.active))
 
 
 def check_initial(robot: Robot, partition: Partition, q0: Any, v0: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -166,6 +191,8 @@ class SimulationSetup:
             TimeSpanError, NonFiniteError, ShapeError, InvalidArgumentError, PartitionError.
         """
         start = time.perf_counter()
+        robot = as_robot(robot)
+        partition = as_partition(robot, partition)
         t0, t1 = check_span(t_span)
         options = check_options(rtol, atol, method, max_step)
         t_eval = check_t_eval(t_eval, t0, t1)
@@ -183,6 +210,8 @@ __all__ = [
     "METHODS",
     "MODES",
     "SimulationSetup",
+    "active_torques",
+    "as_partition",
     "check_callable",
     "check_initial",
     "check_options",

@@ -51,7 +51,7 @@ from fsjf.robot.free_flyer import configuration_rate, normalize_configuration
 from fsjf.robot.model import Robot
 from fsjf.sim.monitors import monitor
 from fsjf.sim.results import RESULT_KEYS, NoDenseOutputError, SimulationResult, load_result, save_result
-from fsjf.sim.setup import METHODS, MODES, SimulationSetup, check_callable, check_vector
+from fsjf.sim.setup import METHODS, MODES, SimulationSetup, active_torques, check_callable, check_vector
 from fsjf.validation import as_finite_array
 
 #: ``tau_active(t, q, v) -> (a,)`` active joint torques [N m].
@@ -111,13 +111,20 @@ def simulate_torque(
     """Torque-driven forward dynamics: tau_A on the active joints, zero elsewhere.
 
     Args:
-        robot: the free-floating arm (gravity zero).
-        partition: passive / active / locked joints; must fit ``robot``.
+        robot: the free-floating arm (gravity zero): a :class:`Robot`, a robot name or a
+            URDF path.
+        partition: a :class:`Partition` (passive / active / locked joints; must fit
+            ``robot``), or the passive joint numbers (an int or a list; every other healthy
+            joint is active).
         q0: (nq,) initial configuration (the quaternion is normalized).
         v0: (nv,) initial velocity, base twist in the LOCAL base frame.
         t_span: (t0, t1) [s], t1 > t0.
-        tau_active: ``tau_active(t, q, v) -> (a,)`` active torques [N m], in the
-            partition's active order; ``q`` has a unit quaternion.
+        tau_active: ``tau_active(t [s], q (nq,), v (nv,))`` returning the active torques
+            [N m], either as a ``{joint number (1-based): torque}`` mapping (active joints
+            left out get 0; a passive, locked or unknown joint is a
+            :class:`~fsjf.errors.JointNumberError`) or as an (a,) array in the partition's
+            active order ``partition.active`` (so with joint 1 passive, index 0 is joint 2).
+            ``q`` has a unit quaternion.
         rtol, atol: solve_ivp tolerances (atol applies to every state component, SI).
             The momentum drift scales with them: for SSRMS with a 100 kg base and tens
             of N m for 40 s it is about 1e4 x tol (8e-7 at 1e-10, 8e-10 at 1e-13), so a
@@ -132,20 +139,26 @@ def simulate_torque(
 
     Raises:
         TimeSpanError, NonFiniteError, ShapeError, InvalidArgumentError, PartitionError on
-        bad inputs; ShapeError / NonFiniteError naming ``tau_active`` when the callback
-        returns a bad value.
+        bad inputs; ShapeError / NonFiniteError / JointNumberError naming ``tau_active``
+        when the callback returns a bad value.
+
+    Example::
+
+        result = simulate_torque("ssrms", [1], q0, np.zeros(13), (0.0, 10.0), lambda t, q, v: {2: 1.0})
     """
     setup = SimulationSetup.check(
         robot, partition, q0, v0, t_span, rtol, atol, method, t_eval, max_step, scenario
     )
-    check_callable("tau_active", tau_active, "a callable tau_active(t, q, v) -> (a,)")
+    robot, partition = setup.robot, setup.partition
+    check_callable(
+        "tau_active", tau_active, "a callable tau_active(t, q, v) -> (a,) or {joint number: torque}"
+    )
     model, data = robot.model, robot.data
     nq, nv = robot.nq, robot.nv
     act = partition.active_indices
-    n_act = len(act)
 
     def torques(t, q, v):
-        tau_a = check_vector(f"tau_active(t={t:.6g})", tau_active(t, q.copy(), v.copy()), n_act)
+        tau_a = active_torques(robot, partition, f"tau_active(t={t:.6g})", tau_active(t, q.copy(), v.copy()))
         tau = np.zeros(nv)
         tau[act] = tau_a
         return tau
@@ -212,6 +225,7 @@ def simulate_motion(
     setup = SimulationSetup.check(
         robot, partition, q0, v0, t_span, rtol, atol, method, t_eval, max_step, scenario
     )
+    robot, partition = setup.robot, setup.partition
     check_callable("theta_active", theta_active, "a callable theta_active(t) -> (pos, vel, acc)")
     q0, v0 = setup.q0, setup.v0
     model, data = robot.model, robot.data

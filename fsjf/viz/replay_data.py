@@ -1,8 +1,8 @@
 """Result files for the viewers: load and check them, find their robot, resample them.
 
-A result file is the ``.npz`` of :func:`fsjf.sim.simulate.save_result` (keys ``t, q, v, tau,
-status, message, metadata``); :func:`load_replay` reads it without unpickling and checks
-shapes and values, :func:`as_replay` also takes arrays or result objects, and
+A result file is the ``.npz`` of :func:`fsjf.sim.results.save_result` (keys ``t, q, v, tau,
+status, message, metadata``), read by the one loader :func:`fsjf.sim.results.load_result`;
+:func:`as_replay` cuts a result (a path, arrays or a result object) down to a view's needs, and
 :func:`robot_for_result` rebuilds the robot the result was computed with (base override,
 locked joints) from its metadata.
 """
@@ -10,7 +10,6 @@ locked joints) from its metadata.
 from __future__ import annotations
 
 import json
-import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,8 +20,7 @@ import numpy as np
 from fsjf.errors import FsjfError, ResultFileError
 from fsjf.robot.catalog import known_robots, resolve_robot
 from fsjf.robot.model import Robot, default_urdf_path, load_robot
-
-RESULT_KEYS = ("t", "q", "v", "tau", "status", "message", "metadata")
+from fsjf.sim.results import RESULT_KEYS, check_trajectory, load_result
 
 
 @dataclass(frozen=True)
@@ -73,60 +71,18 @@ class ReplayData:
 
 
 def load_replay(path: str | Path) -> ReplayData:
-    """Read a result ``.npz`` (keys ``t, q, v, tau, status, message, metadata``) without pickle.
+    """The :class:`ReplayData` of a result file: :func:`fsjf.sim.results.load_result` (the one
+    loader, with all its checks) cut down to what a view needs.  Internal to the viewers;
+    people use :func:`fsjf.load_result`.
 
     Raises:
-        ResultFileError: missing or corrupt file, missing keys, bad shapes or values, or
-            metadata that is not a JSON object.
+        ResultFileError: as :func:`fsjf.sim.results.load_result`.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise ResultFileError(path, "no such file")
-    try:
-        with path.open("rb") as fh:
-            magic = fh.read(6)
-    except OSError as exc:
-        raise ResultFileError(path, f"unreadable ({exc.strerror or exc})") from exc
-    if magic == b"\x93NUMPY":
-        raise ResultFileError(path, "a single .npy array, not an .npz archive")
-    if not magic.startswith(b"PK"):
-        raise ResultFileError(path, "corrupt: not an .npz (zip) archive")
-    try:
-        with np.load(path, allow_pickle=False) as npz:
-            missing = [k for k in RESULT_KEYS if k not in npz.files]
-            if missing:
-                raise ResultFileError(path, f"missing keys {missing} (it has {sorted(npz.files)})")
-            t, q, v = (np.asarray(npz[k], dtype=float) for k in ("t", "q", "v"))
-            meta_text = str(npz["metadata"][()])
-            status, message = int(npz["status"]), str(npz["message"][()])
-    except ResultFileError:
-        raise
-    except Exception as exc:  # BadZipFile, zlib.error, ValueError (object arrays), OSError ...
-        kind = "truncated or damaged archive" if isinstance(exc, zipfile.BadZipFile) else "unreadable"
-        raise ResultFileError(path, f"corrupt .npz file, {kind} ({type(exc).__name__}: {exc})") from exc
-    try:
-        meta = json.loads(meta_text)
-    except ValueError as exc:
-        raise ResultFileError(path, f"metadata is not JSON ({exc})") from exc
-    if not isinstance(meta, dict):
-        raise ResultFileError(path, "metadata is not a JSON object")
-    replay = ReplayData(t=t, q=q, metadata=meta, source=str(path), status=status, message=message)
-    return _checked(replay, v_rows=v.shape[0] if v.ndim else -1)
+    return as_replay(load_result(path))
 
 
-def _checked(replay: ReplayData, v_rows: int | None = None) -> ReplayData:
-    t, q, src = replay.t, replay.q, replay.source
-    if t.ndim != 1 or t.size == 0 or q.ndim != 2 or q.shape[0] != t.size or q.shape[1] < 7:
-        raise ResultFileError(src, f"t has shape {t.shape} and q {q.shape}: expected (N,) and (N, nq >= 7)")
-    if v_rows is not None and v_rows != t.size:
-        raise ResultFileError(src, f"v has {v_rows} rows but t has {t.size} samples")
-    if not (np.isfinite(t).all() and np.isfinite(q).all()):
-        bad = int(np.flatnonzero(~(np.isfinite(t) & np.isfinite(q).all(axis=1)))[0])
-        raise ResultFileError(src, f"t or q holds NaN or inf (first at sample {bad})")
-    if np.any(np.diff(t) < 0):
-        raise ResultFileError(src, "t is not non-decreasing")
-    if np.any(np.linalg.norm(q[:, 3:7], axis=1) < 1e-9):
-        raise ResultFileError(src, "q holds a zero base quaternion (q[:, 3:7])")
+def _checked(replay: ReplayData) -> ReplayData:
+    check_trajectory(replay.source, replay.t, replay.q)
     return replay
 
 
@@ -140,6 +96,7 @@ def as_replay(result: Any) -> ReplayData:
     get = result.get if isinstance(result, Mapping) else lambda k, d=None: getattr(result, k, d)
     t, q, meta = get("t"), get("q"), get("metadata", {})
     status, message = get("status", 0), get("message", "")
+    source = str(get("source", "") or "<arrays>")
     if t is None or q is None:
         raise ResultFileError("<arrays>", "need t (N,) and q (N, nq)")
     if isinstance(meta, (str, bytes, np.ndarray)):
@@ -157,7 +114,7 @@ def as_replay(result: Any) -> ReplayData:
         status, message = int(np.asarray(status)), str(np.asarray(message)[()])
     except (TypeError, ValueError) as exc:
         raise ResultFileError("<arrays>", f"status {status!r} is not an integer") from exc
-    return _checked(ReplayData(arrays[0], arrays[1], dict(meta), "<arrays>", status, message))
+    return _checked(ReplayData(arrays[0], arrays[1], dict(meta), source, status, message))
 
 
 def _resolve_urdf(name: Any, source: str, robot_name: Any = None) -> str | Path:
@@ -252,8 +209,9 @@ def robot_for_result(result: Any, urdf: str | Path | None = None, ee_frame: str 
 
 def check_fits(robot: Robot, result: Any) -> None:
     """Raise :class:`ResultFileError` unless the result fits ``robot``: the metadata's
-    ``robot_name`` (and ``joint_names``, when there) are the robot's, and q has ``robot.nq``
-    columns."""
+    ``robot_name`` (and ``joint_names``, when there) are the robot's, its base
+    (``base_mass_kg``, ``base_inertia_kg_m2``, when there) is the robot's, and q has
+    ``robot.nq`` columns."""
     replay = as_replay(result)
     meta = replay.metadata
     robot_name = meta.get("robot_name")
@@ -266,6 +224,7 @@ def check_fits(robot: Robot, result: Any) -> None:
         raise ResultFileError(
             replay.source, f"result was computed for robot {robot_name!r}, not {robot.name!r}"
         )
+    _check_base(robot, replay)
     joint_names = meta.get("joint_names")
     if joint_names is not None and tuple(map(str, joint_names)) != tuple(robot.joint_names):
         raise ResultFileError(
@@ -285,6 +244,32 @@ def check_fits(robot: Robot, result: Any) -> None:
             )
 
 
+#: Relative tolerance on the base mass and inertia when a result is matched to a robot.
+_BASE_RTOL = 1e-9
+
+
+def _check_base(robot: Robot, replay: ReplayData) -> None:
+    """The result's base (metadata) is the robot's: else the centre of mass, the base motion
+    and every coupling drawn for it would belong to another body."""
+    meta = replay.metadata
+    mass, inertia = meta.get("base_mass_kg"), meta.get("base_inertia_kg_m2")
+    try:
+        same_mass = mass is None or np.isclose(float(mass), robot.base_mass_kg, rtol=_BASE_RTOL, atol=0.0)
+        same_inertia = inertia is None or np.allclose(
+            np.asarray(inertia, float).reshape(3, 3), robot.base_inertia_kg_m2, rtol=_BASE_RTOL, atol=0.0
+        )
+    except (TypeError, ValueError) as exc:
+        raise ResultFileError(replay.source, f"metadata base {mass!r}, {inertia!r} is not numbers") from exc
+    if not (same_mass and same_inertia):
+        shown = np.asarray(inertia, float).reshape(3, 3).tolist() if inertia is not None else "?"
+        raise ResultFileError(
+            replay.source,
+            f"result was computed with a base of {mass} kg, I_0 = {shown} kg m^2, but the robot has "
+            f"{robot.base_mass_kg:g} kg, I_0 = {np.asarray(robot.base_inertia_kg_m2).tolist()} kg m^2: "
+            "load the robot with that base (or use fsjf.viz.robot_for_result)",
+        )
+
+
 def resample(replay: ReplayData, fps: float, speed: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """``(t_sim (K,), q (K, nq))`` at ``fps`` frames per second of playback at ``speed``.
 
@@ -300,3 +285,5 @@ def resample(replay: ReplayData, fps: float, speed: float = 1.0) -> tuple[np.nda
     out = np.column_stack([np.interp(times, t, q[:, j]) for j in range(q.shape[1])])
     out[:, 3:7] /= np.linalg.norm(out[:, 3:7], axis=1, keepdims=True)
     return times, out
+
+__all__ = ["RESULT_KEYS", "ReplayData", "as_replay", "check_fits", "load_replay", "resample", "robot_for_result"]
