@@ -1,11 +1,19 @@
 """fsjf: free-floating space manipulators with free-swinging (zero-torque) joint failures.
 
-Quick use::
+Quick use (every task-level function and type is here, ``fsjf.<name>``; see ``__all__``)::
 
     import fsjf
-    robot = fsjf.load_robot(base_mass_kg=100.0, base_inertia_kg_m2=[100, 100, 100])
-    part = fsjf.Partition.for_robot(robot, passive=[1])
-    q = fsjf.make_configuration(robot, np.radians([-50, -170, 150, -60, 130, 170, 0]))
+    robot = fsjf.load_robot("ssrms", base="paper-light")        # 100 kg, diag(100) kg m^2
+    part = fsjf.Partition.for_robot(robot, passive=[4])
+    q = fsjf.make_configuration(robot, joint_angles_deg=[-50, -170, 150, -60, 130, 170, 0])
+    fsjf.local_indices(robot, part, q)["w_pA"]
+
+Conventions at every edge: a robot is a :class:`Robot`, a catalogue name
+(:func:`known_robots`) or a URDF path; a scenario is a :class:`Scenario`, a name
+(:func:`known_scenarios`) or a ``.toml`` path; joints are numbered 1..n (per-joint inputs may
+be ``{joint number: value}`` mappings); SI units and radians, degrees only in ``_deg`` names;
+every error is an :class:`FsjfError` naming the argument.  The submodules below are the
+implementation: their names may move; the names here stay.
 
 Layers, in the order the data flows (a layer imports only layers before it; the test
 ``tests/test_layers.py`` reads this list and enforces it):
@@ -28,7 +36,28 @@ import importlib
 import warnings
 
 from fsjf.coupling.partition import Partition
-from fsjf.errors import FsjfError
+from fsjf.errors import (
+    FrameNotFoundError,
+    FsjfError,
+    IncompleteBaseError,
+    InvalidArgumentError,
+    InvalidInertiaError,
+    InvalidMassError,
+    JointNumberError,
+    NoDenseOutputError,
+    NoExactFirstOrderRelation,
+    NonFiniteError,
+    PartitionError,
+    ResultFileError,
+    RobotFileError,
+    ScenarioError,
+    ShapeError,
+    TimeSpanError,
+    UnknownScenarioError,
+    ViewerError,
+)
+from fsjf.robot.base import BASE_PRESETS
+from fsjf.robot.catalog import known_robots
 from fsjf.robot.model import Robot, load_robot
 from fsjf.robot.state import PaperState, make_configuration, paper_from_pinocchio, pinocchio_from_paper
 
@@ -54,7 +83,42 @@ _MOVED = {
 }
 
 
+#: Front-door names imported on first use (so that ``import fsjf`` stays light): name -> module.
+_LAZY = {
+    "as_robot": "fsjf.robot.resolve",
+    "RobotSpec": "fsjf.robot.robot_spec",
+    "first_order_coupling": "fsjf.coupling.first_order",
+    "FirstOrderCoupling": "fsjf.coupling.first_order",
+    "second_order_coupling": "fsjf.coupling.second_order",
+    "SecondOrderCoupling": "fsjf.coupling.second_order",
+    "momentum_conservation": "fsjf.coupling.conservation",
+    "ConservationCheck": "fsjf.coupling.conservation",
+    "local_indices": "fsjf.coupling.indices",
+    "LocalIndices": "fsjf.coupling.indices",
+    "global_indices": "fsjf.analysis.sampling",
+    "GlobalReport": "fsjf.analysis.global_report",
+    "simulate_torque": "fsjf.sim.simulate",
+    "simulate_motion": "fsjf.sim.simulate",
+    "SimulationResult": "fsjf.sim.results",
+    "load_result": "fsjf.sim.results",
+    "save_result": "fsjf.sim.results",
+    "monitor": "fsjf.sim.monitors",
+    "Scenario": "fsjf.scenarios.spec",
+    "load_scenario": "fsjf.scenarios.spec",
+    "known_scenarios": "fsjf.scenarios.spec",
+    "run_scenario": "fsjf.scenarios.runner",
+    "ScenarioRun": "fsjf.scenarios.runner",
+    "write_outputs": "fsjf.scenarios.outputs",
+    "write_replay_html": "fsjf.viz.page",
+    "robot_for_result": "fsjf.viz.replay_data",
+}
+
+
 def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value  # later look-ups are plain attribute reads
+        return value
     if name in _MOVED:
         targets = _MOVED[name]
         warnings.warn(
@@ -64,6 +128,10 @@ def __getattr__(name: str):
         )
         return _namespace(name, targets)
     raise AttributeError(f"module 'fsjf' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
 
 
 def _namespace(name: str, targets: tuple[str, ...]):
@@ -79,14 +147,61 @@ def _namespace(name: str, targets: tuple[str, ...]):
 
 
 __all__ = [
-    "FsjfError",
+    # robots, states, partitions, coupling, indices, simulation, results, scenarios, replay
+    "BASE_PRESETS",
     "LAYERS",
     "PaperState",
     "Partition",
     "Robot",
+    "known_robots",
     "load_robot",
     "make_configuration",
     "paper_from_pinocchio",
     "pinocchio_from_paper",
+    "ConservationCheck",
+    "FirstOrderCoupling",
+    "GlobalReport",
+    "LocalIndices",
+    "RobotSpec",
+    "Scenario",
+    "ScenarioRun",
+    "SecondOrderCoupling",
+    "SimulationResult",
+    "as_robot",
+    "first_order_coupling",
+    "global_indices",
+    "known_scenarios",
+    "load_result",
+    "load_scenario",
+    "local_indices",
+    "momentum_conservation",
+    "monitor",
+    "robot_for_result",
+    "run_scenario",
+    "save_result",
+    "second_order_coupling",
+    "simulate_motion",
+    "simulate_torque",
+    "write_outputs",
+    "write_replay_html",
+    # errors
+    "FrameNotFoundError",
+    "FsjfError",
+    "IncompleteBaseError",
+    "InvalidArgumentError",
+    "InvalidInertiaError",
+    "InvalidMassError",
+    "JointNumberError",
+    "NoDenseOutputError",
+    "NoExactFirstOrderRelation",
+    "NonFiniteError",
+    "PartitionError",
+    "ResultFileError",
+    "RobotFileError",
+    "ScenarioError",
+    "ShapeError",
+    "TimeSpanError",
+    "UnknownScenarioError",
+    "ViewerError",
 ]
 __version__ = "0.1.0"

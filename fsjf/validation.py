@@ -120,7 +120,13 @@ def renamed_keyword(function: str, old: str, old_value: Any, new: str, new_value
 
 
 def per_joint_values(
-    name: str, value: Any, numbers: tuple[int, ...], n_joints: int, *, default: float = 0.0, what: str = "joint"
+    name: str,
+    value: Any,
+    numbers: tuple[int, ...],
+    n_joints: int,
+    *,
+    default: float = 0.0,
+    what: str = "joint",
 ) -> np.ndarray:
     """``(len(numbers),)`` floats, one per joint of ``numbers`` (1-based), in that order.
 
@@ -137,14 +143,42 @@ def per_joint_values(
         for key, x in value.items():
             if isinstance(key, bool) or not isinstance(key, (int, np.integer)) or int(key) not in numbers:
                 raise JointNumberError(
-                    f"{name} key", key, n_joints, f"the number of a{'n' if what[0] in 'aeiou' else ''} "
-                    f"{what}: one of {list(numbers)}"
+                    f"{name} key",
+                    key,
+                    n_joints,
+                    f"the number of a{'n' if what[0] in 'aeiou' else ''} {what}: one of {list(numbers)}",
                 )
             out[numbers.index(int(key))] = float(as_finite_array(f"{name}[{int(key)}]", x, ()))
         return out
     arr = as_finite_array(name, value)
     if arr.shape != (len(numbers),):
         raise ShapeError(
-            name, arr.shape, f"({len(numbers)},), one value per {what} {list(numbers)}, or a {{joint number: value}} mapping"
+            name,
+            arr.shape,
+            f"({len(numbers)},), one value per {what} {list(numbers)}, or a {{joint number: value}} mapping",
         )
     return arr
+
+
+def joint_numbers_arg(name: str, value: Any) -> tuple[int, ...] | None:
+    """A joint-set argument as a tuple of joint numbers: ``None`` stays ``None``, one int is
+    a set of one, any iterable of ints is taken as it is (range checks are the caller's).
+
+    Raises:
+        InvalidArgumentError: anything else (a string, a float, a mapping ...), naming ``name``.
+    """
+    if value is None:
+        return None
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        return (int(value),)
+    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__iter__"):
+        raise InvalidArgumentError(
+            name, value, "joint numbers (1-based): an int or a list of ints, e.g. [1, 4]"
+        )
+    out = tuple(value)
+    for number in out:
+        if isinstance(number, bool) or not isinstance(number, (int, np.integer)):
+            raise InvalidArgumentError(
+                name, value, "joint numbers (1-based): an int or a list of ints, e.g. [1, 4]"
+            )
+    return tuple(int(k) for k in out)

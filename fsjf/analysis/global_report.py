@@ -167,6 +167,9 @@ class GlobalReport:
         domain: the sampled box.
         base_mass_kg: m_0 of the robot [kg].
         notes: remarks for the reader (e.g. at how many states the exact first order exists).
+        robot: the robot's identity (:func:`fsjf.robot.summary.robot_identity`: name, URDF and
+            its sha256 digest, base mass and inertia, ee frame, locked joints).
+        fsjf_version: the fsjf release that computed the report.
     """
 
     samples: int
@@ -182,6 +185,8 @@ class GlobalReport:
     domain: SamplingDomain
     base_mass_kg: float
     notes: tuple[str, ...] = field(default=())
+    robot: dict = field(default_factory=dict)
+    fsjf_version: str = ""
 
     def value(self, form: str, name: str) -> float | None:
         """The global value (mean) of index ``name`` in ``form``."""
@@ -217,6 +222,8 @@ class GlobalReport:
             "domain": self.domain.to_dict(),
             "indices": {f: {n: s.to_dict() for n, s in self.indices[f].items()} for f in self.forms},
             "notes": list(self.notes),
+            "robot": dict(self.robot),
+            "fsjf_version": self.fsjf_version,
         }
 
     def format_table(self) -> str:

@@ -34,6 +34,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -55,7 +56,11 @@ from fsjf.coupling.forms import FORMS, check_form
 from fsjf.coupling.indices import FIRST_ORDER, INDEX_NAMES
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
+from fsjf.robot.model import Robot
+from fsjf.robot.resolve import as_robot_spec
 from fsjf.robot.robot_spec import RobotSpec, cached_robot
+from fsjf.robot.summary import fsjf_version, robot_identity
+from fsjf.validation import joint_numbers_arg
 
 #: States per task sent to a worker.
 DEFAULT_CHUNK_SIZE = 4096
@@ -83,8 +88,8 @@ class GlobalRequest:
     @classmethod
     def create(
         cls,
-        spec: RobotSpec,
-        passive: Sequence[int],
+        spec: RobotSpec | Robot | str | Path | None,
+        passive: int | Sequence[int],
         active: Sequence[int] | None = None,
         *,
         samples: int,
@@ -99,9 +104,11 @@ class GlobalRequest:
         """Validated request.
 
         Args:
-            spec: the robot (locked joints included) as a :class:`RobotSpec`.
-            passive, active: joint numbers (``active=None``: every healthy joint); at least
-                one passive joint.
+            spec: the robot (locked joints included): a :class:`RobotSpec`, a
+                :class:`~fsjf.robot.model.Robot` (rebuilt from its recipe in the workers), a
+                robot name or a URDF path (:func:`fsjf.robot.resolve.as_robot_spec`).
+            passive, active: joint numbers, an int or a list (``active=None``: every healthy
+                joint); at least one passive joint.
             samples: number of states (>= 1).
             domain: the sampled box (default Section 5.2.1's, :meth:`SamplingDomain.create`).
             sampler: ``"random"`` or ``"sobol"``; ``seed`` (>= 0) makes it reproducible.
@@ -114,6 +121,9 @@ class GlobalRequest:
         Raises:
             InvalidArgumentError: naming the bad argument.
         """
+        spec = as_robot_spec(spec)
+        passive = joint_numbers_arg("passive", passive)
+        active = joint_numbers_arg("active", active)
         samples = check_int("samples", samples, 1)
         seed = check_int("seed", seed, 0)
         replicates = check_int("replicates", replicates, 1)
@@ -213,8 +223,8 @@ def evaluate_requests(
 
 
 def global_indices(
-    spec: RobotSpec,
-    passive: Sequence[int],
+    robot: RobotSpec | Robot | str | Path | None,
+    passive: int | Sequence[int],
     active: Sequence[int] | None = None,
     *,
     executor: Executor | None = None,
@@ -222,22 +232,38 @@ def global_indices(
     progress: bool = False,
     **sampling,
 ) -> GlobalReport:
-    """Eq 79 by sampling: every local index, both forms, over ``samples`` states.
+    """Global coupling indices (eq 79): every local index, both forms, averaged over sampled states.
 
     Args:
-        spec, passive, active: the robot and the joint sets, as :meth:`GlobalRequest.create`.
+        robot: a :class:`~fsjf.robot.model.Robot`, a robot name (``"ur5"``), a URDF path or
+            a :class:`RobotSpec` (locked joints included).
+        passive: the free-swinging joints (1-based): an int or a list; at least one.
+        active: the active joints (default: every other healthy joint).
         executor: any :class:`concurrent.futures.Executor` (e.g. Dask's
             ``Client.get_executor()``); overrides ``jobs``.
         jobs: local worker processes (default every core; 1 runs in-process).
         progress: show a tqdm bar on stderr.
         **sampling: the other keyword arguments of :meth:`GlobalRequest.create`:
-            ``samples`` (required), ``domain``, ``sampler``, ``seed``, ``replicates``,
-            ``forms``, ``chunk_size``, ``single_q``.
+            ``samples`` (required, number of states), ``domain`` (the sampled box: joint
+            ranges [deg], base position [m] and attitude [deg] bounds), ``sampler``
+            (``"sobol"`` | ``"random"``), ``seed``, ``replicates``, ``forms``,
+            ``chunk_size``, ``single_q`` ((nq,) Pinocchio q of the ``single`` column).
 
     Returns:
-        :class:`GlobalReport`.
+        :class:`GlobalReport`: per form and index the global value (mean), its standard
+        error, maximum and minimum (with their states) and the count; ``to_dict()`` also
+        carries the robot's identity and the fsjf version.
+
+    Raises:
+        InvalidArgumentError, JointNumberError, PartitionError: naming the bad argument,
+        before any work starts.
+
+    Example::
+
+        report = global_indices("ur5", passive=[2], samples=256, jobs=2)
+        report.value("exact", "w_pA")
     """
-    request = GlobalRequest.create(spec, passive, active, **sampling)
+    request = GlobalRequest.create(robot, passive, active, **sampling)
     return evaluate_requests([request], executor=executor, jobs=jobs, progress=progress, desc="fsjf global")[
         0
     ]
@@ -284,6 +310,8 @@ def _report(req: GlobalRequest, tasks: list[_Task], partials: list[dict]) -> Glo
         domain=req.domain,
         base_mass_kg=robot.base_mass_kg,
         notes=tuple(notes),
+        robot=robot_identity(robot),
+        fsjf_version=fsjf_version(),
     )
 
 

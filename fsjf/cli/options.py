@@ -14,9 +14,9 @@ import numpy as np
 
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError, JointNumberError
+from fsjf.robot.base import BASE_PRESETS, resolve_base
 from fsjf.robot.model import Robot, load_robot
 from fsjf.robot.state import make_configuration
-from fsjf.validation import check_inertia, check_mass
 
 #: The configuration quoted throughout Section 5 of the paper [deg].
 PAPER_Q_DEG = (-50.0, -170.0, 150.0, -60.0, 130.0, 170.0, 0.0)
@@ -76,15 +76,28 @@ def add_robot_options(
         help="end-effector frame (default: the robot's; ee for SSRMS)",
     )
     if with_base:
-        group.add_argument("--base-mass", default=None, metavar="KG", help="override m_0 [kg]")
+        group.add_argument(
+            "--base",
+            default=None,
+            metavar="PRESET",
+            help="a named base: "
+            + ", ".join(
+                f"{name} ({mass:g} kg, diag({inertia[0]:g}) kg m^2)"
+                for name, (mass, inertia) in BASE_PRESETS.items()
+            ),
+        )
+        group.add_argument(
+            "--base-mass", default=None, metavar="KG", help="override m_0 [kg] (with --base-inertia)"
+        )
         group.add_argument(
             "--base-inertia",
             default=None,
             metavar="I",
-            help="override I_0 about C_0 [kg m^2]: 3 values (diagonal) or 9 (row-major 3x3 SPD)",
+            help="override I_0 about C_0 [kg m^2]: 3 values (diagonal) or 9 (row-major 3x3 SPD) "
+            "(with --base-mass)",
         )
     else:
-        parser.set_defaults(base_mass=None, base_inertia=None)
+        parser.set_defaults(base=None, base_mass=None, base_inertia=None)
 
 
 def add_configuration_options(parser: argparse.ArgumentParser) -> None:
@@ -123,21 +136,25 @@ def add_partition_options(parser: argparse.ArgumentParser, default_passive: str 
     )
 
 
+#: The CLI's names for ``load_robot``'s ``base``, ``base_mass_kg``, ``base_inertia_kg_m2``.
+BASE_FLAGS = ("--base", "--base-mass", "--base-inertia")
+
+
 def base_override(args: argparse.Namespace) -> dict:
-    """``load_robot`` keyword arguments for ``--base-mass`` / ``--base-inertia``."""
-    out: dict = {}
+    """``load_robot`` keyword arguments for ``--base`` or ``--base-mass`` + ``--base-inertia``
+    (both halves or neither: one alone is an error naming the other flag)."""
+    mass = None
     if args.base_mass is not None:
         try:
-            out["base_mass_kg"] = check_mass("--base-mass", float(args.base_mass))
+            mass = float(args.base_mass)
         except ValueError as exc:
-            if isinstance(exc, InvalidArgumentError):
-                raise
             raise InvalidArgumentError("--base-mass", args.base_mass, "a mass > 0 kg") from exc
+    inertia = None
     if args.base_inertia is not None:
         values = parse_floats("--base-inertia", args.base_inertia, (3, 9))
-        matrix = np.diag(values) if len(values) == 3 else np.reshape(values, (3, 3))
-        out["base_inertia_kg_m2"] = check_inertia("--base-inertia", matrix)
-    return out
+        inertia = np.diag(values) if len(values) == 3 else np.reshape(values, (3, 3))
+    mass, inertia = resolve_base(getattr(args, "base", None), mass, inertia, names=BASE_FLAGS)
+    return {} if mass is None else {"base_mass_kg": mass, "base_inertia_kg_m2": inertia}
 
 
 def robot_from_args(args: argparse.Namespace, locked: dict[int, float] | None = None) -> Robot:

@@ -109,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
     probe = robot_from_args(args)
     scenario = apply_overrides(scenario, args, probe.n_joints, probe.name == "ssrms")
     result = run_scenario(
-        scenario, args.planner, robot_path=args.robot, ee_frame=args.ee_frame, base=base_override(args)
+        scenario, args.planner, robot=args.robot, ee_frame=args.ee_frame, base=base_override(args)
     )
     written = write_outputs(result, out, html_writer=write_replay_html if args.html else None)
     if args.json:

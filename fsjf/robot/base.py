@@ -106,7 +106,9 @@ def resolve_base(
             value, missing = base_inertia_kg_m2, mass_name
             example = f"{mass_name} 100" if cli else f"{mass_name}=100"
         given = mass_name if inertia is None else inertia_name
-        raise IncompleteBaseError(given, value, missing, f"{example}, or {preset} for 100 kg, diag(100) kg m^2")
+        raise IncompleteBaseError(
+            given, value, missing, f"{example}, or {preset} for 100 kg, diag(100) kg m^2"
+        )
     return mass, inertia
 
 

@@ -72,8 +72,12 @@ class Robot:
 
     def __repr__(self) -> str:
         inertia = np.asarray(self.base_inertia_kg_m2, float)
-        diagonal = np.allclose(inertia, np.diag(np.diag(inertia)), rtol=0.0, atol=1e-12 * np.abs(inertia).max())
-        shown = f"diag({', '.join(f'{x:g}' for x in np.diag(inertia))})" if diagonal else str(inertia.tolist())
+        diagonal = np.allclose(
+            inertia, np.diag(np.diag(inertia)), rtol=0.0, atol=1e-12 * np.abs(inertia).max()
+        )
+        shown = (
+            f"diag({', '.join(f'{x:g}' for x in np.diag(inertia))})" if diagonal else str(inertia.tolist())
+        )
         locked = f", locked={sorted(self.locked)}" if self.locked else ""
         return (
             f"Robot({self.name or Path(self.source).stem!r}, nq={self.nq}, nv={self.nv}, "

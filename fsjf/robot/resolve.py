@@ -71,9 +71,7 @@ def _merged(robot: Any, overrides: dict) -> dict:
 
 def _check_kind(robot: Any) -> None:
     if robot is not None and not isinstance(robot, (Robot, RobotSpec, str, os.PathLike)):
-        raise InvalidArgumentError(
-            "robot", robot, ROBOT_KINDS.format(names=", ".join(known_robots()))
-        )
+        raise InvalidArgumentError("robot", robot, ROBOT_KINDS.format(names=", ".join(known_robots())))
 
 
 def as_robot(robot: Robot | RobotSpec | str | os.PathLike | None = None, **overrides: Any) -> Robot:
@@ -108,9 +106,7 @@ def as_robot(robot: Robot | RobotSpec | str | os.PathLike | None = None, **overr
     return load_robot(robot, **overrides)
 
 
-def as_robot_spec(
-    robot: Robot | RobotSpec | str | os.PathLike | None = None, **overrides: Any
-) -> RobotSpec:
+def as_robot_spec(robot: Robot | RobotSpec | str | os.PathLike | None = None, **overrides: Any) -> RobotSpec:
     """The picklable :class:`RobotSpec` of ``robot`` (same arguments as :func:`as_robot`).
 
     A name or path is not loaded here: the spec is checked where it is first loaded.

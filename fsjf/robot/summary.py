@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
+from functools import lru_cache
+from importlib import metadata
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -69,4 +73,39 @@ def model_summary(robot: Robot, q: np.ndarray, q_deg: np.ndarray) -> dict:
             "position_m": pose.translation.tolist(),
             "rpy_deg": np.degrees(pin.rpy.matrixToRpy(pose.rotation)).tolist(),
         },
+    }
+
+
+def fsjf_version() -> str:
+    """The installed fsjf version (``"unknown"`` when run from a source tree not installed)."""
+    try:
+        return metadata.version("fsjf")
+    except metadata.PackageNotFoundError:  # pragma: no cover - not installed
+        return "unknown"
+
+
+@lru_cache(maxsize=32)
+def _sha256(path: str, mtime_ns: int) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def robot_identity(robot: Robot) -> dict:
+    """Which robot a report is about, JSON-ready: ``name``, ``urdf`` (path) and ``urdf_sha256``
+    (digest of the file's bytes), ``base_mass_kg`` [kg], ``base_inertia_kg_m2`` (3x3, about
+    C_0, base axes) [kg m^2], ``ee_frame``, ``joint_names``, ``locked_deg`` ({joint number:
+    angle [deg]})."""
+    path = Path(robot.source)
+    try:
+        digest = _sha256(str(path.resolve()), path.stat().st_mtime_ns)
+    except OSError:
+        digest = None
+    return {
+        "name": robot.name,
+        "urdf": str(path),
+        "urdf_sha256": digest,
+        "base_mass_kg": float(robot.base_mass_kg),
+        "base_inertia_kg_m2": np.asarray(robot.base_inertia_kg_m2, float).tolist(),
+        "ee_frame": robot.ee_frame,
+        "joint_names": list(robot.joint_names),
+        "locked_deg": {str(k): math.degrees(a) for k, a in robot.locked.items()},
     }

@@ -18,6 +18,8 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -35,11 +37,13 @@ from fsjf.motion.trajectories import (
     QuinticProfile,
     Trajectory,
 )
-from fsjf.robot.model import Robot, load_robot
+from fsjf.robot.model import Robot
+from fsjf.robot.resolve import as_robot
 from fsjf.robot.state import base_rotation, make_configuration
-from fsjf.scenarios.spec import Scenario
+from fsjf.scenarios.spec import Scenario, as_scenario
 from fsjf.sim.replay import ReplayReport, attitude_change_deg, ee_positions, replay_plan
 from fsjf.sim.simulate import SimulationResult, monitor, simulate_torque
+from fsjf.validation import UNSET, renamed_keyword
 
 PLANNERS = ("exact", "paper")
 
@@ -71,18 +75,15 @@ class ScenarioRun:
 
 
 def scenario_robot(
-    scenario: Scenario, robot_path: str | None = None, ee_frame: str | None = None, base: dict | None = None
+    scenario: Scenario, robot: Any = None, ee_frame: str | None = None, base: Any = None
 ) -> Robot:
-    """The robot of ``scenario`` with its base override (``base``, the ``load_robot``
-    base keywords, replaces the scenario's when given)."""
-    kwargs = {}
-    if scenario.base_mass_kg is not None:
-        kwargs["base_mass_kg"] = scenario.base_mass_kg
-    if scenario.base_inertia_diag_kg_m2 is not None:
-        kwargs["base_inertia_kg_m2"] = scenario.base_inertia_diag_kg_m2
-    if base:
-        kwargs = dict(base)
-    return load_robot(robot_path, ee_frame=ee_frame, **kwargs)
+    """The robot of ``scenario``: ``robot`` (a Robot, name, URDF path or ``None`` for SSRMS,
+    :func:`fsjf.robot.resolve.as_robot`) with the scenario's ``[base]`` override, or with
+    ``base`` instead when given (a preset name such as ``"paper-light"`` or a mapping
+    ``{"base_mass_kg", "base_inertia_kg_m2"}``, :func:`fsjf.robot.base.resolve_base`)."""
+    if not base and scenario.base_mass_kg is not None:
+        base = {"base_mass_kg": scenario.base_mass_kg, "base_inertia_kg_m2": scenario.base_inertia_diag_kg_m2}
+    return as_robot(robot, ee_frame=ee_frame, base=base or None)
 
 
 def initial_configuration(robot: Robot, scenario: Scenario) -> np.ndarray:
@@ -202,20 +203,44 @@ def _run_pd(robot, partition, q0, duration, reference, kp, kd, form, name, null_
 
 
 def run_scenario(
-    scenario: Scenario,
+    scenario: Scenario | str | Path,
     planner: str = "exact",
-    robot_path: str | None = None,
+    robot: Any = None,
     ee_frame: str | None = None,
-    base: dict | None = None,
+    base: Any = None,
+    *,
+    robot_path: Any = UNSET,
 ) -> ScenarioRun:
-    """Run ``scenario`` with the ``planner`` form (``"exact"`` or ``"paper"``); no files written.
+    """Run a scenario under the zero-torque physics with the ``planner`` form; no files written.
 
-    ``robot_path``/``ee_frame``/``base`` choose another arm and base (see :func:`scenario_robot`).
+    Args:
+        scenario: a :class:`Scenario`, a shipped scenario's name (``"pd-regulate"``, ...;
+            :func:`fsjf.scenarios.spec.known_scenarios`) or a ``.toml`` path.
+        planner: ``"exact"`` (the physics) or ``"paper"`` (the printed relations).
+        robot: the arm: a Robot, a robot name or a URDF path (default SSRMS).
+            (``robot_path=`` is its deprecated old name.)
+        ee_frame: the end-effector frame (default: the robot's).
+        base: another base instead of the scenario's: a preset name (``"paper-light"``) or
+            ``{"base_mass_kg": [kg], "base_inertia_kg_m2": [kg m^2]}`` (see :func:`scenario_robot`).
+
+    Returns:
+        A :class:`ScenarioRun`; ``summary`` is the ``summary.json`` content.
+
+    Raises:
+        InvalidArgumentError (naming ``planner``, ``robot``, ``base`` ...), UnknownScenarioError,
+        ScenarioError, and the robot loader's errors.
+
+    Example::
+
+        run = run_scenario("pd-regulate")
+        run.summary["pd"]["settling_time_s"]
     """
+    robot = renamed_keyword("run_scenario", "robot_path", robot_path, "robot", robot)
+    scenario = as_scenario(scenario)
     if planner not in PLANNERS:
-        raise InvalidArgumentError("--planner", planner, " or ".join(PLANNERS))
+        raise InvalidArgumentError("planner", planner, " or ".join(map(repr, PLANNERS)))
     start_wall = time.perf_counter()
-    robot = scenario_robot(scenario, robot_path, ee_frame, base)
+    robot = scenario_robot(scenario, robot, ee_frame, base)
     partition = Partition.for_robot(robot, scenario.passive)
     q0 = initial_configuration(robot, scenario)
     duration = scenario.duration_s

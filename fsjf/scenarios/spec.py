@@ -8,7 +8,7 @@ Schema (every scenario)::
     passive = [j, ...]            free-swinging joints (1-based)
     q0_deg = [...]                initial joint angles [deg], one per arm joint
     base_pose = [x, y, z, roll, pitch, yaw]   [m, deg], optional (default zeros)
-    [base] mass_kg, inertia_diag_kg_m2        optional override of the URDF's base
+    [base] mass_kg, inertia_diag_kg_m2        optional override of the URDF's base (both or neither)
 
     [plan]  (kind = "plan")       task (see TASKS), rows (eq 42 row names), profile
                                   ("quartic" | "quintic"), feedback_gain [1/s], steps,
@@ -32,7 +32,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from fsjf.errors import ScenarioError, UnknownScenarioError
+from fsjf.errors import InvalidArgumentError, ScenarioError, UnknownScenarioError
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -227,6 +227,17 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
             "settle_band_deg": pd.number("settle_band_deg", 0.1, positive=True),
             "null_space_damping": pd.number("null_space_damping", 0.0, non_negative=True),
         }
+    mass = base.number("mass_kg", None, positive=True)
+    inertia = base.numbers("inertia_diag_kg_m2", None, length=3)
+    if (mass is None) != (inertia is None):
+        given, missing = (
+            ("mass_kg", "inertia_diag_kg_m2") if inertia is None else ("inertia_diag_kg_m2", "mass_kg")
+        )
+        raise base.fail(
+            given,
+            f"given without base.{missing}: give both (else the URDF's {missing.split('_')[0]} would be "
+            "kept silently), e.g. mass_kg = 100.0 and inertia_diag_kg_m2 = [100.0, 100.0, 100.0]",
+        )
     return Scenario(
         name=top.get("name", kind=str),
         title=top.get("title", "", kind=str),
@@ -236,8 +247,8 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
         passive=passive,
         q0_deg=top.numbers("q0_deg"),
         base_pose=top.numbers("base_pose", [0.0] * 6, length=6),
-        base_mass_kg=base.number("mass_kg", None, positive=True),
-        base_inertia_diag_kg_m2=base.numbers("inertia_diag_kg_m2", None, length=3),
+        base_mass_kg=mass,
+        base_inertia_diag_kg_m2=inertia,
         plan=plan_table,
         fallback=fallback_table,
         pd=pd_table,
@@ -261,3 +272,22 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"scenario {source}: not valid TOML ({exc})") from exc
     return scenario_from_dict(data, source)
+
+
+def as_scenario(scenario: Scenario | str | Path) -> Scenario:
+    """``scenario`` as a :class:`Scenario`: a Scenario as it is, a shipped scenario's name
+    (:func:`known_scenarios`) or the path of a ``.toml`` file (:func:`load_scenario`).
+
+    Raises:
+        UnknownScenarioError: an unknown name; ScenarioError: a malformed file;
+        InvalidArgumentError: another type.
+    """
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, (str, Path)):
+        return load_scenario(scenario)
+    raise InvalidArgumentError(
+        "scenario",
+        scenario,
+        "a Scenario, a scenario name (" + ", ".join(known_scenarios()) + ") or a .toml path",
+    )

@@ -226,7 +226,9 @@ def check_trajectory(source: Any, t: np.ndarray, q: np.ndarray) -> None:
     """Raise :class:`ResultFileError` (naming ``source``) unless ``t`` (N,) [s] and ``q``
     (N, nq >= 7) are finite, ``t`` is non-decreasing and no base quaternion is zero."""
     if t.ndim != 1 or t.size == 0 or q.ndim != 2 or q.shape[0] != t.size or q.shape[1] < 7:
-        raise ResultFileError(source, f"t has shape {t.shape} and q {q.shape}: expected (N,) and (N, nq >= 7)")
+        raise ResultFileError(
+            source, f"t has shape {t.shape} and q {q.shape}: expected (N,) and (N, nq >= 7)"
+        )
     if not (np.isfinite(t).all() and np.isfinite(q).all()):
         bad = int(np.flatnonzero(~(np.isfinite(t) & np.isfinite(q).all(axis=1)))[0])
         raise ResultFileError(source, f"t or q holds NaN or inf (first at sample {bad})")
@@ -236,4 +238,11 @@ def check_trajectory(source: Any, t: np.ndarray, q: np.ndarray) -> None:
         raise ResultFileError(source, "q holds a zero base quaternion (q[:, 3:7])")
 
 
-__all__ = ["RESULT_KEYS", "NoDenseOutputError", "SimulationResult", "check_trajectory", "load_result", "save_result"]
+__all__ = [
+    "RESULT_KEYS",
+    "NoDenseOutputError",
+    "SimulationResult",
+    "check_trajectory",
+    "load_result",
+    "save_result",
+]

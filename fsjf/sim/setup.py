@@ -22,7 +22,7 @@ from fsjf.errors import InvalidArgumentError, NonFiniteError, ShapeError, TimeSp
 from fsjf.robot.free_flyer import normalize_configuration
 from fsjf.robot.model import Robot
 from fsjf.robot.resolve import as_robot
-from fsjf.validation import as_finite_array, per_joint_values
+from fsjf.validation import as_finite_array, joint_numbers_arg, per_joint_values
 
 METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 MODES = ("torque", "motion")
@@ -87,13 +87,7 @@ def as_partition(robot: Robot, partition: Any) -> Partition:
     joint numbers (an int or an iterable of ints; every other healthy joint is active)."""
     if isinstance(partition, Partition):
         return partition
-    if isinstance(partition, (int, np.integer)) and not isinstance(partition, bool):
-        partition = (int(partition),)
-    if isinstance(partition, (str, bytes)) or not hasattr(partition, "__iter__"):
-        raise InvalidArgumentError(
-            "partition", partition, "a Partition or the passive joint numbers (an int or a list of ints)"
-        )
-    return Partition.for_robot(robot, tuple(partition))
+    return Partition.for_robot(robot, joint_numbers_arg("partition", partition))
 
 
 def active_torques(robot: Robot, partition: Partition, name: str, value: Any) -> np.ndarray:

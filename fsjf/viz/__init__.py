@@ -20,7 +20,6 @@ from __future__ import annotations
 from fsjf.viz.live import LiveViewer, play, serve_loopback
 from fsjf.viz.page import replay_html, write_replay_html
 from fsjf.viz.replay_data import (
-    RESULT_KEYS,
     ReplayData,
     as_replay,
     check_fits,
@@ -56,7 +55,6 @@ __all__ = [
     "LOCKED_JOINT_RGBA",
     "PASSIVE_JOINT_RGBA",
     "PASSIVE_LINK_RGBA",
-    "RESULT_KEYS",
     "TRIAD_SCALE_M",
     "ArmScene",
     "LiveViewer",

@@ -20,7 +20,7 @@ import numpy as np
 from fsjf.errors import FsjfError, ResultFileError
 from fsjf.robot.catalog import known_robots, resolve_robot
 from fsjf.robot.model import Robot, default_urdf_path, load_robot
-from fsjf.sim.results import RESULT_KEYS, check_trajectory, load_result
+from fsjf.sim.results import check_trajectory, load_result
 
 
 @dataclass(frozen=True)
@@ -285,5 +285,3 @@ def resample(replay: ReplayData, fps: float, speed: float = 1.0) -> tuple[np.nda
     out = np.column_stack([np.interp(times, t, q[:, j]) for j in range(q.shape[1])])
     out[:, 3:7] /= np.linalg.norm(out[:, 3:7], axis=1, keepdims=True)
     return times, out
-
-__all__ = ["RESULT_KEYS", "ReplayData", "as_replay", "check_fits", "load_replay", "resample", "robot_for_result"]
