@@ -164,8 +164,11 @@ class UnknownScenarioError(FsjfError, KeyError):
 
 
 class NoExactFirstOrderRelation(FsjfError):
-    """The exact first-order relation does not exist (a passive joint does not conserve
-    its generalized momentum), so first-order matrices in the exact form are undefined."""
+    """The exact first-order relation does not exist at this state.
+
+    A passive joint does not conserve its generalized momentum, so first-order matrices in
+    the exact form are undefined.
+    """
 
 
 class NoDenseOutputError(FsjfError):
@@ -173,5 +176,8 @@ class NoDenseOutputError(FsjfError):
 
 
 class ViewerError(FsjfError, RuntimeError):
-    """A view could not be set up: the robot's visuals are unreadable, or the meshcat server
-    did not start or stopped answering."""
+    """A view could not be set up.
+
+    The robot's visuals are unreadable, or the meshcat server did not start or stopped
+    answering.
+    """

@@ -58,7 +58,12 @@ def example_robot_data_dir() -> Path | None:
 
 
 def known_robots() -> list[str]:
-    """Names accepted by :func:`resolve_robot`."""
+    """The robot names that every ``robot`` argument accepts besides a Robot or a URDF path.
+
+    Returns:
+        ``["ssrms", "ur5", "panda", "kinova", "z1"]`` (no physical quantities); the
+        example-robot-data arms need the ``robots`` extra.
+    """
     return [SSRMS, *EXAMPLE_ROBOTS]
 
 

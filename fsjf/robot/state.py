@@ -130,7 +130,20 @@ def _radians(stem: str, rad: Any, deg: Any, robot: Robot, *, joint: bool) -> np.
 
 
 def pinocchio_from_paper(robot: Robot, state: PaperState) -> tuple[np.ndarray, np.ndarray]:
-    """``(q (nq,), v (nv,))`` in Pinocchio's layout from a :class:`PaperState`."""
+    """Pinocchio's ``(q (nq,), v (nv,))`` from a state in the paper's convention.
+
+    Args:
+        robot: the robot (``nq``, ``nv``).
+        state: a :class:`PaperState`: r_0 (3,) [m], RPY (3,) [rad], joint angles (n,) [rad],
+            base twist (6,) in the INERTIAL frame [m/s, rad/s], joint rates (n,) [rad/s].
+
+    Returns:
+        ``(q, v)``: ``q = [r_0, quaternion x y z w, angles]``, ``v = [v_0, omega_0`` in the
+        LOCAL base frame, ``rates]``.
+
+    Raises:
+        ShapeError, NonFiniteError: a field of the wrong shape or not finite.
+    """
     n = _n_arm(robot)
     r0 = as_finite_array("base_position_m", state.base_position_m, (3,))
     rpy = as_finite_array("base_rpy_rad", state.base_rpy_rad, (3,))
@@ -150,7 +163,19 @@ def pinocchio_from_paper(robot: Robot, state: PaperState) -> tuple[np.ndarray, n
 
 
 def paper_from_pinocchio(robot: Robot, q, v) -> PaperState:
-    """The :class:`PaperState` of Pinocchio's ``q`` (nq,) and ``v`` (nv,)."""
+    """The state in the paper's convention (inertial base twist, RPY) of Pinocchio's ``(q, v)``.
+
+    Args:
+        robot: the robot (``nq``, ``nv``).
+        q: (nq,) configuration, Pinocchio's free-flyer layout.
+        v: (nv,) velocity, base twist in the LOCAL base frame [m/s, rad/s].
+
+    Returns:
+        A :class:`PaperState` (base twist in the INERTIAL frame, RPY [rad]).
+
+    Raises:
+        ShapeError, NonFiniteError: ``q`` or ``v`` of the wrong shape or not finite.
+    """
     q = as_finite_array("q", q, (robot.nq,))
     v = as_finite_array("v", v, (robot.nv,))
     rot = base_rotation(q)

@@ -27,7 +27,8 @@ def write_outputs(run: ScenarioRun, out_dir: str | Path, html_writer: HtmlWriter
             so it is handed in); ``None`` writes no page.
 
     Returns:
-        The paths written, ``summary.json`` last.
+        The paths written, ``summary.json`` last (the files hold SI units, angles [deg] in
+        ``_deg`` keys; the result's arrays q (N, nq), v (N, nv)).
 
     All or nothing (:func:`fsjf.fileio.atomic_output_dir`): a failure or Ctrl-C part-way
     leaves ``out_dir`` as it was, never a mix of two runs.

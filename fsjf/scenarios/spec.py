@@ -47,7 +47,20 @@ PATHS = ("arc", "line")
 
 @dataclass(frozen=True)
 class Scenario:
-    """A validated scenario (see the module docstring for the fields' meaning and units)."""
+    """A validated scenario (the module docstring gives the TOML schema).
+
+    Attributes:
+        name, title, section: what it is (``section``: the paper's section).
+        kind: ``"plan"`` (first-order plan + physics replay) or ``"pd"`` (eq 82 closed loop).
+        duration_s: the run's length [s].
+        passive: the free-swinging joints (1-based).
+        q0_deg: (n,) initial joint angles [deg].
+        base_pose: (6,) base position [m] and roll, pitch, yaw [deg].
+        base_mass_kg: m_0 override [kg] or ``None``; with ``base_inertia_diag_kg_m2``
+            (3,) [kg m^2] (both or neither).
+        plan, fallback, pd: the task tables (targets [deg] / [m], gains [1/s], [1/s^2]).
+        source: the file it came from.
+    """
 
     name: str
     title: str
@@ -71,7 +84,11 @@ def scenario_dir():
 
 
 def known_scenarios() -> list[str]:
-    """Names of the shipped scenarios."""
+    """The names of the shipped scenarios (Section 5's tasks).
+
+    Returns:
+        Sorted names, e.g. ``"pd-regulate"`` (no physical quantities).
+    """
     return sorted(p.name[: -len(".toml")] for p in scenario_dir().iterdir() if p.name.endswith(".toml"))
 
 
@@ -257,7 +274,20 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
-    """A shipped scenario by name, or any scenario file by path (``.toml``)."""
+    """Load and validate a scenario: a shipped one by name, or any ``.toml`` file by path.
+
+    Args:
+        name_or_path: a name of :func:`known_scenarios` or a ``.toml`` path (the schema of
+            the module docstring; angles [deg], durations [s], base mass [kg] and inertia
+            [kg m^2]).
+
+    Returns:
+        The :class:`Scenario`.
+
+    Raises:
+        UnknownScenarioError: neither a known name nor a ``.toml`` file;
+        ScenarioError: malformed TOML or a bad key, naming the file and the key.
+    """
     text_name = str(name_or_path)
     if text_name in known_scenarios():
         resource = scenario_dir().joinpath(f"{text_name}.toml")

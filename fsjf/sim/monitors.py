@@ -22,7 +22,16 @@ from fsjf.validation import as_finite_array
 def monitor(robot: Robot, result: SimulationResult, point: Any = (0.0, 0.0, 0.0)) -> dict[str, Any]:
     """Conservation and torque monitors over the samples of ``result``.
 
-    Returns a dict:
+    Args:
+        robot: the robot the result belongs to (q (N, nq), v (N, nv) must fit it).
+        result: a :class:`~fsjf.sim.results.SimulationResult` (fresh or loaded).
+        point: (3,) a fixed point of the inertial frame [m], for the angular momentum.
+
+    Raises:
+        ShapeError: the result does not fit ``robot``.
+
+    Returns:
+        A dict:
         ``momentum`` (N, 6): [P (kg m/s); L about ``point`` (kg m^2/s)], inertial frame;
         ``momentum_drift``: max |momentum - momentum[0]| over samples and components;
         ``linear_momentum_drift``, ``angular_momentum_drift``: the same per half;
@@ -30,8 +39,6 @@ def monitor(robot: Robot, result: SimulationResult, point: Any = (0.0, 0.0, 0.0)
         ``passive_torque_Nm`` (N, p): tau on the passive rows (zero when free-swinging);
         ``base_wrench`` (N, 6): tau on the base rows (local frame [N, N m]);
         ``active_power_W`` (N,): tau_A . thetadot_A.
-
-    ``point`` (3,) is a fixed point of the inertial frame [m].
     """
     q = np.asarray(result.q, float)
     v = np.asarray(result.v, float)

@@ -115,11 +115,19 @@ def _json_default(value: Any) -> Any:
 
 
 def save_result(path: str | Path, result: SimulationResult) -> Path:
-    """Write ``result`` to ``path`` (``.npz``) atomically.
+    """Write a simulation result to an ``.npz`` file atomically (read it with :func:`load_result`).
 
-    Keys: ``t (N,)``, ``q (N, nq)``, ``v (N, nv)``, ``tau (N, nv)``, ``status`` (int),
-    ``message`` (str) and ``metadata`` (JSON string of ``result.metadata`` plus
-    ``wall_s``).  The dense output is not saved.
+    Args:
+        path: the file to write (an earlier file there is replaced whole, never half-written).
+        result: the :class:`SimulationResult`.
+
+    Returns:
+        The path written.  Keys: ``t (N,)`` [s], ``q (N, nq)``, ``v (N, nv)``, ``tau (N, nv)``
+        (Pinocchio's layout, SI), ``status`` (int), ``message`` (str) and ``metadata`` (JSON
+        string of ``result.metadata`` plus ``wall_s``).  The dense output is not saved.
+
+    Raises:
+        InvalidArgumentError: the directory of ``path`` does not exist; OSError on a failed write.
     """
     meta = dict(result.metadata)
     meta["wall_s"] = float(result.wall_s)

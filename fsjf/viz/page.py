@@ -166,18 +166,27 @@ def replay_html(robot: Robot, result: Any, fps: float = 30, *, speed: float = 1.
 def write_replay_html(
     robot: Robot, result: Any, html_path: str | Path, fps: float = 30, *, speed: float = 1.0
 ) -> Path:
-    """Write the self-contained, offline replay page of ``result`` to ``html_path`` atomically.
+    """Write the self-contained, offline HTML replay of a result (plays from ``file://``).
 
     Args:
         robot: the robot the result belongs to (e.g. :func:`robot_for_result`).
         result: a result ``.npz`` path, a ``SimulationResult``, or a mapping with ``t`` (N,),
             ``q`` (N, nq) and ``metadata``.
         html_path: output file; its directory must exist.
-        fps: animation frames per second of playback.
-        speed: simulation seconds per second of playback.
+        fps: animation frames per second of playback [1/s].
+        speed: simulation seconds per second of playback [s/s].
 
-    Returns the path written.  Raises :class:`InvalidArgumentError` for a missing output
-    directory and :class:`ResultFileError` for a result that is bad or does not fit ``robot``.
+    Returns:
+        The path written.
+
+    Raises:
+        InvalidArgumentError: a missing output directory, or a bad ``fps``/``speed``.
+        ResultFileError: a result that is bad or does not fit ``robot`` (another robot name,
+            another base mass or inertia, another nq).
+
+    Example::
+
+        write_replay_html(robot_for_result("out/run/result.npz"), "out/run/result.npz", "replay.html")
     """
     html_path = check_output_dir(html_path)
     return atomic_write_text(html_path, replay_html(robot, result, fps, speed=speed))

@@ -166,6 +166,15 @@ def _source_name(target: str | Path) -> str | None:
 def robot_for_result(result: Any, urdf: str | Path | None = None, ee_frame: str | None = None) -> Robot:
     """Load the robot a result was computed with, and check that its q fits.
 
+    Args:
+        result: a result path, a :class:`~fsjf.sim.results.SimulationResult` or a mapping
+            with ``t`` (N,) [s], ``q`` (N, nq) and ``metadata``.
+        urdf: a robot name or URDF path instead of the metadata's.
+        ee_frame: an end-effector frame instead of the metadata's.
+
+    Returns:
+        The :class:`~fsjf.robot.model.Robot`, with the result's base and locked joints.
+
     Uses the metadata's ``robot`` (a URDF path, relative to the working directory or to the
     result file, or a shipped robot's name such as ``"ssrms"``; ``urdf`` overrides it) and
     ``robot_name`` (a known robot, :func:`fsjf.robot.catalog.known_robots`, is loaded by name
