@@ -81,3 +81,30 @@ def test_public_names_are_reexported():
     for module in (executors, global_report, robot_spec, domain):
         for name in set(module.__all__) & set(sampling.__all__):
             assert getattr(sampling, name) is getattr(module, name)
+
+
+def test_global_indices_takes_a_robot_a_name_or_a_spec_alike():
+    """Three ways to name one robot give bit-identical sample statistics; the report says
+    which robot it is about."""
+    from fsjf.robot.model import load_robot
+
+    robot = load_robot(base="paper-light")
+    by_spec = global_indices(LIGHT, [1], samples=64, jobs=1)
+    by_robot = global_indices(robot, 1, samples=64, jobs=1)
+    for f in by_spec.forms:
+        for name, summary in by_spec.indices[f].items():
+            other = by_robot.indices[f][name]
+            assert (summary.count, summary.max, summary.min) == (other.count, other.max, other.min)
+    identity = by_robot.to_dict()["robot"]
+    assert identity["name"] == "ssrms" and identity["base_mass_kg"] == 100.0 and identity["ee_frame"] == "ee"
+    assert identity["base_inertia_kg_m2"] == (100.0 * np.eye(3)).tolist()
+    import hashlib
+
+    assert identity["urdf_sha256"] == hashlib.sha256(open(robot.source, "rb").read()).hexdigest()
+
+
+def test_global_indices_refuses_a_bad_joint_set_by_name():
+    from fsjf.errors import InvalidArgumentError
+
+    with pytest.raises(InvalidArgumentError, match="passive='1'"):
+        global_indices(LIGHT, "1", samples=8, jobs=1)

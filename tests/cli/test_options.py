@@ -34,3 +34,22 @@ def test_partition_from_args():
     assert p.active == (2, 3, 5, 6)
     with pytest.raises(JointNumberError):
         partition_from_args(argparse.Namespace(passive="8", active=None, lock=None), 7)
+
+
+def test_cli_base_rules_speak_in_flags(capsys):
+    """The CLI keeps its flag names; one half of the base is refused, the preset is the pair."""
+    import json as _json
+
+    from fsjf.cli.main import main as _main
+
+    assert _main(["info", "--base-mass", "100"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert (
+        len(err) == 1 and "--base-mass=100.0 needs --base-inertia" in err[0] and "base_mass_kg" not in err[0]
+    )
+    assert _main(["info", "--json", "--base", "paper-light"]) == 0
+    preset = _json.loads(capsys.readouterr().out)
+    assert _main(["info", "--json", "--base-mass", "100", "--base-inertia", "100,100,100"]) == 0
+    assert _json.loads(capsys.readouterr().out) == preset
+    assert _main(["info", "--base", "paper-lite"]) == 2
+    assert "--base='paper-lite'" in capsys.readouterr().err

@@ -88,3 +88,18 @@ def test_non_unit_quaternion_is_refused(ssrms):
     q[3:7] *= 3.0
     with pytest.raises(InvalidArgumentError, match=r"q\[3:7\].*norm 3"):
         mass_matrix(ssrms, q)
+
+
+def test_make_configuration_degree_and_mapping_forms(ssrms):
+    from fsjf.errors import InvalidArgumentError, JointNumberError
+
+    deg = np.array([-50.0, -170.0, 150.0, -60.0, 130.0, 170.0, 0.0])
+    q_rad = make_configuration(ssrms, np.radians(deg), base_rpy_rad=np.radians([10.0, -5.0, 30.0]))
+    q_deg = make_configuration(ssrms, joint_angles_deg=deg, base_rpy_deg=[10.0, -5.0, 30.0])
+    assert np.array_equal(q_rad, q_deg)
+    q_map = make_configuration(ssrms, joint_angles_deg={k + 1: x for k, x in enumerate(deg) if x != 0.0})
+    assert np.allclose(q_map, make_configuration(ssrms, joint_angles_deg=deg), rtol=0, atol=1e-15)
+    with pytest.raises(InvalidArgumentError, match="not both"):
+        make_configuration(ssrms, np.radians(deg), joint_angles_deg=deg)
+    with pytest.raises(JointNumberError, match="joint_angles_deg key=8"):
+        make_configuration(ssrms, joint_angles_deg={8: 1.0})

@@ -149,3 +149,26 @@ def test_a_failed_integration_is_reported_not_hidden(tmp_path):
     assert proc.returncode == 1
     assert "stopped at t =" in proc.stderr and summary["t_end_s"] < 40.0
     assert any("truncated run" in w for w in summary["warnings"])
+
+
+def test_python_errors_name_the_parameter_not_the_flag():
+    from fsjf.errors import InvalidArgumentError
+
+    with pytest.raises(InvalidArgumentError) as info:
+        run_scenario("pd-regulate", planner="Paper")
+    assert str(info.value).startswith("planner='Paper'") and "--" not in str(info.value)
+    with pytest.raises(InvalidArgumentError, match="base key 'base_mas_kg'"):
+        run_scenario("pd-regulate", base={"base_mas_kg": 100.0})
+    with pytest.raises(InvalidArgumentError, match="base_mass_kg=100.0 needs base_inertia_kg_m2"):
+        run_scenario("pd-regulate", base={"base_mass_kg": 100.0})
+
+
+def test_robot_path_is_a_deprecated_name_of_robot():
+    from fsjf.scenarios.runner import scenario_robot
+
+    scenario = load_scenario("regulate-passive")
+    robot = scenario_robot(scenario, "ssrms")
+    assert robot.base_mass_kg == 100.0  # the scenario's [base]
+    assert scenario_robot(scenario, robot, base="paper-heavy").base_mass_kg == 1e6
+    with pytest.warns(DeprecationWarning, match="robot_path"), pytest.raises(Exception, match="planner"):
+        run_scenario("pd-regulate", "magic", robot_path="ssrms")  # warned, then refused early

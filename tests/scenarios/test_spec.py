@@ -6,6 +6,7 @@ import pytest
 
 from fsjf.errors import ScenarioError, UnknownScenarioError
 from fsjf.scenarios import known_scenarios, load_scenario, scenario_from_dict
+from fsjf.scenarios.spec import scenario_dir
 
 PAPER_SCENARIOS = {
     "track-ee",
@@ -84,3 +85,28 @@ def test_malformed_file(tmp_path):
     )
     with pytest.raises(ScenarioError, match="'plan.passive_target_deg': missing"):
         load_scenario(plan)
+
+
+def test_a_base_mass_without_its_inertia_is_refused(tmp_path):
+    from fsjf.scenarios.spec import load_scenario as load
+
+    text = (scenario_dir().joinpath("regulate-passive.toml")).read_text()
+    half = text.replace("inertia_diag_kg_m2 = [100.0, 100.0, 100.0]\n", "")
+    assert half != text
+    path = tmp_path / "half.toml"
+    path.write_text(half)
+    with pytest.raises(ScenarioError, match="'base.mass_kg': given without base.inertia_diag_kg_m2"):
+        load(path)
+
+
+def test_as_scenario_takes_a_scenario_a_name_or_a_path(tmp_path):
+    from fsjf.errors import InvalidArgumentError
+    from fsjf.scenarios.spec import as_scenario
+
+    by_name = as_scenario("pd-regulate")
+    assert as_scenario(by_name) is by_name
+    path = tmp_path / "pd.toml"
+    path.write_bytes(scenario_dir().joinpath("pd-regulate.toml").read_bytes())
+    assert as_scenario(path).q0_deg == by_name.q0_deg
+    with pytest.raises(InvalidArgumentError, match="scenario=3"):
+        as_scenario(3)

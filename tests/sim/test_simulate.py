@@ -306,3 +306,41 @@ def test_partition_must_fit_robot(q0):
 def test_bad_solver_options(robot, partition, q0, kwargs):
     with pytest.raises(InvalidArgumentError):
         simulate_torque(robot, partition, q0, np.zeros(robot.nv), (0.0, 1.0), sinusoid_torque, **kwargs)
+
+
+def test_torque_callback_keyed_by_joint_number_matches_the_array_form(ssrms_light):
+    """Two routes to one run: ``{2: 1.0, 5: -0.5}`` and the array in active order (joint 1
+    passive: index 0 is joint 2, index 3 is joint 5) give identical samples."""
+    from fsjf.errors import JointNumberError
+
+    robot = ssrms_light
+    q0 = make_configuration(robot, joint_angles_deg=PAPER_Q_DEG)
+    span, t_eval = (0.0, 2.0), np.linspace(0.0, 2.0, 5)
+    keyed = simulate_torque(
+        robot, 1, q0, np.zeros(robot.nv), span, lambda t, q, v: {2: 1.0, 5: -0.5}, t_eval=t_eval
+    )
+    array = np.array([1.0, 0.0, 0.0, -0.5, 0.0, 0.0])
+    ordered = simulate_torque(
+        robot,
+        Partition.for_robot(robot, [1]),
+        q0,
+        np.zeros(robot.nv),
+        span,
+        lambda t, q, v: array,
+        t_eval=t_eval,
+    )
+    assert np.array_equal(keyed.q, ordered.q) and np.array_equal(keyed.tau, ordered.tau)
+    assert keyed.tau[0, robot.v_index(2)] == 1.0 and keyed.tau[0, robot.v_index(1)] == 0.0
+    for bad in ({1: 1.0}, {8: 1.0}, {"2": 1.0}):
+        with pytest.raises(JointNumberError, match="active joint"):
+            simulate_torque(robot, [1], q0, np.zeros(robot.nv), span, lambda t, q, v, b=bad: b)
+
+
+def test_simulate_accepts_a_robot_name_and_refuses_a_bad_partition():
+    from fsjf.errors import InvalidArgumentError
+
+    q0 = make_configuration("ssrms", joint_angles_deg=PAPER_Q_DEG)
+    run = simulate_torque("ssrms", [1], q0, np.zeros(13), (0.0, 0.5), lambda t, q, v: {3: 1.0})
+    assert run.success and run.metadata["passive"] == [1]
+    with pytest.raises(InvalidArgumentError, match="partition='1'"):
+        simulate_torque("ssrms", "1", q0, np.zeros(13), (0.0, 0.5), lambda t, q, v: {3: 1.0})

@@ -96,3 +96,18 @@ def test_fsjf_view_bad_options_one_line_exit_2(result_40s, extra, needle):
     proc = run_fsjf("view", result_40s, *extra)
     assert proc.returncode == 2 and proc.stdout == ""
     assert proc.stderr.count("\n") == 1 and needle in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_replay_refuses_a_robot_with_another_base(result_40s, ssrms_light, ssrms, tmp_path):
+    """The result is for the 100 kg base: drawing it on the 1e6 kg robot would put the
+    centre of mass (and every coupling) of another body on screen."""
+    out = tmp_path / "wrong.html"
+    with pytest.raises(ResultFileError, match="base of 100.0 kg"):
+        write_replay_html(ssrms, result_40s, out)
+    assert not out.exists()
+    from fsjf.robot.model import load_robot
+
+    other = load_robot(base_mass_kg=100.0, base_inertia_kg_m2=[100.0, 100.0, 150.0])  # same mass, other I_0
+    with pytest.raises(ResultFileError, match="I_0"):
+        write_replay_html(other, result_40s, out)
+    assert write_replay_html(ssrms_light, result_40s, out) == out
