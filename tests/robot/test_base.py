@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from conftest import LIGHT_BASE, PAPER_Q_DEG
+
 from fsjf.coupling.indices import local_indices
 from fsjf.coupling.partition import Partition
 from fsjf.coupling.terms import mass_matrix

@@ -6,8 +6,8 @@ import warnings
 
 import numpy as np
 import pytest
-
 from conftest import LIGHT_BASE, PAPER_Q_DEG
+
 from fsjf.coupling.terms import mass_matrix
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.model import load_robot
