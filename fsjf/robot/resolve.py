@@ -28,7 +28,10 @@ OVERRIDES = ("base", "base_mass_kg", "base_inertia_kg_m2", "locked", "ee_frame")
 _BASE_KEYS = ("base", "base_mass_kg", "base_inertia_kg_m2")
 
 
-def _check_overrides(overrides: dict) -> dict:
+def _check_overrides(robot: Any, overrides: dict) -> dict:
+    """The given (not ``None``) overrides, after checking ``robot``'s type and their names."""
+    if robot is not None and not isinstance(robot, (Robot, RobotSpec, str, os.PathLike)):
+        raise InvalidArgumentError("robot", robot, ROBOT_KINDS.format(names=", ".join(known_robots())))
     unknown = sorted(set(overrides) - set(OVERRIDES))
     if unknown:
         raise InvalidArgumentError(unknown[0], overrides[unknown[0]], "one of " + ", ".join(OVERRIDES))
@@ -57,7 +60,12 @@ def _recipe(robot: Any) -> dict:
 
 
 def _merged(robot: Any, overrides: dict) -> dict:
-    recipe = _recipe(robot)
+    """``robot``'s recipe (a Robot's or a RobotSpec's; a name's or path's is just that) with
+    ``overrides``; a base override replaces the whole base."""
+    if isinstance(robot, (Robot, RobotSpec)):
+        recipe = _recipe(robot)
+    else:
+        recipe = {"robot": robot, "base_mass_kg": None, "base_inertia_kg_m2": None}
     if any(k in overrides for k in _BASE_KEYS):
         mass, inertia = resolve_base(
             overrides.pop("base", None),
@@ -67,11 +75,6 @@ def _merged(robot: Any, overrides: dict) -> dict:
         recipe["base_mass_kg"], recipe["base_inertia_kg_m2"] = mass, inertia
     recipe.update(overrides)
     return recipe
-
-
-def _check_kind(robot: Any) -> None:
-    if robot is not None and not isinstance(robot, (Robot, RobotSpec, str, os.PathLike)):
-        raise InvalidArgumentError("robot", robot, ROBOT_KINDS.format(names=", ".join(known_robots())))
 
 
 def as_robot(robot: Robot | RobotSpec | str | os.PathLike | None = None, **overrides: Any) -> Robot:
@@ -96,14 +99,11 @@ def as_robot(robot: Robot | RobotSpec | str | os.PathLike | None = None, **overr
 
         as_robot("ur5", base="paper-light")
     """
-    _check_kind(robot)
-    overrides = _check_overrides(overrides)
+    overrides = _check_overrides(robot, overrides)
     if isinstance(robot, Robot) and not overrides:
         return robot
-    if isinstance(robot, (Robot, RobotSpec)):
-        recipe = _merged(robot, overrides)
-        return load_robot(recipe.pop("robot"), **recipe)
-    return load_robot(robot, **overrides)
+    recipe = _merged(robot, overrides)
+    return load_robot(recipe.pop("robot"), **recipe)
 
 
 def as_robot_spec(robot: Robot | RobotSpec | str | os.PathLike | None = None, **overrides: Any) -> RobotSpec:
@@ -111,19 +111,10 @@ def as_robot_spec(robot: Robot | RobotSpec | str | os.PathLike | None = None, **
 
     A name or path is not loaded here: the spec is checked where it is first loaded.
     """
-    _check_kind(robot)
-    overrides = _check_overrides(overrides)
+    overrides = _check_overrides(robot, overrides)
     if isinstance(robot, RobotSpec) and not overrides:
         return robot
-    if isinstance(robot, (Robot, RobotSpec)):
-        recipe = _merged(robot, overrides)
-    else:
-        mass, inertia = resolve_base(
-            overrides.pop("base", None),
-            overrides.pop("base_mass_kg", None),
-            overrides.pop("base_inertia_kg_m2", None),
-        )
-        recipe = {"robot": robot, "base_mass_kg": mass, "base_inertia_kg_m2": inertia, **overrides}
+    recipe = _merged(robot, overrides)
     return RobotSpec.create(
         recipe.get("robot"),
         recipe.get("base_mass_kg"),
