@@ -5,15 +5,19 @@ arms), the Pinocchio model on a free-flyer root, and the state conventions.
 - :mod:`~fsjf.robot.urdf_writer`, :mod:`~fsjf.robot.urdf_reader`: URDF out and (screened) in;
 - :mod:`~fsjf.robot.catalog`: named arms (SSRMS, example-robot-data's);
 - :mod:`~fsjf.robot.model`: :func:`load_robot`, the :class:`Robot` (free flyer, gravity zero);
+- :mod:`~fsjf.robot.base`: base overrides, both halves or a preset (``"paper-light"``);
+- :mod:`~fsjf.robot.resolve`: a Robot, a name, a URDF path or a spec, alike (:func:`as_robot`);
 - :mod:`~fsjf.robot.robot_spec`: a picklable recipe for a robot (for worker processes);
 - :mod:`~fsjf.robot.free_flyer`, :mod:`~fsjf.robot.state`: configuration algebra, the paper's
   state against Pinocchio's, and state validation;
-- :mod:`~fsjf.robot.summary`: the model summary of ``fsjf info``.
+- :mod:`~fsjf.robot.summary`: the model summary of ``fsjf info`` and a robot's identity for reports.
 """
 
+from fsjf.robot.base import BASE_PRESETS, resolve_base
 from fsjf.robot.catalog import known_robots, resolve_robot
 from fsjf.robot.dh import DHRobot, load_dh_table
 from fsjf.robot.model import Robot, load_robot
+from fsjf.robot.resolve import as_robot, as_robot_spec
 from fsjf.robot.robot_spec import RobotSpec, cached_robot
 from fsjf.robot.state import (
     PaperState,
@@ -23,22 +27,28 @@ from fsjf.robot.state import (
     paper_from_pinocchio,
     pinocchio_from_paper,
 )
-from fsjf.robot.summary import model_summary
+from fsjf.robot.summary import fsjf_version, model_summary, robot_identity
 
 __all__ = [
+    "BASE_PRESETS",
+    "as_robot",
+    "as_robot_spec",
     "base_rotation",
     "cached_robot",
     "check_state",
     "DHRobot",
     "known_robots",
     "load_dh_table",
+    "fsjf_version",
     "load_robot",
     "make_configuration",
     "model_summary",
     "paper_from_pinocchio",
     "PaperState",
     "pinocchio_from_paper",
+    "resolve_base",
     "resolve_robot",
+    "robot_identity",
     "Robot",
     "RobotSpec",
 ]

@@ -8,12 +8,13 @@
 
 from fsjf.scenarios.outputs import write_outputs
 from fsjf.scenarios.runner import PLANNERS, ScenarioRun, run_scenario
-from fsjf.scenarios.spec import Scenario, known_scenarios, load_scenario, scenario_from_dict
+from fsjf.scenarios.spec import Scenario, as_scenario, known_scenarios, load_scenario, scenario_from_dict
 
 __all__ = [
     "PLANNERS",
     "Scenario",
     "ScenarioRun",
+    "as_scenario",
     "known_scenarios",
     "load_scenario",
     "run_scenario",

@@ -14,7 +14,9 @@ from fsjf.robot.state import make_configuration
 def test_structurally_conserving():
     iso = load_robot(base_mass_kg=100.0, base_inertia_kg_m2=[100.0, 100.0, 100.0])
     assert [k for k in iso.joint_numbers if structurally_conserving(iso, k)] == [1, 7]
-    axisymmetric = load_robot(base_mass_kg=1e6, base_inertia_kg_m2=[1e6, 1e6, 1.5e6])  # symmetric about joint 1's z
+    axisymmetric = load_robot(
+        base_mass_kg=1e6, base_inertia_kg_m2=[1e6, 1e6, 1.5e6]
+    )  # symmetric about joint 1's z
     assert structurally_conserving(axisymmetric, 1)
     skew = load_robot(base_mass_kg=1e6, base_inertia_kg_m2=[1e6, 2e6, 1e6])
     assert not structurally_conserving(skew, 1)
