@@ -110,11 +110,16 @@ def check_initial(robot: Robot, partition: Partition, q0: Any, v0: Any) -> tuple
 
 
 def metadata(robot: Robot, partition: Partition, mode: str, scenario: str | None, options: dict) -> dict:
-    """JSON-ready metadata of a run: robot, base, partition (1-based joints), scenario, mode, solver options."""
+    """JSON-ready metadata of a run: robot, base, partition (1-based joints), scenario, mode, solver options.
+
+    The base is recorded twice: ``base_mass_kg`` [kg] and ``base_inertia_kg_m2`` (3x3 [kg m^2])
+    of the whole base body, and ``base_override`` (the ``load_robot`` override, or ``None``).
+    """
     return {
         "robot": robot.source,
         "base_mass_kg": float(robot.base_mass_kg),
         "base_inertia_kg_m2": np.asarray(robot.base_inertia_kg_m2, float).tolist(),
+        "base_override": _base_override(robot),
         "passive": list(partition.passive),
         "active": list(partition.active),
         "locked": list(partition.locked),
@@ -126,6 +131,16 @@ def metadata(robot: Robot, partition: Partition, mode: str, scenario: str | None
         **options,
         "max_step": None if np.isinf(options["max_step"]) else options["max_step"],  # strict JSON
     }
+
+
+def _base_override(robot: Robot) -> dict | None:
+    """The base override ``robot`` was loaded with (``None``: the URDF's base).  It differs
+    from ``base_mass_kg`` / ``base_inertia_kg_m2`` (the whole base body) when links are
+    welded to the root link, so it is what rebuilds the same robot."""
+    mass, inertia = robot.recipe.get("base_mass_kg"), robot.recipe.get("base_inertia_kg_m2")
+    if mass is None:
+        return None
+    return {"base_mass_kg": float(mass), "base_inertia_kg_m2": np.asarray(inertia, float).tolist()}
 
 
 def check_callable(name: str, value: Any, expected: str) -> None:

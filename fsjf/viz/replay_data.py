@@ -179,7 +179,7 @@ def robot_for_result(result: Any, urdf: str | Path | None = None, ee_frame: str 
     result file, or a shipped robot's name such as ``"ssrms"``; ``urdf`` overrides it) and
     ``robot_name`` (a known robot, :func:`fsjf.robot.catalog.known_robots`, is loaded by name
     when its path is not a file here), ``ee_frame`` (``ee_frame`` overrides it),
-    ``base_mass_kg`` and ``base_inertia_kg_m2`` (the base override) and the locked joints
+    ``base_override`` (or, in older files, ``base_mass_kg`` and ``base_inertia_kg_m2``) and the locked joints
     (``partition.locked`` with their angles in ``locked_angles_rad``, ``{"4": angle}``).
 
     Raises:
@@ -207,7 +207,15 @@ def robot_for_result(result: Any, urdf: str | Path | None = None, ee_frame: str 
         raise ResultFileError(
             src, f"metadata locks joints {list(locked_numbers)} but locked_angles_rad is {angles!r}"
         ) from exc
-    kwargs = {k: meta[k] for k in ("base_mass_kg", "base_inertia_kg_m2") if meta.get(k) is not None}
+    if "base_override" in meta:  # the override itself (None: the URDF's base)
+        override = meta["base_override"] or {}
+        if not isinstance(override, Mapping):
+            raise ResultFileError(src, f"metadata base_override {override!r} is not a mapping")
+        kwargs = {
+            k: override[k] for k in ("base_mass_kg", "base_inertia_kg_m2") if override.get(k) is not None
+        }
+    else:  # files written before base_override: the base body's values
+        kwargs = {k: meta[k] for k in ("base_mass_kg", "base_inertia_kg_m2") if meta.get(k) is not None}
     try:
         robot = load_robot(target, locked=locked, ee_frame=ee_frame or meta.get("ee_frame") or None, **kwargs)
     except FsjfError as exc:

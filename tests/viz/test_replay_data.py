@@ -199,3 +199,21 @@ def test_joint_names_in_metadata_must_match(tmp_path):
     bad = _arm_result(tmp_path, "panda", joint_names=["a", "b", "c", "d", "e", "f", "g"])
     with pytest.raises(ResultFileError, match="result's joints"):
         robot_for_result(bad)
+
+
+@pytest.mark.parametrize("base", [None, "paper-light"])
+def test_robot_for_result_rebuilds_a_base_with_welded_links(tmp_path, base):
+    """ur5's base body includes a link welded to the root: rebuilding it from the base
+    body's totals would count that link twice (8 kg instead of 4); the recorded override
+    rebuilds the same model."""
+    from fsjf.coupling.terms import mass_matrix
+    from fsjf.robot.state import make_configuration
+    from fsjf.sim.results import save_result
+    from fsjf.sim.simulate import simulate_torque
+
+    robot = load_robot("ur5", base=base)
+    q0 = make_configuration(robot, joint_angles_deg=[0, -60, 60, 0, 30, 0])
+    run = simulate_torque(robot, [2], q0, np.zeros(robot.nv), (0.0, 0.2), lambda t, q, v: {1: 0.1})
+    rebuilt = robot_for_result(save_result(tmp_path / "ur5.npz", run))
+    assert rebuilt.model.inertias[1].mass == pytest.approx(robot.model.inertias[1].mass, rel=1e-12)
+    assert np.allclose(mass_matrix(rebuilt, q0), mass_matrix(robot, q0), rtol=1e-12, atol=1e-12)
