@@ -116,8 +116,17 @@ def local_indices(
 ) -> LocalIndices:
     """Every local index at configuration ``q`` (nq,).  The indices depend on q only.
 
-    ``terms``: :func:`index_terms` of the state, to share between the two forms (one
-    ``crba`` for both); by default they are computed here.
+    Args:
+        robot, partition: the robot and its failure set.
+        q: (nq,) configuration (free-flyer layout).
+        form: ``"exact"`` (default) or ``"paper"``.
+        terms: :func:`index_terms` of the state, to share between the two forms (one
+            ``crba`` for both); by default computed here.
+
+    Returns:
+        :class:`LocalIndices`: ``indices[name]`` is a :class:`Manipulability` (value,
+        singular values, condition number) for each of :data:`INDEX_NAMES`, or ``None``
+        for a first-order index with no exact relation (``reason`` says why).
     """
     check_form(form)
     partition.check_robot(robot)

@@ -24,13 +24,14 @@ import numpy as np
 
 from fsjf.errors import JointNumberError, PartitionError, ShapeError
 from fsjf.robot.model import Robot
+from fsjf.validation import joint_numbers_arg
 
 BASE_INDICES = np.arange(6)
 
 
-def _as_numbers(name: str, values: Iterable[int] | None, n_joints: int) -> tuple[int, ...]:
+def _as_numbers(name: str, values: Iterable[int] | int | None, n_joints: int) -> tuple[int, ...]:
     out = []
-    for value in values or ():
+    for value in joint_numbers_arg(name, values) or ():
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
             raise JointNumberError(name, value, n_joints)
         if not 1 <= int(value) <= n_joints:
@@ -45,7 +46,15 @@ def _as_numbers(name: str, values: Iterable[int] | None, n_joints: int) -> tuple
 class Partition:
     """A validated split of joints 1..n into passive, active and locked sets.
 
-    Build it with :meth:`create`.  Attributes are sorted tuples of 1-based numbers.
+    Build it with :meth:`create` or :meth:`for_robot`; a joint set may be given as one int
+    (``passive=4``) or any iterable of ints.  Index properties give positions in
+    Pinocchio's v (nv,) (and the rows/columns of M (nv, nv)).
+
+    Attributes:
+        n_joints: the arm's number of joints n.
+        passive: sorted joint numbers (1..n) of the free-swinging joints (tau = 0).
+        active: sorted joint numbers of the actuated joints.
+        locked: sorted joint numbers of the joints locked out of the model.
     """
 
     n_joints: int

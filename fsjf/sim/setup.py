@@ -11,6 +11,7 @@ normalized here) and, while integrating, every value a callback returns
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,7 +21,8 @@ from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError, NonFiniteError, ShapeError, TimeSpanError
 from fsjf.robot.free_flyer import normalize_configuration
 from fsjf.robot.model import Robot
-from fsjf.validation import as_finite_array
+from fsjf.robot.resolve import as_robot
+from fsjf.validation import as_finite_array, joint_numbers_arg, per_joint_values
 
 METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 MODES = ("torque", "motion")
@@ -80,6 +82,23 @@ def check_t_eval(t_eval: Any, t0: float, t1: float) -> np.ndarray | None:
     return te
 
 
+def as_partition(robot: Robot, partition: Any) -> Partition:
+    """``partition`` as a :class:`Partition` of ``robot``: a Partition as it is, or the passive
+    joint numbers (an int or an iterable of ints; every other healthy joint is active)."""
+    if isinstance(partition, Partition):
+        return partition
+    return Partition.for_robot(robot, joint_numbers_arg("partition", partition))
+
+
+def active_torques(robot: Robot, partition: Partition, name: str, value: Any) -> np.ndarray:
+    """(a,) active torques [N m] in the partition's active order from a callback's output:
+    an array in that order, or a ``{joint number: torque [N m]}`` mapping (active joints it
+    leaves out get 0).  A mapping naming a passive, locked or unknown joint is refused."""
+    if isinstance(value, Mapping):
+        return per_joint_values(name, value, partition.active, robot.n_joints, what="active joint")
+    return check_vector(name, value, len(partition.active))
+
+
 def check_initial(robot: Robot, partition: Partition, q0: Any, v0: Any) -> tuple[np.ndarray, np.ndarray]:
     """``(q0 (nq,) with a unit quaternion, v0 (nv,))`` copies, after checking that ``partition`` fits ``robot``."""
     partition.check_robot(robot)
@@ -91,11 +110,16 @@ def check_initial(robot: Robot, partition: Partition, q0: Any, v0: Any) -> tuple
 
 
 def metadata(robot: Robot, partition: Partition, mode: str, scenario: str | None, options: dict) -> dict:
-    """JSON-ready metadata of a run: robot, base, partition (1-based joints), scenario, mode, solver options."""
+    """JSON-ready metadata of a run: robot, base, partition (1-based joints), scenario, mode, solver options.
+
+    The base is recorded twice: ``base_mass_kg`` [kg] and ``base_inertia_kg_m2`` (3x3 [kg m^2])
+    of the whole base body, and ``base_override`` (the ``load_robot`` override, or ``None``).
+    """
     return {
         "robot": robot.source,
         "base_mass_kg": float(robot.base_mass_kg),
         "base_inertia_kg_m2": np.asarray(robot.base_inertia_kg_m2, float).tolist(),
+        "base_override": _base_override(robot),
         "passive": list(partition.passive),
         "active": list(partition.active),
         "locked": list(partition.locked),
@@ -107,6 +131,16 @@ def metadata(robot: Robot, partition: Partition, mode: str, scenario: str | None
         **options,
         "max_step": None if np.isinf(options["max_step"]) else options["max_step"],  # strict JSON
     }
+
+
+def _base_override(robot: Robot) -> dict | None:
+    """The base override ``robot`` was loaded with (``None``: the URDF's base).  It differs
+    from ``base_mass_kg`` / ``base_inertia_kg_m2`` (the whole base body) when links are
+    welded to the root link, so it is what rebuilds the same robot."""
+    mass, inertia = robot.recipe.get("base_mass_kg"), robot.recipe.get("base_inertia_kg_m2")
+    if mass is None:
+        return None
+    return {"base_mass_kg": float(mass), "base_inertia_kg_m2": np.asarray(inertia, float).tolist()}
 
 
 def check_callable(name: str, value: Any, expected: str) -> None:
@@ -166,6 +200,8 @@ class SimulationSetup:
             TimeSpanError, NonFiniteError, ShapeError, InvalidArgumentError, PartitionError.
         """
         start = time.perf_counter()
+        robot = as_robot(robot)
+        partition = as_partition(robot, partition)
         t0, t1 = check_span(t_span)
         options = check_options(rtol, atol, method, max_step)
         t_eval = check_t_eval(t_eval, t0, t1)
@@ -183,6 +219,8 @@ __all__ = [
     "METHODS",
     "MODES",
     "SimulationSetup",
+    "active_torques",
+    "as_partition",
     "check_callable",
     "check_initial",
     "check_options",
