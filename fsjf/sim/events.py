@@ -1,0 +1,277 @@
+"""Torque-driven forward dynamics whose joints switch mode at events (:func:`simulate_with_events`).
+
+The run is integrated piecewise between events with :func:`scipy.integrate.solve_ivp`
+(condition events are solve_ivp event functions, terminal; each segment restarts exactly
+at the event time from the state after the event).  The full model is kept throughout, so
+q (nq,) and v (nv,) stay in Pinocchio's free-flyer layout and a locked joint shows a
+constant angle.  In each segment: active joints get the controller's torque, free joints
+and the base zero, locked joints their brake's constraint torque
+(:func:`fsjf.sim.brakes.constrained_acceleration`).  At an event:
+
+- to ``free``: no velocity jump; tau = 0 on the joint from then on;
+- to ``locked``: the impulsive jump of :func:`fsjf.sim.brakes.lock_jump` (the impulse on the
+  braked rows only; momentum conserved; kinetic energy does not rise);
+- to ``active``: the controller takes the joint back; no jump.
+
+Several events at one instant are applied in the schedule's order (timed: by time, then
+joint; condition events after the timed ones).  Not thread-safe (``robot.data`` is the
+workspace).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from fsjf.coupling.partition import Partition
+from fsjf.coupling.terms import mass_matrix
+from fsjf.errors import InvalidArgumentError
+from fsjf.robot.free_flyer import configuration_rate, normalize_configuration
+from fsjf.robot.resolve import as_robot
+from fsjf.sim.brakes import constrained_acceleration, lock_jump
+from fsjf.sim.event_result import EventResult, ModeChange, piecewise_dense
+from fsjf.sim.joint_modes import ModeSchedule
+from fsjf.sim.setup import SimulationSetup, active_torques, check_callable
+
+#: ``tau_active(t [s], q (nq,), v (nv,), modes {joint: mode}) -> {joint: N m} or (a,)``.
+ModeTorqueFunction = Callable[[float, np.ndarray, np.ndarray, Mapping[int, str]], Any]
+
+
+class _WallBudget(Exception):
+    pass
+
+
+def _partition(robot, modes: Mapping[int, str]) -> Partition:
+    """Passive: the joints not active (free or braked); active: the active ones."""
+    active = [k for k in robot.joint_numbers if modes[k] == "active"]
+    return Partition.for_robot(robot, [k for k in robot.joint_numbers if modes[k] != "active"], active)
+
+
+def simulate_with_events(
+    robot: Any,
+    q0: Any,
+    v0: Any,
+    t_span: Any,
+    schedule: ModeSchedule,
+    tau_active: ModeTorqueFunction,
+    *,
+    t_eval: Any = None,
+    rtol: float = 1e-10,
+    atol: float = 1e-10,
+    method: str = "DOP853",
+    max_step: float = np.inf,
+    max_wall_s: float | None = None,
+    scenario: str | None = None,
+) -> EventResult:
+    """Zero-torque physics with joints that switch between active, free and locked.
+
+    Args:
+        robot: the arm (a :class:`~fsjf.robot.model.Robot`, a name or a URDF path).
+        q0: (nq,) initial configuration (quaternion normalized).
+        v0: (nv,) initial velocity (LOCAL base twist); zero at joints locked at the start.
+        t_span: (t0, t1) [s]; every timed event of ``schedule`` must lie in it.
+        schedule: the :class:`~fsjf.sim.joint_modes.ModeSchedule` (built for ``robot``'s joints).
+        tau_active: ``tau_active(t, q, v, modes)`` with ``modes`` the current read-only
+            ``{joint number: mode}``; returns the torques [N m] of the joints active now,
+            as a ``{joint number: torque}`` mapping (active joints left out get 0; any other
+            joint is a JointNumberError) or an array over the active joints in joint-number
+            order.
+        t_eval: (N,) output times, or ``None`` for the solver's steps (then every event time
+            appears twice: the state before the event, then the state after).  A t_eval
+            time equal to an event time gets the state after it.
+        rtol, atol, method, max_step, scenario: as in :func:`fsjf.sim.simulate.simulate_torque`.
+        max_wall_s: a wall-clock budget [s]; when it runs out the run stops (``status`` -1,
+            samples up to the last event kept).
+
+    Returns:
+        An :class:`~fsjf.sim.event_result.EventResult`: ``tau`` (N, nv) holds every
+        generalized force acting (controller torques on active rows, 0 on base and free
+        rows, the brake's constraint torque on locked rows), so ``pin.rnea(q, v, a) = tau``;
+        ``events`` the :class:`~fsjf.sim.event_result.ModeChange` records; ``modes`` the
+        (N, n) mode of each model joint per sample.
+
+    Raises:
+        As :func:`~fsjf.sim.simulate.simulate_torque`; InvalidArgumentError for a schedule
+        that does not fit ``robot`` or the span, or a nonzero initial rate of a locked joint.
+    """
+    robot = as_robot(robot)
+    if not isinstance(schedule, ModeSchedule):
+        raise InvalidArgumentError(
+            "schedule", schedule, "a ModeSchedule (ModeSchedule.for_robot(robot, ...))"
+        )
+    if schedule.joint_numbers != robot.joint_numbers or schedule.n_joints != robot.n_joints:
+        raise InvalidArgumentError(
+            "schedule",
+            f"<joints {list(schedule.joint_numbers)}>",
+            f"a schedule of joints {list(robot.joint_numbers)}",
+        )
+    modes = dict(schedule.initial_modes)
+    setup = SimulationSetup.check(
+        robot, _partition(robot, modes), q0, v0, t_span, rtol, atol, method, t_eval, max_step, scenario
+    )
+    check_callable(
+        "tau_active", tau_active, "a callable tau_active(t, q, v, modes) -> {joint: torque} or (a,)"
+    )
+    events = schedule.events
+    for i in schedule.timed_events:
+        if not setup.t0 <= events[i].t_s <= setup.t1:
+            raise InvalidArgumentError(
+                f"events[{i}].t_s", events[i].t_s, f"a time in t_span [{setup.t0}, {setup.t1}] s"
+            )
+    if max_wall_s is not None and not float(max_wall_s) > 0.0:
+        raise InvalidArgumentError("max_wall_s", max_wall_s, "a budget > 0 s or None")
+    nq, nv = robot.nq, robot.nv
+    vi = {k: robot.v_index(k) for k in robot.joint_numbers}
+    q, v = setup.q0, setup.v0
+    for k in robot.joint_numbers:
+        if modes[k] == "locked":
+            if abs(v[vi[k]]) > 1e-12:
+                raise InvalidArgumentError(f"v0[{vi[k]}] (joint {k}, locked)", float(v[vi[k]]), "0 rad/s")
+            v[vi[k]] = 0.0
+    deadline = None if max_wall_s is None else setup.start + float(max_wall_s)
+    t_eval_all = setup.t_eval
+    pending = list(schedule.condition_events)
+    timed = list(schedule.timed_events)
+    samples: list[tuple] = []  # (t (k,), q (k, nq), v (k, nv), tau (k, nv), modes dict)
+    segments: list[tuple] = []  # (t_a, t_b, dense, modes)
+    records: list[ModeChange] = []
+    status, message, nfev, t = (
+        0,
+        "The solver successfully reached the end of the integration interval.",
+        0,
+        setup.t0,
+    )
+    n_eval_done = 0
+
+    def rates(modes_now):
+        part = _partition(robot, modes_now)
+        act = part.active_indices
+        locked = [vi[k] for k in robot.joint_numbers if modes_now[k] == "locked"]
+        view = MappingProxyType(dict(modes_now))
+
+        def tau_and_acc(tt, qq, vv):
+            if deadline is not None and time.perf_counter() > deadline:
+                raise _WallBudget
+            out = tau_active(tt, qq.copy(), vv.copy(), view)
+            tau = np.zeros(nv)
+            tau[act] = active_torques(robot, part, f"tau_active(t={tt:.6g})", out)
+            a, lam = constrained_acceleration(robot, qq, vv, tau, locked)
+            tau[locked] = lam
+            return tau, a
+
+        def rhs(tt, y):
+            qq = normalize_configuration(y[:nq])
+            vv = y[nq:]
+            out = np.empty(nq + nv)
+            out[:nq] = configuration_rate(qq, vv)
+            out[nq:] = tau_and_acc(tt, qq, vv)[1]
+            return out
+
+        return rhs, tau_and_acc
+
+    def fire(i, cause):
+        nonlocal v
+        event = events[i]
+        joint, old = event.joint, modes[event.joint]
+        locked = [vi[k] for k in robot.joint_numbers if modes[k] == "locked"]
+        if event.becomes == "locked":
+            jump = lock_jump(robot, q, v, vi[joint], locked)
+            v_after = jump["v_after"]
+            ke = (jump["kinetic_energy_before_J"], jump["kinetic_energy_after_J"])
+            impulse = dict(zip([*locked, vi[joint]], jump["impulse_Nms"].tolist(), strict=True))
+        else:
+            v_after = v.copy()
+            ke = (_kinetic_energy(robot, q, v),) * 2
+            impulse = {}
+        records.append(
+            ModeChange(
+                t_s=t, joint=joint, old_mode=old, new_mode=event.becomes, cause=cause, label=event.label,
+                event_index=i, q=q.copy(), v_before=v.copy(), v_after=v_after.copy(),
+                kinetic_energy_before_J=ke[0], kinetic_energy_after_J=ke[1],
+                impulse_Nms={robot.joint_numbers[k - 6]: x for k, x in impulse.items()},
+            )
+        )  # fmt: skip
+        v = v_after
+        modes[joint] = event.becomes
+
+    def apply_instant(first: bool):
+        """Timed events due now, then condition events met when armed (at the first instant)."""
+        while timed and events[timed[0]].t_s <= t:
+            fire(timed.pop(0), "time")
+        if first:
+            for i in list(pending):
+                if schedule.met_when_armed(i, robot.q_index, t, q, v):
+                    pending.remove(i)
+                    fire(i, "condition")
+
+    apply_instant(True)
+    try:
+        while t < setup.t1:
+            t_next = events[timed[0]].t_s if timed else setup.t1
+            rhs, tau_and_acc = rates(modes)
+            triggers, owners = [], []
+            for i in pending:
+                for trig in schedule.triggers(i, robot.q_index):
+                    fn = _event_function(trig.function, nq)
+                    fn.terminal, fn.direction = True, trig.direction
+                    triggers.append(fn)
+                    owners.append(i)
+            seg_eval = None
+            if t_eval_all is not None:
+                rest = t_eval_all[n_eval_done:]
+                seg_eval = rest[rest < t_next] if t_next < setup.t1 else rest
+            sol = solve_ivp(
+                rhs, (t, t_next), np.concatenate([q, v]), method=setup.method, t_eval=seg_eval,
+                dense_output=True, events=triggers or None, rtol=setup.options["rtol"],
+                atol=setup.options["atol"], max_step=setup.options["max_step"],
+            )  # fmt: skip
+            nfev += int(sol.nfev)
+            if sol.status == -1:
+                status, message = -1, str(sol.message)
+                break
+            seg_modes = dict(modes)
+            qs = np.array([normalize_configuration(y) for y in sol.y[:nq].T]).reshape(-1, nq)
+            vs = sol.y[nq:].T.copy()
+            taus = np.array([tau_and_acc(tt, qq, vv)[0] for tt, qq, vv in zip(sol.t, qs, vs, strict=True)])
+            samples.append((sol.t.copy(), qs, vs, taus.reshape(-1, nv), seg_modes))
+            n_eval_done += len(sol.t) if seg_eval is not None else 0
+            if sol.status == 1:
+                hit = [k for k, te in enumerate(sol.t_events) if len(te)]
+                t_end = min(float(sol.t_events[k][0]) for k in hit)
+                y_end = next(sol.y_events[k][0] for k in hit if float(sol.t_events[k][0]) == t_end)
+            else:
+                t_end = t_next
+                y_end = sol.y[:, -1] if seg_eval is None else sol.sol(t_next)
+            segments.append((t, t_end, sol.sol, seg_modes))
+            t, q, v = t_end, normalize_configuration(y_end[:nq]), np.array(y_end[nq:], float)
+            if sol.status == 1:
+                fired = sorted({owners[k] for k in hit if float(sol.t_events[k][0]) == t_end})
+                for i in fired:
+                    pending.remove(i)
+                    fire(i, "condition")
+            apply_instant(False)
+    except _WallBudget:
+        status, message = -1, f"wall-clock budget max_wall_s={max_wall_s} s ran out at t = {t:.6g} s"
+    return EventResult.build(
+        setup, robot, schedule, samples, segments, records, status, message, nfev,
+        piecewise_dense(segments, nq),
+    )  # fmt: skip
+
+
+def _event_function(function, nq):
+    def g(t, y):
+        return float(function(t, normalize_configuration(y[:nq]), y[nq:].copy()))
+
+    return g
+
+
+def _kinetic_energy(robot, q, v) -> float:
+    return float(0.5 * v @ mass_matrix(robot, q) @ v)
+
+
+__all__ = ["ModeTorqueFunction", "simulate_with_events"]
