@@ -1,7 +1,11 @@
 """Simulation under the zero-torque physics: the torque- and motion-driven simulator, its
-setup and monitors (conservation, torques, joint limits), results and their file format, and the physics replay of plans.
+setup and monitors (conservation, torques, joint limits), results and their file format, the
+physics replay of plans, and runs whose joints switch mode (active, free, locked) at events.
 """
 
+from fsjf.sim.event_result import EventResult, ModeChange
+from fsjf.sim.events import simulate_with_events
+from fsjf.sim.joint_modes import JOINT_MODES, ModeEvent, ModeSchedule
 from fsjf.sim.limit_monitor import LimitReport, LimitViolation, monitor_limits
 from fsjf.sim.monitors import monitor
 from fsjf.sim.replay import ReplayReport, replay_plan
@@ -9,9 +13,14 @@ from fsjf.sim.results import SimulationResult, load_result, save_result
 from fsjf.sim.simulate import simulate_motion, simulate_torque
 
 __all__ = [
+    "EventResult",
+    "JOINT_MODES",
     "LimitReport",
     "LimitViolation",
     "load_result",
+    "ModeChange",
+    "ModeEvent",
+    "ModeSchedule",
     "monitor",
     "monitor_limits",
     "replay_plan",
@@ -19,5 +28,6 @@ __all__ = [
     "save_result",
     "simulate_motion",
     "simulate_torque",
+    "simulate_with_events",
     "SimulationResult",
 ]

@@ -308,7 +308,12 @@ def _check_sequences(schedule: ModeSchedule) -> None:
                     raise InvalidArgumentError(
                         f"events[{i}]",
                         events[i].describe(i),
-                        f"a change of mode: joint {joint} can already be {mode!r} then (after {before})",
+                        f"a change of mode, but joint {joint} is already {mode!r} by then (after {before})"
+                        + (
+                            "; condition events may fire at any time"
+                            if any(not events[k].timed for k in fired)
+                            else ""
+                        ),
                     )
                 mode = events[i].becomes
                 fired.append(i)
