@@ -83,7 +83,8 @@ def simulate_with_events(
             order.
         t_eval: (N,) output times, or ``None`` for the solver's steps (then every event time
             appears twice: the state before the event, then the state after).  A t_eval
-            time equal to an event time gets the state after it.
+            time equal to an event time gets the state after it.  An event at t1 itself is
+            recorded in ``events`` but no sample follows it.
         rtol, atol, method, max_step, scenario: as in :func:`fsjf.sim.simulate.simulate_torque`.
         max_wall_s: a wall-clock budget [s]; when it runs out the run stops (``status`` -1,
             samples up to the last event kept).
@@ -140,12 +141,8 @@ def simulate_with_events(
     samples: list[tuple] = []  # (t (k,), q (k, nq), v (k, nv), tau (k, nv), modes dict)
     segments: list[tuple] = []  # (t_a, t_b, dense, modes)
     records: list[ModeChange] = []
-    status, message, nfev, t = (
-        0,
-        "The solver successfully reached the end of the integration interval.",
-        0,
-        setup.t0,
-    )
+    status, message = 0, "The solver successfully reached the end of the integration interval."
+    nfev, t = 0, setup.t0
     n_eval_done = 0
 
     def rates(modes_now):
