@@ -35,7 +35,7 @@ import numpy as np  # noqa: E402
 from fsjf.analysis.sampling import RobotSpec, SamplingDomain, cached_robot, global_indices, unit_samples  # noqa: E402
 from fsjf.coupling.batch import batch_indices  # noqa: E402
 from fsjf.coupling.batch_check import compare_with_single_path  # noqa: E402
-from fsjf.coupling.indices import local_indices  # noqa: E402
+from fsjf.coupling.indices import index_terms, local_indices  # noqa: E402
 from fsjf.coupling.partition import Partition  # noqa: E402
 
 LIGHT = RobotSpec.create(base_mass_kg=100.0, base_inertia_kg_m2=[100.0, 100.0, 100.0])
@@ -123,12 +123,22 @@ def main(argv: list[str] | None = None) -> int:
             local_indices(robot, partition, q, "exact")
             local_indices(robot, partition, q, "paper")
 
+    def shared_terms_loop():  # what `fsjf indices --form both` does: one StateTerms for both forms
+        for q in qs_ref:
+            terms = index_terms(robot, partition, q)
+            local_indices(robot, partition, q, "exact", terms=terms)
+            local_indices(robot, partition, q, "paper", terms=terms)
+
     n_batch = 8192
     qs = _states(robot, n_batch, 2)
     batch_indices(robot, partition, qs[:64])  # warm up
     batch_us, batch_best = per_state_us(lambda: batch_indices(robot, partition, qs), n_batch, repeats)
     ref_us, ref_best = per_state_us(reference_loop, n_ref, repeats)
+    shared_us, shared_best = per_state_us(shared_terms_loop, n_ref, repeats)
     print(f"   straightforward loop (local_indices x 2 forms): {ref_us:9.1f} us/state (best {ref_best:.1f})")
+    print(
+        f"   the same, one StateTerms for both forms:       {shared_us:9.1f} us/state (best {shared_best:.1f})"
+    )
     print(
         f"   batched path (fsjf.coupling.batch.batch_indices):        {batch_us:9.2f} us/state (best {batch_best:.2f})"
     )
