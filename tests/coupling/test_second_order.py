@@ -277,6 +277,77 @@ def test_coupling_matrices_do_not_depend_on_base_pose(ssrms_light, rng, form):
 # -- paper form vs exact --------------------------------------------------------------------
 
 
+def _rnea_mass_matrix(robot, q):
+    """M(q) by a second route: with zero gravity, rnea(q, 0, e_k) is column k of M."""
+    zero = np.zeros(robot.nv)
+    return np.column_stack([pin.rnea(robot.model, robot.data, q, zero, e) for e in np.eye(robot.nv)])
+
+
+def _paper_coordinate_terms(robot, q, v, rng):
+    """(S, M_paper, c_paper) without the code under test: the paper's coordinates have
+    inertial base rates, v_local = S v_paper with S = blockdiag(R6^T, E); M_paper = S^T M S
+    (M from RNEA columns), and c_paper from the inverse dynamics: for any inertial
+    acceleration a_w, M_paper a_w + c_paper = S^T rnea(q, v, a_l) with
+    a_l = S a_w - [omega_l x v_l; 0] (Pinocchio's spatial base acceleration)."""
+    s_map = np.eye(robot.nv)
+    s_map[:6, :6] = base_twist_world_from_local(q).T
+    m = s_map.T @ _rnea_mass_matrix(robot, q) @ s_map
+    a_w = rng.normal(size=robot.nv)
+    a_l = s_map @ a_w
+    a_l[:3] -= np.cross(v[3:6], v[:3])
+    c = s_map.T @ pin.rnea(robot.model, robot.data, q, v, a_l) - m @ a_w
+    return s_map, m, c
+
+
+def _paper_j_ea(robot, part, q):
+    """The paper's J_eA (eqs 9, 14 with xi = 0, 16) in its own coordinates, built from
+    Pinocchio's centroidal map (momentum at the CoM, inertial axes; its rows differ from
+    the paper's H of eq 9 by an invertible map, which J_bPA = -H_bP^+ H_A does not see)
+    and the ee frame Jacobian, columns turned to inertial base rates."""
+    s_map = np.eye(robot.nv)
+    s_map[:6, :6] = base_twist_world_from_local(q).T
+    h = pin.computeCentroidalMap(robot.model, robot.data, q) @ s_map
+    pin.computeJointJacobians(robot.model, robot.data, q)
+    pin.updateFramePlacements(robot.model, robot.data)
+    jac = pin.getFrameJacobian(robot.model, robot.data, robot.ee_frame_id, pin.LOCAL_WORLD_ALIGNED) @ s_map
+    bp, ia = part.base_passive_indices, part.active_indices
+    j_bpa = -np.linalg.pinv(h[:, bp]) @ h[:, ia]  # eq 14, xi = 0
+    return jac[:, bp] @ j_bpa + jac[:, ia]  # eq 16
+
+
+@pytest.mark.parametrize("passive", [[1], [1, 4], [2, 5, 6]])
+def test_paper_form_is_eq_63_as_printed(ssrms_light, rng, passive):
+    """Eq 63 transcribed over inputs built here: the paper's J_eA (eq 16 on eq 14,
+    :func:`_paper_j_ea`), its rate along the motion by a 4th-order central difference
+    through ``pin.integrate`` (the code uses a 2nd-order one with another step), and
+    M_tauA, C_tauA of eqs 58-59 in the paper's coordinates:
+    M_etau = J_eA M_tauA^-1, C_etau = Jdot_eA thetadot_A - J_eA M_tauA^-1 C_tauA."""
+    robot = ssrms_light
+    part = Partition.for_robot(robot, passive=passive)
+    bp, ia = part.base_passive_indices, part.active_indices
+    for _ in range(3):
+        q, v = random_state(robot, rng)
+        _, m, c = _paper_coordinate_terms(robot, q, v, rng)
+        m_tau = m[np.ix_(ia, ia)] - m[np.ix_(ia, bp)] @ np.linalg.solve(m[np.ix_(bp, bp)], m[np.ix_(bp, ia)])
+        c_tau = c[ia] - m[np.ix_(ia, bp)] @ np.linalg.solve(m[np.ix_(bp, bp)], c[bp])
+        j_ea = _paper_j_ea(robot, part, q)
+        h = 1e-3
+        j_at = {k: _paper_j_ea(robot, part, pin.integrate(robot.model, q, k * h * v)) for k in (-2, -1, 1, 2)}
+        j_ea_dot = (j_at[-2] - 8 * j_at[-1] + 8 * j_at[1] - j_at[2]) / (12 * h)
+        m_etau = j_ea @ np.linalg.inv(m_tau)
+        c_etau = j_ea_dot @ v[ia] - m_etau @ c_tau
+
+        paper = second_order_coupling(robot, part, q, v, "paper")
+        assert rel_error(paper.M_etau, m_etau) < 1e-9
+        assert rel_error(paper.C_etau, c_etau) < 1e-7
+        # both terms of C_etau are far above the tolerance, so a sign error in either one shows
+        assert np.linalg.norm(m_etau @ c_tau) > 1e-2 * np.linalg.norm(c_etau)
+        assert np.linalg.norm(j_ea_dot @ v[ia]) > 1e-2 * np.linalg.norm(c_etau)
+        # and the paper's C_etau is not the physics (the exact form's) on this light base
+        exact = second_order_coupling(robot, part, q, v, "exact")
+        assert rel_error(paper.C_etau, exact.C_etau) > 1e-3
+
+
 @pytest.mark.parametrize("passive", [[1], [1, 4], [2, 5, 6]])
 def test_paper_form_is_eqs_49_and_52_as_printed(ssrms_light, rng, passive):
     """Eqs 49 and 52 transcribed here in the paper's coordinates (inertial base rates:
