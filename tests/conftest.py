@@ -5,6 +5,7 @@ from __future__ import annotations
 from types import SimpleNamespace
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from fsjf.coupling.partition import Partition
@@ -61,6 +62,13 @@ def random_state(robot, rng, position_scale=1.0, velocity_scale=1.0):
     )
     v = rng.normal(scale=velocity_scale, size=robot.nv)
     return q, v
+
+
+def rnea_mass_matrix(robot, q) -> np.ndarray:
+    """(nv, nv) M(q) by a route independent of CRBA: with zero gravity (every fsjf model),
+    ``rnea(q, 0, e_k)`` is column k of M.  Nothing symmetrizes it."""
+    zero = np.zeros(robot.nv)
+    return np.column_stack([pin.rnea(robot.model, robot.data, q, zero, e) for e in np.eye(robot.nv)])
 
 
 def rel_error(actual, desired, scale=None) -> float:

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from conftest import rnea_mass_matrix
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -103,7 +104,9 @@ def _load(table: DHRobot, **kwargs):
 def test_mass_matrix_symmetric_positive_definite(system):
     robot, _, q, _, _ = system
     m = mass_matrix(robot, q)
-    np.testing.assert_allclose(m, m.T, atol=1e-12 * np.abs(m).max())
+    cols = rnea_mass_matrix(robot, q)  # not symmetrized, unlike mass_matrix
+    np.testing.assert_allclose(cols, cols.T, rtol=0, atol=1e-12 * np.abs(m).max())
+    np.testing.assert_allclose(m, cols, rtol=0, atol=1e-12 * np.abs(m).max())
     assert np.linalg.eigvalsh(m).min() > 0
 
 

@@ -63,7 +63,9 @@ def test_blocks_reassemble(ssrms_light, rng):
         # eq 25: the blocks are where the paper says
         k = robot.v_index(passive[0])
         np.testing.assert_array_equal(blocks.PP[0, 0], m[k, k])
-        np.testing.assert_array_equal(blocks.bP, blocks.Pb.T)
+        b, pas = np.arange(6), part.passive_indices
+        np.testing.assert_array_equal(blocks.bP, m[np.ix_(b, pas)])
+        np.testing.assert_array_equal(blocks.Pb, m[np.ix_(pas, b)])
         np.testing.assert_array_equal(blocks.bb, m[:6, :6])
         # the blocks reproduce M v row by row (base rows = momentum)
         vb, vp, va = v[:6], v[part.passive_indices], v[part.active_indices]

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import PAPER_Q_DEG, random_state, rel_error
+from conftest import PAPER_Q_DEG, random_state, rel_error, rnea_mass_matrix
 
 from fsjf.coupling.forms import check_form
 from fsjf.coupling.partition import Partition
@@ -76,13 +76,15 @@ def test_mass_matrix_is_symmetric_spd_and_equals_rnea_columns(ssrms_light, rng):
     for _ in range(3):
         q, v = random_state(robot, rng)
         m = mass_matrix(robot, q)
-        assert np.array_equal(m, m.T)
         assert np.linalg.eigvalsh(m).min() > 0.0
-        # second route: with zero gravity, rnea(q, 0, e_k) is column k of M
-        cols = np.column_stack(
-            [pin.rnea(robot.model, robot.data, q, np.zeros(robot.nv), e) for e in np.eye(robot.nv)]
-        )
+        # second route: with zero gravity, rnea(q, 0, e_k) is column k of M; nothing
+        # symmetrizes it, so its symmetry is a check of Pinocchio's model
+        cols = rnea_mass_matrix(robot, q)
+        assert rel_error(cols, cols.T) < 1e-12
         assert rel_error(m, cols) < 1e-12
+        # CRBA's own output (upper triangle; the code fills the lower one from it)
+        raw = pin.crba(robot.model, robot.data, q)
+        assert rel_error(np.triu(raw), np.triu(cols)) < 1e-12
         # c(q, v) = rnea(q, v, 0), and there is no gravity: rnea(q, 0, 0) = 0
         c_rnea = pin.rnea(robot.model, robot.data, q, v, np.zeros(robot.nv))
         assert rel_error(bias_forces(robot, q, v), c_rnea) < 1e-12
@@ -234,18 +236,6 @@ def test_exact_matrices_are_blocks_of_the_inverse_mass_matrix(request, rng, robo
     assert rel_error(s.M_tauA @ acc_a + s.C_tauA, tau[ia]) < 1e-9
 
 
-def test_m_tau_a_is_the_same_in_both_forms(ssrms_light, rng):
-    """Eq 58 is an exact elimination: the paper form must not change it."""
-    robot = ssrms_light
-    part = Partition.for_robot(robot, passive=[1, 4])
-    q, v = random_state(robot, rng)
-    exact = second_order_coupling(robot, part, q, v, form="exact")
-    paper = second_order_coupling(robot, part, q, v, form="paper")
-    assert paper.form == "paper"
-    assert rel_error(paper.M_tauA, exact.M_tauA) < 1e-14
-    assert rel_error(paper.C_tauA, exact.C_tauA) < 1e-14
-
-
 # -- base-pose invariance -------------------------------------------------------------------
 
 
@@ -277,12 +267,6 @@ def test_coupling_matrices_do_not_depend_on_base_pose(ssrms_light, rng, form):
 # -- paper form vs exact --------------------------------------------------------------------
 
 
-def _rnea_mass_matrix(robot, q):
-    """M(q) by a second route: with zero gravity, rnea(q, 0, e_k) is column k of M."""
-    zero = np.zeros(robot.nv)
-    return np.column_stack([pin.rnea(robot.model, robot.data, q, zero, e) for e in np.eye(robot.nv)])
-
-
 def _paper_coordinate_terms(robot, q, v, rng):
     """(S, M_paper, c_paper) without the code under test: the paper's coordinates have
     inertial base rates, v_local = S v_paper with S = blockdiag(R6^T, E); M_paper = S^T M S
@@ -291,7 +275,7 @@ def _paper_coordinate_terms(robot, q, v, rng):
     a_l = S a_w - [omega_l x v_l; 0] (Pinocchio's spatial base acceleration)."""
     s_map = np.eye(robot.nv)
     s_map[:6, :6] = base_twist_world_from_local(q).T
-    m = s_map.T @ _rnea_mass_matrix(robot, q) @ s_map
+    m = s_map.T @ rnea_mass_matrix(robot, q) @ s_map
     a_w = rng.normal(size=robot.nv)
     a_l = s_map @ a_w
     a_l[:3] -= np.cross(v[3:6], v[:3])
@@ -313,6 +297,25 @@ def _paper_j_ea(robot, part, q):
     bp, ia = part.base_passive_indices, part.active_indices
     j_bpa = -np.linalg.pinv(h[:, bp]) @ h[:, ia]  # eq 14, xi = 0
     return jac[:, bp] @ j_bpa + jac[:, ia]  # eq 16
+
+
+@pytest.mark.parametrize("passive", [[1], [1, 4], [2, 5, 6]])
+def test_paper_m_tau_a_is_eqs_58_59_in_the_paper_coordinates(ssrms_light, rng, passive):
+    """Eqs 58-59 transcribed in the paper's coordinates (inertial base rates) over inputs
+    built here: the paper form's M_tauA and C_tauA are that exact elimination, whichever
+    coordinates it is done in (the active rows of the coordinate change are the identity)."""
+    robot = ssrms_light
+    part = Partition.for_robot(robot, passive=passive)
+    bp, ia = part.base_passive_indices, part.active_indices
+    for _ in range(3):
+        q, v = random_state(robot, rng)
+        _, m, c = _paper_coordinate_terms(robot, q, v, rng)
+        m_tau = m[np.ix_(ia, ia)] - m[np.ix_(ia, bp)] @ np.linalg.solve(m[np.ix_(bp, bp)], m[np.ix_(bp, ia)])
+        c_tau = c[ia] - m[np.ix_(ia, bp)] @ np.linalg.solve(m[np.ix_(bp, bp)], c[bp])
+        paper = second_order_coupling(robot, part, q, v, "paper")
+        assert paper.form == "paper"
+        assert rel_error(paper.M_tauA, m_tau) < 1e-10
+        assert rel_error(paper.C_tauA, c_tau) < 1e-8
 
 
 @pytest.mark.parametrize("passive", [[1], [1, 4], [2, 5, 6]])

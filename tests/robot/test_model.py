@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import mass_matrix, random_state
+from conftest import mass_matrix, random_state, rnea_mass_matrix
 
 from fsjf.errors import (
     FrameNotFoundError,
@@ -51,10 +51,14 @@ def test_full_inertia_override():
 
 
 def test_mass_matrix_symmetric_positive_definite(ssrms_light, rng):
+    """M is SPD; its symmetry is checked on RNEA's columns, which nothing symmetrizes
+    (mass_matrix fills CRBA's lower triangle from the upper one), and M equals them."""
     for _ in range(20):
         q, _ = random_state(ssrms_light, rng)
         m = mass_matrix(ssrms_light, q)
-        np.testing.assert_allclose(m, m.T, rtol=0, atol=1e-12 * np.abs(m).max())
+        cols = rnea_mass_matrix(ssrms_light, q)
+        np.testing.assert_allclose(cols, cols.T, rtol=0, atol=1e-12 * np.abs(m).max())
+        np.testing.assert_allclose(m, cols, rtol=0, atol=1e-12 * np.abs(m).max())
         assert np.linalg.eigvalsh(m).min() > 0
 
 
@@ -84,7 +88,6 @@ def test_locked_model_is_principal_subblock(ssrms_light, rng):
         np.testing.assert_array_equal(reduced.model.gravity.linear, np.zeros(3))
         rpy = rng.uniform(-1, 1, 3)
         q_full = make_configuration(full, theta, [0.3, -0.2, 0.1], rpy)
-        keep = [reduced.joint_numbers.index(k) for k in reduced.joint_numbers]
         q_red = make_configuration(
             reduced, theta[[k - 1 for k in reduced.joint_numbers]], [0.3, -0.2, 0.1], rpy
         )
@@ -102,7 +105,10 @@ def test_locked_model_is_principal_subblock(ssrms_light, rng):
             full.data.oMf[full.ee_frame_id].homogeneous,
             atol=1e-12,
         )
-        assert keep == list(range(len(keep)))
+        # the kept joints sit in order after the base in q and v, at their own angles
+        kept = reduced.joint_numbers
+        assert [reduced.v_index(k) for k in kept] == list(range(6, reduced.nv))
+        np.testing.assert_array_equal(q_red[[reduced.q_index(k) for k in kept]], theta[[k - 1 for k in kept]])
 
 
 def test_bad_inputs():
