@@ -6,9 +6,12 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
-from fsjf.scenarios import known_scenarios, load_scenario
+from fsjf.cli import main
+from fsjf.motion.passive_pd import PassivePD
+from fsjf.scenarios import known_scenarios, load_scenario, runner
 from fsjf.scenarios.runner import run_scenario
 from fsjf.scenarios.spec import scenario_dir
 
@@ -117,35 +120,40 @@ def test_cli_bad_time_span(tmp_path):
     assert proc.returncode == 2 and "duration_s" in proc.stderr
 
 
-def test_a_failed_integration_is_reported_not_hidden(tmp_path):
-    """Eq 82 as printed (no null-space term) with joints 1 and 4 passive on the light base
-    runs the arm into a singularity: the run says so and the CLI exits 1."""
+#: The time [s] at which the injected torque of the next test is singular.
+T_SINGULAR = 0.4
+
+
+class _SingularPD(PassivePD):
+    """The scenario's controller plus ``1 / |T_SINGULAR - t|`` N m on every active joint:
+    the active rates grow like ``-log|T_SINGULAR - t|``, infinite at T_SINGULAR, so no
+    integrator can pass that time (solve_ivp stops with status -1, its step size below
+    the spacing of floats).  Finite everywhere else."""
+
+    def __call__(self, t, q, v):
+        gap = abs(T_SINGULAR - t)
+        return super().__call__(t, q, v) + (1.0 / gap if gap > 0.0 else np.inf)
+
+
+def test_a_failed_integration_is_reported_not_hidden(tmp_path, monkeypatch, capsys):
+    """A run whose integration stops early (here deterministically, at a torque
+    singularity) says so: ``completed`` false, ``t_end_s`` before the singularity, the
+    solver's status and message, a 'truncated run' warning in summary.json and on
+    stderr, the files still written, and the CLI exits 1."""
+    scenario = tmp_path / "short.toml"
+    text = scenario_dir().joinpath("pd-regulate.toml").read_text()
+    scenario.write_text(text.replace("duration_s = 40.0", "duration_s = 1.0"))
+    monkeypatch.setattr(runner, "PassivePD", _SingularPD)
+    monkeypatch.setattr(runner, "SIM_TOL", 1e-8)  # the singularity stops it either way; faster
     out = tmp_path / "fail"
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "fsjf",
-            "run",
-            "pd-regulate",
-            "--passive",
-            "1,4",
-            "--target-deg=-30,-30",
-            "--base-mass",
-            "100",
-            "--base-inertia",
-            "100,100,100",
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    status = main(["run", str(scenario), "--out", str(out), "--json"])
+    captured = capsys.readouterr()
+    assert status == 1
     summary = json.loads((out / "summary.json").read_text())
-    if summary["completed"]:  # the integration got through after all: nothing to report
-        assert proc.returncode == 0
-        return
-    assert proc.returncode == 1
-    assert "stopped at t =" in proc.stderr and summary["t_end_s"] < 40.0
+    assert json.loads(captured.out)["completed"] is False
+    assert summary["completed"] is False
+    assert summary["t_end_s"] < T_SINGULAR
+    assert summary["status"] == -1 and "step size" in summary["message"]
     assert any("truncated run" in w for w in summary["warnings"])
+    assert "stopped at t =" in captured.err and "truncated run" in captured.err
+    assert (out / "result.npz").is_file()
