@@ -25,6 +25,7 @@ from fsjf.coupling.indices import INDEX_NAMES
 from fsjf.coupling.partition import Partition
 from fsjf.coupling.terms import ee_jacobian, mass_matrix
 from fsjf.errors import InvalidArgumentError, ShapeError
+from fsjf.robot.catalog import example_robot_data_dir
 from fsjf.robot.model import load_robot
 from fsjf.robot.state import make_configuration
 
@@ -165,12 +166,11 @@ def test_bad_input(light):
 def test_batched_equals_single_other_arm():
     """Another arm (UR5 from example-robot-data, 6 joints, RY joints): same indices and the
     same exact-first-order decision (joint 1 structurally conserving, joint 2 not)."""
-    from fsjf.errors import FsjfError
-
-    try:
-        ur5 = load_robot("ur5")
-    except FsjfError as exc:  # example-robot-data not installed
-        pytest.skip(str(exc))
+    # example-robot-data ships no importable module (only its cmeel data tree), so
+    # pytest.importorskip cannot tell; any other error loading the arm fails the test
+    if example_robot_data_dir() is None:
+        pytest.skip("example-robot-data is not installed (pip install 'fsjf[robots]')")
+    ur5 = load_robot("ur5")
     rng = np.random.default_rng(11)
     for passive in ([1], [2, 5]):
         compare_with_single(ur5, Partition.for_robot(ur5, passive), random_configurations(ur5, rng, 60))
