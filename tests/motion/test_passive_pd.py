@@ -37,17 +37,45 @@ def _passive_acceleration(robot, part, q, v, tau_a):
     return pin.aba(robot.model, robot.data, q, v, tau)[part.passive_indices]
 
 
+def _sine_reference(p):
+    """A moving reference for p passive joints: theta_d = -0.5 + 0.2 sin(0.7 t + 0.5 + k) [rad]."""
+    phase = 0.5 + np.arange(p)
+
+    def reference(t):
+        arg = 0.7 * t + phase
+        return -0.5 + 0.2 * np.sin(arg), 0.14 * np.cos(arg), -0.098 * np.sin(arg)
+
+    return reference
+
+
+def _eq_82(robot, part, reference, kp, kd, t, q, v):
+    """Eq 82 written here: thetaddot_d + K_D (thetadot_d - thetadot_P) + K_P (theta_d - theta_P)."""
+    theta_d, rate_d, acc_d = reference(t)
+    theta = q[[robot.q_index(j) for j in part.passive]]
+    rate = v[part.passive_indices]
+    return acc_d + kd * (rate_d - rate) + kp * (theta_d - theta)
+
+
 @pytest.mark.parametrize("passive", [[1], [1, 4], [2, 5]])
 def test_exact_pd_produces_the_commanded_passive_acceleration(ssrms_light, rng, passive):
-    """On the true zero-torque dynamics (pin.aba) the passive joints do what eq 82 asks."""
+    """On the true zero-torque dynamics (pin.aba) the passive joints do what eq 82 (written
+    in the test, along a moving reference) asks."""
     robot = ssrms_light
     part = Partition.for_robot(robot, passive)
-    pd = PassivePD(robot, part, constant_reference(np.full(len(passive), -0.5)), kp=0.1, kd=0.5)
-    for _ in range(5):
+    reference = _sine_reference(len(passive))
+    kp, kd = 0.1, 0.5
+    pd = PassivePD(robot, part, reference, kp=kp, kd=kd)
+    for t in (0.0, 1.3, 2.9, 4.1, 7.7):
         q, v = random_state(robot, rng, velocity_scale=0.2)
-        wanted = pd.desired_passive_acceleration(0.0, q, v)
-        got = _passive_acceleration(robot, part, q, v, pd(0.0, q, v))
+        wanted = _eq_82(robot, part, reference, kp, kd, t, q, v)
+        got = _passive_acceleration(robot, part, q, v, pd(t, q, v))
         np.testing.assert_allclose(got, wanted, rtol=1e-8, atol=1e-10)
+        # every term of eq 82 is far above the tolerance, so a wrong sign or gain shows
+        theta_d, rate_d, acc_d = reference(t)
+        theta = q[[robot.q_index(j) for j in passive]]
+        for term in (acc_d, kd * (rate_d - v[part.passive_indices]), kp * (theta_d - theta)):
+            assert np.abs(term).min() > 1e-3
+        np.testing.assert_allclose(pd.desired_passive_acceleration(t, q, v), wanted, rtol=1e-12)
 
 
 def test_paper_pd_misses_on_light_base(ssrms_light, rng):
@@ -72,7 +100,7 @@ def test_null_space_term_keeps_the_passive_acceleration(ssrms_light, rng):
     assert np.linalg.norm(acc_red - acc_plain) > 1e-3
     np.testing.assert_allclose(
         _passive_acceleration(robot, part, q, v, tau_red),
-        plain.desired_passive_acceleration(0.0, q, v),
+        _eq_82(robot, part, constant_reference([-0.5]), 0.1, 0.5, 0.0, q, v),
         rtol=1e-8,
         atol=1e-10,
     )
