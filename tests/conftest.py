@@ -1,18 +1,29 @@
-"""Shared fixtures and helpers.  Every random draw is seeded, so a failure reproduces."""
+"""Shared fixtures and helpers.  Every random draw is seeded, so a failure reproduces:
+numpy draws through the ``rng`` fixture or a fixed seed, and Hypothesis through the
+``fsjf`` settings profile below (derandomized: the same examples on every run)."""
 
 from __future__ import annotations
 
+import os
 from types import SimpleNamespace
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import settings
 
 from fsjf.coupling.partition import Partition
 from fsjf.coupling.terms import mass_matrix  # noqa: F401  (re-exported for tests)
 from fsjf.robot.model import load_robot
 from fsjf.robot.state import make_configuration
 from fsjf.sim.simulate import simulate_torque
+
+# Hypothesis: derandomized (examples from a hash of each test, the same on every run and
+# machine) and no example database (nothing written, no replay of another run's failures).
+# HYPOTHESIS_PROFILE=explore draws fresh random examples, for a local hunt.
+settings.register_profile("fsjf", derandomize=True, database=None)
+settings.register_profile("explore", derandomize=False, database=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "fsjf"))
 
 PAPER_Q_DEG = np.array([-50.0, -170.0, 150.0, -60.0, 130.0, 170.0, 0.0])
 #: The 100 kg, diag(100) kg m^2 base of Sections 5.1.2 and 5.2.1.

@@ -3,12 +3,15 @@
 Each example is a random modified-DH chain (2-6 joints; random twists, lengths, offsets,
 masses, centroids, and SPD inertias obeying the triangle inequality, randomly rotated),
 written as a URDF by fsjf's generator and loaded like any other robot, under a random
-failure set.  EXAMPLES examples per property run in CI (see the settings below).
+failure set, at a state (q, v) and with torques drawn by Hypothesis too, so that a failing
+example shrinks.  EXAMPLES examples per property run in CI (see the settings below); the
+conftest's ``fsjf`` profile derandomizes them (the same examples on every run).
 """
 
 from __future__ import annotations
 
 import math
+import os
 import tempfile
 from pathlib import Path
 
@@ -17,6 +20,7 @@ import pinocchio as pin
 from conftest import rnea_mass_matrix
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from fsjf.coupling.conservation import momentum_conservation
 from fsjf.coupling.indices import INDEX_NAMES, local_indices
@@ -33,7 +37,29 @@ from fsjf.sim.simulate import simulate_motion, simulate_torque
 EXAMPLES = 50
 PROPERTY = settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
+
+def test_examples_are_derandomized():
+    """The conftest's ``fsjf`` profile is in force: the same examples on every run, no database."""
+    explore = os.environ.get("HYPOTHESIS_PROFILE", "fsjf") == "explore"
+    assert PROPERTY.derandomize is not explore
+    assert PROPERTY.database is None
+
+
 finite = {"allow_nan": False, "allow_infinity": False}
+
+
+def vectors(size, low, high):
+    """(size,) float arrays with entries in [low, high]."""
+    return arrays(np.float64, size, elements=st.floats(low, high, **finite))
+
+
+@st.composite
+def configurations(draw, robot):
+    """(nq,) q: joint angles in [-pi, pi], base within +-1 m, base roll-pitch-yaw in [-1, 1] rad."""
+    n = robot.nv - 6
+    return make_configuration(
+        robot, draw(vectors(n, -math.pi, math.pi)), draw(vectors(3, -1, 1)), draw(vectors(3, -1, 1))
+    )
 
 
 @st.composite
@@ -80,16 +106,14 @@ def chains(draw, min_joints=2, max_joints=6):
 
 @st.composite
 def systems(draw, min_joints=2, max_joints=6):
-    """(robot, partition, q, v) for a random chain and failure set; v is random."""
+    """(robot, partition, q, v) for a random chain and failure set; v in [-0.6, 0.6] SI."""
     table = draw(chains(min_joints, max_joints))
     robot = _load(table)
     n = table.n_joints
     passive = draw(st.lists(st.integers(1, n), min_size=1, max_size=n - 1, unique=True))
-    seed = draw(st.integers(0, 2**31 - 1))
-    rng = np.random.default_rng(seed)
-    q = make_configuration(robot, rng.uniform(-np.pi, np.pi, n), rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3))
-    v = rng.normal(scale=0.3, size=robot.nv)
-    return robot, Partition.for_robot(robot, passive), q, v, rng
+    q = draw(configurations(robot))
+    v = draw(vectors(robot.nv, -0.6, 0.6))
+    return robot, Partition.for_robot(robot, passive), q, v
 
 
 def _load(table: DHRobot, **kwargs):
@@ -102,7 +126,7 @@ def _load(table: DHRobot, **kwargs):
 @PROPERTY
 @given(systems())
 def test_mass_matrix_symmetric_positive_definite(system):
-    robot, _, q, _, _ = system
+    robot, _, q, _ = system
     m = mass_matrix(robot, q)
     cols = rnea_mass_matrix(robot, q)  # not symmetrized, unlike mass_matrix
     np.testing.assert_allclose(cols, cols.T, rtol=0, atol=1e-12 * np.abs(m).max())
@@ -113,7 +137,7 @@ def test_mass_matrix_symmetric_positive_definite(system):
 @PROPERTY
 @given(systems())
 def test_blocks_reassemble(system):
-    robot, part, q, v, _ = system
+    robot, part, q, v = system
     m, c = mass_matrix(robot, q), bias_forces(robot, q, v)
     np.testing.assert_array_equal(part.assemble_mass(part.split_mass(m)), m)
     np.testing.assert_array_equal(part.assemble_bias(part.split_bias(c)), c)
@@ -121,10 +145,10 @@ def test_blocks_reassemble(system):
 
 
 @PROPERTY
-@given(systems())
-def test_exact_second_order_matches_aba(system):
-    robot, part, q, v, rng = system
-    tau_a = rng.normal(scale=5.0, size=len(part.active))
+@given(systems(), st.data())
+def test_exact_second_order_matches_aba(system, data):
+    robot, part, q, v = system
+    tau_a = data.draw(vectors(len(part.active), -10.0, 10.0), label="tau_a")
     tau = np.zeros(robot.nv)
     tau[part.active_indices] = tau_a
     a = pin.aba(robot.model, robot.data, q, v, tau)
@@ -140,10 +164,10 @@ def test_exact_second_order_matches_aba(system):
 
 
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(systems(max_joints=4))
-def test_simulation_conserves_momentum_and_passive_torque_is_zero(system):
-    robot, part, q, _, rng = system
-    amplitude = rng.uniform(0.5, 3.0, len(part.active))
+@given(systems(max_joints=4), st.data())
+def test_simulation_conserves_momentum_and_passive_torque_is_zero(system, data):
+    robot, part, q, _ = system
+    amplitude = data.draw(vectors(len(part.active), 0.5, 3.0), label="amplitude")
 
     def torque(t, q_, v_):
         return amplitude * np.sin(2.0 * t + np.arange(len(amplitude)))
@@ -185,12 +209,12 @@ def test_simulation_conserves_momentum_and_passive_torque_is_zero(system):
 
 
 @PROPERTY
-@given(systems())
-def test_indices_invariant_to_base_pose(system):
-    robot, part, q, _, rng = system
+@given(systems(), vectors(3, -2.0, 2.0), vectors(3, -1.0, 1.0))
+def test_indices_invariant_to_base_pose(system, position, rpy):
+    robot, part, q, _ = system
     moved = q.copy()
-    moved[:3] = rng.uniform(-2, 2, 3)
-    moved[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(rng.uniform(-1, 1, 3))).coeffs()
+    moved[:3] = position
+    moved[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(rpy)).coeffs()
     for form in ("paper", "exact"):
         a = local_indices(robot, part, q, form).values()
         b = local_indices(robot, part, moved, form).values()
@@ -207,12 +231,11 @@ def _with_row(table: DHRobot, k: int, **changes) -> DHRobot:
 
 
 @PROPERTY
-@given(chains(3, 5), st.floats(0.5, 20.0), st.floats(0.2, 30.0), st.integers(0, 2**31 - 1))
-def test_momentum_conservation_where_theory_says(table, base_xy, base_z, seed):
+@given(chains(3, 5), st.floats(0.5, 20.0), st.floats(0.2, 30.0), st.data())
+def test_momentum_conservation_where_theory_says(table, base_xy, base_z, data):
     """Joint 1 with its axis through C_0 of a base symmetric about that axis, and the last
     joint of a link symmetric about its own axis, conserve their momentum; breaking the
     symmetry breaks it."""
-    rng = np.random.default_rng(seed)
     sym_base = DHRobot(**{**table.__dict__, "base_inertia_kg_m2": np.diag([base_xy, base_xy, base_z])})
     sym_base = _with_row(sym_base, 0, alpha_prev_rad=0.0, a_prev_m=0.0)
     n = table.n_joints
@@ -224,7 +247,7 @@ def test_momentum_conservation_where_theory_says(table, base_xy, base_z, seed):
         inertia_kg_m2=np.diag([last.inertia_kg_m2[0, 0]] * 2 + [last.inertia_kg_m2[2, 2]]),
     )
     robot = _load(sym)
-    q = make_configuration(robot, rng.uniform(-np.pi, np.pi, n), rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3))
+    q = data.draw(configurations(robot), label="q")
     check = momentum_conservation(robot, Partition.for_robot(robot, [1, n]), q)
     assert check.conserving.all(), check.residual
 
