@@ -10,7 +10,7 @@ from scipy.integrate import quad
 
 from fsjf.coupling.partition import Partition
 from fsjf.coupling.second_order import base_passive_acceleration
-from fsjf.coupling.terms import mass_matrix
+from fsjf.coupling.terms import mass_matrix, momentum_world
 from fsjf.errors import (
     InvalidArgumentError,
     NonFiniteError,
@@ -73,6 +73,42 @@ def test_momentum_is_conserved_over_40_s(robot, long_run):
     assert np.abs(long_run.v[:, :6]).max() > 0.1
     assert np.abs(long_run.v[:, long_run.passive_indices]).max() > 0.1
     assert long_run.t[-1] == T_LONG
+
+
+def test_nonzero_momentum_is_conserved_in_the_inertial_frame(robot, partition):
+    """Start with momentum: random v (P ~ 1e2 kg m/s, L ~ 1e3 kg m^2/s), a tilted base
+    away from the origin, torques on the active joints for 10 s.  Total linear momentum and
+    angular momentum about a fixed point, in the inertial frame, must stay constant while
+    the base turns by tens of degrees.  The 40 s runs above start from rest, where zero
+    momentum stays zero whatever the base attitude; here a wrong base attitude rotates P
+    and L (e.g. a quaternion rate with omega_0 taken in the inertial frame fails this)."""
+    rng = np.random.default_rng(20261213)
+    q0 = make_configuration(robot, np.radians(PAPER_Q_DEG), [0.4, -0.3, 0.8], [0.3, -0.6, 1.1])
+    v0 = rng.normal(scale=0.1, size=robot.nv)
+    run = simulate_torque(
+        robot,
+        partition,
+        q0,
+        v0,
+        (0.0, 10.0),
+        sinusoid_torque,
+        rtol=1e-12,
+        atol=1e-12,
+        t_eval=np.linspace(0, 10, 41),
+    )
+    assert run.success and run.t[-1] == 10.0, run.message
+    point = np.array([3.0, -1.0, 2.0])  # fixed in the inertial frame [m]
+    momentum = np.array([momentum_world(robot, q, v, point) for q, v in zip(run.q, run.v, strict=True)])
+    linear, angular = momentum[:, :3], momentum[:, 3:]
+    assert np.linalg.norm(linear[0]) > 10.0 and np.linalg.norm(angular[0]) > 100.0
+    assert np.abs(linear - linear[0]).max() < 1e-9 * np.linalg.norm(linear[0])
+    assert np.abs(angular - angular[0]).max() < 1e-9 * np.linalg.norm(angular[0])
+    # the run is not trivial: the base turns, and the momentum in LOCAL base axes at the
+    # moving base origin (M[:6] v) is far from constant
+    turn = pin.log3(base_rotation(run.q[-1]) @ base_rotation(q0).T)
+    assert np.degrees(np.linalg.norm(turn)) > 20.0
+    local = np.array([mass_matrix(robot, q)[:6] @ v for q, v in zip(run.q, run.v, strict=True)])
+    assert np.abs(local - local[0]).max() > 0.1 * np.linalg.norm(momentum[0])
 
 
 def test_kinetic_energy_equals_active_work(robot, partition, long_run):
