@@ -72,7 +72,7 @@ def test_a_perturbed_value_is_flagged(ssrms_light, states, monkeypatch):
     reference = float(single.batch.values["exact"]["eta_ptau"][2])
 
     def perturb(batch):
-        batch.values["exact"]["eta_ptau"][2] *= 1.0 + 1e-6  # 1e4 times the tolerance
+        batch.values["exact"]["eta_ptau"][2] *= 1.0 + 10 * RTOL  # ten times the tolerance
 
     _tamper(monkeypatch, perturb)
     result = compare_with_single_path(ssrms_light, part, states, rtol=RTOL, noise=NOISE)
@@ -80,17 +80,17 @@ def test_a_perturbed_value_is_flagged(ssrms_light, states, monkeypatch):
     assert len(result.mismatches) == 1
     form, name, state, got, want = result.mismatches[0]
     assert (form, name, state) == ("exact", "eta_ptau", 2)
-    assert got == pytest.approx(reference * (1.0 + 1e-6), rel=1e-12)
+    assert got == pytest.approx(reference * (1.0 + 10 * RTOL), rel=1e-14)
     assert want == pytest.approx(reference, rel=RTOL)
-    assert result.max_normalized_error > 1e3
-    assert result.max_relative_error == pytest.approx(1e-6, rel=1e-3)
+    assert result.max_normalized_error == pytest.approx(10.0, rel=1e-2)
+    assert result.max_relative_error == pytest.approx(10 * RTOL, rel=1e-2)
 
 
 def test_a_perturbation_within_the_tolerance_passes(ssrms_light, states, monkeypatch):
     part = Partition.for_robot(ssrms_light, [1])
 
     def perturb(batch):
-        batch.values["paper"]["w_eA"][0] *= 1.0 + 1e-12
+        batch.values["paper"]["w_eA"][0] *= 1.0 + 0.1 * RTOL  # a tenth of the tolerance
 
     _tamper(monkeypatch, perturb)
     assert compare_with_single_path(ssrms_light, part, states, rtol=RTOL, noise=NOISE).agrees
