@@ -283,6 +283,17 @@ def _paper_coordinate_terms(robot, q, v, rng):
     return s_map, m, c
 
 
+def _paper_eqs_58_59(robot, part, q, v, rng):
+    """(M_tauA (a, a), C_tauA (a,)) of eqs 58-59 in the paper's coordinates, over
+    :func:`_paper_coordinate_terms`."""
+    _, m, c = _paper_coordinate_terms(robot, q, v, rng)
+    bp, ia = part.base_passive_indices, part.active_indices
+    solve = np.linalg.solve(m[np.ix_(bp, bp)], np.column_stack([m[np.ix_(bp, ia)], c[bp]]))
+    m_tau = m[np.ix_(ia, ia)] - m[np.ix_(ia, bp)] @ solve[:, :-1]
+    c_tau = c[ia] - m[np.ix_(ia, bp)] @ solve[:, -1]
+    return m_tau, c_tau
+
+
 def _paper_j_ea(robot, part, q):
     """The paper's J_eA (eqs 9, 14 with xi = 0, 16) in its own coordinates, built from
     Pinocchio's centroidal map (momentum at the CoM, inertial axes; its rows differ from
@@ -306,12 +317,9 @@ def test_paper_m_tau_a_is_eqs_58_59_in_the_paper_coordinates(ssrms_light, rng, p
     coordinates it is done in (the active rows of the coordinate change are the identity)."""
     robot = ssrms_light
     part = Partition.for_robot(robot, passive=passive)
-    bp, ia = part.base_passive_indices, part.active_indices
     for _ in range(3):
         q, v = random_state(robot, rng)
-        _, m, c = _paper_coordinate_terms(robot, q, v, rng)
-        m_tau = m[np.ix_(ia, ia)] - m[np.ix_(ia, bp)] @ np.linalg.solve(m[np.ix_(bp, bp)], m[np.ix_(bp, ia)])
-        c_tau = c[ia] - m[np.ix_(ia, bp)] @ np.linalg.solve(m[np.ix_(bp, bp)], c[bp])
+        m_tau, c_tau = _paper_eqs_58_59(robot, part, q, v, rng)
         paper = second_order_coupling(robot, part, q, v, "paper")
         assert paper.form == "paper"
         assert rel_error(paper.M_tauA, m_tau) < 1e-10
@@ -327,12 +335,10 @@ def test_paper_form_is_eq_63_as_printed(ssrms_light, rng, passive):
     M_etau = J_eA M_tauA^-1, C_etau = Jdot_eA thetadot_A - J_eA M_tauA^-1 C_tauA."""
     robot = ssrms_light
     part = Partition.for_robot(robot, passive=passive)
-    bp, ia = part.base_passive_indices, part.active_indices
+    ia = part.active_indices
     for _ in range(3):
         q, v = random_state(robot, rng)
-        _, m, c = _paper_coordinate_terms(robot, q, v, rng)
-        m_tau = m[np.ix_(ia, ia)] - m[np.ix_(ia, bp)] @ np.linalg.solve(m[np.ix_(bp, bp)], m[np.ix_(bp, ia)])
-        c_tau = c[ia] - m[np.ix_(ia, bp)] @ np.linalg.solve(m[np.ix_(bp, bp)], c[bp])
+        m_tau, c_tau = _paper_eqs_58_59(robot, part, q, v, rng)
         j_ea = _paper_j_ea(robot, part, q)
         h = 1e-3
         j_at = {k: _paper_j_ea(robot, part, pin.integrate(robot.model, q, k * h * v)) for k in (-2, -1, 1, 2)}
