@@ -8,7 +8,7 @@ import pytest
 from conftest import mass_matrix, random_state
 
 from fsjf.coupling.partition import Partition
-from fsjf.errors import JointNumberError, PartitionError, ShapeError
+from fsjf.errors import InvalidArgumentError, JointNumberError, PartitionError, ShapeError
 from fsjf.robot.model import load_robot
 
 
@@ -63,7 +63,9 @@ def test_blocks_reassemble(ssrms_light, rng):
         # eq 25: the blocks are where the paper says
         k = robot.v_index(passive[0])
         np.testing.assert_array_equal(blocks.PP[0, 0], m[k, k])
-        np.testing.assert_array_equal(blocks.bP, blocks.Pb.T)
+        b, pas = np.arange(6), part.passive_indices
+        np.testing.assert_array_equal(blocks.bP, m[np.ix_(b, pas)])
+        np.testing.assert_array_equal(blocks.Pb, m[np.ix_(pas, b)])
         np.testing.assert_array_equal(blocks.bb, m[:6, :6])
         # the blocks reproduce M v row by row (base rows = momentum)
         vb, vp, va = v[:6], v[part.passive_indices], v[part.active_indices]
@@ -82,3 +84,11 @@ def test_partition_with_locked_robot(rng):
         Partition.create(7, [1]).check_robot(robot)
     with pytest.raises(ShapeError):
         part.split_mass(np.zeros((13, 13)))
+
+
+def test_one_joint_number_is_a_set_of_one_and_other_types_are_named(ssrms):
+    assert Partition.for_robot(ssrms, passive=4).passive == (4,)
+    assert Partition.for_robot(ssrms, passive=4).active == (1, 2, 3, 5, 6, 7)
+    for bad in ("4", 4.0, {4: 1}):
+        with pytest.raises(InvalidArgumentError, match="passive"):
+            Partition.for_robot(ssrms, passive=bad)
