@@ -148,13 +148,14 @@ def _frame_id(model: pin.Model, name: str) -> int:
 
 def _pick_ee_frame(model: pin.Model, requested: str | None, default: str | None, path) -> int:
     """Id of the end-effector frame: the requested one, the source's default, ``ee``, or the
-    unique leaf of the kinematic tree."""
+    unique leaf of the kinematic tree.  A requested or default frame that does not exist is
+    an error (never a silent fallback to the leaf)."""
     for name in (requested, default, None if requested else "ee"):
         if name is None:
             continue
         if model.existFrame(name):
             return _frame_id(model, name)
-        if name == requested:
+        if name in (requested, default):
             raise FrameNotFoundError(name, [f.name for f in model.frames if f.type == pin.FrameType.BODY])
     parents = set(model.parents[2:])
     leaves = [j for j in range(2, model.njoints) if j not in parents]

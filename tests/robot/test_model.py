@@ -168,3 +168,15 @@ def test_default_urdf_ships_as_package_data(tmp_path):
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "13"
+
+
+def test_a_catalogue_default_ee_frame_that_is_missing_is_an_error(monkeypatch):
+    """A catalogue entry whose ee frame does not exist must not fall back to the tree's leaf."""
+    from fsjf.robot import catalog
+
+    if catalog.example_robot_data_dir() is None:
+        pytest.skip("example-robot-data is not installed")
+    relative, _ = catalog.EXAMPLE_ROBOTS["ur5"]
+    monkeypatch.setitem(catalog.EXAMPLE_ROBOTS, "ur5", (relative, "tool9"))
+    with pytest.raises(FrameNotFoundError, match="tool9"):
+        load_robot("ur5")
