@@ -9,6 +9,14 @@ import sys
 from pathlib import Path
 
 from fsjf.cli.options import add_robot_options, base_override, parse_floats, parse_joints, robot_from_args
+from fsjf.cli.run_verdict import (
+    add_verdict_options,
+    missed_message,
+    parse_wall_s,
+    progress_hook,
+    report_verdict,
+    task_line,
+)
 from fsjf.errors import InvalidArgumentError, JointNumberError
 from fsjf.scenarios.outputs import write_outputs
 from fsjf.scenarios.runner import PLANNERS, run_scenario
@@ -51,6 +59,7 @@ def register(subparsers) -> None:
         metavar="Q",
         help="initial joint angles [deg] (default: the scenario's for SSRMS, zeros for other arms)",
     )
+    add_verdict_options(parser)
     parser.set_defaults(func=run)
 
 
@@ -108,19 +117,24 @@ def run(args: argparse.Namespace) -> int:
         )
     probe = robot_from_args(args)
     scenario = apply_overrides(scenario, args, probe.n_joints, probe.name == "ssrms")
-    result = run_scenario(
-        scenario, args.planner, robot_path=args.robot, ee_frame=args.ee_frame, base=base_override(args)
-    )
+    max_wall_s = None if args.max_wall_s is None else parse_wall_s(args.max_wall_s)
+    with progress_hook(args, scenario.duration_s, f"fsjf run {scenario.name}") as progress:
+        result = run_scenario(
+            scenario,
+            args.planner,
+            robot_path=args.robot,
+            ee_frame=args.ee_frame,
+            base=base_override(args),
+            max_wall_s=max_wall_s,
+            progress=progress,
+        )
     written = write_outputs(result, out, html_writer=write_replay_html if args.html else None)
     if args.json:
         print(json.dumps(result.summary, indent=2, allow_nan=False))
     else:
         print(format_summary(result.summary))
         print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr)
-    if not result.summary["completed"]:
-        print(f"fsjf run: warning: {result.summary['warnings'][-1]}", file=sys.stderr)
-        return 1
-    return 0
+    return report_verdict(result.summary)
 
 
 def _deg(values) -> str:
@@ -155,6 +169,8 @@ def format_summary(s: dict) -> str:
                 else ""
             )
         )
+    lines.append(task_line(s))
     lines += [f"  note: {n}" for n in s["notes"]]
-    lines += [f"  warning: {w}" for w in s["warnings"]]
+    missed = {missed_message(e) for e in s.get("task", []) if not e["met"]}  # on stderr, once
+    lines += [f"  warning: {w}" for w in s["warnings"] if w not in missed]
     return "\n".join(lines)

@@ -38,6 +38,8 @@ from fsjf.motion.trajectories import (
 from fsjf.robot.model import Robot, load_robot
 from fsjf.robot.state import base_rotation, make_configuration
 from fsjf.scenarios.spec import Scenario
+from fsjf.scenarios.targets import apply_verdict, failure_set_text, judge_task, scenario_targets
+from fsjf.sim.budget import BUDGET_STATUS, check_budget
 from fsjf.sim.replay import ReplayReport, attitude_change_deg, ee_positions, replay_plan
 from fsjf.sim.simulate import SimulationResult, monitor, simulate_torque
 
@@ -182,7 +184,7 @@ SIM_TOL = 1e-12
 SAMPLES_PER_S = 30
 
 
-def _run_pd(robot, partition, q0, duration, reference, kp, kd, form, name, null_damping=0.0):
+def _run_pd(robot, partition, q0, duration, reference, kp, kd, form, name, null_damping=0.0, watch=None):
     active = partition.active_indices
     null_space = None if null_damping == 0.0 else (lambda t, q, v: -null_damping * v[active])
     controller = PassivePD(robot, partition, reference, kp=kp, kd=kd, form=form, null_space=null_space)
@@ -198,7 +200,14 @@ def _run_pd(robot, partition, q0, duration, reference, kp, kd, form, name, null_
         scenario=name,
         rtol=SIM_TOL,
         atol=SIM_TOL,
+        **(watch or {}),
     )
+
+
+def _watch(deadline: float | None, progress) -> dict:
+    """``max_wall_s`` (what is left of the run's budget) and ``progress`` for one simulation."""
+    left = None if deadline is None else max(deadline - time.perf_counter(), 1e-9)
+    return {"max_wall_s": left, "progress": progress}
 
 
 def run_scenario(
@@ -207,14 +216,23 @@ def run_scenario(
     robot_path: str | None = None,
     ee_frame: str | None = None,
     base: dict | None = None,
+    max_wall_s: float | None = None,
+    progress=None,
 ) -> ScenarioRun:
     """Run ``scenario`` with the ``planner`` form (``"exact"`` or ``"paper"``); no files written.
 
     ``robot_path``/``ee_frame``/``base`` choose another arm and base (see :func:`scenario_robot`).
+    ``max_wall_s`` [s]: wall-time budget of the run's simulations (``None``: the scenario's
+    ``max_wall_s``; ``inf``: unbounded); past it the simulation stops and the run reports
+    ``completed: false``.  ``progress(t)``: called with the simulated time [s] as it advances.
+    The summary's ``task`` / ``task_met`` judge every target under the physics
+    (:mod:`fsjf.scenarios.targets`).
     """
     if planner not in PLANNERS:
         raise InvalidArgumentError("--planner", planner, " or ".join(PLANNERS))
     start_wall = time.perf_counter()
+    budget = check_budget(scenario.max_wall_s if max_wall_s is None else max_wall_s)
+    deadline = None if budget is None else start_wall + budget
     robot = scenario_robot(scenario, robot_path, ee_frame, base)
     partition = Partition.for_robot(robot, scenario.passive)
     q0 = initial_configuration(robot, scenario)
@@ -231,7 +249,17 @@ def run_scenario(
         kp, kd = scenario.pd["kp"], scenario.pd["kd"]
         null_damping = scenario.pd.get("null_space_damping", 0.0)
         physics = _run_pd(
-            robot, partition, q0, duration, reference, kp, kd, planner, scenario.name, null_damping
+            robot,
+            partition,
+            q0,
+            duration,
+            reference,
+            kp,
+            kd,
+            planner,
+            scenario.name,
+            null_damping,
+            _watch(deadline, progress),
         )
         method = f"second-order PD (eq 82) with {'eq 56 (exact)' if planner == 'exact' else 'eq 49 (paper)'}"
         if null_damping:
@@ -301,7 +329,17 @@ def run_scenario(
             )
             method = "second-order PD fallback (eq 82, exact)"
             physics = _run_pd(
-                robot, partition, q0, duration, reference, kp, kd, "exact", scenario.name, null_damping
+                robot,
+                partition,
+                q0,
+                duration,
+                reference,
+                kp,
+                kd,
+                "exact",
+                scenario.name,
+                null_damping,
+                _watch(deadline, progress),
             )
             ref = np.array([reference(t)[0] for t in physics.t])
             replay_summary = {
@@ -318,7 +356,15 @@ def run_scenario(
         else:
             method = f"first-order plan ({'exact relation' if planner == 'exact' else 'eq 14-16, paper'}) + physics replay"
             warnings.extend(plan.warnings)
-            replay = replay_plan(robot, partition, plan, scenario=scenario.name, rtol=SIM_TOL, atol=SIM_TOL)
+            replay = replay_plan(
+                robot,
+                partition,
+                plan,
+                scenario=scenario.name,
+                rtol=SIM_TOL,
+                atol=SIM_TOL,
+                **_watch(deadline, progress),
+            )
             physics = replay.result
             replay_summary = replay.summary()
             replay_summary["passive_error_meaning"] = "max over time of |physics - plan|"
@@ -328,18 +374,24 @@ def run_scenario(
 
     completed = physics.success and abs(float(physics.t[-1]) - duration) <= 1e-9 * max(1.0, duration)
     if not completed:
+        reason = physics.message
+        if physics.status == BUDGET_STATUS:
+            reason = f"the run's wall-time budget of {budget:g} s ran out; raise --max-wall-s to go further"
         warnings.append(
             f"the simulation stopped at t = {float(physics.t[-1]):.4g} s of {duration:g} s "
-            f"({physics.message}): every number in this summary describes the truncated run"
+            f"({reason}): every number in this summary describes the truncated run"
         )
     mon = monitor(robot, physics)
-    ee_desired = None
+    ee_desired = ee_rotation = None
     if trajectory is not None:
-        ee_desired = np.array([trajectory(t).position for t in physics.t])
+        points = [trajectory(t) for t in physics.t]
+        ee_desired = np.array([p.position for p in points]).reshape(-1, 3)
+        if trajectory.orientation is not None:
+            ee_rotation = np.array([p.rotation for p in points]).reshape(-1, 3, 3)
         physics.metadata["ee_desired_path_m"] = ee_desired.tolist()
     summary = {
         "scenario": scenario.name,
-        "title": scenario.title,
+        "title": f"{scenario.title}: {failure_set_text(partition)}",
         "planner": planner,
         "method": method,
         "passive_joints": list(partition.passive),
@@ -363,6 +415,8 @@ def run_scenario(
     if trajectory is not None:
         summary["ee_final_m"] = ee_positions(robot, physics.q[-1:])[0].tolist()
         summary["ee_target_m"] = list(scenario.plan["ee_target_m"])
+    verdict = judge_task(physics, robot, partition, scenario_targets(scenario), ee_desired, ee_rotation)
+    apply_verdict(summary, verdict, completed)  # other judges (e.g. joint limits) extend ``verdict`` first
     return ScenarioRun(
         scenario, planner, robot, partition, physics, plan, replay, reference, ee_desired, summary
     )

@@ -20,12 +20,21 @@ Schema (every scenario)::
     [pd]    (kind = "pd")         passive_target_deg, kp [1/s^2], kd [1/s], settle_band_deg,
                                   null_space_damping (eq 78's zeta = -c thetadot_A; default 0,
                                   eq 82 as printed)
+    [targets]                     tolerances (> 0) of the targets the physics must meet
+                                  (see TARGET_KEYS; :mod:`fsjf.scenarios.targets` judges them):
+                                  the task implies its targets, with default tolerances where
+                                  a key is absent; a key the task does not imply adds a target
+    max_wall_s                    wall-time budget [s] of the run's simulations (optional,
+                                  default DEFAULT_MAX_WALL_S)
+
+Every number must be finite (a NaN or inf target is refused by name).
 
 Errors name the file and the key (:class:`~fsjf.errors.ScenarioError`).
 """
 
 from __future__ import annotations
 
+import math
 import sys
 from dataclasses import dataclass, field
 from importlib import resources
@@ -43,6 +52,17 @@ KINDS = ("plan", "pd")
 TASKS = ("track-ee", "regulate-passive", "track-ee-and-regulate", "regulate-fixed-attitude")
 PROFILES = ("quartic", "quintic")
 PATHS = ("arc", "line")
+#: ``[targets]`` keys: the tolerance of each kind of target, in the key's unit.
+TARGET_KEYS = (
+    "ee_final_position_m",
+    "ee_path_deviation_m",
+    "ee_final_orientation_deg",
+    "ee_orientation_path_deviation_deg",
+    "passive_final_deg",
+    "base_attitude_change_deg",
+)
+#: Default wall-time budget of a scenario's simulations [s].
+DEFAULT_MAX_WALL_S = 120.0
 
 
 @dataclass(frozen=True)
@@ -62,6 +82,8 @@ class Scenario:
     plan: dict = field(default_factory=dict)
     fallback: dict = field(default_factory=dict)
     pd: dict = field(default_factory=dict)
+    targets: dict = field(default_factory=dict)
+    max_wall_s: float = DEFAULT_MAX_WALL_S
     source: str = ""
 
 
@@ -101,6 +123,8 @@ class _Reader:
         if value is None:
             return None
         value = float(value)
+        if not math.isfinite(value):
+            raise self.fail(key, f"expected a finite number, got {value!r}")
         if positive and not value > 0:
             raise self.fail(key, f"expected a number > 0, got {value!r}")
         if non_negative and value < 0:
@@ -115,6 +139,8 @@ class _Reader:
             raise self.fail(key, f"expected a list of numbers, got {value!r}")
         if length is not None and len(value) != length:
             raise self.fail(key, f"expected {length} numbers, got {len(value)}")
+        if not all(math.isfinite(x) for x in value):
+            raise self.fail(key, f"expected finite numbers, got {value!r}")
         return tuple(float(x) for x in value)
 
     def choice(self, key: str, choices: tuple[str, ...], default: Any = ...) -> str:
@@ -150,6 +176,8 @@ ALLOWED_KEYS = {
         "plan",
         "fallback",
         "pd",
+        "targets",
+        "max_wall_s",
     },
     "base": {"mass_kg", "inertia_diag_kg_m2"},
     "plan": {
@@ -167,6 +195,7 @@ ALLOWED_KEYS = {
     },
     "fallback": {"kp", "kd", "null_space_damping"},
     "pd": {"passive_target_deg", "kp", "kd", "settle_band_deg", "null_space_damping"},
+    "targets": set(TARGET_KEYS),
 }
 
 
@@ -181,6 +210,23 @@ def _check_keys(data: dict, source: str) -> None:
                 raise ScenarioError(
                     f"scenario {source}: key {name!r}: unknown; allowed: {', '.join(sorted(allowed))}"
                 )
+
+
+#: ``[targets]`` keys -> the task values their target needs (any one of them).
+_TARGET_NEEDS = {
+    "ee_final_position_m": ("ee_target_m",),
+    "ee_path_deviation_m": ("path",),
+    "ee_final_orientation_deg": ("ee_target_rpy_deg",),
+    "ee_orientation_path_deviation_deg": ("ee_target_rpy_deg",),
+    "passive_final_deg": ("passive_target_deg",),
+}
+
+
+def _check_target_keys(targets: _Reader, plan: dict, pd: dict) -> None:
+    """Refuse a tolerance whose target the task does not define (e.g. an ee tolerance without an ee target)."""
+    for key, needs in _TARGET_NEEDS.items():
+        if key in targets.data and not any(n in plan or n in pd for n in needs):
+            raise targets.fail(key, f"this task has no {' or '.join(needs)} to judge it against")
 
 
 def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
@@ -227,6 +273,8 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
             "settle_band_deg": pd.number("settle_band_deg", 0.1, positive=True),
             "null_space_damping": pd.number("null_space_damping", 0.0, non_negative=True),
         }
+    targets = top.table("targets")
+    _check_target_keys(targets, plan_table, pd_table)
     return Scenario(
         name=top.get("name", kind=str),
         title=top.get("title", "", kind=str),
@@ -241,6 +289,8 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
         plan=plan_table,
         fallback=fallback_table,
         pd=pd_table,
+        targets={key: targets.number(key, positive=True) for key in TARGET_KEYS if key in targets.data},
+        max_wall_s=top.number("max_wall_s", DEFAULT_MAX_WALL_S, positive=True),
         source=source,
     )
 

@@ -112,8 +112,13 @@ def replay_plan(
     rtol: float = 1e-10,
     atol: float = 1e-10,
     scenario: str | None = None,
+    max_wall_s: float | None = None,
+    progress=None,
 ) -> ReplayReport:
-    """Replay ``plan``'s active motion through the zero-torque dynamics (see the module docstring)."""
+    """Replay ``plan``'s active motion through the zero-torque dynamics (see the module docstring).
+
+    ``max_wall_s`` [s] and ``progress(t)`` are :func:`fsjf.sim.simulate.simulate_motion`'s.
+    """
     partition.check_robot(robot)
     active_q = [robot.q_index(j) for j in partition.active]
     passive_q = [robot.q_index(j) for j in partition.passive]
@@ -136,10 +141,13 @@ def replay_plan(
         atol=atol,
         t_eval=plan.t,
         scenario=scenario,
+        max_wall_s=max_wall_s,
+        progress=progress,
     )
-    passive_error = np.degrees(np.abs(result.q[:, passive_q] - plan.q[:, passive_q]).max(axis=0))
+    planned_q = plan.q[: len(result.t)]  # the samples the replay reached (all, unless stopped early)
+    passive_error = np.degrees(np.abs(result.q[:, passive_q] - planned_q[:, passive_q]).max(axis=0))
     ee_error = float(
-        np.linalg.norm(ee_positions(robot, result.q) - ee_positions(robot, plan.q), axis=1).max()
+        np.linalg.norm(ee_positions(robot, result.q) - ee_positions(robot, planned_q), axis=1).max()
     )
     tau_needed = planned_torques(robot, plan)[:, partition.passive_indices]
     return ReplayReport(

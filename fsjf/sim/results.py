@@ -41,7 +41,8 @@ class SimulationResult:
             and exactly zero elsewhere; motion mode, ``pin.rnea(q, v, a)``, whose base
             (local spatial wrench [N, N m]) and passive rows are the residual that should
             be ~0.  Joint rows [N m].
-        status: solve_ivp's status (0: reached the end, -1: integration failed).
+        status: solve_ivp's status (0: reached the end, -1: integration failed), or
+            -2 (:data:`fsjf.sim.budget.BUDGET_STATUS`): the wall-time budget ran out.
         message: solve_ivp's message.
         metadata: JSON-ready dict: robot, base mass, partition (1-based joint numbers),
             scenario, mode, solver settings, ``nfev``; motion mode adds

@@ -49,6 +49,7 @@ from fsjf.coupling.second_order import MotionDrivenAcceleration
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.free_flyer import configuration_rate, normalize_configuration
 from fsjf.robot.model import Robot
+from fsjf.sim.budget import BUDGET_STATUS, IntegrationWatch, ProgressHook
 from fsjf.sim.monitors import monitor
 from fsjf.sim.results import RESULT_KEYS, NoDenseOutputError, SimulationResult, load_result, save_result
 from fsjf.sim.setup import METHODS, MODES, SimulationSetup, check_callable, check_vector
@@ -60,8 +61,8 @@ TorqueFunction = Callable[[float, np.ndarray, np.ndarray], Any]
 MotionFunction = Callable[[float], tuple[Any, Any, Any]]
 
 
-def _integrate(rhs, setup: SimulationSetup):
-    """solve_ivp on ``y = [q0, v0]`` over the span, with dense output."""
+def _integrate(rhs, setup: SimulationSetup, watch: IntegrationWatch):
+    """solve_ivp on ``y = [q0, v0]`` over the span, with dense output, watched by ``watch``."""
     return solve_ivp(
         rhs,
         (setup.t0, setup.t1),
@@ -72,21 +73,25 @@ def _integrate(rhs, setup: SimulationSetup):
         rtol=setup.options["rtol"],
         atol=setup.options["atol"],
         max_step=setup.options["max_step"],
+        events=watch.events(),
     )
 
 
-def _result(setup: SimulationSetup, mode: str, sol, qs, vs, taus, dense, **extra) -> SimulationResult:
+def _result(
+    setup: SimulationSetup, watch: IntegrationWatch, mode: str, sol, qs, vs, taus, dense, **extra
+) -> SimulationResult:
     """Package the samples of ``sol``; ``extra`` entries are added to the metadata after ``nfev``."""
     meta = setup.metadata(mode)
     meta["nfev"] = int(sol.nfev)
+    meta["max_wall_s"] = watch.max_wall_s
     meta.update(extra)
     return SimulationResult(
         t=np.asarray(sol.t, float).copy(),
         q=qs,
         v=vs,
         tau=taus,
-        status=int(sol.status),
-        message=str(sol.message),
+        status=BUDGET_STATUS if watch.expired else int(sol.status),
+        message=watch.message() if watch.expired else str(sol.message),
         metadata=meta,
         wall_s=time.perf_counter() - setup.start,
         dense=dense if sol.sol is not None else None,
@@ -107,6 +112,8 @@ def simulate_torque(
     t_eval: Any = None,
     max_step: float = np.inf,
     scenario: str | None = None,
+    max_wall_s: float | None = None,
+    progress: ProgressHook | None = None,
 ) -> SimulationResult:
     """Torque-driven forward dynamics: tau_A on the active joints, zero elsewhere.
 
@@ -126,6 +133,12 @@ def simulate_torque(
         t_eval: (N,) output times within t_span, or ``None`` for the solver's steps.
         max_step: largest step [s].
         scenario: a name stored in the metadata.
+        max_wall_s: wall-time budget [s] of the integration, checked after every step
+            (:mod:`fsjf.sim.budget`); past it the integration stops cleanly and the
+            partial result has ``status == BUDGET_STATUS`` (-2, so ``success`` is False)
+            and a message saying so.  ``None`` (default): unbounded, and results
+            bit-identical to a run without the option.
+        progress: ``progress(t)`` with the simulated time [s] after every step, or ``None``.
 
     Returns:
         A :class:`SimulationResult`; ``tau`` is zero on the base and passive rows.
@@ -138,6 +151,7 @@ def simulate_torque(
     setup = SimulationSetup.check(
         robot, partition, q0, v0, t_span, rtol, atol, method, t_eval, max_step, scenario
     )
+    watch = IntegrationWatch(max_wall_s, progress)
     check_callable("tau_active", tau_active, "a callable tau_active(t, q, v) -> (a,)")
     model, data = robot.model, robot.data
     nq, nv = robot.nq, robot.nv
@@ -158,7 +172,7 @@ def simulate_torque(
         out[nq:] = pin.aba(model, data, q, v, torques(t, q, v))
         return out
 
-    sol = _integrate(rhs, setup)
+    sol = _integrate(rhs, setup, watch)
     qs = np.array([normalize_configuration(y) for y in sol.y[:nq].T]).reshape(-1, nq)
     vs = sol.y[nq:].T.copy()
     taus = np.array([torques(t, q, v) for t, q, v in zip(sol.t, qs, vs, strict=True)]).reshape(-1, nv)
@@ -167,7 +181,7 @@ def simulate_torque(
         y = sol.sol(t)
         return normalize_configuration(y[:nq]), y[nq:].copy()
 
-    return _result(setup, "torque", sol, qs, vs, taus, dense)
+    return _result(setup, watch, "torque", sol, qs, vs, taus, dense)
 
 
 def simulate_motion(
@@ -185,12 +199,14 @@ def simulate_motion(
     max_step: float = np.inf,
     scenario: str | None = None,
     consistency_tol: float = 1e-9,
+    max_wall_s: float | None = None,
+    progress: ProgressHook | None = None,
 ) -> SimulationResult:
     """Motion-driven forward dynamics: active joints follow ``theta_active``, eq 56 for the rest.
 
     Args:
-        robot, partition, t_span, rtol, atol, method, t_eval, max_step, scenario: as in
-            :func:`simulate_torque`.
+        robot, partition, t_span, rtol, atol, method, t_eval, max_step, scenario,
+            max_wall_s, progress: as in :func:`simulate_torque`.
         q0: (nq,) initial configuration; its active entries must equal the prescribed
             positions at t0 (within ``consistency_tol``).
         v0: (nv,) initial velocity (LOCAL base twist); its active entries must equal the
@@ -213,6 +229,7 @@ def simulate_motion(
         robot, partition, q0, v0, t_span, rtol, atol, method, t_eval, max_step, scenario
     )
     check_callable("theta_active", theta_active, "a callable theta_active(t) -> (pos, vel, acc)")
+    watch = IntegrationWatch(max_wall_s, progress)
     q0, v0 = setup.q0, setup.v0
     model, data = robot.model, robot.data
     nq, nv = robot.nq, robot.nv
@@ -261,7 +278,7 @@ def simulate_motion(
         out[nq:] = base_passive_acceleration(q, v, acc)
         return out
 
-    sol = _integrate(rhs, setup)
+    sol = _integrate(rhs, setup, watch)
     n = len(sol.t)
     qs, vs, taus = np.empty((n, nq)), np.empty((n, nv)), np.empty((n, nv))
     for i, (t, y) in enumerate(zip(sol.t, sol.y.T, strict=True)):
@@ -279,10 +296,11 @@ def simulate_motion(
         "position_rad": float(np.max(np.abs(raw_q[:, act_q] - qs[:, act_q]))) if n else 0.0,
         "velocity_rad_s": float(np.max(np.abs(raw_v[:, act] - vs[:, act]))) if n else 0.0,
     }
-    return _result(setup, "motion", sol, qs, vs, taus, dense, active_consistency=consistency)
+    return _result(setup, watch, "motion", sol, qs, vs, taus, dense, active_consistency=consistency)
 
 
 __all__ = [
+    "BUDGET_STATUS",
     "METHODS",
     "MODES",
     "RESULT_KEYS",
