@@ -1,7 +1,8 @@
 """The ``fsjf`` command: one parser with subcommands (``fsjf --help`` lists them).
 
 ``main(argv)`` returns the exit status: 0 on success, 1 for a failed check (e.g.
-``fsjf urdf --check`` on a stale file), 2 for bad input with a one-line message.
+``fsjf urdf --check`` on a stale file, or ``fsjf run`` missing a task target), 2 for bad
+input with a one-line message.
 """
 
 from __future__ import annotations
@@ -62,8 +63,8 @@ def _join_negative_values(argv: list[str]) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     """Run ``fsjf`` with ``argv`` (default ``sys.argv[1:]``); return the exit status.
 
-    0 success, 1 a failed check or a truncated run, 2 bad input (one line on stderr, from
-    any :class:`~fsjf.errors.FsjfError`), 130 interrupted.
+    0 success, 1 a failed check, a truncated run or a missed task target, 2 bad input
+    (one line on stderr, from any :class:`~fsjf.errors.FsjfError`), 130 interrupted.
     """
     parser = get_argument_parser()
     args = parser.parse_args(_join_negative_values(sys.argv[1:] if argv is None else list(argv)))

@@ -42,6 +42,14 @@ def test_exact_planner_meets_the_physics(runs, name):
     if s["replay"]["ee_error_m"] is not None:
         assert s["replay"]["ee_error_m"] <= 1e-3
     assert s["status"] == 0
+    # the verdict judges the physics: its passive angles are the replay's final angles
+    for entry in s["task"]:
+        if "joint" in entry:
+            k = s["passive_joints"].index(entry["joint"])
+            assert entry["reached"] == pytest.approx(s["replay"]["passive_final_deg"][k], abs=1e-9)
+    assert s["title"].endswith(" passive") and s["task_met"] is (
+        name != "track-ee"  # the exact plan leaves the arc near the singularity (DLS): missed, not hidden
+    ), s["task"]
 
 
 def test_exact_planner_switches_to_second_order_for_joint_4(runs):
@@ -59,6 +67,14 @@ def test_paper_planner_reports_its_replay_errors(runs, name):
     assert s["passive_final_deg"] == pytest.approx(s["passive_target_deg"], abs=1e-3)
     assert max(s["replay"]["passive_error_deg"]) > 1.0
     assert s["replay"]["passive_torque_required_max_Nm"] > 0.0
+    # the plan's passive angles meet the target, the physics' do not: the verdict is the physics'
+    missed = [e for e in s["task"] if "joint" in e and not e["met"]]
+    assert missed and s["task_met"] is False
+    for entry in missed:
+        k = s["passive_joints"].index(entry["joint"])
+        assert entry["error"] == pytest.approx(
+            abs(s["replay"]["passive_final_deg"][k] - s["passive_target_deg"][k]), abs=1e-9
+        )
 
 
 def test_cli_run_writes_outputs(tmp_path):
@@ -71,6 +87,7 @@ def test_cli_run_writes_outputs(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout)
+    assert summary["task_met"] is True and "warning" not in proc.stderr
     for key in (
         "scenario",
         "planner",

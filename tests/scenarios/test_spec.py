@@ -63,6 +63,12 @@ def _base():
         (lambda d: d.pop("pd"), "'pd': missing"),
         (lambda d: d["pd"].update(kpp=1.0), "'pd.kpp': unknown"),
         (lambda d: d.update(durations=1.0), "'durations': unknown"),
+        (
+            lambda d: d["pd"].update(passive_target_deg=[float("nan")]),
+            "'pd.passive_target_deg': expected finite",
+        ),
+        (lambda d: d.update(duration_s=float("inf")), "'duration_s': expected a finite number"),
+        (lambda d: d.update(max_wall_s=0.0), "'max_wall_s': expected a number > 0"),
     ],
 )
 def test_malformed_scenarios_name_the_key(edit, key):

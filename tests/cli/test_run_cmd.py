@@ -1,0 +1,124 @@
+"""``fsjf run``: verdicts under the physics, exit statuses, files written, bad input."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+
+import pytest
+
+from fsjf.cli import main
+from fsjf.scenarios.spec import scenario_dir
+
+
+def _lines(text: str) -> list[str]:
+    return [line for line in text.strip().splitlines() if line]
+
+
+def _short_pd(tmp_path, duration_s: float = 2.0):
+    """pd-regulate cut to ``duration_s``: the PD cannot bring joint 1 from -50 to -30 deg in 2 s."""
+    path = tmp_path / "short-pd.toml"
+    text = scenario_dir().joinpath("pd-regulate.toml").read_text()
+    path.write_text(text.replace("duration_s = 40.0", f"duration_s = {duration_s}"))
+    return path
+
+
+def test_a_missed_target_warns_exits_1_and_still_writes_the_files(tmp_path, capsys):
+    out = tmp_path / "run"
+    status = main(["run", str(_short_pd(tmp_path)), "--out", str(out), "--json"])
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)
+    assert status == 1
+    assert json.loads((out / "summary.json").read_text()) == summary
+    assert (out / "result.npz").is_file() and list(out.glob("*.png"))
+    (entry,) = summary["task"]
+    assert summary["completed"] and summary["task_met"] is False and not entry["met"]
+    # judged on the physics: the final angle of joint 1 is what the simulation reached
+    assert entry["reached"] == pytest.approx(summary["replay"]["passive_final_deg"][0], abs=1e-12)
+    assert entry["error"] == pytest.approx(abs(entry["reached"] - (-30.0)), abs=1e-12)
+    assert entry["error"] > entry["tolerance"] == 0.1
+    warnings = [line for line in _lines(captured.err) if "warning" in line]
+    assert len(warnings) == 1 and "passive_final_joint_1 missed" in warnings[0]
+
+
+@pytest.fixture(scope="module")
+def joint_4_exact(tmp_path_factory):
+    """The issue-12 run: the exact planner's PD fallback with joint 4 passive (the full 40 s)."""
+    out = tmp_path_factory.mktemp("p4") / "run"
+    err, std = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(std):
+        status = main(
+            [
+                "run",
+                "track-ee-and-regulate",
+                "--passive",
+                "4",
+                "--planner",
+                "exact",
+                "--out",
+                str(out),
+                "--json",
+            ]
+        )
+    return status, json.loads(std.getvalue()), err.getvalue(), out
+
+
+def test_the_pd_fallback_misses_the_ee_target_and_says_so(joint_4_exact):
+    status, summary, err, out = joint_4_exact
+    assert status == 1 and summary["task_met"] is False and summary["completed"]
+    assert "fallback" in summary["method"]
+    task = {e["name"]: e for e in summary["task"]}
+    assert set(task) == {"ee_final_position", "ee_path_deviation", "passive_final_joint_4"}
+    ee = task["ee_final_position"]
+    assert not ee["met"] and ee["wanted"] == [4.0, 2.0, 3.0]
+    assert ee["reached"] == pytest.approx(summary["ee_final_m"], abs=1e-12)  # the physics' end pose
+    assert ee["error"] > 1.0  # metres away: the fallback regulates joint 4 only
+    assert task["passive_final_joint_4"]["met"]  # what it does address, it meets
+    assert any("target ee_final_position missed" in line for line in _lines(err))
+    assert "joint 4 passive" in summary["title"] and "joint 1" not in summary["title"]
+    assert json.loads((out / "summary.json").read_text())["task_met"] is False
+
+
+def test_a_tiny_wall_budget_stops_the_run_reports_and_exits_1(tmp_path, capsys):
+    out = tmp_path / "cut"
+    status = main(["run", "pd-regulate", "--max-wall-s", "0.3", "--out", str(out), "--json"])
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)
+    assert status == 1
+    assert summary["completed"] is False and summary["task_met"] is False and summary["t_end_s"] < 40.0
+    assert summary["status"] == -2 and "wall-time budget" in summary["message"]
+    assert any("wall-time budget of 0.3 s ran out" in w for w in summary["warnings"])
+    assert "ran out" in captured.err and (out / "summary.json").is_file()
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--passive", "1,2,3,4,5,6,7", "--target-deg=0,0,0,0,0,0,0"], "no active joint"),
+        (["--max-wall-s", "0"], "--max-wall-s"),
+        (["--max-wall-s", "nan"], "--max-wall-s"),
+    ],
+)
+def test_bad_input_one_line_exit_2(tmp_path, capsys, argv, needle):
+    status = main(["run", "pd-regulate", "--out", str(tmp_path / "x"), *argv])
+    err = capsys.readouterr().err
+    assert status == 2 and needle in err and len(_lines(err)) == 1, err
+    assert not (tmp_path / "x").exists()
+
+
+def test_an_unknown_planner_is_refused(capsys):
+    with pytest.raises(SystemExit) as info:  # argparse's choices: usage and one error line
+        main(["run", "pd-regulate", "--planner", "magic"])
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and "invalid choice: 'magic'" in err and "Traceback" not in err
+
+
+def test_a_nan_ee_target_in_a_scenario_file_is_refused(tmp_path, capsys):
+    path = tmp_path / "nan.toml"
+    text = scenario_dir().joinpath("track-ee-and-regulate.toml").read_text()
+    path.write_text(text.replace("ee_target_m = [4.0, 2.0, 3.0]", "ee_target_m = [nan, 2.0, 3.0]"))
+    status = main(["run", str(path), "--out", str(tmp_path / "x")])
+    err = capsys.readouterr().err
+    assert status == 2 and len(_lines(err)) == 1
+    assert "'plan.ee_target_m': expected finite numbers" in err
