@@ -184,7 +184,7 @@ SIM_TOL = 1e-12
 SAMPLES_PER_S = 30
 
 
-def _run_pd(robot, partition, q0, duration, reference, kp, kd, form, name, null_damping=0.0, watch=None):
+def _run_pd(robot, partition, q0, duration, reference, kp, kd, form, name, null_damping=0.0, clock=None):
     active = partition.active_indices
     null_space = None if null_damping == 0.0 else (lambda t, q, v: -null_damping * v[active])
     controller = PassivePD(robot, partition, reference, kp=kp, kd=kd, form=form, null_space=null_space)
@@ -200,14 +200,19 @@ def _run_pd(robot, partition, q0, duration, reference, kp, kd, form, name, null_
         scenario=name,
         rtol=SIM_TOL,
         atol=SIM_TOL,
-        **(watch or {}),
+        **(clock() if clock else {}),
     )
 
 
-def _watch(deadline: float | None, progress) -> dict:
-    """``max_wall_s`` (what is left of the run's budget) and ``progress`` for one simulation."""
-    left = None if deadline is None else max(deadline - time.perf_counter(), 1e-9)
-    return {"max_wall_s": left, "progress": progress}
+def _clock(deadline: float | None, progress):
+    """``() -> {"max_wall_s": what is left of the run's budget [s], "progress": progress}``,
+    the keywords of the next simulation."""
+
+    def options() -> dict:
+        left = None if deadline is None else max(deadline - time.perf_counter(), 1e-9)
+        return {"max_wall_s": left, "progress": progress}
+
+    return options
 
 
 def run_scenario(
@@ -232,7 +237,7 @@ def run_scenario(
         raise InvalidArgumentError("--planner", planner, " or ".join(PLANNERS))
     start_wall = time.perf_counter()
     budget = check_budget(scenario.max_wall_s if max_wall_s is None else max_wall_s)
-    deadline = None if budget is None else start_wall + budget
+    clock = _clock(None if budget is None else start_wall + budget, progress)
     robot = scenario_robot(scenario, robot_path, ee_frame, base)
     partition = Partition.for_robot(robot, scenario.passive)
     q0 = initial_configuration(robot, scenario)
@@ -249,17 +254,7 @@ def run_scenario(
         kp, kd = scenario.pd["kp"], scenario.pd["kd"]
         null_damping = scenario.pd.get("null_space_damping", 0.0)
         physics = _run_pd(
-            robot,
-            partition,
-            q0,
-            duration,
-            reference,
-            kp,
-            kd,
-            planner,
-            scenario.name,
-            null_damping,
-            _watch(deadline, progress),
+            robot, partition, q0, duration, reference, kp, kd, planner, scenario.name, null_damping, clock
         )
         method = f"second-order PD (eq 82) with {'eq 56 (exact)' if planner == 'exact' else 'eq 49 (paper)'}"
         if null_damping:
@@ -329,17 +324,7 @@ def run_scenario(
             )
             method = "second-order PD fallback (eq 82, exact)"
             physics = _run_pd(
-                robot,
-                partition,
-                q0,
-                duration,
-                reference,
-                kp,
-                kd,
-                "exact",
-                scenario.name,
-                null_damping,
-                _watch(deadline, progress),
+                robot, partition, q0, duration, reference, kp, kd, "exact", scenario.name, null_damping, clock
             )
             ref = np.array([reference(t)[0] for t in physics.t])
             replay_summary = {
@@ -363,7 +348,7 @@ def run_scenario(
                 scenario=scenario.name,
                 rtol=SIM_TOL,
                 atol=SIM_TOL,
-                **_watch(deadline, progress),
+                **clock(),
             )
             physics = replay.result
             replay_summary = replay.summary()

@@ -185,20 +185,25 @@ def test_every_shipped_task_implies_its_targets():
     }
 
 
+def _pd_data(targets: dict, passive=(1,)) -> dict:
+    return {
+        "name": "x",
+        "kind": "pd",
+        "duration_s": 1.0,
+        "passive": list(passive),
+        "q0_deg": [0.0] * 7,
+        "pd": {"passive_target_deg": [1.0] * len(passive), "kp": 1.0, "kd": 1.0},
+        "targets": targets,
+    }
+
+
 def test_targets_follow_the_failure_set_and_the_file():
     scenario = load_scenario("track-ee-and-regulate")
     moved = dataclasses.replace(scenario, passive=(4,))
     assert [t.joint for t in scenario_targets(moved) if t.joint] == [4]
     # a key left out gets the default; a key the task does not imply adds a target
-    data = {
-        "name": "x",
-        "kind": "pd",
-        "duration_s": 1.0,
-        "passive": [2],
-        "q0_deg": [0.0] * 7,
-        "pd": {"passive_target_deg": [5.0], "kp": 1.0, "kd": 1.0},
-        "targets": {"base_attitude_change_deg": 2.0},
-    }
+    data = _pd_data({"base_attitude_change_deg": 2.0}, passive=[2])
+    data["pd"]["passive_target_deg"] = [5.0]
     targets = scenario_targets(scenario_from_dict(data))
     assert [(t.name, t.wanted, t.tolerance) for t in targets] == [
         ("passive_final_joint_2", 5.0, DEFAULT_TOLERANCES["passive_final_deg"]),
@@ -216,17 +221,8 @@ def test_targets_follow_the_failure_set_and_the_file():
     ],
 )
 def test_bad_targets_are_refused_by_key(targets, needle):
-    data = {
-        "name": "x",
-        "kind": "pd",
-        "duration_s": 1.0,
-        "passive": [1],
-        "q0_deg": [0.0] * 7,
-        "pd": {"passive_target_deg": [1.0], "kp": 1.0, "kd": 1.0},
-        "targets": targets,
-    }
     with pytest.raises(ScenarioError, match=needle.replace("(", r"\(")):
-        scenario_from_dict(data)
+        scenario_from_dict(_pd_data(targets))
 
 
 def test_failure_set_text(ssrms_light, light_locked):

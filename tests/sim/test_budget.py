@@ -26,18 +26,8 @@ def setup(ssrms_light):
 
 def _torque(setup, **options):
     robot, part, q0 = setup
-    return simulate_torque(
-        robot,
-        part,
-        q0,
-        np.zeros(robot.nv),
-        SPAN,
-        sinusoid_torque,
-        t_eval=T_EVAL,
-        rtol=1e-12,
-        atol=1e-12,
-        **options,
-    )
+    options = {"t_eval": T_EVAL, "rtol": 1e-12, "atol": 1e-12, **options}
+    return simulate_torque(robot, part, q0, np.zeros(robot.nv), SPAN, sinusoid_torque, **options)
 
 
 @pytest.fixture(scope="module")
@@ -80,21 +70,9 @@ def test_the_motion_driven_simulator_has_the_budget_too(setup):
     def theta(t):
         return theta0 + amp * (1.0 - math.cos(t)), amp * math.sin(t), amp * math.cos(t)
 
-    full = simulate_motion(
-        robot, part, q0, np.zeros(robot.nv), SPAN, theta, t_eval=T_EVAL, rtol=1e-12, atol=1e-12
-    )
-    cut = simulate_motion(
-        robot,
-        part,
-        q0,
-        np.zeros(robot.nv),
-        SPAN,
-        theta,
-        t_eval=T_EVAL,
-        rtol=1e-12,
-        atol=1e-12,
-        max_wall_s=0.05,
-    )
+    options = {"t_eval": T_EVAL, "rtol": 1e-12, "atol": 1e-12}
+    full = simulate_motion(robot, part, q0, np.zeros(robot.nv), SPAN, theta, **options)
+    cut = simulate_motion(robot, part, q0, np.zeros(robot.nv), SPAN, theta, **options, max_wall_s=0.05)
     assert full.status == 0 and cut.status == BUDGET_STATUS and len(cut.t) < len(full.t)
     assert np.array_equal(cut.q, full.q[: len(cut.t)])
 
