@@ -2,6 +2,7 @@
 
 - :mod:`~fsjf.scenarios.spec`: the schema and loader (:func:`load_scenario`);
 - :mod:`~fsjf.scenarios.runner`: plan or control, physics, summary (:func:`run_scenario`);
+- :mod:`~fsjf.scenarios.targets`: every target judged under the physics (``task``, ``task_met``);
 - :mod:`~fsjf.scenarios.figures`: the figures in the style of the paper's;
 - :mod:`~fsjf.scenarios.outputs`: the files of a run (:func:`write_outputs`).
 """

@@ -2,7 +2,8 @@
 
 Schema (every scenario)::
 
-    name, title, section          strings
+    name, title, section          strings (the title without the failure set: the summary
+                                  appends the one that ran, e.g. "joint 4 passive")
     kind = "plan" | "pd"          first-order plan + physics replay, or second-order PD
     duration_s                    > 0 [s]
     passive = [j, ...]            free-swinging joints (1-based)
