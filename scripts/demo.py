@@ -45,6 +45,7 @@ def _side_by_side(paper: dict, exact: dict) -> None:
             paper["replay"]["base_attitude_change_deg"],
             exact["replay"]["base_attitude_change_deg"],
         ),
+        ("task met under the physics", str(paper["task_met"]), str(exact["task_met"])),
     ]
 
     def fmt(x):
