@@ -122,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
         result = run_scenario(
             scenario,
             args.planner,
-            robot_path=args.robot,
+            robot=args.robot,
             ee_frame=args.ee_frame,
             base=base_override(args),
             max_wall_s=max_wall_s,

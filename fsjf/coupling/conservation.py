@@ -70,6 +70,10 @@ def momentum_conservation(
         terms: the state's :class:`StateTerms` (with ``dM/dq`` of the passive joints), to
             reuse instead of recomputing; must be those of ``robot`` at ``q``.
 
+    Returns:
+        :class:`ConservationCheck`: per passive joint, the residual (dimensionless) and
+        whether it is below ``rtol``.
+
     Note that M itself may depend on theta_P (joint 1 of SSRMS: through the base-frame
     rotation) for a conserving joint: that is why the test is on the projected derivative.
     """

@@ -158,12 +158,25 @@ def first_order_coupling(
 ) -> FirstOrderCoupling:
     """First-order coupling matrices at configuration ``q`` (nq,) for ``partition``.
 
-    ``form="paper"``: eq 14 with xi = 0.  ``form="exact"``: the exact relation when every
-    passive joint is momentum-conserving (threshold ``rtol``, see
-    :func:`~fsjf.coupling.conservation.momentum_conservation`); otherwise ``exists=False``
-    with the reason.  ``terms``: the state's :class:`~fsjf.coupling.terms.StateTerms` to
-    reuse (the exact form needs ``dM/dq`` of the passive joints in it); by default they
-    are computed here.
+    Args:
+        robot, partition: the robot and its failure set.
+        q: (nq,) configuration (free-flyer layout, unit base quaternion).
+        form: ``"paper"``: eq 14 with xi = 0.  ``"exact"`` (default): the exact relation
+            when every passive joint is momentum-conserving.
+        rtol: the conservation threshold (see
+            :func:`~fsjf.coupling.conservation.momentum_conservation`).
+        terms: the state's :class:`~fsjf.coupling.terms.StateTerms` to reuse (the exact form
+            needs ``dM/dq`` of the passive joints in it); by default computed here.
+
+    Returns:
+        :class:`FirstOrderCoupling`: J_bPA (6 + p, a) with base rows [m/s, rad/s] per
+        [rad/s] in the inertial frame, J_eA (6, a), ...; in the exact form with no exact
+        relation, ``exists=False`` and the reason (its matrices then raise).
+
+    Example::
+
+        first = first_order_coupling(robot, Partition.for_robot(robot, passive=1), q)
+        first.J_PA, first.cols("J_PA")  # (1, 6) and the active joints (2, ..., 7)
     """
     check_form(form)
     partition.check_robot(robot)

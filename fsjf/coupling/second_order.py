@@ -205,6 +205,10 @@ def second_order_coupling(
         terms: the state's :class:`~fsjf.coupling.terms.StateTerms` (computed with a
             velocity) to reuse instead of recomputing M, c and the ee Jacobian.
 
+    Returns:
+        :class:`SecondOrderCoupling`: M_PA (p, a), M_bA (6, a), M_tauA (a, a), M_ptau,
+        M_btau, M_etau and their C terms; ``rows(name)``/``cols(name)`` name their axes.
+
     Raises :class:`InvalidArgumentError` on a bad ``form`` and
     :class:`~fsjf.errors.PartitionError` when the partition does not fit the robot.
     """
