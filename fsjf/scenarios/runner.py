@@ -40,6 +40,7 @@ from fsjf.motion.trajectories import (
 from fsjf.robot.model import Robot
 from fsjf.robot.resolve import as_robot
 from fsjf.robot.state import base_rotation, make_configuration
+from fsjf.scenarios.limit_targets import judge_limits
 from fsjf.scenarios.spec import Scenario, as_scenario
 from fsjf.scenarios.targets import apply_verdict, failure_set_text, judge_task, scenario_targets
 from fsjf.sim.budget import BUDGET_STATUS, check_budget
@@ -427,7 +428,8 @@ def run_scenario(
         summary["ee_final_m"] = ee_positions(robot, physics.q[-1:])[0].tolist()
         summary["ee_target_m"] = list(scenario.plan["ee_target_m"])
     verdict = judge_task(physics, robot, partition, scenario_targets(scenario), ee_desired, ee_rotation)
-    apply_verdict(summary, verdict, completed)  # other judges (e.g. joint limits) extend ``verdict`` first
+    summary["limits"], limit_entries = judge_limits(robot, partition, physics, scenario)
+    apply_verdict(summary, verdict + limit_entries, completed)
     return ScenarioRun(
         scenario, planner, robot, partition, physics, plan, replay, reference, ee_desired, summary
     )

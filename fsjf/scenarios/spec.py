@@ -25,6 +25,9 @@ Schema (every scenario)::
                                   (see TARGET_KEYS; :mod:`fsjf.scenarios.targets` judges them):
                                   the task implies its targets, with default tolerances where
                                   a key is absent; a key the task does not imply adds a target
+    [limits]  effort_Nm, velocity_rad_s   (optional) tighten every joint's effort [N m] and
+                                  velocity [rad/s] limits; every run is judged against the
+                                  robot's limits (:mod:`fsjf.scenarios.limit_targets`)
     max_wall_s                    wall-time budget [s] of the run's simulations (optional,
                                   default DEFAULT_MAX_WALL_S)
 
@@ -80,6 +83,9 @@ class Scenario:
         base_mass_kg: m_0 override [kg] or ``None``; with ``base_inertia_diag_kg_m2``
             (3,) [kg m^2] (both or neither).
         plan, fallback, pd: the task tables (targets [deg] / [m], gains [1/s], [1/s^2]).
+        targets: tolerances of the task's targets (``[targets]``).
+        limits: ``{"effort_Nm": N m, "velocity_rad_s": rad/s}`` tightening the robot's
+            limits for every joint (``[limits]``; never loosening them).
         source: the file it came from.
     """
 
@@ -97,6 +103,7 @@ class Scenario:
     fallback: dict = field(default_factory=dict)
     pd: dict = field(default_factory=dict)
     targets: dict = field(default_factory=dict)
+    limits: dict = field(default_factory=dict)
     max_wall_s: float = DEFAULT_MAX_WALL_S
     source: str = ""
 
@@ -195,6 +202,7 @@ ALLOWED_KEYS = {
         "fallback",
         "pd",
         "targets",
+        "limits",
         "max_wall_s",
     },
     "base": {"mass_kg", "inertia_diag_kg_m2"},
@@ -214,6 +222,7 @@ ALLOWED_KEYS = {
     "fallback": {"kp", "kd", "null_space_damping"},
     "pd": {"passive_target_deg", "kp", "kd", "settle_band_deg", "null_space_damping"},
     "targets": set(TARGET_KEYS),
+    "limits": {"effort_Nm", "velocity_rad_s"},
 }
 
 
@@ -304,6 +313,7 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
         )
     targets = top.table("targets")
     _check_target_keys(targets, plan_table, pd_table)
+    limits = top.table("limits")
     return Scenario(
         name=top.get("name", kind=str),
         title=top.get("title", "", kind=str),
@@ -319,6 +329,11 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
         fallback=fallback_table,
         pd=pd_table,
         targets={key: targets.number(key, positive=True) for key in TARGET_KEYS if key in targets.data},
+        limits={
+            key: limits.number(key, positive=True)
+            for key in ("effort_Nm", "velocity_rad_s")
+            if key in limits.data
+        },
         max_wall_s=top.number("max_wall_s", DEFAULT_MAX_WALL_S, positive=True),
         source=source,
     )

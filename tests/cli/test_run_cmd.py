@@ -32,7 +32,8 @@ def test_a_missed_target_warns_exits_1_and_still_writes_the_files(tmp_path, caps
     assert status == 1
     assert json.loads((out / "summary.json").read_text()) == summary
     assert (out / "result.npz").is_file() and list(out.glob("*.png"))
-    (entry,) = summary["task"]
+    entry, limits = summary["task"]  # the passive target, then the joint-limit target
+    assert limits["name"] == "joint_position_limits" and limits["met"]  # 2 s: within the range
     assert summary["completed"] and summary["task_met"] is False and not entry["met"]
     # judged on the physics: the final angle of joint 1 is what the simulation reached
     assert entry["reached"] == pytest.approx(summary["replay"]["passive_final_deg"][0], abs=1e-12)
@@ -69,7 +70,12 @@ def test_the_pd_fallback_misses_the_ee_target_and_says_so(joint_4_exact):
     assert status == 1 and summary["task_met"] is False and summary["completed"]
     assert "fallback" in summary["method"]
     task = {e["name"]: e for e in summary["task"]}
-    assert set(task) == {"ee_final_position", "ee_path_deviation", "passive_final_joint_4"}
+    assert set(task) == {
+        "ee_final_position",
+        "ee_path_deviation",
+        "passive_final_joint_4",
+        "joint_position_limits",
+    }
     ee = task["ee_final_position"]
     assert not ee["met"] and ee["wanted"] == [4.0, 2.0, 3.0]
     assert ee["reached"] == pytest.approx(summary["ee_final_m"], abs=1e-12)  # the physics' end pose

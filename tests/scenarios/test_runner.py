@@ -50,9 +50,19 @@ def test_exact_planner_meets_the_physics(runs, name):
         if "joint" in entry:
             k = s["passive_joints"].index(entry["joint"])
             assert entry["reached"] == pytest.approx(s["replay"]["passive_final_deg"][k], abs=1e-9)
-    assert s["title"].endswith(" passive") and s["task_met"] is (
-        name != "track-ee"  # the exact plan leaves the arc near the singularity (DLS): missed, not hidden
-    ), s["task"]
+    task = {entry["name"]: entry for entry in s["task"]}
+    missed = {n for n, e in task.items() if not e["met"]}
+    # the exact plan leaves the arc near the singularity (DLS): missed, not hidden
+    expected = {"ee_path_deviation", "ee_orientation_path_deviation"} if name == "track-ee" else set()
+    assert missed - {"joint_position_limits"} == expected, s["task"]
+    assert s["title"].endswith(" passive") and s["task_met"] is (not missed)
+    # the joint-limit target is the physics' excursion beyond the robot's range, recomputed here
+    run = _run(runs, name, "exact")
+    q = run.physics.q[:, [run.robot.q_index(j) for j in run.robot.joint_numbers]]
+    lower, upper = run.robot.limits.lower_rad, run.robot.limits.upper_rad
+    excursion_deg = np.degrees(max(0.0, (q - upper).max(), (lower - q).max()))
+    assert task["joint_position_limits"]["error"] == pytest.approx(excursion_deg, abs=1e-9)
+    assert task["joint_position_limits"]["met"] == bool(excursion_deg == 0.0)
 
 
 def test_exact_planner_switches_to_second_order_for_joint_4(runs):
@@ -88,9 +98,11 @@ def test_cli_run_writes_outputs(tmp_path):
         text=True,
         check=False,
     )
-    assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout)
-    assert summary["task_met"] is True and "warning" not in proc.stderr
+    missed = [e["name"] for e in summary["task"] if not e["met"]]
+    # eq 82 leaves the active joints free: joint 2 turns past the paper's [-180, 180] deg range
+    assert missed == ["joint_position_limits"] and summary["task_met"] is False
+    assert proc.returncode == 1 and proc.stderr.count("warning") == 1, proc.stderr
     for key in (
         "scenario",
         "planner",
