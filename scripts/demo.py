@@ -60,6 +60,12 @@ def _side_by_side(paper: dict, exact: dict) -> None:
         print(f"{label:30}{fmt(a):>44}  {fmt(b):>44}")
 
 
+def _missed(label: str, summary: dict) -> None:
+    """One line per target the physics missed (the verdict of summary.json)."""
+    for line in (w for w in summary["warnings"] if "missed under the physics" in w):
+        print(f"  {label}: {line}")
+
+
 def main() -> int:
     start = time.perf_counter()
     OUT.mkdir(exist_ok=True)
@@ -78,6 +84,8 @@ def main() -> int:
         f"e'' + K_D e' + K_P e = 0 to {s['pd']['closed_form_max_deviation_deg']:.1e} deg; settles within 0.1 deg "
         f"at {s['pd']['settling_time_s'][0]} s (paper: 28.1 s); simulation {s['wall_s']:.2f} s"
     )
+    print(f"task met under the physics: {s['task_met']}")
+    _missed("pd-regulate", s)
 
     _banner("regulate-passive (Section 5.1.2): joints 1 and 4 passive, both planners")
     runs = {}
@@ -87,6 +95,8 @@ def main() -> int:
     _side_by_side(runs["paper"].summary, runs["exact"].summary)
     for note in runs["exact"].summary["notes"]:
         print(f"  exact planner: {note}")
+    for planner in ("paper", "exact"):
+        _missed(f"{planner} planner", runs[planner].summary)
 
     _banner("written")
     for path in written:

@@ -220,8 +220,9 @@ def missed_message(entry: dict) -> str:
     """One line saying which target was missed, by how much, against which tolerance."""
     unit = entry["unit"]
     error = "not judged (no reference)" if entry["error"] is None else f"{entry['error']:.3g} {unit}"
+    where = f" (joint {entry['at_joint']})" if "at_joint" in entry else ""
     return (
-        f"target {entry['name']} missed under the physics: wanted {_show(entry['wanted'])} {unit}, "
+        f"target {entry['name']}{where} missed under the physics: wanted {_show(entry['wanted'])} {unit}, "
         f"reached {_show(entry['reached'])} {unit}, error {error} > tolerance {entry['tolerance']:g} {unit}"
     )
 
