@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import PAPER_Q_DEG, random_state, rel_error
+from conftest import PAPER_Q_DEG, random_state, rel_error, rnea_mass_matrix
 
 from fsjf.coupling.forms import check_form
 from fsjf.coupling.partition import Partition
@@ -76,13 +76,15 @@ def test_mass_matrix_is_symmetric_spd_and_equals_rnea_columns(ssrms_light, rng):
     for _ in range(3):
         q, v = random_state(robot, rng)
         m = mass_matrix(robot, q)
-        assert np.array_equal(m, m.T)
         assert np.linalg.eigvalsh(m).min() > 0.0
-        # second route: with zero gravity, rnea(q, 0, e_k) is column k of M
-        cols = np.column_stack(
-            [pin.rnea(robot.model, robot.data, q, np.zeros(robot.nv), e) for e in np.eye(robot.nv)]
-        )
+        # second route: with zero gravity, rnea(q, 0, e_k) is column k of M; nothing
+        # symmetrizes it, so its symmetry is a check of Pinocchio's model
+        cols = rnea_mass_matrix(robot, q)
+        assert rel_error(cols, cols.T) < 1e-12
         assert rel_error(m, cols) < 1e-12
+        # CRBA's own output (upper triangle; the code fills the lower one from it)
+        raw = pin.crba(robot.model, robot.data, q)
+        assert rel_error(np.triu(raw), np.triu(cols)) < 1e-12
         # c(q, v) = rnea(q, v, 0), and there is no gravity: rnea(q, 0, 0) = 0
         c_rnea = pin.rnea(robot.model, robot.data, q, v, np.zeros(robot.nv))
         assert rel_error(bias_forces(robot, q, v), c_rnea) < 1e-12
@@ -234,18 +236,6 @@ def test_exact_matrices_are_blocks_of_the_inverse_mass_matrix(request, rng, robo
     assert rel_error(s.M_tauA @ acc_a + s.C_tauA, tau[ia]) < 1e-9
 
 
-def test_m_tau_a_is_the_same_in_both_forms(ssrms_light, rng):
-    """Eq 58 is an exact elimination: the paper form must not change it."""
-    robot = ssrms_light
-    part = Partition.for_robot(robot, passive=[1, 4])
-    q, v = random_state(robot, rng)
-    exact = second_order_coupling(robot, part, q, v, form="exact")
-    paper = second_order_coupling(robot, part, q, v, form="paper")
-    assert paper.form == "paper"
-    assert rel_error(paper.M_tauA, exact.M_tauA) < 1e-14
-    assert rel_error(paper.C_tauA, exact.C_tauA) < 1e-14
-
-
 # -- base-pose invariance -------------------------------------------------------------------
 
 
@@ -275,6 +265,96 @@ def test_coupling_matrices_do_not_depend_on_base_pose(ssrms_light, rng, form):
 
 
 # -- paper form vs exact --------------------------------------------------------------------
+
+
+def _paper_coordinate_terms(robot, q, v, rng):
+    """(S, M_paper, c_paper) without the code under test: the paper's coordinates have
+    inertial base rates, v_local = S v_paper with S = blockdiag(R6^T, E); M_paper = S^T M S
+    (M from RNEA columns), and c_paper from the inverse dynamics: for any inertial
+    acceleration a_w, M_paper a_w + c_paper = S^T rnea(q, v, a_l) with
+    a_l = S a_w - [omega_l x v_l; 0] (Pinocchio's spatial base acceleration)."""
+    s_map = np.eye(robot.nv)
+    s_map[:6, :6] = base_twist_world_from_local(q).T
+    m = s_map.T @ rnea_mass_matrix(robot, q) @ s_map
+    a_w = rng.normal(size=robot.nv)
+    a_l = s_map @ a_w
+    a_l[:3] -= np.cross(v[3:6], v[:3])
+    c = s_map.T @ pin.rnea(robot.model, robot.data, q, v, a_l) - m @ a_w
+    return s_map, m, c
+
+
+def _paper_eqs_58_59(robot, part, q, v, rng):
+    """(M_tauA (a, a), C_tauA (a,)) of eqs 58-59 in the paper's coordinates, over
+    :func:`_paper_coordinate_terms`."""
+    _, m, c = _paper_coordinate_terms(robot, q, v, rng)
+    bp, ia = part.base_passive_indices, part.active_indices
+    solve = np.linalg.solve(m[np.ix_(bp, bp)], np.column_stack([m[np.ix_(bp, ia)], c[bp]]))
+    m_tau = m[np.ix_(ia, ia)] - m[np.ix_(ia, bp)] @ solve[:, :-1]
+    c_tau = c[ia] - m[np.ix_(ia, bp)] @ solve[:, -1]
+    return m_tau, c_tau
+
+
+def _paper_j_ea(robot, part, q):
+    """The paper's J_eA (eqs 9, 14 with xi = 0, 16) in its own coordinates, built from
+    Pinocchio's centroidal map (momentum at the CoM, inertial axes; its rows differ from
+    the paper's H of eq 9 by an invertible map, which J_bPA = -H_bP^+ H_A does not see)
+    and the ee frame Jacobian, columns turned to inertial base rates."""
+    s_map = np.eye(robot.nv)
+    s_map[:6, :6] = base_twist_world_from_local(q).T
+    h = pin.computeCentroidalMap(robot.model, robot.data, q) @ s_map
+    pin.computeJointJacobians(robot.model, robot.data, q)
+    pin.updateFramePlacements(robot.model, robot.data)
+    jac = pin.getFrameJacobian(robot.model, robot.data, robot.ee_frame_id, pin.LOCAL_WORLD_ALIGNED) @ s_map
+    bp, ia = part.base_passive_indices, part.active_indices
+    j_bpa = -np.linalg.pinv(h[:, bp]) @ h[:, ia]  # eq 14, xi = 0
+    return jac[:, bp] @ j_bpa + jac[:, ia]  # eq 16
+
+
+@pytest.mark.parametrize("passive", [[1], [1, 4], [2, 5, 6]])
+def test_paper_m_tau_a_is_eqs_58_59_in_the_paper_coordinates(ssrms_light, rng, passive):
+    """Eqs 58-59 transcribed in the paper's coordinates (inertial base rates) over inputs
+    built here: the paper form's M_tauA and C_tauA are that exact elimination, whichever
+    coordinates it is done in (the active rows of the coordinate change are the identity)."""
+    robot = ssrms_light
+    part = Partition.for_robot(robot, passive=passive)
+    for _ in range(3):
+        q, v = random_state(robot, rng)
+        m_tau, c_tau = _paper_eqs_58_59(robot, part, q, v, rng)
+        paper = second_order_coupling(robot, part, q, v, "paper")
+        assert paper.form == "paper"
+        assert rel_error(paper.M_tauA, m_tau) < 1e-10
+        assert rel_error(paper.C_tauA, c_tau) < 1e-8
+
+
+@pytest.mark.parametrize("passive", [[1], [1, 4], [2, 5, 6]])
+def test_paper_form_is_eq_63_as_printed(ssrms_light, rng, passive):
+    """Eq 63 transcribed over inputs built here: the paper's J_eA (eq 16 on eq 14,
+    :func:`_paper_j_ea`), its rate along the motion by a 4th-order central difference
+    through ``pin.integrate`` (the code uses a 2nd-order one with another step), and
+    M_tauA, C_tauA of eqs 58-59 in the paper's coordinates:
+    M_etau = J_eA M_tauA^-1, C_etau = Jdot_eA thetadot_A - J_eA M_tauA^-1 C_tauA."""
+    robot = ssrms_light
+    part = Partition.for_robot(robot, passive=passive)
+    ia = part.active_indices
+    for _ in range(3):
+        q, v = random_state(robot, rng)
+        m_tau, c_tau = _paper_eqs_58_59(robot, part, q, v, rng)
+        j_ea = _paper_j_ea(robot, part, q)
+        h = 1e-3
+        j_at = {k: _paper_j_ea(robot, part, pin.integrate(robot.model, q, k * h * v)) for k in (-2, -1, 1, 2)}
+        j_ea_dot = (j_at[-2] - 8 * j_at[-1] + 8 * j_at[1] - j_at[2]) / (12 * h)
+        m_etau = j_ea @ np.linalg.inv(m_tau)
+        c_etau = j_ea_dot @ v[ia] - m_etau @ c_tau
+
+        paper = second_order_coupling(robot, part, q, v, "paper")
+        assert rel_error(paper.M_etau, m_etau) < 1e-9
+        assert rel_error(paper.C_etau, c_etau) < 1e-7
+        # both terms of C_etau are far above the tolerance, so a sign error in either one shows
+        assert np.linalg.norm(m_etau @ c_tau) > 1e-2 * np.linalg.norm(c_etau)
+        assert np.linalg.norm(j_ea_dot @ v[ia]) > 1e-2 * np.linalg.norm(c_etau)
+        # and the paper's C_etau is not the physics (the exact form's) on this light base
+        exact = second_order_coupling(robot, part, q, v, "exact")
+        assert rel_error(paper.C_etau, exact.C_etau) > 1e-3
 
 
 @pytest.mark.parametrize("passive", [[1], [1, 4], [2, 5, 6]])

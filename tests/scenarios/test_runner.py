@@ -6,9 +6,12 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
-from fsjf.scenarios import known_scenarios, load_scenario
+from fsjf.cli import main
+from fsjf.motion.passive_pd import PassivePD
+from fsjf.scenarios import known_scenarios, load_scenario, runner
 from fsjf.scenarios.runner import run_scenario
 from fsjf.scenarios.spec import scenario_dir
 
@@ -42,6 +45,24 @@ def test_exact_planner_meets_the_physics(runs, name):
     if s["replay"]["ee_error_m"] is not None:
         assert s["replay"]["ee_error_m"] <= 1e-3
     assert s["status"] == 0
+    # the verdict judges the physics: its passive angles are the replay's final angles
+    for entry in s["task"]:
+        if "joint" in entry:
+            k = s["passive_joints"].index(entry["joint"])
+            assert entry["reached"] == pytest.approx(s["replay"]["passive_final_deg"][k], abs=1e-9)
+    task = {entry["name"]: entry for entry in s["task"]}
+    missed = {n for n, e in task.items() if not e["met"]}
+    # the exact plan leaves the arc near the singularity (DLS): missed, not hidden
+    expected = {"ee_path_deviation", "ee_orientation_path_deviation"} if name == "track-ee" else set()
+    assert missed - {"joint_position_limits"} == expected, s["task"]
+    assert s["title"].endswith(" passive") and s["task_met"] is (not missed)
+    # the joint-limit target is the physics' excursion beyond the robot's range, recomputed here
+    run = _run(runs, name, "exact")
+    q = run.physics.q[:, [run.robot.q_index(j) for j in run.robot.joint_numbers]]
+    lower, upper = run.robot.limits.lower_rad, run.robot.limits.upper_rad
+    excursion_deg = np.degrees(max(0.0, (q - upper).max(), (lower - q).max()))
+    assert task["joint_position_limits"]["error"] == pytest.approx(excursion_deg, abs=1e-9)
+    assert task["joint_position_limits"]["met"] == bool(excursion_deg == 0.0)
 
 
 def test_exact_planner_switches_to_second_order_for_joint_4(runs):
@@ -59,6 +80,14 @@ def test_paper_planner_reports_its_replay_errors(runs, name):
     assert s["passive_final_deg"] == pytest.approx(s["passive_target_deg"], abs=1e-3)
     assert max(s["replay"]["passive_error_deg"]) > 1.0
     assert s["replay"]["passive_torque_required_max_Nm"] > 0.0
+    # the plan's passive angles meet the target, the physics' do not: the verdict is the physics'
+    missed = [e for e in s["task"] if "joint" in e and not e["met"]]
+    assert missed and s["task_met"] is False
+    for entry in missed:
+        k = s["passive_joints"].index(entry["joint"])
+        assert entry["error"] == pytest.approx(
+            abs(s["replay"]["passive_final_deg"][k] - s["passive_target_deg"][k]), abs=1e-9
+        )
 
 
 def test_cli_run_writes_outputs(tmp_path):
@@ -69,8 +98,11 @@ def test_cli_run_writes_outputs(tmp_path):
         text=True,
         check=False,
     )
-    assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout)
+    missed = [e["name"] for e in summary["task"] if not e["met"]]
+    # eq 82 leaves the active joints free: joint 2 turns past the paper's [-180, 180] deg range
+    assert missed == ["joint_position_limits"] and summary["task_met"] is False
+    assert proc.returncode == 1 and proc.stderr.count("warning") == 1, proc.stderr
     for key in (
         "scenario",
         "planner",
@@ -117,38 +149,43 @@ def test_cli_bad_time_span(tmp_path):
     assert proc.returncode == 2 and "duration_s" in proc.stderr
 
 
-def test_a_failed_integration_is_reported_not_hidden(tmp_path):
-    """Eq 82 as printed (no null-space term) with joints 1 and 4 passive on the light base
-    runs the arm into a singularity: the run says so and the CLI exits 1."""
+#: The time [s] at which the injected torque of the next test is singular.
+T_SINGULAR = 0.4
+
+
+class _SingularPD(PassivePD):
+    """The scenario's controller plus ``1 / |T_SINGULAR - t|`` N m on every active joint:
+    the active rates grow like ``-log|T_SINGULAR - t|``, infinite at T_SINGULAR, so no
+    integrator can pass that time (solve_ivp stops with status -1, its step size below
+    the spacing of floats).  Finite everywhere else."""
+
+    def __call__(self, t, q, v):
+        gap = abs(T_SINGULAR - t)
+        return super().__call__(t, q, v) + (1.0 / gap if gap > 0.0 else np.inf)
+
+
+def test_a_failed_integration_is_reported_not_hidden(tmp_path, monkeypatch, capsys):
+    """A run whose integration stops early (here deterministically, at a torque
+    singularity) says so: ``completed`` false, ``t_end_s`` before the singularity, the
+    solver's status and message, a 'truncated run' warning in summary.json and on
+    stderr, the files still written, and the CLI exits 1."""
+    scenario = tmp_path / "short.toml"
+    text = scenario_dir().joinpath("pd-regulate.toml").read_text()
+    scenario.write_text(text.replace("duration_s = 40.0", "duration_s = 1.0"))
+    monkeypatch.setattr(runner, "PassivePD", _SingularPD)
+    monkeypatch.setattr(runner, "SIM_TOL", 1e-8)  # the singularity stops it either way; faster
     out = tmp_path / "fail"
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "fsjf",
-            "run",
-            "pd-regulate",
-            "--passive",
-            "1,4",
-            "--target-deg=-30,-30",
-            "--base-mass",
-            "100",
-            "--base-inertia",
-            "100,100,100",
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    status = main(["run", str(scenario), "--out", str(out), "--json"])
+    captured = capsys.readouterr()
+    assert status == 1
     summary = json.loads((out / "summary.json").read_text())
-    if summary["completed"]:  # the integration got through after all: nothing to report
-        assert proc.returncode == 0
-        return
-    assert proc.returncode == 1
-    assert "stopped at t =" in proc.stderr and summary["t_end_s"] < 40.0
+    assert json.loads(captured.out)["completed"] is False
+    assert summary["completed"] is False
+    assert summary["t_end_s"] < T_SINGULAR
+    assert summary["status"] == -1 and "step size" in summary["message"]
     assert any("truncated run" in w for w in summary["warnings"])
+    assert "stopped at t =" in captured.err and "truncated run" in captured.err
+    assert (out / "result.npz").is_file()
 
 
 def test_python_errors_name_the_parameter_not_the_flag():
