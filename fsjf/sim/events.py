@@ -20,7 +20,6 @@ workspace).
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Mapping
 from types import MappingProxyType
 from typing import Any
@@ -34,16 +33,13 @@ from fsjf.errors import InvalidArgumentError
 from fsjf.robot.free_flyer import configuration_rate, normalize_configuration
 from fsjf.robot.resolve import as_robot
 from fsjf.sim.brakes import constrained_acceleration, lock_jump
+from fsjf.sim.budget import BUDGET_STATUS, IntegrationWatch, ProgressHook
 from fsjf.sim.event_result import EventResult, ModeChange, piecewise_dense
 from fsjf.sim.joint_modes import ModeSchedule
 from fsjf.sim.setup import SimulationSetup, active_torques, check_callable
 
 #: ``tau_active(t [s], q (nq,), v (nv,), modes {joint: mode}) -> {joint: N m} or (a,)``.
 ModeTorqueFunction = Callable[[float, np.ndarray, np.ndarray, Mapping[int, str]], Any]
-
-
-class _WallBudget(Exception):
-    pass
 
 
 def _partition(robot, modes: Mapping[int, str]) -> Partition:
@@ -66,6 +62,7 @@ def simulate_with_events(
     method: str = "DOP853",
     max_step: float = np.inf,
     max_wall_s: float | None = None,
+    progress: ProgressHook | None = None,
     scenario: str | None = None,
 ) -> EventResult:
     """Zero-torque physics with joints that switch between active, free and locked.
@@ -86,8 +83,10 @@ def simulate_with_events(
             time equal to an event time gets the state after it.  An event at t1 itself is
             recorded in ``events`` but no sample follows it.
         rtol, atol, method, max_step, scenario: as in :func:`fsjf.sim.simulate.simulate_torque`.
-        max_wall_s: a wall-clock budget [s]; when it runs out the run stops (``status`` -1,
-            samples up to the last event kept).
+        max_wall_s: wall-time budget [s] of the whole run, checked after every step
+            (:class:`fsjf.sim.budget.IntegrationWatch`); past it the run stops cleanly with
+            ``status == BUDGET_STATUS`` (-2) and the samples up to there.  ``None``: unbounded.
+        progress: ``progress(t)`` with the simulated time [s] after every step, or ``None``.
 
     Returns:
         An :class:`~fsjf.sim.event_result.EventResult`: ``tau`` (N, nv) holds every
@@ -124,8 +123,7 @@ def simulate_with_events(
             raise InvalidArgumentError(
                 f"events[{i}].t_s", events[i].t_s, f"a time in t_span [{setup.t0}, {setup.t1}] s"
             )
-    if max_wall_s is not None and not float(max_wall_s) > 0.0:
-        raise InvalidArgumentError("max_wall_s", max_wall_s, "a budget > 0 s or None")
+    watch = IntegrationWatch(max_wall_s, progress)
     nq, nv = robot.nq, robot.nv
     vi = {k: robot.v_index(k) for k in robot.joint_numbers}
     q, v = setup.q0, setup.v0
@@ -134,7 +132,6 @@ def simulate_with_events(
             if abs(v[vi[k]]) > 1e-12:
                 raise InvalidArgumentError(f"v0[{vi[k]}] (joint {k}, locked)", float(v[vi[k]]), "0 rad/s")
             v[vi[k]] = 0.0
-    deadline = None if max_wall_s is None else setup.start + float(max_wall_s)
     t_eval_all = setup.t_eval
     pending = list(schedule.condition_events)
     timed = list(schedule.timed_events)
@@ -143,6 +140,7 @@ def simulate_with_events(
     records: list[ModeChange] = []
     status, message = 0, "The solver successfully reached the end of the integration interval."
     nfev, t = 0, setup.t0
+    watched = [e for e in (watch.events(),) if e is not None]
     n_eval_done = 0
 
     def rates(modes_now):
@@ -152,8 +150,6 @@ def simulate_with_events(
         view = MappingProxyType(dict(modes_now))
 
         def tau_and_acc(tt, qq, vv):
-            if deadline is not None and time.perf_counter() > deadline:
-                raise _WallBudget
             out = tau_active(tt, qq.copy(), vv.copy(), view)
             tau = np.zeros(nv)
             tau[act] = active_torques(robot, part, f"tau_active(t={tt:.6g})", out)
@@ -207,57 +203,61 @@ def simulate_with_events(
                     fire(i, "condition")
 
     apply_instant(True)
-    try:
-        while t < setup.t1:
-            t_next = events[timed[0]].t_s if timed else setup.t1
-            rhs, tau_and_acc = rates(modes)
-            triggers, owners = [], []
-            for i in pending:
-                for trig in schedule.triggers(i, robot.q_index):
-                    fn = _event_function(trig.function, nq)
-                    fn.terminal, fn.direction = True, trig.direction
-                    triggers.append(fn)
-                    owners.append(i)
-            seg_eval = None
-            if t_eval_all is not None:
-                rest = t_eval_all[n_eval_done:]
-                seg_eval = rest[rest < t_next] if t_next < setup.t1 else rest
-            sol = solve_ivp(
-                rhs, (t, t_next), np.concatenate([q, v]), method=setup.method, t_eval=seg_eval,
-                dense_output=True, events=triggers or None, rtol=setup.options["rtol"],
-                atol=setup.options["atol"], max_step=setup.options["max_step"],
-            )  # fmt: skip
-            nfev += int(sol.nfev)
-            if sol.status == -1:
-                status, message = -1, str(sol.message)
-                break
-            seg_modes = dict(modes)
-            qs = np.array([normalize_configuration(y) for y in sol.y[:nq].T]).reshape(-1, nq)
-            vs = sol.y[nq:].T.copy()
-            taus = np.array([tau_and_acc(tt, qq, vv)[0] for tt, qq, vv in zip(sol.t, qs, vs, strict=True)])
-            samples.append((sol.t.copy(), qs, vs, taus.reshape(-1, nv), seg_modes))
-            n_eval_done += len(sol.t) if seg_eval is not None else 0
-            if sol.status == 1:
-                hit = [k for k, te in enumerate(sol.t_events) if len(te)]
-                t_end = min(float(sol.t_events[k][0]) for k in hit)
-                y_end = next(sol.y_events[k][0] for k in hit if float(sol.t_events[k][0]) == t_end)
-            else:
-                t_end = t_next
-                y_end = sol.y[:, -1] if seg_eval is None else sol.sol(t_next)
-            segments.append((t, t_end, sol.sol, seg_modes))
-            t, q, v = t_end, normalize_configuration(y_end[:nq]), np.array(y_end[nq:], float)
-            if sol.status == 1:
-                fired = sorted({owners[k] for k in hit if float(sol.t_events[k][0]) == t_end})
-                for i in fired:
-                    pending.remove(i)
-                    fire(i, "condition")
-            apply_instant(False)
-    except _WallBudget:
-        status, message = -1, f"wall-clock budget max_wall_s={max_wall_s} s ran out at t = {t:.6g} s"
-    return EventResult.build(
+    while t < setup.t1:
+        t_next = events[timed[0]].t_s if timed else setup.t1
+        rhs, tau_and_acc = rates(modes)
+        triggers, owners = [], []
+        for i in pending:
+            for trig in schedule.triggers(i, robot.q_index):
+                fn = _event_function(trig.function, nq)
+                fn.terminal, fn.direction = True, trig.direction
+                triggers.append(fn)
+                owners.append(i)
+        seg_eval = None
+        if t_eval_all is not None:
+            rest = t_eval_all[n_eval_done:]
+            seg_eval = rest[rest < t_next] if t_next < setup.t1 else rest
+        sol = solve_ivp(
+            rhs, (t, t_next), np.concatenate([q, v]), method=setup.method, t_eval=seg_eval,
+            dense_output=True, events=[*triggers, *watched] or None, rtol=setup.options["rtol"],
+            atol=setup.options["atol"], max_step=setup.options["max_step"],
+        )  # fmt: skip
+        nfev += int(sol.nfev)
+        if sol.status == -1:
+            status, message = -1, str(sol.message)
+            break
+        seg_modes = dict(modes)
+        qs = np.array([normalize_configuration(y) for y in sol.y[:nq].T]).reshape(-1, nq)
+        vs = sol.y[nq:].T.copy()
+        taus = np.array([tau_and_acc(tt, qq, vv)[0] for tt, qq, vv in zip(sol.t, qs, vs, strict=True)])
+        samples.append((sol.t.copy(), qs, vs, taus.reshape(-1, nv), seg_modes))
+        n_eval_done += len(sol.t) if seg_eval is not None else 0
+        if watch.expired:
+            t_end = watch.stopped_at
+        elif sol.status == 1:
+            hit = [k for k, te in enumerate(sol.t_events[: len(owners)]) if len(te)]
+            t_end = min(float(sol.t_events[k][0]) for k in hit)
+            y_end = next(sol.y_events[k][0] for k in hit if float(sol.t_events[k][0]) == t_end)
+        else:
+            t_end = t_next
+            y_end = sol.y[:, -1] if seg_eval is None else sol.sol(t_next)
+        segments.append((t, t_end, sol.sol, seg_modes))
+        if watch.expired:
+            status, message = BUDGET_STATUS, watch.message()
+            break
+        t, q, v = t_end, normalize_configuration(y_end[:nq]), np.array(y_end[nq:], float)
+        if sol.status == 1:
+            fired = sorted({owners[k] for k in hit if float(sol.t_events[k][0]) == t_end})
+            for i in fired:
+                pending.remove(i)
+                fire(i, "condition")
+        apply_instant(False)
+    result = EventResult.build(
         setup, robot, schedule, samples, segments, records, status, message, nfev,
         piecewise_dense(segments, nq),
     )  # fmt: skip
+    result.metadata["max_wall_s"] = watch.max_wall_s
+    return result
 
 
 def _event_function(function, nq):

@@ -14,6 +14,7 @@ from fsjf.coupling.terms import momentum_world
 from fsjf.errors import InvalidArgumentError, JointNumberError
 from fsjf.robot.model import load_robot
 from fsjf.robot.state import make_configuration
+from fsjf.sim.budget import BUDGET_STATUS
 from fsjf.sim.events import simulate_with_events
 from fsjf.sim.joint_modes import ModeEvent, ModeSchedule
 from fsjf.sim.monitors import monitor
@@ -300,10 +301,21 @@ def test_bad_run_inputs(robot, q0):
 
 def test_wall_budget_stops_the_run(robot, q0):
     schedule = ModeSchedule.for_robot(robot, {1: "free"}, [ModeEvent(3, "free", t_s=0.2)], t_span=(0.0, 5.0))
+    seen = []
     res = simulate_with_events(
-        robot, q0, np.zeros(robot.nv), (0.0, 5.0), schedule, drive, max_wall_s=1e-9, **TOL
+        robot,
+        q0,
+        np.zeros(robot.nv),
+        (0.0, 5.0),
+        schedule,
+        drive,
+        max_wall_s=1e-9,
+        progress=seen.append,
+        **TOL,
     )
-    assert res.status == -1 and not res.success and "max_wall_s" in res.message
+    assert res.status == BUDGET_STATUS and not res.success and "budget" in res.message
+    assert res.t[-1] < 5.0 and seen and max(seen) < 5.0
+    assert res.metadata["max_wall_s"] == 1e-9
 
 
 def test_event_result_file_round_trip(robot, lock_run, tmp_path):
