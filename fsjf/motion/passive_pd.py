@@ -91,18 +91,34 @@ class PassivePD:
 
     def active_acceleration(self, t: float, q, v) -> tuple[np.ndarray, np.ndarray]:
         """(thetaddot_A (a,), tau_A (a,)) from eqs 82, 49/56 (or 78) and 57."""
-        coupling = active_elimination(self.robot, self.partition, q, v, self.form)
-        pinv = np.linalg.pinv(coupling.M_PA)
-        acc_a = pinv @ (self.desired_passive_acceleration(t, q, v) - coupling.C_PA)
-        if self.null_space is not None:
-            zeta = as_finite_array("zeta", self.null_space(t, q, v), (len(self.partition.active),))
-            acc_a = acc_a + (np.eye(len(acc_a)) - pinv @ coupling.M_PA) @ zeta
-        tau_a = coupling.M_tauA @ acc_a + coupling.C_tauA
-        return acc_a, tau_a
+        return active_for_passive_acceleration(
+            self.robot, self.partition, self.form, self.null_space, t, q, v, self.desired_passive_acceleration
+        )
 
     def __call__(self, t: float, q, v) -> np.ndarray:
         """tau_A (a,) [N m] at time t [s] and state (q, v)."""
         return self.active_acceleration(t, q, v)[1]
+
+
+def active_for_passive_acceleration(
+    robot: Robot, partition: Partition, form: str, null_space, t: float, q, v, passive_acceleration
+) -> tuple[np.ndarray, np.ndarray]:
+    """(thetaddot_A (a,) [rad/s^2], tau_A (a,) [N m]) that give the passive joints the
+    acceleration ``passive_acceleration(t, q, v) -> (p,)`` [rad/s^2] on the model ``robot``.
+
+    ``thetaddot_A = M_PA^+ (thetaddot_P* - C_PA) [+ (E - M_PA^+ M_PA) zeta]`` (eqs 49/56 in
+    ``form``, eq 78 with ``zeta = null_space(t, q, v)`` when given) and
+    ``tau_A = M_tauA thetaddot_A + C_tauA`` (eq 57).  ``passive_acceleration`` is called
+    once, after the elimination at (q, v).
+    """
+    coupling = active_elimination(robot, partition, q, v, form)
+    pinv = np.linalg.pinv(coupling.M_PA)
+    acc_a = pinv @ (passive_acceleration(t, q, v) - coupling.C_PA)
+    if null_space is not None:
+        zeta = as_finite_array("zeta", null_space(t, q, v), (len(partition.active),))
+        acc_a = acc_a + (np.eye(len(acc_a)) - pinv @ coupling.M_PA) @ zeta
+    tau_a = coupling.M_tauA @ acc_a + coupling.C_tauA
+    return acc_a, tau_a
 
 
 def pd_error_closed_form(t, e0: float, edot0: float, kp: float, kd: float) -> np.ndarray:

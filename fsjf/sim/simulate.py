@@ -56,6 +56,8 @@ from fsjf.validation import as_finite_array
 
 #: ``tau_active(t, q, v) -> (a,)`` active joint torques [N m].
 TorqueFunction = Callable[[float, np.ndarray, np.ndarray], Any]
+#: ``disturbance(t, q, v) -> (nv,)`` generalized force [N, N m] added to the controls.
+DisturbanceFunction = Callable[[float, np.ndarray, np.ndarray], Any]
 #: ``theta_A(t) -> (position (a,) [rad], velocity (a,) [rad/s], acceleration (a,) [rad/s^2])``.
 MotionFunction = Callable[[float], tuple[Any, Any, Any]]
 
@@ -107,6 +109,7 @@ def simulate_torque(
     t_eval: Any = None,
     max_step: float = np.inf,
     scenario: str | None = None,
+    disturbance: DisturbanceFunction | None = None,
 ) -> SimulationResult:
     """Torque-driven forward dynamics: tau_A on the active joints, zero elsewhere.
 
@@ -126,9 +129,15 @@ def simulate_torque(
         t_eval: (N,) output times within t_span, or ``None`` for the solver's steps.
         max_step: largest step [s].
         scenario: a name stored in the metadata.
+        disturbance: optional ``disturbance(t, q, v) -> (nv,)`` generalized force on every
+            coordinate (base rows: a wrench in the LOCAL base frame at the base origin [N,
+            N m]; joint rows [N m]), e.g. :mod:`fsjf.sim.disturbance`; it is added to the
+            controls in ``pin.aba``'s tau and not recorded in ``tau``.  ``None`` (default):
+            no disturbance, the same computation as without the argument.
 
     Returns:
-        A :class:`SimulationResult`; ``tau`` is zero on the base and passive rows.
+        A :class:`SimulationResult`; ``tau`` (the controls) is zero on the base and passive
+        rows; ``metadata["disturbance"]`` is ``True`` when a disturbance acted (absent otherwise).
 
     Raises:
         TimeSpanError, NonFiniteError, ShapeError, InvalidArgumentError, PartitionError on
@@ -139,6 +148,8 @@ def simulate_torque(
         robot, partition, q0, v0, t_span, rtol, atol, method, t_eval, max_step, scenario
     )
     check_callable("tau_active", tau_active, "a callable tau_active(t, q, v) -> (a,)")
+    if disturbance is not None:
+        check_callable("disturbance", disturbance, "a callable disturbance(t, q, v) -> (nv,)")
     model, data = robot.model, robot.data
     nq, nv = robot.nq, robot.nv
     act = partition.active_indices
@@ -155,7 +166,10 @@ def simulate_torque(
         v = y[nq:]
         out = np.empty(nq + nv)
         out[:nq] = configuration_rate(q, v)
-        out[nq:] = pin.aba(model, data, q, v, torques(t, q, v))
+        tau = torques(t, q, v)
+        if disturbance is not None:
+            tau = tau + check_vector(f"disturbance(t={t:.6g})", disturbance(t, q.copy(), v.copy()), nv)
+        out[nq:] = pin.aba(model, data, q, v, tau)
         return out
 
     sol = _integrate(rhs, setup)
@@ -167,7 +181,8 @@ def simulate_torque(
         y = sol.sol(t)
         return normalize_configuration(y[:nq]), y[nq:].copy()
 
-    return _result(setup, "torque", sol, qs, vs, taus, dense)
+    extra = {} if disturbance is None else {"disturbance": True}
+    return _result(setup, "torque", sol, qs, vs, taus, dense, **extra)
 
 
 def simulate_motion(
@@ -286,6 +301,7 @@ __all__ = [
     "METHODS",
     "MODES",
     "RESULT_KEYS",
+    "DisturbanceFunction",
     "MotionFunction",
     "NoDenseOutputError",
     "SimulationResult",

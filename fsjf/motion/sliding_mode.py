@@ -1,0 +1,167 @@
+"""Sliding-mode control of the passive joints, robust to a bounded model error.
+
+Passive error and sliding variable, per passive joint (p of them)::
+
+    e = theta_d - theta_P,      s = e' + lambda e                      [rad/s]
+
+Desired passive acceleration (equivalent control + linear reaching term + switching term
+with a boundary layer)::
+
+    thetaddot_P* = thetaddot_d + lambda e' + k s + K sat(s / phi)
+
+realised, like eq 82 in :class:`fsjf.motion.passive_pd.PassivePD`, through the exact
+second-order coupling of the NOMINAL model (eq 56: ``thetaddot_A = M_PA^+ (thetaddot_P* -
+C_PA)``, with eq 78's null-space term when given; eq 57: ``tau_A = M_tauA thetaddot_A +
+C_tauA``).  ``sat(x) = clip(x, -1, 1)``.
+
+**On the nominal model** the passive joints get ``thetaddot_P*`` exactly, so
+``s' = -k s - K sat(s/phi)``: s reaches the layer ``|s| <= phi`` in at most
+``(|s(0)| - phi) / K`` and then decays, and ``e`` follows ``e' = -lambda e + s``.
+
+**Design rule (Slotine and Li, Applied Nonlinear Control, 1991, sec. 7.2; for passive
+joints, Bergerman and Xu, ASME JDSMC 1996).**  Assume that on the plant the passive
+joints get ``thetaddot_P = (E + Delta_G) thetaddot_P* + d`` with ``||Delta_G||_inf <=
+eps`` (``gain_error``, the relative error of the nominal ``M_ptau`` map, e.g. from mass,
+inertia and payload errors) and ``|d_i| <= D`` [rad/s^2] (unmodelled accelerations: the
+error in ``C_PA``, external wrenches and joint torque disturbances through ``M^-1``).
+With ``u_n = thetaddot_d + lambda e' + k s`` and the switching gain
+
+    K = (eps ||u_n||_inf + D + eta) / (1 - eps),      eta > 0,
+
+every ``s_i`` outside the layer obeys ``s_i s_i' <= -eta |s_i| - k s_i^2``: the layer is
+reached in finite time, at most ``(|s_i(0)| - phi) / eta``, and never left.  Here
+``switching_gain = D + eta`` and ``gain_error = eps``; the rule covers exactly the model
+errors within (eps, D), no more.  Inside the layer the law is linear in s with slope
+``k + K/phi``, so ``|s| <= phi`` and, once there, ``|e| <= phi / lambda`` (the filter
+``e' = -lambda e + s`` has unit DC gain ``1/lambda``): choose ``phi = lambda * tol`` for a
+final error within ``tol``.
+
+**Chattering.**  ``K sign(s)`` would switch the torques at the integrator's rate.  The
+boundary layer replaces it by a continuous, Lipschitz law (slope ``K/phi``), so the
+torques are as smooth as the state: their total variation per second is bounded by
+``(k + K/phi) |s'|`` times the gain from passive accelerations to torques
+(``||M_tauA M_PA^+||``), no switching at all.  The price: the error is only driven into
+``|e| <= phi/lambda``, not to zero.
+
+Angles [rad], rates [rad/s], accelerations [rad/s^2], torques [N m]; q, v in Pinocchio's layout.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from fsjf.coupling.forms import check_form
+from fsjf.coupling.partition import Partition
+from fsjf.errors import InvalidArgumentError
+from fsjf.motion.passive_pd import Reference, active_for_passive_acceleration
+from fsjf.robot.model import Robot
+from fsjf.validation import as_finite_array
+
+
+def _gain(name: str, value, *, positive: bool = False, below_one: bool = False) -> None:
+    try:
+        x = float(value)
+        ok = np.isfinite(x) and (x > 0 if positive else x >= 0) and (not below_one or x < 1)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        allowed = (
+            "a number in [0, 1)" if below_one else "a finite gain > 0" if positive else "a finite gain >= 0"
+        )
+        raise InvalidArgumentError(name, value, allowed)
+
+
+@dataclass(frozen=True)
+class PassiveSlidingMode:
+    """Boundary-layer sliding-mode control of the passive joints, as a torque controller.
+
+    Attributes:
+        robot, partition: the NOMINAL system and its failure set.
+        reference: ``t -> (theta_d (p,), thetadot_d (p,), thetaddot_d (p,))`` [rad, rad/s, rad/s^2].
+        lam: lambda, the slope of the sliding surface [1/s], > 0.
+        k: linear reaching gain [1/s], >= 0.
+        switching_gain: ``D + eta`` [rad/s^2], >= 0 (module docstring).
+        boundary_layer: phi [rad/s], > 0.
+        gain_error: eps, the bound of the relative error of the passive gain, in [0, 1).
+        form: ``"exact"`` (eq 56) or ``"paper"`` (eq 49) for the nominal M_PA, C_PA.
+        null_space: optional ``(t, q, v) -> zeta (a,)`` for eq 78's redundancy term.
+    """
+
+    robot: Robot
+    partition: Partition
+    reference: Reference
+    lam: float
+    k: float
+    switching_gain: float
+    boundary_layer: float
+    gain_error: float = 0.0
+    form: str = "exact"
+    null_space: Callable | None = None
+
+    def __post_init__(self) -> None:
+        check_form(self.form)
+        self.partition.check_robot(self.robot)
+        _gain("lam", self.lam, positive=True)
+        _gain("k", self.k)
+        _gain("switching_gain", self.switching_gain)
+        _gain("boundary_layer", self.boundary_layer, positive=True)
+        _gain("gain_error", self.gain_error, below_one=True)
+        p, a = len(self.partition.passive), len(self.partition.active)
+        if p > a:
+            raise InvalidArgumentError(
+                "partition", f"{p} passive, {a} active", "at least as many active joints as passive ones"
+            )
+
+    def errors(self, t: float, q, v) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(e, e', thetaddot_d), each (p,): passive error [rad], its rate [rad/s], the
+        reference acceleration [rad/s^2]."""
+        p = len(self.partition.passive)
+        theta_d, rate_d, acc_d = (
+            as_finite_array(f"reference(t={t:.6g})[{k}]", x, (p,)) for k, x in enumerate(self.reference(t))
+        )
+        theta = np.asarray(q)[[self.robot.q_index(j) for j in self.partition.passive]]
+        rate = np.asarray(v)[self.partition.passive_indices]
+        return theta_d - theta, rate_d - rate, acc_d
+
+    def sliding_variable(self, t: float, q, v) -> np.ndarray:
+        """(p,) s = e' + lambda e [rad/s]."""
+        e, edot, _ = self.errors(t, q, v)
+        return edot + self.lam * e
+
+    def switching(self, u_n: np.ndarray) -> float:
+        """K [rad/s^2] of the design rule for the nominal part ``u_n`` (p,)."""
+        eps = float(self.gain_error)
+        return (eps * float(np.max(np.abs(u_n), initial=0.0)) + float(self.switching_gain)) / (1.0 - eps)
+
+    def desired_passive_acceleration(self, t: float, q, v) -> np.ndarray:
+        """(p,) thetaddot_P* [rad/s^2] (module docstring)."""
+        e, edot, acc_d = self.errors(t, q, v)
+        s = edot + self.lam * e
+        u_n = acc_d + self.lam * edot + self.k * s
+        return u_n + self.switching(u_n) * np.clip(s / self.boundary_layer, -1.0, 1.0)
+
+    def active_acceleration(self, t: float, q, v) -> tuple[np.ndarray, np.ndarray]:
+        """(thetaddot_A (a,), tau_A (a,)) on the nominal model."""
+        return active_for_passive_acceleration(
+            self.robot, self.partition, self.form, self.null_space, t, q, v, self.desired_passive_acceleration
+        )
+
+    def __call__(self, t: float, q, v) -> np.ndarray:
+        """tau_A (a,) [N m] at time t [s] and state (q, v)."""
+        return self.active_acceleration(t, q, v)[1]
+
+
+def smc_from_pd_gains(kd: float, settle_band_rad: float) -> dict:
+    """Default SMC gains for a scenario tuned for PD with ``kd`` [1/s]: ``lam = k = kd/2``
+    (the linear part is then the critically damped PD ``e'' + kd e' + kd^2/4 e``) and the
+    boundary layer ``phi = lam * band / 2``, so that ``|e| <= band / 2`` once in the layer."""
+    _gain("kd", kd, positive=True)
+    _gain("settle_band_rad", settle_band_rad, positive=True)
+    lam = 0.5 * float(kd)
+    return {"lam": lam, "k": lam, "boundary_layer": 0.5 * lam * float(settle_band_rad)}
+
+
+__all__ = ["PassiveSlidingMode", "smc_from_pd_gains"]

@@ -1,0 +1,250 @@
+"""Monte Carlo robustness of the passive-joint controllers on perturbed plants.
+
+For a ``kind = "pd"`` scenario (e.g. ``pd-regulate``) every controller is designed on the
+NOMINAL robot (the scenario's) and run closed loop on a PLANT drawn around it
+(:mod:`fsjf.robot.perturbation`) under a bounded disturbance (:mod:`fsjf.sim.disturbance`):
+
+- ``pd``: eq 82, exact form (:class:`~fsjf.motion.passive_pd.PassivePD`), built exactly as
+  ``fsjf run`` builds it;
+- ``smc``: boundary-layer sliding-mode control (:mod:`fsjf.motion.sliding_mode`), with
+  ``lam = k = kd/2`` and ``phi = lam * band / 2`` from the scenario, and its switching gain
+  from the uncertainty (:func:`smc_design`).
+
+Trial ``i`` draws its plant and its disturbance from ``SeedSequence(seed).spawn(trials)[i]``
+(the same plant for every controller: a paired comparison), so a trial's result does not
+depend on where or in which order it ran: bit-identical for any job count.  A trial is
+judged under the plant's physics: ``task_met`` when the run completed and every passive
+joint ends within the scenario's ``settle_band_deg`` of its target.  With zero uncertainty
+and no disturbance a ``pd`` trial is the very computation of ``fsjf run`` (same functions,
+same arguments), so it reproduces its ``physics.q`` bit for bit.
+
+Per trial: final error [deg], settling time into the band [s], peak active torque [N m],
+chattering = total variation of the active torques per second, ``sum_k sum_j |tau_j(t_k+1)
+- tau_j(t_k)| / T`` [N m/s] over the 30 Hz output samples.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from fsjf.analysis.executors import progress_bar, run_tasks
+from fsjf.coupling.partition import Partition
+from fsjf.errors import InvalidArgumentError, ScenarioError
+from fsjf.motion.passive_pd import (
+    PassivePD,
+    active_for_passive_acceleration,
+    constant_reference,
+    settling_time,
+)
+from fsjf.motion.sliding_mode import PassiveSlidingMode, smc_from_pd_gains
+from fsjf.robot.perturbation import PlantUncertainty, perturb_robot
+from fsjf.scenarios.runner import SAMPLES_PER_S, SIM_TOL, initial_configuration, scenario_robot
+from fsjf.scenarios.spec import Scenario
+from fsjf.sim.disturbance import DisturbanceBounds, draw_disturbance
+from fsjf.sim.simulate import SimulationResult, simulate_torque
+
+CONTROLLERS = ("pd", "smc")
+#: Plants drawn (from a seed stream of their own) to estimate the SMC's gain error.
+DESIGN_SAMPLES = 16
+
+
+@dataclasses.dataclass(frozen=True)
+class RobustStudy:
+    """What to run: the scenario, its robot, the uncertainty, the disturbance, the trials.
+
+    ``base`` is ``load_robot``'s base keywords (replacing the scenario's, as in ``fsjf run``).
+    """
+
+    scenario: Scenario
+    uncertainty: PlantUncertainty
+    disturbance: DisturbanceBounds
+    trials: int
+    seed: int = 0
+    controllers: tuple[str, ...] = CONTROLLERS
+    robot_path: str | None = None
+    ee_frame: str | None = None
+    base: dict | None = None
+
+    def __post_init__(self) -> None:
+        if self.scenario.kind != "pd":
+            raise ScenarioError(
+                f"scenario {self.scenario.name}: kind {self.scenario.kind!r}; fsjf robust needs kind = 'pd'"
+            )
+        if isinstance(self.trials, bool) or not isinstance(self.trials, (int, np.integer)) or self.trials < 1:
+            raise InvalidArgumentError("trials", self.trials, "an integer >= 1")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise InvalidArgumentError("seed", self.seed, "an integer >= 0")
+        if not self.controllers:
+            raise InvalidArgumentError("controllers", "", ", ".join(CONTROLLERS))
+        for name in self.controllers:
+            if name not in CONTROLLERS:
+                raise InvalidArgumentError("controller", name, ", ".join(CONTROLLERS))
+
+    def nominal(self):
+        """(robot, partition, q0) of the nominal system (a fresh robot, own ``data``)."""
+        robot = scenario_robot(self.scenario, self.robot_path, self.ee_frame, self.base)
+        partition = Partition.for_robot(robot, self.scenario.passive)
+        return robot, partition, initial_configuration(robot, self.scenario)
+
+    def trial_rngs(self, trial: int) -> tuple[np.random.Generator, np.random.Generator]:
+        """(plant rng, disturbance rng) of trial ``trial`` (0-based)."""
+        plant, disturbance = np.random.SeedSequence(self.seed, spawn_key=(int(trial),)).spawn(2)
+        return np.random.default_rng(plant), np.random.default_rng(disturbance)
+
+    @property
+    def band_rad(self) -> float:
+        return math.radians(self.scenario.pd["settle_band_deg"])
+
+
+def smc_design(study: RobustStudy) -> dict:
+    """The SMC's gains for ``study`` (:mod:`fsjf.motion.sliding_mode`'s design rule), at q0.
+
+    - ``lam, k, boundary_layer`` from the scenario (:func:`smc_from_pd_gains`);
+    - ``gain_error`` eps: the largest ``|G - 1|`` over :data:`DESIGN_SAMPLES` plants drawn
+      from the uncertainty (a seed stream apart from the trials'), where G is the plant's
+      passive acceleration per unit of commanded passive acceleration at (q0, v = 0),
+      times 1.1 as a margin; capped at 0.95;
+    - ``switching_gain = D + eta`` with D the largest passive acceleration the disturbance
+      bounds can cause at q0 (``sum_j |M^-1[P, j]| b_j`` on the nominal model, base force
+      and moment bounds times sqrt(3) for the change of axes, times ``1/(1 - mass)``) and
+      ``eta = D`` (a factor 2), at least ``1e-4`` rad/s^2.
+
+    The bounds are estimated at the initial state, not proven along the run.
+    """
+    robot, partition, q0 = study.nominal()
+    gains = smc_from_pd_gains(study.scenario.pd["kd"], study.band_rad)
+    v0 = np.zeros(robot.nv)
+    unit = np.full(len(partition.passive), 1e-2)
+    gain_errors = [0.0]
+    if not study.uncertainty.is_zero:
+        rng = np.random.default_rng(np.random.SeedSequence(study.seed, spawn_key=(2**32,)))
+        zero = np.zeros(robot.nv)
+        _, tau = active_for_passive_acceleration(
+            robot, partition, "exact", None, 0.0, q0, v0, lambda t, q, v: unit
+        )
+        zero[partition.active_indices] = tau
+        for _ in range(DESIGN_SAMPLES):
+            plant = perturb_robot(robot, study.uncertainty, rng)
+            got = pin.aba(plant.model, plant.data, q0, v0, zero)[partition.passive_indices]
+            gain_errors.append(float(np.max(np.abs(got / unit - 1.0))))
+    eps = min(0.95, 1.1 * max(gain_errors))
+    d = study.disturbance
+    bounds = np.concatenate(
+        [np.full(3, math.sqrt(3) * d.base_force_N), np.full(3, math.sqrt(3) * d.base_torque_Nm)]
+        + [np.full(robot.nv - 6, d.joint_torque_Nm)]
+    )
+    m = pin.crba(robot.model, robot.data, q0)
+    m = np.triu(m) + np.triu(m, 1).T
+    rows = np.linalg.inv(m)[partition.passive_indices]
+    accel = float(np.max(np.abs(rows) @ bounds)) / (1.0 - study.uncertainty.mass)
+    return {**gains, "gain_error": eps, "switching_gain": max(2.0 * accel, 1e-4), "disturbance_accel": accel}
+
+
+def build_controller(kind: str, robot, partition: Partition, scenario: Scenario, design: dict | None):
+    """The controller ``kind`` on the nominal ``robot`` (``pd`` as :mod:`fsjf.scenarios.runner` builds it)."""
+    reference = constant_reference(np.radians(scenario.pd["passive_target_deg"]))
+    null_damping = scenario.pd.get("null_space_damping", 0.0)
+    active = partition.active_indices
+    null_space = None if null_damping == 0.0 else (lambda t, q, v: -null_damping * v[active])
+    if kind == "pd":
+        kp, kd = scenario.pd["kp"], scenario.pd["kd"]
+        return PassivePD(robot, partition, reference, kp=kp, kd=kd, form="exact", null_space=null_space)
+    design = {k: design[k] for k in ("lam", "k", "switching_gain", "boundary_layer", "gain_error")}
+    return PassiveSlidingMode(robot, partition, reference, null_space=null_space, **design)
+
+
+def closed_loop(plant, partition, q0, scenario: Scenario, controller, disturbance=None) -> SimulationResult:
+    """``controller`` closed loop on ``plant`` for the scenario's duration: the simulation of
+    ``fsjf run`` (same samples, tolerances and arguments), with the ``disturbance`` added."""
+    duration = scenario.duration_s
+    t_eval = np.linspace(0.0, duration, int(round(duration * SAMPLES_PER_S)) + 1)
+    kwargs = {} if disturbance is None else {"disturbance": disturbance}
+    return simulate_torque(
+        plant,
+        partition,
+        q0,
+        np.zeros(plant.nv),
+        (0.0, duration),
+        controller,
+        t_eval=t_eval,
+        scenario=scenario.name,
+        rtol=SIM_TOL,
+        atol=SIM_TOL,
+        **kwargs,
+    )
+
+
+def trial_metrics(physics: SimulationResult, robot, partition: Partition, scenario: Scenario) -> dict:
+    """The judged numbers of one trial (module docstring), JSON-ready."""
+    targets = np.radians(scenario.pd["passive_target_deg"])
+    error = targets - physics.q[:, [robot.q_index(j) for j in partition.passive]]
+    band = math.radians(scenario.pd["settle_band_deg"])
+    duration = scenario.duration_s
+    completed = physics.success and abs(float(physics.t[-1]) - duration) <= 1e-9 * max(1.0, duration)
+    final = np.degrees(np.abs(error[-1]))
+    settle = [settling_time(physics.t, error[:, k], band) for k in range(error.shape[1])]
+    tau = physics.tau[:, partition.active_indices]
+    span = max(float(physics.t[-1] - physics.t[0]), 1e-300)
+    return {
+        "completed": bool(completed),
+        "task_met": bool(completed and np.all(final <= scenario.pd["settle_band_deg"])),
+        "final_error_deg": float(final.max()),
+        "settling_time_s": None if None in settle or not completed else float(max(settle)),
+        "peak_torque_Nm": float(np.abs(tau).max()),
+        "chattering_Nm_per_s": float(np.abs(np.diff(tau, axis=0)).sum() / span),
+        "nfev": int(physics.metadata["nfev"]),
+    }
+
+
+def run_trial(task: tuple) -> dict:
+    """One trial ``(study, controller, trial, design)``: draw the plant and disturbance, run, judge."""
+    study, kind, trial, design = task
+    robot, partition, q0 = study.nominal()
+    plant_rng, disturbance_rng = study.trial_rngs(trial)
+    plant = perturb_robot(robot, study.uncertainty, plant_rng)
+    disturbance = None
+    if not study.disturbance.is_zero:
+        disturbance = draw_disturbance(plant, study.disturbance, disturbance_rng)
+    controller = build_controller(kind, robot, partition, study.scenario, design)
+    start = time.perf_counter()
+    physics = closed_loop(plant, partition, q0, study.scenario, controller, disturbance)
+    metrics = trial_metrics(physics, plant, partition, study.scenario)
+    return {
+        "controller": kind,
+        "trial": int(trial),
+        "plant_mass_kg": plant.total_mass_kg(),
+        **metrics,
+        "wall_s": time.perf_counter() - start,
+    }
+
+
+def run_study(study: RobustStudy, *, executor=None, jobs: int | None = 1, progress: bool = False) -> dict:
+    """Every trial of every controller (on ``executor`` or ``jobs`` local processes, see
+    :func:`fsjf.analysis.executors.run_tasks`; a tqdm bar on stderr with ``progress``).
+
+    Returns ``{"design": smc gains or None, "trials": [per-trial dicts, controller-major,
+    trial order]}``; everything but ``wall_s`` is bit-identical for any executor.
+    """
+    design = smc_design(study) if "smc" in study.controllers else None
+    tasks = [(study, kind, i, design) for kind in study.controllers for i in range(study.trials)]
+    with progress_bar(len(tasks), progress, "trials") as bar:
+        bar.unit = "trial"
+        results = run_tasks(tasks, run_trial, executor=executor, jobs=jobs, progress=lambda _: bar.update())
+    return {"design": design, "trials": results}
+
+
+__all__ = [
+    "CONTROLLERS",
+    "RobustStudy",
+    "build_controller",
+    "closed_loop",
+    "run_study",
+    "run_trial",
+    "smc_design",
+    "trial_metrics",
+]

@@ -1,0 +1,125 @@
+"""The report of a robustness study (:mod:`fsjf.scenarios.robust`): per-controller
+statistics, ``robust.json``, ``robust.md`` (a markdown table) and ``robust.png`` (box plot
+of the final errors per controller), written atomically as one directory."""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from fsjf.fileio import atomic_output_dir, atomic_write_bytes, atomic_write_text
+from fsjf.scenarios.robust import RobustStudy
+
+
+def _stats(values) -> dict:
+    """median, 95th percentile and max of ``values`` (None entries dropped; all None -> None)."""
+    x = np.array([v for v in values if v is not None], dtype=float)
+    if x.size == 0:
+        return {"median": None, "p95": None, "max": None}
+    return {"median": float(np.median(x)), "p95": float(np.percentile(x, 95)), "max": float(x.max())}
+
+
+def controller_summary(trials: list[dict], kind: str) -> dict:
+    """Success rate and distributions of the trials of controller ``kind``."""
+    rows = [t for t in trials if t["controller"] == kind]
+    met = sum(t["task_met"] for t in rows)
+    settle = [t["settling_time_s"] for t in rows]
+    return {
+        "trials": len(rows),
+        "task_met": met,
+        "success_rate": met / len(rows) if rows else None,
+        "completed": sum(t["completed"] for t in rows),
+        "final_error_deg": _stats(t["final_error_deg"] for t in rows),
+        "settling_time_s": {**_stats(settle), "never": sum(s is None for s in settle)},
+        "peak_torque_Nm": _stats(t["peak_torque_Nm"] for t in rows),
+        "chattering_Nm_per_s": _stats(t["chattering_Nm_per_s"] for t in rows),
+    }
+
+
+def study_report(study: RobustStudy, result: dict) -> dict:
+    """The content of ``robust.json``: the study's settings, the SMC design, per-controller
+    summaries and every trial."""
+    sc = study.scenario
+    return {
+        "scenario": sc.name,
+        "settle_band_deg": sc.pd["settle_band_deg"],
+        "passive_target_deg": list(sc.pd["passive_target_deg"]),
+        "duration_s": sc.duration_s,
+        "base": study.base,
+        "robot": study.robot_path or "ssrms",
+        "trials": study.trials,
+        "seed": study.seed,
+        "uncertainty": dataclasses.asdict(study.uncertainty),
+        "disturbance": dataclasses.asdict(study.disturbance),
+        "task_met_meaning": "completed, and every passive joint ends within settle_band_deg of its target",
+        "chattering_meaning": "total variation of the active torques per second over the 30 Hz samples [N m/s]",
+        "smc_design": result["design"],
+        "controllers": {kind: controller_summary(result["trials"], kind) for kind in study.controllers},
+        "trial_results": result["trials"],
+    }
+
+
+def _fmt(x, spec=".3g") -> str:
+    return "-" if x is None else format(x, spec)
+
+
+def markdown_table(report: dict) -> str:
+    """One row per controller: success rate, final error, settling time, peak torque, chattering."""
+    lines = [
+        f"Scenario {report['scenario']}: {report['trials']} trials, seed {report['seed']}, "
+        f"band {report['settle_band_deg']} deg",
+        "",
+        "| controller | success | final error median / p95 / max [deg] | settling median / max [s] "
+        "(never) | peak torque median / max [N m] | chattering median / max [N m/s] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for kind, s in report["controllers"].items():
+        e, t, p, c = s["final_error_deg"], s["settling_time_s"], s["peak_torque_Nm"], s["chattering_Nm_per_s"]
+        lines.append(
+            f"| {kind} | {s['task_met']}/{s['trials']} ({100 * s['success_rate']:.0f} %) | "
+            f"{_fmt(e['median'])} / {_fmt(e['p95'])} / {_fmt(e['max'])} | "
+            f"{_fmt(t['median'])} / {_fmt(t['max'])} ({t['never']}) | "
+            f"{_fmt(p['median'])} / {_fmt(p['max'])} | {_fmt(c['median'])} / {_fmt(c['max'])} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def error_figure(report: dict) -> bytes:
+    """PNG: box plot of the final passive errors [deg] per controller, log scale, with the band."""
+    fig = Figure(figsize=(6.4, 4.2), dpi=100, layout="constrained")
+    ax = fig.add_subplot()
+    kinds = list(report["controllers"])
+    data = [
+        [max(t["final_error_deg"], 1e-9) for t in report["trial_results"] if t["controller"] == k]
+        for k in kinds
+    ]
+    ax.boxplot(data, tick_labels=kinds, whis=(0, 100))
+    ax.axhline(report["settle_band_deg"], color="black", linestyle=":", label="settle band (target)")
+    ax.set_yscale("log")
+    ax.set_xlabel("controller (designed on the nominal model)")
+    ax.set_ylabel("final passive error |theta_d - theta_P| [deg]")
+    rates = ", ".join(f"{k} {100 * report['controllers'][k]['success_rate']:.0f} %" for k in kinds)
+    ax.set_title(f"{report['scenario']}: {report['trials']} perturbed plants (success {rates})")
+    ax.legend(loc="best")
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png")
+    return buffer.getvalue()
+
+
+def write_report(report: dict, out_dir: str | Path) -> list[Path]:
+    """``robust.json``, ``robust.md`` and ``robust.png`` in ``out_dir`` (all or nothing)."""
+    out = Path(out_dir)
+    names = ["robust.md", "robust.png", "robust.json"]
+    with atomic_output_dir(out, marker="robust.json") as tmp:
+        atomic_write_text(tmp / "robust.md", markdown_table(report))
+        atomic_write_bytes(tmp / "robust.png", error_figure(report))
+        atomic_write_text(tmp / "robust.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
+    return [out / n for n in names]
+
+
+__all__ = ["controller_summary", "error_figure", "markdown_table", "study_report", "write_report"]
