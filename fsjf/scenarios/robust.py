@@ -49,6 +49,10 @@ from fsjf.sim.disturbance import DisturbanceBounds, draw_disturbance
 from fsjf.sim.simulate import SimulationResult, simulate_torque
 
 CONTROLLERS = ("pd", "smc")
+#: Largest slope K/phi of the SMC's boundary layer [1/s] (Slotine's balance ``phi = K / bandwidth``):
+#: the bandwidth of the passive-acceleration loop that actuators (and this explicit integrator)
+#: can follow; a thinner layer would be a high-gain loop.
+BANDWIDTH = 25.0
 #: Plants drawn (from a seed stream of their own) to estimate the SMC's gain error.
 DESIGN_SAMPLES = 16
 
@@ -112,7 +116,11 @@ def smc_design(study: RobustStudy) -> dict:
     - ``switching_gain = D + eta`` with D the largest passive acceleration the disturbance
       bounds can cause at q0 (``sum_j |M^-1[P, j]| b_j`` on the nominal model, base force
       and moment bounds times sqrt(3) for the change of axes, times ``1/(1 - mass)``) and
-      ``eta = D`` (a factor 2), at least ``1e-4`` rad/s^2.
+      ``eta = D`` (a factor 2), at least ``1e-4`` rad/s^2;
+    - ``boundary_layer`` phi: the scenario's ``lam * band / 2``, widened to
+      ``K / (1 - eps) / BANDWIDTH`` when that is larger, so the loop gain inside the layer
+      stays below :data:`BANDWIDTH`; ``guaranteed_error_deg = phi / lam`` is then the final
+      error the rule guarantees (above the band when the uncertainty is too large for it).
 
     The bounds are estimated at the initial state, not proven along the run.
     """
@@ -142,7 +150,17 @@ def smc_design(study: RobustStudy) -> dict:
     m = np.triu(m) + np.triu(m, 1).T
     rows = np.linalg.inv(m)[partition.passive_indices]
     accel = float(np.max(np.abs(rows) @ bounds)) / (1.0 - study.uncertainty.mass)
-    return {**gains, "gain_error": eps, "switching_gain": max(2.0 * accel, 1e-4), "disturbance_accel": accel}
+    switching = max(2.0 * accel, 1e-4)
+    layer = max(gains["boundary_layer"], switching / (1.0 - eps) / BANDWIDTH)
+    return {
+        **gains,
+        "boundary_layer": layer,
+        "gain_error": eps,
+        "switching_gain": switching,
+        "disturbance_accel": accel,
+        "bandwidth_per_s": BANDWIDTH,
+        "guaranteed_error_deg": math.degrees(layer / gains["lam"]),
+    }
 
 
 def build_controller(kind: str, robot, partition: Partition, scenario: Scenario, design: dict | None):
@@ -201,9 +219,9 @@ def trial_metrics(physics: SimulationResult, robot, partition: Partition, scenar
     }
 
 
-def run_trial(task: tuple) -> dict:
-    """One trial ``(study, controller, trial, design)``: draw the plant and disturbance, run, judge."""
-    study, kind, trial, design = task
+def trial_physics(study: RobustStudy, kind: str, trial: int, design: dict | None):
+    """(physics, plant, partition) of trial ``trial`` of controller ``kind``: the plant and
+    disturbance drawn from the trial's seeds, the controller built on the nominal robot."""
     robot, partition, q0 = study.nominal()
     plant_rng, disturbance_rng = study.trial_rngs(trial)
     plant = perturb_robot(robot, study.uncertainty, plant_rng)
@@ -211,14 +229,19 @@ def run_trial(task: tuple) -> dict:
     if not study.disturbance.is_zero:
         disturbance = draw_disturbance(plant, study.disturbance, disturbance_rng)
     controller = build_controller(kind, robot, partition, study.scenario, design)
+    return closed_loop(plant, partition, q0, study.scenario, controller, disturbance), plant, partition
+
+
+def run_trial(task: tuple) -> dict:
+    """One trial ``(study, controller, trial, design)``: draw the plant and disturbance, run, judge."""
+    study, kind, trial, design = task
     start = time.perf_counter()
-    physics = closed_loop(plant, partition, q0, study.scenario, controller, disturbance)
-    metrics = trial_metrics(physics, plant, partition, study.scenario)
+    physics, plant, partition = trial_physics(study, kind, trial, design)
     return {
         "controller": kind,
         "trial": int(trial),
         "plant_mass_kg": plant.total_mass_kg(),
-        **metrics,
+        **trial_metrics(physics, plant, partition, study.scenario),
         "wall_s": time.perf_counter() - start,
     }
 
@@ -247,4 +270,5 @@ __all__ = [
     "run_trial",
     "smc_design",
     "trial_metrics",
+    "trial_physics",
 ]

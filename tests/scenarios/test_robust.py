@@ -1,0 +1,115 @@
+"""Monte Carlo robustness study: the nominal plant reproduces `fsjf run`, smc meets the
+target like pd, trials do not depend on the job count, the report's statistics."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from fsjf.errors import InvalidArgumentError, ScenarioError
+from fsjf.robot.perturbation import PlantUncertainty
+from fsjf.scenarios.robust import RobustStudy, run_study, smc_design, trial_physics
+from fsjf.scenarios.robust_report import controller_summary, markdown_table, study_report, write_report
+from fsjf.scenarios.runner import run_scenario
+from fsjf.scenarios.spec import load_scenario
+from fsjf.sim.disturbance import DisturbanceBounds
+
+NOMINAL = (PlantUncertainty(), DisturbanceBounds())
+
+
+@pytest.fixture(scope="module")
+def pd_regulate():
+    return load_scenario("pd-regulate")
+
+
+def test_nominal_plant_reproduces_fsjf_run_bit_for_bit(pd_regulate):
+    study = RobustStudy(pd_regulate, *NOMINAL, trials=1)
+    physics, plant, _ = trial_physics(study, "pd", 0, None)
+    reference = run_scenario(pd_regulate, "exact").physics
+    assert plant.model is not None
+    assert np.array_equal(physics.t, reference.t)
+    assert np.array_equal(physics.q, reference.q) and np.array_equal(physics.v, reference.v)
+
+
+def test_smc_meets_pd_regulate_like_pd_without_uncertainty(pd_regulate):
+    study = RobustStudy(pd_regulate, *NOMINAL, trials=1)
+    trials = run_study(study)["trials"]
+    assert [t["controller"] for t in trials] == ["pd", "smc"]
+    for t in trials:
+        assert t["task_met"] and t["final_error_deg"] <= 0.1
+        assert 0 < t["settling_time_s"] < pd_regulate.duration_s
+    # pd's settling time is that of the closed form of e'' + K_D e' + K_P e = 0 (fsjf run's check)
+    closed = run_scenario(pd_regulate, "exact").summary["pd"]["closed_form_settling_time_s"][0]
+    assert trials[0]["settling_time_s"] == pytest.approx(closed, abs=1.0 / 30 + 1e-9)
+
+
+def test_trials_are_identical_for_any_job_count(pd_regulate):
+    short = dataclasses.replace(pd_regulate, duration_s=1.5)
+    study = RobustStudy(
+        short,
+        PlantUncertainty.relative(0.2, payload_kg=20.0),
+        DisturbanceBounds(0.5, 0.5, 0.5),
+        trials=2,
+        seed=3,
+    )
+    one, two = run_study(study, jobs=1), run_study(study, jobs=2)
+    strip = lambda rows: [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]  # noqa: E731
+    assert strip(one["trials"]) == strip(two["trials"]) and one["design"] == two["design"]
+    masses = [r["plant_mass_kg"] for r in one["trials"]]
+    assert masses[0] != masses[1] and masses[0] == masses[2]  # per-trial plants, shared by controllers
+
+
+def test_smc_design_covers_the_gain_error(pd_regulate):
+    study = RobustStudy(
+        pd_regulate, PlantUncertainty.relative(0.2, payload_kg=20.0), DisturbanceBounds(0, 0, 0.5), 1
+    )
+    design = smc_design(study)
+    assert 0.0 < design["gain_error"] < 0.95
+    assert design["switching_gain"] >= 2 * design["disturbance_accel"] > 0
+    assert design["boundary_layer"] / design["lam"] == pytest.approx(
+        np.radians(design["guaranteed_error_deg"])
+    )
+    zero = smc_design(RobustStudy(pd_regulate, *NOMINAL, 1))
+    assert zero["gain_error"] == 0.0
+
+
+def test_bad_studies_are_refused(pd_regulate):
+    with pytest.raises(ScenarioError):
+        RobustStudy(load_scenario("track-ee"), *NOMINAL, trials=1)
+    with pytest.raises(InvalidArgumentError):
+        RobustStudy(pd_regulate, *NOMINAL, trials=0)
+    with pytest.raises(InvalidArgumentError):
+        RobustStudy(pd_regulate, *NOMINAL, trials=1, controllers=("pd", "lqr"))
+
+
+def _row(kind, err, met, settle, peak, chat):
+    return {
+        "controller": kind,
+        "final_error_deg": err,
+        "task_met": met,
+        "completed": True,
+        "settling_time_s": settle,
+        "peak_torque_Nm": peak,
+        "chattering_Nm_per_s": chat,
+    }
+
+
+def test_summary_statistics_and_files(pd_regulate, tmp_path):
+    rows = [
+        _row("pd", e, e <= 0.1, s, 10.0 * e, 1.0)
+        for e, s in [(0.01, 20.0), (0.05, 25.0), (0.3, None), (0.02, 21.0)]
+    ]
+    s = controller_summary(rows, "pd")
+    assert s["task_met"] == 3 and s["success_rate"] == 0.75
+    assert s["final_error_deg"]["median"] == pytest.approx(0.035) and s["final_error_deg"]["max"] == 0.3
+    assert s["settling_time_s"]["never"] == 1 and s["settling_time_s"]["max"] == 25.0
+    study = RobustStudy(pd_regulate, *NOMINAL, trials=4, controllers=("pd",))
+    report = study_report(study, {"design": None, "trials": rows})
+    assert "| pd | 3/4 (75 %)" in markdown_table(report)
+    paths = write_report(report, tmp_path / "out")
+    assert [p.name for p in paths] == ["robust.md", "robust.png", "robust.json"]
+    assert paths[1].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert json.loads(paths[2].read_text())["controllers"]["pd"]["task_met"] == 3
