@@ -50,7 +50,7 @@ def study_report(study: RobustStudy, result: dict) -> dict:
         "settle_band_deg": sc.pd["settle_band_deg"],
         "passive_target_deg": list(sc.pd["passive_target_deg"]),
         "duration_s": sc.duration_s,
-        "base": study.base,
+        "base": None if study.base is None else {k: np.asarray(v).tolist() for k, v in study.base.items()},
         "robot": study.robot_path or "ssrms",
         "trials": study.trials,
         "seed": study.seed,

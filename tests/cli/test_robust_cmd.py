@@ -59,6 +59,10 @@ def test_short_study_reports_and_warns(short_scenario, tmp_path, capsys):
         "20",
         "--disturbance-Nm",
         "0.5",
+        "--base-mass",
+        "100",
+        "--base-inertia",
+        "100,100,100",
         "--jobs",
         "1",
         "--out",
@@ -76,3 +80,7 @@ def test_short_study_reports_and_warns(short_scenario, tmp_path, capsys):
     assert {p.name for p in out.iterdir()} == {"robust.json", "robust.md", "robust.png"}
     saved = json.loads((out / "robust.json").read_text())
     assert len(saved["trial_results"]) == 4 and saved["uncertainty"]["payload_kg"] == 20.0
+    assert saved["base"] == {
+        "base_mass_kg": 100.0,
+        "base_inertia_kg_m2": [[100.0, 0, 0], [0, 100.0, 0], [0, 0, 100.0]],
+    }

@@ -74,7 +74,7 @@ def test_boundary_layer_reached_in_finite_time_on_a_perturbed_plant(ssrms):
         plant, part, q0, np.zeros(nominal.nv), (0.0, 6.0), smc, t_eval=t, rtol=1e-10, atol=1e-10
     )
     assert res.success
-    s = np.array([smc.sliding_variable(tk, q, v)[0] for tk, q, v in zip(res.t, res.q, res.v)])
+    s = np.array([smc.sliding_variable(tk, q, v)[0] for tk, q, v in zip(res.t, res.q, res.v, strict=True)])
     bound = (abs(s[0]) - phi) / (0.5 * gain)
     inside = np.flatnonzero(np.abs(s) <= phi)
     assert inside.size and res.t[inside[0]] <= bound

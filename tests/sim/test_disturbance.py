@@ -80,7 +80,8 @@ def test_base_wrench_changes_the_momentum_at_its_rate(ssrms_light):
             disturbance=d,
         )
         h = [
-            pin.computeCentroidalMomentum(robot.model, robot.data, q, v).copy() for q, v in zip(res.q, res.v)
+            pin.computeCentroidalMomentum(robot.model, robot.data, q, v).copy()
+            for q, v in zip(res.q, res.v, strict=True)
         ]
         np.testing.assert_allclose(h[1].linear - h[0].linear, 3.0 * force, atol=1e-7)
         if not force.any():
