@@ -88,13 +88,13 @@ def test_the_pd_fallback_misses_the_ee_target_and_says_so(joint_4_exact):
 
 def test_a_tiny_wall_budget_stops_the_run_reports_and_exits_1(tmp_path, capsys):
     out = tmp_path / "cut"
-    status = main(["run", "pd-regulate", "--max-wall-s", "0.3", "--out", str(out), "--json"])
+    status = main(["run", "pd-regulate", "--max-wall-s", "0.001", "--out", str(out), "--json"])
     captured = capsys.readouterr()
     summary = json.loads(captured.out)
     assert status == 1
     assert summary["completed"] is False and summary["task_met"] is False and summary["t_end_s"] < 40.0
     assert summary["status"] == -2 and "wall-time budget" in summary["message"]
-    assert any("wall-time budget of 0.3 s ran out" in w for w in summary["warnings"])
+    assert any("wall-time budget of 0.001 s ran out" in w for w in summary["warnings"])
     assert "ran out" in captured.err and (out / "summary.json").is_file()
 
 
