@@ -1,9 +1,11 @@
-"""Motion: trajectories, first-order planners (eqs 34, 40-44) and second-order control of
-the passive joints (eq 82).
+"""Motion: trajectories, first-order planners (eqs 34, 40-44), second-order control of
+the passive joints (eq 82), the optimal-control planner (Crocoddyl) and reachability.
 """
 
 from fsjf.motion.first_order_planner import Plan, plan_first_order
+from fsjf.motion.ocp import OcpPlan, OcpStatus, OcpTask, OcpWeights, plan_ocp
 from fsjf.motion.passive_pd import PassivePD, pd_error_closed_form, settling_time
+from fsjf.motion.reachability import ReachabilityReport, check_ee_reachability, reach_bound
 from fsjf.motion.trajectories import (
     ArcPath,
     GeodesicOrientation,
@@ -15,14 +17,22 @@ from fsjf.motion.trajectories import (
 
 __all__ = [
     "ArcPath",
+    "check_ee_reachability",
     "GeodesicOrientation",
     "LinePath",
+    "OcpPlan",
+    "OcpStatus",
+    "OcpTask",
+    "OcpWeights",
     "PassivePD",
     "pd_error_closed_form",
     "Plan",
     "plan_first_order",
+    "plan_ocp",
     "QuarticSpeedProfile",
     "QuinticProfile",
+    "reach_bound",
+    "ReachabilityReport",
     "settling_time",
     "Trajectory",
 ]

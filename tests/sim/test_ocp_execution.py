@@ -1,0 +1,74 @@
+"""An OCP plan executed on fsjf's physics: joint 1 passive -50 -> -30 deg, feedback vs open
+loop, tau_b = tau_P = 0 in the record, momentum conserved, torque bound respected."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import PAPER_Q_DEG
+
+from fsjf.coupling.partition import Partition
+from fsjf.coupling.terms import momentum_world
+from fsjf.motion.ocp import OcpTask, plan_ocp
+from fsjf.robot.state import make_configuration
+from fsjf.sim.monitors import monitor
+from fsjf.sim.ocp_execution import execute_ocp
+
+TARGET_DEG = -30.0
+
+
+@pytest.fixture(scope="module")
+def case(ssrms_light):
+    robot = ssrms_light
+    partition = Partition.for_robot(robot, [1])
+    q0 = make_configuration(robot, np.radians(PAPER_Q_DEG))
+    return robot, partition, q0, np.zeros(robot.nv)
+
+
+def _plan(case, **kw):
+    robot, partition, q0, v0 = case
+    task = OcpTask(
+        20.0, knots=40, passive_targets_rad={1: math.radians(TARGET_DEG)}, position_bound_rad=None, **kw
+    )
+    return plan_ocp(robot, partition, q0, v0, task)
+
+
+@pytest.fixture(scope="module")
+def plan(case):
+    return _plan(case)
+
+
+def _momentum_scale(robot, result):
+    arm = []
+    for q, v in zip(result.q, result.v, strict=True):
+        va = v.copy()
+        va[:6] = 0.0
+        arm.append(np.linalg.norm(momentum_world(robot, q, va)))
+    return max(arm)
+
+
+@pytest.mark.parametrize("feedback", [True, False])
+def test_executed_plan_meets_the_passive_target_under_physics(case, plan, feedback):
+    robot, partition, _, _ = case
+    assert plan.status.converged
+    res = execute_ocp(robot, partition, plan, feedback=feedback, t_eval=np.linspace(0.0, 20.0, 201))
+    assert res.success and res.metadata["feedback"] is feedback
+    assert res.metadata["ocp"]["knots"] == 40 and res.metadata["ocp"]["integrator"] == "rk4"
+    final_deg = math.degrees(res.q[-1, robot.q_index(1)])
+    assert abs(final_deg - TARGET_DEG) < 0.1
+    assert np.all(res.tau[:, :6] == 0.0) and np.all(res.tau[:, partition.passive_indices] == 0.0)
+    mon = monitor(robot, res)
+    assert mon["momentum_drift"] / _momentum_scale(robot, res) < 1e-8
+    assert np.abs(res.v[-1]).max() < 1e-4  # at rest at the end
+
+
+def test_torque_bound_is_respected_in_the_record(case):
+    robot, partition, _, _ = case
+    bound = 0.5  # the unbounded plan needs about 0.76 N m
+    plan = _plan(case, tau_max_Nm=bound)
+    res = execute_ocp(robot, partition, plan)
+    assert np.abs(res.tau).max() <= bound + 1e-9
+    assert np.isclose(np.abs(res.tau).max(), bound)  # the bound binds
+    assert res.metadata["ocp"]["bounded"] and res.metadata["ocp"]["tau_bound_Nm"] == [bound] * 6

@@ -1,0 +1,98 @@
+"""Sample-and-hold torque control: agrees with simulate_torque for a constant control,
+conserves momentum, records tau_b = tau_P = 0, samples the state at the knots."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import PAPER_Q_DEG
+
+from fsjf.coupling.partition import Partition
+from fsjf.errors import InvalidArgumentError, ShapeError
+from fsjf.robot.state import make_configuration
+from fsjf.sim.monitors import monitor
+from fsjf.sim.sampled import simulate_sampled
+from fsjf.sim.simulate import simulate_torque
+
+TAU = np.array([0.5, -0.8, 3.0, -0.5, 0.3, 0.002])  # joints 2..7 [N m]
+TOL = 1e-12
+
+
+@pytest.fixture(scope="module")
+def case(ssrms_light):
+    robot = ssrms_light
+    partition = Partition.for_robot(robot, [1])
+    q0 = make_configuration(robot, np.radians(PAPER_Q_DEG))
+    return robot, partition, q0, np.zeros(robot.nv)
+
+
+def test_constant_control_agrees_with_simulate_torque(case):
+    robot, partition, q0, v0 = case
+    knots = np.linspace(0.0, 10.0, 11)
+    t_eval = np.linspace(0.0, 10.0, 41)
+    held = simulate_sampled(
+        robot, partition, q0, v0, knots, lambda k, q, v: TAU, t_eval=t_eval, rtol=TOL, atol=TOL
+    )
+    smooth = simulate_torque(
+        robot, partition, q0, v0, (0.0, 10.0), lambda t, q, v: TAU, t_eval=t_eval, rtol=TOL, atol=TOL
+    )
+    assert held.success and held.metadata["knots"] == 10
+    np.testing.assert_array_equal(held.t, t_eval)
+    assert np.abs(held.q - smooth.q).max() < 1e-9  # the arm moves by radians
+    assert np.abs(held.v - smooth.v).max() < 1e-10
+    np.testing.assert_array_equal(held.tau, smooth.tau)
+    # the dense output is continuous across the knots and meets the samples
+    q5, v5 = held.state_at(5.0)
+    np.testing.assert_allclose(q5, held.q[20], atol=1e-12)
+    np.testing.assert_allclose(v5, held.v[20], atol=1e-12)
+
+
+def test_state_feedback_is_sampled_at_knots_and_held(case):
+    robot, partition, q0, v0 = case
+    knots = np.linspace(0.0, 6.0, 7)
+    seen = []
+
+    def control(k, q, v):
+        seen.append((k, q.copy(), v.copy()))
+        return TAU * np.cos(k) - 1e-3 * v[partition.active_indices]
+
+    res = simulate_sampled(robot, partition, q0, v0, knots, control, t_eval=knots, rtol=TOL, atol=TOL)
+    assert [k for k, _, _ in seen] == list(range(6))
+    for k, q, v in seen:  # the controller saw the simulated state at its knot
+        np.testing.assert_allclose(q, res.q[k], atol=1e-14)
+        np.testing.assert_allclose(v, res.v[k], atol=1e-14)
+        np.testing.assert_allclose(
+            res.tau[k, partition.active_indices], TAU * np.cos(k) - 1e-3 * v[partition.active_indices]
+        )
+    assert np.all(res.tau[:, :6] == 0.0) and np.all(res.tau[:, partition.passive_indices] == 0.0)
+    mon = monitor(robot, res)
+    scale = np.abs(mon["momentum"]).max() + 1.0
+    assert mon["momentum_drift"] < 1e-9 * max(scale, 1e3)
+
+
+def test_solver_steps_without_t_eval_cover_the_span_once(case):
+    robot, partition, q0, v0 = case
+    res = simulate_sampled(
+        robot, partition, q0, v0, [0.0, 1.0, 2.5], lambda k, q, v: TAU, rtol=1e-9, atol=1e-9
+    )
+    assert res.t[0] == 0.0 and res.t[-1] == 2.5 and np.all(np.diff(res.t) > 0.0)
+
+
+def test_bad_inputs(case):
+    robot, partition, q0, v0 = case
+    with pytest.raises(InvalidArgumentError, match="knot_times"):
+        simulate_sampled(robot, partition, q0, v0, [0.0, 1.0, 1.0], lambda k, q, v: TAU)
+    with pytest.raises(InvalidArgumentError, match="knot_times"):
+        simulate_sampled(robot, partition, q0, v0, [0.0], lambda k, q, v: TAU)
+    with pytest.raises(ShapeError, match="control"):
+        simulate_sampled(robot, partition, q0, v0, [0.0, 1.0], lambda k, q, v: np.zeros(3))
+    with pytest.raises(InvalidArgumentError, match="control"):
+        simulate_sampled(robot, partition, q0, v0, [0.0, 1.0], None)
+
+
+def test_wall_time_budget_stops_between_intervals(case):
+    robot, partition, q0, v0 = case
+    res = simulate_sampled(
+        robot, partition, q0, v0, np.linspace(0.0, 20.0, 41), lambda k, q, v: TAU, max_wall_s=1e-9
+    )
+    assert res.status == -1 and not res.success and "wall-time budget" in res.message
