@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -29,8 +30,18 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--planner",
         choices=PLANNERS,
-        default="exact",
-        help="exact: the physics (default); paper: the printed relations",
+        default="auto",
+        help="auto (default): exact where every passive joint conserves its momentum and the task is "
+        "first-order, else ocp; ocp: optimal control (Crocoddyl) executed with feedback; exact: the "
+        "exact first-order relation; paper: the printed relations",
+    )
+    ocp = parser.add_argument_group("optimal-control planner (--planner ocp, or auto when it picks ocp)")
+    ocp.add_argument("--knots", type=int, default=None, metavar="N", help="knot intervals (default 100)")
+    ocp.add_argument(
+        "--integrator", choices=("rk4", "euler"), default=None, help="knot integrator (default rk4)"
+    )
+    ocp.add_argument(
+        "--tau-max", type=float, default=None, metavar="NM", help="torque bound on every active joint [N m]"
     )
     parser.add_argument("--out", type=Path, default=None, help="output directory (default out/NAME-PLANNER)")
     parser.add_argument("--json", action="store_true", help="print summary.json to stdout")
@@ -95,7 +106,19 @@ def apply_overrides(scenario: Scenario, args: argparse.Namespace, n_joints: int,
     return dataclasses.replace(scenario, **changes) if changes else scenario
 
 
+def ocp_overrides(args: argparse.Namespace) -> dict:
+    """``{"knots", "integrator", "tau_max_Nm"}`` from the CLI (``None`` where not given), checked."""
+    if args.knots is not None and args.knots < 1:
+        raise InvalidArgumentError(
+            "--knots", args.knots, "a whole number >= 1 (knot interval in (0, duration] s)"
+        )
+    if args.tau_max is not None and not (math.isfinite(args.tau_max) and args.tau_max > 0.0):
+        raise InvalidArgumentError("--tau-max", args.tau_max, "a torque bound > 0 N m")
+    return {"knots": args.knots, "integrator": args.integrator, "tau_max_Nm": args.tau_max}
+
+
 def run(args: argparse.Namespace) -> int:
+    overrides = ocp_overrides(args)
     scenario = load_scenario(args.scenario)
     if args.out is None:  # the default out/NAME-PLANNER: create out/ when missing
         out = Path("out") / f"{scenario.name}-{args.planner}"
@@ -109,7 +132,12 @@ def run(args: argparse.Namespace) -> int:
     probe = robot_from_args(args)
     scenario = apply_overrides(scenario, args, probe.n_joints, probe.name == "ssrms")
     result = run_scenario(
-        scenario, args.planner, robot_path=args.robot, ee_frame=args.ee_frame, base=base_override(args)
+        scenario,
+        args.planner,
+        robot_path=args.robot,
+        ee_frame=args.ee_frame,
+        base=base_override(args),
+        ocp_overrides=overrides,
     )
     written = write_outputs(result, out, html_writer=write_replay_html if args.html else None)
     if args.json:
@@ -131,6 +159,7 @@ def format_summary(s: dict) -> str:
     r = s["replay"]
     lines = [
         f"{s['scenario']} ({s['planner']} planner): {s['method']}",
+        *([f"  planner auto -> {s['planner']}: {s['planner_reason']}"] if s.get("planner_reason") else []),
         f"  passive joints {s['passive_joints']}: target {_deg(s['passive_target_deg'])} deg, "
         f"planned/controlled final {_deg(s['passive_final_deg'])} deg",
         f"  physics: passive final {_deg(r['passive_final_deg'])} deg, error {_deg(r['passive_error_deg'])} deg, "
@@ -144,6 +173,16 @@ def format_summary(s: dict) -> str:
         f"  momentum drift {s['momentum_drift']:.2e}, peak active torque {s['peak_active_torque_Nm']:.3g} N m, "
         f"simulation {s['wall_s']:.2f} s",
     ]
+    if "ocp" in s:
+        o = s["ocp"]
+        lines.append(
+            f"  OCP: {o['message']}; solve {o['wall_s']:.2f} s; peak applied torque {o['peak_applied_torque_Nm']:.3g} N m"
+            + (
+                f" (bound {o['tau_max_Nm']} N m respected: {o['tau_bound_respected']})"
+                if o["tau_max_Nm"]
+                else ""
+            )
+        )
     if "pd" in s:
         pd = s["pd"]
         lines.append(

@@ -81,6 +81,14 @@ class OcpPlan:
     active_v: np.ndarray
     state: Any = field(repr=False, default=None)  # crocoddyl.StateMultibody for (-)
 
+    #: the figures' label of the planned track (first-order plans say their form here)
+    form = "optimal-control"
+
+    @property
+    def label(self) -> str:
+        """A figure label: ``plan (optimal control, K RK4 knots)``."""
+        return f"plan (optimal control, {self.task.knots} {self.task.integrator.upper()} knots)"
+
     @property
     def nq(self) -> int:
         return self.xs.shape[1] - self.K.shape[2] // 2

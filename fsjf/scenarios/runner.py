@@ -27,21 +27,35 @@ from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.motion.first_order_planner import Plan, plan_first_order
 from fsjf.motion.passive_pd import PassivePD, pd_error_closed_form, settling_time
-from fsjf.motion.trajectories import (
-    ArcPath,
-    GeodesicOrientation,
-    LinePath,
-    QuarticSpeedProfile,
-    QuinticProfile,
-    Trajectory,
-)
+from fsjf.motion.reachability import require_within_reach
+from fsjf.motion.trajectories import QuarticSpeedProfile, QuinticProfile
 from fsjf.robot.model import Robot, load_robot
 from fsjf.robot.state import base_rotation, make_configuration
+from fsjf.scenarios.ocp_task import ee_trajectory, run_ocp
 from fsjf.scenarios.spec import Scenario
 from fsjf.sim.replay import ReplayReport, attitude_change_deg, ee_positions, replay_plan
 from fsjf.sim.simulate import SimulationResult, monitor, simulate_torque
 
-PLANNERS = ("exact", "paper")
+PLANNERS = ("auto", "ocp", "exact", "paper")
+
+
+def choose_planner(
+    robot: Robot, partition: Partition, scenario: Scenario, q0, tau_max=None
+) -> tuple[str, str]:
+    """``(planner, why)`` for ``planner = "auto"``: ``exact`` where every passive joint conserves
+    its generalized momentum and the task is first-order (a ``plan`` task without a torque
+    bound), else ``ocp``; PD scenarios keep their PD law (``exact``, eq 56)."""
+    if scenario.kind == "pd":
+        return "exact", "a PD scenario: its task is the PD law of eq 82 (eq 56, exact)"
+    if tau_max is not None or "tau_max_Nm" in scenario.ocp:
+        return "ocp", "a torque bound is asked for, which a first-order plan cannot honour"
+    check = first_order_coupling(robot, partition, q0, "exact")
+    if check.exists:
+        return (
+            "exact",
+            "every passive joint conserves its generalized momentum: the exact first-order relation holds",
+        )
+    return "ocp", f"no exact first-order plan ({check.reason})"
 
 
 @dataclass
@@ -131,19 +145,7 @@ def _build_task(robot: Robot, partition: Partition, scenario: Scenario, q0):
         )
     trajectory = None
     if task in ("track-ee", "track-ee-and-regulate"):
-        start = _ee_pose(robot, q0)
-        p0 = start.translation.copy()
-        target = np.asarray(plan["ee_target_m"])
-        path = (
-            ArcPath(p0, np.asarray(plan["ee_mid_m"]), target)
-            if plan["path"] == "arc"
-            else LinePath(p0, target)
-        )
-        orientation = None
-        if task == "track-ee":
-            r1 = pin.rpy.rpyToMatrix(np.radians(plan["ee_target_rpy_deg"]))
-            orientation = GeodesicOrientation(start.rotation.copy(), r1, path.length)
-        trajectory = Trajectory(path, _profile(plan["profile"], duration, path.length), orientation)
+        trajectory = ee_trajectory(robot, plan, q0, duration)
 
     def passive_rate(t, q):
         theta, rate, _ = reference(t)
@@ -203,14 +205,18 @@ def _run_pd(robot, partition, q0, duration, reference, kp, kd, form, name, null_
 
 def run_scenario(
     scenario: Scenario,
-    planner: str = "exact",
+    planner: str = "auto",
     robot_path: str | None = None,
     ee_frame: str | None = None,
     base: dict | None = None,
+    ocp_overrides: dict | None = None,
 ) -> ScenarioRun:
-    """Run ``scenario`` with the ``planner`` form (``"exact"`` or ``"paper"``); no files written.
+    """Run ``scenario`` with ``planner`` (see :data:`PLANNERS`); no files written.
 
-    ``robot_path``/``ee_frame``/``base`` choose another arm and base (see :func:`scenario_robot`).
+    ``auto`` resolves by :func:`choose_planner`; ``ocp`` plans with Crocoddyl and executes with
+    feedback (:mod:`fsjf.scenarios.ocp_task`); ``exact``/``paper`` are the first-order forms.
+    ``robot_path``/``ee_frame``/``base`` choose another arm and base (see :func:`scenario_robot`);
+    ``ocp_overrides``: ``knots``, ``integrator``, ``tau_max_Nm`` beating the scenario's ``[ocp]``.
     """
     if planner not in PLANNERS:
         raise InvalidArgumentError("--planner", planner, " or ".join(PLANNERS))
@@ -218,6 +224,16 @@ def run_scenario(
     robot = scenario_robot(scenario, robot_path, ee_frame, base)
     partition = Partition.for_robot(robot, scenario.passive)
     q0 = initial_configuration(robot, scenario)
+    ocp_overrides = dict(ocp_overrides or {})
+    if scenario.kind == "plan" and "ee_target_m" in scenario.plan:  # bad input for every planner
+        require_within_reach(robot, q0, np.zeros(robot.nv), scenario.duration_s, scenario.plan["ee_target_m"])
+    requested, planner_reason = planner, None
+    if planner == "auto":
+        planner, planner_reason = choose_planner(
+            robot, partition, scenario, q0, ocp_overrides.get("tau_max_Nm")
+        )
+    elif planner == "ocp" and scenario.kind == "pd":
+        raise InvalidArgumentError("--planner", planner, "auto, exact or paper for a PD scenario (kind = pd)")
     duration = scenario.duration_s
     passive_q = [robot.q_index(j) for j in partition.passive]
     notes: list[str] = []
@@ -261,6 +277,37 @@ def run_scenario(
         }
         passive_target = scenario.pd["passive_target_deg"]
         passive_final = replay_summary["passive_final_deg"]
+    elif planner == "ocp":
+        rows, task_velocity, reference, trajectory = _build_task(robot, partition, scenario, q0)
+        passive_target = scenario.plan.get("passive_target_deg")
+        first_order = None
+        wants_warm = scenario.ocp.get("warm_start") == "first-order"
+        if wants_warm and first_order_coupling(robot, partition, q0, "exact").exists:
+            first_order = plan_first_order(
+                robot, partition, q0, rows, task_velocity, duration, form="exact",
+                steps=scenario.plan["steps"], damping=scenario.plan["damping"],
+            )  # fmt: skip
+        t_eval = np.linspace(0.0, duration, int(round(duration * SAMPLES_PER_S)) + 1)
+        ocp_run = run_ocp(
+            robot, partition, scenario, q0, overrides=ocp_overrides, first_order=first_order,
+            t_eval=t_eval, rtol=SIM_TOL, atol=SIM_TOL,
+        )  # fmt: skip
+        physics, plan = ocp_run.physics, ocp_run.plan
+        notes.extend(ocp_run.notes)
+        warnings.extend(ocp_run.warnings)
+        status = plan.status
+        method = (
+            f"optimal control (Crocoddyl {status.solver}, {plan.task.knots} {plan.task.integrator.upper()} knots, "
+            f"{'converged' if status.converged else 'NOT converged'} in {status.iterations} iterations, "
+            f"{status.wall_s:.2f} s) executed with sampled Riccati feedback on the zero-torque physics"
+        )
+        summary["ocp"] = ocp_run.summary
+        replay_summary = _physics_summary(
+            robot, partition, physics, passive_target, scenario.plan.get("ee_target_m")
+        )
+        summary["ocp"]["passive_final_error_deg"] = replay_summary["passive_error_deg"]
+        summary["ocp"]["ee_final_error_m"] = replay_summary["ee_error_m"]
+        passive_final = np.degrees(plan.q[-1, passive_q]).tolist()
     else:
         rows, task_velocity, reference, trajectory = _build_task(robot, partition, scenario, q0)
         passive_target = scenario.plan.get("passive_target_deg")
@@ -341,6 +388,8 @@ def run_scenario(
         "scenario": scenario.name,
         "title": scenario.title,
         "planner": planner,
+        "planner_requested": requested,
+        "planner_reason": planner_reason,
         "method": method,
         "passive_joints": list(partition.passive),
         "active_joints": list(partition.active),
@@ -366,6 +415,26 @@ def run_scenario(
     return ScenarioRun(
         scenario, planner, robot, partition, physics, plan, replay, reference, ee_desired, summary
     )
+
+
+def _physics_summary(robot: Robot, partition: Partition, physics, passive_target_deg, ee_target_m) -> dict:
+    """Final passive angles and errors [deg], ee error [m], base rotation [deg] of a physics run."""
+    passive_q = [robot.q_index(j) for j in partition.passive]
+    final_deg = np.degrees(physics.q[-1, passive_q])
+    error = (
+        None if passive_target_deg is None else np.abs(final_deg - np.asarray(passive_target_deg)).tolist()
+    )
+    ee_error = None
+    if ee_target_m is not None:
+        ee_error = float(np.linalg.norm(ee_positions(robot, physics.q[-1:])[0] - np.asarray(ee_target_m)))
+    return {
+        "passive_final_deg": final_deg.tolist(),
+        "passive_error_deg": error,
+        "passive_error_meaning": "|target - physics| at the end",
+        "ee_error_m": ee_error,
+        "base_attitude_change_deg": attitude_change_deg(physics.q[0], physics.q[-1]),
+        "passive_torque_required_max_Nm": float(np.abs(physics.tau[:, partition.passive_indices]).max()),
+    }
 
 
 def _constant(targets):

@@ -17,6 +17,11 @@ Schema (every scenario)::
                                   (damped least squares, default 0)
     [fallback] kp, kd, null_space_damping   (optional) PD gains of the second-order
                                   fallback, and eq 78's zeta = -c thetadot_A
+    [ocp]   (optional)            the optimal-control planner's settings: knots or
+                                  knot_interval_s [s], integrator ("rk4" | "euler"),
+                                  tau_max_Nm, velocity_bound_rad_s, position_bound_deg,
+                                  max_iterations, max_wall_s, warm_start ("rest" |
+                                  "first-order"), and [ocp.weights] (OcpWeights)
     [pd]    (kind = "pd")         passive_target_deg, kp [1/s^2], kd [1/s], settle_band_deg,
                                   null_space_damping (eq 78's zeta = -c thetadot_A; default 0,
                                   eq 82 as printed)
@@ -26,6 +31,7 @@ Errors name the file and the key (:class:`~fsjf.errors.ScenarioError`).
 
 from __future__ import annotations
 
+import math
 import sys
 from dataclasses import dataclass, field
 from importlib import resources
@@ -43,6 +49,12 @@ KINDS = ("plan", "pd")
 TASKS = ("track-ee", "regulate-passive", "track-ee-and-regulate", "regulate-fixed-attitude")
 PROFILES = ("quartic", "quintic")
 PATHS = ("arc", "line")
+INTEGRATORS = ("rk4", "euler")
+WARM_STARTS = ("rest", "first-order")
+#: The weights ``[ocp.weights]`` may set (the fields of fsjf.motion.ocp.OcpWeights).
+OCP_WEIGHTS = (
+    "control", "velocity", "ee_path", "ee_final", "passive_final", "rest_final", "limits", "base_attitude",
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -63,6 +75,7 @@ class Scenario:
     fallback: dict = field(default_factory=dict)
     pd: dict = field(default_factory=dict)
     source: str = ""
+    ocp: dict = field(default_factory=dict)
 
 
 def scenario_dir():
@@ -101,6 +114,8 @@ class _Reader:
         if value is None:
             return None
         value = float(value)
+        if not math.isfinite(value):
+            raise self.fail(key, f"expected a finite number, got {value!r}")
         if positive and not value > 0:
             raise self.fail(key, f"expected a number > 0, got {value!r}")
         if non_negative and value < 0:
@@ -113,6 +128,8 @@ class _Reader:
             return None
         if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value):
             raise self.fail(key, f"expected a list of numbers, got {value!r}")
+        if not all(math.isfinite(x) for x in value):
+            raise self.fail(key, f"expected finite numbers (no nan or inf), got {value!r}")
         if length is not None and len(value) != length:
             raise self.fail(key, f"expected {length} numbers, got {len(value)}")
         return tuple(float(x) for x in value)
@@ -150,6 +167,7 @@ ALLOWED_KEYS = {
         "plan",
         "fallback",
         "pd",
+        "ocp",
     },
     "base": {"mass_kg", "inertia_diag_kg_m2"},
     "plan": {
@@ -167,7 +185,45 @@ ALLOWED_KEYS = {
     },
     "fallback": {"kp", "kd", "null_space_damping"},
     "pd": {"passive_target_deg", "kp", "kd", "settle_band_deg", "null_space_damping"},
+    "ocp": {
+        "knots",
+        "knot_interval_s",
+        "integrator",
+        "tau_max_Nm",
+        "velocity_bound_rad_s",
+        "position_bound_deg",
+        "max_iterations",
+        "max_wall_s",
+        "warm_start",
+        "weights",
+    },
 }
+
+
+def _ocp_table(top: _Reader) -> dict:
+    """The validated ``[ocp]`` table (only the keys given)."""
+    ocp = top.table("ocp")
+    out: dict = {}
+    for key in ("knots", "max_iterations"):
+        if key in ocp.data:
+            value = ocp.get(key, kind=int)
+            if value < 1:
+                raise ocp.fail(key, f"expected a whole number >= 1, got {value!r}")
+            out[key] = value
+    for key in ("knot_interval_s", "tau_max_Nm", "velocity_bound_rad_s", "position_bound_deg", "max_wall_s"):
+        if key in ocp.data:
+            out[key] = ocp.number(key, positive=True)
+    if "integrator" in ocp.data:
+        out["integrator"] = ocp.choice("integrator", INTEGRATORS)
+    if "warm_start" in ocp.data:
+        out["warm_start"] = ocp.choice("warm_start", WARM_STARTS)
+    if "weights" in ocp.data:
+        weights = ocp.table("weights")
+        for key in weights.data:
+            if key not in OCP_WEIGHTS:
+                raise weights.fail(key, f"unknown; allowed: {', '.join(OCP_WEIGHTS)}")
+        out["weights"] = {key: weights.number(key, non_negative=True) for key in weights.data}
+    return out
 
 
 def _check_keys(data: dict, source: str) -> None:
@@ -242,6 +298,7 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
         fallback=fallback_table,
         pd=pd_table,
         source=source,
+        ocp=_ocp_table(top),
     )
 
 

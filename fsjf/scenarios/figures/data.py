@@ -85,9 +85,8 @@ class RunData:
         self.plan = None
         if run.plan is not None:
             plan = run.plan
-            self.plan = Track(
-                f"plan ({plan.form} first-order relation)", PLAN, plan.t, plan.q, plan.v, self._plan_accel
-            )
+            label = getattr(plan, "label", f"plan ({plan.form} first-order relation)")
+            self.plan = Track(label, PLAN, plan.t, plan.q, plan.v, self._plan_accel)
 
     @property
     def tracks(self) -> list[Track]:

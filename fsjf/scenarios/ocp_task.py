@@ -1,0 +1,186 @@
+"""A scenario as an optimal-control task (:class:`fsjf.motion.ocp.OcpTask`), planned and executed.
+
+Translation of the scenario's ``[plan]`` table:
+
+- ``ee_target_m`` (tasks ``track-ee``, ``track-ee-and-regulate``): the terminal ee target,
+  and the ``path`` (``line`` | ``arc`` through ``ee_mid_m``) with the scenario's speed
+  ``profile`` as the running ee reference (the classes of :mod:`fsjf.motion.trajectories`);
+- ``passive_target_deg``: the terminal passive angles;
+- ``rows`` containing ``base_angular``: the base attitude held;
+- every OCP task ends at rest.
+
+The optional ``[ocp]`` table (and the CLI's ``--knots``, ``--integrator``, ``--tau-max``)
+sets ``knots`` or ``knot_interval_s``, ``integrator``, ``tau_max_Nm``,
+``velocity_bound_rad_s``, ``warm_start`` (``"rest"``, default, or ``"first-order"``), ``position_bound_deg`` (default 180: the paper's [-180, 180]
+deg), ``max_iterations`` (default 300), ``max_wall_s`` (solver budget, default 120 s) and ``[ocp.weights]`` (the fields of
+:class:`~fsjf.motion.ocp.OcpWeights`).
+
+:func:`run_ocp` plans (from rest, or warm-started from a first-order plan where one exists
+and ``[ocp] warm_start = "first-order"``: measured slower, see the README), checks the
+ee target against the fixed-CoM reachability (:mod:`fsjf.motion.reachability`) so that an
+infeasible target is explained with numbers, executes the plan with the held Riccati
+feedback on fsjf's physics and returns the physics with the solver's statistics.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from fsjf.coupling.partition import Partition
+from fsjf.motion.ocp import OcpPlan, OcpTask, OcpWeights, plan_ocp
+from fsjf.motion.reachability import check_ee_reachability
+from fsjf.motion.trajectories import (
+    ArcPath,
+    GeodesicOrientation,
+    LinePath,
+    QuarticSpeedProfile,
+    QuinticProfile,
+    Trajectory,
+)
+from fsjf.robot.model import Robot
+from fsjf.sim.ocp_execution import execute_ocp
+from fsjf.sim.results import SimulationResult
+
+#: Default solver settings of scenario runs: 100 RK4 knots, barrier at +-180 deg.
+DEFAULT_KNOTS = 100
+DEFAULT_POSITION_BOUND_DEG = 180.0
+#: Barrier costs need many iterations (150-180 measured for joints 1 + 4 at 100 knots).
+DEFAULT_MAX_ITERATIONS = 300
+#: Solver wall-time budget [s] of a scenario run unless ``[ocp] max_wall_s`` says otherwise.
+DEFAULT_MAX_WALL_S = 120.0
+
+
+def ee_trajectory(robot: Robot, plan: dict, q0: np.ndarray, duration_s: float) -> Trajectory | None:
+    """The scenario's ee trajectory from the ee pose at ``q0`` (inertial frame), or ``None``.
+
+    Path ``line`` or ``arc`` (through ``ee_mid_m``) to ``ee_target_m`` with the ``profile``
+    timing; with ``ee_target_rpy_deg`` (task ``track-ee``) a geodesic orientation too.
+    """
+    if "ee_target_m" not in plan:
+        return None
+    pin.framesForwardKinematics(robot.model, robot.data, q0)
+    start = robot.data.oMf[robot.ee_frame_id]
+    p0 = start.translation.copy()
+    target = np.asarray(plan["ee_target_m"], float)
+    path = (
+        ArcPath(p0, np.asarray(plan["ee_mid_m"]), target) if plan["path"] == "arc" else LinePath(p0, target)
+    )
+    profile = QuarticSpeedProfile if plan["profile"] == "quartic" else QuinticProfile
+    orientation = None
+    if "ee_target_rpy_deg" in plan:
+        r1 = pin.rpy.rpyToMatrix(np.radians(plan["ee_target_rpy_deg"]))
+        orientation = GeodesicOrientation(start.rotation.copy(), r1, path.length)
+    return Trajectory(path, profile(duration_s, path.length), orientation)
+
+
+def ocp_task_from_scenario(robot: Robot, scenario, q0: np.ndarray, overrides: dict | None = None) -> OcpTask:
+    """The :class:`OcpTask` of a ``kind = "plan"`` scenario; ``overrides`` (CLI) beat ``[ocp]``."""
+    plan, settings = (
+        scenario.plan,
+        {**scenario.ocp, **{k: v for k, v in (overrides or {}).items() if v is not None}},
+    )
+    trajectory = ee_trajectory(robot, plan, q0, scenario.duration_s)
+    targets = {}
+    if "passive_target_deg" in plan:
+        targets = {
+            j: math.radians(a) for j, a in zip(scenario.passive, plan["passive_target_deg"], strict=True)
+        }
+    position_deg = settings.get("position_bound_deg", DEFAULT_POSITION_BOUND_DEG)
+    knots = settings.get("knots")
+    if knots is None and settings.get("knot_interval_s") is None:
+        knots = DEFAULT_KNOTS
+    return OcpTask(
+        duration_s=scenario.duration_s,
+        knots=knots,
+        knot_interval_s=settings.get("knot_interval_s"),
+        integrator=settings.get("integrator", "rk4"),
+        ee_target_m=None if trajectory is None else plan["ee_target_m"],
+        ee_path=None if trajectory is None else (lambda t: trajectory(t).position),
+        passive_targets_rad=targets,
+        hold_base_attitude="base_angular" in plan["rows"],
+        rest_at_end=True,
+        weights=OcpWeights(**settings.get("weights", {})),
+        tau_max_Nm=settings.get("tau_max_Nm"),
+        position_bound_rad=None if position_deg is None else math.radians(position_deg),
+        velocity_bound_rad_s=settings.get("velocity_bound_rad_s"),
+        max_iterations=int(settings.get("max_iterations", DEFAULT_MAX_ITERATIONS)),
+        max_wall_s=settings.get("max_wall_s", DEFAULT_MAX_WALL_S),
+    )
+
+
+def warm_start_from(first_order, task: OcpTask, nu: int):
+    """``(xs (K+1, nx), us (K, a) zeros)`` from a first-order plan at the knot times (nearest samples)."""
+    idx = np.clip(np.searchsorted(first_order.t, task.times - 1e-12), 0, len(first_order.t) - 1)
+    xs = np.hstack([first_order.q[idx], first_order.v[idx]])
+    return xs, np.zeros((task.knots, nu))
+
+
+@dataclass
+class OcpRun:
+    """A planned and executed OCP run: ``physics`` (feedback, fsjf's simulator), the plan,
+    ``summary`` (summary["ocp"]: solver statistics, reachability, final errors) and notes."""
+
+    physics: SimulationResult
+    plan: OcpPlan
+    summary: dict
+    notes: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+
+def run_ocp(
+    robot: Robot,
+    partition: Partition,
+    scenario,
+    q0: np.ndarray,
+    *,
+    overrides: dict | None = None,
+    first_order=None,
+    t_eval=None,
+    rtol: float = 1e-12,
+    atol: float = 1e-12,
+) -> OcpRun:
+    """Plan the scenario with :func:`plan_ocp` and execute it with feedback (see the module docstring)."""
+    v0 = np.zeros(robot.nv)
+    task = ocp_task_from_scenario(robot, scenario, q0, overrides)
+    notes, warnings = [], []
+    reach = None
+    if "ee_target_rpy_deg" in scenario.plan:
+        notes.append("the OCP costs the ee position only: the ee orientation target is not planned for")
+    if task.ee_target_m is not None:
+        reach = check_ee_reachability(
+            robot, q0, v0, task.duration_s, task.ee_target_m, task.passive_targets_rad
+        )
+        (notes if reach.feasible else warnings).append(f"reachability: {reach.reason}")
+    warm = None
+    if first_order is not None:
+        warm = warm_start_from(first_order, task, len(partition.active))
+        notes.append("OCP warm-started from the exact first-order plan")
+    plan = plan_ocp(robot, partition, q0, v0, task, warm_start=warm)
+    if not plan.status.converged:
+        warnings.append(f"the OCP solve did not converge: {plan.status.message}")
+    physics = execute_ocp(
+        robot, partition, plan, feedback=True, t_eval=t_eval, rtol=rtol, atol=atol, scenario=scenario.name
+    )
+    tau_peak = float(np.abs(physics.tau).max()) if physics.tau.size else 0.0
+    summary = {
+        **physics.metadata["ocp"],
+        "feedback": "sample-and-hold Riccati: u_k = us[k] - K[k] (x_k (-) xs[k]), clipped to the bounds",
+        "warm_start": "first-order plan" if warm is not None else "rest",
+        "tau_max_Nm": None if task.tau_max_Nm is None else np.asarray(task.tau_max_Nm).tolist(),
+        "peak_applied_torque_Nm": tau_peak,
+        "tau_bound_respected": bool(np.all(np.abs(physics.tau[:, partition.active_indices]) <= plan.tau_ub + 1e-9)),
+        "position_bound_deg": None if task.position_bound_rad is None else math.degrees(task.position_bound_rad),
+        "velocity_bound_rad_s": task.velocity_bound_rad_s,
+        "reachability": None if reach is None else {
+            "feasible": reach.feasible, "reason": reach.reason, "distance_m": reach.distance_m,
+            "range_m": None if reach.range_m is None else list(reach.range_m), "com_m": list(reach.com_m),
+        },
+    }  # fmt: skip
+    return OcpRun(physics, plan, summary, notes, warnings)
+
+
+__all__ = ["OcpRun", "ee_trajectory", "ocp_task_from_scenario", "run_ocp", "warm_start_from"]

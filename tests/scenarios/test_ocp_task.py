@@ -1,0 +1,161 @@
+"""Scenario -> OcpTask translation, the [ocp] schema, auto's choice, and a short OCP run
+judged under physics (tau bound in the record, tau_b = tau_P = 0, momentum conserved)."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from fsjf.coupling.partition import Partition
+from fsjf.errors import InvalidArgumentError, ScenarioError
+from fsjf.scenarios.ocp_task import ocp_task_from_scenario
+from fsjf.scenarios.runner import choose_planner, initial_configuration, run_scenario, scenario_robot
+from fsjf.scenarios.spec import load_scenario, scenario_dir, scenario_from_dict
+from fsjf.sim.monitors import monitor
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover
+    import tomli as tomllib
+
+
+def _raw(name: str) -> dict:
+    return tomllib.loads(scenario_dir().joinpath(f"{name}.toml").read_text())
+
+
+def _setup(scenario):
+    robot = scenario_robot(scenario)
+    return robot, Partition.for_robot(robot, scenario.passive), initial_configuration(robot, scenario)
+
+
+def test_translation_of_the_shipped_scenarios():
+    s = load_scenario("regulate-passive")
+    robot, _, q0 = _setup(s)
+    task = ocp_task_from_scenario(robot, s, q0)
+    assert task.passive_targets_rad == {1: math.radians(-30.0), 4: math.radians(-30.0)}
+    assert task.ee_target_m is None and not task.hold_base_attitude and task.rest_at_end
+    assert task.knots == 100 and task.integrator == "rk4"
+    assert task.position_bound_rad == pytest.approx(math.pi)
+
+    s = load_scenario("track-ee-and-regulate")
+    robot, _, q0 = _setup(s)
+    task = ocp_task_from_scenario(robot, s, q0, {"knots": 20, "integrator": "euler", "tau_max_Nm": None})
+    np.testing.assert_array_equal(task.ee_target_m, [4.0, 2.0, 3.0])
+    refs = task.ee_references()
+    pin.framesForwardKinematics(robot.model, robot.data, q0)
+    np.testing.assert_allclose(refs[0], robot.data.oMf[robot.ee_frame_id].translation, atol=1e-12)
+    # the line's points are collinear with the start and the target
+    direction = np.array([4.0, 2.0, 3.0]) - refs[0]
+    for p in refs:
+        assert (
+            np.linalg.norm(np.cross(p - refs[0], direction)) < 1e-9 * np.linalg.norm(direction) ** 2 + 1e-12
+        )
+    assert task.knots == 20 and task.integrator == "euler"
+
+    s = load_scenario("regulate-fixed-attitude")
+    robot, _, q0 = _setup(s)
+    assert ocp_task_from_scenario(robot, s, q0).hold_base_attitude
+
+
+def test_ocp_table_is_validated_by_name():
+    data = _raw("regulate-passive")
+    data["ocp"] = {"knots": 50, "integrator": "euler", "weights": {"control": 0.1}}
+    s = scenario_from_dict(data)
+    assert s.ocp == {"knots": 50, "integrator": "euler", "weights": {"control": 0.1}}
+    for bad, needle in (
+        ({"knotz": 3}, "'ocp.knotz': unknown"),
+        ({"knots": 0}, "'ocp.knots'"),
+        ({"integrator": "rk2"}, "'ocp.integrator'"),
+        ({"tau_max_Nm": -1.0}, "'ocp.tau_max_Nm'"),
+        ({"weights": {"speed": 1.0}}, "'ocp.weights.speed'"),
+    ):
+        data["ocp"] = bad
+        with pytest.raises(ScenarioError, match=needle):
+            scenario_from_dict(data)
+
+
+def test_nan_ee_target_in_a_scenario_is_refused():
+    data = _raw("track-ee-and-regulate")
+    data["plan"]["ee_target_m"] = [4.0, float("nan"), 3.0]
+    with pytest.raises(ScenarioError, match="ee_target_m"):
+        scenario_from_dict(data)
+
+
+def test_auto_picks_exact_only_where_the_first_order_relation_exists():
+    for name, _passive, planner in (
+        ("regulate-fixed-attitude", [1], "exact"),
+        ("regulate-passive", [1, 4], "ocp"),
+        ("pd-regulate", [1], "exact"),
+    ):
+        s = load_scenario(name)
+        robot, partition, q0 = _setup(s)
+        picked, why = choose_planner(robot, partition, s, q0)
+        assert picked == planner and why
+    s = load_scenario("regulate-fixed-attitude")
+    picked, why = choose_planner(*_setup(s)[:2], s, _setup(s)[2], tau_max=0.5)
+    assert picked == "ocp" and "torque bound" in why
+
+
+@pytest.fixture(scope="module")
+def bounded_run():
+    """Joint 1 passive -50 -> -30 deg in 20 s, 40 knots, |tau| <= 0.5 N m: auto picks ocp."""
+    data = _raw("regulate-passive")
+    data.update(passive=[1], duration_s=20.0)
+    data["plan"]["passive_target_deg"] = [-30.0]
+    data["ocp"] = {"knots": 40, "position_bound_deg": 720.0}
+    return run_scenario(scenario_from_dict(data), "auto", ocp_overrides={"tau_max_Nm": 0.5})
+
+
+def test_bounded_ocp_run_meets_its_target_under_physics(bounded_run):
+    run, s = bounded_run, bounded_run.summary
+    assert (
+        s["planner"] == "ocp" and s["planner_requested"] == "auto" and "torque bound" in s["planner_reason"]
+    )
+    assert s["ocp"]["converged"] and s["ocp"]["bounded"] and s["ocp"]["warm_start"] == "rest"
+    physics = run.physics
+    assert np.abs(physics.tau).max() <= 0.5 + 1e-9 and s["ocp"]["tau_bound_respected"]
+    assert np.all(physics.tau[:, :6] == 0.0) and np.all(physics.tau[:, run.partition.passive_indices] == 0.0)
+    final = math.degrees(physics.q[-1, run.robot.q_index(1)])
+    assert abs(final + 30.0) < 0.1 and s["ocp"]["passive_final_error_deg"][0] < 0.1
+    assert s["replay"]["passive_final_deg"][0] == pytest.approx(final)
+    mon = monitor(run.robot, physics)
+    assert mon["momentum_drift"] == pytest.approx(s["momentum_drift"])
+    assert mon["momentum_drift"] < 1e-6  # momentum ~1e2 SI: relative drift < 1e-8
+    assert s["completed"] and not s["warnings"]
+
+
+def test_ocp_planner_refuses_a_pd_scenario():
+    with pytest.raises(InvalidArgumentError, match="PD scenario"):
+        run_scenario(load_scenario("pd-regulate"), "ocp")
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--knots", "0"], "--knots=0"),
+        (["--tau-max", "-1"], "--tau-max=-1.0"),
+        (["--integrator", "midpoint"], "invalid choice"),
+    ],
+)
+def test_cli_bad_ocp_options(argv, needle, tmp_path):
+    cmd = [sys.executable, "-m", "fsjf", "run", "regulate-passive", "--out", str(tmp_path / "o"), *argv]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    assert proc.returncode == 2 and needle in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_cli_far_ee_target_says_how_far(tmp_path):
+    bad = tmp_path / "far.toml"
+    text = scenario_dir().joinpath("track-ee-and-regulate.toml").read_text()
+    bad.write_text(text.replace("ee_target_m = [4.0, 2.0, 3.0]", "ee_target_m = [40.0, 2.0, 3.0]"))
+    proc = subprocess.run(
+        [sys.executable, "-m", "fsjf", "run", str(bad), "--out", str(tmp_path / "o")],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "m too far" in proc.stderr and "from the system CoM" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
