@@ -10,7 +10,9 @@ In one run it prints, with medians over repeats (machines are shared and noisy):
 3. the wall time of a global evaluation on 1 and on 2 worker processes, and the speed-up;
 4. the wall time of ``fsjf global --samples 100000 --jobs 2`` (a fresh process);
 5. Sobol' against random: the standard error of the mean over 16 independent streams
-   (scrambles), at several sample counts.
+   (scrambles), at several sample counts;
+6. with ``--ocp``: the optimal-control planner instead (``scripts/bench_ocp.py``: solve time
+   per 40 s scenario, iterations, RK4 vs Euler knots, open loop vs feedback final errors).
 
 BLAS is pinned to one thread (before numpy is imported), so "one core" means one core.
 """
@@ -89,7 +91,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats and states")
     parser.add_argument("--skip-cli", action="store_true", help="do not time the fsjf command")
+    parser.add_argument("--ocp", action="store_true", help="benchmark the OCP planner (scripts/bench_ocp.py)")
     args = parser.parse_args(argv)
+    if args.ocp:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        import bench_ocp
+
+        return bench_ocp.main(["--repeats", "1" if args.quick else "3"])
     repeats = 3 if args.quick else 7
 
     robot = cached_robot(LIGHT)

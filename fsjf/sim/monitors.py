@@ -55,4 +55,22 @@ def monitor(robot: Robot, result: SimulationResult, point: Any = (0.0, 0.0, 0.0)
     }
 
 
-__all__ = ["monitor"]
+def relative_momentum_drift(robot: Robot, q, v) -> tuple[float, float]:
+    """``(drift / scale, scale)`` over samples ``q`` (N, nq), ``v`` (N, nv).
+
+    ``drift`` is max |h - h[0]| of the inertial momentum (6,) about the origin; ``scale`` is
+    max_t |h(q, [0, thetadot])|, the momentum the joint motion alone carries (what the base
+    must cancel), so the ratio says how much of it is lost (0 when nothing moves).
+    """
+    q, v = np.asarray(q, float), np.asarray(v, float)
+    h = np.array([momentum_world(robot, qi, vi) for qi, vi in zip(q, v, strict=True)]).reshape(-1, 6)
+    scale = 0.0
+    for qi, vi in zip(q, v, strict=True):
+        joints_only = vi.copy()
+        joints_only[:6] = 0.0
+        scale = max(scale, float(np.linalg.norm(momentum_world(robot, qi, joints_only))))
+    drift = float(np.abs(h - h[:1]).max()) if len(h) else 0.0
+    return (drift / scale if scale > 0.0 else 0.0), scale
+
+
+__all__ = ["monitor", "relative_momentum_drift"]

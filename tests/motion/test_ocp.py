@@ -9,10 +9,10 @@ import pytest
 from conftest import PAPER_Q_DEG
 
 from fsjf.coupling.partition import Partition
-from fsjf.coupling.terms import momentum_world
 from fsjf.errors import InvalidArgumentError
 from fsjf.motion.ocp import OcpTask, plan_ocp
 from fsjf.robot.state import make_configuration
+from fsjf.sim.monitors import relative_momentum_drift
 
 TARGET = {1: math.radians(-30.0)}
 
@@ -51,16 +51,6 @@ def test_unconverged_solve_is_reported_as_such(case):
     assert plan.status.iterations == 2 and "did not converge" in plan.status.message
 
 
-def _plan_momentum_drift(robot, plan):
-    h = np.array([momentum_world(robot, q, v) for q, v in zip(plan.q, plan.v, strict=True)])
-    arm = []
-    for q, v in zip(plan.q, plan.v, strict=True):  # the momentum the joints alone carry
-        va = v.copy()
-        va[:6] = 0.0
-        arm.append(np.linalg.norm(momentum_world(robot, q, va)))
-    return np.abs(h - h[0]).max() / max(arm)
-
-
 def test_rk4_knots_conserve_momentum_euler_knots_do_not(case):
     robot, partition, q0, v0 = case
     rk4 = plan_ocp(robot, partition, q0, v0, _task())
@@ -69,8 +59,8 @@ def test_rk4_knots_conserve_momentum_euler_knots_do_not(case):
         assert plan.status.converged, plan.status.message
         assert abs(plan.q[-1, robot.q_index(1)] - TARGET[1]) < math.radians(1e-3)
         assert plan.t.shape == (41,) and plan.us.shape == (40, 6) and plan.K.shape == (40, 6, 26)
-    assert _plan_momentum_drift(robot, rk4) < 1e-6
-    assert _plan_momentum_drift(robot, euler) > 1e-3
+    assert relative_momentum_drift(robot, rk4.q, rk4.v)[0] < 1e-6
+    assert relative_momentum_drift(robot, euler.q, euler.v)[0] > 1e-3
 
 
 def test_tau_bound_is_honoured_by_the_plan(case):

@@ -10,10 +10,9 @@ import pytest
 from conftest import PAPER_Q_DEG
 
 from fsjf.coupling.partition import Partition
-from fsjf.coupling.terms import momentum_world
 from fsjf.motion.ocp import OcpTask, plan_ocp
 from fsjf.robot.state import make_configuration
-from fsjf.sim.monitors import monitor
+from fsjf.sim.monitors import monitor, relative_momentum_drift
 from fsjf.sim.ocp_execution import execute_ocp
 
 TARGET_DEG = -30.0
@@ -40,15 +39,6 @@ def plan(case):
     return _plan(case)
 
 
-def _momentum_scale(robot, result):
-    arm = []
-    for q, v in zip(result.q, result.v, strict=True):
-        va = v.copy()
-        va[:6] = 0.0
-        arm.append(np.linalg.norm(momentum_world(robot, q, va)))
-    return max(arm)
-
-
 @pytest.mark.parametrize("feedback", [True, False])
 def test_executed_plan_meets_the_passive_target_under_physics(case, plan, feedback):
     robot, partition, _, _ = case
@@ -60,7 +50,8 @@ def test_executed_plan_meets_the_passive_target_under_physics(case, plan, feedba
     assert abs(final_deg - TARGET_DEG) < 0.1
     assert np.all(res.tau[:, :6] == 0.0) and np.all(res.tau[:, partition.passive_indices] == 0.0)
     mon = monitor(robot, res)
-    assert mon["momentum_drift"] / _momentum_scale(robot, res) < 1e-8
+    relative, scale = relative_momentum_drift(robot, res.q, res.v)
+    assert relative < 1e-8 and mon["momentum_drift"] <= relative * scale * (1 + 1e-12)
     assert np.abs(res.v[-1]).max() < 1e-4  # at rest at the end
 
 
