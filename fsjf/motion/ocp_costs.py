@@ -109,7 +109,7 @@ def build_problem(robot: Robot, partition, x0: np.ndarray, task, tau_lb: np.ndar
             costs.addCost("limits", barrier, w.limits)
         if base_cost is not None:
             costs.addCost("base_attitude", base_cost, w.base_attitude)
-        if ee_refs is not None:
+        if ee_refs is not None and w.ee_path > 0.0:
             res = crocoddyl.ResidualModelFrameTranslation(state, robot.ee_frame_id, ee_refs[k], nu)
             costs.addCost("ee_path", _residual_cost(state, res), w.ee_path)
         iam = integrated(crocoddyl.DifferentialActionModelFreeFwdDynamics(state, actuation, costs), dt)

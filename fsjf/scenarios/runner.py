@@ -5,6 +5,11 @@
   that does not conserve its generalized momentum, no exact first-order relation exists:
   the runner switches to second-order control (eq 82 along the same reference, closed
   loop on the zero-torque physics) and says so in ``summary["method"]`` and ``notes``.
+- ``kind = "plan"`` with ``planner="ocp"``: an optimal-control plan over the exact
+  zero-torque dynamics (Crocoddyl), executed with the solver's sampled feedback in fsjf's
+  simulator (:mod:`fsjf.scenarios.ocp_task`); ``summary["ocp"]`` holds the solver's
+  statistics.  ``planner="auto"`` (:func:`choose_planner`) picks ``exact`` where every
+  passive joint conserves its momentum and no torque bound is asked for, else ``ocp``.
 - ``kind = "pd"``: the PD law of eq 82 (``planner`` picks eq 56 or eq 49 for M_PA, C_PA)
   run closed loop in the torque-driven simulator; compared with the closed-form
   solution of ``e'' + K_D e' + K_P e = 0``.
