@@ -6,8 +6,9 @@ For each case (scenario settings: 100 RK4 knots, joint barrier at +-180 deg, the
 
 - ``j1``: joint 1 passive, -50 -> -30 deg (regulate-passive with ``--passive 1``);
 - ``j1+j4``: regulate-passive, joints 1 and 4 passive, both -> -30 deg;
-- ``j4-ee``: track-ee-and-regulate with joint 4 passive -> -135 deg (the feasible variant; the
-  scenario's 0 deg is infeasible, see fsjf.motion.reachability);
+- ``j4-ee``: track-ee-and-regulate with joint 4 passive -> -135 deg, ee target at the end
+  only, no joint barrier (the feasible variant; the scenario's 0 deg is infeasible, see
+  fsjf.motion.reachability);
 
 it prints the median solve time [s] on one core (BLAS pinned to one thread), the iterations,
 whether the solver converged, and the final errors under fsjf's physics (pin.aba + DOP853,
@@ -44,7 +45,14 @@ def cases():
     rp = load_scenario("regulate-passive")
     j1 = dataclasses.replace(rp, passive=(1,), plan={**rp.plan, "passive_target_deg": (-30.0,)})
     te = load_scenario("track-ee-and-regulate")
-    j4 = dataclasses.replace(te, passive=(4,), plan={**te.plan, "passive_target_deg": (-135.0,)})
+    # the feasible variant as measured in the README: the ee target at the end only (no
+    # running line, which joint 4's swing makes very costly) and no joint barrier
+    j4 = dataclasses.replace(
+        te,
+        passive=(4,),
+        plan={**te.plan, "passive_target_deg": (-135.0,)},
+        ocp={"position_bound_deg": 720.0, "weights": {"ee_path": 0.0}},
+    )
     return {"j1": j1, "j1+j4": rp, "j4-ee": j4}
 
 

@@ -1,0 +1,62 @@
+"""The shooting problem: torque bounds on every knot (mid-chain passive joint), costs present
+as the task asks, ee references at t_k, running costs scaled by dt."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import PAPER_Q_DEG
+
+from fsjf.coupling.partition import Partition
+from fsjf.motion.ocp_costs import build_problem
+from fsjf.motion.ocp_spec import OcpTask, OcpWeights
+from fsjf.robot.state import make_configuration
+
+
+@pytest.fixture(scope="module")
+def case(ssrms_light):
+    robot = ssrms_light
+    partition = Partition.for_robot(robot, [4])  # mid-chain: effortLimit.tail(nu) would be wrong
+    q0 = make_configuration(robot, np.radians(PAPER_Q_DEG))
+    return robot, partition, np.concatenate([q0, np.zeros(robot.nv)])
+
+
+def _costs(model):
+    return dict(model.differential.costs.costs.todict())
+
+
+def test_bounds_and_costs(case):
+    robot, partition, x0 = case
+    path = lambda t: np.array([t, 2.0 * t, 0.5])  # noqa: E731
+    task = OcpTask(
+        10.0, knots=5, passive_targets_rad={4: math.radians(-30.0)}, ee_target_m=[4.0, 2.0, 3.0],
+        ee_path=path, hold_base_attitude=True,
+    )  # fmt: skip
+    lb, ub = -np.arange(1.0, 7.0), np.arange(1.0, 7.0)
+    problem, _ = build_problem(robot, partition, x0, task, lb, ub)
+    assert problem.T == 5
+    for k, model in enumerate(problem.runningModels):
+        np.testing.assert_array_equal(model.u_lb, lb)
+        np.testing.assert_array_equal(model.u_ub, ub)
+        assert model.dt == pytest.approx(2.0)
+        costs = _costs(model)
+        assert {"control", "velocity", "limits", "base_attitude", "ee_path"} <= set(costs)
+        np.testing.assert_allclose(costs["ee_path"].cost.residual.reference, path(2.0 * k))
+    terminal = _costs(problem.terminalModel)
+    assert problem.terminalModel.dt == 0.0 and {"goal", "ee_final"} <= set(terminal)
+    goal = terminal["goal"].cost.residual.reference
+    assert goal[robot.q_index(4)] == pytest.approx(math.radians(-30.0))
+    assert np.all(goal[robot.nq :] == 0.0)  # rest at the end
+
+
+def test_zero_path_weight_and_no_bounds_drop_those_costs(case):
+    robot, partition, x0 = case
+    task = OcpTask(
+        10.0, knots=5, ee_target_m=[4.0, 2.0, 3.0], ee_path=lambda t: np.zeros(3),
+        weights=OcpWeights(ee_path=0.0), position_bound_rad=None,
+    )  # fmt: skip
+    problem, _ = build_problem(robot, partition, x0, task, -np.ones(6), np.ones(6))
+    costs = _costs(problem.runningModels[0])
+    assert "ee_path" not in costs and "limits" not in costs and "base_attitude" not in costs
