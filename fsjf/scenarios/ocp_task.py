@@ -52,6 +52,9 @@ DEFAULT_POSITION_BOUND_DEG = 180.0
 DEFAULT_MAX_ITERATIONS = 300
 #: Solver wall-time budget [s] of a scenario run unless ``[ocp] max_wall_s`` says otherwise.
 DEFAULT_MAX_WALL_S = 120.0
+#: Wall-time budget [s] of the execution on the physics (a diverging feedback run is stiff):
+#: past it the run stops, ``completed: false``.
+EXECUTION_MAX_WALL_S = 300.0
 
 
 def ee_trajectory(robot: Robot, plan: dict, q0: np.ndarray, duration_s: float) -> Trajectory | None:
@@ -163,8 +166,9 @@ def run_ocp(
     if not plan.status.converged:
         warnings.append(f"the OCP solve did not converge: {plan.status.message}")
     physics = execute_ocp(
-        robot, partition, plan, feedback=True, t_eval=t_eval, rtol=rtol, atol=atol, scenario=scenario.name
-    )
+        robot, partition, plan, feedback=True, t_eval=t_eval, rtol=rtol, atol=atol, scenario=scenario.name,
+        max_wall_s=EXECUTION_MAX_WALL_S,
+    )  # fmt: skip
     tau_peak = float(np.abs(physics.tau).max()) if physics.tau.size else 0.0
     summary = {
         **physics.metadata["ocp"],

@@ -75,7 +75,7 @@ def simulate_sampled(
             quaternion).
         t_eval: (N,) output times in the span, or ``None`` for the solver's steps.
         max_wall_s: stop (``status = -1``) between intervals once the run has taken
-            longer than this [s]; ``None`` for no budget.
+            longer than this [s] (the first interval always runs); ``None`` for no budget.
 
     Returns:
         One continuous :class:`SimulationResult` (dense output over all intervals); a
@@ -103,7 +103,7 @@ def simulate_sampled(
     ts, ys, taus, pieces = [], [], [], []
     nfev, status, message = 0, 0, "The solver successfully reached the end of the integration interval."
     for k in range(n_int):
-        if budget is not None and time.perf_counter() - setup.start > budget:
+        if budget is not None and k > 0 and time.perf_counter() - setup.start > budget:
             status, message = -1, f"stopped at t = {knots[k]:.6g} s: wall-time budget {budget:g} s exceeded"
             break
         q_k, v_k = normalize_configuration(y[:nq]), y[nq:].copy()

@@ -96,3 +96,4 @@ def test_wall_time_budget_stops_between_intervals(case):
         robot, partition, q0, v0, np.linspace(0.0, 20.0, 41), lambda k, q, v: TAU, max_wall_s=1e-9
     )
     assert res.status == -1 and not res.success and "wall-time budget" in res.message
+    assert res.t[0] == 0.0 and res.t[-1] < 20.0  # the first interval ran, the rest did not
