@@ -5,6 +5,12 @@
   that does not conserve its generalized momentum, no exact first-order relation exists:
   the runner switches to second-order control (eq 82 along the same reference, closed
   loop on the zero-torque physics) and says so in ``summary["method"]`` and ``notes``.
+- ``kind = "plan"`` with ``planner="ocp"``: an optimal-control plan over the exact
+  zero-torque dynamics (Crocoddyl), executed with the solver's sampled feedback in fsjf's
+  simulator (:mod:`fsjf.scenarios.ocp_task`); ``summary["ocp"]`` holds the solver's
+  statistics.  ``planner="auto"`` (:func:`~fsjf.scenarios.planner_choice.choose_planner`)
+  picks ``exact`` where every passive joint conserves its momentum and no torque bound is
+  asked for, else ``ocp``.
 - ``kind = "pd"``: the PD law of eq 82 (``planner`` picks eq 56 or eq 49 for M_PA, C_PA)
   run closed loop in the torque-driven simulator; compared with the closed-form
   solution of ``e'' + K_D e' + K_P e = 0``.
@@ -22,33 +28,27 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
 from fsjf.coupling.first_order import NoExactFirstOrderRelation, first_order_coupling
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.motion.first_order_planner import Plan, plan_first_order
 from fsjf.motion.passive_pd import PassivePD, pd_error_closed_form, settling_time
-from fsjf.motion.trajectories import (
-    ArcPath,
-    GeodesicOrientation,
-    LinePath,
-    QuarticSpeedProfile,
-    QuinticProfile,
-    Trajectory,
-)
+from fsjf.motion.reachability import require_within_reach
 from fsjf.robot.model import Robot
 from fsjf.robot.resolve import as_robot
-from fsjf.robot.state import base_rotation, make_configuration
+from fsjf.robot.state import make_configuration
 from fsjf.scenarios.limit_targets import judge_limits
+from fsjf.scenarios.ocp_task import physics_summary, run_ocp
+from fsjf.scenarios.planner_choice import PLANNERS, choose_planner
 from fsjf.scenarios.spec import Scenario, as_scenario
 from fsjf.scenarios.targets import apply_verdict, failure_set_text, judge_task, scenario_targets
+from fsjf.scenarios.task_reference import build_task as _build_task
+from fsjf.scenarios.task_reference import constant_reference as _constant
 from fsjf.sim.budget import BUDGET_STATUS, check_budget
 from fsjf.sim.replay import ReplayReport, attitude_change_deg, ee_positions, replay_plan
 from fsjf.sim.simulate import SimulationResult, monitor, simulate_torque
 from fsjf.validation import UNSET, renamed_keyword
-
-PLANNERS = ("exact", "paper")
 
 
 @dataclass
@@ -101,84 +101,6 @@ def initial_configuration(robot: Robot, scenario: Scenario) -> np.ndarray:
     return make_configuration(robot, np.radians(scenario.q0_deg), pose[:3], np.radians(pose[3:]))
 
 
-def _profile(kind: str, duration_s: float, length: float):
-    return (QuarticSpeedProfile if kind == "quartic" else QuinticProfile)(duration_s, length)
-
-
-def passive_reference(robot: Robot, partition: Partition, q0, targets_deg, duration_s, profile: str):
-    """``t -> (theta_d, thetadot_d, thetaddot_d)`` (p,) from q0's passive angles to the targets."""
-    start = q0[[robot.q_index(j) for j in partition.passive]]
-    delta = np.radians(targets_deg) - start
-    timing = _profile(profile, duration_s, 1.0)
-
-    def reference(t: float):
-        s, sdot, sddot = timing(t)
-        return start + delta * s, delta * sdot, delta * sddot
-
-    return reference
-
-
-def _ee_pose(robot: Robot, q) -> pin.SE3:
-    pin.framesForwardKinematics(robot.model, robot.data, q)
-    return robot.data.oMf[robot.ee_frame_id]
-
-
-def _build_task(robot: Robot, partition: Partition, scenario: Scenario, q0):
-    """(rows, task_velocity(t, q), passive reference or None, ee trajectory or None)."""
-    plan = scenario.plan
-    task, gain, duration = plan["task"], plan["feedback_gain"], scenario.duration_s
-    passive_q = [robot.q_index(j) for j in partition.passive]
-    reference = None
-    if "passive_target_deg" in plan:
-        reference = passive_reference(
-            robot, partition, q0, plan["passive_target_deg"], duration, plan["profile"]
-        )
-    trajectory = None
-    if task in ("track-ee", "track-ee-and-regulate"):
-        start = _ee_pose(robot, q0)
-        p0 = start.translation.copy()
-        target = np.asarray(plan["ee_target_m"])
-        path = (
-            ArcPath(p0, np.asarray(plan["ee_mid_m"]), target)
-            if plan["path"] == "arc"
-            else LinePath(p0, target)
-        )
-        orientation = None
-        if task == "track-ee":
-            r1 = pin.rpy.rpyToMatrix(np.radians(plan["ee_target_rpy_deg"]))
-            orientation = GeodesicOrientation(start.rotation.copy(), r1, path.length)
-        trajectory = Trajectory(path, _profile(plan["profile"], duration, path.length), orientation)
-
-    def passive_rate(t, q):
-        theta, rate, _ = reference(t)
-        return rate + gain * (theta - q[passive_q])
-
-    def ee_linear_rate(t, q):
-        point = trajectory(t)
-        return point.velocity + gain * (point.position - _ee_pose(robot, q).translation)
-
-    def task_velocity(t, q):
-        if task == "track-ee":
-            point = trajectory(t)
-            pose = _ee_pose(robot, q)
-            rot_error = pin.log3(point.rotation @ pose.rotation.T)  # inertial axes
-            return np.concatenate(
-                [
-                    point.velocity + gain * (point.position - pose.translation),
-                    point.angular_velocity + gain * rot_error,
-                ]
-            )
-        if task == "regulate-passive":
-            return passive_rate(t, q)
-        if task == "track-ee-and-regulate":
-            return np.concatenate([ee_linear_rate(t, q), passive_rate(t, q)])
-        # regulate-fixed-attitude: passive rates and omega_0 = -gain * attitude error (inertial)
-        attitude_error = pin.log3(base_rotation(q0) @ base_rotation(q).T)
-        return np.concatenate([passive_rate(t, q), gain * attitude_error])
-
-    return tuple(plan["rows"]), task_velocity, reference, trajectory
-
-
 #: Integration tolerances of every scenario simulation.  Momentum drift scales as about
 #: 1e4 x the tolerance for this arm (momentum scale ~1e4 SI), so 1e-12 keeps it ~1e-8.
 SIM_TOL = 1e-12
@@ -219,13 +141,14 @@ def _clock(deadline: float | None, progress):
 
 def run_scenario(
     scenario: Scenario | str | Path,
-    planner: str = "exact",
+    planner: str = "auto",
     robot: Any = None,
     ee_frame: str | None = None,
     base: Any = None,
     *,
     max_wall_s: float | None = None,
     progress=None,
+    ocp_overrides: dict | None = None,
     robot_path: Any = UNSET,
 ) -> ScenarioRun:
     """Run a scenario under the zero-torque physics with the ``planner`` form; no files written.
@@ -233,7 +156,10 @@ def run_scenario(
     Args:
         scenario: a :class:`Scenario`, a shipped scenario's name (``"pd-regulate"``, ...;
             :func:`fsjf.scenarios.spec.known_scenarios`) or a ``.toml`` path.
-        planner: ``"exact"`` (the physics) or ``"paper"`` (the printed relations).
+        planner: one of :data:`PLANNERS`: ``"auto"`` (default:
+            :func:`~fsjf.scenarios.planner_choice.choose_planner`), ``"ocp"`` (optimal control
+            executed with feedback), ``"exact"`` (the exact first-order relation, else the
+            eq 82 PD fallback) or ``"paper"`` (the printed relations).
         robot: the arm: a Robot, a robot name or a URDF path (default SSRMS).
             (``robot_path=`` is its deprecated old name.)
         ee_frame: the end-effector frame (default: the robot's).
@@ -243,6 +169,7 @@ def run_scenario(
             ``max_wall_s``; ``inf``: unbounded); past it the simulation stops and the run
             reports ``completed: false`` and ``task_met: false``.
         progress: ``progress(t)``, called with the simulated time [s] as it advances, or ``None``.
+        ocp_overrides: ``knots``, ``integrator``, ``tau_max_Nm`` beating the scenario's ``[ocp]``.
 
     Returns:
         A :class:`ScenarioRun`; ``summary`` is the ``summary.json`` content, whose
@@ -268,6 +195,16 @@ def run_scenario(
     robot = scenario_robot(scenario, robot, ee_frame, base)
     partition = Partition.for_robot(robot, scenario.passive)
     q0 = initial_configuration(robot, scenario)
+    ocp_overrides = dict(ocp_overrides or {})
+    if scenario.kind == "plan" and "ee_target_m" in scenario.plan:  # bad input for every planner
+        require_within_reach(robot, q0, np.zeros(robot.nv), scenario.duration_s, scenario.plan["ee_target_m"])
+    requested, planner_reason = planner, None
+    if planner == "auto":
+        planner, planner_reason = choose_planner(
+            robot, partition, scenario, q0, ocp_overrides.get("tau_max_Nm")
+        )
+    elif planner == "ocp" and scenario.kind == "pd":
+        raise InvalidArgumentError("planner", planner, "auto, exact or paper for a PD scenario (kind = pd)")
     duration = scenario.duration_s
     passive_q = [robot.q_index(j) for j in partition.passive]
     notes: list[str] = []
@@ -311,6 +248,37 @@ def run_scenario(
         }
         passive_target = scenario.pd["passive_target_deg"]
         passive_final = replay_summary["passive_final_deg"]
+    elif planner == "ocp":
+        rows, task_velocity, reference, trajectory = _build_task(robot, partition, scenario, q0)
+        passive_target = scenario.plan.get("passive_target_deg")
+        first_order = None
+        wants_warm = scenario.ocp.get("warm_start") == "first-order"
+        if wants_warm and first_order_coupling(robot, partition, q0, "exact").exists:
+            first_order = plan_first_order(
+                robot, partition, q0, rows, task_velocity, duration, form="exact",
+                steps=scenario.plan["steps"], damping=scenario.plan["damping"],
+            )  # fmt: skip
+        t_eval = np.linspace(0.0, duration, int(round(duration * SAMPLES_PER_S)) + 1)
+        ocp_run = run_ocp(
+            robot, partition, scenario, q0, overrides=ocp_overrides, first_order=first_order,
+            t_eval=t_eval, rtol=SIM_TOL, atol=SIM_TOL,
+        )  # fmt: skip
+        physics, plan = ocp_run.physics, ocp_run.plan
+        notes.extend(ocp_run.notes)
+        warnings.extend(ocp_run.warnings)
+        status = plan.status
+        method = (
+            f"optimal control (Crocoddyl {status.solver}, {plan.task.knots} {plan.task.integrator.upper()} knots, "
+            f"{'converged' if status.converged else 'NOT converged'} in {status.iterations} iterations, "
+            f"{status.wall_s:.2f} s) executed with sampled Riccati feedback on the zero-torque physics"
+        )
+        summary["ocp"] = ocp_run.summary
+        replay_summary = physics_summary(
+            robot, partition, physics, passive_target, scenario.plan.get("ee_target_m")
+        )
+        summary["ocp"]["passive_final_error_deg"] = replay_summary["passive_error_deg"]
+        summary["ocp"]["ee_final_error_m"] = replay_summary["ee_error_m"]
+        passive_final = np.degrees(plan.q[-1, passive_q]).tolist()
     else:
         rows, task_velocity, reference, trajectory = _build_task(robot, partition, scenario, q0)
         passive_target = scenario.plan.get("passive_target_deg")
@@ -405,6 +373,8 @@ def run_scenario(
         "scenario": scenario.name,
         "title": f"{scenario.title}: {failure_set_text(partition)}",
         "planner": planner,
+        "planner_requested": requested,
+        "planner_reason": planner_reason,
         "method": method,
         "passive_joints": list(partition.passive),
         "active_joints": list(partition.active),
@@ -433,8 +403,3 @@ def run_scenario(
     return ScenarioRun(
         scenario, planner, robot, partition, physics, plan, replay, reference, ee_desired, summary
     )
-
-
-def _constant(targets):
-    zero = np.zeros_like(targets)
-    return lambda t: (targets, zero, zero)

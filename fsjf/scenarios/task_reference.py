@@ -1,0 +1,124 @@
+"""What a ``kind = "plan"`` scenario asks for, as functions of time: the passive reference,
+the ee trajectory and the task velocity of eq 42's rows (used by every planner).
+
+Frames: ee positions and velocities in the inertial frame [m, m/s]; orientations as
+rotation matrices in inertial axes; passive angles [rad].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from fsjf.coupling.partition import Partition
+from fsjf.motion.trajectories import (
+    ArcPath,
+    GeodesicOrientation,
+    LinePath,
+    QuarticSpeedProfile,
+    QuinticProfile,
+    Trajectory,
+)
+from fsjf.robot.model import Robot
+from fsjf.robot.state import base_rotation
+from fsjf.scenarios.spec import Scenario
+
+
+def speed_profile(kind: str, duration_s: float, length: float):
+    """The ``quartic`` or ``quintic`` timing of a path of ``length`` over ``duration_s`` [s]."""
+    return (QuarticSpeedProfile if kind == "quartic" else QuinticProfile)(duration_s, length)
+
+
+def passive_reference(robot: Robot, partition: Partition, q0, targets_deg, duration_s, profile: str):
+    """``t -> (theta_d, thetadot_d, thetaddot_d)`` (p,) [rad, rad/s, rad/s^2] from q0's passive
+    angles to the targets [deg] over ``duration_s`` [s]."""
+    start = q0[[robot.q_index(j) for j in partition.passive]]
+    delta = np.radians(targets_deg) - start
+    timing = speed_profile(profile, duration_s, 1.0)
+
+    def reference(t: float):
+        s, sdot, sddot = timing(t)
+        return start + delta * s, delta * sdot, delta * sddot
+
+    return reference
+
+
+def constant_reference(targets_rad):
+    """``t -> (targets, 0, 0)``: a passive reference that holds ``targets_rad`` (p,) [rad]."""
+    zero = np.zeros_like(targets_rad)
+    return lambda t: (targets_rad, zero, zero)
+
+
+def ee_pose(robot: Robot, q) -> pin.SE3:
+    """Pose of the ``ee`` frame in the inertial frame at configuration ``q`` (nq,)."""
+    pin.framesForwardKinematics(robot.model, robot.data, q)
+    return robot.data.oMf[robot.ee_frame_id]
+
+
+def ee_trajectory(robot: Robot, plan: dict, q0: np.ndarray, duration_s: float) -> Trajectory | None:
+    """The scenario's ee trajectory from the ee pose at ``q0`` (inertial frame), or ``None``.
+
+    Path ``line`` or ``arc`` (through ``ee_mid_m``) to ``ee_target_m`` with the ``profile``
+    timing; with ``ee_target_rpy_deg`` (task ``track-ee``) a geodesic orientation too.
+    """
+    if "ee_target_m" not in plan:
+        return None
+    start = ee_pose(robot, q0)
+    p0 = start.translation.copy()
+    target = np.asarray(plan["ee_target_m"], float)
+    path = (
+        ArcPath(p0, np.asarray(plan["ee_mid_m"]), target) if plan["path"] == "arc" else LinePath(p0, target)
+    )
+    orientation = None
+    if "ee_target_rpy_deg" in plan:
+        r1 = pin.rpy.rpyToMatrix(np.radians(plan["ee_target_rpy_deg"]))
+        orientation = GeodesicOrientation(start.rotation.copy(), r1, path.length)
+    return Trajectory(path, speed_profile(plan["profile"], duration_s, path.length), orientation)
+
+
+def build_task(robot: Robot, partition: Partition, scenario: Scenario, q0):
+    """(rows, task_velocity(t, q), passive reference or None, ee trajectory or None).
+
+    ``task_velocity`` is eq 42's desired task rate with a proportional correction of gain
+    ``feedback_gain`` [1/s] toward the reference.
+    """
+    plan = scenario.plan
+    task, gain, duration = plan["task"], plan["feedback_gain"], scenario.duration_s
+    passive_q = [robot.q_index(j) for j in partition.passive]
+    reference = None
+    if "passive_target_deg" in plan:
+        reference = passive_reference(
+            robot, partition, q0, plan["passive_target_deg"], duration, plan["profile"]
+        )
+    trajectory = None
+    if task in ("track-ee", "track-ee-and-regulate"):
+        trajectory = ee_trajectory(robot, plan, q0, duration)
+
+    def passive_rate(t, q):
+        theta, rate, _ = reference(t)
+        return rate + gain * (theta - q[passive_q])
+
+    def ee_linear_rate(t, q):
+        point = trajectory(t)
+        return point.velocity + gain * (point.position - ee_pose(robot, q).translation)
+
+    def task_velocity(t, q):
+        if task == "track-ee":
+            point = trajectory(t)
+            pose = ee_pose(robot, q)
+            rot_error = pin.log3(point.rotation @ pose.rotation.T)  # inertial axes
+            return np.concatenate(
+                [
+                    point.velocity + gain * (point.position - pose.translation),
+                    point.angular_velocity + gain * rot_error,
+                ]
+            )
+        if task == "regulate-passive":
+            return passive_rate(t, q)
+        if task == "track-ee-and-regulate":
+            return np.concatenate([ee_linear_rate(t, q), passive_rate(t, q)])
+        # regulate-fixed-attitude: passive rates and omega_0 = -gain * attitude error (inertial)
+        attitude_error = pin.log3(base_rotation(q0) @ base_rotation(q).T)
+        return np.concatenate([passive_rate(t, q), gain * attitude_error])
+
+    return tuple(plan["rows"]), task_velocity, reference, trajectory
