@@ -11,7 +11,7 @@ Translation of the scenario's ``[plan]`` table:
 
 The optional ``[ocp]`` table (and the CLI's ``--knots``, ``--integrator``, ``--tau-max``)
 sets ``knots`` or ``knot_interval_s``, ``integrator``, ``tau_max_Nm``,
-``velocity_bound_rad_s``, ``warm_start`` (``"rest"``, default, or ``"first-order"``), ``position_bound_deg`` (default 180: the paper's [-180, 180]
+``velocity_bound_rad_s``, ``warm_start`` (``"rest"``, default, or ``"first-order"``), ``position_bound_deg`` (default 179: inside the paper's [-180, 180]
 deg), ``max_iterations`` (default 300), ``max_wall_s`` (solver budget, default 120 s) and ``[ocp.weights]`` (the fields of
 :class:`~fsjf.motion.ocp.OcpWeights`).
 
@@ -38,9 +38,11 @@ from fsjf.sim.ocp_execution import execute_ocp
 from fsjf.sim.replay import attitude_change_deg, ee_positions
 from fsjf.sim.results import SimulationResult
 
-#: Default solver settings of scenario runs: 100 RK4 knots, barrier at +-180 deg.
+#: Default solver settings of scenario runs: 100 RK4 knots, barrier at +-179 deg: one degree
+#: inside the paper's [-180, 180] deg joint range, because the quadratic barrier is a soft
+#: cost (at +-180 a plan ended 6e-5 deg past the range, which the limits verdict counts).
 DEFAULT_KNOTS = 100
-DEFAULT_POSITION_BOUND_DEG = 180.0
+DEFAULT_POSITION_BOUND_DEG = 179.0
 #: Barrier costs need many iterations (150-180 measured for joints 1 + 4 at 100 knots).
 DEFAULT_MAX_ITERATIONS = 300
 #: Solver wall-time budget [s] of a scenario run unless ``[ocp] max_wall_s`` says otherwise.
