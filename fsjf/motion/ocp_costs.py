@@ -36,6 +36,8 @@ from fsjf.robot.model import Robot
 
 #: Finite stand-in for "no bound" in barrier bounds (ActivationBounds does arithmetic on them).
 NO_BOUND = 1e9
+#: How far inside each finite joint limit the soft barrier starts [rad] (1 deg).
+LIMIT_MARGIN_RAD = float(np.radians(1.0))
 
 
 def base_frame_id(robot: Robot) -> int:
@@ -52,18 +54,38 @@ def _residual_cost(state, residual, weights=None):
     return crocoddyl.CostModelResidual(state, crocoddyl.ActivationModelWeightedQuad(weights), residual)
 
 
-def _barrier_cost(state, nu, task, robot: Robot):
-    """Quadratic barrier on the joint angles and rates (``None`` without bounds)."""
+def barrier_bounds(robot: Robot, task) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(lb, ub)`` (2 nv,) of the joint barrier in the state residual's tangent space, or ``None``.
+
+    Angles [rad]: every joint within ``+-task.position_bound_rad``; with
+    ``task.use_robot_limits``, also within the robot's own position limits, each finite
+    limit moved :data:`LIMIT_MARGIN_RAD` inside (the barrier is a soft cost).  Rates
+    [rad/s]: within ``+-task.velocity_bound_rad_s``.  Base rows are unbounded.
+    """
     if task.position_bound_rad is None and task.velocity_bound_rad_s is None:
         return None
-    nv = state.nv
-    ub = np.full(2 * nv, NO_BOUND)
-    joints = [robot.v_index(j) for j in robot.joint_numbers]
-    if task.position_bound_rad is not None:
-        ub[joints] = task.position_bound_rad
-    if task.velocity_bound_rad_s is not None:
-        ub[[nv + i for i in joints]] = task.velocity_bound_rad_s
-    activation = crocoddyl.ActivationModelQuadraticBarrier(crocoddyl.ActivationBounds(-ub, ub))
+    nv = robot.nv
+    lb, ub = np.full(2 * nv, -NO_BOUND), np.full(2 * nv, NO_BOUND)
+    for k, joint in enumerate(robot.joint_numbers):
+        i = robot.v_index(joint)
+        if task.position_bound_rad is not None:
+            lo, hi = -task.position_bound_rad, task.position_bound_rad
+            if task.use_robot_limits:
+                lower, upper = float(robot.limits.lower_rad[k]), float(robot.limits.upper_rad[k])
+                margin = min(LIMIT_MARGIN_RAD, (upper - lower) / 4.0)
+                lo, hi = max(lo, lower + margin), min(hi, upper - margin)
+            lb[i], ub[i] = lo, hi
+        if task.velocity_bound_rad_s is not None:
+            lb[nv + i], ub[nv + i] = -task.velocity_bound_rad_s, task.velocity_bound_rad_s
+    return lb, ub
+
+
+def _barrier_cost(state, nu, task, robot: Robot):
+    """Quadratic barrier on the joint angles and rates (``None`` without bounds)."""
+    bounds = barrier_bounds(robot, task)
+    if bounds is None:
+        return None
+    activation = crocoddyl.ActivationModelQuadraticBarrier(crocoddyl.ActivationBounds(*bounds))
     return crocoddyl.CostModelResidual(
         state, activation, crocoddyl.ResidualModelState(state, state.zero(), nu)
     )

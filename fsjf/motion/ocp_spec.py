@@ -69,6 +69,9 @@ class OcpTask:
             BoxFDDP only if the unbounded plan exceeds them.
         position_bound_rad: soft bound on every |joint angle| [rad] (``None``: off).
         velocity_bound_rad_s: soft bound on every |joint rate| [rad/s] (``None``: off).
+        use_robot_limits: with a ``position_bound_rad``, also keep each joint inside the
+            robot's own position limits [rad], one degree inside each finite limit
+            (:func:`fsjf.motion.ocp_costs.barrier_bounds`).
         max_iterations: solver iteration cap.
         max_wall_s: solver wall-time budget [s] (checked every ``fsjf.motion.ocp.ITERATION_CHUNK``
             iterations), ``None`` for none.
@@ -88,6 +91,7 @@ class OcpTask:
     tau_max_Nm: Any = None
     position_bound_rad: float | None = math.pi
     velocity_bound_rad_s: float | None = None
+    use_robot_limits: bool = False
     max_iterations: int = 200
     max_wall_s: float | None = None
     th_stop: float = 1e-9
@@ -138,6 +142,8 @@ class OcpTask:
             set_(self, "tau_max_Nm", bound.copy())
         set_(self, "position_bound_rad", _positive("position_bound_rad", self.position_bound_rad))
         set_(self, "velocity_bound_rad_s", _positive("velocity_bound_rad_s", self.velocity_bound_rad_s))
+        if not isinstance(self.use_robot_limits, (bool, np.bool_)):
+            raise InvalidArgumentError("use_robot_limits", self.use_robot_limits, "True or False")
         iters = self.max_iterations
         if isinstance(iters, bool) or not isinstance(iters, (int, np.integer)) or iters < 1:
             raise InvalidArgumentError("max_iterations", iters, "a whole number >= 1")

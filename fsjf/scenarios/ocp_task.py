@@ -81,6 +81,9 @@ def ocp_task_from_scenario(robot: Robot, scenario, q0: np.ndarray, overrides: di
         weights=OcpWeights(**settings.get("weights", {})),
         tau_max_Nm=settings.get("tau_max_Nm"),
         position_bound_rad=None if position_deg is None else math.radians(position_deg),
+        # the default barrier also keeps each joint inside the robot's own limits; an explicit
+        # [ocp] position_bound_deg is taken as given (the verdict still judges the limits)
+        use_robot_limits="position_bound_deg" not in settings,
         velocity_bound_rad_s=settings.get("velocity_bound_rad_s"),
         max_iterations=int(settings.get("max_iterations", DEFAULT_MAX_ITERATIONS)),
         max_wall_s=settings.get("max_wall_s", DEFAULT_MAX_WALL_S),
@@ -150,6 +153,7 @@ def run_ocp(
         "peak_applied_torque_Nm": tau_peak,
         "tau_bound_respected": bool(np.all(np.abs(physics.tau[:, partition.active_indices]) <= plan.tau_ub + 1e-9)),
         "position_bound_deg": None if task.position_bound_rad is None else math.degrees(task.position_bound_rad),
+        "position_bound_within_robot_limits": bool(task.use_robot_limits),
         "velocity_bound_rad_s": task.velocity_bound_rad_s,
         "reachability": None if reach is None else {
             "feasible": reach.feasible, "reason": reach.reason, "distance_m": reach.distance_m,

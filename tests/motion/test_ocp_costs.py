@@ -10,6 +10,7 @@ import pytest
 from conftest import PAPER_Q_DEG
 
 from fsjf.coupling.partition import Partition
+from fsjf.errors import InvalidArgumentError
 from fsjf.motion.ocp_costs import build_problem
 from fsjf.motion.ocp_spec import OcpTask, OcpWeights
 from fsjf.robot.state import make_configuration
@@ -60,3 +61,34 @@ def test_zero_path_weight_and_no_bounds_drop_those_costs(case):
     problem, _ = build_problem(robot, partition, x0, task, -np.ones(6), np.ones(6))
     costs = _costs(problem.runningModels[0])
     assert "ee_path" not in costs and "limits" not in costs and "base_attitude" not in costs
+
+
+def test_barrier_bounds_follow_each_robots_own_limits(ssrms_light):
+    """With ``use_robot_limits`` the joint barrier is the task's symmetric bound intersected with
+    the robot's limits, one degree inside each (panda: asymmetric ranges such as joint 4's)."""
+    from fsjf.motion.ocp_costs import LIMIT_MARGIN_RAD, barrier_bounds
+    from fsjf.robot.catalog import example_robot_data_dir
+    from fsjf.robot.model import load_robot
+
+    bound = math.radians(179.0)
+    plain = OcpTask(10.0, knots=5, position_bound_rad=bound, velocity_bound_rad_s=0.5)
+    limited = OcpTask(10.0, knots=5, position_bound_rad=bound, use_robot_limits=True)
+    joints = [ssrms_light.v_index(j) for j in ssrms_light.joint_numbers]
+    lb, ub = barrier_bounds(ssrms_light, plain)
+    np.testing.assert_allclose(ub[joints], bound)
+    np.testing.assert_allclose(ub[[ssrms_light.nv + i for i in joints]], 0.5)
+    assert np.all(ub[:6] >= 1e9) and np.all(lb[:6] <= -1e9)  # the base is free
+    lb2, ub2 = barrier_bounds(ssrms_light, limited)  # SSRMS: [-180, 180] less 1 deg = the bound
+    np.testing.assert_allclose(ub2[joints], bound)
+    np.testing.assert_allclose(lb2[joints], -bound)
+    assert barrier_bounds(ssrms_light, OcpTask(10.0, knots=5, position_bound_rad=None)) is None
+    if example_robot_data_dir() is None:
+        pytest.skip("example-robot-data is not installed")
+    panda = load_robot("panda")
+    lb, ub = barrier_bounds(panda, limited)
+    joints = [panda.v_index(j) for j in panda.joint_numbers]
+    np.testing.assert_allclose(ub[joints], np.minimum(panda.limits.upper_rad - LIMIT_MARGIN_RAD, bound))
+    np.testing.assert_allclose(lb[joints], np.maximum(panda.limits.lower_rad + LIMIT_MARGIN_RAD, -bound))
+    assert ub[panda.v_index(4)] < 0.0  # joint 4 lives in [-176, -4] deg
+    with pytest.raises(InvalidArgumentError, match="use_robot_limits"):
+        OcpTask(10.0, knots=5, use_robot_limits="yes")

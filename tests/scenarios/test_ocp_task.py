@@ -43,6 +43,7 @@ def test_translation_of_the_shipped_scenarios():
     # the soft barrier sits one degree inside the robot's [-180, 180] deg range
     assert task.position_bound_rad == pytest.approx(math.radians(179.0))
     assert task.position_bound_rad < min(robot.limits.upper_rad.min(), -robot.limits.lower_rad.max())
+    assert task.use_robot_limits  # the default barrier keeps each joint inside the robot's limits
 
     s = load_scenario("track-ee-and-regulate")
     robot, _, q0 = _setup(s)
@@ -130,6 +131,7 @@ def test_bounded_ocp_run_meets_its_target_under_physics(bounded_run):
     assert mon["momentum_drift"] < 1e-6  # momentum ~1e2 SI: relative drift < 1e-8
     # the test widens the OCP's joint bound to 720 deg (no barrier: fast), so the plan may turn a
     # joint past the robot's [-180, 180] deg range: the verdict must say so, and nothing else
+    assert s["ocp"]["position_bound_deg"] == pytest.approx(720.0)  # explicit: no robot limits
     task = {e["name"]: e for e in s["task"]}
     q = physics.q[:, 7:]
     inside = bool(np.all((q >= run.robot.limits.lower_rad) & (q <= run.robot.limits.upper_rad)))
