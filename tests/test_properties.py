@@ -231,11 +231,12 @@ def _with_row(table: DHRobot, k: int, **changes) -> DHRobot:
 
 
 @PROPERTY
-@given(chains(3, 5), st.floats(0.5, 20.0), st.floats(0.2, 30.0), st.data())
-def test_momentum_conservation_where_theory_says(table, base_xy, base_z, data):
+@given(chains(3, 5), st.floats(0.5, 20.0), st.floats(0.1, 2.0), st.data())
+def test_momentum_conservation_where_theory_says(table, base_xy, base_z_ratio, data):
     """Joint 1 with its axis through C_0 of a base symmetric about that axis, and the last
     joint of a link symmetric about its own axis, conserve their momentum; breaking the
-    symmetry breaks it."""
+    symmetry breaks it.  Every inertia is physical (triangle inequality: I_z <= 2 I_xy)."""
+    base_z = base_z_ratio * base_xy
     sym_base = DHRobot(**{**table.__dict__, "base_inertia_kg_m2": np.diag([base_xy, base_xy, base_z])})
     sym_base = _with_row(sym_base, 0, alpha_prev_rad=0.0, a_prev_m=0.0)
     n = table.n_joints
@@ -244,7 +245,9 @@ def test_momentum_conservation_where_theory_says(table, base_xy, base_z, data):
         sym_base,
         n - 1,
         centroid_m=np.array([0.0, 0.0, last.centroid_m[2]]),
-        inertia_kg_m2=np.diag([last.inertia_kg_m2[0, 0]] * 2 + [last.inertia_kg_m2[2, 2]]),
+        inertia_kg_m2=np.diag(
+            [last.inertia_kg_m2[0, 0]] * 2 + [min(last.inertia_kg_m2[2, 2], 2.0 * last.inertia_kg_m2[0, 0])]
+        ),
     )
     robot = _load(sym)
     q = data.draw(configurations(robot), label="q")
@@ -256,7 +259,7 @@ def test_momentum_conservation_where_theory_says(table, base_xy, base_z, data):
     # the broken chain is made generic: offset, anisotropic links and a bent second joint.
     anisotropic = np.diag([0.2, 0.6, 0.5])
     broken = DHRobot(
-        **{**sym.__dict__, "base_inertia_kg_m2": np.diag([base_xy, 2.0 * base_xy + 1.0, base_z])}
+        **{**sym.__dict__, "base_inertia_kg_m2": np.diag([base_xy, 1.5 * base_xy, 1.2 * base_xy])}
     )
     broken = _with_row(broken, 0, centroid_m=np.array([0.4, 0.2, 0.1]), inertia_kg_m2=anisotropic)
     broken = _with_row(broken, 1, alpha_prev_rad=math.pi / 2, a_prev_m=0.5, d_m=0.3)

@@ -181,7 +181,7 @@ def _link_inertia(link: yourdfpy.Link, path: Path, welded: bool) -> pin.Inertia:
         raise InvalidMassError(f"{where} mass", mass)
     if tensor is None:
         raise RobotFileError(path, f"{where}: <inertial> without <inertia>")
-    matrix = check_inertia(f"{where} inertia", tensor, triangle=False)
+    matrix = check_inertia(f"{where} inertia", tensor)
     origin = np.eye(4) if inertial.origin is None else np.asarray(inertial.origin, float)
     if not np.all(np.isfinite(origin)):
         raise RobotFileError(path, f"{where}: the inertial <origin> is not finite")

@@ -166,3 +166,19 @@ def test_locked_joint_has_no_limits(ssrms):
     with pytest.raises(JointNumberError):
         robot.limits.index(3)
     assert ssrms.limits.position_range_rad(3) == (-math.pi, math.pi)
+
+
+def test_an_inertia_that_breaks_the_triangle_inequality_is_refused(tmp_path):
+    """No rigid body has principal moments with I1 + I2 < I3 (here 0.8854 + 0.0531 < 3.0)."""
+    from fsjf.robots import ssrms_urdf_path
+
+    from fsjf.errors import InvalidInertiaError
+    from fsjf.robot.model import load_robot
+
+    text = ssrms_urdf_path().read_text()
+    good = 'ixx="0.8854" ixy="0.0" ixz="0.0" iyy="0.0531" iyz="0.0" izz="0.8854"'
+    assert good in text
+    path = tmp_path / "bad.urdf"
+    path.write_text(text.replace(good, good.replace('izz="0.8854"', 'izz="3.0"'), 1))
+    with pytest.raises(InvalidInertiaError, match="triangle"):
+        load_robot(path)
