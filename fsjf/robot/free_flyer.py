@@ -54,4 +54,16 @@ def configuration_rate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return out
 
 
-__all__ = ["configuration_rate", "normalize_configuration"]
+def state_rate(q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """(nq + nv,) ``dy/dt`` of the integrators' state ``y = [q, v]``: ``[configuration_rate(q, v); a]``.
+
+    ``q`` (nq,) with a unit quaternion, ``v`` (nv,) (base twist in the LOCAL base frame),
+    ``a`` (nv,) the acceleration [m/s^2, rad/s^2] in the same coordinates.
+    """
+    out = np.empty(len(q) + len(v))
+    out[: len(q)] = configuration_rate(q, v)
+    out[len(q) :] = a
+    return out
+
+
+__all__ = ["configuration_rate", "normalize_configuration", "state_rate"]

@@ -30,7 +30,7 @@ from scipy.integrate import solve_ivp
 from fsjf.coupling.partition import Partition
 from fsjf.coupling.terms import mass_matrix
 from fsjf.errors import InvalidArgumentError
-from fsjf.robot.free_flyer import configuration_rate, normalize_configuration
+from fsjf.robot.free_flyer import normalize_configuration, state_rate
 from fsjf.robot.resolve import as_robot
 from fsjf.sim.brakes import constrained_acceleration, lock_jump
 from fsjf.sim.budget import BUDGET_STATUS, IntegrationWatch, ProgressHook
@@ -160,10 +160,7 @@ def simulate_with_events(
         def rhs(tt, y):
             qq = normalize_configuration(y[:nq])
             vv = y[nq:]
-            out = np.empty(nq + nv)
-            out[:nq] = configuration_rate(qq, vv)
-            out[nq:] = tau_and_acc(tt, qq, vv)[1]
-            return out
+            return state_rate(qq, vv, tau_and_acc(tt, qq, vv)[1])
 
         return rhs, tau_and_acc
 

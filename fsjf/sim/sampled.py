@@ -27,7 +27,7 @@ from scipy.integrate import solve_ivp
 
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
-from fsjf.robot.free_flyer import configuration_rate, normalize_configuration
+from fsjf.robot.free_flyer import normalize_configuration, state_rate
 from fsjf.robot.model import Robot
 from fsjf.sim.results import SimulationResult
 from fsjf.sim.setup import SimulationSetup, check_callable, check_vector
@@ -112,10 +112,7 @@ def simulate_sampled(
 
         def rhs(t, yy, tau=tau):
             q = normalize_configuration(yy[:nq])
-            out = np.empty(nq + nv)
-            out[:nq] = configuration_rate(q, yy[nq:])
-            out[nq:] = pin.aba(model, data, q, yy[nq:], tau)
-            return out
+            return state_rate(q, yy[nq:], pin.aba(model, data, q, yy[nq:], tau))
 
         t0, t1 = knots[k], knots[k + 1]
         last = k == n_int - 1

@@ -47,7 +47,7 @@ from scipy.integrate import solve_ivp
 from fsjf.coupling.partition import Partition
 from fsjf.coupling.second_order import MotionDrivenAcceleration
 from fsjf.errors import InvalidArgumentError
-from fsjf.robot.free_flyer import configuration_rate, normalize_configuration
+from fsjf.robot.free_flyer import configuration_rate, normalize_configuration, state_rate
 from fsjf.robot.model import Robot
 from fsjf.sim.budget import BUDGET_STATUS, IntegrationWatch, ProgressHook
 from fsjf.sim.monitors import monitor
@@ -191,13 +191,10 @@ def simulate_torque(
     def rhs(t, y):
         q = normalize_configuration(y[:nq])
         v = y[nq:]
-        out = np.empty(nq + nv)
-        out[:nq] = configuration_rate(q, v)
         tau = torques(t, q, v)
         if disturbance is not None:
             tau = tau + check_vector(f"disturbance(t={t:.6g})", disturbance(t, q.copy(), v.copy()), nv)
-        out[nq:] = pin.aba(model, data, q, v, tau)
-        return out
+        return state_rate(q, v, pin.aba(model, data, q, v, tau))
 
     sol = _integrate(rhs, setup, watch)
     qs = np.array([normalize_configuration(y) for y in sol.y[:nq].T]).reshape(-1, nq)
@@ -302,10 +299,7 @@ def simulate_motion(
 
     def rhs(t, y):
         q, v, acc = state(t, y)
-        out = np.empty(nq + nv)
-        out[:nq] = configuration_rate(q, v)
-        out[nq:] = base_passive_acceleration(q, v, acc)
-        return out
+        return state_rate(q, v, base_passive_acceleration(q, v, acc))
 
     sol = _integrate(rhs, setup, watch)
     n = len(sol.t)

@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import random_state
 
 from fsjf.errors import InvalidArgumentError
-from fsjf.robot.free_flyer import configuration_rate, normalize_configuration
+from fsjf.robot.free_flyer import configuration_rate, normalize_configuration, state_rate
 from fsjf.robot.state import make_configuration
 
 
@@ -35,3 +36,12 @@ def test_normalize_configuration_refuses_a_zero_quaternion(ssrms_light):
     q[3:7] = 0.0
     with pytest.raises(InvalidArgumentError, match=r"q\[3:7\]"):
         normalize_configuration(q)
+
+
+def test_state_rate_stacks_the_configuration_rate_and_the_acceleration(ssrms, rng):
+    q, v = random_state(ssrms, rng)
+    a = rng.normal(size=ssrms.nv)
+    out = state_rate(q, v, a)
+    assert out.shape == (ssrms.nq + ssrms.nv,)
+    np.testing.assert_array_equal(out[: ssrms.nq], configuration_rate(q, v))
+    np.testing.assert_array_equal(out[ssrms.nq :], a)
