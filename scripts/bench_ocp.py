@@ -2,12 +2,13 @@
 
 ``python scripts/bench_ocp.py [--repeats N] [--knots K]`` (also ``python scripts/bench.py --ocp``).
 
-For each case (scenario settings: 100 RK4 knots, joint barrier at +-180 deg, the light base):
+For each case (scenario settings: RK4 knots, joint barrier at +-179 deg, the light base):
 
-- ``j1``: joint 1 passive, -50 -> -30 deg (regulate-passive with ``--passive 1``);
-- ``j1+j4``: regulate-passive, joints 1 and 4 passive, both -> -30 deg;
+- ``j1``: joint 1 passive, -50 -> -30 deg (regulate-passive with ``--passive 1``; its 50 knots);
+- ``j1+j4``: regulate-passive, joints 1 and 4 passive, both -> -30 deg (its 50 knots);
+- ``j1+j4-100``: the same with 100 knots (the library default), for the knot choice's ratio;
 - ``j4-ee``: track-ee-and-regulate with joint 4 passive -> -135 deg, ee target at the end
-  only, no joint barrier (the feasible variant; the scenario's 0 deg is infeasible, see
+  only, no joint barrier, 100 knots (the feasible variant; the scenario's 0 deg is infeasible, see
   fsjf.motion.reachability);
 
 it prints the median solve time [s] on one core (BLAS pinned to one thread), the iterations,
@@ -53,7 +54,8 @@ def cases():
         plan={**te.plan, "passive_target_deg": (-135.0,)},
         ocp={"position_bound_deg": 720.0, "weights": {"ee_path": 0.0}},
     )
-    return {"j1": j1, "j1+j4": rp, "j4-ee": j4}
+    rp100 = dataclasses.replace(rp, ocp={**rp.ocp, "knots": 100})
+    return {"j1": j1, "j1+j4": rp, "j1+j4-100": rp100, "j4-ee": j4}
 
 
 def relative_drift(robot, qs, vs) -> float:
@@ -108,13 +110,13 @@ def _fmt(err) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3, help="solves per case (median)")
-    parser.add_argument("--knots", type=int, default=None, help="knots (default: the scenario's 100)")
-    parser.add_argument("--cases", default="j1,j1+j4,j4-ee", help="comma-separated cases")
+    parser.add_argument("--knots", type=int, default=None, help="knots (default: each case's own)")
+    parser.add_argument("--cases", default="j1,j1+j4,j1+j4-100,j4-ee", help="comma-separated cases")
     args = parser.parse_args(argv)
     all_cases = cases()
     rows = {}
     for name in args.cases.split(","):
-        for integrator in ("rk4", "euler") if name != "j4-ee" else ("rk4",):
+        for integrator in ("rk4", "euler") if name in ("j1", "j1+j4") else ("rk4",):
             row = bench_case(
                 name, all_cases[name], args.repeats, {"knots": args.knots, "integrator": integrator}
             )

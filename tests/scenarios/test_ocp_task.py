@@ -39,7 +39,7 @@ def test_translation_of_the_shipped_scenarios():
     task = ocp_task_from_scenario(robot, s, q0)
     assert task.passive_targets_rad == {1: math.radians(-30.0), 4: math.radians(-30.0)}
     assert task.ee_target_m is None and not task.hold_base_attitude and task.rest_at_end
-    assert task.knots == 100 and task.integrator == "rk4"
+    assert task.knots == s.ocp["knots"] == 50 and task.integrator == "rk4"  # the file's [ocp] table
     # the soft barrier sits one degree inside the robot's [-180, 180] deg range
     assert task.position_bound_rad == pytest.approx(math.radians(179.0))
     assert task.position_bound_rad < min(robot.limits.upper_rad.min(), -robot.limits.lower_rad.max())
