@@ -38,6 +38,8 @@ from fsjf.motion.reachability import require_within_reach
 from fsjf.robot.model import Robot
 from fsjf.robot.resolve import as_robot
 from fsjf.robot.state import make_configuration
+from fsjf.scenarios.event_spec import merge_events
+from fsjf.scenarios.event_task import run_event_task
 from fsjf.scenarios.limit_targets import judge_limits
 from fsjf.scenarios.ocp_task import physics_summary, run_ocp
 from fsjf.scenarios.planner_choice import PLANNERS, choose_planner
@@ -150,6 +152,7 @@ def run_scenario(
     progress=None,
     ocp_overrides: dict | None = None,
     robot_path: Any = UNSET,
+    events: Any = None,
 ) -> ScenarioRun:
     """Run a scenario under the zero-torque physics with the ``planner`` form; no files written.
 
@@ -170,6 +173,10 @@ def run_scenario(
             reports ``completed: false`` and ``task_met: false``.
         progress: ``progress(t)``, called with the simulated time [s] as it advances, or ``None``.
         ocp_overrides: ``knots``, ``integrator``, ``tau_max_Nm`` beating the scenario's ``[ocp]``.
+        events: joint-mode events (:class:`~fsjf.sim.joint_modes.ModeEvent` objects or dicts
+            such as ``{"t_s": 12.0, "joint": 3, "becomes": "free"}``) extending the scenario's
+            ``[[events]]`` (:func:`fsjf.scenarios.event_spec.merge_events`); a run with events
+            goes through :func:`fsjf.scenarios.event_task.run_event_task`.
 
     Returns:
         A :class:`ScenarioRun`; ``summary`` is the ``summary.json`` content, whose
@@ -196,6 +203,10 @@ def run_scenario(
     partition = Partition.for_robot(robot, scenario.passive)
     q0 = initial_configuration(robot, scenario)
     ocp_overrides = dict(ocp_overrides or {})
+    events = merge_events(scenario.events, events, scenario.source or scenario.name)
+    if events or scenario.locked:  # joint-mode events: their own module
+        kw = {"clock": clock, "ocp_overrides": ocp_overrides, "tol": SIM_TOL, "samples_per_s": SAMPLES_PER_S}
+        return ScenarioRun(**run_event_task(scenario, robot, q0, events, planner, **kw))
     if scenario.kind == "plan" and "ee_target_m" in scenario.plan:  # bad input for every planner
         require_within_reach(robot, q0, np.zeros(robot.nv), scenario.duration_s, scenario.plan["ee_target_m"])
     requested, planner_reason = planner, None

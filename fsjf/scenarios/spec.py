@@ -35,6 +35,7 @@ Schema (every scenario)::
                                   robot's limits (:mod:`fsjf.scenarios.limit_targets`)
     max_wall_s                    wall-time budget [s] of the run's simulations (optional,
                                   default DEFAULT_MAX_WALL_S)
+    locked, [[events]], [recovery]   joint-mode events (:mod:`fsjf.scenarios.event_spec`)
 
 Every number must be finite (a NaN or inf target is refused by name).
 
@@ -51,6 +52,7 @@ from pathlib import Path
 from typing import Any
 
 from fsjf.errors import InvalidArgumentError, ScenarioError, UnknownScenarioError
+from fsjf.scenarios.event_spec import check_events, parse_events
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -98,6 +100,8 @@ class Scenario:
         limits: ``{"effort_Nm": N m, "velocity_rad_s": rad/s}`` tightening the robot's
             limits for every joint (``[limits]``; never loosening them).
         source: the file it came from.
+        events, locked, recovery: joint-mode events (dicts), joints braked at the start and
+            the ``[recovery]`` table (:mod:`fsjf.scenarios.event_spec`).
     """
 
     name: str
@@ -118,6 +122,9 @@ class Scenario:
     max_wall_s: float = DEFAULT_MAX_WALL_S
     source: str = ""
     ocp: dict = field(default_factory=dict)
+    events: tuple = ()
+    locked: tuple[int, ...] = ()
+    recovery: dict = field(default_factory=dict)
 
 
 def scenario_dir():
@@ -200,26 +207,13 @@ def _check_joint_list(reader: _Reader, key: str) -> tuple[int, ...]:
     return tuple(value)
 
 
+_TOP_KEYS = (
+    "name title section kind duration_s passive q0_deg base_pose base plan fallback pd targets limits "
+)
+_TOP_KEYS += "max_wall_s ocp events locked recovery"
 #: The keys each table may hold; any other key is a typo and is refused by name.
 ALLOWED_KEYS = {
-    "": {
-        "name",
-        "title",
-        "section",
-        "kind",
-        "duration_s",
-        "passive",
-        "q0_deg",
-        "base_pose",
-        "base",
-        "plan",
-        "fallback",
-        "pd",
-        "targets",
-        "limits",
-        "max_wall_s",
-        "ocp",
-    },
+    "": set(_TOP_KEYS.split()),
     "base": {"mass_kg", "inertia_diag_kg_m2"},
     "plan": {
         "task",
@@ -390,7 +384,16 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
         max_wall_s=top.number("max_wall_s", DEFAULT_MAX_WALL_S, positive=True),
         source=source,
         ocp=_ocp_table(top),
+        **_events_of(data, source),
     )
+
+
+def _events_of(data: dict, source: str) -> dict:
+    """``events``, ``locked``, ``recovery`` (:mod:`fsjf.scenarios.event_spec`), the schedule checked."""
+    events, locked, recovery = parse_events(data, source)
+    if events or locked:
+        check_events(events, data["passive"], locked, len(data["q0_deg"]), float(data["duration_s"]), source)
+    return {"events": events, "locked": locked, "recovery": recovery}
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:

@@ -64,6 +64,7 @@ def simulate_with_events(
     max_wall_s: float | None = None,
     progress: ProgressHook | None = None,
     scenario: str | None = None,
+    stop_after_event: bool = False,
 ) -> EventResult:
     """Zero-torque physics with joints that switch between active, free and locked.
 
@@ -87,6 +88,9 @@ def simulate_with_events(
             (:class:`fsjf.sim.budget.IntegrationWatch`); past it the run stops cleanly with
             ``status == BUDGET_STATUS`` (-2) and the samples up to there.  ``None``: unbounded.
         progress: ``progress(t)`` with the simulated time [s] after every step, or ``None``.
+        stop_after_event: stop at the first instant after t0 at which events fire (all the
+            events of that instant applied and recorded; the last sample is the state just
+            before them, ``events[-1].v_after`` the state after), e.g. to re-plan there.
 
     Returns:
         An :class:`~fsjf.sim.event_result.EventResult`: ``tau`` (N, nv) holds every
@@ -248,7 +252,11 @@ def simulate_with_events(
             for i in fired:
                 pending.remove(i)
                 fire(i, "condition")
+        n_before = len(records)
         apply_instant(False)
+        if stop_after_event and (sol.status == 1 or len(records) > n_before) and t < setup.t1:
+            message = f"stopped after the events at t = {t:.6g} s (stop_after_event)"
+            break
     result = EventResult.build(
         setup, robot, schedule, samples, segments, records, status, message, nfev,
         piecewise_dense(segments, nq),
