@@ -19,6 +19,7 @@ from fsjf.cli.run_verdict import (
     task_line,
 )
 from fsjf.errors import InvalidArgumentError, JointNumberError
+from fsjf.scenarios.event_spec import parse_cli_event
 from fsjf.scenarios.outputs import write_outputs
 from fsjf.scenarios.runner import PLANNERS, run_scenario
 from fsjf.scenarios.spec import Scenario, known_scenarios, load_scenario
@@ -69,6 +70,14 @@ def register(subparsers) -> None:
         default=None,
         metavar="Q",
         help="initial joint angles [deg] (default: the scenario's for SSRMS, zeros for other arms)",
+    )
+    group.add_argument(
+        "--event",
+        action="append",
+        default=None,
+        metavar="T:J:MODE",
+        help="a joint-mode event, e.g. 12:3:free (at 12 s joint 3 becomes active, free or locked); "
+        "repeatable; extends the scenario's [[events]] (one at the same joint and time replaces it)",
     )
     add_verdict_options(parser)
     parser.set_defaults(func=run)
@@ -128,6 +137,7 @@ def ocp_overrides(args: argparse.Namespace) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     overrides = ocp_overrides(args)
+    events = [parse_cli_event(text) for text in args.event or ()]
     scenario = load_scenario(args.scenario)
     if args.out is None:  # the default out/NAME-PLANNER: create out/ when missing
         out = Path("out") / f"{scenario.name}-{args.planner}"
@@ -151,6 +161,7 @@ def run(args: argparse.Namespace) -> int:
             max_wall_s=max_wall_s,
             progress=progress,
             ocp_overrides=overrides,
+            events=events,
         )
     written = write_outputs(result, out, html_writer=write_replay_html if args.html else None)
     if args.json:
@@ -159,6 +170,35 @@ def run(args: argparse.Namespace) -> int:
         print(format_summary(result.summary))
         print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr)
     return report_verdict(result.summary)
+
+
+def event_lines(s: dict) -> list[str]:
+    """The events of a run with joint-mode events, its momentum continuity and its recovery."""
+    if "events" not in s:
+        return []
+    lines = [
+        f"  event t = {e['t_s']:.4g} s: joint {e['joint']} {e['old_mode']} -> {e['new_mode']} ({e['cause']}), "
+        f"|dv| {e['velocity_jump_norm']:.3g}, KE {e['kinetic_energy_before_J']:.4g} -> "
+        f"{e['kinetic_energy_after_J']:.4g} J, momentum jump {e['momentum_jump_relative']:.1e} of scale"
+        for e in s["events"]
+    ]
+    m = s["momentum_continuity"]
+    lines.append(
+        f"  momentum across the events: {m['max_change_across_event_samples_relative']:.1e} of scale "
+        f"{m['scale']:.4g}; over the run {s['momentum_drift_relative']:.1e}"
+    )
+    w, r = s["without_recovery"], s.get("recovery")
+    ee = s.get("ee_final_error_m")
+    if r is not None:
+        lines.append(
+            f"  recovery at t = {r['t_s']:.4g} s ({r['planner']}, {r['ocp']['message']}): task_met {s['task_met']}"
+            + ("" if ee is None else f", ee error {ee:.3g} m")
+        )
+    lines.append(
+        f"  without recovery (open loop): task_met {w['task_met']}"
+        + ("" if w["ee_final_error_m"] is None else f", ee error {w['ee_final_error_m']:.3g} m")
+    )
+    return lines
 
 
 def _deg(values) -> str:
@@ -204,6 +244,7 @@ def format_summary(s: dict) -> str:
                 else ""
             )
         )
+    lines += event_lines(s)
     lines.append(task_line(s))
     lines += [f"  note: {n}" for n in s["notes"]]
     missed = {missed_message(e) for e in s.get("task", []) if not e["met"]}  # on stderr, once

@@ -75,10 +75,19 @@ def progress_hook(args: argparse.Namespace, duration_s: float, desc: str):
         bar.close()
 
 
+def _ratio(error, tolerance) -> float:
+    """error / tolerance; a zero tolerance (the joint range) gives 0 when met exactly, else inf."""
+    if error is None:
+        return math.inf
+    if tolerance == 0.0:
+        return 0.0 if error == 0.0 else math.inf
+    return error / tolerance
+
+
 def task_line(summary: dict) -> str:
     """``  task met: True (3 of 3 targets met under the physics, worst error/tolerance 0.0018)``."""
     entries = summary.get("task", [])
-    ratios = [math.inf if e["error"] is None else e["error"] / e["tolerance"] for e in entries]
+    ratios = [_ratio(e["error"], e["tolerance"]) for e in entries]
     worst = f", worst error/tolerance {max(ratios):.3g}" if ratios else ""
     met = sum(e["met"] for e in entries)
     return (

@@ -38,6 +38,10 @@ from fsjf.sim.brakes import constrained_acceleration
 from fsjf.sim.event_result import EventResult
 from fsjf.sim.ocp_execution import execute_ocp
 
+#: The soft joint barrier [deg] of a re-plan that starts outside the default one: one turn
+#: either way (without a barrier the solver spun joint 7 like a reaction wheel, -3610 deg,
+#: and missed the ee target; a barrier the start violates stalled it at 300 iterations).
+WIDE_BARRIER_DEG = 360.0
 #: Wall-time budget [s] of the recovery's execution on the physics.
 RECOVERY_EXECUTION_MAX_WALL_S = 300.0
 
@@ -74,6 +78,14 @@ def _columns(robot: Robot, reduced: Robot) -> tuple[list[int], list[int]]:
     return q_cols, v_cols
 
 
+def _task_rows(scenario, free) -> int:
+    """Rows of the scenario's task (eq 42): 3 per ee / base linear / angular, one per free joint for passive."""
+    rows = scenario.plan.get("rows", ())
+    return 3 * sum(r in ("ee_linear", "ee_angular", "base_linear", "base_angular") for r in rows) + (
+        "passive" in rows
+    ) * len(free)
+
+
 def replan(
     robot: Robot, scenario, t_s: float, q: np.ndarray, v: np.ndarray, modes: dict, ee_target_m, passive_targets_deg,
     *, t_eval: np.ndarray, overrides: dict | None = None, rtol: float = 1e-12, atol: float = 1e-12,
@@ -107,6 +119,17 @@ def replan(
         "model": "reduced model with the locked joints at their lock angles" if reduced is not robot else "full model",
     }  # fmt: skip
     warnings = []
+    task_rows = _task_rows(scenario, free)
+    if scenario.kind == "plan" and len(active) < task_rows:
+        warnings.append(
+            f"after the event at t = {t_s:g} s only {len(active)} joints are active for the task's {task_rows} "
+            f"rows ({', '.join(scenario.plan['rows'])}): the recovery plans the ee position at the end, "
+            "so the orientation and path targets cannot be held"
+        )
+    elif "ee_target_rpy_deg" in scenario.plan:
+        warnings.append(
+            "the recovery plans the ee position only: the ee orientation target is not planned for"
+        )
     if len(active) < rows:
         warnings.append(
             f"after the event at t = {t_s:g} s only {len(active)} joints are active for {rows} task rows "
@@ -119,11 +142,22 @@ def replan(
             warnings.append(f"recovery: {reach.reason}")
     settings = {**scenario.ocp, **overrides}
     position_deg = settings.get("position_bound_deg", DEFAULT_POSITION_BOUND_DEG)
+    outside = {k: math.degrees(q[robot.q_index(k)]) for k in reduced.joint_numbers}
+    outside = {k: a for k, a in outside.items() if abs(a) > position_deg}
+    if outside:  # a barrier the start violates blocks the solver (measured: 300 iterations, 0.2 m off)
+        worst = max(outside, key=lambda k: abs(outside[k]))
+        summary["position_barrier"] = (
+            f"widened to +-{WIDE_BARRIER_DEG:g} deg: at the event joint {worst} is already at "
+            f"{outside[worst]:.1f} deg, outside the +-{position_deg:g} deg barrier (the plan before the "
+            "event left the range); the limits verdict still judges the range"
+        )
+        position_deg = WIDE_BARRIER_DEG
     task = OcpTask(
         duration_s=horizon, knots=int(settings.get("knots", DEFAULT_KNOTS)), integrator=settings.get("integrator", "rk4"),
         ee_target_m=ee_target_m, ee_path=None, passive_targets_rad=targets, hold_base_attitude=False,
         rest_at_end=True, weights=OcpWeights(**settings.get("weights", {})), tau_max_Nm=settings.get("tau_max_Nm"),
-        position_bound_rad=math.radians(position_deg), use_robot_limits="position_bound_deg" not in settings,
+        position_bound_rad=math.radians(position_deg),
+        use_robot_limits="position_bound_deg" not in settings and not outside,
         velocity_bound_rad_s=settings.get("velocity_bound_rad_s"),
         max_iterations=int(settings.get("max_iterations", DEFAULT_MAX_ITERATIONS)),
         max_wall_s=settings.get("max_wall_s", 120.0),

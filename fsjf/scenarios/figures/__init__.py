@@ -11,6 +11,7 @@ regulate-passive (5.1.2)  ``fig06_passive_joints.png``, ``fig07_active_joints.pn
 track-ee-and-regulate     ``fig08_ee_position_passive.png``, ``fig09_ee_path.png``
 regulate-fixed-attitude   ``fig10_passive_base_attitude.png``
 kind = "pd" (5.2.2)       ``fig12_passive_pd.png``, ``fig13_active_pd.png``
+joint-mode events         ``events_joints.png``, ``events_momentum_energy.png`` (instead)
 every run                 ``physics_check.png`` (momentum and passive torque)
 ========================  ==================================================================
 
@@ -53,6 +54,7 @@ from matplotlib.figure import Figure
 from fsjf.fileio import atomic_write_bytes
 from fsjf.scenarios.figures.data import RunData
 from fsjf.scenarios.figures.drawing import DPI, STYLE, figure_title
+from fsjf.scenarios.figures.event_figures import events_joints, events_momentum_energy
 from fsjf.scenarios.figures.pd_figures import fig12, fig13
 from fsjf.scenarios.figures.physics_check import physics_check
 from fsjf.scenarios.figures.plan_figures import fig03, fig05, fig06, fig07, fig08, fig10, path_figure
@@ -73,6 +75,8 @@ FIGURES: dict[str, tuple[int | None, tuple[float, float]]] = {
     "fig12_passive_pd.png": (12, (10.0, 9.0)),
     "fig13_active_pd.png": (13, (11.0, 9.0)),
     "physics_check.png": (None, (10.0, 9.0)),
+    "events_joints.png": (None, (11.0, 6.0)),
+    "events_momentum_energy.png": (None, (11.0, 9.0)),
 }
 #: Paper figures per plan task (``scenario.plan["task"]``) and for ``kind = "pd"``.
 TASK_FIGURES: dict[str, tuple[str, ...]] = {
@@ -83,11 +87,15 @@ TASK_FIGURES: dict[str, tuple[str, ...]] = {
     "pd": ("fig12_passive_pd.png", "fig13_active_pd.png"),
 }
 CHECK_FIGURE = "physics_check.png"
+#: The figures of a run with joint-mode events (instead of the task's paper figures).
+EVENT_FIGURES = ("events_joints.png", "events_momentum_energy.png")
 
 
 def figure_names(run: ScenarioRun) -> list[str]:
     """File names :func:`scenario_figures` writes for ``run`` (in that order)."""
     scenario = run.scenario
+    if "events" in run.summary:  # a run with joint-mode events (fsjf.scenarios.event_task)
+        return [*EVENT_FIGURES, CHECK_FIGURE]
     task = "pd" if scenario.kind == "pd" else scenario.plan.get("task")
     return [*TASK_FIGURES.get(task, ()), CHECK_FIGURE]
 
@@ -120,6 +128,8 @@ def scenario_figures(run: ScenarioRun, out_dir: Path) -> list[Path]:
 
 
 _BUILDERS: dict[str, Callable[[Figure, RunData], None]] = {
+    "events_joints.png": events_joints,
+    "events_momentum_energy.png": events_momentum_energy,
     "fig03_ee_pose.png": fig03,
     "fig04_ee_path.png": path_figure,
     "fig05_joints.png": fig05,
@@ -133,6 +143,8 @@ _BUILDERS: dict[str, Callable[[Figure, RunData], None]] = {
     "physics_check.png": physics_check,
 }
 _QUANTITY: dict[str, str] = {
+    "events_joints.png": "joint angles with the joint-mode events",
+    "events_momentum_energy.png": "momentum and kinetic energy across the joint-mode events",
     "fig03_ee_pose.png": "end-effector position and attitude vs time (trajectory tracking)",
     "fig04_ee_path.png": "actual vs desired end-effector path (trajectory tracking)",
     "fig05_joints.png": "joint angles and velocities vs time (trajectory tracking)",
