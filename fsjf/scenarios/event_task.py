@@ -40,8 +40,6 @@ from fsjf.scenarios.limit_targets import judge_limits
 from fsjf.scenarios.ocp_task import physics_summary
 from fsjf.scenarios.planner_choice import choose_planner
 from fsjf.scenarios.targets import (
-    DEFAULT_TOLERANCES,
-    Target,
     apply_verdict,
     failure_set_text,
     judge_task,
@@ -83,15 +81,6 @@ def _nominal(robot: Robot, partition: Partition, scenario, q0, planner: str):
     )  # fmt: skip
     method = f"first-order plan ({planner}) tracked by computed torque, with joint-mode events"
     return PlanTracker(robot, partition, plan), plan, trajectory, planner, reason, method
-
-
-def _targets(scenario) -> tuple[Target, ...]:
-    out = list(scenario_targets(scenario))
-    extra = scenario.recovery.get("ee_target_m")
-    if extra is not None and "ee_target_m" not in scenario.plan:
-        tol = scenario.targets.get("ee_final_position_m", DEFAULT_TOLERANCES["ee_final_position_m"])
-        out.append(Target("ee_final_position", "ee_final_position_m", tuple(extra), tol, "m"))
-    return tuple(out)
 
 
 def _armed_modes(schedule: ModeSchedule) -> dict:
@@ -144,7 +133,7 @@ def run_event_task(
     )
     t_eval = np.linspace(0.0, duration, int(round(duration * samples_per_s)) + 1)
     common = {"t_eval": t_eval, "rtol": tol, "atol": tol, "scenario": scenario.name}
-    targets = _targets(scenario)
+    targets = scenario_targets(scenario)
     ee_target = scenario.plan.get("ee_target_m") or scenario.recovery.get("ee_target_m")
     notes, warnings = [], []
     open_loop = simulate_with_events(

@@ -80,6 +80,8 @@ def scenario_targets(scenario: Scenario) -> tuple[Target, ...]:
     """
     task = scenario.plan.get("task", "regulate-passive" if scenario.kind == "pd" else None)
     values = {**scenario.pd, **scenario.plan}
+    if "ee_target_m" not in values and "ee_target_m" in scenario.recovery:  # the ee motion after events
+        values["ee_target_m"] = scenario.recovery["ee_target_m"]
     held = task == "regulate-fixed-attitude" or "base_attitude_change_deg" in scenario.targets
     wanted_rotation = None
     if "ee_target_rpy_deg" in values:

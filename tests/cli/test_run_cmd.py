@@ -104,6 +104,15 @@ def test_a_tiny_wall_budget_stops_the_run_reports_and_exits_1(tmp_path, capsys):
         (["--passive", "1,2,3,4,5,6,7", "--target-deg=0,0,0,0,0,0,0"], "no active joint"),
         (["--max-wall-s", "0"], "--max-wall-s"),
         (["--max-wall-s", "nan"], "--max-wall-s"),
+        # joint-mode events (issue 15): the run [0, 40] s, joints 1..7, modes, one per joint and instant
+        (["--event=-1:3:free"], "-1.0 s is outside the run [0, 40] s"),
+        (["--event=41:3:free"], "41.0 s is outside the run [0, 40] s"),
+        (["--event=12:9:free"], "joint=9"),
+        (["--event=12:3:broken"], "one of active, free, locked"),
+        (["--event=12:3"], "T:J:MODE"),
+        (["--event=5:3:free", "--event=5:3:locked"], "one event per joint and instant"),
+        ([f"--event={k}:{k}:free" for k in range(2, 8)], "no active joint"),
+        (["--event=12:1:locked", "--event=13:1:locked"], "already 'locked'"),
     ],
 )
 def test_bad_input_one_line_exit_2(tmp_path, capsys, argv, needle):
@@ -128,3 +137,15 @@ def test_a_nan_ee_target_in_a_scenario_file_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert status == 2 and len(_lines(err)) == 1
     assert "'plan.ee_target_m': expected finite numbers" in err
+
+
+def test_an_event_on_the_command_line_runs_with_events(tmp_path, capsys):
+    """--event on a short pd-regulate: joint 2 goes free at 1 s; the record says so."""
+    out = tmp_path / "run"
+    status = main(["run", str(_short_pd(tmp_path)), "--event", "1:2:free", "--out", str(out), "--json"])
+    summary = json.loads(capsys.readouterr().out)
+    assert status in (0, 1)
+    (event,) = summary["events"]
+    assert (event["t_s"], event["joint"], event["old_mode"], event["new_mode"]) == (1.0, 2, "active", "free")
+    assert event["velocity_jump_norm"] == 0.0 and "without_recovery" in summary
+    assert (out / "events_joints.png").is_file() and (out / "events_momentum_energy.png").is_file()

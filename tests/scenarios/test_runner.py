@@ -38,7 +38,7 @@ def test_pd_regulate_follows_the_closed_form(runs):
     assert s["momentum_drift"] < 1e-6  # momentum scale ~1e4 SI: 1e-10 relative
 
 
-@pytest.mark.parametrize("name", sorted(known_scenarios()))
+@pytest.mark.parametrize("name", sorted(n for n in known_scenarios() if not load_scenario(n).events))
 def test_exact_planner_meets_the_physics(runs, name):
     s = _run(runs, name, "exact").summary
     assert max(s["replay"]["passive_error_deg"]) <= 0.05, s["replay"]

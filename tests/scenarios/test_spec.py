@@ -17,8 +17,14 @@ PAPER_SCENARIOS = {
 }
 
 
+#: The scenarios of issue 15 (joint-mode events during the task; tests/scenarios/test_event_task.py).
+EVENT_SCENARIOS = {"fail-during-track", "release-regulate-lock"}
+
+
 def test_shipped_scenarios():
-    assert set(known_scenarios()) == PAPER_SCENARIOS
+    assert set(known_scenarios()) == PAPER_SCENARIOS | EVENT_SCENARIOS
+    for name in PAPER_SCENARIOS:
+        assert load_scenario(name).events == () and load_scenario(name).locked == ()
     for name in PAPER_SCENARIOS:
         s = load_scenario(name)
         assert s.name == name and s.duration_s == 40.0

@@ -182,6 +182,14 @@ def test_every_shipped_task_implies_its_targets():
             "ee_orientation_path_deviation",
         ],
         "track-ee-and-regulate": ["ee_final_position", "ee_path_deviation", "passive_final_joint_1"],
+        # issue 15: the original track-ee targets; the ee target of [recovery] after the lock
+        "fail-during-track": [
+            "ee_final_position",
+            "ee_path_deviation",
+            "ee_final_orientation",
+            "ee_orientation_path_deviation",
+        ],
+        "release-regulate-lock": ["ee_final_position", "passive_final_joint_4"],
     }
 
 
