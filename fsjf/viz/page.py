@@ -130,6 +130,11 @@ def _legend(robot: Robot, replay: ReplayData) -> str:
         rows.append(
             swatch(LOCKED_JOINT_RGBA, "locked joint(s): " + ", ".join(map(str, replay.joints("locked"))))
         )
+    for t0, _, modes in replay.mode_segments()[1:]:
+        changed = ", ".join(
+            f"joint {k} {m}" for k, m in modes.items() if replay.modes_at(t0 - 1e-9).get(k) != m
+        )
+        rows.append(f"event at t = {t0:.4g} s: {html.escape(changed)} (colours follow the modes)")
     if replay.ee_desired_path() is not None:
         rows.append(swatch(DESIRED_PATH_RGB, "desired path"))
     rows.append(swatch(COM_RGB, "centre of mass"))
@@ -148,17 +153,31 @@ def replay_html(robot: Robot, result: Any, fps: float = 30, *, speed: float = 1.
             raise InvalidArgumentError(name, value, "a finite number > 0")
     replay = as_replay(result)
     check_fits(robot, replay)
-    scene = ArmScene(robot, replay.joints("passive"), replay.joints("locked"))
+    mode_joints = replay.mode_joints()
+    start = replay.modes_at(float(replay.t[0]))
+    passive = [k for k in replay.joints("passive") if start.get(k, "free") == "free"]
+    locked = [*replay.joints("locked"), *(k for k, m in start.items() if m == "locked")]
+    scene = ArmScene(robot, passive, locked, mode_joints)
     title = f"fsjf: {replay.metadata.get('scenario') or Path(replay.source).stem}"
     vis = meshcat.Visualizer(window=_Recorder(title, _legend(robot, replay)))
     scene.draw(vis, replay)
-    _, qs = resample(replay, fps, speed)
+    times, qs = resample(replay, fps, speed)
     scene.show(vis, qs[0])
+    variants = scene.mode_nodes()
+    for path, (joint, mode) in variants.items():
+        vis[path].set_property("visible", start.get(joint) == mode)
     animation = Animation(default_framerate=fps)
+    shown: dict[str, bool] = {}
     for frame, q in enumerate(qs):
+        modes = replay.modes_at(float(times[frame])) if variants else {}
         with animation.at_frame(vis, frame) as frame_vis:
             for path, matrix in scene.transforms(q).items():
                 frame_vis[path].set_transform(matrix)
+            for path, (joint, mode) in variants.items():  # the joint's colour follows its mode
+                visible = modes.get(joint) == mode
+                if shown.get(path) != visible or frame == len(qs) - 1:
+                    frame_vis[path].set_property("visible", "boolean", visible)
+                    shown[path] = visible
     vis.set_animation(animation, play=True, repetitions=1)
     return vis.static_html()
 

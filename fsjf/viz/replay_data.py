@@ -54,6 +54,27 @@ class ReplayData:
         except (TypeError, ValueError) as exc:
             raise ResultFileError(self.source, f"metadata {kind} joints {values!r} are not numbers") from exc
 
+    def mode_segments(self) -> list[tuple[float, float, dict[int, str]]]:
+        """``[(t_start, t_end [s], {joint: mode}), ...]`` of a run with joint-mode events
+        (metadata ``mode_segments``, :mod:`fsjf.sim.event_result`); ``[]`` for other runs."""
+        raw = self.metadata.get("mode_segments") or []
+        try:
+            return [(float(a), float(b), {int(k): str(m) for k, m in modes.items()}) for a, b, modes in raw]
+        except (TypeError, ValueError, AttributeError) as exc:
+            raise ResultFileError(self.source, f"metadata mode_segments is malformed ({exc})") from exc
+
+    def modes_at(self, t: float) -> dict[int, str]:
+        """``{joint: mode}`` at simulation time ``t`` [s] (the later segment at an event time)."""
+        segments = self.mode_segments()
+        return next((m for a, b, m in reversed(segments) if a <= t), segments[0][2] if segments else {})
+
+    def mode_joints(self) -> tuple[int, ...]:
+        """Joints whose mode changes during the run (their colours follow the modes)."""
+        segments = self.mode_segments()
+        return tuple(
+            sorted(k for k in (segments[0][2] if segments else {}) if len({m[k] for *_, m in segments}) > 1)
+        )
+
     def ee_desired_path(self) -> np.ndarray | None:
         """(M, 3) desired end-effector path [m] (inertial frame), or ``None``."""
         raw = self.metadata.get("ee_desired_path_m")

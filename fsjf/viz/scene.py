@@ -115,10 +115,13 @@ class ArmScene:
     Nodes (under ``/meshcat/fsjf``): ``robot/<joint name>`` per joint (world placement
     ``data.oMi``), with its geometry objects and, on the ee's joint, the ee triad as
     children; ``com`` (the centre of mass); ``ee_path`` and ``ee_desired_path`` (lines).
+    The objects of ``mode_joints`` (joints whose mode changes at events) are drawn once per
+    mode (:meth:`mode_nodes`), coloured as that mode: free red/orange, locked dark grey.
     """
 
-    def __init__(self, robot: Robot, passive=(), locked=()):
+    def __init__(self, robot: Robot, passive=(), locked=(), mode_joints=()):
         self.robot = robot
+        self.mode_joints = tuple(mode_joints)
         self.model = robot.model
         self.data = robot.model.createData()
         self.passive = tuple(passive)
@@ -145,9 +148,9 @@ class ArmScene:
             if f.type == pin.FrameType.BODY and frames[f.parentFrame].name in names
         }
 
-    def _colours(self) -> list[tuple[float, ...]]:
+    def _housings(self) -> list[bool]:
+        """Per geometry object: whether it is a joint's housing (robots/ssrms.urdf's material)."""
         materials = _urdf_materials(self.robot.source)
-        passive, locked = self._link_frames(self.passive), self._link_frames(self.locked)
         seen: dict[str, int] = {}
         out = []
         for obj in self.geom_model.geometryObjects:
@@ -155,13 +158,39 @@ class ArmScene:
             index = seen.get(link, 0)
             seen[link] = index + 1
             names = materials.get(link, [])
-            housing = index < len(names) and names[index] == _HOUSING_MATERIAL
-            rgba = tuple(float(c) for c in obj.meshColor)
-            if obj.parentFrame in passive:
-                rgba = PASSIVE_JOINT_RGBA if housing else PASSIVE_LINK_RGBA
-            elif obj.parentFrame in locked and housing:
-                rgba = LOCKED_JOINT_RGBA
-            out.append(rgba)
+            out.append(index < len(names) and names[index] == _HOUSING_MATERIAL)
+        return out
+
+    @staticmethod
+    def mode_colour(obj, housing: bool, mode: str) -> tuple[float, ...]:
+        """The colour of a joint's housing or link in ``mode`` (active: the URDF's)."""
+        if mode == "free":
+            return PASSIVE_JOINT_RGBA if housing else PASSIVE_LINK_RGBA
+        if mode == "locked" and housing:
+            return LOCKED_JOINT_RGBA
+        return tuple(float(c) for c in obj.meshColor)
+
+    def _colours(self) -> list[tuple[float, ...]]:
+        passive, locked = self._link_frames(self.passive), self._link_frames(self.locked)
+        out = []
+        for obj, housing in zip(self.geom_model.geometryObjects, self._housings(), strict=True):
+            mode = (
+                "free" if obj.parentFrame in passive else "locked" if obj.parentFrame in locked else "active"
+            )
+            out.append(self.mode_colour(obj, housing, mode))
+        return out
+
+    def mode_nodes(self) -> dict[str, tuple[int, str]]:
+        """``{node path: (joint, mode)}`` of the mode variants drawn for :attr:`mode_joints`:
+        each of their objects once per mode, under ``<joint node>/mode_<joint>_<mode>``; the
+        page shows the variant of the mode at each frame (``visible``)."""
+        out = {}
+        for joint in self.mode_joints:
+            frames = self._link_frames([joint])
+            for obj in self.geom_model.geometryObjects:
+                if obj.parentFrame in frames:
+                    for mode in ("active", "free", "locked"):
+                        out[f"{self._joint_path(obj.parentJoint)}/mode_{joint}_{mode}"] = (joint, mode)
         return out
 
     def draw(self, vis, replay: ReplayData | None = None) -> None:
@@ -170,16 +199,28 @@ class ArmScene:
 
         vis[_ROOT].delete()
         self.skipped = []
-        for obj, rgba in zip(self.geom_model.geometryObjects, self._colours(), strict=True):
+        changing = {f: k for k in self.mode_joints for f in self._link_frames([k])}
+        for obj, rgba, housing in zip(
+            self.geom_model.geometryObjects, self._colours(), self._housings(), strict=True
+        ):
             converted = _meshcat_geometry(obj)
             if converted is None:
                 self.skipped.append(obj.name)
                 continue
             geometry, offset = converted
-            material = mg.MeshPhongMaterial(color=_hex(rgba), opacity=float(rgba[3]))
-            node = vis[f"{self._joint_path(obj.parentJoint)}/{obj.name}"]
-            node.set_object(geometry, material)
-            node.set_transform(obj.placement.homogeneous @ offset)
+            joint_path = self._joint_path(obj.parentJoint)
+            variants = [("", rgba)]
+            if obj.parentFrame in changing:  # one copy per mode; the page shows the current one
+                k = changing[obj.parentFrame]
+                variants = [
+                    (f"mode_{k}_{m}/", self.mode_colour(obj, housing, m))
+                    for m in ("active", "free", "locked")
+                ]
+            for prefix, colour in variants:
+                material = mg.MeshPhongMaterial(color=_hex(colour), opacity=float(colour[3]))
+                node = vis[f"{joint_path}/{prefix}{obj.name}"]
+                node.set_object(geometry, material)
+                node.set_transform(obj.placement.homogeneous @ offset)
         ee = self.model.frames[self.robot.ee_frame_id]
         triad = vis[f"{self._joint_path(ee.parentJoint)}/{self.robot.ee_frame}_triad"]
         triad.set_object(mg.triad(TRIAD_SCALE_M))

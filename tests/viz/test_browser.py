@@ -153,3 +153,29 @@ def test_save_viewer_png_makes_a_small_picture(browser, replay_page, tmp_path):
         assert image.size == (640, 400)
     assert png.stat().st_size < 300_000
     assert int(np.sum(robot_mask(png))) >= MIN_ROBOT_PIXELS // 4
+
+
+def test_replay_page_colours_follow_joint_mode_events(browser, ssrms_light, tmp_path):
+    """Joint 3 active until 12 s, then free (red housing, orange link), locked from 25 s."""
+    active = {str(k): "active" for k in range(1, 8)}
+    segments = [
+        [0.0, 12.0, active],
+        [12.0, 25.0, {**active, "3": "free"}],
+        [25.0, 40.0, {**active, "3": "locked"}],
+    ]
+    result = write_result_npz(
+        tmp_path / "events.npz", ssrms_light, passive=(), metadata={"mode_segments": segments}
+    )
+    html = viz.write_replay_html(ssrms_light, result, tmp_path / "events.html", fps=30)
+    assert "event at t = 12 s: joint 3 free" in html.read_text()
+    shots = both(
+        *(
+            lambda t=t: screenshot(file_url(html, f"t={t}&legend=0"), tmp_path / f"t{t}.png")
+            for t in (5, 18, 30)
+        )
+    )
+    red = [robot_pixel_counts(png) for png in shots]
+    # active: no passive highlight; free: the highlight; locked: gone again (a dark housing)
+    assert red[0]["passive_joint"] + red[0]["passive_link"] < 20, red
+    assert red[1]["passive_joint"] >= 50 and red[1]["passive_link"] >= 400, red
+    assert red[2]["passive_joint"] + red[2]["passive_link"] < 20, red
