@@ -75,7 +75,8 @@ class ModeChange:
 class EventResult(SimulationResult):
     """A :class:`~fsjf.sim.results.SimulationResult` with joint-mode events.
 
-    Extra attributes:
+    Attributes:
+        (those of SimulationResult: t (N,) [s], q (N, nq), v (N, nv), tau (N, nv) [N m], ...)
         events: the :class:`ModeChange` records, in the order they happened.
         modes: (N, n) str, the mode of each model joint (columns: ``joint_numbers``) at
             each sample (a sample at an event time has the mode of the samples it sits with:

@@ -68,6 +68,14 @@ class ModeEvent:
     each event at most once.  With ``direction`` -1 (+1) an event whose ``g`` is already
     <= 0 (>= 0) when it is armed (at the start, after the events of the first instant)
     fires at once.  ``label`` describes the event in the record.
+
+    Attributes:
+        joint: the joint number (1-based) whose mode changes.
+        becomes: its new mode, one of :data:`JOINT_MODES`.
+        t_s: the event time [s], or ``None`` for a condition event.
+        condition: ``g(t [s], q (nq,), v (nv,)) -> float`` or an :class:`AngleReached`, or ``None``.
+        direction: the zero crossing that fires it (-1, 0, +1).
+        label: its description in the record.
     """
 
     joint: int
@@ -154,6 +162,13 @@ class ModeSchedule:
             it sets (e.g. a lock of a locked joint), naming the events.
         PartitionError: no active joint at the start, or an event sequence the schedule can
             produce that leaves no joint active.
+
+    Attributes:
+        initial_modes: ``{joint number: mode}`` of every model joint at the start.
+        events: the :class:`ModeEvent` tuple, as given.
+        n_joints: the arm's number of joints n.
+        t_span: ``(t0, t1)`` [s].
+        joint_numbers: the joints in the model.
     """
 
     initial_modes: Mapping[int, str]
