@@ -45,7 +45,7 @@ from fsjf.scenarios.targets import (
     judge_task,
     scenario_targets,
 )
-from fsjf.scenarios.task_reference import build_task, constant_reference
+from fsjf.scenarios.task_reference import build_task, constant_reference, sample_trajectory
 from fsjf.sim.budget import BUDGET_STATUS
 from fsjf.sim.events import simulate_with_events
 from fsjf.sim.joint_modes import ModeSchedule
@@ -92,12 +92,9 @@ def _armed_modes(schedule: ModeSchedule) -> dict:
 
 
 def _verdict(robot, partition, scenario, physics, targets, trajectory, duration) -> tuple[list, dict, bool]:
-    ee_desired = ee_rotation = None
-    if trajectory is not None:
-        points = [trajectory(t) for t in physics.t]
-        ee_desired = np.array([p.position for p in points]).reshape(-1, 3)
-        if trajectory.orientation is not None:
-            ee_rotation = np.array([p.rotation for p in points]).reshape(-1, 3, 3)
+    ee_desired, ee_rotation = sample_trajectory(trajectory, physics.t)
+    if ee_desired is not None:  # the viewer draws it
+        physics.metadata["ee_desired_path_m"] = ee_desired.tolist()
     entries = judge_task(physics, robot, partition, targets, ee_desired, ee_rotation)
     limits, limit_entries = judge_limits(robot, partition, physics, scenario)
     completed = physics.status == 0 and abs(float(physics.t[-1]) - duration) <= 1e-9 * max(1.0, duration)

@@ -76,6 +76,18 @@ def ee_trajectory(robot: Robot, plan: dict, q0: np.ndarray, duration_s: float) -
     return Trajectory(path, speed_profile(plan["profile"], duration_s, path.length), orientation)
 
 
+def sample_trajectory(trajectory: Trajectory | None, times) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """``(positions (N, 3) [m], rotations (N, 3, 3) or None)`` of an ee trajectory at ``times``
+    (N,) [s] (inertial frame); ``(None, None)`` without a trajectory."""
+    if trajectory is None:
+        return None, None
+    points = [trajectory(t) for t in times]
+    positions = np.array([p.position for p in points]).reshape(-1, 3)
+    if trajectory.orientation is None:
+        return positions, None
+    return positions, np.array([p.rotation for p in points]).reshape(-1, 3, 3)
+
+
 def build_task(robot: Robot, partition: Partition, scenario: Scenario, q0):
     """(rows, task_velocity(t, q), passive reference or None, ee trajectory or None).
 
