@@ -101,6 +101,15 @@ def _verdict(robot, partition, scenario, physics, targets, trajectory, duration)
     return entries + limit_entries, limits, bool(completed)
 
 
+def _replay_summary(robot, partition, physics, passive_target, ee_target) -> dict:
+    """:func:`physics_summary`, its passive torque taken where those joints are free (a
+    locked joint's row holds its brake torque)."""
+    out = physics_summary(robot, partition, physics, passive_target, ee_target)
+    free = [physics.tau[physics.mode_of(j) == "free", robot.v_index(j)] for j in partition.passive]
+    out["passive_torque_required_max_Nm"] = max((float(np.abs(x).max()) for x in free if x.size), default=0.0)
+    return out
+
+
 def run_event_task(
     scenario, robot: Robot, q0: np.ndarray, events: tuple[dict, ...], planner: str, *,
     clock, ocp_overrides: dict | None = None, tol: float = 1e-12, samples_per_s: int = 30,
@@ -194,7 +203,7 @@ def run_event_task(
         "locked_at_start": list(scenario.locked), "base_mass_kg": robot.base_mass_kg,
         "passive_target_deg": None if passive_target is None else list(passive_target),
         "passive_final_deg": np.degrees(physics.q[-1, [robot.q_index(j) for j in partition.passive]]).tolist(),
-        "replay": physics_summary(robot, partition, physics, passive_target, ee_target),
+        "replay": _replay_summary(robot, partition, physics, passive_target, ee_target),
         "events": event_records(robot, physics, scale),
         "momentum_continuity": momentum_continuity(robot, physics, scale),
         "momentum_drift": float(rel_drift * scale), "momentum_drift_relative": rel_drift, "momentum_scale": scale,

@@ -130,7 +130,7 @@ def test_cli_run_writes_outputs(tmp_path):
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
-        (["run", "nope"], "known scenarios: pd-regulate"),
+        (["run", "nope"], "known scenarios: " + ", ".join(sorted(known_scenarios()))),
         (["run", "pd-regulate", "--planner", "magic"], "invalid choice"),
     ],
 )
