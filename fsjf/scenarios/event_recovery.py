@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fsjf.coupling.partition import Partition
+from fsjf.coupling.terms import mass_matrix
 from fsjf.motion.ocp import OcpPlan, OcpTask, OcpWeights, plan_ocp
 from fsjf.motion.reachability import check_ee_reachability
 from fsjf.robot.model import Robot, load_robot
@@ -114,10 +115,13 @@ def replan(
         "planner": "ocp", "ee_target_m": None if ee_target_m is None else list(ee_target_m),
         "passive_targets_deg": {str(k): math.degrees(a) for k, a in targets.items()},
         "why": "the arm is moving at the event: the exact first-order relation needs zero generalized "
-        "momentum on every passive joint and a start from rest, so the rest of the task is re-planned by "
+        "momentum on every passive joint (see free_joint_generalized_momentum_Nms: a joint freed or braked "
+        "mid-run carries some) and a start from rest, so the rest of the task is re-planned by "
         "optimal control from the moving state (Crocoddyl, the new partition's zero-torque dynamics)",
         "model": "reduced model with the locked joints at their lock angles" if reduced is not robot else "full model",
     }  # fmt: skip
+    momenta = mass_matrix(robot, q) @ v  # generalized momenta at the event (zero at rest)
+    summary["free_joint_generalized_momentum_Nms"] = {str(k): float(momenta[robot.v_index(k)]) for k in free}
     warnings = []
     task_rows = _task_rows(scenario, free)
     if scenario.kind == "plan" and len(active) < task_rows:

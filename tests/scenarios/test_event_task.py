@@ -127,6 +127,13 @@ def test_fail_during_track_physics(fail_run):
     assert s["without_recovery"]["ee_final_error_m"] > 0.01
     task = {e["name"]: e for e in s["task"]}
     assert task["ee_final_position"]["met"]
+    # why no exact first-order re-plan: joint 1 (momentum-conserving) still has p_1 = 0 from
+    # rest, but joint 3 carries generalized momentum at the event
+    p = _mass(robot, event.q) @ event.v_after
+    scale = np.abs(p).max()
+    reported = s["recovery"]["free_joint_generalized_momentum_Nms"]
+    assert reported["1"] == pytest.approx(p[k1], abs=1e-9 * scale) and abs(p[k1]) <= 1e-9 * scale
+    assert reported["3"] == pytest.approx(p[k3], rel=1e-9) and abs(p[k3]) > 1e-3 * scale
     # 5 active joints after the event cannot hold 6 rows: the summary says so
     assert s["recovery"]["active_joints"] == [2, 4, 5, 6, 7]
     assert any("only 5 joints are active for the task's 6 rows" in w for w in s["warnings"])
