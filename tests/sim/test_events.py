@@ -327,3 +327,26 @@ def test_event_result_file_round_trip(robot, lock_run, tmp_path):
     assert np.allclose(event["velocity_jump"], lock_run.events[0].velocity_jump, rtol=0, atol=0)
     assert back.metadata["initial_modes"]["1"] == "free"
     assert list(back.passive_indices) == [robot.v_index(1)]
+
+
+def test_stop_after_event_ends_at_the_first_event_after_the_start(robot, q0, run):
+    """stop_after_event: the run of the module fixture, cut at its first event (joint 3 at
+    1.0 s), the same samples up to there; a condition event stops it the same way."""
+    events = [ModeEvent(3, "free", t_s=1.0), ModeEvent(4, "locked", t_s=1.5)]
+    schedule = ModeSchedule.for_robot(robot, {1: "free"}, events, t_span=(0.0, T_END))
+    cut = simulate_with_events(
+        robot, q0, np.zeros(robot.nv), (0.0, T_END), schedule, drive, stop_after_event=True, **TOL
+    )
+    assert cut.status == 0 and "stopped after the events at t = 1" in cut.message
+    assert [(e.t_s, e.joint) for e in cut.events] == [(1.0, 3)] and cut.t[-1] == 1.0
+    n = len(cut.t)
+    assert np.allclose(cut.q, run.q[:n], rtol=0, atol=1e-12) and np.array_equal(cut.t, run.t[:n])
+    assert np.array_equal(cut.events[0].v_after, run.events[0].v_after)
+    band = ModeEvent.when_angle_reaches(2, float(np.degrees(q0[robot.q_index(2)])) + 1.0, 0.01)
+    schedule = ModeSchedule.for_robot(robot, {1: "free"}, [band], t_span=(0.0, T_END))
+    hit = simulate_with_events(
+        robot, q0, np.zeros(robot.nv), (0.0, T_END), schedule, drive, stop_after_event=True, **TOL
+    )
+    (event,) = hit.events
+    assert event.cause == "condition" and hit.t[-1] == event.t_s < T_END
+    assert abs(np.degrees(event.q[robot.q_index(2)] - q0[robot.q_index(2)]) - 1.0) <= 0.01 + 1e-9
