@@ -318,11 +318,79 @@ class MotionDrivenAcceleration:
         return a
 
 
+@dataclass(frozen=True)
+class TorqueMapTerms:
+    """Eqs 57-60 and 63 at one state, exact form, in the paper's frames (module docstring).
+
+    Attributes (a active, p passive): M_tauA (a, a), C_tauA (a,); M_ptau (p, a), C_ptau (p,);
+    M_btau (6, a), C_btau (6,) (base rows inertial: linear then angular); M_etau (6, a),
+    C_etau (6,) (ee classical linear and angular acceleration, inertial axes); J_ee (6, nv)
+    (``LOCAL_WORLD_ALIGNED``); ee_rotation (3, 3), ee_position (3,) inertial.
+    """
+
+    M_tauA: np.ndarray
+    C_tauA: np.ndarray
+    M_ptau: np.ndarray
+    C_ptau: np.ndarray
+    M_btau: np.ndarray
+    C_btau: np.ndarray
+    M_etau: np.ndarray
+    C_etau: np.ndarray
+    J_ee: np.ndarray
+    ee_rotation: np.ndarray
+    ee_position: np.ndarray
+
+
+class TorqueMaps:
+    """The exact ``tau_A`` maps of :func:`second_order_coupling` as a fast callable for
+    controllers: ``(q, v) -> TorqueMapTerms``, with one ``M^-1`` (the exact M_ptau, M_btau
+    are the passive and base rows, active columns of ``M^-1``; ``M_tauA`` is the inverse of
+    its active block, eq 58) and no input validation per call.  Uses ``robot.data``."""
+
+    def __init__(self, robot: Robot, partition: Partition):
+        partition.check_robot(robot)
+        self.model, self.data, self.frame = robot.model, robot.data, robot.ee_frame_id
+        self.active = partition.active_indices
+        self.passive = partition.passive_indices
+        self.grid_aa = np.ix_(self.active, self.active)
+        self.eye = np.eye(robot.nv)
+        self.zero = np.zeros(robot.nv)
+
+    def __call__(self, q: np.ndarray, v: np.ndarray) -> TorqueMapTerms:
+        model, data, act = self.model, self.data, self.active
+        m = pin.crba(model, data, q)
+        m = np.triu(m) + np.triu(m, 1).T
+        c = pin.nonLinearEffects(model, data, q, v)
+        m_inv = np.linalg.solve(m, self.eye)
+        m_inv_c = m_inv @ c
+        jac = pin.computeFrameJacobian(model, data, q, self.frame, pin.LOCAL_WORLD_ALIGNED)
+        pin.forwardKinematics(model, data, q, v, self.zero)
+        pose = pin.updateFramePlacement(model, data, self.frame)
+        drift = pin.getFrameClassicalAcceleration(model, data, self.frame, pin.LOCAL_WORLD_ALIGNED).vector
+        m_tau = np.linalg.inv(m_inv[self.grid_aa])
+        rot6 = base_twist_world_from_local(q)
+        return TorqueMapTerms(
+            M_tauA=m_tau,
+            C_tauA=m_tau @ m_inv_c[act],
+            M_ptau=m_inv[np.ix_(self.passive, act)],
+            C_ptau=-m_inv_c[self.passive],
+            M_btau=rot6 @ m_inv[:6, act],
+            C_btau=-(rot6 @ m_inv_c[:6]) + _base_drift_world(q, v),
+            M_etau=jac @ m_inv[:, act],
+            C_etau=drift - jac @ m_inv_c,
+            J_ee=jac,
+            ee_rotation=pose.rotation.copy(),
+            ee_position=pose.translation.copy(),
+        )
+
+
 __all__ = [
     "BASE_INDICES",
     "ActiveElimination",
     "MotionDrivenAcceleration",
     "SecondOrderCoupling",
+    "TorqueMapTerms",
+    "TorqueMaps",
     "active_elimination",
     "base_passive_acceleration",
     "second_order_coupling",
