@@ -41,7 +41,9 @@ def register(subparsers) -> None:
         default="auto",
         help="auto (default): exact where every passive joint conserves its momentum and the task is "
         "first-order, else ocp; ocp: optimal control (Crocoddyl) executed with feedback; exact: the "
-        "exact first-order relation; paper: the printed relations",
+        "exact first-order relation; paper: the printed relations; task-pd: task-space PD on the "
+        "scenario's rows (exact eq 60/63 maps, eq 78 null space), closed loop; ocp+task-pd: the OCP "
+        "plan as task-pd's reference",
     )
     ocp = parser.add_argument_group("optimal-control planner (--planner ocp, or auto when it picks ocp)")
     ocp.add_argument("--knots", type=int, default=None, metavar="N", help="knot intervals (default 100)")

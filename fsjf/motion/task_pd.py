@@ -359,7 +359,7 @@ class TaskPD:
             "singular_times_s": list(mon.singular_times_s),
             "singular_times_truncated": mon.singular_calls > len(mon.singular_times_s),
             "calls": mon.calls,
-            "peak_active_torque_Nm": mon.peak_torque_Nm,
+            "peak_commanded_torque_Nm": mon.peak_torque_Nm,
         }
 
 

@@ -109,7 +109,20 @@ class OcpRun:
     warnings: list[str] = field(default_factory=list)
 
 
-def run_ocp(
+@dataclass
+class OcpPlanned:
+    """A solved OCP of a scenario, not yet executed: the ``plan``, its ``task``, the ee
+    reachability report (or ``None``), the solver part of ``summary["ocp"]``, notes, warnings."""
+
+    plan: OcpPlan
+    task: OcpTask
+    reach: object
+    summary: dict
+    notes: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+
+def plan_scenario_ocp(
     robot: Robot,
     partition: Partition,
     scenario,
@@ -117,11 +130,8 @@ def run_ocp(
     *,
     overrides: dict | None = None,
     first_order=None,
-    t_eval=None,
-    rtol: float = 1e-12,
-    atol: float = 1e-12,
-) -> OcpRun:
-    """Plan the scenario with :func:`plan_ocp` and execute it with feedback (see the module docstring)."""
+) -> OcpPlanned:
+    """Check the ee target's reachability and solve the scenario's OCP (module docstring)."""
     v0 = np.zeros(robot.nv)
     task = ocp_task_from_scenario(robot, scenario, q0, overrides)
     notes, warnings = [], []
@@ -140,18 +150,9 @@ def run_ocp(
     plan = plan_ocp(robot, partition, q0, v0, task, warm_start=warm)
     if not plan.status.converged:
         warnings.append(f"the OCP solve did not converge: {plan.status.message}")
-    physics = execute_ocp(
-        robot, partition, plan, feedback=True, t_eval=t_eval, rtol=rtol, atol=atol, scenario=scenario.name,
-        max_wall_s=EXECUTION_MAX_WALL_S,
-    )  # fmt: skip
-    tau_peak = float(np.abs(physics.tau).max()) if physics.tau.size else 0.0
     summary = {
-        **physics.metadata["ocp"],
-        "feedback": "sample-and-hold Riccati: u_k = us[k] - K[k] (x_k (-) xs[k]), clipped to the bounds",
         "warm_start": "first-order plan" if warm is not None else "rest",
         "tau_max_Nm": None if task.tau_max_Nm is None else np.asarray(task.tau_max_Nm).tolist(),
-        "peak_applied_torque_Nm": tau_peak,
-        "tau_bound_respected": bool(np.all(np.abs(physics.tau[:, partition.active_indices]) <= plan.tau_ub + 1e-9)),
         "position_bound_deg": None if task.position_bound_rad is None else math.degrees(task.position_bound_rad),
         "position_bound_within_robot_limits": bool(task.use_robot_limits),
         "velocity_bound_rad_s": task.velocity_bound_rad_s,
@@ -160,7 +161,37 @@ def run_ocp(
             "range_m": None if reach.range_m is None else list(reach.range_m), "com_m": list(reach.com_m),
         },
     }  # fmt: skip
-    return OcpRun(physics, plan, summary, notes, warnings)
+    return OcpPlanned(plan, task, reach, summary, notes, warnings)
+
+
+def run_ocp(
+    robot: Robot,
+    partition: Partition,
+    scenario,
+    q0: np.ndarray,
+    *,
+    overrides: dict | None = None,
+    first_order=None,
+    t_eval=None,
+    rtol: float = 1e-12,
+    atol: float = 1e-12,
+) -> OcpRun:
+    """Plan the scenario with :func:`plan_scenario_ocp` and execute it with feedback (see the module docstring)."""
+    planned = plan_scenario_ocp(robot, partition, scenario, q0, overrides=overrides, first_order=first_order)
+    plan = planned.plan
+    physics = execute_ocp(
+        robot, partition, plan, feedback=True, t_eval=t_eval, rtol=rtol, atol=atol, scenario=scenario.name,
+        max_wall_s=EXECUTION_MAX_WALL_S,
+    )  # fmt: skip
+    tau_peak = float(np.abs(physics.tau).max()) if physics.tau.size else 0.0
+    summary = {
+        **physics.metadata["ocp"],
+        "feedback": "sample-and-hold Riccati: u_k = us[k] - K[k] (x_k (-) xs[k]), clipped to the bounds",
+        "peak_applied_torque_Nm": tau_peak,
+        "tau_bound_respected": bool(np.all(np.abs(physics.tau[:, partition.active_indices]) <= plan.tau_ub + 1e-9)),
+        **planned.summary,
+    }  # fmt: skip
+    return OcpRun(physics, plan, summary, planned.notes, planned.warnings)
 
 
 def physics_summary(robot: Robot, partition: Partition, physics, passive_target_deg, ee_target_m) -> dict:
@@ -186,7 +217,9 @@ def physics_summary(robot: Robot, partition: Partition, physics, passive_target_
 __all__ = [
     "OcpRun",
     "ee_trajectory",
+    "OcpPlanned",
     "ocp_task_from_scenario",
+    "plan_scenario_ocp",
     "physics_summary",
     "run_ocp",
     "warm_start_from",

@@ -8,7 +8,7 @@ from fsjf.robot.model import Robot
 from fsjf.scenarios.spec import Scenario
 
 #: Every planner a scenario may be run with.
-PLANNERS = ("auto", "ocp", "exact", "paper")
+PLANNERS = ("auto", "ocp", "exact", "paper", "task-pd", "ocp+task-pd")
 
 
 def choose_planner(

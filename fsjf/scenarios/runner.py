@@ -11,6 +11,10 @@
   statistics.  ``planner="auto"`` (:func:`~fsjf.scenarios.planner_choice.choose_planner`)
   picks ``exact`` where every passive joint conserves its momentum and no torque bound is
   asked for, else ``ocp``.
+- ``kind = "plan"`` with ``planner="task-pd"`` or ``"ocp+task-pd"``: the task-space PD of
+  :mod:`fsjf.motion.task_pd` on the scenario's rows, tracking its reference or an OCP plan
+  (:mod:`fsjf.scenarios.task_pd_task`); ``summary["task_pd"]`` holds its gains, damping and
+  what its singularity monitor saw.  The exact/paper branch is :mod:`fsjf.scenarios.first_order_task`.
 - ``kind = "pd"``: the PD law of eq 82 (``planner`` picks eq 56 or eq 49 for M_PA, C_PA)
   run closed loop in the torque-driven simulator; compared with the closed-form
   solution of ``e'' + K_D e' + K_P e = 0``.
@@ -29,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from fsjf.coupling.first_order import NoExactFirstOrderRelation, first_order_coupling
+from fsjf.coupling.first_order import first_order_coupling
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.motion.first_order_planner import Plan, plan_first_order
@@ -38,15 +42,17 @@ from fsjf.motion.reachability import require_within_reach
 from fsjf.robot.model import Robot
 from fsjf.robot.resolve import as_robot
 from fsjf.robot.state import make_configuration
+from fsjf.scenarios.first_order_task import run_first_order
 from fsjf.scenarios.limit_targets import judge_limits
 from fsjf.scenarios.ocp_task import physics_summary, run_ocp
 from fsjf.scenarios.planner_choice import PLANNERS, choose_planner
 from fsjf.scenarios.spec import Scenario, as_scenario
 from fsjf.scenarios.targets import apply_verdict, failure_set_text, judge_task, scenario_targets
+from fsjf.scenarios.task_pd_task import run_task_pd
 from fsjf.scenarios.task_reference import build_task as _build_task
 from fsjf.scenarios.task_reference import constant_reference as _constant
 from fsjf.sim.budget import BUDGET_STATUS, check_budget
-from fsjf.sim.replay import ReplayReport, attitude_change_deg, ee_positions, replay_plan
+from fsjf.sim.replay import ReplayReport, attitude_change_deg, ee_positions
 from fsjf.sim.simulate import SimulationResult, monitor, simulate_torque
 from fsjf.validation import UNSET, renamed_keyword
 
@@ -159,7 +165,9 @@ def run_scenario(
         planner: one of :data:`PLANNERS`: ``"auto"`` (default:
             :func:`~fsjf.scenarios.planner_choice.choose_planner`), ``"ocp"`` (optimal control
             executed with feedback), ``"exact"`` (the exact first-order relation, else the
-            eq 82 PD fallback) or ``"paper"`` (the printed relations).
+            eq 82 PD fallback), ``"paper"`` (the printed relations), ``"task-pd"`` (task-space
+            PD on the scenario's rows and reference) or ``"ocp+task-pd"`` (task-pd tracking
+            the OCP plan).
         robot: the arm: a Robot, a robot name or a URDF path (default SSRMS).
             (``robot_path=`` is its deprecated old name.)
         ee_frame: the end-effector frame (default: the robot's).
@@ -169,7 +177,8 @@ def run_scenario(
             ``max_wall_s``; ``inf``: unbounded); past it the simulation stops and the run
             reports ``completed: false`` and ``task_met: false``.
         progress: ``progress(t)``, called with the simulated time [s] as it advances, or ``None``.
-        ocp_overrides: ``knots``, ``integrator``, ``tau_max_Nm`` beating the scenario's ``[ocp]``.
+        ocp_overrides: ``knots``, ``integrator``, ``tau_max_Nm`` beating the scenario's ``[ocp]``
+            (planners ``ocp`` and ``ocp+task-pd``).
 
     Returns:
         A :class:`ScenarioRun`; ``summary`` is the ``summary.json`` content, whose
@@ -203,7 +212,7 @@ def run_scenario(
         planner, planner_reason = choose_planner(
             robot, partition, scenario, q0, ocp_overrides.get("tau_max_Nm")
         )
-    elif planner == "ocp" and scenario.kind == "pd":
+    elif planner not in ("exact", "paper") and scenario.kind == "pd":
         raise InvalidArgumentError("planner", planner, "auto, exact or paper for a PD scenario (kind = pd)")
     duration = scenario.duration_s
     passive_q = [robot.q_index(j) for j in partition.passive]
@@ -279,78 +288,40 @@ def run_scenario(
         summary["ocp"]["passive_final_error_deg"] = replay_summary["passive_error_deg"]
         summary["ocp"]["ee_final_error_m"] = replay_summary["ee_error_m"]
         passive_final = np.degrees(plan.q[-1, passive_q]).tolist()
-    else:
-        rows, task_velocity, reference, trajectory = _build_task(robot, partition, scenario, q0)
+    elif planner in ("task-pd", "ocp+task-pd"):
         passive_target = scenario.plan.get("passive_target_deg")
-        fallback = None
-        if planner == "exact":
-            check = first_order_coupling(robot, partition, q0, "exact")
-            if not check.exists:
-                fallback = check.reason
-        if fallback is None:
-            try:
-                plan = plan_first_order(
-                    robot,
-                    partition,
-                    q0,
-                    rows,
-                    task_velocity,
-                    duration,
-                    form=planner,
-                    steps=scenario.plan["steps"],
-                    damping=scenario.plan["damping"],
-                )
-            except NoExactFirstOrderRelation as exc:  # lost conservation along the way
-                fallback = str(exc)
-        if fallback is not None:
-            if reference is None:
-                raise InvalidArgumentError(
-                    f"scenario {scenario.name}",
-                    planner,
-                    "a task with a passive reference for the second-order fallback",
-                )
-            kp = scenario.fallback.get("kp", 1.0)
-            kd = scenario.fallback.get("kd", 2.0)
-            null_damping = scenario.fallback.get("null_space_damping", 0.0)
-            notes.append(f"no exact first-order plan: {fallback}")
-            notes.append(
-                f"switched to second-order control: PD (eq 82, exact) along the same reference, "
-                f"K_P = {kp}, K_D = {kd}, eq 78 null-space term zeta = -{null_damping} thetadot_A"
-            )
-            method = "second-order PD fallback (eq 82, exact)"
-            physics = _run_pd(
-                robot, partition, q0, duration, reference, kp, kd, "exact", scenario.name, null_damping, clock
-            )
-            ref = np.array([reference(t)[0] for t in physics.t])
-            replay_summary = {
-                "passive_final_deg": np.degrees(physics.q[-1, passive_q]).tolist(),
-                "passive_error_deg": np.degrees(np.abs(physics.q[:, passive_q] - ref).max(axis=0)).tolist(),
-                "passive_error_meaning": "max over time of |physics - reference|",
-                "ee_error_m": None,
-                "base_attitude_change_deg": attitude_change_deg(physics.q[0], physics.q[-1]),
-                "passive_torque_required_max_Nm": float(
-                    np.abs(physics.tau[:, partition.passive_indices]).max()
-                ),
-            }
-            passive_final = replay_summary["passive_final_deg"]
-        else:
-            method = f"first-order plan ({'exact relation' if planner == 'exact' else 'eq 14-16, paper'}) + physics replay"
-            warnings.extend(plan.warnings)
-            replay = replay_plan(
-                robot,
-                partition,
-                plan,
-                scenario=scenario.name,
-                rtol=SIM_TOL,
-                atol=SIM_TOL,
-                **clock(),
-            )
-            physics = replay.result
-            replay_summary = replay.summary()
-            replay_summary["passive_error_meaning"] = "max over time of |physics - plan|"
-            if "ee_linear" not in rows:
-                replay_summary["ee_error_m"] = None
-            passive_final = np.degrees(plan.q[-1, passive_q]).tolist()
+        tpd = run_task_pd(
+            robot, partition, scenario, q0, with_ocp=planner == "ocp+task-pd", ocp_overrides=ocp_overrides,
+            t_eval=np.linspace(0.0, duration, int(round(duration * SAMPLES_PER_S)) + 1),
+            rtol=SIM_TOL, atol=SIM_TOL, sim_options=clock,
+        )  # fmt: skip
+        physics, plan, trajectory, reference = tpd.physics, tpd.plan, tpd.trajectory, tpd.reference
+        notes.extend(tpd.notes)
+        warnings.extend(tpd.warnings)
+        summary["task_pd"] = tpd.summary
+        if tpd.ocp_summary is not None:
+            summary["ocp"] = tpd.ocp_summary
+        method = tpd.method
+        replay_summary = physics_summary(
+            robot, partition, physics, passive_target, scenario.plan.get("ee_target_m")
+        )
+        passive_final = replay_summary["passive_final_deg"]
+    else:
+        passive_target = scenario.plan.get("passive_target_deg")
+        fo = run_first_order(
+            robot, partition, scenario, q0, planner, sim_options=clock(), tol=SIM_TOL,
+            run_pd=lambda *args: _run_pd(*args, clock=clock),
+        )  # fmt: skip
+        physics, plan, replay, reference, trajectory = (
+            fo.physics,
+            fo.plan,
+            fo.replay,
+            fo.reference,
+            fo.trajectory,
+        )
+        method, replay_summary, passive_final = fo.method, fo.replay_summary, fo.passive_final_deg
+        notes.extend(fo.notes)
+        warnings.extend(fo.warnings)
 
     completed = physics.success and abs(float(physics.t[-1]) - duration) <= 1e-9 * max(1.0, duration)
     if not completed:

@@ -23,6 +23,11 @@ Schema (every scenario)::
                                   tau_max_Nm, velocity_bound_rad_s, position_bound_deg,
                                   max_iterations, max_wall_s, warm_start ("rest" |
                                   "first-order"), and [ocp.weights] (OcpWeights)
+    [task_pd] (optional)          --planner task-pd / ocp+task-pd: kp [1/s^2], kd [1/s],
+                                  weights (each a number or a table {row block: number}),
+                                  damping, singular_threshold, max_damping,
+                                  null_space_damping [1/s], posture_gain [1/s^2], metric
+                                  (fsjf.motion.task_pd.TaskPD)
     [pd]    (kind = "pd")         passive_target_deg, kp [1/s^2], kd [1/s], settle_band_deg,
                                   null_space_damping (eq 78's zeta = -c thetadot_A; default 0,
                                   eq 82 as printed)
@@ -43,14 +48,21 @@ Errors name the file and the key (:class:`~fsjf.errors.ScenarioError`).
 
 from __future__ import annotations
 
-import math
 import sys
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
 
 from fsjf.errors import InvalidArgumentError, ScenarioError, UnknownScenarioError
+from fsjf.scenarios.spec_tables import (  # noqa: F401  (re-exported)
+    INTEGRATORS,
+    OCP_WEIGHTS,
+    TASK_PD_KEYS,
+    WARM_STARTS,
+    _Reader,
+    ocp_table,
+    task_pd_table,
+)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -72,12 +84,6 @@ TARGET_KEYS = (
 )
 #: Default wall-time budget of a scenario's simulations [s].
 DEFAULT_MAX_WALL_S = 120.0
-INTEGRATORS = ("rk4", "euler")
-WARM_STARTS = ("rest", "first-order")
-#: The weights ``[ocp.weights]`` may set (the fields of fsjf.motion.ocp.OcpWeights).
-OCP_WEIGHTS = (
-    "control", "velocity", "ee_path", "ee_final", "passive_final", "rest_final", "limits", "base_attitude",
-)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -98,6 +104,7 @@ class Scenario:
         limits: ``{"effort_Nm": N m, "velocity_rad_s": rad/s}`` tightening the robot's
             limits for every joint (``[limits]``; never loosening them).
         source: the file it came from.
+        ocp, task_pd: the ``[ocp]`` and ``[task_pd]`` tables (only the keys given).
     """
 
     name: str
@@ -118,6 +125,7 @@ class Scenario:
     max_wall_s: float = DEFAULT_MAX_WALL_S
     source: str = ""
     ocp: dict = field(default_factory=dict)
+    task_pd: dict = field(default_factory=dict)
 
 
 def scenario_dir():
@@ -132,65 +140,6 @@ def known_scenarios() -> list[str]:
         Sorted names, e.g. ``"pd-regulate"`` (no physical quantities).
     """
     return sorted(p.name[: -len(".toml")] for p in scenario_dir().iterdir() if p.name.endswith(".toml"))
-
-
-class _Reader:
-    """Typed access to a TOML table that names the file and key on every error."""
-
-    def __init__(self, data: dict, source: str, prefix: str = ""):
-        self.data, self.source, self.prefix = data, source, prefix
-
-    def fail(self, key: str, reason: str) -> ScenarioError:
-        return ScenarioError(f"scenario {self.source}: key {self.prefix + key!r}: {reason}")
-
-    def get(self, key: str, default: Any = ..., *, kind: type | tuple = object) -> Any:
-        if key not in self.data:
-            if default is ...:
-                raise self.fail(key, "missing")
-            return default
-        value = self.data[key]
-        if kind is float and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        if not isinstance(value, kind) or isinstance(value, bool) and kind is not bool:
-            raise self.fail(key, f"expected {getattr(kind, '__name__', kind)}, got {value!r}")
-        return value
-
-    def number(self, key: str, default: Any = ..., *, positive: bool = False, non_negative: bool = False):
-        value = self.get(key, default, kind=(int, float))
-        if value is None:
-            return None
-        value = float(value)
-        if not math.isfinite(value):
-            raise self.fail(key, f"expected a finite number, got {value!r}")
-        if positive and not value > 0:
-            raise self.fail(key, f"expected a number > 0, got {value!r}")
-        if non_negative and value < 0:
-            raise self.fail(key, f"expected a number >= 0, got {value!r}")
-        return value
-
-    def numbers(self, key: str, default: Any = ..., *, length: int | None = None) -> tuple | None:
-        value = self.get(key, default, kind=list)
-        if value is None:
-            return None
-        if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value):
-            raise self.fail(key, f"expected a list of numbers, got {value!r}")
-        if not all(math.isfinite(x) for x in value):
-            raise self.fail(key, f"expected finite numbers (no nan or inf), got {value!r}")
-        if length is not None and len(value) != length:
-            raise self.fail(key, f"expected {length} numbers, got {len(value)}")
-        if not all(math.isfinite(x) for x in value):
-            raise self.fail(key, f"expected finite numbers, got {value!r}")
-        return tuple(float(x) for x in value)
-
-    def choice(self, key: str, choices: tuple[str, ...], default: Any = ...) -> str:
-        value = self.get(key, default, kind=str)
-        if value not in choices:
-            raise self.fail(key, f"{value!r} is not one of {', '.join(choices)}")
-        return value
-
-    def table(self, key: str, required: bool = False) -> _Reader:
-        value = self.get(key, ... if required else {}, kind=dict)
-        return _Reader(value, self.source, f"{self.prefix}{key}.")
 
 
 def _check_joint_list(reader: _Reader, key: str) -> tuple[int, ...]:
@@ -219,6 +168,7 @@ ALLOWED_KEYS = {
         "limits",
         "max_wall_s",
         "ocp",
+        "task_pd",
     },
     "base": {"mass_kg", "inertia_diag_kg_m2"},
     "plan": {
@@ -250,33 +200,8 @@ ALLOWED_KEYS = {
         "warm_start",
         "weights",
     },
+    "task_pd": set(TASK_PD_KEYS),
 }
-
-
-def _ocp_table(top: _Reader) -> dict:
-    """The validated ``[ocp]`` table (only the keys given)."""
-    ocp = top.table("ocp")
-    out: dict = {}
-    for key in ("knots", "max_iterations"):
-        if key in ocp.data:
-            value = ocp.get(key, kind=int)
-            if value < 1:
-                raise ocp.fail(key, f"expected a whole number >= 1, got {value!r}")
-            out[key] = value
-    for key in ("knot_interval_s", "tau_max_Nm", "velocity_bound_rad_s", "position_bound_deg", "max_wall_s"):
-        if key in ocp.data:
-            out[key] = ocp.number(key, positive=True)
-    if "integrator" in ocp.data:
-        out["integrator"] = ocp.choice("integrator", INTEGRATORS)
-    if "warm_start" in ocp.data:
-        out["warm_start"] = ocp.choice("warm_start", WARM_STARTS)
-    if "weights" in ocp.data:
-        weights = ocp.table("weights")
-        for key in weights.data:
-            if key not in OCP_WEIGHTS:
-                raise weights.fail(key, f"unknown; allowed: {', '.join(OCP_WEIGHTS)}")
-        out["weights"] = {key: weights.number(key, non_negative=True) for key in weights.data}
-    return out
 
 
 def _check_keys(data: dict, source: str) -> None:
@@ -389,7 +314,8 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
         },
         max_wall_s=top.number("max_wall_s", DEFAULT_MAX_WALL_S, positive=True),
         source=source,
-        ocp=_ocp_table(top),
+        ocp=ocp_table(top),
+        task_pd=task_pd_table(top),
     )
 
 

@@ -1,0 +1,115 @@
+"""A ``kind = "plan"`` scenario with ``planner = "exact"`` or ``"paper"``: the first-order
+plan (:func:`fsjf.motion.first_order_planner.plan_first_order`) and its physics replay, or,
+where the exact planner finds no first-order relation (a passive joint that does not
+conserve its generalized momentum), the second-order PD fallback (eq 82 along the same
+passive reference, closed loop), said so in ``notes``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fsjf.coupling.first_order import NoExactFirstOrderRelation, first_order_coupling
+from fsjf.coupling.partition import Partition
+from fsjf.errors import InvalidArgumentError
+from fsjf.motion.first_order_planner import Plan, plan_first_order
+from fsjf.robot.model import Robot
+from fsjf.scenarios.task_reference import build_task
+from fsjf.sim.replay import ReplayReport, attitude_change_deg, replay_plan
+from fsjf.sim.results import SimulationResult
+
+
+@dataclass
+class FirstOrderRun:
+    """What the branch produced: the physics, the plan and replay (``None`` for the PD
+    fallback), the passive reference and ee trajectory, ``method``, the ``replay`` summary
+    block, the final passive angles [deg], notes and warnings."""
+
+    physics: SimulationResult
+    plan: Plan | None
+    replay: ReplayReport | None
+    reference: object
+    trajectory: object
+    method: str
+    replay_summary: dict
+    passive_final_deg: list
+    notes: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+
+def run_first_order(
+    robot: Robot, partition: Partition, scenario, q0, planner: str, *, run_pd, sim_options: dict, tol: float
+) -> FirstOrderRun:
+    """Plan and replay (or fall back to PD) ``scenario`` with ``planner`` (``exact``/``paper``).
+
+    ``run_pd(robot, partition, q0, duration, reference, kp, kd, form, name, null_damping)``
+    runs the fallback (the runner's); ``sim_options`` (``max_wall_s``, ``progress``) and
+    ``tol`` (rtol = atol) go to the replay.
+    """
+    rows, task_velocity, reference, trajectory = build_task(robot, partition, scenario, q0)
+    duration = scenario.duration_s
+    passive_q = [robot.q_index(j) for j in partition.passive]
+    notes: list[str] = []
+    warnings: list[str] = []
+    fallback = plan = replay = None
+    if planner == "exact":
+        check = first_order_coupling(robot, partition, q0, "exact")
+        if not check.exists:
+            fallback = check.reason
+    if fallback is None:
+        try:
+            plan = plan_first_order(
+                robot, partition, q0, rows, task_velocity, duration, form=planner,
+                steps=scenario.plan["steps"], damping=scenario.plan["damping"],
+            )  # fmt: skip
+        except NoExactFirstOrderRelation as exc:  # lost conservation along the way
+            fallback = str(exc)
+    if fallback is not None:
+        if reference is None:
+            raise InvalidArgumentError(
+                f"scenario {scenario.name}",
+                planner,
+                "a task with a passive reference for the second-order fallback",
+            )
+        kp = scenario.fallback.get("kp", 1.0)
+        kd = scenario.fallback.get("kd", 2.0)
+        null_damping = scenario.fallback.get("null_space_damping", 0.0)
+        notes.append(f"no exact first-order plan: {fallback}")
+        notes.append(
+            f"switched to second-order control: PD (eq 82, exact) along the same reference, "
+            f"K_P = {kp}, K_D = {kd}, eq 78 null-space term zeta = -{null_damping} thetadot_A"
+        )
+        physics = run_pd(
+            robot, partition, q0, duration, reference, kp, kd, "exact", scenario.name, null_damping
+        )
+        ref = np.array([reference(t)[0] for t in physics.t])
+        replay_summary = {
+            "passive_final_deg": np.degrees(physics.q[-1, passive_q]).tolist(),
+            "passive_error_deg": np.degrees(np.abs(physics.q[:, passive_q] - ref).max(axis=0)).tolist(),
+            "passive_error_meaning": "max over time of |physics - reference|",
+            "ee_error_m": None,
+            "base_attitude_change_deg": attitude_change_deg(physics.q[0], physics.q[-1]),
+            "passive_torque_required_max_Nm": float(np.abs(physics.tau[:, partition.passive_indices]).max()),
+        }
+        return FirstOrderRun(
+            physics, None, None, reference, trajectory, "second-order PD fallback (eq 82, exact)",
+            replay_summary, replay_summary["passive_final_deg"], notes, warnings,
+        )  # fmt: skip
+    warnings.extend(plan.warnings)
+    replay = replay_plan(robot, partition, plan, scenario=scenario.name, rtol=tol, atol=tol, **sim_options)
+    replay_summary = replay.summary()
+    replay_summary["passive_error_meaning"] = "max over time of |physics - plan|"
+    if "ee_linear" not in rows:
+        replay_summary["ee_error_m"] = None
+    method = (
+        f"first-order plan ({'exact relation' if planner == 'exact' else 'eq 14-16, paper'}) + physics replay"
+    )
+    return FirstOrderRun(
+        replay.result, plan, replay, reference, trajectory, method, replay_summary,
+        np.degrees(plan.q[-1, passive_q]).tolist(), notes, warnings,
+    )  # fmt: skip
+
+
+__all__ = ["FirstOrderRun", "run_first_order"]

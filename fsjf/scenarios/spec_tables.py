@@ -1,0 +1,135 @@
+"""The typed TOML reader of :mod:`fsjf.scenarios.spec` and its planner tables ``[ocp]``
+and ``[task_pd]`` (only the keys given are returned; defaults live with their planner)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from fsjf.errors import ScenarioError
+
+INTEGRATORS = ("rk4", "euler")
+WARM_STARTS = ("rest", "first-order")
+#: The weights ``[ocp.weights]`` may set (the fields of fsjf.motion.ocp.OcpWeights).
+OCP_WEIGHTS = (
+    "control", "velocity", "ee_path", "ee_final", "passive_final", "rest_final", "limits", "base_attitude",
+)  # fmt: skip
+#: ``[task_pd]`` keys (fsjf.motion.task_pd.TaskPD's settings).
+TASK_PD_KEYS = (
+    "kp", "kd", "weights", "damping", "singular_threshold", "max_damping", "null_space_damping",
+    "posture_gain", "metric",
+)  # fmt: skip
+#: Row blocks a ``[task_pd]`` gain table may name (fsjf.motion.task_pd.TASK_BLOCKS and alias).
+TASK_PD_BLOCKS = ("ee_linear", "ee_angular", "passive", "base_angular", "base_attitude")
+
+
+class _Reader:
+    """Typed access to a TOML table that names the file and key on every error."""
+
+    def __init__(self, data: dict, source: str, prefix: str = ""):
+        self.data, self.source, self.prefix = data, source, prefix
+
+    def fail(self, key: str, reason: str) -> ScenarioError:
+        return ScenarioError(f"scenario {self.source}: key {self.prefix + key!r}: {reason}")
+
+    def get(self, key: str, default: Any = ..., *, kind: type | tuple = object) -> Any:
+        if key not in self.data:
+            if default is ...:
+                raise self.fail(key, "missing")
+            return default
+        value = self.data[key]
+        if kind is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if not isinstance(value, kind) or isinstance(value, bool) and kind is not bool:
+            raise self.fail(key, f"expected {getattr(kind, '__name__', kind)}, got {value!r}")
+        return value
+
+    def number(self, key: str, default: Any = ..., *, positive: bool = False, non_negative: bool = False):
+        value = self.get(key, default, kind=(int, float))
+        if value is None:
+            return None
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.fail(key, f"expected a finite number, got {value!r}")
+        if positive and not value > 0:
+            raise self.fail(key, f"expected a number > 0, got {value!r}")
+        if non_negative and value < 0:
+            raise self.fail(key, f"expected a number >= 0, got {value!r}")
+        return value
+
+    def numbers(self, key: str, default: Any = ..., *, length: int | None = None) -> tuple | None:
+        value = self.get(key, default, kind=list)
+        if value is None:
+            return None
+        if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value):
+            raise self.fail(key, f"expected a list of numbers, got {value!r}")
+        if not all(math.isfinite(x) for x in value):
+            raise self.fail(key, f"expected finite numbers (no nan or inf), got {value!r}")
+        if length is not None and len(value) != length:
+            raise self.fail(key, f"expected {length} numbers, got {len(value)}")
+        if not all(math.isfinite(x) for x in value):
+            raise self.fail(key, f"expected finite numbers, got {value!r}")
+        return tuple(float(x) for x in value)
+
+    def choice(self, key: str, choices: tuple[str, ...], default: Any = ...) -> str:
+        value = self.get(key, default, kind=str)
+        if value not in choices:
+            raise self.fail(key, f"{value!r} is not one of {', '.join(choices)}")
+        return value
+
+    def table(self, key: str, required: bool = False) -> _Reader:
+        value = self.get(key, ... if required else {}, kind=dict)
+        return _Reader(value, self.source, f"{self.prefix}{key}.")
+
+
+def ocp_table(top: _Reader) -> dict:
+    """The validated ``[ocp]`` table (only the keys given)."""
+    ocp = top.table("ocp")
+    out: dict = {}
+    for key in ("knots", "max_iterations"):
+        if key in ocp.data:
+            value = ocp.get(key, kind=int)
+            if value < 1:
+                raise ocp.fail(key, f"expected a whole number >= 1, got {value!r}")
+            out[key] = value
+    for key in ("knot_interval_s", "tau_max_Nm", "velocity_bound_rad_s", "position_bound_deg", "max_wall_s"):
+        if key in ocp.data:
+            out[key] = ocp.number(key, positive=True)
+    if "integrator" in ocp.data:
+        out["integrator"] = ocp.choice("integrator", INTEGRATORS)
+    if "warm_start" in ocp.data:
+        out["warm_start"] = ocp.choice("warm_start", WARM_STARTS)
+    if "weights" in ocp.data:
+        weights = ocp.table("weights")
+        for key in weights.data:
+            if key not in OCP_WEIGHTS:
+                raise weights.fail(key, f"unknown; allowed: {', '.join(OCP_WEIGHTS)}")
+        out["weights"] = {key: weights.number(key, non_negative=True) for key in weights.data}
+    return out
+
+
+def task_pd_table(top: _Reader) -> dict:
+    """The validated ``[task_pd]`` table (only the keys given)."""
+    table = top.table("task_pd")
+    out: dict = {}
+    for key in ("kp", "kd", "weights"):
+        if key not in table.data:
+            continue
+        if isinstance(table.data[key], dict):
+            blocks = table.table(key)
+            for block in blocks.data:
+                if block not in TASK_PD_BLOCKS:
+                    raise blocks.fail(block, f"unknown row block; allowed: {', '.join(TASK_PD_BLOCKS)}")
+            out[key] = {
+                b: blocks.number(b, positive=key == "weights", non_negative=True) for b in blocks.data
+            }
+        else:
+            out[key] = table.number(key, positive=key == "weights", non_negative=True)
+    for key in ("damping", "max_damping", "null_space_damping", "posture_gain"):
+        if key in table.data:
+            out[key] = table.number(key, non_negative=True)
+    if "singular_threshold" in table.data:
+        out["singular_threshold"] = table.number("singular_threshold", positive=True)
+    if "metric" in table.data:
+        out["metric"] = table.choice("metric", ("acceleration", "inertia"))
+    return out
