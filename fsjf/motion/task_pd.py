@@ -29,10 +29,11 @@ smallest inertia.  Measured on track-ee-and-regulate with joint 4 passive (-135 
 met the task and spun joint 7 by 1e7 deg at 1e7 N m, null-space damping or not.
 
 **Null-space term (eq 78).**  ``zeta = acc_r + d (rate_r - thetadot_A) + k_q (theta_r -
-theta_A)``: with no active reference (``theta_r`` the initial active angles, ``rate_r =
+theta_A) - k_l excess(theta_A)``: with no active reference (``theta_r`` the initial active angles, ``rate_r =
 acc_r = 0``) a damping ``d`` [1/s] of the self-motion and a pull ``k_q`` [1/s^2] back to the
 initial angles, which keeps the joints away from their range ends; with an active
-reference (an optimal-control plan's joint motion) the self-motion follows the plan.  ``E - A^+ A`` is the exact
+reference (an optimal-control plan's joint motion) the self-motion follows the plan.
+The last term pushes joints back from the ends of their range (``limit_gain``).  ``E - A^+ A`` is the exact
 orthogonal projector onto the null space of ``W A`` (from its SVD), so it never changes
 the task accelerations, whatever the damping.
 
@@ -177,6 +178,9 @@ class TaskPD:
         singular_threshold: sigma_0 [units of W A], > 0; max_damping: lambda_max, >= 0.
         null_space_damping: d [1/s] of eq 78's zeta, >= 0.
         posture_gain: k_q [1/s^2] of eq 78's zeta, >= 0.
+        limit_gain: k_l [1/s^2], >= 0: zeta also pushes each active joint back from within
+            ``limit_margin_rad`` of ``+-limit_rad`` (default 179 deg, inside the paper's
+            [-180, 180] deg range, like the OCP's barrier), ``-k_l`` times the excess.
         metric: ``"acceleration"`` (default: minimum-norm thetaddot_A) or ``"inertia"``
             (minimum thetaddot_A^T M_tauA thetaddot_A, the dynamically consistent inverse).
         monitor: the :class:`SingularityMonitor` this controller writes to.
@@ -195,6 +199,9 @@ class TaskPD:
     null_space_damping: float = 0.0
     posture_gain: float = 0.0
     metric: str = "acceleration"
+    limit_gain: float = 0.0
+    limit_rad: float = float(np.radians(179.0))
+    limit_margin_rad: float = float(np.radians(20.0))
     monitor: SingularityMonitor = field(default_factory=SingularityMonitor)
 
     def __post_init__(self) -> None:
@@ -207,7 +214,7 @@ class TaskPD:
             ("weights", 1.0, True),
         ):
             object.__setattr__(self, name, _per_block(name, getattr(self, name), blocks, default, positive))
-        for name in ("damping", "max_damping", "null_space_damping", "posture_gain"):
+        for name in ("damping", "max_damping", "null_space_damping", "posture_gain", "limit_gain"):
             object.__setattr__(self, name, _finite(name, getattr(self, name)))
         object.__setattr__(
             self, "singular_threshold", _finite("singular_threshold", self.singular_threshold, positive=True)
@@ -287,7 +294,12 @@ class TaskPD:
             if not self._hold:
                 self._hold.append(theta.copy())
             theta_r, rate_r, acc_r = self._hold[0], np.zeros(a), np.zeros(a)
-        return acc_r + self.null_space_damping * (rate_r - rate) + self.posture_gain * (theta_r - theta)
+        zeta = acc_r + self.null_space_damping * (rate_r - rate) + self.posture_gain * (theta_r - theta)
+        if self.limit_gain > 0.0:  # push back from within limit_margin of +-limit
+            soft = self.limit_rad - self.limit_margin_rad
+            excess = np.clip(theta - soft, 0.0, None) + np.clip(theta + soft, None, 0.0)
+            zeta = zeta - self.limit_gain * excess
+        return zeta
 
     def _metric_map(self, m_tau: np.ndarray) -> np.ndarray:
         if self.metric == "acceleration":
@@ -319,7 +331,12 @@ class TaskPD:
         row_space = vt[: len(s)]
         acc = t_map @ (row_space.T @ (s / (s * s + lambda2) * (u.T @ (w * (desired - b_vec)))))
         null = t_map @ (np.eye(len(acc)) - row_space.T @ row_space) @ np.linalg.inv(t_map)
-        if self.null_space_damping > 0.0 or self.posture_gain > 0.0 or self.reference.active is not None:
+        if (
+            self.null_space_damping
+            or self.posture_gain
+            or self.limit_gain
+            or self.reference.active is not None
+        ):
             acc = acc + null @ self.zeta(t, q, v)
         tau = maps.M_tauA @ acc + maps.C_tauA
         self.monitor.record(t, sigma, singular, tau)
@@ -348,7 +365,11 @@ class TaskPD:
             "null_space": {
                 "damping_per_s": self.null_space_damping,
                 "posture_gain_per_s2": self.posture_gain,
-                "zeta": "acc_ref + d (rate_ref - thetadot_A) + k_q (theta_ref - theta_A), on the null space of W A",
+                "limit_gain_per_s2": self.limit_gain,
+                "limit_deg": float(np.degrees(self.limit_rad)),
+                "limit_margin_deg": float(np.degrees(self.limit_margin_rad)),
+                "zeta": "acc_ref + d (rate_ref - thetadot_A) + k_q (theta_ref - theta_A) - k_l excess, "
+                "on the null space of W A",
                 "follows": "the active reference"
                 if self.reference.active is not None
                 else "the initial angles",

@@ -17,7 +17,7 @@ OCP_WEIGHTS = (
 #: ``[task_pd]`` keys (fsjf.motion.task_pd.TaskPD's settings).
 TASK_PD_KEYS = (
     "kp", "kd", "weights", "damping", "singular_threshold", "max_damping", "null_space_damping",
-    "posture_gain", "metric",
+    "posture_gain", "limit_gain", "metric",
 )  # fmt: skip
 #: Row blocks a ``[task_pd]`` gain table may name (fsjf.motion.task_pd.TASK_BLOCKS and alias).
 TASK_PD_BLOCKS = ("ee_linear", "ee_angular", "passive", "base_angular", "base_attitude")
@@ -125,7 +125,7 @@ def task_pd_table(top: _Reader) -> dict:
             }
         else:
             out[key] = table.number(key, positive=key == "weights", non_negative=True)
-    for key in ("damping", "max_damping", "null_space_damping", "posture_gain"):
+    for key in ("damping", "max_damping", "null_space_damping", "posture_gain", "limit_gain"):
         if key in table.data:
             out[key] = table.number(key, non_negative=True)
     if "singular_threshold" in table.data:

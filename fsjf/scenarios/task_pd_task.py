@@ -36,7 +36,8 @@ from fsjf.sim.simulate import simulate_torque
 
 #: Settings of a scenario run unless ``[task_pd]`` says otherwise: critically damped rows
 #: with a 1 s time constant, the damping rule below sigma = 1e-3 (units of W A), and a
-#: critically damped null-space term (d = 2 /s, k_q = 1 /s^2).
+#: critically damped null-space term (d = 2 /s, k_q = 1 /s^2) that also pushes joints back
+#: from within 20 deg of +-179 deg (k_l = 10 /s^2).
 DEFAULTS = {
     "kp": 1.0,
     "kd": 2.0,
@@ -47,6 +48,7 @@ DEFAULTS = {
     "null_space_damping": 2.0,
     "posture_gain": 1.0,
     "metric": "acceleration",
+    "limit_gain": 10.0,
 }
 
 

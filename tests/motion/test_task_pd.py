@@ -101,7 +101,7 @@ def test_torque_gives_the_desired_task_accelerations(ssrms_light, rng, passive, 
         # and the null-space term changes the torque but not the task accelerations
         ctl_null = TaskPD(
             robot, part, rows, ref, kp=0.7, kd=1.3, singular_threshold=1e-12, metric=metric,
-            null_space_damping=3.0, posture_gain=0.5,
+            null_space_damping=3.0, posture_gain=0.5, limit_gain=5.0,
         )  # fmt: skip
         ctl_null.command(0.0, q, v)  # holds the first angles
         out_null = ctl_null.command(0.3, q, v)
@@ -241,3 +241,26 @@ def test_bad_input(ssrms_light):
     )
     with pytest.raises(Exception, match="reference.passive"):
         ctl(0.0, q0, np.zeros(robot.nv))
+
+
+def test_limit_term_pushes_back_from_the_range_ends(ssrms_light):
+    """zeta's limit term: -k_l times the excess over +-(limit - margin), zero inside."""
+    robot = ssrms_light
+    part = Partition.for_robot(robot, [1])
+    angles = np.radians([-50.0, -175.0, 150.0, -60.0, 130.0, 171.0, 0.0])
+    q = make_configuration(robot, angles)
+    ref = TaskReference(passive=lambda t: (np.zeros(1), np.zeros(1), np.zeros(1)))
+    ctl = TaskPD(
+        robot,
+        part,
+        ("passive",),
+        ref,
+        limit_gain=4.0,
+        limit_rad=np.radians(179.0),
+        limit_margin_rad=np.radians(10.0),
+    )
+    zeta = ctl.zeta(0.0, q, np.zeros(robot.nv))
+    expected = np.zeros(6)  # active joints 2..7
+    expected[0] = -4.0 * np.radians(-175.0 + 169.0)  # joint 2: 6 deg past -169
+    expected[4] = -4.0 * np.radians(171.0 - 169.0)  # joint 6: 2 deg past 169
+    np.testing.assert_allclose(zeta, expected, atol=1e-12)

@@ -133,3 +133,14 @@ def test_task_pd_table_is_validated():
     for table, key in bad:
         with pytest.raises(ScenarioError, match=key.replace(".", r"\.")):
             scenario_from_dict(_with_task_pd(table))
+
+
+def test_the_shipped_joint_4_target_is_reported_infeasible_with_the_reason():
+    """track-ee-and-regulate with joint 4 -> 0 deg: the fixed CoM puts the target out of
+    reach (fsjf.motion.reachability); task-pd says so, and the physics misses it."""
+    scenario = dataclasses.replace(load_scenario("track-ee-and-regulate"), passive=(4,), duration_s=5.0)
+    s = run_scenario(scenario, planner="task-pd", max_wall_s=20.0).summary
+    reason = [w for w in s["warnings"] if w.startswith("reachability:")]
+    assert len(reason) == 1 and "infeasible for any planner" in reason[0] and "joint 4 at 0 deg" in reason[0]
+    assert s["task_met"] is False
+    assert not {t["name"]: t for t in s["task"]}["ee_final_position"]["met"]
