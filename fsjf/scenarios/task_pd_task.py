@@ -26,6 +26,7 @@ from scipy.interpolate import CubicHermiteSpline
 from fsjf.coupling.partition import Partition
 from fsjf.motion.reachability import check_ee_reachability
 from fsjf.motion.task_pd import TaskPD, TaskReference, task_blocks
+from fsjf.motion.trajectories import TrajectoryPoint
 from fsjf.robot.model import Robot
 from fsjf.robot.state import base_rotation
 from fsjf.scenarios.ocp_task import plan_scenario_ocp
@@ -37,7 +38,7 @@ from fsjf.sim.simulate import simulate_torque
 #: Settings of a scenario run unless ``[task_pd]`` says otherwise: critically damped rows
 #: with a 1 s time constant, the damping rule below sigma = 1e-3 (units of W A), and a
 #: critically damped null-space term (d = 2 /s, k_q = 1 /s^2) that also pushes joints back
-#: from within 20 deg of +-179 deg (k_l = 10 /s^2).
+#: from within 20 deg of +-179 deg (k_l = 2 /s^2).
 DEFAULTS = {
     "kp": 1.0,
     "kd": 2.0,
@@ -48,7 +49,7 @@ DEFAULTS = {
     "null_space_damping": 2.0,
     "posture_gain": 1.0,
     "metric": "acceleration",
-    "limit_gain": 10.0,
+    "limit_gain": 2.0,
 }
 
 
@@ -92,6 +93,7 @@ def plan_reference(robot: Robot, partition: Partition, plan, ee_orientation=None
         pos.append(data.oMf[frame].translation.copy())
         vel.append(jac[:3] @ v)
     ee = _hermite(plan.t, np.array(pos), np.array(vel))
+    end = float(plan.t[-1])
     passive_q = [robot.q_index(j) for j in partition.passive]
     active_q = [robot.q_index(j) for j in partition.active]
     passive = _hermite(plan.t, plan.q[:, passive_q], plan.v[:, partition.passive_indices])
@@ -107,19 +109,9 @@ def plan_reference(robot: Robot, partition: Partition, plan, ee_orientation=None
                 "angular_velocity": o.angular_velocity,
                 "angular_acceleration": o.angular_acceleration,
             }
-        return _Point(p, dp, ddp, **extra)
+        return TrajectoryPoint(t, min(t / end, 1.0), p, dp, ddp, **extra)
 
     return TaskReference(ee=ee_point, passive=passive, base_rotation=base_rotation(plan.q[0]), active=active)
-
-
-@dataclass(frozen=True)
-class _Point:
-    position: np.ndarray
-    velocity: np.ndarray
-    acceleration: np.ndarray
-    rotation: np.ndarray | None = None
-    angular_velocity: np.ndarray | None = None
-    angular_acceleration: np.ndarray | None = None
 
 
 def settings_of(scenario) -> dict:

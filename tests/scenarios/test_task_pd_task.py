@@ -22,26 +22,22 @@ from fsjf.scenarios.task_pd_task import plan_reference
 TASK_PD_KEYS = {"gains", "weights", "damping", "sigma_min", "near_singularity", "singular_times_s"}
 
 
-def _short(name: str, duration_s: float, **changes):
-    return dataclasses.replace(load_scenario(name), duration_s=duration_s, **changes)
-
-
-def test_task_pd_run_meets_the_line_and_reports_its_block():
-    """track-ee-and-regulate (joint 1 passive) over 10 s: the ee stays on the line and ends
-    at the target, joint 1 at 0 deg, all judged under the physics; the summary block."""
-    run = run_scenario(_short("track-ee-and-regulate", 10.0), planner="task-pd")
+def test_task_pd_meets_regulate_passive_with_a_non_conserving_joint():
+    """regulate-passive (joints 1 and 4; joint 4 conserves no momentum, so no exact
+    first-order plan exists): task-pd brings both to -30 deg within 0.1 deg and keeps every
+    joint inside [-180, 180] deg, judged under the physics; the summary block."""
+    run = run_scenario("regulate-passive", planner="task-pd")
     s = run.summary
     assert s["planner"] == "task-pd" and "task-space PD" in s["method"]
+    assert s["completed"] and s["task_met"], s["warnings"]
+    passive_q = [run.robot.q_index(j) for j in (1, 4)]
+    np.testing.assert_allclose(np.degrees(run.physics.q[-1, passive_q]), [-30.0, -30.0], atol=0.1)
+    assert np.abs(np.degrees(run.physics.q[:, 7:])).max() <= 180.0
     block = s["task_pd"]
     assert TASK_PD_KEYS <= set(block)
     assert isinstance(block["sigma_min"], float) and block["sigma_min"] > 0
     assert block["near_singularity"] is False and block["singular_times_s"] == []
     assert block["peak_active_torque_Nm"] == pytest.approx(s["peak_active_torque_Nm"])
-    judged = {t["name"]: t for t in s["task"]}
-    for name in ("ee_path_deviation", "ee_final_position", "passive_final_joint_1"):
-        assert judged[name]["met"], judged[name]
-    # the reference really was followed: the physics' ee at the end is the target
-    assert np.linalg.norm(np.subtract(s["ee_final_m"], [4.0, 2.0, 3.0])) < 1e-3
 
 
 def test_more_task_rows_than_active_joints_is_bad_input(tmp_path, capsys):
