@@ -29,13 +29,13 @@ smallest inertia.  Measured on track-ee-and-regulate with joint 4 passive (-135 
 met the task and spun joint 7 by 1e7 deg at 1e7 N m, null-space damping or not.
 
 **Null-space term (eq 78).**  ``zeta = acc_r + d (rate_r - thetadot_A) + k_q (theta_r -
-theta_A) - k_l excess(theta_A)``: with no active reference (``theta_r`` the initial active angles, ``rate_r =
-acc_r = 0``) a damping ``d`` [1/s] of the self-motion and a pull ``k_q`` [1/s^2] back to the
-initial angles, which keeps the joints away from their range ends; with an active
-reference (an optimal-control plan's joint motion) the self-motion follows the plan.
-The last term pushes joints back from the ends of their range (``limit_gain``).  ``E - A^+ A`` is the exact
-orthogonal projector onto the null space of ``W A`` (from its SVD), so it never changes
-the task accelerations, whatever the damping.
+theta_A) - k_l excess(theta_A)``.  With no active reference (``theta_r`` the initial active
+angles, ``rate_r = acc_r = 0``): a damping ``d`` [1/s] of the self-motion and a pull ``k_q``
+[1/s^2] back to the initial angles; with an active reference (an optimal-control plan's
+joint motion) the self-motion follows the plan.  The last term pushes each joint back
+from within ``limit_margin_rad`` of ``+-limit_rad`` (``limit_gain`` k_l [1/s^2]).
+``E - A^+ A`` is the exact orthogonal projector onto the null space of ``W A`` (from its
+SVD), so zeta never changes the task accelerations, whatever the damping.
 
 **Damping rule (Nakamura and Hanafusa 1986; Maciejewski and Klein 1988).**  With sigma the
 smallest singular value of ``W A`` and sigma_0 the ``singular_threshold``::
@@ -43,7 +43,8 @@ smallest singular value of ``W A`` and sigma_0 the ``singular_threshold``::
     lambda^2 = damping^2 + max_damping^2 (1 - (sigma / sigma_0)^2)   if sigma < sigma_0
     lambda^2 = damping^2                                                  otherwise
 
-so the command stays bounded through a dynamic singularity (``|thetaddot_A| <= |W (a* - b)| / (2 lambda)``) at the price of a task error there.  Every call records sigma; a sigma below
+so the command stays bounded through a dynamic singularity (``|thetaddot_A| <= |W (a* -
+b)| / (2 lambda)``) at the price of a task error there.  Every call records sigma; a sigma below
 sigma_0 is a near-singularity: the monitor (:class:`SingularityMonitor`) keeps the
 minimum and the times, and the scenario summary warns.
 
@@ -52,6 +53,13 @@ zero-torque physics gives every row its ``a*`` exactly, so the error of each pos
 joint row obeys ``e'' + K_D e' + K_P e = 0`` (:func:`fsjf.motion.passive_pd.pd_error_closed_form`);
 the orientation rows obey it to first order in the error (their rate error is exact).
 With ``lambda > 0`` the weights decide which rows give way.
+
+**Where it fails (measured).**  Every row's acceleration is prescribed at every instant,
+so a passive row whose coupling vanishes needs unbounded torque.  On track-ee-and-regulate
+with joint 4 passive (to -135 deg, feasible: the OCP meets it) the stack
+``[ee_linear; passive]`` falls to sigma_min = 1.3e-4 at t = 7.6 s; damped or weighted or
+tracking the OCP plan, the run then diverges.  An optimal-control plan is free to let the
+passive joint coast through such points; task-pd is not.
 
 The controller is a callable ``tau_active(t, q, v) -> (a,)`` for
 :func:`fsjf.sim.simulate.simulate_torque`.  SI units, radians; q, v in Pinocchio's layout.

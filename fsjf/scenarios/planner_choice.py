@@ -26,6 +26,10 @@ def choose_planner(
         ``("exact", why)`` where every passive joint conserves its generalized momentum and
         the task is first-order (a ``plan`` task without a torque bound); ``("ocp", why)``
         otherwise; PD scenarios keep their PD law (``"exact"``, eq 56).
+
+    ``task-pd`` is never chosen: it met regulate-passive (joints 1 and 4) but diverged at a
+    dynamic singularity of its row stack on track-ee-and-regulate with joint 4 passive,
+    where ``ocp`` meets the task (:mod:`fsjf.motion.task_pd`, "Where it fails").
     """
     if scenario.kind == "pd":
         return "exact", "a PD scenario: its task is the PD law of eq 82 (eq 56, exact)"

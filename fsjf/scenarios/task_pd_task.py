@@ -4,8 +4,9 @@ the zero-torque physics: ``--planner task-pd`` and ``--planner ocp+task-pd``.
 - ``task-pd``: the rows are the scenario's ``[plan] rows`` (``base_angular`` holds the
   initial base attitude) and the references its own (:func:`fsjf.scenarios.task_reference.build_task`):
   the ee path with its speed profile, the passive profile to the targets.  Eq 78's
-  null-space term damps the self-motion and pulls the active joints back to their initial
-  angles (``null_space_damping``, ``posture_gain``).
+  null-space term damps the self-motion, pulls the active joints back to their initial
+  angles and pushes them back from the ends of the [-179, 179] deg range
+  (``null_space_damping``, ``posture_gain``, ``limit_gain``).
 - ``ocp+task-pd``: an optimal-control plan (:func:`fsjf.scenarios.ocp_task.plan_scenario_ocp`)
   supplies the references: the ee positions, passive and active angles of its knots,
   interpolated by cubic Hermite splines in (value, rate) (:func:`plan_reference`); the ee
