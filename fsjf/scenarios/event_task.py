@@ -55,6 +55,10 @@ from fsjf.sim.replay import ee_positions
 
 def _nominal(robot: Robot, partition: Partition, scenario, q0, planner: str):
     """``(controller, plan, trajectory, planner, reason, method)`` of the failure set at the start."""
+    if planner not in ("auto", "exact", "paper"):
+        raise InvalidArgumentError(
+            f"planner for scenario {scenario.name} with events", planner, "auto, exact or paper"
+        )
     if scenario.kind == "pd":
         pd = scenario.pd
         ref = constant_reference(np.radians(pd["passive_target_deg"]))
@@ -66,7 +70,7 @@ def _nominal(robot: Robot, partition: Partition, scenario, q0, planner: str):
     if planner == "auto":
         planner, reason = choose_planner(robot, partition, scenario, q0)
     check = first_order_coupling(robot, partition, q0, "exact")
-    if planner == "ocp" or (planner == "exact" and not check.exists):
+    if planner == "exact" and not check.exists:
         raise InvalidArgumentError(
             f"planner for scenario {scenario.name} with events",
             planner,

@@ -150,3 +150,14 @@ def test_api_events_go_through_the_event_run():
     assert np.abs(physics.tau[physics.t < 2.0, run.robot.v_index(2)]).max() > 0.0
     same = run_scenario(scenario, events=[{"t_s": 2.0, "joint": 2, "becomes": "free"}]).physics
     assert np.array_equal(same.q, physics.q)
+
+
+@pytest.mark.parametrize("planner", ["ocp", "task-pd", "ocp+task-pd"])
+@pytest.mark.parametrize("name", ["fail-during-track", "release-regulate-lock"])
+def test_event_runs_refuse_planners_they_cannot_run_before_the_event(name, planner):
+    """The nominal run of an event scenario is a first-order plan or the PD law: any other
+    planner is refused by name (never silently replaced by another)."""
+    from fsjf.errors import InvalidArgumentError
+
+    with pytest.raises(InvalidArgumentError, match="auto, exact or paper"):
+        run_scenario(name, planner)
