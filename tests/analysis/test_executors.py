@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
@@ -58,3 +59,36 @@ def test_dask_local_cluster_gives_the_serial_numbers():
     ):
         on_cluster = global_indices(LIGHT, [1, 4], executor=client.get_executor(), **kwargs)
     assert on_cluster.to_dict() == serial.to_dict()
+
+
+def _square_or_fail(x: int) -> int:
+    """x * x; raises on 3; its worker dies on 5 (SIGKILL)."""
+    if x == 3:
+        raise ValueError("three")
+    if x == 5:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return x * x
+
+
+def _report(task, exc) -> str:
+    return f"{task}: {type(exc).__name__}"
+
+
+def test_on_error_stands_in_for_a_raising_task_everywhere():
+    tasks = [0, 1, 2, 3, 4]
+    want = [0, 1, 4, "3: ValueError", 16]
+    assert run_tasks(tasks, _square_or_fail, jobs=1, on_error=_report) == want
+    assert run_tasks(tasks, _square_or_fail, jobs=2, on_error=_report) == want
+    with ThreadPoolExecutor(2) as pool:
+        assert run_tasks(tasks, _square_or_fail, executor=pool, on_error=_report) == want
+    with pytest.raises(ValueError, match="three"):
+        run_tasks(tasks, _square_or_fail, jobs=2)  # without on_error the error propagates
+
+
+@pytest.mark.parametrize("jobs", [2, 3])
+def test_a_dead_worker_fails_only_its_task(jobs):
+    tasks = list(range(10))
+    done = []
+    got = run_tasks(tasks, _square_or_fail, jobs=jobs, on_error=_report, progress=done.append)
+    assert got == [0, 1, 4, "3: ValueError", 16, "5: BrokenProcessPool", 36, 49, 64, 81]
+    assert sorted(done) == tasks  # each task reported once

@@ -1,0 +1,154 @@
+"""``fsjf atlas``: what each scenario can still do after each failure (issue 13).
+
+Runs every chosen scenario with every chosen failure set (:mod:`fsjf.scenarios.atlas`) on
+local processes (``--jobs``) or a Dask cluster (``--scheduler``), with a progress bar, and
+writes ``atlas.json``, ``atlas.md`` and ``atlas.png`` to ``--out``.
+
+Exit status: 0 when every cell ran (met, missed or infeasible: a missed or infeasible
+cell is an answer of the atlas, not an error, and each missed cell gets one warning line
+on stderr); 1 when a cell failed (it raised or its worker died: the atlas has a hole, one
+warning line each); 2 on bad input (one line).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import sys
+import time
+from pathlib import Path
+
+from fsjf.cli.global_cmd import executor_from_args
+from fsjf.cli.options import add_robot_options, base_override, robot_from_args
+from fsjf.cli.run_verdict import parse_wall_s
+from fsjf.errors import InvalidArgumentError, JointNumberError
+from fsjf.scenarios.atlas import (
+    DEFAULT_CELL_WALL_S,
+    DEFAULT_SCENARIOS,
+    build_cells,
+    run_atlas,
+)
+from fsjf.scenarios.atlas_report import atlas_report, markdown_table, set_label, write_report
+from fsjf.scenarios.planner_choice import PLANNERS
+from fsjf.scenarios.spec import known_scenarios, load_scenario
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "atlas",
+        help="the failure atlas: every scenario for every failure set, met / missed / infeasible",
+        description=(
+            "Run each --scenario (default: " + ", ".join(DEFAULT_SCENARIOS) + "; shipped: "
+            + ", ".join(known_scenarios()) + ") with each failure set (--failures) and judge every target "
+            "under the zero-torque physics. Writes atlas.json, atlas.md and atlas.png to --out."
+        ),
+    )  # fmt: skip
+    parser.add_argument(
+        "--scenario", action="append", default=None, metavar="NAME", help="a scenario (repeat for more)"
+    )
+    parser.add_argument(
+        "--failures",
+        default="singles",
+        metavar="SETS",
+        help="singles (each joint alone, default), pairs (every two joints) or sets like 1,4;2;3,5",
+    )
+    parser.add_argument("--planner", default="auto", metavar="P", help="one of " + ", ".join(PLANNERS))
+    parser.add_argument("--jobs", default=None, metavar="J", help="worker processes (default: every core)")
+    parser.add_argument(
+        "--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler (tcp://host:8786)"
+    )
+    parser.add_argument(
+        "--max-wall-s",
+        default=str(DEFAULT_CELL_WALL_S),
+        metavar="S",
+        help=f"wall-time budget of each cell's simulations and OCP solve [s] (default {DEFAULT_CELL_WALL_S:g})",
+    )
+    parser.add_argument("--out", type=Path, default=None, help="output directory (default out/atlas-PLANNER)")
+    parser.add_argument("--json", action="store_true", help="print atlas.json to stdout")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    add_robot_options(parser)
+    parser.set_defaults(func=run)
+
+
+def parse_failures(text: str, n_joints: int) -> tuple[tuple[int, ...], ...]:
+    """``singles``, ``pairs`` or ``1,4;2;3,5`` -> failure sets (sorted 1-based joints).
+
+    Raises InvalidArgumentError (JointNumberError) naming ``--failures`` for a joint outside
+    1..n, an empty set, a joint twice in a set, a set repeated, or a set of every joint.
+    """
+    word = str(text).strip()
+    joints = range(1, n_joints + 1)
+    if word == "singles":
+        return tuple((j,) for j in joints)
+    if word == "pairs":
+        return tuple(itertools.combinations(joints, 2))
+    sets: list[tuple[int, ...]] = []
+    for part in word.split(";"):
+        tokens = part.replace(" ", "").split(",")
+        if "" in tokens:
+            raise InvalidArgumentError(
+                "--failures", text, "singles, pairs, or non-empty sets of joint numbers like 1,4;2;3,5"
+            )
+        try:
+            numbers = [int(x) for x in tokens]
+        except ValueError as exc:
+            raise InvalidArgumentError("--failures", text, "joint numbers like 1,4;2;3,5") from exc
+        for j in numbers:
+            if not 1 <= j <= n_joints:
+                raise JointNumberError("--failures", j, n_joints)
+        if len(set(numbers)) != len(numbers):
+            raise InvalidArgumentError("--failures", part, "each joint once within a failure set")
+        if len(numbers) == n_joints:
+            raise InvalidArgumentError(
+                "--failures", part, f"at most {n_joints - 1} joints: one must stay active"
+            )
+        if tuple(sorted(numbers)) in sets:
+            raise InvalidArgumentError("--failures", part, "each failure set once")
+        sets.append(tuple(sorted(numbers)))
+    return tuple(sets)
+
+
+def _out_dir(args: argparse.Namespace) -> Path:
+    out = args.out if args.out is not None else Path("out") / f"atlas-{args.planner}"
+    if args.out is None:
+        out.parent.mkdir(exist_ok=True)
+    if str(out) in ("", ".") or (out.exists() and not out.is_dir()) or not out.parent.is_dir():
+        raise InvalidArgumentError(
+            "--out", str(out), "a directory (new, or an earlier fsjf output) whose parent exists"
+        )
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.planner not in PLANNERS:
+        raise InvalidArgumentError("--planner", args.planner, ", ".join(PLANNERS))
+    max_wall_s = parse_wall_s(args.max_wall_s)
+    robot = robot_from_args(args)
+    failure_sets = parse_failures(args.failures, robot.n_joints)
+    scenarios = [load_scenario(name) for name in dict.fromkeys(args.scenario or DEFAULT_SCENARIOS)]
+    cells = build_cells(
+        scenarios, failure_sets, args.planner, robot.n_joints, robot.name == "ssrms",
+        robot=args.robot, ee_frame=args.ee_frame, base=base_override(args) or None, max_wall_s=max_wall_s,
+    )  # fmt: skip
+    out = _out_dir(args)
+    start = time.perf_counter()
+    with executor_from_args(args) as where:
+        records = run_atlas(cells, progress=not args.quiet, **where)
+    report = atlas_report(
+        records, robot=args.robot or robot.name, planner=args.planner, max_wall_s=max_wall_s,
+        total_wall_s=time.perf_counter() - start,
+    )  # fmt: skip
+    written = write_report(report, out)
+    if args.json:
+        print(json.dumps(report, indent=2, allow_nan=False))
+    else:
+        print(markdown_table(report), end="")
+        print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr)
+    for r in records:
+        where = f"{r['scenario']}, joints {set_label(r['failure_set'])}"
+        if r["status"] == "missed":
+            print(f"fsjf atlas: warning: {where} missed ({r['planner']}): {r['reason']}", file=sys.stderr)
+        elif r["status"] == "failed":
+            print(f"fsjf atlas: warning: {where} failed: {r['error']}", file=sys.stderr)
+    return 1 if report["counts"]["failed"] else 0

@@ -1,0 +1,289 @@
+"""The failure atlas: what each scenario can still do after each failure (issue 13).
+
+A cell is one scenario run with one failure set (the free-swinging joints) and one planner
+(:data:`~fsjf.scenarios.planner_choice.PLANNERS`), judged under the zero-torque physics
+(``summary["task"]``, :mod:`fsjf.scenarios.targets`).  Its ``status``:
+
+- ``met``: every target met under the physics (``task_met``);
+- ``infeasible``: impossible for any planner, decided before running: fewer active joints
+  than task rows (``a = n - |failure set| < m``; eq 42's task Jacobian is m x a, so it
+  cannot have full row rank), or an ee target outside the range of ``|ee - CoM|`` around
+  the fixed system CoM, with the passive joints at their targets
+  (:func:`fsjf.motion.reachability.check_ee_reachability`: the reach bound, and the range
+  by seeded multi-start search);
+- ``missed``: ran and missed a target; ``reason`` says why: no convergence (OCP not
+  converged), dynamic singularity (task-pd ``near_singularity``), a run stopped by its
+  wall-time budget, and the missed targets;
+- ``failed``: the cell raised, or its worker process died; ``error`` holds the message.
+  A failed cell never takes the others down.
+
+The failure set replaces the scenario's ``passive`` list; the scenario's passive target,
+when one value for all its passive joints (every shipped scenario: -30 or 0 deg), is
+given to each joint of the set.  Cells are independent: each loads its own robot, so the
+atlas is the same for any executor or job count (wall times aside).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from fsjf.analysis.executors import progress_bar, run_tasks
+from fsjf.errors import InvalidArgumentError
+from fsjf.motion.reachability import check_ee_reachability
+from fsjf.scenarios.planner_choice import PLANNERS
+from fsjf.scenarios.runner import initial_configuration, run_scenario, scenario_robot
+from fsjf.scenarios.spec import Scenario
+
+#: The four planning scenarios of Section 5.1, the atlas's default rows.
+DEFAULT_SCENARIOS = ("track-ee", "regulate-passive", "track-ee-and-regulate", "regulate-fixed-attitude")
+STATUSES = ("met", "missed", "infeasible", "failed")
+#: The ``reason_kinds`` a cell not met can carry.
+REASONS = {
+    "rows": "fewer active joints than task rows",
+    "reach": "target outside the reachable workspace",
+    "convergence": "no convergence",
+    "singularity": "dynamic singularity",
+    "budget": "wall-time budget ran out",
+    "missed": "missed target(s)",
+}
+#: Task rows of each eq 42 row group (``passive``: one per passive joint).
+ROW_SIZES = {"base_linear": 3, "base_angular": 3, "ee_linear": 3, "ee_angular": 3}
+#: Wall-time budget of one cell [s] (``fsjf atlas --max-wall-s``).
+DEFAULT_CELL_WALL_S = 60.0
+
+
+@dataclasses.dataclass(frozen=True)
+class AtlasCell:
+    """One cell: ``scenario`` with ``failure_set`` applied, run with ``planner``.
+
+    ``robot``, ``ee_frame``, ``base`` are :func:`~fsjf.scenarios.runner.run_scenario`'s;
+    ``max_wall_s`` [s] bounds its simulations and its OCP solve.
+    """
+
+    scenario: Scenario
+    failure_set: tuple[int, ...]
+    planner: str
+    robot: str | None = None
+    ee_frame: str | None = None
+    base: dict | None = None
+    max_wall_s: float | None = DEFAULT_CELL_WALL_S
+
+
+def cell_scenario(scenario: Scenario, failure_set, n_joints: int, is_ssrms: bool = True) -> Scenario:
+    """``scenario`` with ``passive = failure_set``, its passive target for each of those joints
+    and (not SSRMS) zero initial angles, as ``fsjf run --passive`` does."""
+    changes: dict = {"passive": tuple(failure_set)}
+    table = "pd" if scenario.kind == "pd" else "plan"
+    target = getattr(scenario, table).get("passive_target_deg")
+    if target is not None and tuple(scenario.passive) != tuple(failure_set):
+        if len(set(target)) != 1:
+            raise InvalidArgumentError(
+                f"scenario {scenario.name}: passive_target_deg",
+                list(target),
+                "one angle for every passive joint (to carry it to another failure set)",
+            )
+        changes[table] = {**getattr(scenario, table), "passive_target_deg": (target[0],) * len(failure_set)}
+    if not is_ssrms:
+        changes["q0_deg"] = (0.0,) * n_joints
+    return dataclasses.replace(scenario, **changes)
+
+
+def task_rows(scenario: Scenario) -> int:
+    """m: the number of task rows of ``scenario`` with its failure set (eq 42)."""
+    rows = scenario.plan["rows"] if scenario.kind == "plan" else ("passive",)
+    return sum(len(scenario.passive) if r == "passive" else ROW_SIZES[r] for r in rows)
+
+
+def build_cells(scenarios, failure_sets, planner: str, n_joints: int, is_ssrms: bool = True, **run) -> list:
+    """Every (scenario, failure set) cell, scenario-major; ``run``: :class:`AtlasCell`'s other fields."""
+    if planner not in PLANNERS:
+        raise InvalidArgumentError("--planner", planner, ", ".join(PLANNERS))
+    cells = []
+    for sc in scenarios:
+        if planner == "ocp" and sc.kind == "pd":
+            raise InvalidArgumentError("--planner", planner, f"not ocp for the PD scenario {sc.name}")
+        wall = run.get("max_wall_s", DEFAULT_CELL_WALL_S)
+        if wall is not None and sc.kind == "plan":  # the OCP solve shares the cell's budget
+            sc = dataclasses.replace(
+                sc, ocp={**sc.ocp, "max_wall_s": min(sc.ocp.get("max_wall_s", wall), wall)}
+            )
+        cells += [
+            AtlasCell(cell_scenario(sc, fs, n_joints, is_ssrms), tuple(fs), planner, **run)
+            for fs in failure_sets
+        ]
+    return cells
+
+
+def ratio(entry: dict) -> float:
+    """error / tolerance of a verdict entry; ``inf`` when not judged, or past a zero tolerance."""
+    error, tolerance = entry["error"], entry["tolerance"]
+    if error is None:
+        return math.inf
+    return error / tolerance if tolerance > 0 else (0.0 if error == 0 else math.inf)
+
+
+def worst_target(entries: list[dict]) -> tuple[str | None, float | None]:
+    """(name, :func:`ratio`) of the worst verdict entry; the ratio ``None`` when infinite
+    (not judged, or a zero-tolerance limit crossed), the name ``None`` without entries."""
+    if not entries:
+        return None, None
+    worst = max(entries, key=ratio)
+    value = ratio(worst)
+    return worst["name"], (float(value) if math.isfinite(value) else None)
+
+
+def _shown(entry: dict) -> str:
+    value = ratio(entry)
+    if math.isfinite(value):
+        return f"{entry['name']} ({value:.3g} x tolerance)"
+    if entry["error"] is None:
+        return f"{entry['name']} (not judged)"
+    return f"{entry['name']} ({entry['error']:.3g} {entry['unit']} past the limit)"
+
+
+def _record(cell: AtlasCell, status: str, **fields) -> dict:
+    out = {
+        "scenario": cell.scenario.name,
+        "failure_set": list(cell.failure_set),
+        "planner_requested": cell.planner,
+        "planner": None,
+        "planner_reason": None,
+        "status": status,
+        "task_met": None if status == "failed" else status == "met",
+        "worst_target": None,
+        "worst_ratio": None,
+        "peak_active_torque_Nm": None,
+        "solver_iterations": None,
+        "task_rows": None,
+        "reason": None,
+        "reason_kinds": [],
+        "error": None,
+        "wall_s": None,
+        "cpu_s": None,
+    }
+    out.update(fields)
+    return out
+
+
+def infeasibility(cell: AtlasCell):
+    """``(kind, detail)`` when the cell is infeasible for any planner (module docstring), else ``None``."""
+    robot = scenario_robot(cell.scenario, cell.robot, cell.ee_frame, cell.base)
+    active, rows = robot.n_joints - len(cell.failure_set), task_rows(cell.scenario)
+    if active < rows:
+        return (
+            "rows",
+            f"{active} active joints < {rows} task rows ({', '.join(cell.scenario.plan.get('rows', ('passive',)))})",
+        )
+    plan = cell.scenario.plan
+    if plan.get("ee_target_m") is not None:
+        held = dict(zip(cell.failure_set, np.radians(plan.get("passive_target_deg", ())), strict=False))
+        q0 = initial_configuration(robot, cell.scenario)
+        duration = cell.scenario.duration_s
+        report = check_ee_reachability(robot, q0, np.zeros(robot.nv), duration, plan["ee_target_m"], held)
+        if not report.feasible:
+            return "reach", report.reason
+    return None
+
+
+def classify(summary: dict) -> tuple[str, list[str], list[str]]:
+    """``(status, reason_kinds, reasons)`` of a run's summary (``met`` or ``missed``)."""
+    if summary["task_met"]:
+        return "met", [], []
+    kinds, reasons = [], []
+    if not summary["completed"]:
+        kinds.append("budget" if "wall-time budget" in " ".join(summary["warnings"]) else "missed")
+        reasons.append(f"the run stopped at t = {summary['t_end_s']:.4g} s: {summary['message']}")
+    ocp = summary.get("ocp")
+    if ocp is not None and not ocp.get("converged", True):
+        kinds.append("convergence")
+        reasons.append(
+            f"{REASONS['convergence']}: OCP not converged ({ocp.get('message')}, {ocp.get('iterations')} iterations)"
+        )
+    task_pd = summary.get("task_pd") or {}
+    if task_pd.get("near_singularity"):
+        kinds.append("singularity")
+        reasons.append(f"{REASONS['singularity']}: sigma_min {task_pd.get('sigma_min')}")
+    missed = [e for e in summary.get("task", []) if not e["met"]]
+    if missed:
+        kinds.append("missed")
+        shown = ", ".join(_shown(e) for e in missed)
+        reasons.append(f"missed {shown}")
+    return "missed", kinds, reasons
+
+
+def run_cell(cell: AtlasCell) -> dict:
+    """Run one cell and classify it, with its wall and CPU times [s]; a cell that raises is ``failed``."""
+    start, cpu = time.perf_counter(), time.process_time()
+    try:
+        record = _judged(cell)
+    except Exception as exc:  # noqa: BLE001 - a failed cell is reported, never fatal
+        record = failed_cell(cell, exc)
+    return {**record, "wall_s": time.perf_counter() - start, "cpu_s": time.process_time() - cpu}
+
+
+def _judged(cell: AtlasCell) -> dict:
+    blocked = infeasibility(cell)
+    if blocked is not None:
+        kind, detail = blocked
+        return _record(
+            cell,
+            "infeasible",
+            reason=f"{REASONS[kind]}: {detail}",
+            reason_kinds=[kind],
+            task_rows=task_rows(cell.scenario),
+        )
+    s = run_scenario(
+        cell.scenario, cell.planner, robot=cell.robot, ee_frame=cell.ee_frame, base=cell.base,
+        max_wall_s=cell.max_wall_s,
+    ).summary  # fmt: skip
+    status, kinds, reasons = classify(s)
+    name, worst = worst_target(s.get("task", []))
+    extra = {k: s["task_pd"][k] for k in ("near_singularity", "sigma_min") if k in (s.get("task_pd") or {})}
+    return _record(
+        cell, status, planner=s["planner"], planner_reason=s.get("planner_reason"), worst_target=name,
+        worst_ratio=worst, peak_active_torque_Nm=s["peak_active_torque_Nm"],
+        solver_iterations=(s.get("ocp") or {}).get("iterations"), task_rows=task_rows(cell.scenario),
+        reason="; ".join(reasons) or None, reason_kinds=kinds, completed=bool(s["completed"]), **extra,
+    )  # fmt: skip
+
+
+def failed_cell(cell: AtlasCell, exc: BaseException) -> dict:
+    """The ``failed`` record of a cell that raised ``exc`` (or whose worker died)."""
+    return _record(cell, "failed", error=f"{type(exc).__name__}: {exc}")
+
+
+def run_atlas(cells: list, *, executor=None, jobs: int | None = 1, progress: bool = False, cell_fn=run_cell):
+    """Every cell on ``executor`` or ``jobs`` local processes, in cell order (a tqdm bar on
+    stderr with ``progress``); a cell that raises or whose worker dies is ``failed``."""
+    with progress_bar(len(cells), progress, "atlas") as bar:
+        bar.unit = "cell"
+        return run_tasks(
+            cells,
+            cell_fn,
+            executor=executor,
+            jobs=jobs,
+            progress=lambda _: bar.update(),
+            on_error=failed_cell,
+        )
+
+
+__all__ = [
+    "DEFAULT_CELL_WALL_S",
+    "DEFAULT_SCENARIOS",
+    "REASONS",
+    "STATUSES",
+    "AtlasCell",
+    "build_cells",
+    "cell_scenario",
+    "classify",
+    "failed_cell",
+    "infeasibility",
+    "run_atlas",
+    "run_cell",
+    "task_rows",
+    "worst_target",
+]

@@ -1,0 +1,103 @@
+"""The report of a failure atlas (:mod:`fsjf.scenarios.atlas`): ``atlas.json``, ``atlas.md``
+(scenarios as rows, failure sets as columns) and ``atlas.png`` (the heat map of
+:mod:`fsjf.scenarios.figures.atlas_map`), written atomically as one directory."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from fsjf.fileio import atomic_output_dir, atomic_write_bytes, atomic_write_text
+from fsjf.scenarios.atlas import REASONS, STATUSES
+from fsjf.scenarios.figures.atlas_map import atlas_figure, cell_label
+
+#: Markdown symbol of each status.
+SYMBOLS = {"met": "✓", "missed": "✗", "infeasible": "∅", "failed": "!"}
+STATUS_MEANING = {
+    "met": "every target met under the zero-torque physics",
+    "missed": "ran and missed a target (reason says which, and why where known)",
+    "infeasible": "impossible for any planner, decided before running (reason says why)",
+    "failed": "the cell raised or its worker died (error holds the message)",
+}
+
+
+def set_label(failure_set) -> str:
+    """``"1,4"``: a failure set's joints, comma-separated."""
+    return ",".join(map(str, failure_set))
+
+
+def atlas_report(records: list[dict], *, robot: str, planner: str, max_wall_s, total_wall_s: float) -> dict:
+    """The content of ``atlas.json``: settings, counts per status, the grid's axes and every cell."""
+    scenarios = list(dict.fromkeys(r["scenario"] for r in records))
+    sets = list(dict.fromkeys(tuple(r["failure_set"]) for r in records))
+    slowest = max((r for r in records if r["wall_s"] is not None), key=lambda r: r["wall_s"], default=None)
+    return {
+        "robot": robot,
+        "planner": planner,
+        "max_wall_s_per_cell": max_wall_s,
+        "scenarios": scenarios,
+        "failure_sets": [list(s) for s in sets],
+        "counts": {s: sum(r["status"] == s for r in records) for s in STATUSES},
+        "status_meaning": STATUS_MEANING,
+        "reason_kinds": REASONS,
+        "ratio_meaning": "worst_ratio: the largest error / tolerance over the cell's targets under the physics",
+        "total_wall_s": total_wall_s,
+        "slowest_cell": None
+        if slowest is None
+        else {
+            "scenario": slowest["scenario"],
+            "failure_set": slowest["failure_set"],
+            "wall_s": slowest["wall_s"],
+        },
+        "cells": records,
+    }
+
+
+def cell_text(record: dict) -> str:
+    """``✓ 0.02 ocp``: symbol, :func:`~fsjf.scenarios.figures.atlas_map.cell_label`, planner used."""
+    text = f"{SYMBOLS[record['status']]} {cell_label(record)}"
+    return text if record["planner"] is None else f"{text} {record['planner']}"
+
+
+def markdown_table(report: dict) -> str:
+    """Scenarios as rows x failure sets as columns, a legend, then every cell not met with its reason."""
+    c = report["counts"]
+    cells = {(r["scenario"], tuple(r["failure_set"])): r for r in report["cells"]}
+    sets = [tuple(s) for s in report["failure_sets"]]
+    lines = [
+        f"fsjf atlas: robot {report['robot']}, planner {report['planner']}; {len(report['cells'])} cells: "
+        + ", ".join(f"{c[s]} {s}" for s in STATUSES),
+        "",
+        "| scenario \\ passive joints | " + " | ".join(set_label(s) for s in sets) + " |",
+        "|---|" + "---|" * len(sets),
+    ]
+    for name in report["scenarios"]:
+        row = [cell_text(cells[(name, s)]) if (name, s) in cells else "" for s in sets]
+        lines.append(f"| {name} | " + " | ".join(row) + " |")
+    lines += [
+        "",
+        "✓ met, ✗ missed, ∅ infeasible (rows: fewer active joints than task rows; reach: target outside "
+        "the reachable workspace), ! failed; the number is the worst error / tolerance under the physics "
+        "(- where a target was not judged or a joint limit was crossed), then the planner used.",
+    ]
+    notes = [r for r in report["cells"] if r["status"] != "met"]
+    if notes:
+        lines += ["", "Cells not met:", ""]
+    for r in notes:
+        why = r["error"] if r["status"] == "failed" else r["reason"]
+        lines.append(f"- {r['scenario']}, joints {set_label(r['failure_set'])} ({r['status']}): {why}")
+    return "\n".join(lines) + "\n"
+
+
+def write_report(report: dict, out_dir: str | Path) -> list[Path]:
+    """``atlas.json``, ``atlas.md`` and ``atlas.png`` in ``out_dir`` (all or nothing)."""
+    out = Path(out_dir)
+    names = ["atlas.md", "atlas.png", "atlas.json"]
+    with atomic_output_dir(out, marker="atlas.json") as tmp:
+        atomic_write_text(tmp / "atlas.md", markdown_table(report))
+        atomic_write_bytes(tmp / "atlas.png", atlas_figure(report))
+        atomic_write_text(tmp / "atlas.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
+    return [out / n for n in names]
+
+
+__all__ = ["SYMBOLS", "atlas_report", "cell_text", "markdown_table", "set_label", "write_report"]

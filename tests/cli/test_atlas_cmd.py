@@ -1,0 +1,116 @@
+"""`fsjf atlas`: failure sets, bad input (exit 2, one line), a small atlas and its files."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from fsjf.cli.atlas_cmd import parse_failures
+from fsjf.cli.main import main
+from fsjf.errors import InvalidArgumentError, JointNumberError
+from fsjf.scenarios.spec import scenario_dir
+
+
+def test_failure_sets_singles_pairs_and_explicit():
+    assert parse_failures("singles", 7) == tuple((j,) for j in range(1, 8))
+    pairs = parse_failures("pairs", 7)
+    assert len(pairs) == math.comb(7, 2) and len(set(pairs)) == len(pairs)
+    assert all(a < b for a, b in pairs)
+    assert parse_failures("4,1;2; 3,5", 7) == ((1, 4), (2,), (3, 5))
+
+
+@pytest.mark.parametrize(
+    ("text", "error", "named"),
+    [
+        ("8", JointNumberError, "8"),
+        ("0", JointNumberError, "0"),
+        ("1,8;2", JointNumberError, "8"),
+        ("", InvalidArgumentError, "--failures"),
+        ("1,4;;2", InvalidArgumentError, "1,4;;2"),
+        ("1,2,3,4,5,6,7", InvalidArgumentError, "one must stay active"),
+        ("1,1", InvalidArgumentError, "each joint once"),
+        ("1,4;4,1", InvalidArgumentError, "each failure set once"),
+        ("one", InvalidArgumentError, "one"),
+    ],
+)
+def test_bad_failure_sets_are_named(text, error, named):
+    with pytest.raises(error, match="--failures") as info:
+        parse_failures(text, 7)
+    assert named in str(info.value)
+
+
+@pytest.fixture
+def short_regulate(tmp_path):
+    """regulate-passive cut to 4 s (fast cells)."""
+    text = scenario_dir().joinpath("regulate-passive.toml").read_text()
+    path = tmp_path / "short-regulate.toml"
+    path.write_text(text.replace("duration_s = 40.0", "duration_s = 4.0"))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("options", "named"),
+    [
+        (["--failures", "8"], "8"),
+        (["--failures", "0"], "0"),
+        (["--failures", ""], "--failures"),
+        (["--failures", "1,4;;2"], "1,4;;2"),
+        (["--failures", "1,2,3,4,5,6,7"], "one must stay active"),
+        (["--failures", "2,2"], "each joint once"),
+        (["--scenario", "no-such-scenario"], "no-such-scenario"),
+        (["--planner", "lqr"], "lqr"),
+        (["--max-wall-s", "0"], "--max-wall-s"),
+        (["--jobs", "0"], "--jobs"),
+    ],
+)
+def test_bad_input_one_line_exit_2(tmp_path, capsys, options, named):
+    out = tmp_path / "o"
+    code = main(["atlas", *options, "--out", str(out), "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and named in err[0], err
+    assert err[0].startswith("fsjf atlas: error:")
+    assert not out.exists()
+
+
+def test_small_atlas_writes_its_files(short_regulate, tmp_path, capsys):
+    """Joint 1 alone is met (it conserves its momentum: exact); six free-swinging joints leave one
+    active joint for six task rows: infeasible, never run."""
+    out = tmp_path / "o"
+    code = main(
+        ["atlas", "--scenario", str(short_regulate), "--failures", "1;1,2,3,4,5,6", "--jobs", "1",
+         "--out", str(out), "--quiet", "--json"]
+    )  # fmt: skip
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    report = json.loads(captured.out)
+    assert report == json.loads((out / "atlas.json").read_text())
+    assert report["counts"] == {"met": 1, "missed": 0, "infeasible": 1, "failed": 0}
+    met, infeasible = report["cells"]
+    assert met["failure_set"] == [1] and met["planner"] == "exact" and met["worst_ratio"] <= 1.0
+    assert infeasible["reason_kinds"] == ["rows"] and "1 active joints < 6 task rows" in infeasible["reason"]
+    table = (out / "atlas.md").read_text().splitlines()
+    assert table[2] == "| scenario \\ passive joints | 1 | 1,2,3,4,5,6 |"
+    assert table[4].startswith("| regulate-passive | ✓ ") and table[4].endswith("| ∅ rows |")
+    assert (out / "atlas.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "warning" not in captured.err
+
+
+def test_a_failed_cell_warns_and_exits_1(tmp_path, capsys):
+    """A scenario whose initial angles do not fit the arm raises in every cell: each is reported
+    as failed with its error, the atlas is still written, and the exit status is 1."""
+    text = scenario_dir().joinpath("regulate-passive.toml").read_text()
+    path = tmp_path / "bad-q0.toml"
+    path.write_text(
+        text.replace("q0_deg = [-50.0, -170.0, 150.0, -60.0, 130.0, 170.0, 0.0]", "q0_deg = [0.0, 0.0]")
+    )
+    out = tmp_path / "o"
+    code = main(
+        ["atlas", "--scenario", str(path), "--failures", "1;2", "--jobs", "2", "--out", str(out), "--quiet"]
+    )
+    captured = capsys.readouterr()
+    warnings = [line for line in captured.err.splitlines() if "warning" in line]
+    assert code == 1 and len(warnings) == 2 and all("failed" in w and "q0_deg" in w for w in warnings)
+    report = json.loads((out / "atlas.json").read_text())
+    assert report["counts"]["failed"] == 2 and "! failed" in (out / "atlas.md").read_text()

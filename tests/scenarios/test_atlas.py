@@ -1,0 +1,197 @@
+"""The failure atlas: failure sets, cells, their verdicts, isolation and reproducibility."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import signal
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from fsjf.errors import InvalidArgumentError
+from fsjf.scenarios.atlas import (
+    AtlasCell,
+    build_cells,
+    cell_scenario,
+    classify,
+    run_atlas,
+    run_cell,
+    task_rows,
+    worst_target,
+)
+from fsjf.scenarios.runner import initial_configuration, scenario_robot
+from fsjf.scenarios.spec import load_scenario
+from fsjf.scenarios.targets import target_entry
+
+
+def short(name: str, duration_s: float = 4.0):
+    """A shipped scenario cut to ``duration_s`` (fast cells)."""
+    return dataclasses.replace(load_scenario(name), duration_s=duration_s)
+
+
+def test_cell_scenario_carries_the_failure_set_and_its_target():
+    base = load_scenario("regulate-passive")  # joints 1 and 4 -> -30 deg
+    cell = cell_scenario(base, (5,), 7)
+    assert cell.passive == (5,) and cell.plan["passive_target_deg"] == (-30.0,)
+    assert base.passive == (1, 4)  # the loaded scenario is left alone
+    assert cell_scenario(base, (2, 3, 6), 7).plan["passive_target_deg"] == (-30.0,) * 3
+    mixed = dataclasses.replace(base, plan={**base.plan, "passive_target_deg": (-30.0, 10.0)})
+    assert cell_scenario(mixed, (1, 4), 7).plan["passive_target_deg"] == (-30.0, 10.0)
+    with pytest.raises(InvalidArgumentError, match="passive_target_deg"):
+        cell_scenario(mixed, (2,), 7)
+
+
+def test_task_rows_count_eq_42():
+    rows = {
+        name: task_rows(cell_scenario(load_scenario(name), (2, 5), 7))
+        for name in ("track-ee", "regulate-passive", "track-ee-and-regulate", "regulate-fixed-attitude")
+    }
+    assert rows == {
+        "track-ee": 6,
+        "regulate-passive": 2,
+        "track-ee-and-regulate": 5,
+        "regulate-fixed-attitude": 5,
+    }
+
+
+def test_build_cells_shares_the_budget_with_the_ocp_solve():
+    cells = build_cells([load_scenario("track-ee")], ((1,), (3,)), "ocp", 7, max_wall_s=7.0)
+    assert [c.failure_set for c in cells] == [(1,), (3,)]
+    assert all(c.scenario.ocp["max_wall_s"] == 7.0 and c.max_wall_s == 7.0 for c in cells)
+    with pytest.raises(InvalidArgumentError, match="--planner"):
+        build_cells([load_scenario("track-ee")], ((1,),), "lqr", 7)
+    with pytest.raises(InvalidArgumentError, match="PD scenario"):
+        build_cells([load_scenario("pd-regulate")], ((1,),), "ocp", 7)
+
+
+def test_fewer_active_joints_than_rows_is_infeasible_without_running():
+    """track-ee has 6 task rows: with two joints free-swinging, 5 active joints cannot span them
+    (the 6 x 5 task Jacobian of eq 42 has rank <= 5 at the initial state)."""
+    from fsjf.coupling.first_order import first_order_coupling
+    from fsjf.coupling.partition import Partition
+
+    [cell] = build_cells([load_scenario("track-ee")], ((1, 7),), "auto", 7)
+    record = run_cell(cell)
+    assert record["status"] == "infeasible" and record["reason_kinds"] == ["rows"]
+    assert "5 active joints < 6 task rows" in record["reason"]
+    assert record["task_met"] is False and record["planner"] is None and record["wall_s"] < 5.0
+    robot = scenario_robot(cell.scenario)
+    coupling = first_order_coupling(
+        robot, Partition.for_robot(robot, (1, 7)), initial_configuration(robot, cell.scenario), "exact"
+    )
+    jac = coupling.task_jacobian(cell.scenario.plan["rows"])
+    assert jac.shape == (6, 5) and np.linalg.matrix_rank(jac) <= 5
+
+
+def test_unreachable_ee_target_is_infeasible(rng):
+    """track-ee-and-regulate with joint 4 at 0 deg: the fixed system CoM is 1.6 m from the
+    target, but |ee - CoM| over random configurations with joint 4 at 0 never comes that close."""
+    [cell] = build_cells([load_scenario("track-ee-and-regulate")], ((4,),), "auto", 7)
+    record = run_cell(cell)
+    assert record["status"] == "infeasible" and record["reason_kinds"] == ["reach"], record
+    robot = scenario_robot(cell.scenario)
+    q0 = initial_configuration(robot, cell.scenario)
+    com = pin.centerOfMass(robot.model, robot.data, q0).copy()
+    distance = np.linalg.norm(np.asarray(cell.scenario.plan["ee_target_m"]) - com)
+    closest = math.inf
+    for _ in range(300):
+        angles = rng.uniform(-np.pi, np.pi, 7)
+        angles[3] = 0.0
+        q = q0.copy()
+        q[[robot.q_index(j) for j in range(1, 8)]] = angles
+        pin.framesForwardKinematics(robot.model, robot.data, q)
+        ee = robot.data.oMf[robot.ee_frame_id].translation
+        closest = min(closest, np.linalg.norm(ee - pin.centerOfMass(robot.model, robot.data, q)))
+    assert closest > distance + 1.0
+
+
+def test_met_cell_reports_the_physics_verdict():
+    [cell] = build_cells([short("regulate-passive")], ((1,),), "auto", 7)
+    record = run_cell(cell)
+    assert record["status"] == "met" and record["task_met"] is True and record["reason"] is None
+    assert record["planner"] == "exact" and "conserves" in record["planner_reason"]
+    assert record["worst_target"] == "passive_final_joint_1" and 0.0 <= record["worst_ratio"] <= 1.0
+    assert record["peak_active_torque_Nm"] > 0.0 and record["solver_iterations"] is None
+    assert record["task_rows"] == 1
+
+
+def test_a_raising_cell_is_failed_and_the_others_run():
+    good = build_cells([short("regulate-passive")], ((1,),), "exact", 7)[0]
+    bad = dataclasses.replace(good, scenario=dataclasses.replace(good.scenario, q0_deg=(0.0, 0.0, 0.0)))
+    records = run_atlas([bad, good], jobs=2)
+    assert records[0]["status"] == "failed" and "q0_deg" in records[0]["error"]
+    assert records[0]["task_met"] is None
+    assert records[1]["status"] == "met"
+
+
+def _die_on_joint_3(cell: AtlasCell) -> dict:
+    """A cell function whose worker dies (SIGKILL) on the failure set (3,)."""
+    if cell.failure_set == (3,):
+        os.kill(os.getpid(), signal.SIGKILL)
+    return {"failure_set": list(cell.failure_set), "status": "met", "pid": os.getpid()}
+
+
+def test_a_killed_worker_fails_only_its_cell():
+    cells = build_cells([short("regulate-passive")], tuple((j,) for j in range(1, 8)), "exact", 7)
+    records = run_atlas(cells, jobs=2, cell_fn=_die_on_joint_3)
+    assert [r["failure_set"] for r in records] == [[j] for j in range(1, 8)]
+    assert [r["status"] for r in records] == ["met", "met", "failed", "met", "met", "met", "met"]
+    assert "died" in records[2]["error"]
+
+
+def test_same_atlas_for_one_and_two_jobs():
+    cells = build_cells([short("regulate-passive")], ((1,), (1, 7), (7,)), "auto", 7)
+    cells += build_cells([load_scenario("track-ee")], ((1, 7),), "auto", 7)
+
+    def strip(records):
+        return [{k: v for k, v in r.items() if k != "wall_s"} for r in records]
+
+    one = run_atlas(cells, jobs=1)
+    two = run_atlas(cells, jobs=2)
+    assert strip(one) == strip(two)
+    assert one[0]["status"] == "met" and one[-1]["status"] == "infeasible"
+    assert all(r["status"] != "failed" for r in one)
+
+
+def _summary(**changes) -> dict:
+    summary = {
+        "task_met": False,
+        "completed": True,
+        "warnings": [],
+        "t_end_s": 40.0,
+        "message": "ok",
+        "task": [],
+    }
+    return {**summary, **changes}
+
+
+def test_classify_names_each_reason():
+    missed = target_entry("ee_final_position", [4, 2, 3], [4, 2, 3.5], 0.5, 0.01, "m")
+    assert classify(_summary(task_met=True)) == ("met", [], [])
+    status, kinds, reasons = classify(
+        _summary(task=[missed], ocp={"converged": False, "message": "cap", "iterations": 300})
+    )
+    assert status == "missed" and kinds == ["convergence", "missed"]
+    assert "OCP not converged" in reasons[0] and "ee_final_position (50 x tolerance)" in reasons[1]
+    _, kinds, reasons = classify(
+        _summary(task=[missed], task_pd={"near_singularity": True, "sigma_min": 1e-4})
+    )
+    assert kinds == ["singularity", "missed"] and "sigma_min 0.0001" in reasons[0]
+    truncated = _summary(
+        completed=False, t_end_s=12.0, warnings=["... the run's wall-time budget of 5 s ran out ..."]
+    )
+    assert classify(truncated)[1] == ["budget"]
+
+
+def test_worst_target_counts_zero_tolerance_limits():
+    small = target_entry("passive_final_joint_1", -30, -30.01, 0.01, 0.1, "deg")
+    large = target_entry("ee_final_position", 0, 0, 0.02, 0.01, "m")
+    inside = target_entry("joint_position_limits", None, None, 0.0, 0.0, "deg")
+    past = target_entry("joint_position_limits", 180, 190, 10.0, 0.0, "deg")
+    assert worst_target([small, inside]) == ("passive_final_joint_1", pytest.approx(0.1))
+    assert worst_target([small, large, inside]) == ("ee_final_position", pytest.approx(2.0))
+    assert worst_target([small, past]) == ("joint_position_limits", None)
+    assert worst_target([]) == (None, None)
