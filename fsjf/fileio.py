@@ -105,3 +105,14 @@ def atomic_write_bytes(path: str | Path, payload: bytes) -> Path:
 def atomic_write_text(path: str | Path, text: str) -> Path:
     """:func:`atomic_write_bytes` for UTF-8 text."""
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def write_output_files(out_dir: str | Path, files: dict[str, str | bytes], marker: str) -> list[Path]:
+    """Write ``files`` (name -> text or bytes, in that order) into ``out_dir`` as one
+    :func:`atomic_output_dir` (``marker``: the file that marks an earlier output of this
+    kind); their final paths."""
+    out = Path(out_dir)
+    with atomic_output_dir(out, marker=marker) as tmp:
+        for name, payload in files.items():
+            atomic_write_bytes(tmp / name, payload.encode("utf-8") if isinstance(payload, str) else payload)
+    return [out / name for name in files]

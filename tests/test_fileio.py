@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from fsjf.errors import InvalidArgumentError
-from fsjf.fileio import atomic_write_bytes, atomic_write_text
+from fsjf.fileio import atomic_write_bytes, atomic_write_text, write_output_files
 
 
 class _Boom(bytes):
@@ -72,3 +72,19 @@ def test_atomic_output_dir_refuses_foreign_directories(tmp_path, monkeypatch):
     for path in (".", "", tmp_path):
         with pytest.raises(InvalidArgumentError), atomic_output_dir(path):
             pass
+
+
+def test_write_output_files_replaces_an_earlier_output_whole(tmp_path):
+    out = tmp_path / "o"
+    paths = write_output_files(out, {"a.md": "é\n", "b.png": b"\x89PNG", "m.json": "{}"}, marker="m.json")
+    assert paths == [out / "a.md", out / "b.png", out / "m.json"]
+    assert (out / "a.md").read_text(encoding="utf-8") == "é\n" and (out / "b.png").read_bytes() == b"\x89PNG"
+    (out / "stale.txt").write_text("from the earlier run")
+    write_output_files(out, {"m.json": "[]"}, marker="m.json")
+    assert sorted(p.name for p in out.iterdir()) == ["m.json"]
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "keep.txt").write_text("not ours")
+    with pytest.raises(InvalidArgumentError, match="m.json"):
+        write_output_files(foreign, {"m.json": "{}"}, marker="m.json")
+    assert [p.name for p in foreign.iterdir()] == ["keep.txt"]

@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 from fsjf.cli.global_cmd import executor_from_args
-from fsjf.cli.options import add_robot_options, base_override, robot_from_args
+from fsjf.cli.options import add_robot_options, base_override, output_dir, robot_from_args
 from fsjf.cli.run_verdict import parse_wall_s
 from fsjf.errors import InvalidArgumentError, JointNumberError
 from fsjf.scenarios.atlas import (
@@ -109,17 +109,6 @@ def parse_failures(text: str, n_joints: int) -> tuple[tuple[int, ...], ...]:
     return tuple(sets)
 
 
-def _out_dir(args: argparse.Namespace) -> Path:
-    out = args.out if args.out is not None else Path("out") / f"atlas-{args.planner}"
-    if args.out is None:
-        out.parent.mkdir(exist_ok=True)
-    if str(out) in ("", ".") or (out.exists() and not out.is_dir()) or not out.parent.is_dir():
-        raise InvalidArgumentError(
-            "--out", str(out), "a directory (new, or an earlier fsjf output) whose parent exists"
-        )
-    return out
-
-
 def run(args: argparse.Namespace) -> int:
     if args.planner not in PLANNERS:
         raise InvalidArgumentError("--planner", args.planner, ", ".join(PLANNERS))
@@ -131,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
         scenarios, failure_sets, args.planner, robot.n_joints, robot.name == "ssrms",
         robot=args.robot, ee_frame=args.ee_frame, base=base_override(args) or None, max_wall_s=max_wall_s,
     )  # fmt: skip
-    out = _out_dir(args)
+    out = output_dir(args.out, Path("out") / f"atlas-{args.planner}")
     start = time.perf_counter()
     with executor_from_args(args) as where:
         records = run_atlas(cells, progress=not args.quiet, **where)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -202,3 +203,16 @@ def partition_from_args(args: argparse.Namespace, n_joints: int) -> Partition:
             if not 1 <= number <= n_joints:
                 raise JointNumberError(option, number, n_joints)
     return Partition.create(n_joints, passive, active, locked)
+
+
+def output_dir(out: Path | None, default: Path) -> Path:
+    """``--out`` (or ``default`` under ``out/``, created when missing), checked before any
+    work: a directory, new or an earlier fsjf output, whose parent exists."""
+    if out is None:
+        out = default
+        out.parent.mkdir(exist_ok=True)
+    if str(out) in ("", ".") or (out.exists() and not out.is_dir()) or not out.parent.is_dir():
+        raise InvalidArgumentError(
+            "--out", str(out), "a directory (new, or an earlier fsjf output) whose parent exists"
+        )
+    return out

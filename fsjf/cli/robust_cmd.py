@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from fsjf.cli.global_cmd import executor_from_args, parse_count
-from fsjf.cli.options import add_robot_options, base_override
+from fsjf.cli.options import add_robot_options, base_override, output_dir
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.perturbation import PlantUncertainty
 from fsjf.scenarios.robust import CONTROLLERS, RobustStudy, run_study
@@ -105,13 +105,7 @@ def study_from_args(args: argparse.Namespace) -> RobustStudy:
 
 def run(args: argparse.Namespace) -> int:
     study = study_from_args(args)
-    out = args.out if args.out is not None else Path("out") / f"robust-{study.scenario.name}"
-    if args.out is None:
-        out.parent.mkdir(exist_ok=True)
-    if str(out) in ("", ".") or (out.exists() and not out.is_dir()) or not out.parent.is_dir():
-        raise InvalidArgumentError(
-            "--out", str(out), "a directory (new, or an earlier fsjf output) whose parent exists"
-        )
+    out = output_dir(args.out, Path("out") / f"robust-{study.scenario.name}")
     with executor_from_args(args) as where:
         result = run_study(study, progress=not args.quiet, **where)
     report = study_report(study, result)

@@ -7,7 +7,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from fsjf.fileio import atomic_output_dir, atomic_write_bytes, atomic_write_text
+from fsjf.fileio import write_output_files
 from fsjf.scenarios.atlas import REASONS, STATUSES
 from fsjf.scenarios.figures.atlas_map import atlas_figure, cell_label
 
@@ -90,14 +90,13 @@ def markdown_table(report: dict) -> str:
 
 
 def write_report(report: dict, out_dir: str | Path) -> list[Path]:
-    """``atlas.json``, ``atlas.md`` and ``atlas.png`` in ``out_dir`` (all or nothing)."""
-    out = Path(out_dir)
-    names = ["atlas.md", "atlas.png", "atlas.json"]
-    with atomic_output_dir(out, marker="atlas.json") as tmp:
-        atomic_write_text(tmp / "atlas.md", markdown_table(report))
-        atomic_write_bytes(tmp / "atlas.png", atlas_figure(report))
-        atomic_write_text(tmp / "atlas.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
-    return [out / n for n in names]
+    """``atlas.md``, ``atlas.png`` and ``atlas.json`` in ``out_dir`` (all or nothing)."""
+    files = {
+        "atlas.md": markdown_table(report),
+        "atlas.png": atlas_figure(report),
+        "atlas.json": json.dumps(report, indent=2, allow_nan=False) + "\n",
+    }
+    return write_output_files(out_dir, files, marker="atlas.json")
 
 
 __all__ = ["SYMBOLS", "atlas_report", "cell_text", "markdown_table", "set_label", "write_report"]

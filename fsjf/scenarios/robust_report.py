@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from fsjf.fileio import atomic_output_dir, atomic_write_bytes, atomic_write_text
+from fsjf.fileio import write_output_files
 from fsjf.scenarios.robust import RobustStudy
 
 
@@ -112,14 +112,13 @@ def error_figure(report: dict) -> bytes:
 
 
 def write_report(report: dict, out_dir: str | Path) -> list[Path]:
-    """``robust.json``, ``robust.md`` and ``robust.png`` in ``out_dir`` (all or nothing)."""
-    out = Path(out_dir)
-    names = ["robust.md", "robust.png", "robust.json"]
-    with atomic_output_dir(out, marker="robust.json") as tmp:
-        atomic_write_text(tmp / "robust.md", markdown_table(report))
-        atomic_write_bytes(tmp / "robust.png", error_figure(report))
-        atomic_write_text(tmp / "robust.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
-    return [out / n for n in names]
+    """``robust.md``, ``robust.png`` and ``robust.json`` in ``out_dir`` (all or nothing)."""
+    files = {
+        "robust.md": markdown_table(report),
+        "robust.png": error_figure(report),
+        "robust.json": json.dumps(report, indent=2, allow_nan=False) + "\n",
+    }
+    return write_output_files(out_dir, files, marker="robust.json")
 
 
 __all__ = ["controller_summary", "error_figure", "markdown_table", "study_report", "write_report"]
