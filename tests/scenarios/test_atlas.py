@@ -143,11 +143,11 @@ def test_a_killed_worker_fails_only_its_cell():
 
 
 def test_same_atlas_for_one_and_two_jobs():
-    cells = build_cells([short("regulate-passive")], ((1,), (1, 7), (7,)), "auto", 7)
+    cells = build_cells([short("regulate-passive", 2.0)], ((1,), (1, 7)), "auto", 7)
     cells += build_cells([load_scenario("track-ee")], ((1, 7),), "auto", 7)
 
     def strip(records):
-        return [{k: v for k, v in r.items() if k != "wall_s"} for r in records]
+        return [{k: v for k, v in r.items() if k not in ("wall_s", "cpu_s")} for r in records]
 
     one = run_atlas(cells, jobs=1)
     two = run_atlas(cells, jobs=2)
@@ -195,3 +195,23 @@ def test_worst_target_counts_zero_tolerance_limits():
     assert worst_target([small, large, inside]) == ("ee_final_position", pytest.approx(2.0))
     assert worst_target([small, past]) == ("joint_position_limits", None)
     assert worst_target([]) == (None, None)
+
+
+def test_dask_executor_gives_the_serial_atlas():
+    distributed = pytest.importorskip("distributed")
+    cells = build_cells([short("regulate-passive", 2.0)], ((1,),), "exact", 7)
+    cells += build_cells([load_scenario("track-ee")], ((2, 3), (1, 7)), "auto", 7)
+
+    def strip(records):
+        return [{k: v for k, v in r.items() if k not in ("wall_s", "cpu_s")} for r in records]
+
+    serial = run_atlas(cells, jobs=1)
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        on_cluster = run_atlas(cells, executor=client.get_executor())
+    assert strip(on_cluster) == strip(serial)
+    assert [r["status"] for r in serial] == ["met", "infeasible", "infeasible"]

@@ -2,8 +2,8 @@
 
 Each cell is coloured by its status (:data:`STATUS_COLORS`: met / missed / infeasible /
 failed, with a legend) and labelled with the worst error / tolerance under the physics
-(``%.2g``; ``-`` where a target was not judged or a joint limit was crossed), the reason's
-kind for infeasible cells (``rows``, ``reach``) or ``failed``.  The title names the robot
+(``%.2g``; ``-`` where a target was not judged or a joint limit was crossed) over the
+planner used, the reason's kind for infeasible cells (``rows``, ``reach``) or ``failed``.  The title names the robot
 and the planner.  Agg canvas only, the style of :mod:`fsjf.scenarios.figures.style`.
 """
 
@@ -50,8 +50,14 @@ def atlas_figure(report: dict) -> bytes:
     """PNG bytes of the heat map of ``report`` (:func:`fsjf.scenarios.atlas_report.atlas_report`)."""
     grid, labels = status_grid(report)
     rows, cols = grid.shape
+    planners = [[""] * cols for _ in range(rows)]
+    sets = [tuple(x) for x in report["failure_sets"]]
+    for r in report["cells"]:
+        planners[report["scenarios"].index(r["scenario"])][sets.index(tuple(r["failure_set"]))] = (
+            r.get("planner") or ""
+        )
     with matplotlib.rc_context({**STYLE, "axes.grid": False}):
-        fig = Figure(figsize=(max(6.4, 1.6 + 0.8 * cols), 1.9 + 0.55 * rows), dpi=DPI, layout="constrained")
+        fig = Figure(figsize=(max(8.0, 2.4 + 0.8 * cols), 2.0 + 0.6 * rows), dpi=DPI, layout="constrained")
         FigureCanvasAgg(fig)
         ax = fig.add_subplot()
         cmap = ListedColormap(["white", *STATUS_COLORS.values()])
@@ -59,6 +65,8 @@ def atlas_figure(report: dict) -> bytes:
         for i in range(rows):
             for j in range(cols):
                 ax.text(j, i, labels[i][j], ha="center", va="center", fontsize=9)
+                if planners[i][j]:
+                    ax.text(j, i + 0.3, planners[i][j], ha="center", va="center", fontsize=7, color="#333333")
         ax.set_xticks(range(cols), [",".join(map(str, s)) for s in report["failure_sets"]])
         ax.set_yticks(range(rows), report["scenarios"])
         ax.set_xticks(np.arange(cols + 1) - 0.5, minor=True)
@@ -67,9 +75,9 @@ def atlas_figure(report: dict) -> bytes:
         ax.tick_params(which="minor", length=0)
         ax.set_xlabel("failure set (free-swinging joints)")
         counts = ", ".join(f"{n} {s}" for s, n in report["counts"].items())
-        ax.set_title(
+        fig.suptitle(
             f"Failure atlas: robot {report['robot']}, planner {report['planner']} ({counts})\n"
-            "cell: worst error / tolerance under the zero-torque physics"
+            "in each cell: the worst error / tolerance under the zero-torque physics, the planner used"
         )
         handles = [Patch(color=c, label=s) for s, c in STATUS_COLORS.items()]
         fig.legend(handles=handles, loc="outside lower center", ncols=len(handles))
