@@ -20,7 +20,11 @@ A cell is one scenario run with one failure set (the free-swinging joints) and o
 The failure set replaces the scenario's ``passive`` list; the scenario's passive target,
 when one value for all its passive joints (every shipped scenario: -30 or 0 deg), is
 given to each joint of the set.  Cells are independent: each loads its own robot, so the
-atlas is the same for any executor or job count (wall times aside).
+atlas is the same for any executor or job count (wall and CPU times aside), except for a
+cell stopped by its wall-time budget (``max_wall_s``, shared by its simulations and its
+OCP solve): where it stops depends on the machine's speed, and its reason says so.  The
+budget does not bound the OCP plan's execution on the physics (its own 300 s budget,
+:data:`fsjf.scenarios.ocp_task.EXECUTION_MAX_WALL_S`).
 """
 
 from __future__ import annotations
