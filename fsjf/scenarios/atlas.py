@@ -9,8 +9,9 @@ A cell is one scenario run with one failure set (the free-swinging joints) and o
   than task rows (``a = n - |failure set| < m``; eq 42's task Jacobian is m x a, so it
   cannot have full row rank), or an ee target outside the range of ``|ee - CoM|`` around
   the fixed system CoM, with the passive joints at their targets
-  (:func:`fsjf.motion.reachability.check_ee_reachability`: the reach bound, and the range
-  by seeded multi-start search);
+  (:func:`fsjf.motion.reachability.check_ee_reachability`: beyond the reach bound it is
+  proved; the range with joints held comes from a seeded multi-start local search, so a
+  wider true range is not excluded);
 - ``missed``: ran and missed a target; ``reason`` says why: no convergence (OCP not
   converged), dynamic singularity (task-pd ``near_singularity``), a run stopped by its
   wall-time budget, and the missed targets;
@@ -22,9 +23,9 @@ when one value for all its passive joints (every shipped scenario: -30 or 0 deg)
 given to each joint of the set.  Cells are independent: each loads its own robot, so the
 atlas is the same for any executor or job count (wall and CPU times aside), except for a
 cell stopped by its wall-time budget (``max_wall_s``, shared by its simulations and its
-OCP solve): where it stops depends on the machine's speed, and its reason says so.  The
-budget does not bound the OCP plan's execution on the physics (its own 300 s budget,
-:data:`fsjf.scenarios.ocp_task.EXECUTION_MAX_WALL_S`).
+OCP solve, and given again to the OCP plan's execution on the physics, so an OCP cell
+takes at most about twice it): where it stops depends on the machine's speed, and its
+reason says so.
 """
 
 from __future__ import annotations
@@ -65,7 +66,7 @@ class AtlasCell:
     """One cell: ``scenario`` with ``failure_set`` applied, run with ``planner``.
 
     ``robot``, ``ee_frame``, ``base`` are :func:`~fsjf.scenarios.runner.run_scenario`'s;
-    ``max_wall_s`` [s] bounds its simulations and its OCP solve.
+    ``max_wall_s`` [s] bounds its simulations, its OCP solve and the plan's execution.
     """
 
     scenario: Scenario
@@ -242,7 +243,7 @@ def _judged(cell: AtlasCell) -> dict:
         )
     s = run_scenario(
         cell.scenario, cell.planner, robot=cell.robot, ee_frame=cell.ee_frame, base=cell.base,
-        max_wall_s=cell.max_wall_s,
+        max_wall_s=cell.max_wall_s, ocp_overrides={"execution_max_wall_s": cell.max_wall_s},
     ).summary  # fmt: skip
     status, kinds, reasons = classify(s)
     name, worst = worst_target(s.get("task", []))

@@ -48,7 +48,7 @@ DEFAULT_MAX_ITERATIONS = 300
 #: Solver wall-time budget [s] of a scenario run unless ``[ocp] max_wall_s`` says otherwise.
 DEFAULT_MAX_WALL_S = 120.0
 #: Wall-time budget [s] of the execution on the physics (a diverging feedback run is stiff):
-#: past it the run stops, ``completed: false``.
+#: past it the run stops, ``completed: false``.  ``overrides["execution_max_wall_s"]`` lowers it.
 EXECUTION_MAX_WALL_S = 300.0
 
 
@@ -142,7 +142,7 @@ def run_ocp(
         warnings.append(f"the OCP solve did not converge: {plan.status.message}")
     physics = execute_ocp(
         robot, partition, plan, feedback=True, t_eval=t_eval, rtol=rtol, atol=atol, scenario=scenario.name,
-        max_wall_s=EXECUTION_MAX_WALL_S,
+        max_wall_s=min(EXECUTION_MAX_WALL_S, (overrides or {}).get("execution_max_wall_s") or math.inf),
     )  # fmt: skip
     tau_peak = float(np.abs(physics.tau).max()) if physics.tau.size else 0.0
     summary = {

@@ -139,6 +139,19 @@ def test_bounded_ocp_run_meets_its_target_under_physics(bounded_run):
     assert s["completed"] and [w for w in s["warnings"] if "joint_position_limits" not in w] == []
 
 
+def test_execution_budget_override_stops_the_execution():
+    """``execution_max_wall_s`` (the atlas's per-cell budget) stops the plan's execution on the
+    physics, which then reports a truncated run, never a met task."""
+    data = _raw("regulate-passive")
+    data.update(passive=[1], duration_s=20.0)
+    data["plan"]["passive_target_deg"] = [-30.0]
+    data["ocp"] = {"knots": 40, "position_bound_deg": 720.0}
+    run = run_scenario(scenario_from_dict(data), "ocp", ocp_overrides={"execution_max_wall_s": 1e-3})
+    s = run.summary
+    assert not s["completed"] and not s["task_met"] and run.physics.t[-1] < 20.0
+    assert "wall-time budget" in run.physics.message
+
+
 def test_ocp_planner_refuses_a_pd_scenario():
     with pytest.raises(InvalidArgumentError, match="PD scenario"):
         run_scenario(load_scenario("pd-regulate"), "ocp")
