@@ -14,7 +14,8 @@ A cell is one scenario run with one failure set (the free-swinging joints) and o
   wider true range is not excluded);
 - ``missed``: ran and missed a target; ``reason`` says why: no convergence (OCP not
   converged), dynamic singularity (task-pd ``near_singularity``), a run stopped by its
-  wall-time budget, and the missed targets;
+  wall-time budget, and the missed targets; or not run because the planner has no plan
+  (``exact`` without a first-order relation on a task without a passive target);
 - ``failed``: the cell raised, or its worker process died; ``error`` holds the message.
   A failed cell never takes the others down.
 
@@ -37,6 +38,8 @@ import time
 import numpy as np
 
 from fsjf.analysis.executors import progress_bar, run_tasks
+from fsjf.coupling.first_order import first_order_coupling
+from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.motion.reachability import check_ee_reachability
 from fsjf.scenarios.planner_choice import PLANNERS
@@ -53,6 +56,7 @@ REASONS = {
     "convergence": "no convergence",
     "singularity": "dynamic singularity",
     "budget": "wall-time budget ran out",
+    "no_plan": "the planner has no plan for this failure",
     "missed": "missed target(s)",
 }
 #: Task rows of each eq 42 row group (``passive``: one per passive joint).
@@ -150,25 +154,22 @@ def _shown(entry: dict) -> str:
     return f"{entry['name']} ({entry['error']:.3g} {entry['unit']} past the limit)"
 
 
+#: The fields of a cell record that stay ``None`` until known.
+_UNKNOWN = (
+    "planner", "planner_reason", "worst_target", "worst_ratio", "peak_active_torque_Nm", "solver_iterations",
+    "task_rows", "reason", "error", "wall_s", "cpu_s",
+)  # fmt: skip
+
+
 def _record(cell: AtlasCell, status: str, **fields) -> dict:
     out = {
         "scenario": cell.scenario.name,
         "failure_set": list(cell.failure_set),
         "planner_requested": cell.planner,
-        "planner": None,
-        "planner_reason": None,
         "status": status,
         "task_met": None if status == "failed" else status == "met",
-        "worst_target": None,
-        "worst_ratio": None,
-        "peak_active_torque_Nm": None,
-        "solver_iterations": None,
-        "task_rows": None,
-        "reason": None,
         "reason_kinds": [],
-        "error": None,
-        "wall_s": None,
-        "cpu_s": None,
+        **dict.fromkeys(_UNKNOWN),
     }
     out.update(fields)
     return out
@@ -192,6 +193,20 @@ def infeasibility(cell: AtlasCell):
         if not report.feasible:
             return "reach", report.reason
     return None
+
+
+def planner_gap(cell: AtlasCell) -> str | None:
+    """Why ``exact`` has no plan for the cell (no exact first-order relation, and eq 82's PD
+    fallback needs a passive target the task lacks, e.g. track-ee), else ``None``."""
+    plan = cell.scenario.plan
+    if cell.planner != "exact" or cell.scenario.kind != "plan" or "passive_target_deg" in plan:
+        return None
+    robot = scenario_robot(cell.scenario, cell.robot, cell.ee_frame, cell.base)
+    partition = Partition.for_robot(robot, cell.failure_set)
+    check = first_order_coupling(robot, partition, initial_configuration(robot, cell.scenario), "exact")
+    if check.exists:
+        return None
+    return f"{check.reason}; its PD fallback (eq 82) needs a passive target, which {cell.scenario.name} has none of"
 
 
 def classify(summary: dict) -> tuple[str, list[str], list[str]]:
@@ -231,16 +246,17 @@ def run_cell(cell: AtlasCell) -> dict:
 
 
 def _judged(cell: AtlasCell) -> dict:
+    rows = task_rows(cell.scenario)
     blocked = infeasibility(cell)
     if blocked is not None:
         kind, detail = blocked
         return _record(
-            cell,
-            "infeasible",
-            reason=f"{REASONS[kind]}: {detail}",
-            reason_kinds=[kind],
-            task_rows=task_rows(cell.scenario),
+            cell, "infeasible", reason=f"{REASONS[kind]}: {detail}", reason_kinds=[kind], task_rows=rows
         )
+    gap = planner_gap(cell)
+    if gap is not None:
+        reason = f"{REASONS['no_plan']}: {gap}"
+        return _record(cell, "missed", reason=reason, reason_kinds=["no_plan"], task_rows=rows)
     s = run_scenario(
         cell.scenario, cell.planner, robot=cell.robot, ee_frame=cell.ee_frame, base=cell.base,
         max_wall_s=cell.max_wall_s, ocp_overrides={"execution_max_wall_s": cell.max_wall_s},
@@ -251,7 +267,7 @@ def _judged(cell: AtlasCell) -> dict:
     return _record(
         cell, status, planner=s["planner"], planner_reason=s.get("planner_reason"), worst_target=name,
         worst_ratio=worst, peak_active_torque_Nm=s["peak_active_torque_Nm"],
-        solver_iterations=(s.get("ocp") or {}).get("iterations"), task_rows=task_rows(cell.scenario),
+        solver_iterations=(s.get("ocp") or {}).get("iterations"), task_rows=rows,
         reason="; ".join(reasons) or None, reason_kinds=kinds, completed=bool(s["completed"]), **extra,
     )  # fmt: skip
 
@@ -277,18 +293,7 @@ def run_atlas(cells: list, *, executor=None, jobs: int | None = 1, progress: boo
 
 
 __all__ = [
-    "DEFAULT_CELL_WALL_S",
-    "DEFAULT_SCENARIOS",
-    "REASONS",
-    "STATUSES",
-    "AtlasCell",
-    "build_cells",
-    "cell_scenario",
-    "classify",
-    "failed_cell",
-    "infeasibility",
-    "run_atlas",
-    "run_cell",
-    "task_rows",
+    "DEFAULT_CELL_WALL_S", "DEFAULT_SCENARIOS", "REASONS", "STATUSES", "AtlasCell", "build_cells", "cell_scenario",
+    "classify", "failed_cell", "infeasibility", "planner_gap", "ratio", "run_atlas", "run_cell", "task_rows",
     "worst_target",
-]
+]  # fmt: skip

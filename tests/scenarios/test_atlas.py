@@ -17,6 +17,7 @@ from fsjf.scenarios.atlas import (
     build_cells,
     cell_scenario,
     classify,
+    planner_gap,
     run_atlas,
     run_cell,
     task_rows,
@@ -215,3 +216,23 @@ def test_dask_executor_gives_the_serial_atlas():
         on_cluster = run_atlas(cells, executor=client.get_executor())
     assert strip(on_cluster) == strip(serial)
     assert [r["status"] for r in serial] == ["met", "infeasible", "infeasible"]
+
+
+def test_exact_without_a_plan_is_missed_not_failed():
+    """track-ee with joint 2 free-swinging: joint 2 does not conserve its momentum (no exact
+    first-order relation) and track-ee has no passive target for the PD fallback: missed, not run."""
+    from fsjf.coupling.conservation import momentum_conservation
+    from fsjf.coupling.partition import Partition
+
+    gap, conserving = build_cells([load_scenario("track-ee")], ((2,), (1,)), "exact", 7)
+    robot = scenario_robot(gap.scenario)
+    q0 = initial_configuration(robot, gap.scenario)
+    for cell, conserves in ((gap, False), (conserving, True)):  # by finite differences of M
+        check = momentum_conservation(robot, Partition.for_robot(robot, cell.failure_set), q0, step=1e-5)
+        assert bool(np.all(check.conserving)) is conserves
+    record = run_cell(gap)
+    assert (
+        record["status"] == "missed" and record["reason_kinds"] == ["no_plan"] and record["planner"] is None
+    )
+    assert "do not conserve" in record["reason"] and record["wall_s"] < 10.0
+    assert planner_gap(conserving) is None  # joint 1 conserves its momentum: the exact plan exists
