@@ -3,7 +3,7 @@
 Each cell is coloured by its status (:data:`STATUS_COLORS`: met / missed / infeasible /
 failed, with a legend) and labelled with the worst error / tolerance under the physics
 (``%.2g``; ``-`` where a target was not judged or a joint limit was crossed) over the
-planner used, the reason's kind for infeasible cells (``rows``, ``reach``) or ``failed``.  The title names the robot
+planner used, the reason's kind for cells not run (``rows``, ``reach``, ``no_plan``) or ``failed``.  The title names the robot
 and the planner.  Agg canvas only, the style of :mod:`fsjf.scenarios.figures.style`.
 """
 
@@ -28,8 +28,8 @@ def cell_label(record: dict) -> str:
     """The text printed in a cell (module docstring)."""
     if record["status"] == "failed":
         return "failed"
-    if record["status"] == "infeasible":
-        return record["reason_kinds"][0]
+    if record["status"] == "infeasible" or (record.get("planner") is None and record["reason_kinds"]):
+        return record["reason_kinds"][0]  # not run: rows, reach, no_plan
     return "-" if record["worst_ratio"] is None else f"{record['worst_ratio']:.2g}"
 
 

@@ -35,7 +35,7 @@ def _pixels(png: bytes, status: str) -> int:
 def test_labels_and_grid():
     cells = [
         _cell("a", (1,), "met", 0.0123),
-        _cell("a", (2,), "missed", None),
+        {**_cell("a", (2,), "missed", None, kinds=["missed"]), "planner": "ocp"},
         _cell("b", (1,), "infeasible", kinds=["rows"]),
         _cell("b", (2,), "failed"),
     ]
@@ -43,6 +43,7 @@ def test_labels_and_grid():
     assert grid.tolist() == [[0, 1], [2, 3]]
     assert labels == [["0.012", "-"], ["rows", "failed"]]
     assert cell_label(_cell("a", (1,), "missed", 345.6)) == "3.5e+02"
+    assert cell_label(_cell("a", (1,), "missed", kinds=["no_plan"])) == "no_plan"  # not run
 
 
 def test_colours_follow_the_statuses():
