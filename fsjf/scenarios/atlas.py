@@ -14,10 +14,10 @@ A cell is one scenario run with one failure set (the free-swinging joints) and o
   wider true range is not excluded);
 - ``missed``: ran and missed a target; ``reason`` says why: no convergence (OCP not
   converged), dynamic singularity (task-pd ``near_singularity``), a run stopped by its
-  wall-time budget, and the missed targets; or not run because the planner has no plan
-  (``exact`` without a first-order relation on a task without a passive target);
-- ``failed``: the cell raised, or its worker process died; ``error`` holds the message.
-  A failed cell never takes the others down.
+  wall-time budget, and the missed targets; or not run: the planner has no plan (``exact``
+  without a first-order relation, on a task without a passive target);
+- ``failed``: the cell raised, or its worker process died (``error``: the message); it
+  never takes the other cells down.
 
 The failure set replaces the scenario's ``passive`` list; the scenario's passive target,
 when one value for all its passive joints (every shipped scenario: -30 or 0 deg), is
@@ -61,8 +61,7 @@ REASONS = {
 }
 #: Task rows of each eq 42 row group (``passive``: one per passive joint).
 ROW_SIZES = {"base_linear": 3, "base_angular": 3, "ee_linear": 3, "ee_angular": 3}
-#: Wall-time budget of one cell [s] (``fsjf atlas --max-wall-s``).
-DEFAULT_CELL_WALL_S = 60.0
+DEFAULT_CELL_WALL_S = 60.0  #: wall-time budget of one cell [s] (``fsjf atlas --max-wall-s``)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -154,10 +153,10 @@ def _shown(entry: dict) -> str:
     return f"{entry['name']} ({entry['error']:.3g} {entry['unit']} past the limit)"
 
 
-#: The fields of a cell record that stay ``None`` until known.
+#: Cell fields ``None`` until known (``worst_task_ratio``: without zero-tolerance limit entries).
 _UNKNOWN = (
     "planner", "planner_reason", "worst_target", "worst_ratio", "peak_active_torque_Nm", "solver_iterations",
-    "task_rows", "reason", "error", "wall_s", "cpu_s",
+    "worst_task_ratio", "limits_met", "task_rows", "reason", "error", "wall_s", "cpu_s",
 )  # fmt: skip
 
 
@@ -180,10 +179,8 @@ def infeasibility(cell: AtlasCell):
     robot = scenario_robot(cell.scenario, cell.robot, cell.ee_frame, cell.base)
     active, rows = robot.n_joints - len(cell.failure_set), task_rows(cell.scenario)
     if active < rows:
-        return (
-            "rows",
-            f"{active} active joints < {rows} task rows ({', '.join(cell.scenario.plan.get('rows', ('passive',)))})",
-        )
+        names = ", ".join(cell.scenario.plan.get("rows", ("passive",)))
+        return "rows", f"{active} active joints < {rows} task rows ({names})"
     plan = cell.scenario.plan
     if plan.get("ee_target_m") is not None:
         held = dict(zip(cell.failure_set, np.radians(plan.get("passive_target_deg", ())), strict=False))
@@ -262,8 +259,11 @@ def _judged(cell: AtlasCell) -> dict:
         max_wall_s=cell.max_wall_s, ocp_overrides={"execution_max_wall_s": cell.max_wall_s},
     ).summary  # fmt: skip
     status, kinds, reasons = classify(s)
-    name, worst = worst_target(s.get("task", []))
+    entries = s.get("task", [])
+    name, worst = worst_target(entries)
     extra = {k: s["task_pd"][k] for k in ("near_singularity", "sigma_min") if k in (s.get("task_pd") or {})}
+    extra["worst_task_ratio"] = worst_target([e for e in entries if e["tolerance"] > 0])[1]
+    extra["limits_met"] = all(e["met"] for e in entries if e["tolerance"] == 0)
     return _record(
         cell, status, planner=s["planner"], planner_reason=s.get("planner_reason"), worst_target=name,
         worst_ratio=worst, peak_active_torque_Nm=s["peak_active_torque_Nm"],

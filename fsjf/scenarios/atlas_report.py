@@ -78,7 +78,7 @@ def markdown_table(report: dict) -> str:
         "",
         "✓ met, ✗ missed, ∅ infeasible (rows: fewer active joints than task rows; reach: target outside "
         "the reachable workspace), ! failed (no_plan: missed, the planner has no plan); the number is the worst error / tolerance under the physics "
-        "(limits: a joint limit was crossed; -: a target not judged), then the planner used.",
+        "of the task's targets (-: one not judged; +limits: a joint limit crossed too), then the planner used.",
     ]
     notes = [r for r in report["cells"] if r["status"] != "met"]
     if notes:

@@ -117,6 +117,7 @@ def test_met_cell_reports_the_physics_verdict():
     assert record["worst_target"] == "passive_final_joint_1" and 0.0 <= record["worst_ratio"] <= 1.0
     assert record["peak_active_torque_Nm"] > 0.0 and record["solver_iterations"] is None
     assert record["task_rows"] == 1
+    assert record["limits_met"] is True and record["worst_task_ratio"] == record["worst_ratio"]
 
 
 def test_a_raising_cell_is_failed_and_the_others_run():

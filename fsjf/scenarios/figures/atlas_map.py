@@ -2,8 +2,8 @@
 
 Each cell is coloured by its status (:data:`STATUS_COLORS`: met / missed / infeasible /
 failed, with a legend) and labelled with the worst error / tolerance under the physics
-(``%.2g``; ``limits`` where a joint limit was crossed, ``-`` where a target was not
-judged) over the
+(``%.2g``) of the task's targets (``-`` where one was not judged), ``+limits`` where a
+joint limit was crossed too, over the
 planner used, the reason's kind for cells not run (``rows``, ``reach``, ``no_plan``) or ``failed``.  The title names the robot
 and the planner.  Agg canvas only, the style of :mod:`fsjf.scenarios.figures.style`.
 """
@@ -31,9 +31,9 @@ def cell_label(record: dict) -> str:
         return "failed"
     if record["status"] == "infeasible" or (record.get("planner") is None and record["reason_kinds"]):
         return record["reason_kinds"][0]  # not run: rows, reach, no_plan
-    if record["worst_ratio"] is not None:
-        return f"{record['worst_ratio']:.2g}"
-    return "limits" if str(record.get("worst_target")).endswith("_limits") else "-"
+    ratio = record.get("worst_task_ratio", record["worst_ratio"])
+    text = "-" if ratio is None else f"{ratio:.2g}"
+    return text + (" +limits" if record.get("limits_met") is False else "")
 
 
 def status_grid(report: dict) -> tuple[np.ndarray, list[list[str]]]:

@@ -44,9 +44,9 @@ def test_labels_and_grid():
     assert labels == [["0.012", "-"], ["rows", "failed"]]
     assert cell_label(_cell("a", (1,), "missed", 345.6)) == "3.5e+02"
     assert cell_label(_cell("a", (1,), "missed", kinds=["no_plan"])) == "no_plan"  # not run
-    crossed = {**_cell("a", (1,), "missed", None, kinds=["missed"]), "planner": "exact"}
-    assert cell_label({**crossed, "worst_target": "joint_position_limits"}) == "limits"
-    assert cell_label({**crossed, "worst_target": "ee_final_position"}) == "-"  # not judged
+    crossed = {**_cell("a", (1,), "missed", None, kinds=["missed"]), "planner": "exact", "limits_met": False}
+    assert cell_label({**crossed, "worst_task_ratio": 0.5}) == "0.5 +limits"
+    assert cell_label({**crossed, "worst_task_ratio": None, "limits_met": True}) == "-"  # not judged
 
 
 def test_colours_follow_the_statuses():
