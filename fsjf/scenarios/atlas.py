@@ -213,7 +213,7 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
     kinds, reasons = [], []
     if not summary["completed"]:
         kinds.append("budget" if "wall-time budget" in " ".join(summary["warnings"]) else "missed")
-        reasons.append(f"the run stopped at t = {summary['t_end_s']:.4g} s: {summary['message']}")
+        reasons.append(f"the run did not complete: {summary['message']}")
     ocp = summary.get("ocp")
     if ocp is not None and not ocp.get("converged", True):
         kinds.append("convergence")
