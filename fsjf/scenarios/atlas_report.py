@@ -9,7 +9,7 @@ from pathlib import Path
 
 from fsjf.fileio import write_output_files
 from fsjf.scenarios.atlas import REASONS, STATUSES
-from fsjf.scenarios.figures.atlas_map import atlas_figure, cell_label
+from fsjf.scenarios.figures.atlas_map import atlas_figure, cell_label, cell_note
 
 #: Markdown symbol of each status.
 SYMBOLS = {"met": "✓", "missed": "✗", "infeasible": "∅", "failed": "!"}
@@ -54,9 +54,9 @@ def atlas_report(records: list[dict], *, robot: str, planner: str, max_wall_s, t
 
 
 def cell_text(record: dict) -> str:
-    """``✓ 0.02 ocp``: symbol, :func:`~fsjf.scenarios.figures.atlas_map.cell_label`, planner used."""
-    text = f"{SYMBOLS[record['status']]} {cell_label(record)}"
-    return text if record["planner"] is None else f"{text} {record['planner']}"
+    """``✓ 0.02 ocp``: symbol, :func:`~fsjf.scenarios.figures.atlas_map.cell_label`, then
+    :func:`~fsjf.scenarios.figures.atlas_map.cell_note` (planner used, ``+limits``)."""
+    return " ".join(x for x in (SYMBOLS[record["status"]], cell_label(record), cell_note(record)) if x)
 
 
 def markdown_table(report: dict) -> str:

@@ -2,10 +2,9 @@
 
 Each cell is coloured by its status (:data:`STATUS_COLORS`: met / missed / infeasible /
 failed, with a legend) and labelled with the worst error / tolerance under the physics
-(``%.2g``) of the task's targets (``-`` where one was not judged), ``+limits`` where a
-joint limit was crossed too, over the
-planner used, the reason's kind for cells not run (``rows``, ``reach``, ``no_plan``) or ``failed``.  The title names the robot
-and the planner.  Agg canvas only, the style of :mod:`fsjf.scenarios.figures.style`.
+(``%.2g``) of the task's targets (``-`` where one was not judged), over the planner used
+and ``+limits`` where a joint limit was crossed too; the reason's kind for cells not run
+(``rows``, ``reach``, ``no_plan``) or ``failed``.  The title names the robot and the planner.  Agg canvas only, the style of :mod:`fsjf.scenarios.figures.style`.
 """
 
 from __future__ import annotations
@@ -32,8 +31,13 @@ def cell_label(record: dict) -> str:
     if record["status"] == "infeasible" or (record.get("planner") is None and record["reason_kinds"]):
         return record["reason_kinds"][0]  # not run: rows, reach, no_plan
     ratio = record.get("worst_task_ratio", record["worst_ratio"])
-    text = "-" if ratio is None else f"{ratio:.2g}"
-    return text + (" +limits" if record.get("limits_met") is False else "")
+    return "-" if ratio is None else f"{ratio:.2g}"
+
+
+def cell_note(record: dict) -> str:
+    """The small line under the label: the planner used, ``+limits`` where a joint limit was crossed."""
+    crossed = "+limits" if record.get("limits_met") is False else ""
+    return " ".join(x for x in (record.get("planner") or "", crossed) if x)
 
 
 def status_grid(report: dict) -> tuple[np.ndarray, list[list[str]]]:
@@ -53,12 +57,10 @@ def atlas_figure(report: dict) -> bytes:
     """PNG bytes of the heat map of ``report`` (:func:`fsjf.scenarios.atlas_report.atlas_report`)."""
     grid, labels = status_grid(report)
     rows, cols = grid.shape
-    planners = [[""] * cols for _ in range(rows)]
+    notes = [[""] * cols for _ in range(rows)]
     sets = [tuple(x) for x in report["failure_sets"]]
     for r in report["cells"]:
-        planners[report["scenarios"].index(r["scenario"])][sets.index(tuple(r["failure_set"]))] = (
-            r.get("planner") or ""
-        )
+        notes[report["scenarios"].index(r["scenario"])][sets.index(tuple(r["failure_set"]))] = cell_note(r)
     with matplotlib.rc_context({**STYLE, "axes.grid": False}):
         fig = Figure(figsize=(max(8.0, 2.4 + 0.8 * cols), 2.0 + 0.6 * rows), dpi=DPI, layout="constrained")
         FigureCanvasAgg(fig)
@@ -68,8 +70,8 @@ def atlas_figure(report: dict) -> bytes:
         for i in range(rows):
             for j in range(cols):
                 ax.text(j, i, labels[i][j], ha="center", va="center", fontsize=9)
-                if planners[i][j]:
-                    ax.text(j, i + 0.3, planners[i][j], ha="center", va="center", fontsize=7, color="#333333")
+                if notes[i][j]:
+                    ax.text(j, i + 0.3, notes[i][j], ha="center", va="center", fontsize=7, color="#333333")
         ax.set_xticks(range(cols), [",".join(map(str, s)) for s in report["failure_sets"]])
         ax.set_yticks(range(rows), report["scenarios"])
         ax.set_xticks(np.arange(cols + 1) - 0.5, minor=True)
@@ -89,4 +91,4 @@ def atlas_figure(report: dict) -> bytes:
     return buffer.getvalue()
 
 
-__all__ = ["STATUS_COLORS", "atlas_figure", "cell_label", "status_grid"]
+__all__ = ["STATUS_COLORS", "atlas_figure", "cell_label", "cell_note", "status_grid"]

@@ -8,7 +8,7 @@ import matplotlib.colors
 import matplotlib.image
 import numpy as np
 
-from fsjf.scenarios.figures.atlas_map import STATUS_COLORS, atlas_figure, cell_label, status_grid
+from fsjf.scenarios.figures.atlas_map import STATUS_COLORS, atlas_figure, cell_label, cell_note, status_grid
 
 
 def _cell(scenario, failure_set, status, ratio=None, kinds=()):
@@ -45,7 +45,8 @@ def test_labels_and_grid():
     assert cell_label(_cell("a", (1,), "missed", 345.6)) == "3.5e+02"
     assert cell_label(_cell("a", (1,), "missed", kinds=["no_plan"])) == "no_plan"  # not run
     crossed = {**_cell("a", (1,), "missed", None, kinds=["missed"]), "planner": "exact", "limits_met": False}
-    assert cell_label({**crossed, "worst_task_ratio": 0.5}) == "0.5 +limits"
+    assert cell_label({**crossed, "worst_task_ratio": 0.5}) == "0.5"
+    assert cell_note(crossed) == "exact +limits" and cell_note({**crossed, "limits_met": True}) == "exact"
     assert cell_label({**crossed, "worst_task_ratio": None, "limits_met": True}) == "-"  # not judged
 
 
