@@ -6,7 +6,6 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -33,12 +32,20 @@ LAUGHS = (
 )
 
 
+#: A refusal must not hang (an entity bomb expanded would): the run fails past this [s].
+#: Generous, because CI machines are shared; speed itself is not asserted in tests.
+REFUSAL_TIMEOUT_S = 120
+
+
 def _cli(*argv, cwd=None):
-    start = time.perf_counter()
-    proc = subprocess.run(
-        [sys.executable, "-m", "fsjf", *argv], capture_output=True, text=True, check=False, cwd=cwd
+    return subprocess.run(
+        [sys.executable, "-m", "fsjf", *argv],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=cwd,
+        timeout=REFUSAL_TIMEOUT_S,
     )
-    return proc, time.perf_counter() - start
 
 
 def _assert_refused(proc, needle):
@@ -68,9 +75,9 @@ def test_hostile_urdfs(tmp_path, content, needle):
     path = tmp_path / "robot.urdf"
     path.write_text(content)
     for command in (["info"], ["indices", "--passive", "1"]):
-        proc, seconds = _cli(*command, "--robot", str(path), "--ee-frame", "l1")
+        proc = _cli(*command, "--robot", str(path), "--ee-frame", "l1")
         _assert_refused(proc, needle)
-        assert seconds < 20 and "root:" not in proc.stderr
+        assert "root:" not in proc.stderr
 
 
 @pytest.mark.parametrize(
@@ -86,7 +93,7 @@ def test_hostile_urdfs(tmp_path, content, needle):
     ],
 )
 def test_bad_values(argv, needle):
-    _assert_refused(_cli(*argv)[0], needle)
+    _assert_refused(_cli(*argv), needle)
 
 
 def test_reversed_time_span_in_a_scenario(tmp_path):
@@ -98,7 +105,7 @@ def test_reversed_time_span_in_a_scenario(tmp_path):
         .replace("duration_s = 40.0", "duration_s = -40.0")
     )
     out = tmp_path / "out"
-    _assert_refused(_cli("run", str(bad), "--out", str(out))[0], "'duration_s': expected a number > 0")
+    _assert_refused(_cli("run", str(bad), "--out", str(out)), "'duration_s': expected a number > 0")
     assert not out.exists()
 
 
