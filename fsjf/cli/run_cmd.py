@@ -41,7 +41,7 @@ def register(subparsers) -> None:
         choices=PLANNERS,
         default="auto",
         help="auto (default): exact where every passive joint conserves its momentum and the task is "
-        "first-order, else ocp; ocp: optimal control (Crocoddyl) executed with feedback; exact: the "
+        "first-order and the exact plan stays inside every joint's range, else ocp; ocp: optimal control (Crocoddyl) executed with feedback; exact: the "
         "exact first-order relation; paper: the printed relations; task-pd: task-space PD on the "
         "scenario's rows (exact eq 60/63 maps, eq 78 null space), closed loop; ocp+task-pd: the OCP "
         "plan as task-pd's reference",

@@ -68,7 +68,7 @@ def _nominal(robot: Robot, partition: Partition, scenario, q0, planner: str):
         return law, None, None, form, reason, f"second-order PD (eq 82, {form}) with joint-mode events"
     reason = None
     if planner == "auto":
-        planner, reason = choose_planner(robot, partition, scenario, q0)
+        planner, reason = choose_planner(robot, partition, scenario, q0, check_limits=False)
     check = first_order_coupling(robot, partition, q0, "exact")
     if planner == "exact" and not check.exists:
         raise InvalidArgumentError(

@@ -2,17 +2,41 @@
 
 from __future__ import annotations
 
-from fsjf.coupling.first_order import first_order_coupling
+import math
+
+import numpy as np
+
+from fsjf.coupling.first_order import NoExactFirstOrderRelation, first_order_coupling
 from fsjf.coupling.partition import Partition
+from fsjf.motion.first_order_planner import plan_first_order
 from fsjf.robot.model import Robot
 from fsjf.scenarios.spec import Scenario
+from fsjf.scenarios.task_reference import build_task
 
 #: Every planner a scenario may be run with.
 PLANNERS = ("auto", "ocp", "exact", "paper", "task-pd", "ocp+task-pd")
 
 
+def plan_leaves_joint_range(robot: Robot, plan) -> str | None:
+    """Why the first-order ``plan`` leaves a joint's position range, or ``None``.
+
+    ``plan.q`` (N, nq) is checked against ``robot.limits`` for every chain joint; the reason
+    names the first joint found, its planned extreme and its range [deg]."""
+    for joint in robot.joint_numbers:
+        lower, upper = robot.limits.position_range_rad(joint)
+        angles = np.asarray(plan.q)[:, robot.q_index(joint)]
+        low, high = float(angles.min()), float(angles.max())
+        if low < lower or high > upper:
+            reached = low if low < lower else high
+            return (
+                f"the exact first-order plan takes joint {joint} to {math.degrees(reached):.1f} deg, "
+                f"outside its range [{math.degrees(lower):g}, {math.degrees(upper):g}] deg"
+            )
+    return None
+
+
 def choose_planner(
-    robot: Robot, partition: Partition, scenario: Scenario, q0, tau_max=None
+    robot: Robot, partition: Partition, scenario: Scenario, q0, tau_max=None, *, check_limits: bool = True
 ) -> tuple[str, str]:
     """``(planner, why)`` for ``planner = "auto"``.
 
@@ -21,24 +45,39 @@ def choose_planner(
         scenario: the task.
         q0: (nq,) the initial configuration.
         tau_max: a torque bound [N m] asked for on the command line, or ``None``.
+        check_limits: plan the exact first-order plan (about a second) and pick ``ocp``
+            when it leaves a joint's position range (the OCP's barrier keeps joints inside);
+            ``False`` skips that (event runs, whose nominal run must be first-order).
 
     Returns:
-        ``("exact", why)`` where every passive joint conserves its generalized momentum and
-        the task is first-order (a ``plan`` task without a torque bound); ``("ocp", why)``
-        otherwise; PD scenarios keep their PD law (``"exact"``, eq 56).
+        ``("exact", why)`` where every passive joint conserves its generalized momentum, the
+        task is first-order (a ``plan`` task without a torque bound) and the exact plan stays
+        inside every joint's range; ``("ocp", why)`` otherwise; PD scenarios keep their PD
+        law (``"exact"``, eq 56).
 
     ``task-pd`` is never chosen: it met regulate-passive (joints 1 and 4) but diverged at a
-    dynamic singularity of its row stack on track-ee-and-regulate with joint 4 passive,
-    where ``ocp`` meets the task (:mod:`fsjf.motion.task_pd`, "Where it fails").
+    dynamic singularity of its row stack on track-ee-and-regulate with joint 4 passive
+    (:mod:`fsjf.motion.task_pd`, "Where it fails").
     """
     if scenario.kind == "pd":
         return "exact", "a PD scenario: its task is the PD law of eq 82 (eq 56, exact)"
     if tau_max is not None or "tau_max_Nm" in scenario.ocp:
         return "ocp", "a torque bound is asked for, which a first-order plan cannot honour"
     check = first_order_coupling(robot, partition, q0, "exact")
-    if check.exists:
-        return (
-            "exact",
-            "every passive joint conserves its generalized momentum: the exact first-order relation holds",
-        )
-    return "ocp", f"no exact first-order plan ({check.reason})"
+    if not check.exists:
+        return "ocp", f"no exact first-order plan ({check.reason})"
+    why = "every passive joint conserves its generalized momentum: the exact first-order relation holds"
+    if not check_limits:
+        return "exact", why
+    rows, task_velocity, _, _ = build_task(robot, partition, scenario, q0)
+    try:
+        plan = plan_first_order(
+            robot, partition, q0, rows, task_velocity, scenario.duration_s, form="exact",
+            steps=scenario.plan["steps"], damping=scenario.plan["damping"],
+        )  # fmt: skip
+    except NoExactFirstOrderRelation as exc:
+        return "ocp", f"the exact first-order relation is lost along the plan ({exc})"
+    outside = plan_leaves_joint_range(robot, plan)
+    if outside is not None:
+        return "ocp", f"{outside}; the optimal-control planner keeps joints inside their limits"
+    return "exact", why + ", and its plan stays inside every joint's range"

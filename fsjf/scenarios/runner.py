@@ -9,8 +9,8 @@
   zero-torque dynamics (Crocoddyl), executed with the solver's sampled feedback in fsjf's
   simulator (:mod:`fsjf.scenarios.ocp_task`); ``summary["ocp"]`` holds the solver's
   statistics.  ``planner="auto"`` (:func:`~fsjf.scenarios.planner_choice.choose_planner`)
-  picks ``exact`` where every passive joint conserves its momentum and no torque bound is
-  asked for, else ``ocp``.
+  picks ``exact`` where every passive joint conserves its momentum, no torque bound is
+  asked for and the exact plan stays inside every joint's range, else ``ocp``.
 - ``kind = "plan"`` with ``planner="task-pd"`` or ``"ocp+task-pd"``: the task-space PD of
   :mod:`fsjf.motion.task_pd` on the scenario's rows, tracking its reference or an OCP plan
   (:mod:`fsjf.scenarios.task_pd_task`); ``summary["task_pd"]`` holds its gains, damping and

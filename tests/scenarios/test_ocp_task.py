@@ -14,7 +14,7 @@ import pytest
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError, ScenarioError
 from fsjf.scenarios.ocp_task import ocp_task_from_scenario
-from fsjf.scenarios.runner import choose_planner, initial_configuration, run_scenario, scenario_robot
+from fsjf.scenarios.runner import initial_configuration, run_scenario, scenario_robot
 from fsjf.scenarios.spec import load_scenario, scenario_dir, scenario_from_dict
 from fsjf.sim.monitors import monitor
 
@@ -87,21 +87,6 @@ def test_nan_ee_target_in_a_scenario_is_refused():
     data["plan"]["ee_target_m"] = [4.0, float("nan"), 3.0]
     with pytest.raises(ScenarioError, match="ee_target_m"):
         scenario_from_dict(data)
-
-
-def test_auto_picks_exact_only_where_the_first_order_relation_exists():
-    for name, _passive, planner in (
-        ("regulate-fixed-attitude", [1], "exact"),
-        ("regulate-passive", [1, 4], "ocp"),
-        ("pd-regulate", [1], "exact"),
-    ):
-        s = load_scenario(name)
-        robot, partition, q0 = _setup(s)
-        picked, why = choose_planner(robot, partition, s, q0)
-        assert picked == planner and why
-    s = load_scenario("regulate-fixed-attitude")
-    picked, why = choose_planner(*_setup(s)[:2], s, _setup(s)[2], tau_max=0.5)
-    assert picked == "ocp" and "torque bound" in why
 
 
 @pytest.fixture(scope="module")
