@@ -52,8 +52,10 @@ def choose_planner(
     Returns:
         ``("exact", why)`` where every passive joint conserves its generalized momentum, the
         task is first-order (a ``plan`` task without a torque bound) and the exact plan stays
-        inside every joint's range; ``("ocp", why)`` otherwise; PD scenarios keep their PD
-        law (``"exact"``, eq 56).
+        inside every joint's range, or leaves it on a task with ee orientation rows (which
+        the OCP does not cost: measured, its unconverged track-ee plans miss the orientation
+        by ~1e3 times the tolerance and diverge under feedback); ``("ocp", why)`` otherwise;
+        PD scenarios keep their PD law (``"exact"``, eq 56).
 
     ``task-pd`` is never chosen: it met regulate-passive (joints 1 and 4) but diverged at a
     dynamic singularity of its row stack on track-ee-and-regulate with joint 4 passive
@@ -78,6 +80,11 @@ def choose_planner(
     except NoExactFirstOrderRelation as exc:
         return "ocp", f"the exact first-order relation is lost along the plan ({exc})"
     outside = plan_leaves_joint_range(robot, plan)
+    if outside is not None and "ee_angular" in scenario.plan["rows"]:
+        return "exact", (
+            f"{why}; {outside}, but the optimal-control planner does not cost the ee orientation "
+            "this task asks for, so the exact plan runs and the limits verdict judges it"
+        )
     if outside is not None:
         return "ocp", f"{outside}; the optimal-control planner keeps joints inside their limits"
     return "exact", why + ", and its plan stays inside every joint's range"

@@ -61,23 +61,28 @@ def test_auto_picks_exact_only_where_its_plan_conserves_and_stays_in_range(scena
     ]
     picked, why = choose_planner(robot, partition, scenario, q0)
     if outside:
-        assert picked == "ocp"
         first = outside[0]
         assert f"joint {first} to" in why and "outside its range" in why
+        # the OCP does not cost the ee orientation: a task with orientation rows keeps exact
+        orientation = "ee_angular" in scenario.plan["rows"]
+        assert picked == ("exact" if orientation else "ocp")
+        assert ("does not cost the ee orientation" in why) == orientation
     else:
         assert picked == "exact" and "stays inside every joint's range" in why
 
 
 def test_the_choice_covers_both_outcomes():
-    """The cases above are not all one kind: joint 1 alone stays in range, track-ee does not."""
+    """The cases above are not all one kind: joint 1 alone stays in range, joint 7 and
+    track-ee do not (track-ee keeps exact for its orientation rows)."""
     inside = _regulate((1,))
     robot, partition, q0 = _setup(inside)
     assert choose_planner(robot, partition, inside, q0)[0] == "exact"
-    track = load_scenario("track-ee")
-    robot, partition, q0 = _setup(track)
-    low, high, _ = _exact_plan_extremes_deg(robot, partition, track, q0)
-    assert high.max() > 180.0 or low.min() < -180.0  # the known excursion (README)
-    assert choose_planner(robot, partition, track, q0)[0] == "ocp"
+    for scenario, picked in ((_regulate((7,)), "ocp"), (load_scenario("track-ee"), "exact")):
+        robot, partition, q0 = _setup(scenario)
+        low, high, _ = _exact_plan_extremes_deg(robot, partition, scenario, q0)
+        assert high.max() > 180.0 or low.min() < -180.0  # the known excursion (README)
+        choice, why = choose_planner(robot, partition, scenario, q0)
+        assert choice == picked and "outside its range" in why
 
 
 def test_other_reasons_and_the_switch_that_skips_the_limit_check():
