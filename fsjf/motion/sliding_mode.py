@@ -61,7 +61,7 @@ from fsjf.robot.model import Robot
 from fsjf.validation import as_finite_array
 
 
-def _gain(name: str, value, *, positive: bool = False, below_one: bool = False) -> None:
+def check_gain(name: str, value, *, positive: bool = False, below_one: bool = False) -> None:
     try:
         x = float(value)
         ok = np.isfinite(x) and (x > 0 if positive else x >= 0) and (not below_one or x < 1)
@@ -72,6 +72,24 @@ def _gain(name: str, value, *, positive: bool = False, below_one: bool = False) 
             "a number in [0, 1)" if below_one else "a finite gain > 0" if positive else "a finite gain >= 0"
         )
         raise InvalidArgumentError(name, value, allowed)
+
+
+def switching_gain_rule(u_n: np.ndarray, gain_error: float, switching_gain: float) -> float:
+    """K = (eps ||u_n||_inf + D + eta) / (1 - eps) of the design rule (module docstring), for
+    the nominal part ``u_n`` (k,) of the law, ``gain_error`` eps in [0, 1) and
+    ``switching_gain`` = D + eta >= 0 (in the units of ``u_n``)."""
+    eps = float(gain_error)
+    return (eps * float(np.max(np.abs(u_n), initial=0.0)) + float(switching_gain)) / (1.0 - eps)
+
+
+def sliding_acceleration(acc_d, e, edot, lam, k, switching_gain, boundary_layer, gain_error) -> np.ndarray:
+    """The boundary-layer law (module docstring) on rows of one unit: desired acceleration
+    ``u_n + K sat(s / phi)`` with ``s = e' + lam e``, ``u_n = acc_d + lam e' + k s`` and K from
+    :func:`switching_gain_rule`; ``acc_d, e, edot`` (k,) (e.g. [rad/s^2, rad, rad/s] or
+    [m/s^2, m, m/s]), gains as in :class:`PassiveSlidingMode`."""
+    s = edot + lam * e
+    u_n = acc_d + lam * edot + k * s
+    return u_n + switching_gain_rule(u_n, gain_error, switching_gain) * np.clip(s / boundary_layer, -1.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -104,11 +122,11 @@ class PassiveSlidingMode:
     def __post_init__(self) -> None:
         check_form(self.form)
         self.partition.check_robot(self.robot)
-        _gain("lam", self.lam, positive=True)
-        _gain("k", self.k)
-        _gain("switching_gain", self.switching_gain)
-        _gain("boundary_layer", self.boundary_layer, positive=True)
-        _gain("gain_error", self.gain_error, below_one=True)
+        check_gain("lam", self.lam, positive=True)
+        check_gain("k", self.k)
+        check_gain("switching_gain", self.switching_gain)
+        check_gain("boundary_layer", self.boundary_layer, positive=True)
+        check_gain("gain_error", self.gain_error, below_one=True)
         p, a = len(self.partition.passive), len(self.partition.active)
         if p > a:
             raise InvalidArgumentError(
@@ -133,15 +151,14 @@ class PassiveSlidingMode:
 
     def switching(self, u_n: np.ndarray) -> float:
         """K [rad/s^2] of the design rule for the nominal part ``u_n`` (p,)."""
-        eps = float(self.gain_error)
-        return (eps * float(np.max(np.abs(u_n), initial=0.0)) + float(self.switching_gain)) / (1.0 - eps)
+        return switching_gain_rule(u_n, self.gain_error, self.switching_gain)
 
     def desired_passive_acceleration(self, t: float, q, v) -> np.ndarray:
         """(p,) thetaddot_P* [rad/s^2] (module docstring)."""
         e, edot, acc_d = self.errors(t, q, v)
-        s = edot + self.lam * e
-        u_n = acc_d + self.lam * edot + self.k * s
-        return u_n + self.switching(u_n) * np.clip(s / self.boundary_layer, -1.0, 1.0)
+        return sliding_acceleration(
+            acc_d, e, edot, self.lam, self.k, self.switching_gain, self.boundary_layer, self.gain_error
+        )
 
     def active_acceleration(self, t: float, q, v) -> tuple[np.ndarray, np.ndarray]:
         """(thetaddot_A (a,), tau_A (a,)) on the nominal model."""
@@ -158,10 +175,16 @@ def smc_from_pd_gains(kd: float, settle_band_rad: float) -> dict:
     """Default SMC gains for a scenario tuned for PD with ``kd`` [1/s]: ``lam = k = kd/2``
     (the linear part is then the critically damped PD ``e'' + kd e' + kd^2/4 e``) and the
     boundary layer ``phi = lam * band / 2``, so that ``|e| <= band / 2`` once in the layer."""
-    _gain("kd", kd, positive=True)
-    _gain("settle_band_rad", settle_band_rad, positive=True)
+    check_gain("kd", kd, positive=True)
+    check_gain("settle_band_rad", settle_band_rad, positive=True)
     lam = 0.5 * float(kd)
     return {"lam": lam, "k": lam, "boundary_layer": 0.5 * lam * float(settle_band_rad)}
 
 
-__all__ = ["PassiveSlidingMode", "smc_from_pd_gains"]
+__all__ = [
+    "PassiveSlidingMode",
+    "check_gain",
+    "sliding_acceleration",
+    "smc_from_pd_gains",
+    "switching_gain_rule",
+]

@@ -117,7 +117,7 @@ def task_blocks(rows) -> tuple[str, ...]:
     return out
 
 
-def _per_block(name: str, value, blocks: tuple[str, ...], default: float, positive: bool) -> dict[str, float]:
+def per_block(name: str, value, blocks: tuple[str, ...], default: float, positive: bool) -> dict[str, float]:
     if value is None:
         value = default
     if isinstance(value, Mapping):
@@ -221,7 +221,7 @@ class TaskPD:
             ("kd", DEFAULT_KD, False),
             ("weights", 1.0, True),
         ):
-            object.__setattr__(self, name, _per_block(name, getattr(self, name), blocks, default, positive))
+            object.__setattr__(self, name, per_block(name, getattr(self, name), blocks, default, positive))
         for name in ("damping", "max_damping", "null_space_damping", "posture_gain", "limit_gain"):
             object.__setattr__(self, name, _finite(name, getattr(self, name)))
         object.__setattr__(
@@ -261,8 +261,16 @@ class TaskPD:
 
     def _block_terms(self, maps, t: float, q, v):
         """Per block: (M rows (k, a), C rows (k,), a* (k,), block name)."""
+        return [
+            (m, c, self.row_law(b, acc, e, edot), b)
+            for m, c, acc, e, edot, b in self.block_errors(maps, t, q, v)
+        ]
+
+    def block_errors(self, maps, t: float, q, v):
+        """Per block: (M rows (k, a), C rows (k,), reference acceleration (k,), error e (k,),
+        its rate e' (k,), block name), with ``maps`` the :class:`TorqueMaps` at (q, v)."""
         p = len(self.partition.passive)
-        ref, kp, kd = self.reference, self.kp, self.kd
+        ref = self.reference
         point = ref.ee(t) if {"ee_linear", "ee_angular"} & set(self.rows) else None
         ee_rate = maps.J_ee @ v
         out = []
@@ -285,8 +293,13 @@ class TaskPD:
                 rot0 = base_rotation(q)
                 e, edot, acc = pin.log3(ref.base_rotation @ rot0.T), -(rot0 @ v[3:6]), np.zeros(3)
                 m, c = maps.M_btau[3:], maps.C_btau[3:]
-            out.append((m, c, acc + kd[b] * edot + kp[b] * e, b))
+            out.append((m, c, acc, e, edot, b))
         return out
+
+    def row_law(self, block: str, acc_ref, e, edot) -> np.ndarray:
+        """The desired acceleration a_k* of one row block from its reference acceleration,
+        error and error rate (module docstring): here the PD law."""
+        return acc_ref + self.kd[block] * edot + self.kp[block] * e
 
     def zeta(self, t: float, q, v) -> np.ndarray:
         """(a,) eq 78's zeta [rad/s^2]: ``acc_ref + d (rate_ref - rate) + k_q (theta_ref - theta)``
@@ -399,5 +412,6 @@ __all__ = [
     "SingularityMonitor",
     "TaskPD",
     "TaskReference",
+    "per_block",
     "task_blocks",
 ]

@@ -43,12 +43,20 @@ from fsjf.motion.passive_pd import (
 )
 from fsjf.motion.sliding_mode import PassiveSlidingMode, smc_from_pd_gains
 from fsjf.robot.perturbation import PlantUncertainty, perturb_robot
+from fsjf.scenarios.robust_task import (
+    TASK_CONTROLLERS,
+    build_task_controller,
+    task_smc_design,
+    task_trial_metrics,
+)
 from fsjf.scenarios.runner import SAMPLES_PER_S, SIM_TOL, initial_configuration, scenario_robot
 from fsjf.scenarios.spec import Scenario
 from fsjf.sim.disturbance import DisturbanceBounds, draw_disturbance
 from fsjf.sim.simulate import SimulationResult, simulate_torque
 
-CONTROLLERS = ("pd", "smc")
+#: The passive-joint controllers (``kind = "pd"`` scenarios) and the task controllers (``kind = "plan"``).
+PASSIVE_CONTROLLERS = ("pd", "smc")
+CONTROLLERS = PASSIVE_CONTROLLERS + TASK_CONTROLLERS
 #: Largest slope K/phi of the SMC's boundary layer [1/s] (Slotine's balance ``phi = K / bandwidth``):
 #: the bandwidth of the passive-acceleration loop that actuators (and this explicit integrator)
 #: can follow; a thinner layer would be a high-gain loop.
@@ -69,16 +77,12 @@ class RobustStudy:
     disturbance: DisturbanceBounds
     trials: int
     seed: int = 0
-    controllers: tuple[str, ...] = CONTROLLERS
+    controllers: tuple[str, ...] = PASSIVE_CONTROLLERS
     robot_path: str | None = None
     ee_frame: str | None = None
     base: dict | None = None
 
     def __post_init__(self) -> None:
-        if self.scenario.kind != "pd":
-            raise ScenarioError(
-                f"scenario {self.scenario.name}: kind {self.scenario.kind!r}; fsjf robust needs kind = 'pd'"
-            )
         if isinstance(self.trials, bool) or not isinstance(self.trials, (int, np.integer)) or self.trials < 1:
             raise InvalidArgumentError("trials", self.trials, "an integer >= 1")
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
@@ -88,6 +92,14 @@ class RobustStudy:
         for name in self.controllers:
             if name not in CONTROLLERS:
                 raise InvalidArgumentError("controller", name, ", ".join(CONTROLLERS))
+        kind = self.scenario.kind
+        wrong = [c for c in self.controllers if (c in TASK_CONTROLLERS) != (kind == "plan")]
+        if kind not in ("pd", "plan") or wrong:
+            allowed = ", ".join(TASK_CONTROLLERS if kind == "plan" else PASSIVE_CONTROLLERS)
+            raise ScenarioError(
+                f"scenario {self.scenario.name}: kind {kind!r}; controller {', '.join(wrong) or '-'} "
+                f"needs kind = {'pd' if kind == 'plan' else 'plan'} (for kind = {kind!r}: {allowed})"
+            )
 
     def nominal(self):
         """(robot, partition, q0) of the nominal system (a fresh robot, own ``data``)."""
@@ -199,24 +211,30 @@ def closed_loop(plant, partition, q0, scenario: Scenario, controller, disturbanc
 
 def trial_metrics(physics: SimulationResult, robot, partition: Partition, scenario: Scenario) -> dict:
     """The judged numbers of one trial (module docstring), JSON-ready."""
-    targets = np.radians(scenario.pd["passive_target_deg"])
-    error = targets - physics.q[:, [robot.q_index(j) for j in partition.passive]]
-    band = math.radians(scenario.pd["settle_band_deg"])
     duration = scenario.duration_s
     completed = physics.success and abs(float(physics.t[-1]) - duration) <= 1e-9 * max(1.0, duration)
-    final = np.degrees(np.abs(error[-1]))
-    settle = [settling_time(physics.t, error[:, k], band) for k in range(error.shape[1])]
     tau = physics.tau[:, partition.active_indices]
     span = max(float(physics.t[-1] - physics.t[0]), 1e-300)
-    return {
+    out = {
         "completed": bool(completed),
-        "task_met": bool(completed and np.all(final <= scenario.pd["settle_band_deg"])),
-        "final_error_deg": float(final.max()),
-        "settling_time_s": None if None in settle or not completed else float(max(settle)),
+        "task_met": None,
+        "final_error_deg": None,
+        "settling_time_s": None,
         "peak_torque_Nm": float(np.abs(tau).max()),
         "chattering_Nm_per_s": float(np.abs(np.diff(tau, axis=0)).sum() / span),
         "nfev": int(physics.metadata["nfev"]),
     }
+    if scenario.kind != "pd":  # a task scenario: judged by its targets (robust_task)
+        return out
+    targets = np.radians(scenario.pd["passive_target_deg"])
+    error = targets - physics.q[:, [robot.q_index(j) for j in partition.passive]]
+    band = math.radians(scenario.pd["settle_band_deg"])
+    final = np.degrees(np.abs(error[-1]))
+    settle = [settling_time(physics.t, error[:, k], band) for k in range(error.shape[1])]
+    out["task_met"] = bool(completed and np.all(final <= scenario.pd["settle_band_deg"]))
+    out["final_error_deg"] = float(final.max())
+    out["settling_time_s"] = None if None in settle or not completed else float(max(settle))
+    return out
 
 
 def trial_physics(study: RobustStudy, kind: str, trial: int, design: dict | None):
@@ -228,7 +246,10 @@ def trial_physics(study: RobustStudy, kind: str, trial: int, design: dict | None
     disturbance = None
     if not study.disturbance.is_zero:
         disturbance = draw_disturbance(plant, study.disturbance, disturbance_rng)
-    controller = build_controller(kind, robot, partition, study.scenario, design)
+    if kind in TASK_CONTROLLERS:
+        controller = build_task_controller(kind, robot, partition, study.scenario, q0, design)
+    else:
+        controller = build_controller(kind, robot, partition, study.scenario, design)
     return closed_loop(plant, partition, q0, study.scenario, controller, disturbance), plant, partition
 
 
@@ -237,11 +258,18 @@ def run_trial(task: tuple) -> dict:
     study, kind, trial, design = task
     start = time.perf_counter()
     physics, plant, partition = trial_physics(study, kind, trial, design)
+    metrics = trial_metrics(physics, plant, partition, study.scenario)
+    if kind in TASK_CONTROLLERS:
+        metrics.update(
+            task_trial_metrics(
+                physics, plant, partition, study.scenario, study.nominal()[2], metrics["completed"]
+            )
+        )
     return {
         "controller": kind,
         "trial": int(trial),
         "plant_mass_kg": plant.total_mass_kg(),
-        **trial_metrics(physics, plant, partition, study.scenario),
+        **metrics,
         "wall_s": time.perf_counter() - start,
     }
 
@@ -254,6 +282,10 @@ def run_study(study: RobustStudy, *, executor=None, jobs: int | None = 1, progre
     trial order]}``; everything but ``wall_s`` is bit-identical for any executor.
     """
     design = smc_design(study) if "smc" in study.controllers else None
+    if "task-smc" in study.controllers:
+        robot, partition, q0 = study.nominal()
+        rng = np.random.default_rng(np.random.SeedSequence(study.seed, spawn_key=(2**32,)))
+        design = task_smc_design(study, robot, partition, q0, rng, DESIGN_SAMPLES, BANDWIDTH)
     tasks = [(study, kind, i, design) for kind in study.controllers for i in range(study.trials)]
     with progress_bar(len(tasks), progress, "trials") as bar:
         bar.unit = "trial"
@@ -263,6 +295,7 @@ def run_study(study: RobustStudy, *, executor=None, jobs: int | None = 1, progre
 
 __all__ = [
     "CONTROLLERS",
+    "PASSIVE_CONTROLLERS",
     "RobustStudy",
     "build_controller",
     "closed_loop",

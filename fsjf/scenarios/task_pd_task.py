@@ -120,6 +120,25 @@ def settings_of(scenario) -> dict:
     return {**DEFAULTS, **getattr(scenario, "task_pd", {})}
 
 
+def task_rows_and_references(robot: Robot, partition: Partition, scenario, q0: np.ndarray):
+    """``(rows, passive reference, ee trajectory)`` of a ``kind = "plan"`` scenario for the
+    task controllers: the row blocks (:func:`~fsjf.motion.task_pd.task_blocks`) and the
+    scenario's references (:func:`fsjf.scenarios.task_reference.build_task`)."""
+    rows, _, passive_ref, trajectory = build_task(robot, partition, scenario, q0)
+    return task_blocks(rows), passive_ref, trajectory
+
+
+def scenario_task_reference(robot: Robot, partition: Partition, scenario, q0: np.ndarray):
+    """``(rows, TaskReference, ee trajectory)``: what ``--planner task-pd`` tracks (the
+    scenario's reference, the initial base attitude held)."""
+    rows, passive_ref, trajectory = task_rows_and_references(robot, partition, scenario, q0)
+    return (
+        rows,
+        TaskReference(ee=trajectory, passive=passive_ref, base_rotation=base_rotation(q0)),
+        trajectory,
+    )
+
+
 def run_task_pd(
     robot: Robot,
     partition: Partition,
@@ -143,8 +162,7 @@ def run_task_pd(
     Raises :class:`~fsjf.errors.InvalidArgumentError` when the rows outnumber the active
     joints ("fewer active joints than task rows") or a setting is bad.
     """
-    rows, _, passive_ref, trajectory = build_task(robot, partition, scenario, q0)
-    rows = task_blocks(rows)
+    rows, passive_ref, trajectory = task_rows_and_references(robot, partition, scenario, q0)
     settings = settings_of(scenario)
     notes, warnings = [], []
     plan = ocp_summary = None
@@ -194,4 +212,12 @@ def run_task_pd(
     )
 
 
-__all__ = ["DEFAULTS", "TaskPdRun", "plan_reference", "run_task_pd", "settings_of"]
+__all__ = [
+    "DEFAULTS",
+    "TaskPdRun",
+    "plan_reference",
+    "run_task_pd",
+    "scenario_task_reference",
+    "settings_of",
+    "task_rows_and_references",
+]
