@@ -25,7 +25,7 @@ from fsjf.sim.disturbance import DisturbanceBounds
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "robust",
-        help="Monte Carlo of pd and smc on perturbed plants (model uncertainty, payload, disturbance)",
+        help="Monte Carlo of pd, smc, task-pd, task-smc on perturbed plants (model uncertainty, payload, disturbance)",
         description=(
             "Run each controller, designed on the nominal robot, closed loop on --trials plants drawn "
             "around it (masses, centroids, inertias within --mass-uncertainty, a --payload-kg payload at "
@@ -37,7 +37,10 @@ def register(subparsers) -> None:
     )
     parser.add_argument("scenario", metavar="NAME", help="scenario name or path to a .toml file (kind = pd)")
     parser.add_argument(
-        "--controller", default="pd,smc", metavar="C", help="pd, smc or both (default pd,smc)"
+        "--controller",
+        default="pd,smc",
+        metavar="C",
+        help="pd, smc or both (kind pd); task-pd, task-smc or both (kind plan: an ee task) (default pd,smc)",
     )
     parser.add_argument(
         "--mass-uncertainty",

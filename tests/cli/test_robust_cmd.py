@@ -29,6 +29,7 @@ def short_scenario(tmp_path):
         ("--trials", "0"),
         ("--payload-kg", "-1"),
         ("--controller", "pd,lqr"),
+        ("--controller", "task-pd,task-lqr"),
         ("--disturbance-Nm", "nan"),
     ],
 )
@@ -42,6 +43,13 @@ def test_bad_input_one_line_exit_2(short_scenario, tmp_path, capsys, option, val
 def test_plan_scenario_refused(tmp_path, capsys):
     assert main(["robust", "track-ee", "--trials", "1", "--out", str(tmp_path / "o")]) == 2
     assert "kind" in capsys.readouterr().err
+
+
+def test_task_controller_on_a_pd_scenario_refused(short_scenario, tmp_path, capsys):
+    code = main(["robust", str(short_scenario), "--controller", "task-pd", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "task-pd" in err[0] and "kind" in err[0]
+    assert not (tmp_path / "o").exists()
 
 
 def test_short_study_reports_and_warns(short_scenario, tmp_path, capsys):

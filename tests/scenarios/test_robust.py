@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,6 +19,7 @@ from fsjf.scenarios.spec import load_scenario
 from fsjf.sim.disturbance import DisturbanceBounds
 
 NOMINAL = (PlantUncertainty(), DisturbanceBounds())
+SHORT_LINE = Path(__file__).parent / "data" / "track-ee-short-line.toml"
 
 
 @pytest.fixture(scope="module")
@@ -113,3 +115,35 @@ def test_summary_statistics_and_files(pd_regulate, tmp_path):
     assert [p.name for p in paths] == ["robust.md", "robust.png", "robust.json"]
     assert paths[1].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert json.loads(paths[2].read_text())["controllers"]["pd"]["task_met"] == 3
+
+
+def test_task_controllers_on_the_nominal_plant_reproduce_fsjf_run_task_pd():
+    """An ee task (the short line, joint 1 passive): a task-pd trial on a plant identical to
+    the nominal model is ``fsjf run --planner task-pd`` bit for bit, and meets every target
+    (limits included); task-smc on the same rows meets them too."""
+    line = load_scenario(SHORT_LINE)
+    study = RobustStudy(line, *NOMINAL, trials=1, controllers=("task-pd", "task-smc"))
+    physics, _, _ = trial_physics(study, "task-pd", 0, None)
+    reference = run_scenario(line, "task-pd")
+    assert reference.summary["task_met"], reference.summary["warnings"]
+    assert np.array_equal(physics.t, reference.physics.t)
+    assert np.array_equal(physics.q, reference.physics.q) and np.array_equal(physics.v, reference.physics.v)
+    result = run_study(study)
+    assert result["design"]["gain_error"] == 0.0
+    for trial in result["trials"]:
+        assert trial["task_met"] and trial["missed"] == [], trial
+        assert trial["ee_final_error_m"] <= line.targets["ee_final_position_m"]
+        assert trial["ee_path_deviation_m"] <= line.targets["ee_path_deviation_m"]
+    report = study_report(study, result)
+    assert report["controllers"]["task-smc"]["ee_final_error_m"]["max"] <= 0.01
+    assert "[m]" in markdown_table(report)
+
+
+def test_task_controllers_need_a_plan_scenario(pd_regulate):
+    line = load_scenario(SHORT_LINE)
+    with pytest.raises(ScenarioError, match="task-pd.*needs kind = plan"):
+        RobustStudy(pd_regulate, *NOMINAL, trials=1, controllers=("pd", "task-pd"))
+    with pytest.raises(ScenarioError, match="smc needs kind = pd"):
+        RobustStudy(line, *NOMINAL, trials=1, controllers=("task-pd", "smc"))
+    with pytest.raises(InvalidArgumentError, match="task-lqr"):
+        RobustStudy(line, *NOMINAL, trials=1, controllers=("task-lqr",))
