@@ -46,6 +46,7 @@ from fsjf.robot.perturbation import PlantUncertainty, perturb_robot
 from fsjf.scenarios.robust_task import (
     TASK_CONTROLLERS,
     build_task_controller,
+    disturbance_reach,
     task_smc_design,
     task_trial_metrics,
 )
@@ -153,14 +154,8 @@ def smc_design(study: RobustStudy) -> dict:
             got = pin.aba(plant.model, plant.data, q0, v0, zero)[partition.passive_indices]
             gain_errors.append(float(np.max(np.abs(got / unit - 1.0))))
     eps = min(0.95, 1.1 * max(gain_errors))
-    d = study.disturbance
-    bounds = np.concatenate(
-        [np.full(3, math.sqrt(3) * d.base_force_N), np.full(3, math.sqrt(3) * d.base_torque_Nm)]
-        + [np.full(robot.nv - 6, d.joint_torque_Nm)]
-    )
-    m = pin.crba(robot.model, robot.data, q0)
-    m = np.triu(m) + np.triu(m, 1).T
-    rows = np.linalg.inv(m)[partition.passive_indices]
+    bounds, inverse_mass = disturbance_reach(robot, study.disturbance, q0)
+    rows = inverse_mass[partition.passive_indices]
     accel = float(np.max(np.abs(rows) @ bounds)) / (1.0 - study.uncertainty.mass)
     switching = max(2.0 * accel, 1e-4)
     layer = max(gains["boundary_layer"], switching / (1.0 - eps) / BANDWIDTH)

@@ -45,6 +45,21 @@ def _task_rows(maps, rows, partition: Partition, n_passive: int):
     return m, names
 
 
+def disturbance_reach(robot, disturbance, q0) -> tuple[np.ndarray, np.ndarray]:
+    """``(bounds (nv,), M^-1 (nv, nv))`` at q0 on the nominal model: the bound of each
+    generalized force the disturbance can apply (base force [N] and moment [N m] times
+    sqrt(3) for the change of axes, joint torques [N m]), and the inverse mass matrix, so
+    that ``|R M^-1| bounds`` bounds the accelerations of rows R it causes (from rest)."""
+    d = disturbance
+    bounds = np.concatenate(
+        [np.full(3, math.sqrt(3) * d.base_force_N), np.full(3, math.sqrt(3) * d.base_torque_Nm)]
+        + [np.full(robot.nv - 6, d.joint_torque_Nm)]
+    )
+    m = pin.crba(robot.model, robot.data, q0)
+    m = np.triu(m) + np.triu(m, 1).T
+    return bounds, np.linalg.inv(m)
+
+
 def task_smc_design(study, robot, partition, q0, rng, samples: int, bandwidth: float) -> dict:
     """The gains of ``task-smc`` (the design rule of :mod:`fsjf.motion.task_sliding_mode`), at (q0, v = 0):
 
@@ -74,14 +89,7 @@ def task_smc_design(study, robot, partition, q0, rng, samples: int, bandwidth: f
             m_plant, _ = _task_rows(TorqueMaps(plant, partition)(q0, v0), rows, partition, p)
             eps = max(eps, float(np.abs(m_plant @ solve - np.eye(len(names))).sum(axis=1).max()))
     eps = min(0.95, 1.1 * eps)
-    d = study.disturbance
-    bounds = np.concatenate(
-        [np.full(3, math.sqrt(3) * d.base_force_N), np.full(3, math.sqrt(3) * d.base_torque_Nm)]
-        + [np.full(robot.nv - 6, d.joint_torque_Nm)]
-    )
-    mass = pin.crba(robot.model, robot.data, q0)
-    mass = np.triu(mass) + np.triu(mass, 1).T
-    inv = np.linalg.inv(mass)
+    bounds, inv = disturbance_reach(robot, study.disturbance, q0)
     jac = pin.computeFrameJacobian(robot.model, robot.data, q0, robot.ee_frame_id, pin.LOCAL_WORLD_ALIGNED)
     rows_of = {
         "ee_linear": jac[:3] @ inv,
@@ -139,4 +147,10 @@ def task_trial_metrics(physics, plant, partition: Partition, scenario, q0, compl
     }
 
 
-__all__ = ["TASK_CONTROLLERS", "build_task_controller", "task_smc_design", "task_trial_metrics"]
+__all__ = [
+    "TASK_CONTROLLERS",
+    "build_task_controller",
+    "disturbance_reach",
+    "task_smc_design",
+    "task_trial_metrics",
+]
