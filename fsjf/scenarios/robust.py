@@ -10,6 +10,11 @@ NOMINAL robot (the scenario's) and run closed loop on a PLANT drawn around it
   ``lam = k = kd/2`` and ``phi = lam * band / 2`` from the scenario, and its switching gain
   from the uncertainty (:func:`smc_design`).
 
+For a ``kind = "plan"`` scenario (an ee task) the controllers are ``task-pd`` (built as
+``fsjf run --planner task-pd`` builds it) and ``task-smc`` (its sliding-mode counterpart),
+judged by every ``[targets]`` entry and the joint limits under the plant
+(:mod:`fsjf.scenarios.robust_task`); their settling time is not measured (``None``).
+
 Trial ``i`` draws its plant and its disturbance from ``SeedSequence(seed).spawn(trials)[i]``
 (the same plant for every controller: a paired comparison), so a trial's result does not
 depend on where or in which order it ran: bit-identical for any job count.  A trial is
