@@ -27,6 +27,7 @@ from fsjf.robot.perturbation import perturb_robot
 from fsjf.scenarios.limit_targets import judge_limits
 from fsjf.scenarios.targets import judge_task, scenario_targets
 from fsjf.scenarios.task_pd_task import scenario_task_reference, settings_of
+from fsjf.scenarios.task_reference import sample_trajectory
 
 TASK_CONTROLLERS = ("task-pd", "task-smc")
 #: The [targets] key whose tolerance sets each block's boundary layer, and its unit to SI.
@@ -124,12 +125,7 @@ def build_task_controller(kind: str, robot, partition: Partition, scenario, q0, 
 def task_trial_metrics(physics, plant, partition: Partition, scenario, q0, completed: bool) -> dict:
     """``task_met`` and the errors of one task trial, judged under the plant's physics."""
     _, _, trajectory = scenario_task_reference(plant, partition, scenario, q0)
-    ee_desired = ee_rotation = None
-    if trajectory is not None:
-        points = [trajectory(t) for t in physics.t]
-        ee_desired = np.array([pt.position for pt in points]).reshape(-1, 3)
-        if trajectory.orientation is not None:
-            ee_rotation = np.array([pt.rotation for pt in points]).reshape(-1, 3, 3)
+    ee_desired, ee_rotation = sample_trajectory(trajectory, physics.t)
     entries = judge_task(physics, plant, partition, scenario_targets(scenario), ee_desired, ee_rotation)
     entries += judge_limits(plant, partition, physics, scenario)[1]
     by_name = {e["name"]: e for e in entries}

@@ -53,6 +53,7 @@ from fsjf.scenarios.targets import apply_verdict, failure_set_text, judge_task, 
 from fsjf.scenarios.task_pd_task import run_task_pd
 from fsjf.scenarios.task_reference import build_task as _build_task
 from fsjf.scenarios.task_reference import constant_reference as _constant
+from fsjf.scenarios.task_reference import sample_trajectory
 from fsjf.sim.budget import BUDGET_STATUS, check_budget
 from fsjf.sim.replay import ReplayReport, attitude_change_deg, ee_positions
 from fsjf.sim.simulate import SimulationResult, monitor, simulate_torque
@@ -344,12 +345,8 @@ def run_scenario(
             f"({reason}): every number in this summary describes the truncated run"
         )
     mon = monitor(robot, physics)
-    ee_desired = ee_rotation = None
-    if trajectory is not None:
-        points = [trajectory(t) for t in physics.t]
-        ee_desired = np.array([p.position for p in points]).reshape(-1, 3)
-        if trajectory.orientation is not None:
-            ee_rotation = np.array([p.rotation for p in points]).reshape(-1, 3, 3)
+    ee_desired, ee_rotation = sample_trajectory(trajectory, physics.t)
+    if ee_desired is not None:
         physics.metadata["ee_desired_path_m"] = ee_desired.tolist()
     summary = {
         "scenario": scenario.name,
