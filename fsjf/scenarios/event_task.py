@@ -30,7 +30,6 @@ import numpy as np
 from fsjf.coupling.first_order import first_order_coupling
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
-from fsjf.motion.first_order_planner import plan_first_order
 from fsjf.robot.model import Robot
 from fsjf.scenarios.event_control import PDLaw, PlanTracker, switching
 from fsjf.scenarios.event_recovery import replan, stitch
@@ -45,7 +44,12 @@ from fsjf.scenarios.targets import (
     judge_task,
     scenario_targets,
 )
-from fsjf.scenarios.task_reference import build_task, constant_reference, sample_trajectory
+from fsjf.scenarios.task_reference import (
+    build_task,
+    constant_reference,
+    sample_trajectory,
+    scenario_first_order_plan,
+)
 from fsjf.sim.budget import BUDGET_STATUS
 from fsjf.sim.events import simulate_with_events
 from fsjf.sim.joint_modes import ModeSchedule
@@ -79,10 +83,7 @@ def _nominal(robot: Robot, partition: Partition, scenario, q0, planner: str):
             + "the nominal run of an event scenario tracks a first-order plan)",
         )
     rows, velocity, _, trajectory = build_task(robot, partition, scenario, q0)
-    plan = plan_first_order(
-        robot, partition, q0, rows, velocity, scenario.duration_s, form=planner,
-        steps=scenario.plan["steps"], damping=scenario.plan["damping"],
-    )  # fmt: skip
+    plan = scenario_first_order_plan(robot, partition, scenario, q0, rows, velocity, planner)
     method = f"first-order plan ({planner}) tracked by computed torque, with joint-mode events"
     return PlanTracker(robot, partition, plan), plan, trajectory, planner, reason, method
 

@@ -14,9 +14,9 @@ import numpy as np
 from fsjf.coupling.first_order import NoExactFirstOrderRelation, first_order_coupling
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
-from fsjf.motion.first_order_planner import Plan, plan_first_order
+from fsjf.motion.first_order_planner import Plan
 from fsjf.robot.model import Robot
-from fsjf.scenarios.task_reference import build_task
+from fsjf.scenarios.task_reference import build_task, scenario_first_order_plan
 from fsjf.sim.replay import ReplayReport, attitude_change_deg, replay_plan
 from fsjf.sim.results import SimulationResult
 
@@ -40,30 +40,38 @@ class FirstOrderRun:
 
 
 def run_first_order(
-    robot: Robot, partition: Partition, scenario, q0, planner: str, *, run_pd, sim_options: dict, tol: float
+    robot: Robot,
+    partition: Partition,
+    scenario,
+    q0,
+    planner: str,
+    *,
+    run_pd,
+    sim_options: dict,
+    tol: float,
+    plan: Plan | None = None,
 ) -> FirstOrderRun:
     """Plan and replay (or fall back to PD) ``scenario`` with ``planner`` (``exact``/``paper``).
 
     ``run_pd(robot, partition, q0, duration, reference, kp, kd, form, name, null_damping)``
     runs the fallback (the runner's); ``sim_options`` (``max_wall_s``, ``progress``) and
-    ``tol`` (rtol = atol) go to the replay.
+    ``tol`` (rtol = atol) go to the replay.  ``plan``: the scenario's first-order plan in
+    ``planner``'s form when the caller already has it (``auto`` makes the exact one), else
+    it is planned here (:func:`~fsjf.scenarios.task_reference.scenario_first_order_plan`).
     """
     rows, task_velocity, reference, trajectory = build_task(robot, partition, scenario, q0)
     duration = scenario.duration_s
     passive_q = [robot.q_index(j) for j in partition.passive]
     notes: list[str] = []
     warnings: list[str] = []
-    fallback = plan = replay = None
-    if planner == "exact":
+    fallback = replay = None
+    if plan is None and planner == "exact":
         check = first_order_coupling(robot, partition, q0, "exact")
         if not check.exists:
             fallback = check.reason
-    if fallback is None:
+    if plan is None and fallback is None:
         try:
-            plan = plan_first_order(
-                robot, partition, q0, rows, task_velocity, duration, form=planner,
-                steps=scenario.plan["steps"], damping=scenario.plan["damping"],
-            )  # fmt: skip
+            plan = scenario_first_order_plan(robot, partition, scenario, q0, rows, task_velocity, planner)
         except NoExactFirstOrderRelation as exc:  # lost conservation along the way
             fallback = str(exc)
     if fallback is not None:

@@ -8,10 +8,10 @@ import numpy as np
 
 from fsjf.coupling.first_order import NoExactFirstOrderRelation, first_order_coupling
 from fsjf.coupling.partition import Partition
-from fsjf.motion.first_order_planner import plan_first_order
+from fsjf.motion.first_order_planner import Plan
 from fsjf.robot.model import Robot
 from fsjf.scenarios.spec import Scenario
-from fsjf.scenarios.task_reference import build_task
+from fsjf.scenarios.task_reference import build_task, scenario_first_order_plan
 
 #: Every planner a scenario may be run with.
 PLANNERS = ("auto", "ocp", "exact", "paper", "task-pd", "ocp+task-pd")
@@ -61,30 +61,39 @@ def choose_planner(
     dynamic singularity of its row stack on track-ee-and-regulate with joint 4 passive
     (:mod:`fsjf.motion.task_pd`, "Where it fails").
     """
+    return choose_planner_with_plan(robot, partition, scenario, q0, tau_max, check_limits=check_limits)[:2]
+
+
+def choose_planner_with_plan(
+    robot: Robot, partition: Partition, scenario: Scenario, q0, tau_max=None, *, check_limits: bool = True
+) -> tuple[str, str, Plan | None]:
+    """:func:`choose_planner`'s ``(planner, why)`` and the exact first-order plan it made to
+    check the joint ranges (``None`` where it made none), so the caller need not plan again."""
     if scenario.kind == "pd":
-        return "exact", "a PD scenario: its task is the PD law of eq 82 (eq 56, exact)"
+        return "exact", "a PD scenario: its task is the PD law of eq 82 (eq 56, exact)", None
     if tau_max is not None or "tau_max_Nm" in scenario.ocp:
-        return "ocp", "a torque bound is asked for, which a first-order plan cannot honour"
+        return "ocp", "a torque bound is asked for, which a first-order plan cannot honour", None
     check = first_order_coupling(robot, partition, q0, "exact")
     if not check.exists:
-        return "ocp", f"no exact first-order plan ({check.reason})"
+        return "ocp", f"no exact first-order plan ({check.reason})", None
     why = "every passive joint conserves its generalized momentum: the exact first-order relation holds"
     if not check_limits:
-        return "exact", why
+        return "exact", why, None
     rows, task_velocity, _, _ = build_task(robot, partition, scenario, q0)
     try:
-        plan = plan_first_order(
-            robot, partition, q0, rows, task_velocity, scenario.duration_s, form="exact",
-            steps=scenario.plan["steps"], damping=scenario.plan["damping"],
-        )  # fmt: skip
+        plan = scenario_first_order_plan(robot, partition, scenario, q0, rows, task_velocity, "exact")
     except NoExactFirstOrderRelation as exc:
-        return "ocp", f"the exact first-order relation is lost along the plan ({exc})"
+        return "ocp", f"the exact first-order relation is lost along the plan ({exc})", None
     outside = plan_leaves_joint_range(robot, plan)
     if outside is not None and "ee_angular" in scenario.plan["rows"]:
-        return "exact", (
-            f"{why}; {outside}, but the optimal-control planner does not cost the ee orientation "
-            "this task asks for, so the exact plan runs and the limits verdict judges it"
+        return (
+            "exact",
+            (
+                f"{why}; {outside}, but the optimal-control planner does not cost the ee orientation "
+                "this task asks for, so the exact plan runs and the limits verdict judges it"
+            ),
+            plan,
         )
     if outside is not None:
-        return "ocp", f"{outside}; the optimal-control planner keeps joints inside their limits"
-    return "exact", why + ", and its plan stays inside every joint's range"
+        return "ocp", f"{outside}; the optimal-control planner keeps joints inside their limits", plan
+    return "exact", why + ", and its plan stays inside every joint's range", plan

@@ -36,7 +36,7 @@ import numpy as np
 from fsjf.coupling.first_order import first_order_coupling
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
-from fsjf.motion.first_order_planner import Plan, plan_first_order
+from fsjf.motion.first_order_planner import Plan
 from fsjf.motion.passive_pd import PassivePD, pd_error_closed_form, settling_time
 from fsjf.motion.reachability import require_within_reach
 from fsjf.robot.model import Robot
@@ -47,13 +47,13 @@ from fsjf.scenarios.event_task import run_event_task
 from fsjf.scenarios.first_order_task import run_first_order
 from fsjf.scenarios.limit_targets import judge_limits
 from fsjf.scenarios.ocp_task import physics_summary, run_ocp
-from fsjf.scenarios.planner_choice import PLANNERS, choose_planner
+from fsjf.scenarios.planner_choice import PLANNERS, choose_planner_with_plan
 from fsjf.scenarios.spec import Scenario, as_scenario
 from fsjf.scenarios.targets import apply_verdict, failure_set_text, judge_task, scenario_targets
 from fsjf.scenarios.task_pd_task import run_task_pd
 from fsjf.scenarios.task_reference import build_task as _build_task
 from fsjf.scenarios.task_reference import constant_reference as _constant
-from fsjf.scenarios.task_reference import sample_trajectory
+from fsjf.scenarios.task_reference import sample_trajectory, scenario_first_order_plan
 from fsjf.sim.budget import BUDGET_STATUS, check_budget
 from fsjf.sim.replay import ReplayReport, attitude_change_deg, ee_positions
 from fsjf.sim.simulate import SimulationResult, monitor, simulate_torque
@@ -219,9 +219,9 @@ def run_scenario(
         return ScenarioRun(**run_event_task(scenario, robot, q0, events, planner, **kw))
     if scenario.kind == "plan" and "ee_target_m" in scenario.plan:  # bad input for every planner
         require_within_reach(robot, q0, np.zeros(robot.nv), scenario.duration_s, scenario.plan["ee_target_m"])
-    requested, planner_reason = planner, None
-    if planner == "auto":
-        planner, planner_reason = choose_planner(
+    requested, planner_reason, exact_plan = planner, None, None
+    if planner == "auto":  # the exact plan it makes to check the joint ranges is not made twice
+        planner, planner_reason, exact_plan = choose_planner_with_plan(
             robot, partition, scenario, q0, ocp_overrides.get("tau_max_Nm")
         )
     elif planner not in ("exact", "paper") and scenario.kind == "pd":
@@ -274,11 +274,12 @@ def run_scenario(
         passive_target = scenario.plan.get("passive_target_deg")
         first_order = None
         wants_warm = scenario.ocp.get("warm_start") == "first-order"
-        if wants_warm and first_order_coupling(robot, partition, q0, "exact").exists:
-            first_order = plan_first_order(
-                robot, partition, q0, rows, task_velocity, duration, form="exact",
-                steps=scenario.plan["steps"], damping=scenario.plan["damping"],
-            )  # fmt: skip
+        if wants_warm and exact_plan is not None:
+            first_order = exact_plan
+        elif wants_warm and first_order_coupling(robot, partition, q0, "exact").exists:
+            first_order = scenario_first_order_plan(
+                robot, partition, scenario, q0, rows, task_velocity, "exact"
+            )
         t_eval = np.linspace(0.0, duration, int(round(duration * SAMPLES_PER_S)) + 1)
         ocp_run = run_ocp(
             robot, partition, scenario, q0, overrides=ocp_overrides, first_order=first_order,
@@ -322,7 +323,7 @@ def run_scenario(
         passive_target = scenario.plan.get("passive_target_deg")
         fo = run_first_order(
             robot, partition, scenario, q0, planner, sim_options=clock(), tol=SIM_TOL,
-            run_pd=lambda *args: _run_pd(*args, clock=clock),
+            run_pd=lambda *args: _run_pd(*args, clock=clock), plan=exact_plan,
         )  # fmt: skip
         physics, plan, replay, reference, trajectory = (
             fo.physics,

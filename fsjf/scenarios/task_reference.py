@@ -11,6 +11,7 @@ import numpy as np
 import pinocchio as pin
 
 from fsjf.coupling.partition import Partition
+from fsjf.motion.first_order_planner import Plan, plan_first_order
 from fsjf.motion.trajectories import (
     ArcPath,
     GeodesicOrientation,
@@ -134,3 +135,16 @@ def build_task(robot: Robot, partition: Partition, scenario: Scenario, q0):
         return np.concatenate([passive_rate(t, q), gain * attitude_error])
 
     return tuple(plan["rows"]), task_velocity, reference, trajectory
+
+
+def scenario_first_order_plan(
+    robot: Robot, partition: Partition, scenario: Scenario, q0, rows, task_velocity, form: str
+) -> Plan:
+    """The first-order plan of a ``kind = "plan"`` scenario in ``form`` (``exact``/``paper``):
+    :func:`~fsjf.motion.first_order_planner.plan_first_order` over its duration [s] with its
+    ``[plan] steps`` and ``damping``, for the ``rows`` and ``task_velocity`` of
+    :func:`build_task`.  Raises ``NoExactFirstOrderRelation`` where the exact relation is lost."""
+    return plan_first_order(
+        robot, partition, q0, rows, task_velocity, scenario.duration_s, form=form,
+        steps=scenario.plan["steps"], damping=scenario.plan["damping"],
+    )  # fmt: skip

@@ -109,3 +109,24 @@ def test_plan_leaves_joint_range_names_the_joint_and_its_angle():
     q[1, robot.q_index(3)] = math.radians(190.0)
     why = plan_leaves_joint_range(robot, SimpleNamespace(q=q))
     assert why.startswith("the exact first-order plan takes joint 3 to 190.0 deg") and "[-180, 180]" in why
+
+
+def test_auto_plans_the_exact_plan_once(monkeypatch):
+    """``auto`` makes the exact plan to check the joint ranges; the run replays that same plan
+    instead of planning again (one call of the planner, and the replayed plan is it)."""
+    import fsjf.scenarios.task_reference as task_reference
+    from fsjf.scenarios.runner import run_scenario
+
+    made = []
+    real = task_reference.plan_first_order
+
+    def counting(*args, **kwargs):
+        made.append(real(*args, **kwargs))
+        return made[-1]
+
+    monkeypatch.setattr(task_reference, "plan_first_order", counting)
+    scenario = dataclasses.replace(
+        _regulate((1,)), duration_s=4.0, plan={**_regulate((1,)).plan, "steps": 40}
+    )
+    run = run_scenario(scenario, "auto")
+    assert run.planner == "exact" and len(made) == 1 and run.plan is made[0]
