@@ -34,7 +34,7 @@ import numpy as np  # noqa: E402
 
 from fsjf.coupling.partition import Partition  # noqa: E402
 from fsjf.motion.ocp import plan_ocp  # noqa: E402
-from fsjf.scenarios.ocp_task import ocp_task_from_scenario  # noqa: E402
+from fsjf.scenarios.planners.ocp_task import ocp_task_from_scenario  # noqa: E402
 from fsjf.scenarios.runner import initial_configuration, scenario_robot  # noqa: E402
 from fsjf.scenarios.spec import load_scenario  # noqa: E402
 from fsjf.sim.monitors import relative_momentum_drift  # noqa: E402

@@ -56,6 +56,19 @@ def ssrms_light():
     return load_robot(**LIGHT_BASE)
 
 
+@pytest.fixture(scope="session")
+def light_q0(ssrms_light):
+    """(nq,) the light-base SSRMS at the paper's joint angles (``PAPER_Q_DEG``), base at the origin."""
+    return make_configuration(ssrms_light, np.radians(PAPER_Q_DEG))
+
+
+@pytest.fixture(scope="session")
+def light_case(ssrms_light, light_q0):
+    """``(robot, partition, q0, v0)``: the light-base SSRMS, joint 1 passive, at rest at the
+    paper's joint angles."""
+    return ssrms_light, Partition.for_robot(ssrms_light, [1]), light_q0, np.zeros(ssrms_light.nv)
+
+
 @pytest.fixture(scope="module")
 def light_locked():
     """Light base, joints 4 and 7 locked out of the model."""
@@ -111,13 +124,11 @@ def sinusoid_torque(t, q, v):
 
 
 @pytest.fixture(scope="module")
-def closed_loop_run(ssrms_light):
+def closed_loop_run(light_case):
     """A stand-in for a second-order :class:`~fsjf.scenarios.runner.ScenarioRun` (no plan):
     2 s from rest at the paper's configuration, joint 1 free-swinging, sinusoidal torques
     on joints 2..7, 5 samples."""
-    robot = ssrms_light
-    part = Partition.for_robot(robot, [1])
-    q0 = make_configuration(robot, np.radians(PAPER_Q_DEG))
+    robot, part, q0, _ = light_case
     physics = simulate_torque(
         robot, part, q0, np.zeros(robot.nv), (0.0, 2.0), sinusoid_torque, t_eval=np.linspace(0.0, 2.0, 5)
     )

@@ -1,6 +1,6 @@
 """``fsjf atlas``: what each scenario can still do after each failure (issue 13).
 
-Runs every chosen scenario with every chosen failure set (:mod:`fsjf.scenarios.atlas`) on
+Runs every chosen scenario with every chosen failure set (:mod:`fsjf.scenarios.studies.atlas`) on
 local processes (``--jobs``) or a Dask cluster (``--scheduler``), with a progress bar, and
 writes ``atlas.json``, ``atlas.md`` and ``atlas.png`` to ``--out``.
 
@@ -23,15 +23,15 @@ from fsjf.cli.global_cmd import executor_from_args
 from fsjf.cli.options import add_robot_options, base_override, output_dir, robot_from_args
 from fsjf.cli.run_verdict import parse_wall_s
 from fsjf.errors import InvalidArgumentError, JointNumberError
-from fsjf.scenarios.atlas import (
+from fsjf.scenarios.planners.planner_choice import PLANNERS
+from fsjf.scenarios.spec import known_scenarios, load_scenario
+from fsjf.scenarios.studies.atlas import (
     DEFAULT_CELL_WALL_S,
     DEFAULT_SCENARIOS,
     build_cells,
     run_atlas,
 )
-from fsjf.scenarios.atlas_report import atlas_report, markdown_table, set_label, write_report
-from fsjf.scenarios.planner_choice import PLANNERS
-from fsjf.scenarios.spec import known_scenarios, load_scenario
+from fsjf.scenarios.studies.atlas_report import atlas_report, markdown_table, set_label, write_report
 
 
 def register(subparsers) -> None:

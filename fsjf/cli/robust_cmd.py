@@ -16,9 +16,9 @@ from fsjf.cli.global_cmd import executor_from_args, parse_count
 from fsjf.cli.options import add_robot_options, base_override, output_dir
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.perturbation import PlantUncertainty
-from fsjf.scenarios.robust import CONTROLLERS, RobustStudy, run_study
-from fsjf.scenarios.robust_report import markdown_table, study_report, write_report
 from fsjf.scenarios.spec import known_scenarios, load_scenario
+from fsjf.scenarios.studies.robust import CONTROLLERS, RobustStudy, run_study
+from fsjf.scenarios.studies.robust_report import markdown_table, study_report, write_report
 from fsjf.sim.disturbance import DisturbanceBounds
 
 

@@ -19,7 +19,7 @@ from fsjf.cli.run_verdict import (
     task_line,
 )
 from fsjf.errors import InvalidArgumentError, JointNumberError
-from fsjf.scenarios.event_spec import parse_cli_event
+from fsjf.scenarios.events.event_spec import parse_cli_event
 from fsjf.scenarios.outputs import write_outputs
 from fsjf.scenarios.runner import PLANNERS, run_scenario
 from fsjf.scenarios.spec import Scenario, known_scenarios, load_scenario

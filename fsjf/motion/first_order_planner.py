@@ -38,6 +38,7 @@ from fsjf.coupling.forms import check_form
 from fsjf.coupling.indices import manipulability
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
+from fsjf.motion.joint_range import limit_weights
 from fsjf.robot.model import Robot
 from fsjf.robot.state import base_twist_world_from_local, check_state
 from fsjf.validation import as_finite_array
@@ -62,6 +63,8 @@ class Plan:
         rows: the task rows.
         damping: the damped-least-squares factor used (0 = plain pseudo-inverse).
         warnings: human-readable warnings (low task index, ...), never silenced.
+        limit_weighting: whether the active rates are the joint-limit weighted least-norm
+            solution (:mod:`fsjf.motion.joint_range`) rather than the plain one.
     """
 
     t: np.ndarray
@@ -73,6 +76,7 @@ class Plan:
     rows: tuple[str, ...]
     damping: float = 0.0
     warnings: list[str] = field(default_factory=list)
+    limit_weighting: bool = False
 
 
 def solve_task(
@@ -80,6 +84,7 @@ def solve_task(
     task_velocity: np.ndarray,
     damping: float = 0.0,
     null_velocity: np.ndarray | None = None,
+    weights: np.ndarray | None = None,
 ) -> np.ndarray:
     """(a,) thetadot_A from eq 44: ``J^+ v (+ (E - J^+ J) phidot)``; damped when ``damping`` > 0.
 
@@ -87,12 +92,21 @@ def solve_task(
     task row that the physics makes identically zero (e.g. the base rotation about an
     axis through C_0 of a momentum-conserving joint) then asks for nothing instead of
     amplifying rounding noise.
+
+    ``weights`` (a,) > 0: the weighted least-norm inverse ``W^-1 J^T (J W^-1 J^T + damping^2
+    E)^-1`` instead, with ``W = diag(weights)`` (it minimizes ``thetadot^T W thetadot`` among
+    the solutions; :func:`fsjf.motion.joint_range.limit_weights` makes W).  Computed as the
+    plain inverse of ``J W^-1/2`` mapped back by ``W^-1/2``, so rank handling is the same.
     """
     j = np.asarray(jacobian, dtype=float)
+    scale = None if weights is None else 1.0 / np.sqrt(np.asarray(weights, dtype=float))
+    js = j if scale is None else j * scale
     if damping > 0.0:
-        inverse = j.T @ np.linalg.inv(j @ j.T + damping**2 * np.eye(j.shape[0]))
+        inverse = js.T @ np.linalg.inv(js @ js.T + damping**2 * np.eye(js.shape[0]))
     else:  # singular values below 1e-10 sigma_max are rank deficiency, not motion
-        inverse = np.linalg.pinv(j, rcond=PINV_RCOND)
+        inverse = np.linalg.pinv(js, rcond=PINV_RCOND)
+    if scale is not None:
+        inverse = scale[:, None] * inverse
     rates = inverse @ task_velocity
     if null_velocity is not None:
         rates = rates + (np.eye(j.shape[1]) - inverse @ j) @ null_velocity
@@ -129,12 +143,17 @@ def plan_first_order(
     damping: float = 0.0,
     null_velocity: Callable[[float, np.ndarray], np.ndarray] | None = None,
     index_warning: float = 1e-4,
+    limit_weighting: bool = False,
 ) -> Plan:
     """Integrate a first-order plan from ``q0`` (nq,) over ``[0, duration_s]``.
 
     ``task_velocity(t, q) -> (f,)`` is the desired task velocity in the frames of ``rows``
     (it may include feedback on the planned state ``q``).  ``null_velocity(t, q) -> (a,)``
     is eq 44's secondary-task rate.  ``steps`` RK4 steps of ``duration_s / steps``.
+    ``limit_weighting``: solve for the joint-limit weighted least-norm rates (Chan and Dubey;
+    :func:`fsjf.motion.joint_range.limit_weights` from the robot's position limits of the
+    active joints) instead of the plain least-norm ones; the task rows are met the same way,
+    the redundant motion moves away from the joints near their limits.
     """
     check_form(form)
     partition.check_robot(robot)
@@ -145,7 +164,12 @@ def plan_first_order(
         raise InvalidArgumentError("steps", steps, "an integer >= 1")
     if not isinstance(damping, (int, float, np.floating)) or not np.isfinite(damping) or damping < 0:
         raise InvalidArgumentError("damping", damping, "a damping factor >= 0")
+    if not isinstance(limit_weighting, (bool, np.bool_)):
+        raise InvalidArgumentError("limit_weighting", limit_weighting, "True or False")
     rows = tuple(rows)
+    active_q = [robot.q_index(j) for j in partition.active]
+    ranges = [robot.limits.position_range_rad(j) for j in partition.active]
+    lower, upper = np.array([r[0] for r in ranges]), np.array([r[1] for r in ranges])
     dt = duration_s / steps
     t_grid = np.linspace(0.0, duration_s, steps + 1)
 
@@ -156,7 +180,8 @@ def plan_first_order(
         wanted = as_finite_array(f"task_velocity(t={t:.6g})", task_velocity(t, q), (jac.shape[0],))
         if phidot is not None:
             phidot = as_finite_array(f"null_velocity(t={t:.6g})", phidot, (jac.shape[1],))
-        rates = solve_task(jac, wanted, damping, phidot)
+        weights = limit_weights(q[active_q], lower, upper) if limit_weighting else None
+        rates = solve_task(jac, wanted, damping, phidot, weights)
         v, _ = velocity_from_active_rates(robot, partition, q, rates, form)
         return v, rates, manipulability(jac).value
 
@@ -185,4 +210,4 @@ def plan_first_order(
         q = pin.integrate(robot.model, q, (k1 + 2 * k2 + 2 * k3 + k4) * dt / 6)
     if index.min() < index_warning:
         warnings.append(f"minimum task index along the plan: {index.min():.3g}")
-    return Plan(t_grid, qs, vs, rates_all, index, form, rows, float(damping), warnings)
+    return Plan(t_grid, qs, vs, rates_all, index, form, rows, float(damping), warnings, bool(limit_weighting))

@@ -77,6 +77,7 @@ import pinocchio as pin
 from fsjf.coupling.partition import Partition
 from fsjf.coupling.second_order import TorqueMaps
 from fsjf.errors import InvalidArgumentError
+from fsjf.motion.joint_range import band_excess
 from fsjf.motion.passive_pd import Reference
 from fsjf.robot.model import Robot
 from fsjf.robot.state import base_rotation
@@ -317,8 +318,7 @@ class TaskPD:
             theta_r, rate_r, acc_r = self._hold[0], np.zeros(a), np.zeros(a)
         zeta = acc_r + self.null_space_damping * (rate_r - rate) + self.posture_gain * (theta_r - theta)
         if self.limit_gain > 0.0:  # push back from within limit_margin of +-limit
-            soft = self.limit_rad - self.limit_margin_rad
-            excess = np.clip(theta - soft, 0.0, None) + np.clip(theta + soft, None, 0.0)
+            excess = band_excess(theta, -self.limit_rad, self.limit_rad, self.limit_margin_rad)
             zeta = zeta - self.limit_gain * excess
         return zeta
 

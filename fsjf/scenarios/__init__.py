@@ -1,8 +1,14 @@
 """Scenarios: the paper's Section 5 tasks as TOML data, their loader, runner, figures and files.
 
-- :mod:`~fsjf.scenarios.spec`: the schema and loader (:func:`load_scenario`);
+- :mod:`~fsjf.scenarios.spec` (tables in :mod:`~fsjf.scenarios.spec_tables`): the schema
+  and loader (:func:`load_scenario`);
 - :mod:`~fsjf.scenarios.runner`: plan or control, physics, summary (:func:`run_scenario`);
-- :mod:`~fsjf.scenarios.targets`: every target judged under the physics (``task``, ``task_met``);
+- :mod:`~fsjf.scenarios.planners`: each planner's branch (``exact``/``paper``, ``ocp``,
+  ``task-pd``) and ``auto``'s choice;
+- :mod:`~fsjf.scenarios.events`: failures during a task, and recovery;
+- :mod:`~fsjf.scenarios.targets` and :mod:`~fsjf.scenarios.limit_targets`: every target
+  judged under the physics (``task``, ``task_met``), joint limits included;
+- :mod:`~fsjf.scenarios.studies`: the failure atlas and the robustness Monte Carlo;
 - :mod:`~fsjf.scenarios.figures`: the figures in the style of the paper's;
 - :mod:`~fsjf.scenarios.outputs`: the files of a run (:func:`write_outputs`).
 """

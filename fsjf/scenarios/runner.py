@@ -7,14 +7,14 @@
   loop on the zero-torque physics) and says so in ``summary["method"]`` and ``notes``.
 - ``kind = "plan"`` with ``planner="ocp"``: an optimal-control plan over the exact
   zero-torque dynamics (Crocoddyl), executed with the solver's sampled feedback in fsjf's
-  simulator (:mod:`fsjf.scenarios.ocp_task`); ``summary["ocp"]`` holds the solver's
-  statistics.  ``planner="auto"`` (:func:`~fsjf.scenarios.planner_choice.choose_planner`)
+  simulator (:mod:`fsjf.scenarios.planners.ocp_task`); ``summary["ocp"]`` holds the solver's
+  statistics.  ``planner="auto"`` (:func:`~fsjf.scenarios.planners.planner_choice.choose_planner`)
   picks ``exact`` where every passive joint conserves its momentum, no torque bound is
   asked for and the exact plan stays inside every joint's range, else ``ocp``.
 - ``kind = "plan"`` with ``planner="task-pd"`` or ``"ocp+task-pd"``: the task-space PD of
   :mod:`fsjf.motion.task_pd` on the scenario's rows, tracking its reference or an OCP plan
-  (:mod:`fsjf.scenarios.task_pd_task`); ``summary["task_pd"]`` holds its gains, damping and
-  what its singularity monitor saw.  The exact/paper branch is :mod:`fsjf.scenarios.first_order_task`.
+  (:mod:`fsjf.scenarios.planners.task_pd_task`); ``summary["task_pd"]`` holds its gains, damping and
+  what its singularity monitor saw.  The exact/paper branch is :mod:`fsjf.scenarios.planners.first_order_task`.
 - ``kind = "pd"``: the PD law of eq 82 (``planner`` picks eq 56 or eq 49 for M_PA, C_PA)
   run closed loop in the torque-driven simulator; compared with the closed-form
   solution of ``e'' + K_D e' + K_P e = 0``.
@@ -42,18 +42,18 @@ from fsjf.motion.reachability import require_within_reach
 from fsjf.robot.model import Robot
 from fsjf.robot.resolve import as_robot
 from fsjf.robot.state import make_configuration
-from fsjf.scenarios.event_spec import merge_events
-from fsjf.scenarios.event_task import run_event_task
-from fsjf.scenarios.first_order_task import run_first_order
+from fsjf.scenarios.events.event_spec import merge_events
+from fsjf.scenarios.events.event_task import run_event_task
 from fsjf.scenarios.limit_targets import judge_limits
-from fsjf.scenarios.ocp_task import physics_summary, run_ocp
-from fsjf.scenarios.planner_choice import PLANNERS, choose_planner_with_plan
+from fsjf.scenarios.planners.first_order_task import run_first_order
+from fsjf.scenarios.planners.ocp_task import physics_summary, run_ocp
+from fsjf.scenarios.planners.planner_choice import PLANNERS, choose_planner_with_plan
+from fsjf.scenarios.planners.task_pd_task import run_task_pd
+from fsjf.scenarios.planners.task_reference import build_task as _build_task
+from fsjf.scenarios.planners.task_reference import constant_reference as _constant
+from fsjf.scenarios.planners.task_reference import sample_trajectory, scenario_first_order_plan
 from fsjf.scenarios.spec import Scenario, as_scenario
 from fsjf.scenarios.targets import apply_verdict, failure_set_text, judge_task, scenario_targets
-from fsjf.scenarios.task_pd_task import run_task_pd
-from fsjf.scenarios.task_reference import build_task as _build_task
-from fsjf.scenarios.task_reference import constant_reference as _constant
-from fsjf.scenarios.task_reference import sample_trajectory, scenario_first_order_plan
 from fsjf.sim.budget import BUDGET_STATUS, check_budget
 from fsjf.sim.replay import ReplayReport, attitude_change_deg, ee_positions
 from fsjf.sim.simulate import SimulationResult, monitor, simulate_torque
@@ -167,7 +167,7 @@ def run_scenario(
         scenario: a :class:`Scenario`, a shipped scenario's name (``"pd-regulate"``, ...;
             :func:`fsjf.scenarios.spec.known_scenarios`) or a ``.toml`` path.
         planner: one of :data:`PLANNERS`: ``"auto"`` (default:
-            :func:`~fsjf.scenarios.planner_choice.choose_planner`), ``"ocp"`` (optimal control
+            :func:`~fsjf.scenarios.planners.planner_choice.choose_planner`), ``"ocp"`` (optimal control
             executed with feedback), ``"exact"`` (the exact first-order relation, else the
             eq 82 PD fallback), ``"paper"`` (the printed relations), ``"task-pd"`` (task-space
             PD on the scenario's rows and reference) or ``"ocp+task-pd"`` (task-pd tracking
@@ -185,8 +185,8 @@ def run_scenario(
             (planners ``ocp`` and ``ocp+task-pd``).
         events: joint-mode events (:class:`~fsjf.sim.joint_modes.ModeEvent` objects or dicts
             such as ``{"t_s": 12.0, "joint": 3, "becomes": "free"}``) extending the scenario's
-            ``[[events]]`` (:func:`fsjf.scenarios.event_spec.merge_events`); a run with events
-            goes through :func:`fsjf.scenarios.event_task.run_event_task`.
+            ``[[events]]`` (:func:`fsjf.scenarios.events.event_spec.merge_events`); a run with events
+            goes through :func:`fsjf.scenarios.events.event_task.run_event_task`.
 
     Returns:
         A :class:`ScenarioRun`; ``summary`` is the ``summary.json`` content, whose

@@ -15,7 +15,9 @@ Schema (every scenario)::
                                   ("quartic" | "quintic"), feedback_gain [1/s], steps,
                                   and per task: passive_target_deg, path ("arc"|"line"),
                                   ee_target_m, ee_mid_m, ee_target_rpy_deg; damping
-                                  (damped least squares, default 0)
+                                  (damped least squares, default 0); limit_weighting
+                                  (true: joint-limit weighted least-norm rates in the
+                                  first-order plans, fsjf.motion.joint_range; default false)
     [fallback] kp, kd, null_space_damping   (optional) PD gains of the second-order
                                   fallback, and eq 78's zeta = -c thetadot_A
     [ocp]   (optional)            the optimal-control planner's settings: knots or
@@ -40,7 +42,7 @@ Schema (every scenario)::
                                   robot's limits (:mod:`fsjf.scenarios.limit_targets`)
     max_wall_s                    wall-time budget [s] of the run's simulations (optional,
                                   default DEFAULT_MAX_WALL_S)
-    locked, [[events]], [recovery]   joint-mode events (:mod:`fsjf.scenarios.event_spec`)
+    locked, [[events]], [recovery]   joint-mode events (:mod:`fsjf.scenarios.events.event_spec`)
 
 Every number must be finite (a NaN or inf target is refused by name).
 
@@ -55,7 +57,7 @@ from importlib import resources
 from pathlib import Path
 
 from fsjf.errors import InvalidArgumentError, ScenarioError, UnknownScenarioError
-from fsjf.scenarios.event_spec import check_events, parse_events
+from fsjf.scenarios.events.event_spec import check_events, parse_events
 from fsjf.scenarios.spec_tables import (  # noqa: F401  (re-exported)
     INTEGRATORS,
     OCP_WEIGHTS,
@@ -107,7 +109,7 @@ class Scenario:
             limits for every joint (``[limits]``; never loosening them).
         source: the file it came from.
         events, locked, recovery: joint-mode events (dicts), joints braked at the start and
-            the ``[recovery]`` table (:mod:`fsjf.scenarios.event_spec`).
+            the ``[recovery]`` table (:mod:`fsjf.scenarios.events.event_spec`).
         ocp, task_pd: the ``[ocp]`` and ``[task_pd]`` tables (only the keys given).
     """
 
@@ -171,6 +173,7 @@ ALLOWED_KEYS = {
         "feedback_gain",
         "steps",
         "damping",
+        "limit_weighting",
         "passive_target_deg",
         "path",
         "ee_target_m",
@@ -245,6 +248,7 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
             "feedback_gain": plan.number("feedback_gain", 1.0, non_negative=True),
             "steps": int(plan.number("steps", 400, positive=True)),
             "damping": plan.number("damping", 0.0, non_negative=True),
+            "limit_weighting": plan.get("limit_weighting", False, kind=bool),
         }
         if task != "track-ee":
             plan_table["passive_target_deg"] = plan.numbers("passive_target_deg", length=len(passive))
@@ -314,7 +318,7 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
 
 
 def _events_of(data: dict, source: str) -> dict:
-    """``events``, ``locked``, ``recovery`` (:mod:`fsjf.scenarios.event_spec`), the schedule checked."""
+    """``events``, ``locked``, ``recovery`` (:mod:`fsjf.scenarios.events.event_spec`), the schedule checked."""
     events, locked, recovery = parse_events(data, source)
     if events or locked:
         check_events(events, data["passive"], locked, len(data["q0_deg"]), float(data["duration_s"]), source)

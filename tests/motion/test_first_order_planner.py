@@ -29,6 +29,26 @@ def test_solve_task_closed_forms(rng):
     np.testing.assert_allclose(damped, normal, atol=1e-12)
 
 
+def test_weighted_least_norm_closed_form(rng):
+    """``weights``: W^-1 J^T (J W^-1 J^T)^-1 v, which meets the task and has the least
+    thetadot^T W thetadot of all the solutions; unit weights give the plain solution."""
+    j = rng.normal(size=(4, 6))
+    v = rng.normal(size=4)
+    w = rng.uniform(1.0, 50.0, size=6)
+    rates = solve_task(j, v, weights=w)
+    winv = np.diag(1.0 / w)
+    np.testing.assert_allclose(rates, winv @ j.T @ np.linalg.solve(j @ winv @ j.T, v), atol=1e-12)
+    np.testing.assert_allclose(j @ rates, v, atol=1e-12)
+    null = np.eye(6) - np.linalg.pinv(j) @ j
+    for _ in range(10):  # any other solution costs more in the W norm
+        other = rates + null @ rng.normal(size=6)
+        assert other @ (w * other) > rates @ (w * rates)
+    np.testing.assert_allclose(solve_task(j, v, weights=np.ones(6)), solve_task(j, v), atol=1e-12)
+    d = 0.3  # damped: the closed form of min |J x - v|^2 + d^2 x^T W x
+    damped = solve_task(j, v, damping=d, weights=w)
+    np.testing.assert_allclose(damped, np.linalg.solve(j.T @ j + d**2 * np.diag(w), j.T @ v), atol=1e-12)
+
+
 def _quintic(t, total, start, end):
     s = t / total
     return start + (end - start) * (10 * s**3 - 15 * s**4 + 6 * s**5), (end - start) * (
@@ -94,6 +114,7 @@ def test_bad_arguments(ssrms_light):
         ({"steps": 0}, "steps"),
         ({"damping": -1.0}, "damping"),
         ({"form": "approx"}, "form"),
+        ({"limit_weighting": "yes"}, "limit_weighting"),
     ):
         with pytest.raises(InvalidArgumentError, match=needle):
             plan_first_order(ssrms_light, part, q0, ["passive"], lambda t, q: [0.0], 1.0, **kwargs)

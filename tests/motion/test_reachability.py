@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import PAPER_Q_DEG, sinusoid_torque
+from conftest import sinusoid_torque
 
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
@@ -32,8 +32,8 @@ def robot(ssrms_light):
 
 
 @pytest.fixture(scope="module")
-def q0(robot):
-    return make_configuration(robot, np.radians(PAPER_Q_DEG))
+def q0(light_q0):
+    return light_q0
 
 
 def _com(robot, q):

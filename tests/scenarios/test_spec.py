@@ -17,7 +17,7 @@ PAPER_SCENARIOS = {
 }
 
 
-#: The scenarios of issue 15 (joint-mode events during the task; tests/scenarios/test_event_task.py).
+#: The scenarios of issue 15 (joint-mode events during the task; tests/scenarios/events/test_event_task.py).
 EVENT_SCENARIOS = {"fail-during-track", "release-regulate-lock"}
 
 

@@ -7,13 +7,12 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import LIGHT_BASE, PAPER_Q_DEG
+from conftest import LIGHT_BASE
 
 from fsjf.coupling.partition import Partition
 from fsjf.coupling.terms import momentum_world
 from fsjf.errors import InvalidArgumentError, JointNumberError
 from fsjf.robot.model import load_robot
-from fsjf.robot.state import make_configuration
 from fsjf.sim.budget import BUDGET_STATUS
 from fsjf.sim.events import simulate_with_events
 from fsjf.sim.joint_modes import ModeEvent, ModeSchedule
@@ -41,8 +40,8 @@ def robot(ssrms_light):
 
 
 @pytest.fixture(scope="module")
-def q0(robot):
-    return make_configuration(robot, np.radians(PAPER_Q_DEG))
+def q0(light_q0):
+    return light_q0
 
 
 def mass(robot, q):

@@ -7,11 +7,8 @@ import math
 
 import numpy as np
 import pytest
-from conftest import PAPER_Q_DEG
 
-from fsjf.coupling.partition import Partition
 from fsjf.motion.ocp import OcpTask, plan_ocp
-from fsjf.robot.state import make_configuration
 from fsjf.sim.monitors import monitor, relative_momentum_drift
 from fsjf.sim.ocp_execution import execute_ocp
 
@@ -19,11 +16,8 @@ TARGET_DEG = -30.0
 
 
 @pytest.fixture(scope="module")
-def case(ssrms_light):
-    robot = ssrms_light
-    partition = Partition.for_robot(robot, [1])
-    q0 = make_configuration(robot, np.radians(PAPER_Q_DEG))
-    return robot, partition, q0, np.zeros(robot.nv)
+def case(light_case):
+    return light_case
 
 
 def _plan(case, **kw):

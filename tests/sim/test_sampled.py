@@ -5,11 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import PAPER_Q_DEG
 
-from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError, ShapeError
-from fsjf.robot.state import make_configuration
 from fsjf.sim.monitors import monitor
 from fsjf.sim.sampled import simulate_sampled
 from fsjf.sim.simulate import simulate_torque
@@ -19,11 +16,8 @@ TOL = 1e-12
 
 
 @pytest.fixture(scope="module")
-def case(ssrms_light):
-    robot = ssrms_light
-    partition = Partition.for_robot(robot, [1])
-    q0 = make_configuration(robot, np.radians(PAPER_Q_DEG))
-    return robot, partition, q0, np.zeros(robot.nv)
+def case(light_case):
+    return light_case
 
 
 def test_constant_control_agrees_with_simulate_torque(case):

@@ -94,7 +94,7 @@ EVENT_FIGURES = ("events_joints.png", "events_momentum_energy.png")
 def figure_names(run: ScenarioRun) -> list[str]:
     """File names :func:`scenario_figures` writes for ``run`` (in that order)."""
     scenario = run.scenario
-    if "events" in run.summary:  # a run with joint-mode events (fsjf.scenarios.event_task)
+    if "events" in run.summary:  # a run with joint-mode events (fsjf.scenarios.events.event_task)
         return [*EVENT_FIGURES, CHECK_FIGURE]
     task = "pd" if scenario.kind == "pd" else scenario.plan.get("task")
     return [*TASK_FIGURES.get(task, ()), CHECK_FIGURE]

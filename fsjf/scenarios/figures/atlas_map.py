@@ -54,7 +54,7 @@ def status_grid(report: dict) -> tuple[np.ndarray, list[list[str]]]:
 
 
 def atlas_figure(report: dict) -> bytes:
-    """PNG bytes of the heat map of ``report`` (:func:`fsjf.scenarios.atlas_report.atlas_report`)."""
+    """PNG bytes of the heat map of ``report`` (:func:`fsjf.scenarios.studies.atlas_report.atlas_report`)."""
     grid, labels = status_grid(report)
     rows, cols = grid.shape
     notes = [[""] * cols for _ in range(rows)]

@@ -2,12 +2,12 @@
 the zero-torque physics: ``--planner task-pd`` and ``--planner ocp+task-pd``.
 
 - ``task-pd``: the rows are the scenario's ``[plan] rows`` (``base_angular`` holds the
-  initial base attitude) and the references its own (:func:`fsjf.scenarios.task_reference.build_task`):
+  initial base attitude) and the references its own (:func:`fsjf.scenarios.planners.task_reference.build_task`):
   the ee path with its speed profile, the passive profile to the targets.  Eq 78's
   null-space term damps the self-motion, pulls the active joints back to their initial
   angles and pushes them back from the ends of the [-179, 179] deg range
   (``null_space_damping``, ``posture_gain``, ``limit_gain``).
-- ``ocp+task-pd``: an optimal-control plan (:func:`fsjf.scenarios.ocp_task.plan_scenario_ocp`)
+- ``ocp+task-pd``: an optimal-control plan (:func:`fsjf.scenarios.planners.ocp_task.plan_scenario_ocp`)
   supplies the references: the ee positions, passive and active angles of its knots,
   interpolated by cubic Hermite splines in (value, rate) (:func:`plan_reference`); the ee
   orientation, which the OCP does not plan, stays the scenario's.  The null-space term
@@ -30,8 +30,8 @@ from fsjf.motion.task_pd import TaskPD, TaskReference, task_blocks
 from fsjf.motion.trajectories import TrajectoryPoint
 from fsjf.robot.model import Robot
 from fsjf.robot.state import base_rotation
-from fsjf.scenarios.ocp_task import plan_scenario_ocp
-from fsjf.scenarios.task_reference import build_task
+from fsjf.scenarios.planners.ocp_task import plan_scenario_ocp
+from fsjf.scenarios.planners.task_reference import build_task
 from fsjf.sim.ocp_execution import plan_metadata
 from fsjf.sim.results import SimulationResult
 from fsjf.sim.simulate import simulate_torque
@@ -123,7 +123,7 @@ def settings_of(scenario) -> dict:
 def task_rows_and_references(robot: Robot, partition: Partition, scenario, q0: np.ndarray):
     """``(rows, passive reference, ee trajectory)`` of a ``kind = "plan"`` scenario for the
     task controllers: the row blocks (:func:`~fsjf.motion.task_pd.task_blocks`) and the
-    scenario's references (:func:`fsjf.scenarios.task_reference.build_task`)."""
+    scenario's references (:func:`fsjf.scenarios.planners.task_reference.build_task`)."""
     rows, _, passive_ref, trajectory = build_task(robot, partition, scenario, q0)
     return task_blocks(rows), passive_ref, trajectory
 

@@ -138,13 +138,23 @@ def build_task(robot: Robot, partition: Partition, scenario: Scenario, q0):
 
 
 def scenario_first_order_plan(
-    robot: Robot, partition: Partition, scenario: Scenario, q0, rows, task_velocity, form: str
+    robot: Robot,
+    partition: Partition,
+    scenario: Scenario,
+    q0,
+    rows,
+    task_velocity,
+    form: str,
+    limit_weighting: bool | None = None,
 ) -> Plan:
     """The first-order plan of a ``kind = "plan"`` scenario in ``form`` (``exact``/``paper``):
     :func:`~fsjf.motion.first_order_planner.plan_first_order` over its duration [s] with its
-    ``[plan] steps`` and ``damping``, for the ``rows`` and ``task_velocity`` of
-    :func:`build_task`.  Raises ``NoExactFirstOrderRelation`` where the exact relation is lost."""
+    ``[plan] steps``, ``damping`` and ``limit_weighting`` (``limit_weighting`` given here
+    beats the scenario's), for the ``rows`` and ``task_velocity`` of :func:`build_task`.
+    Raises ``NoExactFirstOrderRelation`` where the exact relation is lost."""
+    if limit_weighting is None:
+        limit_weighting = scenario.plan.get("limit_weighting", False)
     return plan_first_order(
         robot, partition, q0, rows, task_velocity, scenario.duration_s, form=form,
-        steps=scenario.plan["steps"], damping=scenario.plan["damping"],
+        steps=scenario.plan["steps"], damping=scenario.plan["damping"], limit_weighting=limit_weighting,
     )  # fmt: skip

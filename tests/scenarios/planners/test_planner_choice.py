@@ -1,6 +1,7 @@
 """``planner = "auto"``: exact where the first-order relation holds and its plan stays inside
-every joint's range, else ocp; each choice with its reason.  The expected choice is
-recomputed here from the physics (momentum conservation, the plan's joint excursions)."""
+every joint's range (plain, or else joint-limit weighted and meeting every target as
+planned), else ocp; each choice with its reason.  The expected choice is recomputed here
+from the physics (momentum conservation, the plans' joint excursions)."""
 
 from __future__ import annotations
 
@@ -14,10 +15,10 @@ import pytest
 from fsjf.coupling.first_order import first_order_coupling
 from fsjf.coupling.partition import Partition
 from fsjf.motion.first_order_planner import plan_first_order
-from fsjf.scenarios.planner_choice import choose_planner, plan_leaves_joint_range
+from fsjf.scenarios.planners.planner_choice import choose_planner, plan_leaves_joint_range
+from fsjf.scenarios.planners.task_reference import build_task
 from fsjf.scenarios.runner import initial_configuration, scenario_robot
 from fsjf.scenarios.spec import load_scenario
-from fsjf.scenarios.task_reference import build_task
 
 
 def _setup(scenario):
@@ -32,17 +33,29 @@ def _regulate(passive: tuple[int, ...]):
     )
 
 
-def _exact_plan_extremes_deg(robot, partition, scenario, q0):
-    """(lowest, highest) planned angle per joint [deg] and the limits [deg], independently."""
+def _exact_plan(robot, partition, scenario, q0, weighted=False):
     rows, velocity, _, _ = build_task(robot, partition, scenario, q0)
-    plan = plan_first_order(
+    return plan_first_order(
         robot, partition, q0, rows, velocity, scenario.duration_s, form="exact",
-        steps=scenario.plan["steps"], damping=scenario.plan["damping"],
+        steps=scenario.plan["steps"], damping=scenario.plan["damping"], limit_weighting=weighted,
     )  # fmt: skip
+
+
+def _exact_plan_extremes_deg(robot, partition, scenario, q0, weighted=False):
+    """(lowest, highest) planned angle per joint [deg] and the limits [deg], independently."""
+    plan = _exact_plan(robot, partition, scenario, q0, weighted)
     cols = [robot.q_index(j) for j in robot.joint_numbers]
     q = np.degrees(plan.q[:, cols])
     limits = np.degrees(np.column_stack([robot.limits.lower_rad, robot.limits.upper_rad]))
     return q.min(axis=0), q.max(axis=0), limits
+
+
+def _outside(robot, low, high, limits):
+    return [
+        j
+        for j, lo, hi, (a, b) in zip(robot.joint_numbers, low, high, limits, strict=True)
+        if lo < a or hi > b
+    ]
 
 
 @pytest.mark.parametrize(
@@ -53,36 +66,68 @@ def _exact_plan_extremes_deg(robot, partition, scenario, q0):
 def test_auto_picks_exact_only_where_its_plan_conserves_and_stays_in_range(scenario):
     robot, partition, q0 = _setup(scenario)
     assert first_order_coupling(robot, partition, q0, "exact").exists  # joints 1 and 7 conserve
-    low, high, limits = _exact_plan_extremes_deg(robot, partition, scenario, q0)
-    outside = [
-        j
-        for j, lo, hi, (a, b) in zip(robot.joint_numbers, low, high, limits, strict=True)
-        if lo < a or hi > b
-    ]
+    outside = _outside(robot, *_exact_plan_extremes_deg(robot, partition, scenario, q0))
     picked, why = choose_planner(robot, partition, scenario, q0)
-    if outside:
-        first = outside[0]
-        assert f"joint {first} to" in why and "outside its range" in why
-        # the OCP does not cost the ee orientation: a task with orientation rows keeps exact
-        orientation = "ee_angular" in scenario.plan["rows"]
-        assert picked == ("exact" if orientation else "ocp")
-        assert ("does not cost the ee orientation" in why) == orientation
-    else:
+    if not outside:
         assert picked == "exact" and "stays inside every joint's range" in why
+        return
+    assert f"joint {outside[0]} to" in why and "outside its range" in why
+    weighted_outside = _outside(robot, *_exact_plan_extremes_deg(robot, partition, scenario, q0, True))
+    if "joint-limit weighted least-norm rates" in why and "meets every target" in why:
+        assert picked == "exact" and not weighted_outside  # and the targets: the next test
+        return
+    # the OCP does not cost the ee orientation: a task with orientation rows keeps exact
+    orientation = "ee_angular" in scenario.plan["rows"]
+    assert picked == ("exact" if orientation else "ocp")
+    assert ("does not cost the ee orientation" in why) == orientation
 
 
-def test_the_choice_covers_both_outcomes():
-    """The cases above are not all one kind: joint 1 alone stays in range, joint 7 and
-    track-ee do not (track-ee keeps exact for its orientation rows)."""
+def test_the_choice_covers_every_outcome():
+    """The cases above are not all one kind: joint 1 alone stays in range; joint 7's plain
+    plan leaves it (joint 2 past -180 deg) but its weighted plan stays inside; track-ee
+    leaves it either way and keeps exact for its orientation rows; regulate-fixed-attitude
+    leaves it and goes to the OCP."""
     inside = _regulate((1,))
     robot, partition, q0 = _setup(inside)
     assert choose_planner(robot, partition, inside, q0)[0] == "exact"
-    for scenario, picked in ((_regulate((7,)), "ocp"), (load_scenario("track-ee"), "exact")):
+    for scenario, picked in (
+        (_regulate((7,)), "exact"),
+        (load_scenario("track-ee"), "exact"),
+        (load_scenario("regulate-fixed-attitude"), "ocp"),
+    ):
         robot, partition, q0 = _setup(scenario)
         low, high, _ = _exact_plan_extremes_deg(robot, partition, scenario, q0)
         assert high.max() > 180.0 or low.min() < -180.0  # the known excursion (README)
         choice, why = choose_planner(robot, partition, scenario, q0)
         assert choice == picked and "outside its range" in why
+
+
+def test_the_weighted_plan_auto_runs_conserves_meets_its_target_and_stays_in_range():
+    """Joint 7 passive: ``auto`` runs the joint-limit weighted exact plan.  Recomputed here: the
+    plan conserves the base momentum (eq 13) and joint 7's generalized momentum, every joint
+    stays inside [-180, 180] deg, and the physics replay meets the target."""
+    from conftest import mass_matrix
+
+    from fsjf.scenarios.runner import run_scenario
+
+    scenario = _regulate((7,))
+    robot, partition, q0 = _setup(scenario)
+    plan = _exact_plan(robot, partition, scenario, q0, weighted=True)
+    assert plan.limit_weighting
+    for q, v in zip(plan.q[::40], plan.v[::40], strict=True):
+        m = mass_matrix(robot, q)
+        np.testing.assert_allclose(m[:6] @ v, 0.0, atol=1e-9 * np.abs(m[:6]).max())
+        assert abs(m[robot.v_index(7)] @ v) < 1e-9 * np.abs(m).max()
+    cols = [robot.q_index(j) for j in robot.joint_numbers]
+    assert np.abs(np.degrees(plan.q[:, cols])).max() <= 180.0
+    assert math.degrees(plan.q[-1, robot.q_index(7)]) == pytest.approx(-30.0, abs=0.01)
+    run = run_scenario(scenario, "auto")
+    assert run.planner == "exact" and run.plan.limit_weighting
+    np.testing.assert_allclose(run.plan.q, plan.q, atol=1e-12)  # the plan made above
+    angle = math.degrees(run.physics.q[-1, robot.q_index(7)])
+    assert abs(angle + 30.0) < 0.1 and run.summary["task_met"]
+    assert np.abs(np.degrees(run.physics.q[:, cols])).max() <= 180.0
+    assert "joint-limit weighted" in run.summary["method"]
 
 
 def test_other_reasons_and_the_switch_that_skips_the_limit_check():
@@ -114,7 +159,7 @@ def test_plan_leaves_joint_range_names_the_joint_and_its_angle():
 def test_auto_plans_the_exact_plan_once(monkeypatch):
     """``auto`` makes the exact plan to check the joint ranges; the run replays that same plan
     instead of planning again (one call of the planner, and the replayed plan is it)."""
-    import fsjf.scenarios.task_reference as task_reference
+    import fsjf.scenarios.planners.task_reference as task_reference
     from fsjf.scenarios.runner import run_scenario
 
     made = []

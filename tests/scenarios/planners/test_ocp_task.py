@@ -13,7 +13,7 @@ import pytest
 
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError, ScenarioError
-from fsjf.scenarios.ocp_task import ocp_task_from_scenario
+from fsjf.scenarios.planners.ocp_task import ocp_task_from_scenario
 from fsjf.scenarios.runner import initial_configuration, run_scenario, scenario_robot
 from fsjf.scenarios.spec import load_scenario, scenario_dir, scenario_from_dict
 from fsjf.sim.monitors import monitor

@@ -33,7 +33,7 @@ from fsjf.coupling.partition import Partition
 from fsjf.motion.ocp import OcpPlan, OcpTask, OcpWeights, plan_ocp
 from fsjf.motion.reachability import check_ee_reachability
 from fsjf.robot.model import Robot
-from fsjf.scenarios.task_reference import ee_trajectory
+from fsjf.scenarios.planners.task_reference import ee_trajectory
 from fsjf.sim.ocp_execution import execute_ocp
 from fsjf.sim.replay import attitude_change_deg, ee_positions
 from fsjf.sim.results import SimulationResult

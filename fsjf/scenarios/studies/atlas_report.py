@@ -1,4 +1,4 @@
-"""The report of a failure atlas (:mod:`fsjf.scenarios.atlas`): ``atlas.json``, ``atlas.md``
+"""The report of a failure atlas (:mod:`fsjf.scenarios.studies.atlas`): ``atlas.json``, ``atlas.md``
 (scenarios as rows, failure sets as columns) and ``atlas.png`` (the heat map of
 :mod:`fsjf.scenarios.figures.atlas_map`), written atomically as one directory."""
 
@@ -8,8 +8,8 @@ import json
 from pathlib import Path
 
 from fsjf.fileio import write_output_files
-from fsjf.scenarios.atlas import REASONS, STATUSES
 from fsjf.scenarios.figures.atlas_map import atlas_figure, cell_label, cell_note
+from fsjf.scenarios.studies.atlas import REASONS, STATUSES
 
 #: Markdown symbol of each status.
 SYMBOLS = {"met": "✓", "missed": "✗", "infeasible": "∅", "failed": "!"}

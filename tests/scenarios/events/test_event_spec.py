@@ -9,7 +9,7 @@ import pytest
 
 from fsjf.errors import InvalidArgumentError, ScenarioError
 from fsjf.scenarios import load_scenario, scenario_from_dict
-from fsjf.scenarios.event_spec import event_as_dict, merge_events, mode_events, parse_cli_event
+from fsjf.scenarios.events.event_spec import event_as_dict, merge_events, mode_events, parse_cli_event
 from fsjf.sim.joint_modes import AngleReached, ModeEvent
 
 

@@ -12,14 +12,19 @@ import pytest
 
 from fsjf.errors import InvalidArgumentError, ScenarioError
 from fsjf.robot.perturbation import PlantUncertainty
-from fsjf.scenarios.robust import RobustStudy, run_study, smc_design, trial_physics
-from fsjf.scenarios.robust_report import controller_summary, markdown_table, study_report, write_report
 from fsjf.scenarios.runner import run_scenario
 from fsjf.scenarios.spec import load_scenario
+from fsjf.scenarios.studies.robust import RobustStudy, run_study, smc_design, trial_physics
+from fsjf.scenarios.studies.robust_report import (
+    controller_summary,
+    markdown_table,
+    study_report,
+    write_report,
+)
 from fsjf.sim.disturbance import DisturbanceBounds
 
 NOMINAL = (PlantUncertainty(), DisturbanceBounds())
-SHORT_LINE = Path(__file__).parent / "data" / "track-ee-short-line.toml"
+SHORT_LINE = Path(__file__).parents[1] / "data" / "track-ee-short-line.toml"
 
 
 @pytest.fixture(scope="module")

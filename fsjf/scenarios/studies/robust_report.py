@@ -1,4 +1,4 @@
-"""The report of a robustness study (:mod:`fsjf.scenarios.robust`): per-controller
+"""The report of a robustness study (:mod:`fsjf.scenarios.studies.robust`): per-controller
 statistics, ``robust.json``, ``robust.md`` (a markdown table) and ``robust.png`` (box plot
 of the final errors per controller), written atomically as one directory."""
 
@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from fsjf.fileio import write_output_files
-from fsjf.scenarios.robust import RobustStudy
+from fsjf.scenarios.studies.robust import RobustStudy
 
 
 def _stats(values) -> dict:

@@ -4,16 +4,16 @@ The run (:func:`run_event_task`, called by :func:`fsjf.scenarios.runner.run_scen
 scenario has events):
 
 1. The nominal controller of the failure set at the start: for ``kind = "pd"`` eq 82's PD
-   (:class:`~fsjf.scenarios.event_control.PDLaw`); for ``kind = "plan"`` the first-order
+   (:class:`~fsjf.scenarios.events.event_control.PDLaw`); for ``kind = "plan"`` the first-order
    plan of the scenario's planner (exact or paper; ``auto`` picks exact where it exists)
-   tracked by computed torque (:class:`~fsjf.scenarios.event_control.PlanTracker`).
+   tracked by computed torque (:class:`~fsjf.scenarios.events.event_control.PlanTracker`).
 2. Without recovery (open loop): the zero-torque physics with every event; after the first
    event that changes the modes, the old plan's active torques continue as planned (a
    joint that went free loses its torque; a PD law keeps running as it was).
 3. With recovery (``[recovery] replan = true``, the default): the same run stopped at the
    first event after the start, then the rest of the task re-planned from the moving state
    under the new partition and executed with feedback
-   (:func:`fsjf.scenarios.event_recovery.replan`).  Events after that first one are not
+   (:func:`fsjf.scenarios.events.event_recovery.replan`).  Events after that first one are not
    part of the recovery run (said in the notes).
 
 Both runs are judged against the ORIGINAL targets (:mod:`fsjf.scenarios.targets`); the
@@ -31,24 +31,24 @@ from fsjf.coupling.first_order import first_order_coupling
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.model import Robot
-from fsjf.scenarios.event_control import PDLaw, PlanTracker, switching
-from fsjf.scenarios.event_recovery import replan, stitch
-from fsjf.scenarios.event_report import event_records, momentum_continuity, peak_torques
-from fsjf.scenarios.event_spec import check_events, initial_modes, mode_events
+from fsjf.scenarios.events.event_control import PDLaw, PlanTracker, switching
+from fsjf.scenarios.events.event_recovery import replan, stitch
+from fsjf.scenarios.events.event_report import event_records, momentum_continuity, peak_torques
+from fsjf.scenarios.events.event_spec import check_events, initial_modes, mode_events
 from fsjf.scenarios.limit_targets import judge_limits
-from fsjf.scenarios.ocp_task import physics_summary
-from fsjf.scenarios.planner_choice import choose_planner
+from fsjf.scenarios.planners.ocp_task import physics_summary
+from fsjf.scenarios.planners.planner_choice import choose_planner
+from fsjf.scenarios.planners.task_reference import (
+    build_task,
+    constant_reference,
+    sample_trajectory,
+    scenario_first_order_plan,
+)
 from fsjf.scenarios.targets import (
     apply_verdict,
     failure_set_text,
     judge_task,
     scenario_targets,
-)
-from fsjf.scenarios.task_reference import (
-    build_task,
-    constant_reference,
-    sample_trajectory,
-    scenario_first_order_plan,
 )
 from fsjf.sim.budget import BUDGET_STATUS
 from fsjf.sim.events import simulate_with_events

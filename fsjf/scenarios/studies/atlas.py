@@ -1,7 +1,7 @@
 """The failure atlas: what each scenario can still do after each failure (issue 13).
 
 A cell is one scenario run with one failure set (the free-swinging joints) and one planner
-(:data:`~fsjf.scenarios.planner_choice.PLANNERS`), judged under the zero-torque physics
+(:data:`~fsjf.scenarios.planners.planner_choice.PLANNERS`), judged under the zero-torque physics
 (``summary["task"]``, :mod:`fsjf.scenarios.targets`).  Its ``status``:
 
 - ``met``: every target met under the physics (``task_met``);
@@ -42,7 +42,7 @@ from fsjf.coupling.first_order import first_order_coupling
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.motion.reachability import check_ee_reachability
-from fsjf.scenarios.planner_choice import PLANNERS
+from fsjf.scenarios.planners.planner_choice import PLANNERS
 from fsjf.scenarios.runner import initial_configuration, run_scenario, scenario_robot
 from fsjf.scenarios.spec import Scenario
 

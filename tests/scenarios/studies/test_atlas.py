@@ -12,7 +12,9 @@ import pinocchio as pin
 import pytest
 
 from fsjf.errors import InvalidArgumentError
-from fsjf.scenarios.atlas import (
+from fsjf.scenarios.runner import initial_configuration, scenario_robot
+from fsjf.scenarios.spec import load_scenario
+from fsjf.scenarios.studies.atlas import (
     AtlasCell,
     build_cells,
     cell_scenario,
@@ -23,8 +25,6 @@ from fsjf.scenarios.atlas import (
     task_rows,
     worst_target,
 )
-from fsjf.scenarios.runner import initial_configuration, scenario_robot
-from fsjf.scenarios.spec import load_scenario
 from fsjf.scenarios.targets import target_entry
 
 

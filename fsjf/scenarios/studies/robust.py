@@ -13,7 +13,7 @@ NOMINAL robot (the scenario's) and run closed loop on a PLANT drawn around it
 For a ``kind = "plan"`` scenario (an ee task) the controllers are ``task-pd`` (built as
 ``fsjf run --planner task-pd`` builds it) and ``task-smc`` (its sliding-mode counterpart),
 judged by every ``[targets]`` entry and the joint limits under the plant
-(:mod:`fsjf.scenarios.robust_task`); their settling time is not measured (``None``).
+(:mod:`fsjf.scenarios.studies.robust_task`); their settling time is not measured (``None``).
 
 Trial ``i`` draws its plant and its disturbance from ``SeedSequence(seed).spawn(trials)[i]``
 (the same plant for every controller: a paired comparison), so a trial's result does not
@@ -48,15 +48,15 @@ from fsjf.motion.passive_pd import (
 )
 from fsjf.motion.sliding_mode import PassiveSlidingMode, smc_from_pd_gains
 from fsjf.robot.perturbation import PlantUncertainty, perturb_robot
-from fsjf.scenarios.robust_task import (
+from fsjf.scenarios.runner import SAMPLES_PER_S, SIM_TOL, initial_configuration, scenario_robot
+from fsjf.scenarios.spec import Scenario
+from fsjf.scenarios.studies.robust_task import (
     TASK_CONTROLLERS,
     build_task_controller,
     disturbance_reach,
     task_smc_design,
     task_trial_metrics,
 )
-from fsjf.scenarios.runner import SAMPLES_PER_S, SIM_TOL, initial_configuration, scenario_robot
-from fsjf.scenarios.spec import Scenario
 from fsjf.sim.disturbance import DisturbanceBounds, draw_disturbance
 from fsjf.sim.simulate import SimulationResult, simulate_torque
 

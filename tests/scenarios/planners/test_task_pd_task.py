@@ -15,9 +15,9 @@ from fsjf.cli import main
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.state import make_configuration
+from fsjf.scenarios.planners.task_pd_task import plan_reference
 from fsjf.scenarios.runner import run_scenario
 from fsjf.scenarios.spec import load_scenario
-from fsjf.scenarios.task_pd_task import plan_reference
 
 TASK_PD_KEYS = {"gains", "weights", "damping", "sigma_min", "near_singularity", "singular_times_s"}
 
@@ -106,8 +106,8 @@ def _with_task_pd(table: dict) -> dict:
 
 def test_task_pd_table_is_validated():
     from fsjf.errors import ScenarioError
+    from fsjf.scenarios.planners.task_pd_task import DEFAULTS, settings_of
     from fsjf.scenarios.spec import scenario_from_dict
-    from fsjf.scenarios.task_pd_task import DEFAULTS, settings_of
 
     ok = scenario_from_dict(_with_task_pd({"kp": 2, "kd": {"passive": 3.0}, "weights": {"passive": 0.5}}))
     settings = settings_of(ok)

@@ -10,8 +10,9 @@ from fsjf.coupling.first_order import NoExactFirstOrderRelation, first_order_cou
 from fsjf.coupling.partition import Partition
 from fsjf.motion.first_order_planner import Plan
 from fsjf.robot.model import Robot
+from fsjf.scenarios.planners.task_reference import build_task, sample_trajectory, scenario_first_order_plan
 from fsjf.scenarios.spec import Scenario
-from fsjf.scenarios.task_reference import build_task, scenario_first_order_plan
+from fsjf.scenarios.targets import judge_task, scenario_targets
 
 #: Every planner a scenario may be run with.
 PLANNERS = ("auto", "ocp", "exact", "paper", "task-pd", "ocp+task-pd")
@@ -35,6 +36,15 @@ def plan_leaves_joint_range(robot: Robot, plan) -> str | None:
     return None
 
 
+def planned_misses(robot: Robot, partition: Partition, scenario: Scenario, plan, trajectory) -> list[str]:
+    """The names of the scenario's targets that the first-order ``plan`` itself misses, judged
+    on its planned samples (``plan.t``, ``plan.q``) as :func:`~fsjf.scenarios.targets.judge_task`
+    judges the physics; ``trajectory`` is the scenario's ee trajectory or ``None``."""
+    desired, rotations = sample_trajectory(trajectory, plan.t)
+    entries = judge_task(plan, robot, partition, scenario_targets(scenario), desired, rotations)
+    return [entry["name"] for entry in entries if not entry["met"]]
+
+
 def choose_planner(
     robot: Robot, partition: Partition, scenario: Scenario, q0, tau_max=None, *, check_limits: bool = True
 ) -> tuple[str, str]:
@@ -52,7 +62,10 @@ def choose_planner(
     Returns:
         ``("exact", why)`` where every passive joint conserves its generalized momentum, the
         task is first-order (a ``plan`` task without a torque bound) and the exact plan stays
-        inside every joint's range, or leaves it on a task with ee orientation rows (which
+        inside every joint's range (as planned, or else with joint-limit weighted least-norm
+        rates, :mod:`fsjf.motion.joint_range`, if that plan also meets every target as
+        planned, :func:`planned_misses`; the weighted plan is then the one run), or
+        leaves it on a task with ee orientation rows (which
         the OCP does not cost: measured, its unconverged track-ee plans miss the orientation
         by ~1e3 times the tolerance and diverge under feedback); ``("ocp", why)`` otherwise;
         PD scenarios keep their PD law (``"exact"``, eq 56).
@@ -68,7 +81,8 @@ def choose_planner_with_plan(
     robot: Robot, partition: Partition, scenario: Scenario, q0, tau_max=None, *, check_limits: bool = True
 ) -> tuple[str, str, Plan | None]:
     """:func:`choose_planner`'s ``(planner, why)`` and the exact first-order plan it made to
-    check the joint ranges (``None`` where it made none), so the caller need not plan again."""
+    check the joint ranges (``None`` where it made none; the joint-limit weighted one where
+    that is the plan chosen), so the caller need not plan again."""
     if scenario.kind == "pd":
         return "exact", "a PD scenario: its task is the PD law of eq 82 (eq 56, exact)", None
     if tau_max is not None or "tau_max_Nm" in scenario.ocp:
@@ -79,13 +93,37 @@ def choose_planner_with_plan(
     why = "every passive joint conserves its generalized momentum: the exact first-order relation holds"
     if not check_limits:
         return "exact", why, None
-    rows, task_velocity, _, _ = build_task(robot, partition, scenario, q0)
+    rows, task_velocity, _, trajectory = build_task(robot, partition, scenario, q0)
     try:
         plan = scenario_first_order_plan(robot, partition, scenario, q0, rows, task_velocity, "exact")
     except NoExactFirstOrderRelation as exc:
         return "ocp", f"the exact first-order relation is lost along the plan ({exc})", None
     outside = plan_leaves_joint_range(robot, plan)
-    if outside is not None and "ee_angular" in scenario.plan["rows"]:
+    if outside is None:
+        return "exact", why + ", and its plan stays inside every joint's range", plan
+    if not plan.limit_weighting:  # the redundancy may keep the joints inside: weighted least norm
+        weighted = scenario_first_order_plan(
+            robot, partition, scenario, q0, rows, task_velocity, "exact", limit_weighting=True
+        )
+        weighted_outside = plan_leaves_joint_range(robot, weighted)
+        misses = planned_misses(robot, partition, scenario, weighted, trajectory)
+        if weighted_outside is None and not misses:
+            return (
+                "exact",
+                (
+                    f"{why}; {outside}, but with joint-limit weighted least-norm rates (Chan and Dubey "
+                    "1995, fsjf.motion.joint_range) it stays inside every joint's range and, as planned, "
+                    "meets every target"
+                ),
+                weighted,
+            )
+        if weighted_outside is not None:
+            outside += (
+                f" (with joint-limit weighted rates it takes {weighted_outside.split(' takes ', 1)[1]})"
+            )
+        else:
+            outside += f" (with joint-limit weighted rates it stays inside, but misses {', '.join(misses)} as planned)"
+    if "ee_angular" in scenario.plan["rows"]:
         return (
             "exact",
             (
@@ -94,6 +132,4 @@ def choose_planner_with_plan(
             ),
             plan,
         )
-    if outside is not None:
-        return "ocp", f"{outside}; the optimal-control planner keeps joints inside their limits", plan
-    return "exact", why + ", and its plan stays inside every joint's range", plan
+    return "ocp", f"{outside}; the optimal-control planner keeps joints inside their limits", plan

@@ -1,4 +1,4 @@
-"""The task controllers of a robustness study (:mod:`fsjf.scenarios.robust`) on a
+"""The task controllers of a robustness study (:mod:`fsjf.scenarios.studies.robust`) on a
 ``kind = "plan"`` scenario: ``task-pd`` and ``task-smc`` on the scenario's rows.
 
 - ``task-pd``: :class:`~fsjf.motion.task_pd.TaskPD` built exactly as ``fsjf run NAME
@@ -25,9 +25,9 @@ from fsjf.motion.task_pd import TaskPD
 from fsjf.motion.task_sliding_mode import TaskSlidingMode
 from fsjf.robot.perturbation import perturb_robot
 from fsjf.scenarios.limit_targets import judge_limits
+from fsjf.scenarios.planners.task_pd_task import scenario_task_reference, settings_of
+from fsjf.scenarios.planners.task_reference import sample_trajectory
 from fsjf.scenarios.targets import judge_task, scenario_targets
-from fsjf.scenarios.task_pd_task import scenario_task_reference, settings_of
-from fsjf.scenarios.task_reference import sample_trajectory
 
 TASK_CONTROLLERS = ("task-pd", "task-smc")
 #: The [targets] key whose tolerance sets each block's boundary layer, and its unit to SI.

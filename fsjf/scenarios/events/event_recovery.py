@@ -34,7 +34,7 @@ from fsjf.coupling.terms import mass_matrix
 from fsjf.motion.ocp import OcpPlan, OcpTask, OcpWeights, plan_ocp
 from fsjf.motion.reachability import check_ee_reachability
 from fsjf.robot.model import Robot, load_robot
-from fsjf.scenarios.ocp_task import DEFAULT_KNOTS, DEFAULT_MAX_ITERATIONS, DEFAULT_POSITION_BOUND_DEG
+from fsjf.scenarios.planners.ocp_task import DEFAULT_KNOTS, DEFAULT_MAX_ITERATIONS, DEFAULT_POSITION_BOUND_DEG
 from fsjf.sim.brakes import constrained_acceleration
 from fsjf.sim.event_result import EventResult
 from fsjf.sim.ocp_execution import execute_ocp

@@ -16,7 +16,7 @@ from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.motion.first_order_planner import Plan
 from fsjf.robot.model import Robot
-from fsjf.scenarios.task_reference import build_task, scenario_first_order_plan
+from fsjf.scenarios.planners.task_reference import build_task, scenario_first_order_plan
 from fsjf.sim.replay import ReplayReport, attitude_change_deg, replay_plan
 from fsjf.sim.results import SimulationResult
 
@@ -57,7 +57,7 @@ def run_first_order(
     runs the fallback (the runner's); ``sim_options`` (``max_wall_s``, ``progress``) and
     ``tol`` (rtol = atol) go to the replay.  ``plan``: the scenario's first-order plan in
     ``planner``'s form when the caller already has it (``auto`` makes the exact one), else
-    it is planned here (:func:`~fsjf.scenarios.task_reference.scenario_first_order_plan`).
+    it is planned here (:func:`~fsjf.scenarios.planners.task_reference.scenario_first_order_plan`).
     """
     rows, task_velocity, reference, trajectory = build_task(robot, partition, scenario, q0)
     duration = scenario.duration_s
@@ -111,9 +111,10 @@ def run_first_order(
     replay_summary["passive_error_meaning"] = "max over time of |physics - plan|"
     if "ee_linear" not in rows:
         replay_summary["ee_error_m"] = None
-    method = (
-        f"first-order plan ({'exact relation' if planner == 'exact' else 'eq 14-16, paper'}) + physics replay"
-    )
+    relation = "exact relation" if planner == "exact" else "eq 14-16, paper"
+    if plan.limit_weighting:
+        relation += ", joint-limit weighted least-norm rates"
+    method = f"first-order plan ({relation}) + physics replay"
     return FirstOrderRun(
         replay.result, plan, replay, reference, trajectory, method, replay_summary,
         np.degrees(plan.q[-1, passive_q]).tolist(), notes, warnings,
