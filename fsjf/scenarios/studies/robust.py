@@ -69,6 +69,8 @@ CONTROLLERS = PASSIVE_CONTROLLERS + TASK_CONTROLLERS
 BANDWIDTH = 25.0
 #: Plants drawn (from a seed stream of their own) to estimate the SMC's gain error.
 DESIGN_SAMPLES = 16
+#: The SMC's null-space damping d = NULL_SPACE_DAMPING_PER_LAM * lam [1/s] (:func:`smc_design`).
+NULL_SPACE_DAMPING_PER_LAM = 2.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -138,7 +140,14 @@ def smc_design(study: RobustStudy) -> dict:
     - ``boundary_layer`` phi: the scenario's ``lam * band / 2``, widened to
       ``K / (1 - eps) / BANDWIDTH`` when that is larger, so the loop gain inside the layer
       stays below :data:`BANDWIDTH`; ``guaranteed_error_deg = phi / lam`` is then the final
-      error the rule guarantees (above the band when the uncertainty is too large for it).
+      error the rule guarantees (above the band when the uncertainty is too large for it);
+    - ``null_space_damping`` d [1/s]: eq 78's ``zeta = -d thetadot_A``, the scenario's
+      ``[pd] null_space_damping`` where it gives one, else ``2 lam`` (the sliding surface's
+      own rate, :data:`NULL_SPACE_DAMPING_PER_LAM`).  The passive rows leave the active
+      joints a self-motion (5 of 6 dimensions for one passive joint) that the sliding law
+      neither sees nor controls; on a perturbed plant the model error excites it, and
+      undamped it carries the arm into near-singular states where the law's torques grow
+      without bound (measured on the 100 kg base: 7 of 10 trials stopped at 1e7 N m).
 
     The bounds are estimated at the initial state, not proven along the run.
     """
@@ -172,13 +181,18 @@ def smc_design(study: RobustStudy) -> dict:
         "disturbance_accel": accel,
         "bandwidth_per_s": BANDWIDTH,
         "guaranteed_error_deg": math.degrees(layer / gains["lam"]),
+        "null_space_damping": study.scenario.pd.get("null_space_damping", 0.0)
+        or NULL_SPACE_DAMPING_PER_LAM * gains["lam"],
     }
 
 
 def build_controller(kind: str, robot, partition: Partition, scenario: Scenario, design: dict | None):
-    """The controller ``kind`` on the nominal ``robot`` (``pd`` as :mod:`fsjf.scenarios.runner` builds it)."""
+    """The controller ``kind`` on the nominal ``robot`` (``pd`` as :mod:`fsjf.scenarios.runner` builds it;
+    ``smc`` from ``design``, :func:`smc_design`, its null-space damping included)."""
     reference = constant_reference(np.radians(scenario.pd["passive_target_deg"]))
     null_damping = scenario.pd.get("null_space_damping", 0.0)
+    if kind == "smc":
+        null_damping = design.get("null_space_damping", null_damping)
     active = partition.active_indices
     null_space = None if null_damping == 0.0 else (lambda t, q, v: -null_damping * v[active])
     if kind == "pd":

@@ -83,6 +83,25 @@ def test_smc_design_covers_the_gain_error(pd_regulate):
     assert zero["gain_error"] == 0.0
 
 
+def test_smc_damps_the_self_motion(pd_regulate):
+    """The SMC's null-space damping is 2 lam unless the scenario gives one; on the nominal
+    plant it changes the active torques but not the passive joint's motion, which the
+    sliding law alone sets (eq 78: zeta acts in the null space of M_PA)."""
+    study = RobustStudy(dataclasses.replace(pd_regulate, duration_s=6.0), *NOMINAL, trials=1)
+    design = smc_design(study)
+    assert design["null_space_damping"] == pytest.approx(2.0 * design["lam"])
+    given = dataclasses.replace(pd_regulate, pd={**pd_regulate.pd, "null_space_damping": 0.3})
+    assert smc_design(RobustStudy(given, *NOMINAL, 1))["null_space_damping"] == 0.3
+    damped, _, partition = trial_physics(study, "smc", 0, design)
+    undamped, _, _ = trial_physics(study, "smc", 0, {**design, "null_space_damping": 0.0})
+    passive = partition.passive_indices
+    # the passive joint follows the same sliding law either way (its rows see zeta only
+    # through M_PA (E - M_PA^+ M_PA) = 0), up to the integration tolerance
+    np.testing.assert_allclose(damped.v[:, passive], undamped.v[:, passive], atol=1e-7)
+    active = partition.active_indices
+    assert not np.allclose(damped.tau[:, active], undamped.tau[:, active])
+
+
 def test_bad_studies_are_refused(pd_regulate):
     with pytest.raises(ScenarioError):
         RobustStudy(load_scenario("track-ee"), *NOMINAL, trials=1)
