@@ -283,7 +283,7 @@ def run_scenario(
         t_eval = np.linspace(0.0, duration, int(round(duration * SAMPLES_PER_S)) + 1)
         ocp_run = run_ocp(
             robot, partition, scenario, q0, overrides=ocp_overrides, first_order=first_order,
-            t_eval=t_eval, rtol=SIM_TOL, atol=SIM_TOL,
+            t_eval=t_eval, rtol=SIM_TOL, atol=SIM_TOL, clock=clock,
         )  # fmt: skip
         physics, plan = ocp_run.physics, ocp_run.plan
         notes.extend(ocp_run.notes)
@@ -339,7 +339,7 @@ def run_scenario(
     completed = physics.success and abs(float(physics.t[-1]) - duration) <= 1e-9 * max(1.0, duration)
     if not completed:
         reason = physics.message
-        if physics.status == BUDGET_STATUS:
+        if physics.status == BUDGET_STATUS and budget is not None:
             reason = f"the run's wall-time budget of {budget:g} s ran out; raise --max-wall-s to go further"
         warnings.append(
             f"the simulation stopped at t = {float(physics.t[-1]):.4g} s of {duration:g} s "

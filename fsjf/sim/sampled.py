@@ -29,12 +29,17 @@ from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.free_flyer import normalize_configuration, state_rate
 from fsjf.robot.model import Robot
+from fsjf.sim.budget import BUDGET_STATUS, IntegrationWatch
 from fsjf.sim.results import SimulationResult
 from fsjf.sim.setup import SimulationSetup, check_callable, check_vector
 from fsjf.validation import as_finite_array
 
 #: ``control(k, q_k, v_k) -> (a,)`` active torques [N m] held over knot interval k.
 SampledControl = Callable[[int, np.ndarray, np.ndarray], Any]
+#: ``stop(k, q_k, v_k) -> reason or None``: a caller's guard, asked at every knot k >= 1.
+SampledGuard = Callable[[int, np.ndarray, np.ndarray], "str | None"]
+#: ``SimulationResult.status`` of a run that the caller's ``stop`` guard ended.
+GUARD_STATUS = -3
 
 
 def check_knot_times(knot_times: Any) -> np.ndarray:
@@ -62,6 +67,7 @@ def simulate_sampled(
     max_step: float = np.inf,
     scenario: str | None = None,
     max_wall_s: float | None = None,
+    stop: SampledGuard | None = None,
 ) -> SimulationResult:
     """Torque-driven forward dynamics with ``control`` sampled at the knots and held.
 
@@ -74,8 +80,14 @@ def simulate_sampled(
             active order) for interval k, from the state at ``knot_times[k]`` (unit
             quaternion).
         t_eval: (N,) output times in the span, or ``None`` for the solver's steps.
-        max_wall_s: stop (``status = -1``) between intervals once the run has taken
-            longer than this [s] (the first interval always runs); ``None`` for no budget.
+        max_wall_s: wall-time budget [s], also inside an interval (:mod:`fsjf.sim.budget`:
+            checked after every integrator step, so a stiff interval cannot overrun it);
+            past it the run stops with ``status = BUDGET_STATUS`` (-2) and the samples up to
+            there.  ``None``: no budget (and the integration is what it was without one).
+        stop: ``stop(k, q_k, v_k)`` asked at each knot ``k >= 1`` before its control; a
+            reason (str) ends the run there with ``status = GUARD_STATUS`` (-3) and that
+            reason in the message (e.g. :func:`fsjf.sim.ocp_execution.execute_ocp`'s
+            departure from the plan).  Deterministic, unlike a wall-time budget.
 
     Returns:
         One continuous :class:`SimulationResult` (dense output over all intervals); a
@@ -94,6 +106,10 @@ def simulate_sampled(
     )
     check_callable("control", control, "a callable control(k, q, v) -> (a,)")
     budget = None if max_wall_s is None else float(as_finite_array("max_wall_s", max_wall_s, ()))
+    if stop is not None:
+        check_callable("stop", stop, "a callable stop(k, q, v) -> reason or None")
+    watch = IntegrationWatch(budget)
+    events = watch.events()
     model, data = robot.model, robot.data
     nq, nv = robot.nq, robot.nv
     act = partition.active_indices
@@ -103,10 +119,11 @@ def simulate_sampled(
     ts, ys, taus, pieces = [], [], [], []
     nfev, status, message = 0, 0, "The solver successfully reached the end of the integration interval."
     for k in range(n_int):
-        if budget is not None and k > 0 and time.perf_counter() - setup.start > budget:
-            status, message = -1, f"stopped at t = {knots[k]:.6g} s: wall-time budget {budget:g} s exceeded"
-            break
         q_k, v_k = normalize_configuration(y[:nq]), y[nq:].copy()
+        reason = None if stop is None or k == 0 else stop(k, q_k.copy(), v_k.copy())
+        if reason is not None:
+            status, message = GUARD_STATUS, f"stopped at t = {knots[k]:.6g} s: {reason}"
+            break
         tau = np.zeros(nv)
         tau[act] = check_vector(f"control(k={k})", control(k, q_k.copy(), v_k.copy()), act.size)
 
@@ -126,16 +143,22 @@ def simulate_sampled(
         sol = solve_ivp(
             rhs, (t0, t1), np.concatenate([q_k, v_k]), method=method, t_eval=seg_eval,
             dense_output=True, rtol=opts["rtol"], atol=opts["atol"], max_step=opts["max_step"],
+            events=events,
         )  # fmt: skip
         nfev += int(sol.nfev)
         seg_t, seg_y = np.asarray(sol.t, float), sol.y
         if sol.status == 0 and not keep_end:
             seg_t, seg_y = seg_t[:-1], seg_y[:, :-1]  # t1 belongs to the next interval
+        if watch.expired and seg_t.size and seg_t[-1] > watch.stopped_at:
+            seg_t, seg_y = seg_t[seg_t <= watch.stopped_at], seg_y[:, seg_t <= watch.stopped_at]
         ts.append(seg_t)
         ys.append(seg_y.T)
         taus.append(np.tile(tau, (seg_t.size, 1)))
         if sol.sol is not None:
             pieces.append((t0, t1, sol.sol))
+        if watch.expired:
+            status, message = BUDGET_STATUS, watch.message()
+            break
         if sol.status != 0:
             status, message = int(sol.status), f"interval {k} [{t0:.6g}, {t1:.6g}] s: {sol.message}"
             break
@@ -166,4 +189,4 @@ def simulate_sampled(
     )
 
 
-__all__ = ["SampledControl", "check_knot_times", "simulate_sampled"]
+__all__ = ["GUARD_STATUS", "SampledControl", "SampledGuard", "check_knot_times", "simulate_sampled"]

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from fsjf.errors import InvalidArgumentError, ShapeError
+from fsjf.sim.budget import BUDGET_STATUS
 from fsjf.sim.monitors import monitor
-from fsjf.sim.sampled import simulate_sampled
+from fsjf.sim.sampled import GUARD_STATUS, simulate_sampled
 from fsjf.sim.simulate import simulate_torque
 
 TAU = np.array([0.5, -0.8, 3.0, -0.5, 0.3, 0.002])  # joints 2..7 [N m]
@@ -84,10 +85,46 @@ def test_bad_inputs(case):
         simulate_sampled(robot, partition, q0, v0, [0.0, 1.0], None)
 
 
-def test_wall_time_budget_stops_between_intervals(case):
+def test_wall_time_budget_stops_the_run(case):
     robot, partition, q0, v0 = case
     res = simulate_sampled(
         robot, partition, q0, v0, np.linspace(0.0, 20.0, 41), lambda k, q, v: TAU, max_wall_s=1e-9
     )
-    assert res.status == -1 and not res.success and "wall-time budget" in res.message
-    assert res.t[0] == 0.0 and res.t[-1] < 20.0  # the first interval ran, the rest did not
+    assert res.status == BUDGET_STATUS and not res.success and "wall-time budget" in res.message
+    assert res.t[0] == 0.0 and res.t[-1] < 20.0
+
+
+def test_wall_time_budget_also_stops_inside_one_interval(case):
+    """One 20 s interval: the budget is checked after every integrator step, not only at the
+    knots, so a long (or stiff) interval cannot overrun it."""
+    robot, partition, q0, v0 = case
+    t_eval = np.linspace(0.0, 20.0, 401)
+    res = simulate_sampled(
+        robot, partition, q0, v0, [0.0, 20.0], lambda k, q, v: TAU, t_eval=t_eval, max_wall_s=1e-9
+    )
+    assert res.status == BUDGET_STATUS and res.t[-1] < 20.0 and len(res.t) < len(t_eval)
+    full = simulate_sampled(robot, partition, q0, v0, [0.0, 20.0], lambda k, q, v: TAU, t_eval=t_eval)
+    np.testing.assert_allclose(res.q, full.q[: len(res.t)], atol=1e-9)  # the same run, cut short
+
+
+def test_guard_stops_at_a_knot_and_a_silent_guard_changes_nothing(case):
+    robot, partition, q0, v0 = case
+    knots = np.linspace(0.0, 2.0, 5)
+    control = lambda k, q, v: TAU  # noqa: E731
+    asked = []
+
+    def guard(k, q, v):
+        asked.append(k)
+        return "enough" if k == 3 else None
+
+    res = simulate_sampled(robot, partition, q0, v0, knots, control, t_eval=knots, stop=guard)
+    assert asked == [1, 2, 3] and res.status == GUARD_STATUS and not res.success
+    assert "stopped at t = 1.5 s: enough" in res.message
+    np.testing.assert_array_equal(res.t, knots[:3])  # the intervals before the stop
+    plain = simulate_sampled(robot, partition, q0, v0, knots, control, t_eval=knots)
+    silent = simulate_sampled(
+        robot, partition, q0, v0, knots, control, t_eval=knots, stop=lambda k, q, v: None
+    )
+    assert np.array_equal(plain.q, silent.q) and np.array_equal(plain.v, silent.v)
+    with pytest.raises(InvalidArgumentError, match="stop"):
+        simulate_sampled(robot, partition, q0, v0, knots, control, stop=3)

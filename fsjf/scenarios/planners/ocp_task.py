@@ -175,13 +175,23 @@ def run_ocp(
     t_eval=None,
     rtol: float = 1e-12,
     atol: float = 1e-12,
+    clock=None,
 ) -> OcpRun:
-    """Plan the scenario with :func:`plan_scenario_ocp` and execute it with feedback (see the module docstring)."""
+    """Plan the scenario with :func:`plan_scenario_ocp` and execute it with feedback (see the module docstring).
+
+    The execution's wall-time budget [s] is the smallest of :data:`EXECUTION_MAX_WALL_S`,
+    ``overrides["execution_max_wall_s"]`` and, with ``clock`` (the runner's: ``clock()
+    ["max_wall_s"]`` is what is left of the run's budget, or ``None``), what the solve left of
+    the run's budget."""
     planned = plan_scenario_ocp(robot, partition, scenario, q0, overrides=overrides, first_order=first_order)
     plan = planned.plan
+    budget = min(EXECUTION_MAX_WALL_S, (overrides or {}).get("execution_max_wall_s") or math.inf)
+    left = None if clock is None else clock()["max_wall_s"]
+    if left is not None:
+        budget = min(budget, left)
     physics = execute_ocp(
         robot, partition, plan, feedback=True, t_eval=t_eval, rtol=rtol, atol=atol, scenario=scenario.name,
-        max_wall_s=min(EXECUTION_MAX_WALL_S, (overrides or {}).get("execution_max_wall_s") or math.inf),
+        max_wall_s=budget,
     )  # fmt: skip
     tau_peak = float(np.abs(physics.tau).max()) if physics.tau.size else 0.0
     summary = {

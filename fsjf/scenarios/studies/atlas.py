@@ -56,6 +56,7 @@ REASONS = {
     "convergence": "no convergence",
     "singularity": "dynamic singularity",
     "budget": "wall-time budget ran out",
+    "diverged": "the execution left the plan (its feedback no longer applies)",
     "no_plan": "the planner has no plan for this failure",
     "missed": "missed target(s)",
 }
@@ -212,7 +213,10 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
         return "met", [], []
     kinds, reasons = [], []
     if not summary["completed"]:
-        kinds.append("budget" if "wall-time budget" in " ".join(summary["warnings"]) else "missed")
+        said = " ".join(summary["warnings"]) + " " + str(summary.get("message", ""))
+        kinds.append(
+            "budget" if "wall-time budget" in said else "diverged" if "left the plan" in said else "missed"
+        )
         reasons.append(f"the run did not complete: {summary['message']}")
     ocp = summary.get("ocp")
     if ocp is not None and not ocp.get("converged", True):
