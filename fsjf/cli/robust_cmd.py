@@ -30,12 +30,17 @@ def register(subparsers) -> None:
             "Run each controller, designed on the nominal robot, closed loop on --trials plants drawn "
             "around it (masses, centroids, inertias within --mass-uncertainty, a --payload-kg payload at "
             "the ee, band-limited disturbances), and report success rates (task met under the plant), "
-            "final errors, settling times, peak torques and chattering. Scenarios of kind pd: "
+            "final errors, settling times, peak torques and chattering. pd and smc need a scenario of "
+            "kind pd (pd-regulate), task-pd and task-smc one of kind plan (an ee task). Shipped scenarios: "
             + ", ".join(known_scenarios())
             + ". Writes robust.json, robust.md and robust.png to --out."
         ),
     )
-    parser.add_argument("scenario", metavar="NAME", help="scenario name or path to a .toml file (kind = pd)")
+    parser.add_argument(
+        "scenario",
+        metavar="NAME",
+        help="scenario name or path to a .toml file (kind = pd; kind = plan for task-pd, task-smc)",
+    )
     parser.add_argument(
         "--controller",
         default="pd,smc",
