@@ -10,6 +10,8 @@ For each case (scenario settings: RK4 knots, joint barrier at +-179 deg, the lig
 - ``j4-ee``: track-ee-and-regulate with joint 4 passive -> -135 deg, ee target at the end
   only, no joint barrier, 100 knots (the feasible variant; the scenario's 0 deg is infeasible, see
   fsjf.motion.reachability);
+- ``rfa``: regulate-fixed-attitude as shipped (joint 1 -> 0 deg, base attitude held; its 50
+  knots and tolerance-scaled base weight); ``rfa-100``: the same with 100 knots;
 
 it prints the median solve time [s] on one core (BLAS pinned to one thread), the iterations,
 whether the solver converged, and the final errors under fsjf's physics (pin.aba + DOP853,
@@ -55,7 +57,9 @@ def cases():
         ocp={"position_bound_deg": 720.0, "weights": {"ee_path": 0.0}},
     )
     rp100 = dataclasses.replace(rp, ocp={**rp.ocp, "knots": 100})
-    return {"j1": j1, "j1+j4": rp, "j1+j4-100": rp100, "j4-ee": j4}
+    rfa = load_scenario("regulate-fixed-attitude")
+    rfa100 = dataclasses.replace(rfa, ocp={**rfa.ocp, "knots": 100})
+    return {"j1": j1, "j1+j4": rp, "j1+j4-100": rp100, "j4-ee": j4, "rfa": rfa, "rfa-100": rfa100}
 
 
 def relative_drift(robot, qs, vs) -> float:

@@ -167,3 +167,30 @@ def test_cli_far_ee_target_says_how_far(tmp_path):
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert "m too far" in proc.stderr and "from the system CoM" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_shipped_regulate_fixed_attitude_is_met_by_auto_under_physics():
+    """Section 5.1.4 with the default planner: ``auto`` picks the OCP (the exact plan leaves
+    the joint range) and its executed run holds the base attitude within 0.1 deg over the
+    whole run and brings joint 1 to 0 deg, recomputed here from the physics samples, with
+    every joint inside [-180, 180] deg and momentum conserved."""
+    s = load_scenario("regulate-fixed-attitude")
+    run = run_scenario(s, "auto")
+    robot, partition = run.robot, run.partition
+    assert run.planner == "ocp" and run.summary["ocp"]["converged"]
+    q = run.physics.q
+    rot0 = pin.Quaternion(q[0, 3:7]).normalized().toRotationMatrix()
+    turned = [
+        math.degrees(
+            np.linalg.norm(pin.log3(rot0.T @ pin.Quaternion(qk[3:7]).normalized().toRotationMatrix()))
+        )
+        for qk in q
+    ]
+    assert max(turned) < 0.1
+    assert abs(math.degrees(q[-1, robot.q_index(1)])) < 0.1
+    cols = [robot.q_index(j) for j in robot.joint_numbers]
+    assert np.abs(np.degrees(q[:, cols])).max() <= 180.0
+    assert np.all(run.physics.tau[:, partition.passive_indices] == 0.0)
+    mon = monitor(robot, run.physics)
+    assert mon["momentum_drift"] < 1e-6  # SI; the momentum scale is ~1e4
+    assert run.summary["task_met"]
