@@ -29,7 +29,7 @@ from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.free_flyer import normalize_configuration, state_rate
 from fsjf.robot.model import Robot
-from fsjf.sim.budget import BUDGET_STATUS, IntegrationWatch
+from fsjf.sim.budget import BUDGET_STATUS, GUARD_STATUS, IntegrationWatch
 from fsjf.sim.results import SimulationResult
 from fsjf.sim.setup import SimulationSetup, check_callable, check_vector
 from fsjf.validation import as_finite_array
@@ -38,8 +38,6 @@ from fsjf.validation import as_finite_array
 SampledControl = Callable[[int, np.ndarray, np.ndarray], Any]
 #: ``stop(k, q_k, v_k) -> reason or None``: a caller's guard, asked at every knot k >= 1.
 SampledGuard = Callable[[int, np.ndarray, np.ndarray], "str | None"]
-#: ``SimulationResult.status`` of a run that the caller's ``stop`` guard ended.
-GUARD_STATUS = -3
 
 
 def check_knot_times(knot_times: Any) -> np.ndarray:

@@ -49,7 +49,7 @@ from fsjf.coupling.second_order import MotionDrivenAcceleration
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.free_flyer import configuration_rate, normalize_configuration, state_rate
 from fsjf.robot.model import Robot
-from fsjf.sim.budget import BUDGET_STATUS, IntegrationWatch, ProgressHook
+from fsjf.sim.budget import BUDGET_STATUS, GUARD_STATUS, IntegrationWatch, ProgressHook, StateGuard
 from fsjf.sim.monitors import monitor
 from fsjf.sim.results import RESULT_KEYS, NoDenseOutputError, SimulationResult, load_result, save_result
 from fsjf.sim.setup import METHODS, MODES, SimulationSetup, active_torques, check_callable, check_vector
@@ -92,7 +92,7 @@ def _result(
         q=qs,
         v=vs,
         tau=taus,
-        status=BUDGET_STATUS if watch.expired else int(sol.status),
+        status=watch.status if watch.expired else int(sol.status),
         message=watch.message() if watch.expired else str(sol.message),
         metadata=meta,
         wall_s=time.perf_counter() - setup.start,
@@ -117,6 +117,7 @@ def simulate_torque(
     max_wall_s: float | None = None,
     progress: ProgressHook | None = None,
     disturbance: DisturbanceFunction | None = None,
+    stop: StateGuard | None = None,
 ) -> SimulationResult:
     """Torque-driven forward dynamics: tau_A on the active joints, zero elsewhere.
 
@@ -154,6 +155,10 @@ def simulate_torque(
             N m]; joint rows [N m]), e.g. :mod:`fsjf.sim.disturbance`; it is added to the
             controls in ``pin.aba``'s tau and not recorded in ``tau``.  ``None`` (default):
             no disturbance, the same computation as without the argument.
+        stop: optional state guard ``stop(t, q, v) -> reason or None``, asked after every
+            step (:mod:`fsjf.sim.budget`; ``q`` as integrated, quaternion not normalized);
+            a reason stops the run there with ``status == GUARD_STATUS`` (-3) and the reason
+            in the message.  Deterministic, unlike the wall-time budget.
 
     Returns:
         A :class:`SimulationResult`; ``tau`` (the controls) is zero on the base and passive
@@ -175,7 +180,7 @@ def simulate_torque(
     check_callable(
         "tau_active", tau_active, "a callable tau_active(t, q, v) -> (a,) or {joint number: torque}"
     )
-    watch = IntegrationWatch(max_wall_s, progress)
+    watch = IntegrationWatch(max_wall_s, progress, stop, robot.nq)
     if disturbance is not None:
         check_callable("disturbance", disturbance, "a callable disturbance(t, q, v) -> (nv,)")
     model, data = robot.model, robot.data
@@ -324,6 +329,7 @@ def simulate_motion(
 
 __all__ = [
     "BUDGET_STATUS",
+    "GUARD_STATUS",
     "METHODS",
     "MODES",
     "RESULT_KEYS",

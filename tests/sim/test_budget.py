@@ -1,4 +1,4 @@
-"""The simulators' wall-time budget and progress hook (fsjf.sim.budget)."""
+"""The simulators' wall-time budget, progress hook and state guard (fsjf.sim.budget)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from conftest import PAPER_Q_DEG, sinusoid_torque
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.state import make_configuration
-from fsjf.sim.budget import BUDGET_STATUS, IntegrationWatch, check_budget
+from fsjf.sim.budget import BUDGET_STATUS, GUARD_STATUS, IntegrationWatch, check_budget
 from fsjf.sim.simulate import simulate_motion, simulate_torque
 
 SPAN = (0.0, 40.0)  # ~0.5 s of wall time on this machine: far beyond the tiny budgets below
@@ -92,3 +92,37 @@ def test_no_budget_watches_nothing():
     event = watch.events()
     assert event.terminal and event(0.5, None) == 0.0 and watch.expired and watch.stopped_at == 0.5
     assert event(0.25, None) == 0.25  # latched: the root is where the budget ran out
+
+
+def test_a_state_guard_stops_the_run_at_the_same_step_and_a_silent_one_changes_nothing(setup, unbounded):
+    """The guard sees the state after every step; its reason ends the run with GUARD_STATUS.
+    Here it trips once joint 3 has turned 5 deg from its start, which the unbounded run
+    crosses between two known samples: the guarded run keeps the unbounded samples up to
+    the end of that step."""
+    robot, _, q0 = setup
+    i3 = robot.q_index(3)
+    start = q0[i3]
+    crossed = np.flatnonzero(np.abs(unbounded.q[:, i3] - start) > math.radians(5.0))
+    assert crossed.size  # the run does cross it
+    seen = []
+
+    def guard(t, q, v):
+        seen.append((t, q.shape, v.shape))
+        return "joint 3 past 5 deg" if abs(q[i3] - start) > math.radians(5.0) else None
+
+    guarded = _torque(setup, stop=guard)
+    assert guarded.status == GUARD_STATUS and not guarded.success
+    assert "stopped at t =" in guarded.message and "joint 3 past 5 deg" in guarded.message
+    n = len(guarded.t)
+    # it ran to the step in which joint 3 crossed (a step may span several samples), no further
+    assert crossed[0] <= n < len(T_EVAL) and np.array_equal(guarded.q, unbounded.q[:n])
+    stopped = float(guarded.message.split("stopped at t = ")[1].split(" s")[0])
+    assert guarded.t[-1] <= stopped < T_EVAL[n]
+    assert seen[0][1] == (robot.nq,) and seen[0][2] == (robot.nv,)
+    again = _torque(setup, stop=guard)  # deterministic: the same step on every run
+    assert np.array_equal(again.t, guarded.t) and again.message == guarded.message
+    silent = _torque(setup, stop=lambda t, q, v: None)
+    for key in ("t", "q", "v", "tau"):
+        assert np.array_equal(getattr(silent, key), getattr(unbounded, key)), key
+    with pytest.raises(InvalidArgumentError, match="guard"):
+        IntegrationWatch(None, guard=3, nq=robot.nq)

@@ -71,6 +71,23 @@ BANDWIDTH = 25.0
 DESIGN_SAMPLES = 16
 #: The SMC's null-space damping d = NULL_SPACE_DAMPING_PER_LAM * lam [1/s] (:func:`smc_design`).
 NULL_SPACE_DAMPING_PER_LAM = 2.0
+#: A trial stops (not completed, so not met) once a joint turns faster than this [rad/s]:
+#: one turn per second, ~100x what a met trial needs, reached only by a diverging loop, whose
+#: 1e6-1e7 N m torques otherwise make the integration crawl (minutes per trial).
+MAX_JOINT_RATE_RAD_S = 2.0 * math.pi
+
+
+def joint_rate_guard(t: float, q, v) -> str | None:
+    """The trials' state guard (:mod:`fsjf.sim.budget`): a reason once any joint rate
+    ``|v[6:]|`` exceeds :data:`MAX_JOINT_RATE_RAD_S`, else ``None``."""
+    rates = np.abs(np.asarray(v)[6:])
+    k = int(np.argmax(rates))
+    if rates[k] <= MAX_JOINT_RATE_RAD_S:
+        return None
+    return (
+        f"joint {k + 1} turns at {rates[k]:.3g} rad/s, more than {MAX_JOINT_RATE_RAD_S:.3g} rad/s: "
+        "the loop diverged"
+    )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -204,7 +221,8 @@ def build_controller(kind: str, robot, partition: Partition, scenario: Scenario,
 
 def closed_loop(plant, partition, q0, scenario: Scenario, controller, disturbance=None) -> SimulationResult:
     """``controller`` closed loop on ``plant`` for the scenario's duration: the simulation of
-    ``fsjf run`` (same samples, tolerances and arguments), with the ``disturbance`` added."""
+    ``fsjf run`` (same samples, tolerances and arguments), with the ``disturbance`` added and
+    :func:`joint_rate_guard` (which changes nothing until it stops a diverging trial)."""
     duration = scenario.duration_s
     t_eval = np.linspace(0.0, duration, int(round(duration * SAMPLES_PER_S)) + 1)
     kwargs = {} if disturbance is None else {"disturbance": disturbance}
@@ -219,6 +237,7 @@ def closed_loop(plant, partition, q0, scenario: Scenario, controller, disturbanc
         scenario=scenario.name,
         rtol=SIM_TOL,
         atol=SIM_TOL,
+        stop=joint_rate_guard,
         **kwargs,
     )
 

@@ -14,7 +14,14 @@ from fsjf.errors import InvalidArgumentError, ScenarioError
 from fsjf.robot.perturbation import PlantUncertainty
 from fsjf.scenarios.runner import run_scenario
 from fsjf.scenarios.spec import load_scenario
-from fsjf.scenarios.studies.robust import RobustStudy, run_study, smc_design, trial_physics
+from fsjf.scenarios.studies.robust import (
+    MAX_JOINT_RATE_RAD_S,
+    RobustStudy,
+    joint_rate_guard,
+    run_study,
+    smc_design,
+    trial_physics,
+)
 from fsjf.scenarios.studies.robust_report import (
     controller_summary,
     markdown_table,
@@ -171,3 +178,13 @@ def test_task_controllers_need_a_plan_scenario(pd_regulate):
         RobustStudy(line, *NOMINAL, trials=1, controllers=("task-pd", "smc"))
     with pytest.raises(InvalidArgumentError, match="task-lqr"):
         RobustStudy(line, *NOMINAL, trials=1, controllers=("task-lqr",))
+
+
+def test_joint_rate_guard_names_the_joint_past_one_turn_per_second():
+    v = np.zeros(13)
+    v[:6] = 50.0  # base rows are not joint rates
+    v[6 + 4] = 0.99 * MAX_JOINT_RATE_RAD_S
+    assert joint_rate_guard(0.0, None, v) is None
+    v[6 + 4] = -1.01 * MAX_JOINT_RATE_RAD_S
+    why = joint_rate_guard(0.0, None, v)
+    assert why.startswith("joint 5 turns at") and "diverged" in why
