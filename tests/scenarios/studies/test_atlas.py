@@ -186,6 +186,12 @@ def test_classify_names_each_reason():
         completed=False, t_end_s=12.0, warnings=["... the run's wall-time budget of 5 s ran out ..."]
     )
     assert classify(truncated)[1] == ["budget"]
+    departed = _summary(
+        completed=False,
+        t_end_s=12.4,
+        message="stopped at t = 12.4 s: the physics left the plan by 123.1 deg on joint 7 (more than 90 deg)",
+    )
+    assert classify(departed)[1] == ["diverged"]
 
 
 def test_worst_target_counts_zero_tolerance_limits():
