@@ -122,3 +122,20 @@ def test_as_scenario_takes_a_scenario_a_name_or_a_path(tmp_path):
     assert as_scenario(path).q0_deg == by_name.q0_deg
     with pytest.raises(InvalidArgumentError, match="scenario=3"):
         as_scenario(3)
+
+
+def test_plan_limit_weighting_is_a_boolean_defaulting_to_false():
+    plan = {
+        "name": "w",
+        "kind": "plan",
+        "duration_s": 10.0,
+        "passive": [1],
+        "q0_deg": [0.0] * 7,
+        "plan": {"task": "regulate-passive", "rows": ["passive"], "passive_target_deg": [1.0]},
+    }
+    assert scenario_from_dict(plan).plan["limit_weighting"] is False
+    plan["plan"]["limit_weighting"] = True
+    assert scenario_from_dict(plan).plan["limit_weighting"] is True
+    plan["plan"]["limit_weighting"] = "yes"
+    with pytest.raises(ScenarioError, match="'plan.limit_weighting': expected bool"):
+        scenario_from_dict(plan, "bad.toml")
