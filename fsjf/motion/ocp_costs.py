@@ -10,11 +10,13 @@ inside the integrators, so running weights are per second.
 Costs (weights in :class:`~fsjf.motion.ocp.OcpWeights`):
 
 - running: control regularization ``|u|^2``; velocity regularization ``|v|^2``; the ee
-  origin on its reference at ``t_k = k dt`` (``ResidualModelFrameTranslation``, inertial);
+  origin on its reference at ``t_k = k dt`` (``ResidualModelFrameTranslation``, inertial)
+  and, where given, the ee orientation on its reference (``ResidualModelFrameRotation``:
+  ``log3(R_ref^T R_ee)``);
   the base attitude held at its initial value (``ResidualModelFrameRotation`` on the base
   frame); joint position / velocity barriers (``ActivationModelQuadraticBarrier`` on the
   tangent residual ``x (-) 0``);
-- terminal: the ee at its target; passive angles at their targets and, with ``rest_at_end``,
+- terminal: the ee at its target (and its orientation, where given); passive angles at their targets and, with ``rest_at_end``,
   every velocity (base twist too) at zero, as one weighted state residual.
 
 Tangent-space residuals (``2 nv`` entries ``[dq (nv), dv (nv)]``): joint k's angle is
@@ -120,6 +122,7 @@ def build_problem(robot: Robot, partition, x0: np.ndarray, task, tau_lb: np.ndar
             state, crocoddyl.ResidualModelFrameRotation(state, base_frame_id(robot), rot0, nu)
         )
     ee_refs = task.ee_references()  # (K, 3) at t_k, or None
+    ee_rotations = task.ee_rotation_references()  # (K, 3, 3) at t_k, or None
 
     running = []
     for k in range(knots):
@@ -134,6 +137,9 @@ def build_problem(robot: Robot, partition, x0: np.ndarray, task, tau_lb: np.ndar
         if ee_refs is not None and w.ee_path > 0.0:
             res = crocoddyl.ResidualModelFrameTranslation(state, robot.ee_frame_id, ee_refs[k], nu)
             costs.addCost("ee_path", _residual_cost(state, res), w.ee_path)
+        if ee_rotations is not None and w.ee_orientation_path > 0.0:
+            res = crocoddyl.ResidualModelFrameRotation(state, robot.ee_frame_id, ee_rotations[k], nu)
+            costs.addCost("ee_orientation_path", _residual_cost(state, res), w.ee_orientation_path)
         iam = integrated(crocoddyl.DifferentialActionModelFreeFwdDynamics(state, actuation, costs), dt)
         iam.u_lb = np.array(tau_lb, float)
         iam.u_ub = np.array(tau_ub, float)
@@ -157,6 +163,11 @@ def build_problem(robot: Robot, partition, x0: np.ndarray, task, tau_lb: np.ndar
             state, robot.ee_frame_id, np.asarray(task.ee_target_m), nu
         )
         terminal.addCost("ee_final", _residual_cost(state, res), w.ee_final)
+    if task.ee_target_rotation is not None:
+        res = crocoddyl.ResidualModelFrameRotation(
+            state, robot.ee_frame_id, np.asarray(task.ee_target_rotation), nu
+        )
+        terminal.addCost("ee_orientation_final", _residual_cost(state, res), w.ee_orientation_final)
     end = integrated(crocoddyl.DifferentialActionModelFreeFwdDynamics(state, actuation, terminal), 0.0)
     return crocoddyl.ShootingProblem(x0, running, end), state
 

@@ -20,6 +20,14 @@ from fsjf.validation import as_finite_array
 INTEGRATORS = ("rk4", "euler")
 
 
+def _rotation(name: str, value: Any) -> np.ndarray:
+    """``value`` as a (3, 3) rotation matrix (orthonormal within 1e-6, determinant +1)."""
+    r = as_finite_array(name, value, (3, 3)).copy()
+    if not (np.allclose(r.T @ r, np.eye(3), atol=1e-6) and np.linalg.det(r) > 0.0):
+        raise InvalidArgumentError(name, r.round(6).tolist(), "a rotation matrix (R^T R = E, det R = +1)")
+    return r
+
+
 def _positive(name: str, value: Any, allow_none: bool = True) -> float | None:
     if value is None and allow_none:
         return None
@@ -37,6 +45,8 @@ class OcpWeights:
     velocity: float = 1e-2  # |v|^2, every velocity entry
     ee_path: float = 1e2  # |ee - reference|^2 [1/(m^2 s)]
     ee_final: float = 1e6  # |ee(T) - target|^2 [1/m^2]
+    ee_orientation_path: float = 1e2  # |log3(R_ref^T R_ee)|^2 [1/(rad^2 s)]
+    ee_orientation_final: float = 1e6  # |log3(R_target^T R_ee(T))|^2 [1/rad^2]
     passive_final: float = 1e6  # |theta_P(T) - target|^2 [1/rad^2]
     rest_final: float = 1e5  # |v(T)|^2
     limits: float = 1e4  # joint position / velocity barriers
@@ -60,6 +70,10 @@ class OcpTask:
         integrator: ``"rk4"`` (default) or ``"euler"``.
         ee_target_m: (3,) ee origin at T [m, inertial], or ``None``.
         ee_path: ``t -> (3,)`` ee reference [m, inertial] tracked over the knots, or ``None``.
+        ee_target_rotation: (3, 3) ee orientation at T (a rotation matrix, inertial axes),
+            or ``None``.
+        ee_rotation_path: ``t -> (3, 3)`` ee orientation reference tracked over the knots,
+            or ``None``.
         passive_targets_rad: {passive joint number: angle at T [rad]}.
         hold_base_attitude: hold the base attitude at its initial value (running cost).
         rest_at_end: every velocity zero at T.
@@ -84,6 +98,8 @@ class OcpTask:
     integrator: str = "rk4"
     ee_target_m: Any = None
     ee_path: Callable[[float], Any] | None = None
+    ee_target_rotation: Any = None
+    ee_rotation_path: Callable[[float], Any] | None = None
     passive_targets_rad: Mapping[int, float] = field(default_factory=dict)
     hold_base_attitude: bool = False
     rest_at_end: bool = True
@@ -129,6 +145,12 @@ class OcpTask:
             set_(self, "ee_target_m", as_finite_array("ee_target_m", self.ee_target_m, (3,)).copy())
         if self.ee_path is not None and not callable(self.ee_path):
             raise InvalidArgumentError("ee_path", self.ee_path, "a callable t -> (3,) ee position [m]")
+        if self.ee_target_rotation is not None:
+            set_(self, "ee_target_rotation", _rotation("ee_target_rotation", self.ee_target_rotation))
+        if self.ee_rotation_path is not None and not callable(self.ee_rotation_path):
+            raise InvalidArgumentError(
+                "ee_rotation_path", self.ee_rotation_path, "a callable t -> (3, 3) rotation matrix"
+            )
         targets = {}
         for joint, angle in dict(self.passive_targets_rad).items():
             targets[int(joint)] = float(as_finite_array(f"passive_targets_rad[{joint}]", angle, ()))
@@ -152,6 +174,7 @@ class OcpTask:
         if not isinstance(self.weights, OcpWeights):
             raise InvalidArgumentError("weights", self.weights, "an OcpWeights")
         set_(self, "_ee_refs", self._sample_path())
+        set_(self, "_ee_rotation_refs", self._sample_rotations())
 
     @property
     def times(self) -> np.ndarray:
@@ -165,6 +188,20 @@ class OcpTask:
         for t in self.times[:-1]:
             refs.append(as_finite_array(f"ee_path(t={t:g})", self.ee_path(float(t)), (3,)))
         return np.array(refs)
+
+    def _sample_rotations(self) -> np.ndarray | None:
+        if self.ee_rotation_path is None:
+            return None
+        return np.array(
+            [
+                _rotation(f"ee_rotation_path(t={t:g})", self.ee_rotation_path(float(t)))
+                for t in self.times[:-1]
+            ]
+        )
+
+    def ee_rotation_references(self) -> np.ndarray | None:
+        """(K, 3, 3) the ee orientation reference at the running knots, or ``None``."""
+        return None if self._ee_rotation_refs is None else self._ee_rotation_refs.copy()
 
     def ee_references(self) -> np.ndarray | None:
         """(K, 3) the ee reference at the running knots ``t_k = k dt`` [m], or ``None``."""

@@ -7,13 +7,12 @@ import math
 from typing import Any
 
 from fsjf.errors import ScenarioError
+from fsjf.motion.ocp_spec import OcpWeights
 
 INTEGRATORS = ("rk4", "euler")
 WARM_STARTS = ("rest", "first-order")
-#: The weights ``[ocp.weights]`` may set (the fields of fsjf.motion.ocp.OcpWeights).
-OCP_WEIGHTS = (
-    "control", "velocity", "ee_path", "ee_final", "passive_final", "rest_final", "limits", "base_attitude",
-)  # fmt: skip
+#: The weights ``[ocp.weights]`` may set: the fields of :class:`fsjf.motion.ocp_spec.OcpWeights`.
+OCP_WEIGHTS = tuple(OcpWeights.__dataclass_fields__)
 #: ``[task_pd]`` keys (fsjf.motion.task_pd.TaskPD's settings).
 TASK_PD_KEYS = (
     "kp", "kd", "weights", "damping", "singular_threshold", "max_damping", "null_space_damping",

@@ -1,5 +1,6 @@
 """The shooting problem: torque bounds on every knot (mid-chain passive joint), costs present
-as the task asks, ee references at t_k, running costs scaled by dt."""
+as the task asks, ee references at t_k, running costs scaled by dt, and the ee orientation
+cost equal to the squared rotation angle to its reference."""
 
 from __future__ import annotations
 
@@ -50,6 +51,33 @@ def test_bounds_and_costs(case):
     goal = terminal["goal"].cost.residual.reference
     assert goal[robot.q_index(4)] == pytest.approx(math.radians(-30.0))
     assert np.all(goal[robot.nq :] == 0.0)  # rest at the end
+
+
+def test_ee_orientation_costs_follow_their_references_and_measure_the_angle(case):
+    """With an orientation path and target, each running knot carries the reference at t_k
+    and the terminal one the target; at x0 the terminal orientation cost is
+    w 0.5 |log3(R_target^T R_ee)|^2 with the 30 deg rotation angle built here independently."""
+    import pinocchio as pin
+
+    robot, partition, x0 = case
+    pin.framesForwardKinematics(robot.model, robot.data, x0[: robot.nq])
+    r_ee = robot.data.oMf[robot.ee_frame_id].rotation.copy()
+    axis = np.array([1.0, 2.0, -0.5]) / np.linalg.norm([1.0, 2.0, -0.5])
+    turn = lambda t: r_ee @ pin.exp3(axis * math.radians(3.0 * t))  # noqa: E731
+    task = OcpTask(10.0, knots=5, ee_rotation_path=turn, ee_target_rotation=turn(10.0))
+    problem, _ = build_problem(robot, partition, x0, task, -np.ones(6), np.ones(6))
+    for k, model in enumerate(problem.runningModels):
+        ref = _costs(model)["ee_orientation_path"].cost.residual.reference
+        np.testing.assert_allclose(ref, turn(2.0 * k), atol=1e-12)
+    terminal = problem.terminalModel
+    assert "ee_orientation_final" in _costs(terminal)
+    data = terminal.createData()
+    terminal.calc(data, x0)
+    angle = math.radians(30.0)
+    weight = OcpWeights().ee_orientation_final
+    final = data.differential[0].costs.costs.todict()["ee_orientation_final"].cost  # unweighted
+    assert final == pytest.approx(0.5 * angle**2, rel=1e-9)
+    assert data.cost == pytest.approx(weight * final, rel=1e-9)  # the rest-at-end goal is 0 at rest
 
 
 def test_zero_path_weight_and_no_bounds_drop_those_costs(case):

@@ -35,6 +35,10 @@ def _task(**kw):
         ({"max_iterations": 0}, "max_iterations"),
         ({"duration_s": 0.0}, "duration_s"),
         ({"ee_path": lambda t: [0.0, float("nan"), 0.0]}, "ee_path"),
+        ({"ee_target_rotation": 2.0 * np.eye(3)}, "ee_target_rotation"),
+        ({"ee_target_rotation": -np.eye(3)}, "ee_target_rotation"),  # det -1: a reflection
+        ({"ee_rotation_path": lambda t: np.zeros((3, 3))}, "ee_rotation_path"),
+        ({"ee_rotation_path": np.eye(3)}, "ee_rotation_path"),
     ],
 )
 def test_task_validation_names_the_field(kw, field):

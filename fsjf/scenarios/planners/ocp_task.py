@@ -5,6 +5,9 @@ Translation of the scenario's ``[plan]`` table:
 - ``ee_target_m`` (tasks ``track-ee``, ``track-ee-and-regulate``): the terminal ee target,
   and the ``path`` (``line`` | ``arc`` through ``ee_mid_m``) with the scenario's speed
   ``profile`` as the running ee reference (the classes of :mod:`fsjf.motion.trajectories`);
+- ``ee_target_rpy_deg`` (task ``track-ee``): the terminal ee orientation, and the
+  geodesic between the start and it, timed like the path, as the running orientation
+  reference;
 - ``passive_target_deg``: the terminal passive angles;
 - ``rows`` containing ``base_angular``: the base attitude held;
 - every OCP task ends at rest.
@@ -59,6 +62,7 @@ def ocp_task_from_scenario(robot: Robot, scenario, q0: np.ndarray, overrides: di
         {**scenario.ocp, **{k: v for k, v in (overrides or {}).items() if v is not None}},
     )
     trajectory = ee_trajectory(robot, plan, q0, scenario.duration_s)
+    oriented = trajectory is not None and trajectory.orientation is not None
     targets = {}
     if "passive_target_deg" in plan:
         targets = {
@@ -75,6 +79,8 @@ def ocp_task_from_scenario(robot: Robot, scenario, q0: np.ndarray, overrides: di
         integrator=settings.get("integrator", "rk4"),
         ee_target_m=None if trajectory is None else plan["ee_target_m"],
         ee_path=None if trajectory is None else (lambda t: trajectory(t).position),
+        ee_target_rotation=trajectory(scenario.duration_s).rotation if oriented else None,
+        ee_rotation_path=(lambda t: trajectory(t).rotation) if oriented else None,
         passive_targets_rad=targets,
         hold_base_attitude="base_angular" in plan["rows"],
         rest_at_end=True,
@@ -136,8 +142,6 @@ def plan_scenario_ocp(
     task = ocp_task_from_scenario(robot, scenario, q0, overrides)
     notes, warnings = [], []
     reach = None
-    if "ee_target_rpy_deg" in scenario.plan:
-        notes.append("the OCP costs the ee position only: the ee orientation target is not planned for")
     if task.ee_target_m is not None:
         reach = check_ee_reachability(
             robot, q0, v0, task.duration_s, task.ee_target_m, task.passive_targets_rad

@@ -65,9 +65,10 @@ def choose_planner(
         inside every joint's range (as planned, or else with joint-limit weighted least-norm
         rates, :mod:`fsjf.motion.joint_range`, if that plan also meets every target as
         planned, :func:`planned_misses`; the weighted plan is then the one run), or
-        leaves it on a task with ee orientation rows (which
-        the OCP does not cost: measured, its unconverged track-ee plans miss the orientation
-        by ~1e3 times the tolerance and diverge under feedback); ``("ocp", why)`` otherwise;
+        leaves it on a task with ee orientation rows (measured on track-ee, joint 1: the OCP,
+        which costs the orientation, meets the final pose but leaves the path by 1.5 m and
+        the orientation path by 92 deg, against 0.54 m and 21.9 deg for the exact plan);
+        ``("ocp", why)`` otherwise;
         PD scenarios keep their PD law (``"exact"``, eq 56).
 
     ``task-pd`` is never chosen: it met regulate-passive (joints 1 and 4) but diverged at a
@@ -127,8 +128,9 @@ def choose_planner_with_plan(
         return (
             "exact",
             (
-                f"{why}; {outside}, but the optimal-control planner does not cost the ee orientation "
-                "this task asks for, so the exact plan runs and the limits verdict judges it"
+                f"{why}; {outside}, but on a task with ee orientation rows the optimal-control plan "
+                "strays further from the path (measured on track-ee), so the exact plan runs and the "
+                "limits verdict judges it"
             ),
             plan,
         )

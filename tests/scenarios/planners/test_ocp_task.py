@@ -60,9 +60,23 @@ def test_translation_of_the_shipped_scenarios():
         )
     assert task.knots == 20 and task.integrator == "euler"
 
+    assert task.ee_target_rotation is None and task.ee_rotation_references() is None  # no orientation
+
     s = load_scenario("regulate-fixed-attitude")
     robot, _, q0 = _setup(s)
     assert ocp_task_from_scenario(robot, s, q0).hold_base_attitude
+
+    # track-ee: the orientation target (pin.rpy of the file) and the geodesic from the start
+    s = load_scenario("track-ee")
+    robot, _, q0 = _setup(s)
+    task = ocp_task_from_scenario(robot, s, q0, {"knots": 20})
+    target = pin.rpy.rpyToMatrix(np.radians(s.plan["ee_target_rpy_deg"]))
+    np.testing.assert_allclose(task.ee_target_rotation, target, atol=1e-12)
+    rotations = task.ee_rotation_references()
+    pin.framesForwardKinematics(robot.model, robot.data, q0)
+    np.testing.assert_allclose(rotations[0], robot.data.oMf[robot.ee_frame_id].rotation, atol=1e-12)
+    angles = [np.linalg.norm(pin.log3(rotations[0].T @ r)) for r in rotations]
+    assert np.all(np.diff(angles) >= -1e-12)  # moving away from the start along the geodesic
 
 
 def test_ocp_table_is_validated_by_name():

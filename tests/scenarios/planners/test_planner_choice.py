@@ -76,10 +76,10 @@ def test_auto_picks_exact_only_where_its_plan_conserves_and_stays_in_range(scena
     if "joint-limit weighted least-norm rates" in why and "meets every target" in why:
         assert picked == "exact" and not weighted_outside  # and the targets: the next test
         return
-    # the OCP does not cost the ee orientation: a task with orientation rows keeps exact
+    # a task with orientation rows keeps exact (the OCP strays further from its path there)
     orientation = "ee_angular" in scenario.plan["rows"]
     assert picked == ("exact" if orientation else "ocp")
-    assert ("does not cost the ee orientation" in why) == orientation
+    assert ("task with ee orientation rows" in why) == orientation
 
 
 def test_the_choice_covers_every_outcome():
