@@ -125,14 +125,9 @@ def test_as_scenario_takes_a_scenario_a_name_or_a_path(tmp_path):
 
 
 def test_plan_limit_weighting_is_a_boolean_defaulting_to_false():
-    plan = {
-        "name": "w",
-        "kind": "plan",
-        "duration_s": 10.0,
-        "passive": [1],
-        "q0_deg": [0.0] * 7,
-        "plan": {"task": "regulate-passive", "rows": ["passive"], "passive_target_deg": [1.0]},
-    }
+    plan = {**_base(), "kind": "plan"}
+    del plan["pd"]
+    plan["plan"] = {"task": "regulate-passive", "rows": ["passive"], "passive_target_deg": [1.0]}
     assert scenario_from_dict(plan).plan["limit_weighting"] is False
     plan["plan"]["limit_weighting"] = True
     assert scenario_from_dict(plan).plan["limit_weighting"] is True
