@@ -33,7 +33,7 @@ from fsjf.errors import InvalidArgumentError
 from fsjf.robot.free_flyer import normalize_configuration, state_rate
 from fsjf.robot.resolve import as_robot
 from fsjf.sim.brakes import constrained_acceleration, lock_jump
-from fsjf.sim.budget import BUDGET_STATUS, IntegrationWatch, ProgressHook
+from fsjf.sim.budget import IntegrationWatch, ProgressHook
 from fsjf.sim.event_result import EventResult, ModeChange, piecewise_dense
 from fsjf.sim.joint_modes import ModeSchedule
 from fsjf.sim.setup import SimulationSetup, active_torques, check_callable
@@ -244,7 +244,7 @@ def simulate_with_events(
             y_end = sol.y[:, -1] if seg_eval is None else sol.sol(t_next)
         segments.append((t, t_end, sol.sol, seg_modes))
         if watch.expired:
-            status, message = BUDGET_STATUS, watch.message()
+            status, message = watch.status, watch.message()
             break
         t, q, v = t_end, normalize_configuration(y_end[:nq]), np.array(y_end[nq:], float)
         if sol.status == 1:

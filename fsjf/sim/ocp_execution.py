@@ -12,7 +12,7 @@ drives torques of 1e6-1e7 N m that make the integration stiff and slow (measured
 wall time for one track-ee-and-regulate run with joint 6 passive).  So the execution stops
 at the first knot where a joint angle is more than ``max_departure_deg`` (default
 :data:`DEFAULT_MAX_DEPARTURE_DEG`) from the plan's, and says so (``status =
-GUARD_STATUS``, ``success`` False); the run is then judged as incomplete.  The test
+fsjf.sim.budget.GUARD_STATUS``, ``success`` False); the run is then judged as incomplete.  The test
 depends on the state alone, so it stops the same run at the same knot on any machine.
 """
 
@@ -28,7 +28,7 @@ from fsjf.errors import InvalidArgumentError
 from fsjf.motion.ocp import OcpPlan
 from fsjf.robot.model import Robot
 from fsjf.sim.results import SimulationResult
-from fsjf.sim.sampled import GUARD_STATUS, simulate_sampled
+from fsjf.sim.sampled import simulate_sampled
 from fsjf.validation import as_finite_array
 
 #: Largest joint-angle departure from the plan [deg] before the execution stops.
@@ -112,4 +112,4 @@ def execute_ocp(
     return result
 
 
-__all__ = ["DEFAULT_MAX_DEPARTURE_DEG", "GUARD_STATUS", "execute_ocp", "plan_metadata"]
+__all__ = ["DEFAULT_MAX_DEPARTURE_DEG", "execute_ocp", "plan_metadata"]

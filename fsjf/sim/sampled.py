@@ -29,7 +29,7 @@ from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.free_flyer import normalize_configuration, state_rate
 from fsjf.robot.model import Robot
-from fsjf.sim.budget import BUDGET_STATUS, GUARD_STATUS, IntegrationWatch
+from fsjf.sim.budget import GUARD_STATUS, IntegrationWatch
 from fsjf.sim.results import SimulationResult
 from fsjf.sim.setup import SimulationSetup, check_callable, check_vector
 from fsjf.validation import as_finite_array
@@ -155,7 +155,7 @@ def simulate_sampled(
         if sol.sol is not None:
             pieces.append((t0, t1, sol.sol))
         if watch.expired:
-            status, message = BUDGET_STATUS, watch.message()
+            status, message = watch.status, watch.message()
             break
         if sol.status != 0:
             status, message = int(sol.status), f"interval {k} [{t0:.6g}, {t1:.6g}] s: {sol.message}"
@@ -187,4 +187,4 @@ def simulate_sampled(
     )
 
 
-__all__ = ["GUARD_STATUS", "SampledControl", "SampledGuard", "check_knot_times", "simulate_sampled"]
+__all__ = ["SampledControl", "SampledGuard", "check_knot_times", "simulate_sampled"]

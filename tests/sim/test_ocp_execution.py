@@ -10,8 +10,9 @@ import pytest
 
 from fsjf.errors import InvalidArgumentError
 from fsjf.motion.ocp import OcpTask, plan_ocp
+from fsjf.sim.budget import GUARD_STATUS
 from fsjf.sim.monitors import monitor, relative_momentum_drift
-from fsjf.sim.ocp_execution import DEFAULT_MAX_DEPARTURE_DEG, GUARD_STATUS, execute_ocp
+from fsjf.sim.ocp_execution import DEFAULT_MAX_DEPARTURE_DEG, execute_ocp
 
 TARGET_DEG = -30.0
 

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from fsjf.errors import InvalidArgumentError, ShapeError
-from fsjf.sim.budget import BUDGET_STATUS
+from fsjf.sim.budget import BUDGET_STATUS, GUARD_STATUS
 from fsjf.sim.monitors import monitor
-from fsjf.sim.sampled import GUARD_STATUS, simulate_sampled
+from fsjf.sim.sampled import simulate_sampled
 from fsjf.sim.simulate import simulate_torque
 
 TAU = np.array([0.5, -0.8, 3.0, -0.5, 0.3, 0.002])  # joints 2..7 [N m]

@@ -18,11 +18,12 @@ from fsjf.scenarios.targets import judge_task, scenario_targets
 PLANNERS = ("auto", "ocp", "exact", "paper", "task-pd", "ocp+task-pd")
 
 
-def plan_leaves_joint_range(robot: Robot, plan) -> str | None:
+def plan_leaves_joint_range(robot: Robot, plan, label: str = "the exact first-order plan") -> str | None:
     """Why the first-order ``plan`` leaves a joint's position range, or ``None``.
 
     ``plan.q`` (N, nq) is checked against ``robot.limits`` for every chain joint; the reason
-    names the first joint found, its planned extreme and its range [deg]."""
+    (``label`` names the plan) names the first joint found, its planned extreme and its
+    range [deg]."""
     for joint in robot.joint_numbers:
         lower, upper = robot.limits.position_range_rad(joint)
         angles = np.asarray(plan.q)[:, robot.q_index(joint)]
@@ -30,7 +31,7 @@ def plan_leaves_joint_range(robot: Robot, plan) -> str | None:
         if low < lower or high > upper:
             reached = low if low < lower else high
             return (
-                f"the exact first-order plan takes joint {joint} to {math.degrees(reached):.1f} deg, "
+                f"{label} takes joint {joint} to {math.degrees(reached):.1f} deg, "
                 f"outside its range [{math.degrees(lower):g}, {math.degrees(upper):g}] deg"
             )
     return None
@@ -106,7 +107,7 @@ def choose_planner_with_plan(
         weighted = scenario_first_order_plan(
             robot, partition, scenario, q0, rows, task_velocity, "exact", limit_weighting=True
         )
-        weighted_outside = plan_leaves_joint_range(robot, weighted)
+        weighted_outside = plan_leaves_joint_range(robot, weighted, "the joint-limit weighted plan")
         misses = planned_misses(robot, partition, scenario, weighted, trajectory)
         if weighted_outside is None and not misses:
             return (
@@ -118,12 +119,11 @@ def choose_planner_with_plan(
                 ),
                 weighted,
             )
-        if weighted_outside is not None:
-            outside += (
-                f" (with joint-limit weighted rates it takes {weighted_outside.split(' takes ', 1)[1]})"
+        if weighted_outside is None:
+            weighted_outside = (
+                f"the joint-limit weighted plan stays inside, but misses {', '.join(misses)} as planned"
             )
-        else:
-            outside += f" (with joint-limit weighted rates it stays inside, but misses {', '.join(misses)} as planned)"
+        outside += f" ({weighted_outside})"
     if "ee_angular" in scenario.plan["rows"]:
         return (
             "exact",

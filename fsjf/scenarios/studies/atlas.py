@@ -45,6 +45,7 @@ from fsjf.motion.reachability import check_ee_reachability
 from fsjf.scenarios.planners.planner_choice import PLANNERS
 from fsjf.scenarios.runner import initial_configuration, run_scenario, scenario_robot
 from fsjf.scenarios.spec import Scenario
+from fsjf.sim.budget import GUARD_STATUS
 
 #: The four planning scenarios of Section 5.1, the atlas's default rows.
 DEFAULT_SCENARIOS = ("track-ee", "regulate-passive", "track-ee-and-regulate", "regulate-fixed-attitude")
@@ -213,10 +214,9 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
         return "met", [], []
     kinds, reasons = [], []
     if not summary["completed"]:
-        said = " ".join(summary["warnings"]) + " " + str(summary.get("message", ""))
-        kinds.append(
-            "budget" if "wall-time budget" in said else "diverged" if "left the plan" in said else "missed"
-        )
+        budget = "wall-time budget" in " ".join(summary["warnings"])
+        diverged = summary.get("status") == GUARD_STATUS  # the OCP execution's departure guard
+        kinds.append("budget" if budget else "diverged" if diverged else "missed")
         reasons.append(f"the run did not complete: {summary['message']}")
     ocp = summary.get("ocp")
     if ocp is not None and not ocp.get("converged", True):

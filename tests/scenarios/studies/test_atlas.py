@@ -26,6 +26,7 @@ from fsjf.scenarios.studies.atlas import (
     worst_target,
 )
 from fsjf.scenarios.targets import target_entry
+from fsjf.sim.budget import GUARD_STATUS
 
 
 def short(name: str, duration_s: float = 4.0):
@@ -189,6 +190,7 @@ def test_classify_names_each_reason():
     departed = _summary(
         completed=False,
         t_end_s=12.4,
+        status=GUARD_STATUS,
         message="stopped at t = 12.4 s: the physics left the plan by 123.1 deg on joint 7 (more than 90 deg)",
     )
     assert classify(departed)[1] == ["diverged"]
