@@ -200,7 +200,8 @@ class OcpTask:
         )
 
     def ee_rotation_references(self) -> np.ndarray | None:
-        """(K, 3, 3) the ee orientation reference at the running knots, or ``None``."""
+        """(K, 3, 3) the ee orientation reference (rotation matrices, inertial axes) at the
+        running knots ``t_k = k dt``, or ``None``."""
         return None if self._ee_rotation_refs is None else self._ee_rotation_refs.copy()
 
     def ee_references(self) -> np.ndarray | None:

@@ -21,7 +21,8 @@ depend on where or in which order it ran: bit-identical for any job count.  A tr
 judged under the plant's physics: ``task_met`` when the run completed and every passive
 joint ends within the scenario's ``settle_band_deg`` of its target.  With zero uncertainty
 and no disturbance a ``pd`` trial is the very computation of ``fsjf run`` (same functions,
-same arguments), so it reproduces its ``physics.q`` bit for bit.
+same arguments, plus :func:`joint_rate_guard`, which changes nothing until it stops a
+diverging trial), so it reproduces its ``physics.q`` bit for bit.
 
 Per trial: final error [deg], settling time into the band [s], peak active torque [N m],
 chattering = total variation of the active torques per second, ``sum_k sum_j |tau_j(t_k+1)
