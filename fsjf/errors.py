@@ -36,7 +36,17 @@ class InvalidArgumentError(FsjfError, ValueError):
         self.name = name
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{name}={value!r} is not allowed: expected {allowed}")
+        super().__init__(f"{name}={_plain(value)!r} is not allowed: expected {allowed}")
+
+
+def _plain(value: Any) -> Any:
+    """``value`` with numpy arrays and scalars as Python lists and numbers (inside lists and
+    tuples too), so a message shows ``[400.0, 2.0]``, not ``[np.float64(400.0), ...]``."""
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    if isinstance(value, list | tuple):
+        return type(value)(_plain(v) for v in value)
+    return value
 
 
 class ShapeError(InvalidArgumentError):

@@ -19,3 +19,13 @@ def test_messages_name_value_and_choices():
     assert str(e) == "frame 'tool' is not in the model; frames: ee, base"
     e = errors.RobotFileError("/x.urdf", "no such file")
     assert "/x.urdf" in str(e) and isinstance(e, OSError)
+
+
+def test_numpy_values_are_shown_as_plain_numbers():
+    import numpy as np
+
+    e = errors.InvalidArgumentError("ee_target_m", [np.float64(400.0), np.float64(2.5)], "a reachable point")
+    assert "ee_target_m=[400.0, 2.5] is not allowed" in str(e)
+    e = errors.InvalidArgumentError("q", np.array([1.0, np.nan]), "finite numbers")
+    assert "q=[1.0, nan]" in str(e)
+    assert errors.InvalidArgumentError("n", (np.int64(3),), "x").value == (np.int64(3),)  # kept as given

@@ -30,9 +30,19 @@ def command_modules() -> list[str]:
     )
 
 
+class OneLineErrorParser(argparse.ArgumentParser):
+    """An :class:`argparse.ArgumentParser` whose usage errors (an unknown option, a value
+    outside ``choices``, a value of the wrong type) are one line on stderr and exit 2, like
+    every other bad input of ``fsjf``; the line points to ``--help`` for the usage.
+    Subparsers inherit the class."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def get_argument_parser() -> argparse.ArgumentParser:
     """The ``fsjf`` parser with every subcommand of :mod:`fsjf.cli` registered."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineErrorParser(
         prog="fsjf",
         description="Free-floating space manipulators with free-swinging joint failures.",
     )

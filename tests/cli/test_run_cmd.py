@@ -122,11 +122,20 @@ def test_bad_input_one_line_exit_2(tmp_path, capsys, argv, needle):
     assert not (tmp_path / "x").exists()
 
 
-def test_an_unknown_planner_is_refused(capsys):
-    with pytest.raises(SystemExit) as info:  # argparse's choices: usage and one error line
-        main(["run", "pd-regulate", "--planner", "magic"])
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--planner", "magic"], "argument --planner: invalid choice: 'magic'"),
+        (["--knots", "abc"], "argument --knots: invalid int value: 'abc'"),
+        (["--no-such-option"], "unrecognized arguments: --no-such-option"),
+    ],
+)
+def test_argparse_errors_are_one_line_and_exit_2(capsys, argv, needle):
+    with pytest.raises(SystemExit) as info:  # argparse's own checks: choices, types, options
+        main(["run", "pd-regulate", *argv])
     err = capsys.readouterr().err
-    assert info.value.code == 2 and "invalid choice: 'magic'" in err and "Traceback" not in err
+    assert info.value.code == 2 and needle in err and "--help" in err, err
+    assert len(_lines(err)) == 1 and "usage:" not in err, err
 
 
 def test_a_nan_ee_target_in_a_scenario_file_is_refused(tmp_path, capsys):
