@@ -47,7 +47,15 @@ def register(subparsers) -> None:
         "plan as task-pd's reference",
     )
     ocp = parser.add_argument_group("optimal-control planner (--planner ocp, or auto when it picks ocp)")
-    ocp.add_argument("--knots", type=int, default=None, metavar="N", help="knot intervals (default 100)")
+    knots = ocp.add_mutually_exclusive_group()
+    knots.add_argument("--knots", type=int, default=None, metavar="N", help="knot intervals (default 100)")
+    knots.add_argument(
+        "--knot-interval-s",
+        type=float,
+        default=None,
+        metavar="S",
+        help="the knot interval [s] instead of --knots: in (0, duration], dividing the duration",
+    )
     ocp.add_argument(
         "--integrator", choices=("rk4", "euler"), default=None, help="knot integrator (default rk4)"
     )
@@ -126,19 +134,33 @@ def apply_overrides(scenario: Scenario, args: argparse.Namespace, n_joints: int,
     return dataclasses.replace(scenario, **changes) if changes else scenario
 
 
-def ocp_overrides(args: argparse.Namespace) -> dict:
-    """``{"knots", "integrator", "tau_max_Nm"}`` from the CLI (``None`` where not given), checked."""
+def ocp_overrides(args: argparse.Namespace, duration_s: float) -> dict:
+    """``{"knots", "knot_interval_s", "integrator", "tau_max_Nm"}`` from the CLI (``None``
+    where not given), checked against the scenario's ``duration_s`` [s]."""
     if args.knots is not None and args.knots < 1:
         raise InvalidArgumentError(
             "--knots", args.knots, "a whole number >= 1 (knot interval in (0, duration] s)"
         )
+    dt = args.knot_interval_s
+    if dt is not None and not (math.isfinite(dt) and 0.0 < dt <= duration_s):
+        raise InvalidArgumentError(
+            "--knot-interval-s", dt, f"an interval in (0, {duration_s:g}] s (the scenario's duration)"
+        )
+    if dt is not None and abs(round(duration_s / dt) * dt - duration_s) > 1e-9 * duration_s:
+        raise InvalidArgumentError(
+            "--knot-interval-s", dt, f"an interval that divides the duration {duration_s:g} s"
+        )
     if args.tau_max is not None and not (math.isfinite(args.tau_max) and args.tau_max > 0.0):
         raise InvalidArgumentError("--tau-max", args.tau_max, "a torque bound > 0 N m")
-    return {"knots": args.knots, "integrator": args.integrator, "tau_max_Nm": args.tau_max}
+    return {
+        "knots": args.knots,
+        "knot_interval_s": dt,
+        "integrator": args.integrator,
+        "tau_max_Nm": args.tau_max,
+    }
 
 
 def run(args: argparse.Namespace) -> int:
-    overrides = ocp_overrides(args)
     events = [parse_cli_event(text) for text in args.event or ()]
     scenario = load_scenario(args.scenario)
     if args.out is None:  # the default out/NAME-PLANNER: create out/ when missing
@@ -152,6 +174,7 @@ def run(args: argparse.Namespace) -> int:
         )
     probe = robot_from_args(args)
     scenario = apply_overrides(scenario, args, probe.n_joints, probe.name == "ssrms")
+    overrides = ocp_overrides(args, scenario.duration_s)
     max_wall_s = None if args.max_wall_s is None else parse_wall_s(args.max_wall_s)
     with progress_hook(args, scenario.duration_s, f"fsjf run {scenario.name}") as progress:
         result = run_scenario(

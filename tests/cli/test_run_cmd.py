@@ -104,6 +104,16 @@ def test_a_tiny_wall_budget_stops_the_run_reports_and_exits_1(tmp_path, capsys):
         (["--passive", "1,2,3,4,5,6,7", "--target-deg=0,0,0,0,0,0,0"], "no active joint"),
         (["--max-wall-s", "0"], "--max-wall-s"),
         (["--max-wall-s", "nan"], "--max-wall-s"),
+        (
+            ["--knot-interval-s", "0"],
+            "--knot-interval-s=0.0 is not allowed: expected an interval in (0, 40] s",
+        ),
+        (["--knot-interval-s", "-1"], "--knot-interval-s=-1.0"),
+        (["--knot-interval-s", "41"], "expected an interval in (0, 40] s (the scenario's duration)"),
+        (
+            ["--knot-interval-s", "0.7"],
+            "--knot-interval-s=0.7 is not allowed: expected an interval that divides",
+        ),
         # joint-mode events (issue 15): the run [0, 40] s, joints 1..7, modes, one per joint and instant
         (["--event=-1:3:free"], "-1.0 s is outside the run [0, 40] s"),
         (["--event=41:3:free"], "41.0 s is outside the run [0, 40] s"),
@@ -128,6 +138,7 @@ def test_bad_input_one_line_exit_2(tmp_path, capsys, argv, needle):
         (["--planner", "magic"], "argument --planner: invalid choice: 'magic'"),
         (["--knots", "abc"], "argument --knots: invalid int value: 'abc'"),
         (["--no-such-option"], "unrecognized arguments: --no-such-option"),
+        (["--knots", "5", "--knot-interval-s", "1"], "not allowed with argument --knots"),
     ],
 )
 def test_argparse_errors_are_one_line_and_exit_2(capsys, argv, needle):

@@ -57,10 +57,12 @@ EXECUTION_MAX_WALL_S = 300.0
 
 def ocp_task_from_scenario(robot: Robot, scenario, q0: np.ndarray, overrides: dict | None = None) -> OcpTask:
     """The :class:`OcpTask` of a ``kind = "plan"`` scenario; ``overrides`` (CLI) beat ``[ocp]``."""
-    plan, settings = (
-        scenario.plan,
-        {**scenario.ocp, **{k: v for k, v in (overrides or {}).items() if v is not None}},
-    )
+    given = {k: v for k, v in (overrides or {}).items() if v is not None}
+    settings = dict(scenario.ocp)
+    if "knots" in given or "knot_interval_s" in given:  # the CLI's knot choice replaces the file's
+        settings.pop("knots", None)
+        settings.pop("knot_interval_s", None)
+    plan, settings = scenario.plan, {**settings, **given}
     trajectory = ee_trajectory(robot, plan, q0, scenario.duration_s)
     oriented = trajectory is not None and trajectory.orientation is not None
     targets = {}

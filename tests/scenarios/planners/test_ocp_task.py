@@ -3,6 +3,7 @@ judged under physics (tau bound in the record, tau_b = tau_P = 0, momentum conse
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import subprocess
 import sys
@@ -44,6 +45,11 @@ def test_translation_of_the_shipped_scenarios():
     assert task.position_bound_rad == pytest.approx(math.radians(179.0))
     assert task.position_bound_rad < min(robot.limits.upper_rad.min(), -robot.limits.lower_rad.max())
     assert task.use_robot_limits  # the default barrier keeps each joint inside the robot's limits
+    # a knot choice given on the command line replaces the file's knots, whichever form it takes
+    task = ocp_task_from_scenario(robot, s, q0, {"knot_interval_s": 2.0, "knots": None})
+    assert task.knots == 20 and task.knot_interval_s == pytest.approx(2.0)
+    file_interval = dataclasses.replace(s, ocp={"knot_interval_s": 2.0})
+    assert ocp_task_from_scenario(robot, file_interval, q0, {"knots": 8}).knots == 8
 
     s = load_scenario("track-ee-and-regulate")
     robot, _, q0 = _setup(s)
