@@ -37,6 +37,7 @@ from fsjf.motion.ocp import OcpPlan, OcpTask, OcpWeights, plan_ocp
 from fsjf.motion.reachability import check_ee_reachability
 from fsjf.robot.model import Robot
 from fsjf.scenarios.planners.task_reference import ee_trajectory
+from fsjf.sim.knot_defects import knot_defects
 from fsjf.sim.ocp_execution import execute_ocp
 from fsjf.sim.replay import attitude_change_deg, ee_positions
 from fsjf.sim.results import SimulationResult
@@ -191,6 +192,9 @@ def run_ocp(
     the run's budget."""
     planned = plan_scenario_ocp(robot, partition, scenario, q0, overrides=overrides, first_order=first_order)
     plan = planned.plan
+    defects = knot_defects(robot, partition, plan)
+    if defects.warning() is not None:
+        planned.warnings.append(defects.warning())
     budget = min(EXECUTION_MAX_WALL_S, (overrides or {}).get("execution_max_wall_s") or math.inf)
     left = None if clock is None else clock()["max_wall_s"]
     if left is not None:
@@ -206,6 +210,7 @@ def run_ocp(
         "peak_applied_torque_Nm": tau_peak,
         "tau_bound_respected": bool(np.all(np.abs(physics.tau[:, partition.active_indices]) <= plan.tau_ub + 1e-9)),
         **planned.summary,
+        "knot_defects": defects.as_dict(),
     }  # fmt: skip
     return OcpRun(physics, plan, summary, planned.notes, planned.warnings)
 

@@ -46,6 +46,7 @@ from fsjf.scenarios.planners.planner_choice import PLANNERS
 from fsjf.scenarios.runner import initial_configuration, run_scenario, scenario_robot
 from fsjf.scenarios.spec import Scenario
 from fsjf.sim.budget import GUARD_STATUS
+from fsjf.sim.knot_defects import KNOT_DEFECT_WARN_DEG
 
 #: The four planning scenarios of Section 5.1, the atlas's default rows.
 DEFAULT_SCENARIOS = ("track-ee", "regulate-passive", "track-ee-and-regulate", "regulate-fixed-attitude")
@@ -58,6 +59,7 @@ REASONS = {
     "singularity": "dynamic singularity",
     "budget": "wall-time budget ran out",
     "diverged": "the execution left the plan (its feedback no longer applies)",
+    "coarse_knots": "the OCP's knots are coarse for its motion (fsjf.sim.knot_defects)",
     "no_plan": "the planner has no plan for this failure",
     "missed": "missed target(s)",
 }
@@ -219,6 +221,12 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
         kinds.append("budget" if budget else "diverged" if diverged else "missed")
         reasons.append(f"the run did not complete: {summary['message']}")
     ocp = summary.get("ocp")
+    defect = (ocp or {}).get("knot_defects", {}).get("max_angle_deg", 0.0)
+    if defect > KNOT_DEFECT_WARN_DEG:
+        kinds.append("coarse_knots")
+        reasons.append(
+            f"{REASONS['coarse_knots']}: over one knot interval the physics ends {defect:.3g} deg from the plan"
+        )
     if ocp is not None and not ocp.get("converged", True):
         kinds.append("convergence")
         reasons.append(

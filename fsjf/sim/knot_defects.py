@@ -1,0 +1,122 @@
+"""How far an optimal-control plan's knots are from fsjf's physics, one interval at a time.
+
+Crocoddyl integrates each knot interval with one RK4 (or Euler) step.  Where the plan
+moves fast for its knot interval (a joint spun like a reaction wheel, measured at 444
+deg/s on regulate-fixed-attitude with joint 3 passive at 0.8 s knots), that step is no
+longer the zero-torque dynamics, and the plan asks for a motion the arm does not make.
+
+For each interval k, :func:`knot_defects` starts the physics (:func:`fsjf.sim.sampled.
+simulate_sampled`: ``pin.aba``, DOP853) at the planned state ``xs[k]``, holds the plan's
+feed-forward torque ``us[k]`` over ``[t_k, t_k+1]``, and compares the end with the planned
+``xs[k+1]`` in the tangent space (``xs[k+1] (+) d = x_physics``).  The defect of a joint is
+``|d|`` on its angle [rad] and its rate [rad/s]; the base rows are left out (the joints'
+defects carry the same error through momentum conservation).
+
+A defect is a property of the plan alone, not of the feedback: the feedback has to absorb
+it at every knot.  Measured (SSRMS, 40 s, the atlas's cells): 5e-5 to 0.04 deg where the
+execution met its targets; 0.6-23 deg on regulate-fixed-attitude with joints 2, 3 and 4
+passive, whose executions left their plans by more than 90 deg (joint 7 spinning at up to
+480 deg/s).  A small defect does not promise a stable execution: track-ee-and-regulate
+with joint 3 passive has 0.026 deg and its execution still leaves its unconverged plan.
+An interval whose physics run stops early (a failed integration) is listed in
+``incomplete`` and its defect is taken at the stop.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from fsjf.coupling.partition import Partition
+from fsjf.motion.ocp import OcpPlan
+from fsjf.robot.model import Robot
+from fsjf.sim.sampled import simulate_sampled
+
+#: A largest joint-angle defect above this [deg] is reported as a warning: more than the
+#: finest tolerance the shipped scenarios set on an angle (0.1 deg).
+KNOT_DEFECT_WARN_DEG = 0.1
+
+
+@dataclass(frozen=True)
+class KnotDefects:
+    """Per-interval defects of a plan (module docstring).
+
+    Attributes:
+        angle_rad: (K, n) |angle defect| [rad] of each chain joint (``joints`` order) per interval.
+        rate_rad_s: (K, n) |rate defect| [rad/s], same layout.
+        joints: the chain joint numbers of the columns.
+        knot_times_s: (K + 1,) the plan's knot times [s].
+        incomplete: the intervals whose physics run did not reach the next knot.
+    """
+
+    angle_rad: np.ndarray
+    rate_rad_s: np.ndarray
+    joints: tuple[int, ...]
+    knot_times_s: np.ndarray
+    incomplete: tuple[int, ...] = ()
+
+    @property
+    def max_angle_deg(self) -> float:
+        """The largest joint-angle defect over every interval and joint [deg]."""
+        return math.degrees(float(self.angle_rad.max())) if self.angle_rad.size else 0.0
+
+    @property
+    def worst(self) -> tuple[int, int]:
+        """``(interval k, joint number)`` of :attr:`max_angle_deg`."""
+        k, col = np.unravel_index(int(np.argmax(self.angle_rad)), self.angle_rad.shape)
+        return int(k), self.joints[int(col)]
+
+    def as_dict(self) -> dict:
+        """JSON-ready: the largest angle [deg] and rate [rad/s] defects and where."""
+        k, joint = self.worst
+        return {
+            "max_angle_deg": self.max_angle_deg,
+            "max_rate_rad_s": float(self.rate_rad_s.max()) if self.rate_rad_s.size else 0.0,
+            "worst_interval": k,
+            "worst_interval_s": [float(self.knot_times_s[k]), float(self.knot_times_s[k + 1])],
+            "worst_joint": joint,
+            "incomplete_intervals": list(self.incomplete),
+            "meaning": "|physics - plan| at knot k+1, starting the physics at knot k with us[k] held",
+        }
+
+    def warning(self) -> str | None:
+        """A one-line warning when :attr:`max_angle_deg` exceeds :data:`KNOT_DEFECT_WARN_DEG`."""
+        if self.max_angle_deg <= KNOT_DEFECT_WARN_DEG:
+            return None
+        k, joint = self.worst
+        return (
+            f"the OCP's knots are coarse for its motion: over interval {k} "
+            f"([{self.knot_times_s[k]:.4g}, {self.knot_times_s[k + 1]:.4g}] s) the physics ends "
+            f"{self.max_angle_deg:.3g} deg from the planned angle of joint {joint} (more than "
+            f"{KNOT_DEFECT_WARN_DEG:g} deg); the feedback must absorb that at every knot (more knots, or "
+            "a velocity bound, make the plan closer to the physics)"
+        )
+
+
+def knot_defects(
+    robot: Robot, partition: Partition, plan: OcpPlan, *, rtol: float = 1e-10, atol: float = 1e-10
+) -> KnotDefects:
+    """The :class:`KnotDefects` of ``plan`` (module docstring): K one-interval physics runs
+    from the planned states with the planned feed-forward torques held."""
+    joints = tuple(robot.joint_numbers)
+    cols = np.array([robot.v_index(j) for j in joints])
+    nv = robot.nv
+    knots = len(plan.us)
+    angle, rate = np.zeros((knots, len(joints))), np.zeros((knots, len(joints)))
+    incomplete = []
+    for k in range(knots):
+        span = plan.t[k : k + 2]
+        run = simulate_sampled(
+            robot, partition, plan.q[k], plan.v[k], span, lambda _i, _q, _v, u=plan.us[k]: u,
+            rtol=rtol, atol=atol, t_eval=span,
+        )  # fmt: skip
+        if run.status != 0:
+            incomplete.append(k)
+        gap = plan.state.diff(plan.xs[k + 1], np.concatenate([run.q[-1], run.v[-1]]))
+        angle[k], rate[k] = np.abs(gap[cols]), np.abs(gap[nv + cols])
+    return KnotDefects(angle, rate, joints, np.asarray(plan.t, float).copy(), tuple(incomplete))
+
+
+__all__ = ["KNOT_DEFECT_WARN_DEG", "KnotDefects", "knot_defects"]

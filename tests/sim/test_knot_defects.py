@@ -1,0 +1,87 @@
+"""Knot defects: the physics over one held interval against the plan's next knot."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from fsjf.motion.ocp import OcpTask, plan_ocp
+from fsjf.sim.knot_defects import KNOT_DEFECT_WARN_DEG, knot_defects
+from fsjf.sim.sampled import simulate_sampled
+
+
+def _plan(case, integrator="rk4", knots=20):
+    robot, partition, q0, v0 = case
+    task = OcpTask(
+        10.0, knots=knots, integrator=integrator, passive_targets_rad={1: math.radians(-45.0)},
+        position_bound_rad=None, max_iterations=60,
+    )  # fmt: skip
+    return plan_ocp(robot, partition, q0, v0, task)
+
+
+@pytest.fixture(scope="module")
+def plan(light_case):
+    return _plan(light_case)
+
+
+def _physics_knots(case, plan):
+    """The plan with its knots replaced by the physics under its held feed-forward torques."""
+    robot, partition, _, _ = case
+    run = simulate_sampled(
+        robot,
+        partition,
+        plan.q[0],
+        plan.v[0],
+        plan.t,
+        plan.feedforward,
+        t_eval=plan.t,
+        rtol=1e-12,
+        atol=1e-12,
+    )
+    return dataclasses.replace(plan, xs=np.hstack([run.q, run.v]))
+
+
+def test_knots_that_are_the_physics_have_no_defect_and_a_moved_knot_shows_its_offset(light_case, plan):
+    robot, partition, _, _ = light_case
+    exact = _physics_knots(light_case, plan)
+    defects = knot_defects(robot, partition, exact, rtol=1e-12, atol=1e-12)
+    assert defects.angle_rad.shape == (20, 7) and defects.joints == tuple(range(1, 8))
+    assert defects.angle_rad.max() < 1e-9 and defects.rate_rad_s.max() < 1e-9 and not defects.incomplete
+    assert defects.warning() is None
+
+    offset, k, joint = 1e-3, 7, 4  # move knot k's joint 4 angle: interval k - 1 ends offset away
+    xs = exact.xs.copy()
+    xs[k, robot.q_index(joint)] += offset
+    moved = knot_defects(robot, partition, dataclasses.replace(exact, xs=xs), rtol=1e-12, atol=1e-12)
+    col = joint - 1
+    assert moved.angle_rad[k - 1, col] == pytest.approx(offset, rel=1e-6)
+    assert moved.worst[1] == joint and moved.worst[0] in (k - 1, k)
+    others = np.delete(np.arange(20), [k - 1, k])
+    assert moved.angle_rad[others].max() < 1e-9  # only the intervals ending and starting at knot k
+
+
+def test_euler_knots_are_further_from_the_physics_than_rk4_knots(light_case, plan):
+    robot, partition, _, _ = light_case
+    rk4 = knot_defects(robot, partition, plan)
+    euler = knot_defects(robot, partition, _plan(light_case, "euler"))
+    assert euler.max_angle_deg > 100 * rk4.max_angle_deg  # one Euler step is first order, RK4 fourth
+
+
+def test_the_summary_and_the_warning_name_the_worst_interval_and_joint(light_case, plan):
+    robot, partition, _, _ = light_case
+    defects = knot_defects(robot, partition, plan)
+    record = defects.as_dict()
+    k, joint = defects.worst
+    assert record["max_angle_deg"] == pytest.approx(math.degrees(defects.angle_rad[k, joint - 1]))
+    assert record["worst_interval_s"] == pytest.approx([plan.t[k], plan.t[k + 1]])
+    big = dataclasses.replace(
+        defects, angle_rad=defects.angle_rad * 0 + math.radians(2 * KNOT_DEFECT_WARN_DEG)
+    )
+    assert (
+        big.warning() is not None
+        and "joint 1" in big.warning()
+        and f"{2 * KNOT_DEFECT_WARN_DEG:.3g} deg" in big.warning()
+    )
