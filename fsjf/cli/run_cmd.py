@@ -62,6 +62,12 @@ def register(subparsers) -> None:
     ocp.add_argument(
         "--tau-max", type=float, default=None, metavar="NM", help="torque bound on every active joint [N m]"
     )
+    ocp.add_argument(
+        "--no-refine",
+        action="store_true",
+        help="run the first plan even where its knots are coarse for its motion (default: solve once "
+        "more with half the knot interval and joint rates within 0.5 rad/s, and keep the closer plan)",
+    )
     parser.add_argument("--out", type=Path, default=None, help="output directory (default out/NAME-PLANNER)")
     parser.add_argument("--json", action="store_true", help="print summary.json to stdout")
     parser.add_argument(
@@ -135,7 +141,7 @@ def apply_overrides(scenario: Scenario, args: argparse.Namespace, n_joints: int,
 
 
 def ocp_overrides(args: argparse.Namespace, duration_s: float) -> dict:
-    """``{"knots", "knot_interval_s", "integrator", "tau_max_Nm"}`` from the CLI (``None``
+    """``{"knots", "knot_interval_s", "integrator", "tau_max_Nm", "refine"}`` from the CLI (``None``
     where not given), checked against the scenario's ``duration_s`` [s]."""
     if args.knots is not None and args.knots < 1:
         raise InvalidArgumentError(
@@ -157,6 +163,7 @@ def ocp_overrides(args: argparse.Namespace, duration_s: float) -> dict:
         "knot_interval_s": dt,
         "integrator": args.integrator,
         "tau_max_Nm": args.tau_max,
+        "refine": False if args.no_refine else None,
     }
 
 

@@ -24,7 +24,9 @@ Schema (every scenario)::
                                   knot_interval_s [s], integrator ("rk4" | "euler"),
                                   tau_max_Nm, velocity_bound_rad_s, position_bound_deg,
                                   max_iterations, max_wall_s, warm_start ("rest" |
-                                  "first-order"), and [ocp.weights] (OcpWeights)
+                                  "first-order"), refine (bool, default true: re-solve
+                                  coarse knots, fsjf.scenarios.planners.ocp_task), and
+                                  [ocp.weights] (OcpWeights)
     [task_pd] (optional)          --planner task-pd / ocp+task-pd: kp [1/s^2], kd [1/s],
                                   weights (each a number or a table {row block: number}),
                                   damping, singular_threshold, max_damping,
@@ -194,6 +196,7 @@ ALLOWED_KEYS = {
         "max_iterations",
         "max_wall_s",
         "warm_start",
+        "refine",
         "weights",
     },
     "task_pd": set(TASK_PD_KEYS),

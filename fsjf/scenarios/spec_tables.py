@@ -98,6 +98,8 @@ def ocp_table(top: _Reader) -> dict:
         out["integrator"] = ocp.choice("integrator", INTEGRATORS)
     if "warm_start" in ocp.data:
         out["warm_start"] = ocp.choice("warm_start", WARM_STARTS)
+    if "refine" in ocp.data:
+        out["refine"] = ocp.get("refine", kind=bool)
     if "weights" in ocp.data:
         weights = ocp.table("weights")
         for key in weights.data:

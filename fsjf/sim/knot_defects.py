@@ -37,6 +37,8 @@ from fsjf.sim.sampled import simulate_sampled
 #: A largest joint-angle defect above this [deg] is reported as a warning: more than the
 #: finest tolerance the shipped scenarios set on an angle (0.1 deg).
 KNOT_DEFECT_WARN_DEG = 0.1
+#: How :meth:`KnotDefects.warning` begins.
+KNOT_DEFECT_WARNING_START = "the OCP's knots are coarse for its motion"
 
 
 @dataclass(frozen=True)
@@ -87,7 +89,7 @@ class KnotDefects:
             return None
         k, joint = self.worst
         return (
-            f"the OCP's knots are coarse for its motion: over interval {k} "
+            f"{KNOT_DEFECT_WARNING_START}: over interval {k} "
             f"([{self.knot_times_s[k]:.4g}, {self.knot_times_s[k + 1]:.4g}] s) the physics ends "
             f"{self.max_angle_deg:.3g} deg from the planned angle of joint {joint} (more than "
             f"{KNOT_DEFECT_WARN_DEG:g} deg); the feedback must absorb that at every knot (more knots, or "
@@ -119,4 +121,4 @@ def knot_defects(
     return KnotDefects(angle, rate, joints, np.asarray(plan.t, float).copy(), tuple(incomplete))
 
 
-__all__ = ["KNOT_DEFECT_WARN_DEG", "KnotDefects", "knot_defects"]
+__all__ = ["KNOT_DEFECT_WARNING_START", "KNOT_DEFECT_WARN_DEG", "KnotDefects", "knot_defects"]

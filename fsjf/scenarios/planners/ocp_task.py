@@ -15,18 +15,27 @@ Translation of the scenario's ``[plan]`` table:
 The optional ``[ocp]`` table (and the CLI's ``--knots``, ``--integrator``, ``--tau-max``)
 sets ``knots`` or ``knot_interval_s``, ``integrator``, ``tau_max_Nm``,
 ``velocity_bound_rad_s``, ``warm_start`` (``"rest"``, default, or ``"first-order"``), ``position_bound_deg`` (default 179: inside the paper's [-180, 180]
-deg), ``max_iterations`` (default 300), ``max_wall_s`` (solver budget, default 120 s) and ``[ocp.weights]`` (the fields of
+deg), ``max_iterations`` (default 300), ``max_wall_s`` (solver budget, default 120 s), ``refine``
+(default true, below) and ``[ocp.weights]`` (the fields of
 :class:`~fsjf.motion.ocp.OcpWeights`).
 
-:func:`run_ocp` plans (from rest, or warm-started from a first-order plan where one exists
-and ``[ocp] warm_start = "first-order"``: measured slower, see the README), checks the
-ee target against the fixed-CoM reachability (:mod:`fsjf.motion.reachability`) so that an
-infeasible target is explained with numbers, executes the plan with the held Riccati
-feedback on fsjf's physics and returns the physics with the solver's statistics.
+**Refinement of coarse knots.**  After the solve, :func:`fsjf.sim.knot_defects.knot_defects`
+runs each knot interval on the physics; a largest joint-angle defect above
+:data:`~fsjf.sim.knot_defects.KNOT_DEFECT_WARN_DEG` means the plan moves too fast for its
+knots (measured: joint 7 spun at 444-889 deg/s, like a reaction wheel, on
+regulate-fixed-attitude).  Where such a plan's execution then leaves it (the departure
+guard, :mod:`fsjf.sim.ocp_execution`), :func:`run_ocp` solves once more, from rest, with half
+the knot interval (at most :data:`REFINE_MAX_KNOTS` knots) and the joint rates bounded by
+:data:`REFINE_VELOCITY_BOUND_RAD_S` (or by the task's own bound, if lower), within what is
+left of the run's wall budget, and executes that plan instead; ``summary["ocp"]
+["refinement"]`` records both attempts (``[ocp] refine = false`` or ``--no-refine``: never).
+Measured: regulate-fixed-attitude with joint 4 passive went from an execution stopped at
+17.6 s to ``task_met: true`` (joint 4 0.0007 deg off, the base turned 0.014 deg).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -37,7 +46,8 @@ from fsjf.motion.ocp import OcpPlan, OcpTask, OcpWeights, plan_ocp
 from fsjf.motion.reachability import check_ee_reachability
 from fsjf.robot.model import Robot
 from fsjf.scenarios.planners.task_reference import ee_trajectory
-from fsjf.sim.knot_defects import knot_defects
+from fsjf.sim.budget import GUARD_STATUS
+from fsjf.sim.knot_defects import KnotDefects, knot_defects
 from fsjf.sim.ocp_execution import execute_ocp
 from fsjf.sim.replay import attitude_change_deg, ee_positions
 from fsjf.sim.results import SimulationResult
@@ -51,6 +61,13 @@ DEFAULT_POSITION_BOUND_DEG = 179.0
 DEFAULT_MAX_ITERATIONS = 300
 #: Solver wall-time budget [s] of a scenario run unless ``[ocp] max_wall_s`` says otherwise.
 DEFAULT_MAX_WALL_S = 120.0
+#: The refinement of coarse knots (module docstring): the joint-rate bound [rad/s] it adds
+#: (29 deg/s) and the most knots it solves with (the default: a refinement never solves a
+#: bigger problem than a default run, so it costs at most one more default solve).
+REFINE_VELOCITY_BOUND_RAD_S = 0.5
+REFINE_MAX_KNOTS = DEFAULT_KNOTS
+#: How the warning of an OCP solve that did not converge begins.
+NOT_CONVERGED = "the OCP solve did not converge"
 #: Wall-time budget [s] of the execution on the physics (a diverging feedback run is stiff):
 #: past it the run stops, ``completed: false``.  ``overrides["execution_max_wall_s"]`` lowers it.
 EXECUTION_MAX_WALL_S = 300.0
@@ -129,6 +146,48 @@ class OcpPlanned:
     summary: dict
     notes: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    defects: KnotDefects | None = None
+
+
+def refined_task(task: OcpTask) -> OcpTask | None:
+    """``task`` with half the knot interval (at most :data:`REFINE_MAX_KNOTS` knots) and the
+    joint rates bounded by :data:`REFINE_VELOCITY_BOUND_RAD_S` (or by the task's own bound
+    if lower); ``None`` when that changes nothing (already that fine and that bounded)."""
+    knots = max(task.knots, min(2 * task.knots, REFINE_MAX_KNOTS))
+    bound = REFINE_VELOCITY_BOUND_RAD_S
+    if task.velocity_bound_rad_s is not None:
+        bound = min(bound, task.velocity_bound_rad_s)
+    if knots == task.knots and bound == task.velocity_bound_rad_s:
+        return None
+    return dataclasses.replace(task, knots=knots, knot_interval_s=None, velocity_bound_rad_s=bound)
+
+
+def plan_warnings(plan: OcpPlan, defects: KnotDefects) -> list[str]:
+    """The warnings a plan carries: coarse knots (:meth:`KnotDefects.warning`), no convergence."""
+    out = [] if defects.warning() is None else [defects.warning()]
+    if not plan.status.converged:
+        out.append(f"{NOT_CONVERGED}: {plan.status.message}")
+    return out
+
+
+def defects_phrase(attempt: dict) -> str:
+    """``"its knots are coarse for its motion (X deg ...)"`` for an attempt's record."""
+    return (
+        f"its knots are coarse for its motion (largest knot defect {attempt['knot_defect_max_deg']:.3g} deg)"
+    )
+
+
+def _attempt(plan: OcpPlan, defects: KnotDefects, physics: SimulationResult) -> dict:
+    """JSON-ready facts of one planned and executed attempt."""
+    return {
+        **plan.status.as_dict(),
+        "knots": int(plan.task.knots),
+        "velocity_bound_rad_s": plan.task.velocity_bound_rad_s,
+        "knot_defect_max_deg": defects.max_angle_deg,
+        "execution_completed": bool(physics.success),
+        "execution_t_end_s": float(physics.t[-1]) if len(physics.t) else 0.0,
+        "execution_message": str(physics.message),
+    }
 
 
 def plan_scenario_ocp(
@@ -155,8 +214,8 @@ def plan_scenario_ocp(
         warm = warm_start_from(first_order, task, len(partition.active))
         notes.append("OCP warm-started from the exact first-order plan")
     plan = plan_ocp(robot, partition, q0, v0, task, warm_start=warm)
-    if not plan.status.converged:
-        warnings.append(f"the OCP solve did not converge: {plan.status.message}")
+    defects = knot_defects(robot, partition, plan)
+    warnings.extend(plan_warnings(plan, defects))
     summary = {
         "warm_start": "first-order plan" if warm is not None else "rest",
         "tau_max_Nm": None if task.tau_max_Nm is None else np.asarray(task.tau_max_Nm).tolist(),
@@ -167,8 +226,9 @@ def plan_scenario_ocp(
             "feasible": reach.feasible, "reason": reach.reason, "distance_m": reach.distance_m,
             "range_m": None if reach.range_m is None else list(reach.range_m), "com_m": list(reach.com_m),
         },
+        "knot_defects": defects.as_dict(),
     }  # fmt: skip
-    return OcpPlanned(plan, task, reach, summary, notes, warnings)
+    return OcpPlanned(plan, task, reach, summary, notes, warnings, defects)
 
 
 def run_ocp(
@@ -191,18 +251,45 @@ def run_ocp(
     ["max_wall_s"]`` is what is left of the run's budget, or ``None``), what the solve left of
     the run's budget."""
     planned = plan_scenario_ocp(robot, partition, scenario, q0, overrides=overrides, first_order=first_order)
-    plan = planned.plan
-    defects = knot_defects(robot, partition, plan)
-    if defects.warning() is not None:
-        planned.warnings.append(defects.warning())
+    plan, defects = planned.plan, planned.defects
     budget = min(EXECUTION_MAX_WALL_S, (overrides or {}).get("execution_max_wall_s") or math.inf)
+
+    def execute(plan):
+        left = None if clock is None else clock()["max_wall_s"]
+        return execute_ocp(
+            robot, partition, plan, feedback=True, t_eval=t_eval, rtol=rtol, atol=atol, scenario=scenario.name,
+            max_wall_s=budget if left is None else min(budget, left),
+        )  # fmt: skip
+
+    physics = execute(plan)
+    refinement = None
+    settings = {**scenario.ocp, **{k: v for k, v in (overrides or {}).items() if v is not None}}
+    finer = refined_task(planned.task) if settings.get("refine", True) else None
     left = None if clock is None else clock()["max_wall_s"]
-    if left is not None:
-        budget = min(budget, left)
-    physics = execute_ocp(
-        robot, partition, plan, feedback=True, t_eval=t_eval, rtol=rtol, atol=atol, scenario=scenario.name,
-        max_wall_s=budget,
-    )  # fmt: skip
+    if finer is not None and left is not None:  # the refined solve gets what is left of the run's budget
+        finer = (
+            dataclasses.replace(finer, max_wall_s=min(finer.max_wall_s or math.inf, left))
+            if left > 0
+            else None
+        )
+    if physics.status == GUARD_STATUS and defects.warning() is not None and finer is not None:
+        first = _attempt(plan, defects, physics)
+        plan = plan_ocp(robot, partition, q0, np.zeros(robot.nv), finer)
+        defects = knot_defects(robot, partition, plan)
+        physics = execute(plan)
+        refinement = {
+            "why": f"the execution left the plan ({first['execution_message']}) and {defects_phrase(first)}",
+            "first": first,
+            "refined": _attempt(plan, defects, physics),
+        }
+        planned.notes.append(
+            f"coarse knots: the first plan's execution left it, so the OCP was solved again with "
+            f"{finer.knots} knots and joint rates within {finer.velocity_bound_rad_s:g} rad/s (largest knot "
+            f"defect {first['knot_defect_max_deg']:.3g} -> {defects.max_angle_deg:.3g} deg); the refined plan runs"
+        )
+        first_warnings = plan_warnings(planned.plan, planned.defects)  # replaced by the refined plan's
+        planned.warnings[:] = [w for w in planned.warnings if w not in first_warnings]
+        planned.warnings.extend(plan_warnings(plan, defects))
     tau_peak = float(np.abs(physics.tau).max()) if physics.tau.size else 0.0
     summary = {
         **physics.metadata["ocp"],
@@ -211,6 +298,8 @@ def run_ocp(
         "tau_bound_respected": bool(np.all(np.abs(physics.tau[:, partition.active_indices]) <= plan.tau_ub + 1e-9)),
         **planned.summary,
         "knot_defects": defects.as_dict(),
+        "velocity_bound_rad_s": plan.task.velocity_bound_rad_s,
+        "refinement": refinement,
     }  # fmt: skip
     return OcpRun(physics, plan, summary, planned.notes, planned.warnings)
 
@@ -241,6 +330,7 @@ __all__ = [
     "OcpPlanned",
     "ocp_task_from_scenario",
     "plan_scenario_ocp",
+    "refined_task",
     "physics_summary",
     "run_ocp",
     "warm_start_from",

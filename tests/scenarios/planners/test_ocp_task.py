@@ -14,9 +14,17 @@ import pytest
 
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError, ScenarioError
-from fsjf.scenarios.planners.ocp_task import ocp_task_from_scenario
+from fsjf.motion.ocp import OcpTask
+from fsjf.scenarios.planners.ocp_task import (
+    REFINE_MAX_KNOTS,
+    REFINE_VELOCITY_BOUND_RAD_S,
+    ocp_task_from_scenario,
+    refined_task,
+    run_ocp,
+)
 from fsjf.scenarios.runner import initial_configuration, run_scenario, scenario_robot
 from fsjf.scenarios.spec import load_scenario, scenario_dir, scenario_from_dict
+from fsjf.sim.knot_defects import KNOT_DEFECT_WARN_DEG, KNOT_DEFECT_WARNING_START, knot_defects
 from fsjf.sim.monitors import monitor
 
 try:
@@ -214,3 +222,68 @@ def test_shipped_regulate_fixed_attitude_is_met_by_auto_under_physics():
     mon = monitor(robot, run.physics)
     assert mon["momentum_drift"] < 1e-6  # SI; the momentum scale is ~1e4
     assert run.summary["task_met"]
+
+
+def test_refined_task_halves_the_knot_interval_and_bounds_the_rates():
+    task = OcpTask(40.0, knots=50)
+    finer = refined_task(task)
+    assert finer.knots == 100 and finer.knot_interval_s == pytest.approx(0.4)
+    assert finer.velocity_bound_rad_s == REFINE_VELOCITY_BOUND_RAD_S
+    assert refined_task(OcpTask(40.0, knots=REFINE_MAX_KNOTS - 20)).knots == REFINE_MAX_KNOTS  # capped
+    assert (
+        refined_task(OcpTask(40.0, knots=2 * REFINE_MAX_KNOTS)).knots == 2 * REFINE_MAX_KNOTS
+    )  # never fewer
+    capped = refined_task(OcpTask(40.0, knots=REFINE_MAX_KNOTS))  # only the bound changes
+    assert capped.knots == REFINE_MAX_KNOTS and capped.velocity_bound_rad_s == REFINE_VELOCITY_BOUND_RAD_S
+    assert (
+        refined_task(OcpTask(40.0, knots=50, velocity_bound_rad_s=0.2)).velocity_bound_rad_s == 0.2
+    )  # kept lower
+    assert (
+        refined_task(OcpTask(40.0, knots=REFINE_MAX_KNOTS, velocity_bound_rad_s=0.2)) is None
+    )  # nothing to do
+
+
+def _coarse_scenario(**ocp):
+    """Joint 1 passive -50 -> -30 deg in 20 s on 10 Euler knots: far from the physics."""
+    data = _raw("regulate-passive")
+    data.update(passive=[1], duration_s=20.0)
+    data["plan"]["passive_target_deg"] = [-30.0]
+    data["ocp"] = {"knots": 10, "integrator": "euler", **ocp}
+    return scenario_from_dict(data)
+
+
+def test_a_coarse_plan_whose_execution_leaves_it_is_solved_again():
+    s = _coarse_scenario()  # 10 Euler knots: 11 deg defects, the execution leaves the plan at 18 s
+    robot, partition, q0 = _setup(s)
+    run = run_ocp(robot, partition, s, q0)
+    refinement = run.summary["refinement"]
+    first, refined = refinement["first"], refinement["refined"]
+    assert first["knots"] == 10 and first["velocity_bound_rad_s"] is None
+    assert first["knot_defect_max_deg"] > KNOT_DEFECT_WARN_DEG and "coarse" in refinement["why"]
+    assert not first["execution_completed"] and "left the plan" in first["execution_message"]
+    assert refined["knots"] == 20 and refined["velocity_bound_rad_s"] == REFINE_VELOCITY_BOUND_RAD_S
+    assert refined["execution_completed"] and run.physics.success
+    # the summary describes the plan that ran, and its defect is recomputed the same
+    assert run.plan.task.knots == run.summary["knots"] == 20
+    assert run.summary["velocity_bound_rad_s"] == REFINE_VELOCITY_BOUND_RAD_S
+    defect = knot_defects(robot, partition, run.plan).max_angle_deg
+    assert run.summary["knot_defects"]["max_angle_deg"] == pytest.approx(defect, rel=1e-9)
+    assert defect == pytest.approx(refined["knot_defect_max_deg"], rel=1e-9)
+    assert any("solved again with 20 knots" in n for n in run.notes)
+    assert sum(w.startswith(KNOT_DEFECT_WARNING_START) for w in run.warnings) == (
+        defect > KNOT_DEFECT_WARN_DEG
+    )
+
+
+def test_no_refinement_when_the_execution_holds_or_when_turned_off():
+    s = _coarse_scenario(knots=20)  # 4 deg defects, but the execution holds to the end
+    robot, partition, q0 = _setup(s)
+    held = run_ocp(robot, partition, s, q0)
+    assert held.physics.success and held.summary["refinement"] is None and held.plan.task.knots == 20
+    assert held.summary["knot_defects"]["max_angle_deg"] > KNOT_DEFECT_WARN_DEG
+    assert any(w.startswith(KNOT_DEFECT_WARNING_START) for w in held.warnings)  # said, not acted on
+    for off in (
+        run_ocp(robot, partition, _coarse_scenario(refine=False), q0),
+        run_ocp(robot, partition, _coarse_scenario(), q0, overrides={"refine": False}),  # --no-refine
+    ):
+        assert off.summary["refinement"] is None and not off.physics.success and off.plan.task.knots == 10
