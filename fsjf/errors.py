@@ -44,8 +44,8 @@ def _plain(value: Any) -> Any:
     tuples too), so a message shows ``[400.0, 2.0]``, not ``[np.float64(400.0), ...]``."""
     if hasattr(value, "tolist"):
         return value.tolist()
-    if isinstance(value, list | tuple):
-        return type(value)(_plain(v) for v in value)
+    if isinstance(value, list | tuple):  # a subclass (a namedtuple) becomes a plain list or tuple
+        return (list if isinstance(value, list) else tuple)(_plain(v) for v in value)
     return value
 
 

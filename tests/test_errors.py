@@ -29,3 +29,7 @@ def test_numpy_values_are_shown_as_plain_numbers():
     e = errors.InvalidArgumentError("q", np.array([1.0, np.nan]), "finite numbers")
     assert "q=[1.0, nan]" in str(e)
     assert errors.InvalidArgumentError("n", (np.int64(3),), "x").value == (np.int64(3),)  # kept as given
+    from collections import namedtuple
+
+    pair = namedtuple("pair", "a b")(np.float64(1.5), 2)
+    assert "p=(1.5, 2) is not allowed" in str(errors.InvalidArgumentError("p", pair, "x"))

@@ -19,6 +19,7 @@ from fsjf.cli.run_verdict import (
     task_line,
 )
 from fsjf.errors import InvalidArgumentError, JointNumberError
+from fsjf.motion.ocp_spec import OcpTask
 from fsjf.scenarios.events.event_spec import parse_cli_event
 from fsjf.scenarios.outputs import write_outputs
 from fsjf.scenarios.runner import PLANNERS, run_scenario
@@ -65,8 +66,9 @@ def register(subparsers) -> None:
     ocp.add_argument(
         "--no-refine",
         action="store_true",
-        help="run the first plan even where its knots are coarse for its motion (default: solve once "
-        "more with half the knot interval and joint rates within 0.5 rad/s, and keep the closer plan)",
+        help="never refine (default: where the execution leaves a plan whose knots are coarse for its "
+        "motion, solve once more with half the knot interval, up to 100 knots, and joint rates within "
+        "0.5 rad/s, and run whichever execution gets further)",
     )
     parser.add_argument("--out", type=Path, default=None, help="output directory (default out/NAME-PLANNER)")
     parser.add_argument("--json", action="store_true", help="print summary.json to stdout")
@@ -148,14 +150,11 @@ def ocp_overrides(args: argparse.Namespace, duration_s: float) -> dict:
             "--knots", args.knots, "a whole number >= 1 (knot interval in (0, duration] s)"
         )
     dt = args.knot_interval_s
-    if dt is not None and not (math.isfinite(dt) and 0.0 < dt <= duration_s):
-        raise InvalidArgumentError(
-            "--knot-interval-s", dt, f"an interval in (0, {duration_s:g}] s (the scenario's duration)"
-        )
-    if dt is not None and abs(round(duration_s / dt) * dt - duration_s) > 1e-9 * duration_s:
-        raise InvalidArgumentError(
-            "--knot-interval-s", dt, f"an interval that divides the duration {duration_s:g} s"
-        )
+    if dt is not None:  # OcpTask's own checks, under the option's name
+        try:
+            OcpTask(duration_s, knot_interval_s=dt)
+        except InvalidArgumentError as exc:
+            raise InvalidArgumentError("--knot-interval-s", dt, exc.allowed) from None
     if args.tau_max is not None and not (math.isfinite(args.tau_max) and args.tau_max > 0.0):
         raise InvalidArgumentError("--tau-max", args.tau_max, "a torque bound > 0 N m")
     return {
@@ -170,6 +169,7 @@ def ocp_overrides(args: argparse.Namespace, duration_s: float) -> dict:
 def run(args: argparse.Namespace) -> int:
     events = [parse_cli_event(text) for text in args.event or ()]
     scenario = load_scenario(args.scenario)
+    overrides = ocp_overrides(args, scenario.duration_s)  # before anything is written
     if args.out is None:  # the default out/NAME-PLANNER: create out/ when missing
         out = Path("out") / f"{scenario.name}-{args.planner}"
         out.parent.mkdir(exist_ok=True)
@@ -181,7 +181,6 @@ def run(args: argparse.Namespace) -> int:
         )
     probe = robot_from_args(args)
     scenario = apply_overrides(scenario, args, probe.n_joints, probe.name == "ssrms")
-    overrides = ocp_overrides(args, scenario.duration_s)
     max_wall_s = None if args.max_wall_s is None else parse_wall_s(args.max_wall_s)
     with progress_hook(args, scenario.duration_s, f"fsjf run {scenario.name}") as progress:
         result = run_scenario(

@@ -12,14 +12,17 @@ feed-forward torque ``us[k]`` over ``[t_k, t_k+1]``, and compares the end with t
 ``|d|`` on its angle [rad] and its rate [rad/s]; the base rows are left out (the joints'
 defects carry the same error through momentum conservation).
 
-A defect is a property of the plan alone, not of the feedback: the feedback has to absorb
-it at every knot.  Measured (SSRMS, 40 s, the atlas's cells): 5e-5 to 0.04 deg where the
-execution met its targets; 0.6-23 deg on regulate-fixed-attitude with joints 2, 3 and 4
-passive, whose executions left their plans by more than 90 deg (joint 7 spinning at up to
-480 deg/s).  A small defect does not promise a stable execution: track-ee-and-regulate
-with joint 3 passive has 0.026 deg and its execution still leaves its unconverged plan.
-An interval whose physics run stops early (a failed integration) is listed in
-``incomplete`` and its defect is taken at the stop.
+A defect is a property of the plan alone: whatever follows the plan (the Riccati feedback
+of an OCP run, task-pd tracking it as a reference) has to absorb it at every knot.
+Measured (SSRMS, 40 s, the atlas's cells, before the refinement of
+:mod:`fsjf.scenarios.planners.ocp_task`): 5e-5 to 0.04 deg where the execution met its
+targets; 0.28-23 deg on regulate-fixed-attitude with joints 2, 3 and 4 passive and on
+track-ee-and-regulate with joints 2, 5 and 6, whose executions left their plans by more
+than 90 deg (on regulate-fixed-attitude joint 7 spun at 444-480 deg/s).  A small defect
+did not promise a stable execution: track-ee-and-regulate with joint 3 had 0.026 deg and
+its execution still left its unconverged plan.  An interval whose physics run stops early
+(a failed integration), or whose planned state or torque is not finite, is listed in
+``incomplete`` (the defect of a non-finite interval is not computed, and counts as coarse).
 """
 
 from __future__ import annotations
@@ -65,6 +68,12 @@ class KnotDefects:
         return math.degrees(float(self.angle_rad.max())) if self.angle_rad.size else 0.0
 
     @property
+    def coarse(self) -> bool:
+        """The plan is coarse for its motion: :attr:`max_angle_deg` above
+        :data:`KNOT_DEFECT_WARN_DEG`, or an interval :attr:`incomplete`."""
+        return self.max_angle_deg > KNOT_DEFECT_WARN_DEG or bool(self.incomplete)
+
+    @property
     def worst(self) -> tuple[int, int]:
         """``(interval k, joint number)`` of :attr:`max_angle_deg`."""
         k, col = np.unravel_index(int(np.argmax(self.angle_rad)), self.angle_rad.shape)
@@ -84,17 +93,20 @@ class KnotDefects:
         }
 
     def warning(self) -> str | None:
-        """A one-line warning when :attr:`max_angle_deg` exceeds :data:`KNOT_DEFECT_WARN_DEG`."""
-        if self.max_angle_deg <= KNOT_DEFECT_WARN_DEG:
+        """A one-line warning when the plan is :attr:`coarse`, else ``None``."""
+        if not self.coarse:
             return None
         k, joint = self.worst
-        return (
+        text = (
             f"{KNOT_DEFECT_WARNING_START}: over interval {k} "
             f"([{self.knot_times_s[k]:.4g}, {self.knot_times_s[k + 1]:.4g}] s) the physics ends "
             f"{self.max_angle_deg:.3g} deg from the planned angle of joint {joint} (more than "
-            f"{KNOT_DEFECT_WARN_DEG:g} deg); the feedback must absorb that at every knot (more knots, or "
-            "a velocity bound, make the plan closer to the physics)"
+            f"{KNOT_DEFECT_WARN_DEG:g} deg is coarse); whatever follows the plan must absorb that at every "
+            "knot (more knots, or a velocity bound, make the plan closer to the physics)"
         )
+        if self.incomplete:
+            text += f"; intervals {list(self.incomplete)} could not be run on the physics"
+        return text
 
 
 def knot_defects(
@@ -110,6 +122,13 @@ def knot_defects(
     incomplete = []
     for k in range(knots):
         span = plan.t[k : k + 2]
+        if not (
+            np.isfinite(plan.xs[k]).all()
+            and np.isfinite(plan.xs[k + 1]).all()
+            and np.isfinite(plan.us[k]).all()
+        ):
+            incomplete.append(k)  # an unconverged solve's iterate: nothing to run
+            continue
         run = simulate_sampled(
             robot, partition, plan.q[k], plan.v[k], span, lambda _i, _q, _v, u=plan.us[k]: u,
             rtol=rtol, atol=atol, t_eval=span,

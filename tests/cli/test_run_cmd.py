@@ -109,7 +109,10 @@ def test_a_tiny_wall_budget_stops_the_run_reports_and_exits_1(tmp_path, capsys):
             "--knot-interval-s=0.0 is not allowed: expected an interval in (0, 40] s",
         ),
         (["--knot-interval-s", "-1"], "--knot-interval-s=-1.0"),
-        (["--knot-interval-s", "41"], "expected an interval in (0, 40] s (the scenario's duration)"),
+        (
+            ["--knot-interval-s", "41"],
+            "--knot-interval-s=41.0 is not allowed: expected an interval in (0, 40] s",
+        ),
         (
             ["--knot-interval-s", "0.7"],
             "--knot-interval-s=0.7 is not allowed: expected an interval that divides",
@@ -169,3 +172,14 @@ def test_an_event_on_the_command_line_runs_with_events(tmp_path, capsys):
     assert (event["t_s"], event["joint"], event["old_mode"], event["new_mode"]) == (1.0, 2, "active", "free")
     assert event["velocity_jump_norm"] == 0.0 and "without_recovery" in summary
     assert (out / "events_joints.png").is_file() and (out / "events_momentum_energy.png").is_file()
+
+
+def test_no_refine_reaches_the_ocp_settings():
+    from fsjf.cli.main import get_argument_parser
+    from fsjf.cli.run_cmd import ocp_overrides
+
+    parser = get_argument_parser()
+    assert (
+        ocp_overrides(parser.parse_args(["run", "regulate-passive", "--no-refine"]), 40.0)["refine"] is False
+    )
+    assert ocp_overrides(parser.parse_args(["run", "regulate-passive"]), 40.0)["refine"] is None  # the file's

@@ -73,15 +73,24 @@ def test_euler_knots_are_further_from_the_physics_than_rk4_knots(light_case, pla
 def test_the_summary_and_the_warning_name_the_worst_interval_and_joint(light_case, plan):
     robot, partition, _, _ = light_case
     defects = knot_defects(robot, partition, plan)
-    record = defects.as_dict()
-    k, joint = defects.worst
-    assert record["max_angle_deg"] == pytest.approx(math.degrees(defects.angle_rad[k, joint - 1]))
+    assert not defects.coarse and defects.warning() is None  # RK4 knots: far below the threshold
+    angle = np.zeros_like(defects.angle_rad)
+    k, joint = 13, 6
+    angle[k, joint - 1] = math.radians(2 * KNOT_DEFECT_WARN_DEG)  # one spike, at a chosen place
+    spiked = dataclasses.replace(defects, angle_rad=angle)
+    record = spiked.as_dict()
+    assert spiked.worst == (k, joint) and record["worst_joint"] == joint and record["worst_interval"] == k
+    assert record["max_angle_deg"] == pytest.approx(2 * KNOT_DEFECT_WARN_DEG)
     assert record["worst_interval_s"] == pytest.approx([plan.t[k], plan.t[k + 1]])
-    big = dataclasses.replace(
-        defects, angle_rad=defects.angle_rad * 0 + math.radians(2 * KNOT_DEFECT_WARN_DEG)
-    )
     assert (
-        big.warning() is not None
-        and "joint 1" in big.warning()
-        and f"{2 * KNOT_DEFECT_WARN_DEG:.3g} deg" in big.warning()
+        spiked.coarse and f"over interval {k} " in spiked.warning() and f"joint {joint} " in spiked.warning()
     )
+
+
+def test_a_non_finite_planned_state_is_listed_not_run(light_case, plan):
+    robot, partition, _, _ = light_case
+    xs = plan.xs.copy()
+    xs[5, 0] = np.nan  # an unconverged iterate can hold one
+    defects = knot_defects(robot, partition, dataclasses.replace(plan, xs=xs))
+    assert defects.incomplete == (4, 5) and defects.coarse and "intervals [4, 5]" in defects.warning()
+    assert np.isfinite(defects.angle_rad).all()

@@ -22,13 +22,16 @@ deg), ``max_iterations`` (default 300), ``max_wall_s`` (solver budget, default 1
 **Refinement of coarse knots.**  After the solve, :func:`fsjf.sim.knot_defects.knot_defects`
 runs each knot interval on the physics; a largest joint-angle defect above
 :data:`~fsjf.sim.knot_defects.KNOT_DEFECT_WARN_DEG` means the plan moves too fast for its
-knots (measured: joint 7 spun at 444-889 deg/s, like a reaction wheel, on
-regulate-fixed-attitude).  Where such a plan's execution then leaves it (the departure
+knots (measured: joint 7 spun at 444-480 deg/s, like a reaction wheel, on
+regulate-fixed-attitude with joints 2 and 3 passive at 0.8 s knots).  Where such a plan's execution then leaves it (the departure
 guard, :mod:`fsjf.sim.ocp_execution`), :func:`run_ocp` solves once more, from rest, with half
-the knot interval (at most :data:`REFINE_MAX_KNOTS` knots) and the joint rates bounded by
-:data:`REFINE_VELOCITY_BOUND_RAD_S` (or by the task's own bound, if lower), within what is
-left of the run's wall budget, and executes that plan instead; ``summary["ocp"]
-["refinement"]`` records both attempts (``[ocp] refine = false`` or ``--no-refine``: never).
+the knot interval (up to :data:`REFINE_MAX_KNOTS` knots; a task with more keeps its own) and
+the joint rates bounded by :data:`REFINE_VELOCITY_BOUND_RAD_S` (or by the task's own bound,
+if lower), within what is left of the run's wall budget (and only if the first solve's time
+is left), and runs whichever execution got further (the refined one on a tie); where the
+task is already that fine and that bounded there is nothing to refine.
+``summary["ocp"]["refinement"]`` records both attempts (``[ocp] refine = false`` or
+``--no-refine``: never).
 Measured: regulate-fixed-attitude with joint 4 passive went from an execution stopped at
 17.6 s to ``task_met: true`` (joint 4 0.0007 deg off, the base turned 0.014 deg).
 """
@@ -62,8 +65,8 @@ DEFAULT_MAX_ITERATIONS = 300
 #: Solver wall-time budget [s] of a scenario run unless ``[ocp] max_wall_s`` says otherwise.
 DEFAULT_MAX_WALL_S = 120.0
 #: The refinement of coarse knots (module docstring): the joint-rate bound [rad/s] it adds
-#: (29 deg/s) and the most knots it solves with (the default: a refinement never solves a
-#: bigger problem than a default run, so it costs at most one more default solve).
+#: (29 deg/s), and the knot count it refines up to (the default; a task with more knots
+#: keeps them), so that a refinement of a default-sized task costs one more default solve.
 REFINE_VELOCITY_BOUND_RAD_S = 0.5
 REFINE_MAX_KNOTS = DEFAULT_KNOTS
 #: How the warning of an OCP solve that did not converge begins.
@@ -147,6 +150,7 @@ class OcpPlanned:
     notes: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     defects: KnotDefects | None = None
+    refine: bool = True
 
 
 def refined_task(task: OcpTask) -> OcpTask | None:
@@ -162,19 +166,12 @@ def refined_task(task: OcpTask) -> OcpTask | None:
     return dataclasses.replace(task, knots=knots, knot_interval_s=None, velocity_bound_rad_s=bound)
 
 
-def plan_warnings(plan: OcpPlan, defects: KnotDefects) -> list[str]:
+def _plan_warnings(plan: OcpPlan, defects: KnotDefects) -> list[str]:
     """The warnings a plan carries: coarse knots (:meth:`KnotDefects.warning`), no convergence."""
     out = [] if defects.warning() is None else [defects.warning()]
     if not plan.status.converged:
         out.append(f"{NOT_CONVERGED}: {plan.status.message}")
     return out
-
-
-def defects_phrase(attempt: dict) -> str:
-    """``"its knots are coarse for its motion (X deg ...)"`` for an attempt's record."""
-    return (
-        f"its knots are coarse for its motion (largest knot defect {attempt['knot_defect_max_deg']:.3g} deg)"
-    )
 
 
 def _attempt(plan: OcpPlan, defects: KnotDefects, physics: SimulationResult) -> dict:
@@ -215,7 +212,7 @@ def plan_scenario_ocp(
         notes.append("OCP warm-started from the exact first-order plan")
     plan = plan_ocp(robot, partition, q0, v0, task, warm_start=warm)
     defects = knot_defects(robot, partition, plan)
-    warnings.extend(plan_warnings(plan, defects))
+    warnings.extend(_plan_warnings(plan, defects))
     summary = {
         "warm_start": "first-order plan" if warm is not None else "rest",
         "tau_max_Nm": None if task.tau_max_Nm is None else np.asarray(task.tau_max_Nm).tolist(),
@@ -228,7 +225,10 @@ def plan_scenario_ocp(
         },
         "knot_defects": defects.as_dict(),
     }  # fmt: skip
-    return OcpPlanned(plan, task, reach, summary, notes, warnings, defects)
+    refine = {**scenario.ocp, **{k: v for k, v in (overrides or {}).items() if v is not None}}.get(
+        "refine", True
+    )
+    return OcpPlanned(plan, task, reach, summary, notes, warnings, defects, bool(refine))
 
 
 def run_ocp(
@@ -263,33 +263,42 @@ def run_ocp(
 
     physics = execute(plan)
     refinement = None
-    settings = {**scenario.ocp, **{k: v for k, v in (overrides or {}).items() if v is not None}}
-    finer = refined_task(planned.task) if settings.get("refine", True) else None
+    finer = refined_task(planned.task) if planned.refine else None
     left = None if clock is None else clock()["max_wall_s"]
-    if finer is not None and left is not None:  # the refined solve gets what is left of the run's budget
+    if finer is not None and left is not None:  # one more solve must fit in what is left of the run
+        fits = left > plan.status.wall_s
         finer = (
-            dataclasses.replace(finer, max_wall_s=min(finer.max_wall_s or math.inf, left))
-            if left > 0
-            else None
+            dataclasses.replace(finer, max_wall_s=min(finer.max_wall_s or math.inf, left)) if fits else None
         )
-    if physics.status == GUARD_STATUS and defects.warning() is not None and finer is not None:
-        first = _attempt(plan, defects, physics)
-        plan = plan_ocp(robot, partition, q0, np.zeros(robot.nv), finer)
-        defects = knot_defects(robot, partition, plan)
-        physics = execute(plan)
+    if physics.status == GUARD_STATUS and defects.coarse and finer is not None:
+        first = (plan, defects, physics, _attempt(plan, defects, physics))
+        retry = plan_ocp(robot, partition, q0, np.zeros(robot.nv), finer)
+        retry_defects = knot_defects(robot, partition, retry)
+        retry_physics = execute(retry)
+        refined = _attempt(retry, retry_defects, retry_physics)
+        # the attempt whose execution got further runs (the refined one on a tie)
+        keep = refined["execution_t_end_s"] >= first[3]["execution_t_end_s"]
         refinement = {
-            "why": f"the execution left the plan ({first['execution_message']}) and {defects_phrase(first)}",
-            "first": first,
-            "refined": _attempt(plan, defects, physics),
+            "why": (
+                f"the execution left the plan ({first[3]['execution_message']}) and its knots are coarse for "
+                f"its motion (largest knot defect {defects.max_angle_deg:.3g} deg)"
+            ),
+            "first": first[3],
+            "refined": refined,
+            "chosen": "refined" if keep else "first",
         }
         planned.notes.append(
-            f"coarse knots: the first plan's execution left it, so the OCP was solved again with "
+            f"coarse knots: the first plan's execution left it, so the OCP was solved again from rest with "
             f"{finer.knots} knots and joint rates within {finer.velocity_bound_rad_s:g} rad/s (largest knot "
-            f"defect {first['knot_defect_max_deg']:.3g} -> {defects.max_angle_deg:.3g} deg); the refined plan runs"
+            f"defect {defects.max_angle_deg:.3g} -> {retry_defects.max_angle_deg:.3g} deg); the "
+            + ("refined plan runs" if keep else "first plan runs: its execution got further")
         )
-        first_warnings = plan_warnings(planned.plan, planned.defects)  # replaced by the refined plan's
-        planned.warnings[:] = [w for w in planned.warnings if w not in first_warnings]
-        planned.warnings.extend(plan_warnings(plan, defects))
+        if keep:
+            first_warnings = _plan_warnings(plan, defects)  # replaced by the refined plan's
+            planned.warnings[:] = [w for w in planned.warnings if w not in first_warnings]
+            planned.warnings.extend(_plan_warnings(retry, retry_defects))
+            plan, defects, physics = retry, retry_defects, retry_physics
+            planned.summary["warm_start"] = "rest"
     tau_peak = float(np.abs(physics.tau).max()) if physics.tau.size else 0.0
     summary = {
         **physics.metadata["ocp"],

@@ -24,6 +24,7 @@ from fsjf.scenarios.planners.ocp_task import (
 )
 from fsjf.scenarios.runner import initial_configuration, run_scenario, scenario_robot
 from fsjf.scenarios.spec import load_scenario, scenario_dir, scenario_from_dict
+from fsjf.sim.budget import GUARD_STATUS
 from fsjf.sim.knot_defects import KNOT_DEFECT_WARN_DEG, KNOT_DEFECT_WARNING_START, knot_defects
 from fsjf.sim.monitors import monitor
 
@@ -269,7 +270,12 @@ def test_a_coarse_plan_whose_execution_leaves_it_is_solved_again():
     defect = knot_defects(robot, partition, run.plan).max_angle_deg
     assert run.summary["knot_defects"]["max_angle_deg"] == pytest.approx(defect, rel=1e-9)
     assert defect == pytest.approx(refined["knot_defect_max_deg"], rel=1e-9)
-    assert any("solved again with 20 knots" in n for n in run.notes)
+    assert any("solved again from rest with 20 knots" in n for n in run.notes)
+    assert refinement["chosen"] == "refined"  # its execution got further (to the end)
+    # the solver facts in the summary are the refined plan's
+    status = run.plan.status
+    assert (run.summary["converged"], run.summary["iterations"]) == (status.converged, status.iterations)
+    assert run.summary["warm_start"] == "rest" and refined["iterations"] == status.iterations
     assert sum(w.startswith(KNOT_DEFECT_WARNING_START) for w in run.warnings) == (
         defect > KNOT_DEFECT_WARN_DEG
     )
@@ -287,3 +293,16 @@ def test_no_refinement_when_the_execution_holds_or_when_turned_off():
         run_ocp(robot, partition, _coarse_scenario(), q0, overrides={"refine": False}),  # --no-refine
     ):
         assert off.summary["refinement"] is None and not off.physics.success and off.plan.task.knots == 10
+
+
+def test_no_refinement_when_the_run_has_no_time_left_for_another_solve():
+    s = _coarse_scenario()  # the execution leaves the plan, as above
+    robot, partition, q0 = _setup(s)
+    left = iter([100.0, 1e-6])  # enough for the first execution; then less than the first solve took
+
+    def clock():
+        return {"max_wall_s": next(left), "progress": None}
+
+    run = run_ocp(robot, partition, s, q0, clock=clock)
+    assert run.physics.status == GUARD_STATUS  # the execution left the plan: refinement was due
+    assert run.summary["refinement"] is None and run.plan.task.knots == 10
