@@ -271,19 +271,19 @@ def run_ocp(
             dataclasses.replace(finer, max_wall_s=min(finer.max_wall_s or math.inf, left)) if fits else None
         )
     if physics.status == GUARD_STATUS and defects.coarse and finer is not None:
-        first = (plan, defects, physics, _attempt(plan, defects, physics))
+        first = _attempt(plan, defects, physics)
         retry = plan_ocp(robot, partition, q0, np.zeros(robot.nv), finer)
         retry_defects = knot_defects(robot, partition, retry)
         retry_physics = execute(retry)
         refined = _attempt(retry, retry_defects, retry_physics)
         # the attempt whose execution got further runs (the refined one on a tie)
-        keep = refined["execution_t_end_s"] >= first[3]["execution_t_end_s"]
+        keep = refined["execution_t_end_s"] >= first["execution_t_end_s"]
         refinement = {
             "why": (
-                f"the execution left the plan ({first[3]['execution_message']}) and its knots are coarse for "
+                f"the execution left the plan ({first['execution_message']}) and its knots are coarse for "
                 f"its motion (largest knot defect {defects.max_angle_deg:.3g} deg)"
             ),
-            "first": first[3],
+            "first": first,
             "refined": refined,
             "chosen": "refined" if keep else "first",
         }
