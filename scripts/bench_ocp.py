@@ -10,6 +10,9 @@ For each case (scenario settings: RK4 knots, joint barrier at +-179 deg, the lig
 - ``j4-ee``: track-ee-and-regulate with joint 4 passive -> -135 deg, ee target at the end
   only, no joint barrier, 100 knots (the feasible variant; the scenario's 0 deg is infeasible, see
   fsjf.motion.reachability);
+- ``tear``: track-ee-and-regulate as shipped (joint 1 -> 0 deg, ee along the line to
+  (4, 2, 3) m; 100 knots, joint rates within 0.5 rad/s), what ``auto`` runs there;
+  ``tear-50``: the same with 50 knots;
 - ``rfa``: regulate-fixed-attitude as shipped (joint 1 -> 0 deg, base attitude held; its 50
   knots and tolerance-scaled base weight); ``rfa-100``: the same with 100 knots;
 
@@ -59,7 +62,11 @@ def cases():
     rp100 = dataclasses.replace(rp, ocp={**rp.ocp, "knots": 100})
     rfa = load_scenario("regulate-fixed-attitude")
     rfa100 = dataclasses.replace(rfa, ocp={**rfa.ocp, "knots": 100})
-    return {"j1": j1, "j1+j4": rp, "j1+j4-100": rp100, "j4-ee": j4, "rfa": rfa, "rfa-100": rfa100}
+    tear50 = dataclasses.replace(te, ocp={**te.ocp, "knots": 50})
+    return {
+        "j1": j1, "j1+j4": rp, "j1+j4-100": rp100, "j4-ee": j4, "tear": te, "tear-50": tear50,
+        "rfa": rfa, "rfa-100": rfa100,
+    }  # fmt: skip
 
 
 def relative_drift(robot, qs, vs) -> float:
