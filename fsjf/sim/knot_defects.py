@@ -80,10 +80,11 @@ class KnotDefects:
         return int(k), self.joints[int(col)]
 
     def as_dict(self) -> dict:
-        """JSON-ready: the largest angle [deg] and rate [rad/s] defects and where."""
+        """JSON-ready: the largest angle [deg] and rate [rad/s] defects, where, and :attr:`coarse`."""
         k, joint = self.worst
         return {
             "max_angle_deg": self.max_angle_deg,
+            "coarse": self.coarse,
             "max_rate_rad_s": float(self.rate_rad_s.max()) if self.rate_rad_s.size else 0.0,
             "worst_interval": k,
             "worst_interval_s": [float(self.knot_times_s[k]), float(self.knot_times_s[k + 1])],

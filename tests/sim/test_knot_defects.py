@@ -74,12 +74,14 @@ def test_the_summary_and_the_warning_name_the_worst_interval_and_joint(light_cas
     robot, partition, _, _ = light_case
     defects = knot_defects(robot, partition, plan)
     assert not defects.coarse and defects.warning() is None  # RK4 knots: far below the threshold
+    assert defects.as_dict()["coarse"] is False
     angle = np.zeros_like(defects.angle_rad)
     k, joint = 13, 6
     angle[k, joint - 1] = math.radians(2 * KNOT_DEFECT_WARN_DEG)  # one spike, at a chosen place
     spiked = dataclasses.replace(defects, angle_rad=angle)
     record = spiked.as_dict()
     assert spiked.worst == (k, joint) and record["worst_joint"] == joint and record["worst_interval"] == k
+    assert record["coarse"] is True
     assert record["max_angle_deg"] == pytest.approx(2 * KNOT_DEFECT_WARN_DEG)
     assert record["worst_interval_s"] == pytest.approx([plan.t[k], plan.t[k + 1]])
     assert (

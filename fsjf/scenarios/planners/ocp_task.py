@@ -51,7 +51,7 @@ from fsjf.robot.model import Robot
 from fsjf.scenarios.planners.task_reference import ee_trajectory
 from fsjf.sim.budget import GUARD_STATUS
 from fsjf.sim.knot_defects import KnotDefects, knot_defects
-from fsjf.sim.ocp_execution import execute_ocp
+from fsjf.sim.ocp_execution import execute_ocp, plan_metadata
 from fsjf.sim.replay import attitude_change_deg, ee_positions
 from fsjf.sim.results import SimulationResult
 
@@ -76,14 +76,20 @@ NOT_CONVERGED = "the OCP solve did not converge"
 EXECUTION_MAX_WALL_S = 300.0
 
 
-def ocp_task_from_scenario(robot: Robot, scenario, q0: np.ndarray, overrides: dict | None = None) -> OcpTask:
-    """The :class:`OcpTask` of a ``kind = "plan"`` scenario; ``overrides`` (CLI) beat ``[ocp]``."""
+def ocp_settings(scenario, overrides: dict | None = None) -> dict:
+    """The scenario's ``[ocp]`` table with the CLI ``overrides`` given (not ``None``) on top;
+    a knot choice on the command line (``knots`` or ``knot_interval_s``) replaces the file's."""
     given = {k: v for k, v in (overrides or {}).items() if v is not None}
     settings = dict(scenario.ocp)
-    if "knots" in given or "knot_interval_s" in given:  # the CLI's knot choice replaces the file's
+    if "knots" in given or "knot_interval_s" in given:
         settings.pop("knots", None)
         settings.pop("knot_interval_s", None)
-    plan, settings = scenario.plan, {**settings, **given}
+    return {**settings, **given}
+
+
+def ocp_task_from_scenario(robot: Robot, scenario, q0: np.ndarray, overrides: dict | None = None) -> OcpTask:
+    """The :class:`OcpTask` of a ``kind = "plan"`` scenario; ``overrides`` (CLI) beat ``[ocp]``."""
+    plan, settings = scenario.plan, ocp_settings(scenario, overrides)
     trajectory = ee_trajectory(robot, plan, q0, scenario.duration_s)
     oriented = trajectory is not None and trajectory.orientation is not None
     targets = {}
@@ -177,8 +183,7 @@ def _plan_warnings(plan: OcpPlan, defects: KnotDefects) -> list[str]:
 def _attempt(plan: OcpPlan, defects: KnotDefects, physics: SimulationResult) -> dict:
     """JSON-ready facts of one planned and executed attempt."""
     return {
-        **plan.status.as_dict(),
-        "knots": int(plan.task.knots),
+        **plan_metadata(plan),
         "velocity_bound_rad_s": plan.task.velocity_bound_rad_s,
         "knot_defect_max_deg": defects.max_angle_deg,
         "execution_completed": bool(physics.success),
@@ -225,10 +230,8 @@ def plan_scenario_ocp(
         },
         "knot_defects": defects.as_dict(),
     }  # fmt: skip
-    refine = {**scenario.ocp, **{k: v for k, v in (overrides or {}).items() if v is not None}}.get(
-        "refine", True
-    )
-    return OcpPlanned(plan, task, reach, summary, notes, warnings, defects, bool(refine))
+    refine = bool(ocp_settings(scenario, overrides).get("refine", True))
+    return OcpPlanned(plan, task, reach, summary, notes, warnings, defects, refine)
 
 
 def run_ocp(
@@ -337,6 +340,7 @@ __all__ = [
     "OcpRun",
     "ee_trajectory",
     "OcpPlanned",
+    "ocp_settings",
     "ocp_task_from_scenario",
     "plan_scenario_ocp",
     "refined_task",

@@ -46,7 +46,6 @@ from fsjf.scenarios.planners.planner_choice import PLANNERS
 from fsjf.scenarios.runner import initial_configuration, run_scenario, scenario_robot
 from fsjf.scenarios.spec import Scenario
 from fsjf.sim.budget import GUARD_STATUS
-from fsjf.sim.knot_defects import KNOT_DEFECT_WARN_DEG
 
 #: The four planning scenarios of Section 5.1, the atlas's default rows.
 DEFAULT_SCENARIOS = ("track-ee", "regulate-passive", "track-ee-and-regulate", "regulate-fixed-attitude")
@@ -221,8 +220,9 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
         kinds.append("budget" if budget else "diverged" if diverged else "missed")
         reasons.append(f"the run did not complete: {summary['message']}")
     ocp = summary.get("ocp")
-    defect = (ocp or {}).get("knot_defects", {}).get("max_angle_deg", 0.0)
-    if defect > KNOT_DEFECT_WARN_DEG:
+    defects = (ocp or {}).get("knot_defects", {})
+    if defects.get("coarse"):  # the plan's own rule (fsjf.sim.knot_defects.KnotDefects.coarse)
+        defect = defects["max_angle_deg"]
         kinds.append("coarse_knots")
         reasons.append(
             f"{REASONS['coarse_knots']}: over one knot interval the physics ends {defect:.3g} deg from the plan"

@@ -194,10 +194,13 @@ def test_classify_names_each_reason():
         message="stopped at t = 12.4 s: the physics left the plan by 123.1 deg on joint 7 (more than 90 deg)",
     )
     assert classify(departed)[1] == ["diverged"]
-    coarse = {"converged": True, "knot_defects": {"max_angle_deg": 3.1}}
+    coarse = {"converged": True, "knot_defects": {"max_angle_deg": 3.1, "coarse": True}}
     _, kinds, reasons = classify({**departed, "ocp": coarse})
     assert kinds == ["diverged", "coarse_knots"] and "ends 3.1 deg from the plan" in reasons[1]
-    fine = {"converged": True, "knot_defects": {"max_angle_deg": 0.04}}  # below the warning threshold
+    fine = {
+        "converged": True,
+        "knot_defects": {"max_angle_deg": 0.04, "coarse": False},
+    }  # below the threshold
     assert classify({**departed, "ocp": fine})[1] == ["diverged"]
 
 
