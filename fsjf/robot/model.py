@@ -39,6 +39,8 @@ class Robot:
         ee_frame: name of the end-effector frame.
         ee_frame_id: its id in ``model.frames``.
         joint_names: URDF names of all arm joints; ``joint_names[k - 1]`` is joint k.
+        joint_types: their URDF types (``revolute``, ``continuous`` or ``prismatic``), locked
+            joints included; :func:`fsjf.robot.joint_units.joint_units` gives each one's units.
         joint_numbers: numbers (1-based) of the arm joints still in ``model``, in v order.
         locked: ``{joint number: angle [rad]}`` of the joints locked out of the model.
         base_mass_kg: m_0 [kg] in use (URDF value or override).
@@ -72,6 +74,7 @@ class Robot:
     notes: tuple[str, ...] = field(default=())
     name: str = ""
     package_dirs: tuple[str, ...] = field(default=())
+    joint_types: tuple[str, ...] = field(default=())
     recipe: Mapping[str, Any] = field(default_factory=dict, repr=False)
 
     def __repr__(self) -> str:
@@ -317,6 +320,7 @@ def load_robot(
         notes=tuple(notes),
         name=source.name,
         package_dirs=tuple(str(p) for p in source.package_dirs),
+        joint_types=tuple(doc.joint_limits[name].type for name in joint_names),
         recipe={
             "robot": None if robot is None else str(robot),
             "base_mass_kg": base_mass_kg,
