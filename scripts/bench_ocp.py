@@ -39,9 +39,10 @@ import numpy as np  # noqa: E402
 
 from fsjf.coupling.partition import Partition  # noqa: E402
 from fsjf.motion.ocp import plan_ocp  # noqa: E402
+from fsjf.scenarios.joint_inputs import passive_targets_si  # noqa: E402
 from fsjf.scenarios.planners.ocp_task import ocp_task_from_scenario  # noqa: E402
 from fsjf.scenarios.runner import initial_configuration, scenario_robot  # noqa: E402
-from fsjf.scenarios.spec import load_scenario  # noqa: E402
+from fsjf.scenarios.spec import load_scenario, with_passive_target  # noqa: E402
 from fsjf.sim.monitors import relative_momentum_drift  # noqa: E402
 from fsjf.sim.ocp_execution import execute_ocp  # noqa: E402
 from fsjf.sim.replay import ee_positions  # noqa: E402
@@ -49,15 +50,14 @@ from fsjf.sim.replay import ee_positions  # noqa: E402
 
 def cases():
     rp = load_scenario("regulate-passive")
-    j1 = dataclasses.replace(rp, passive=(1,), plan={**rp.plan, "passive_target_deg": (-30.0,)})
+    j1 = with_passive_target(dataclasses.replace(rp, passive=(1,)), (-30.0,), ("deg",))
     te = load_scenario("track-ee-and-regulate")
     # the feasible variant as measured in the README: the ee target at the end only (no
     # running line, which joint 4's swing makes very costly) and no joint barrier
-    j4 = dataclasses.replace(
-        te,
-        passive=(4,),
-        plan={**te.plan, "passive_target_deg": (-135.0,)},
-        ocp={"position_bound_deg": 720.0, "weights": {"ee_path": 0.0}},
+    j4 = with_passive_target(
+        dataclasses.replace(te, passive=(4,), ocp={"position_bound_deg": 720.0, "weights": {"ee_path": 0.0}}),
+        (-135.0,),
+        ("deg",),
     )
     rp100 = dataclasses.replace(rp, ocp={**rp.ocp, "knots": 100})
     rfa = load_scenario("regulate-fixed-attitude")
@@ -76,9 +76,9 @@ def relative_drift(robot, qs, vs) -> float:
 
 def errors(robot, scenario, q) -> tuple[float, float | None]:
     """(max passive error [deg], ee error [m] or None) at configuration q."""
-    targets = scenario.plan["passive_target_deg"]
+    targets = passive_targets_si(robot, scenario)  # SSRMS: every joint revolute
     passive = max(
-        abs(math.degrees(q[robot.q_index(j)]) - t) for j, t in zip(scenario.passive, targets, strict=True)
+        abs(math.degrees(q[robot.q_index(j)] - t)) for j, t in zip(scenario.passive, targets, strict=True)
     )
     ee = None
     if "ee_target_m" in scenario.plan:

@@ -29,22 +29,24 @@ def _banner(text: str) -> None:
 
 
 def _side_by_side(paper: dict, exact: dict) -> None:
+    def values(summary: dict, key: str) -> list:
+        return [record[key] for record in summary["passive"]]
+
+    def deviation(summary: dict) -> list:
+        return [record["max"] for record in summary["plan_deviation"]["passive"]]
+
+    def effort(summary: dict):
+        return summary["plan_passive_effort_required_max"]
+
     rows = [
         ("method", paper["method"], exact["method"]),
-        ("passive target [deg]", paper["passive_target_deg"], exact["passive_target_deg"]),
-        ("plan/controller final [deg]", paper["passive_final_deg"], exact["passive_final_deg"]),
-        ("physics final [deg]", paper["replay"]["passive_final_deg"], exact["replay"]["passive_final_deg"]),
-        ("physics error [deg]", paper["replay"]["passive_error_deg"], exact["replay"]["passive_error_deg"]),
-        (
-            "passive torque needed [N m]",
-            paper["replay"]["passive_torque_required_max_Nm"],
-            exact["replay"]["passive_torque_required_max_Nm"],
-        ),
-        (
-            "base rotation [deg]",
-            paper["replay"]["base_attitude_change_deg"],
-            exact["replay"]["base_attitude_change_deg"],
-        ),
+        ("passive target [deg]", values(paper, "target"), values(exact, "target")),
+        ("plan final [deg]", values(paper, "plan_final"), values(exact, "plan_final")),
+        ("physics final [deg]", values(paper, "final"), values(exact, "final")),
+        ("physics - target [deg]", values(paper, "final_error"), values(exact, "final_error")),
+        ("max |physics - plan| [deg]", deviation(paper), deviation(exact)),
+        ("plan's passive torque [N m]", effort(paper), effort(exact)),
+        ("base rotation [deg]", paper["base_attitude_change_deg"], exact["base_attitude_change_deg"]),
         ("task met under the physics", str(paper["task_met"]), str(exact["task_met"])),
     ]
 
@@ -80,8 +82,8 @@ def main() -> int:
     written += write_outputs(pd, OUT / "pd-regulate", html_writer=write_replay_html)
     s = pd.summary
     print(
-        f"joint 1: -50 -> {s['replay']['passive_final_deg'][0]:.4f} deg (target -30); matches the closed form of "
-        f"e'' + K_D e' + K_P e = 0 to {s['pd']['closed_form_max_deviation_deg']:.1e} deg; settles within 0.1 deg "
+        f"joint 1: -50 -> {s['passive'][0]['final']:.4f} deg (target -30); matches the closed form of "
+        f"e'' + K_D e' + K_P e = 0 to {s['pd']['closed_form_max_deviation'][0]['max']:.1e} deg; settles within 0.1 deg "
         f"at {s['pd']['settling_time_s'][0]} s (paper: 28.1 s); simulation {s['wall_s']:.2f} s"
     )
     print(f"task met under the physics: {s['task_met']}")

@@ -112,9 +112,18 @@ def test_global_report_is_for_ur5_joint_2(session):
 
 def test_pd_regulate_reaches_its_target(session):
     summary = session["pd"].summary
-    target = summary["passive_target_deg"]
+    target = [r["target"] for r in summary["passive"]]
     assert summary["completed"] and summary["passive_joints"] == [1]
     band = summary["pd"]["settle_band_deg"]
-    assert np.allclose(summary["replay"]["passive_final_deg"], target, atol=band)
+    assert np.allclose([r["final"] for r in summary["passive"]], target, atol=band)
     # the closed loop follows e'' + K_D e' + K_P e = 0
-    assert summary["pd"]["closed_form_max_deviation_deg"] < 1e-3
+    assert summary["pd"]["closed_form_max_deviation"][0]["max"] < 1e-3
+
+
+def test_another_failure_set_runs_through_the_api(session):
+    run = session["five"]
+    summary = run.summary
+    assert summary["passive_joints"] == [5] and summary["title"].endswith("joint 5 passive")
+    final = np.degrees(run.physics.q[-1, run.robot.q_index(5)])  # the physics, by the record
+    assert summary["passive"][0]["final"] == final and abs(final - 100.0) < summary["pd"]["settle_band_deg"]
+    assert summary["task_met"] is True and all(e["met"] for e in summary["task"])

@@ -117,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
     failure_sets = parse_failures(args.failures, robot.n_joints)
     scenarios = [load_scenario(name) for name in dict.fromkeys(args.scenario or DEFAULT_SCENARIOS)]
     cells = build_cells(
-        scenarios, failure_sets, args.planner, robot.n_joints, robot.name == "ssrms",
+        scenarios, failure_sets, args.planner, robot,
         robot=args.robot, ee_frame=args.ee_frame, base=base_override(args) or None, max_wall_s=max_wall_s,
     )  # fmt: skip
     out = output_dir(args.out, Path("out") / f"atlas-{args.planner}")

@@ -27,10 +27,11 @@ from fsjf.cli.options import (
     add_configuration_options,
     add_partition_options,
     add_robot_options,
+    arm_values_display,
+    arm_values_from_args,
     base_override,
     base_pose,
     configuration_from_args,
-    joint_angles_deg,
     parse_floats,
     partition_from_args,
     robot_from_args,
@@ -282,18 +283,19 @@ def evaluation_from_args(args: argparse.Namespace, robot: Robot):
 def robot_setup(
     args: argparse.Namespace, partition_of=partition_from_args
 ) -> tuple[RobotSpec, Partition, np.ndarray]:
-    """``(spec, partition, q_deg)`` from the robot, state and joint-failure options.
+    """``(spec, partition, arm_values)`` from the robot, state and joint-failure options.
 
-    ``q_deg`` (n_joints,) [deg] are the full arm's angles (``--q-deg``), ``partition`` is
+    ``arm_values`` (n_joints,) [rad | m] are the full arm's joint values (``--q`` or
+    ``--q-deg``, :func:`~fsjf.cli.options.arm_values_from_args`), ``partition`` is
     ``partition_of(args, n_joints)`` and ``spec`` the robot of ``--robot`` (with the base
-    override) whose locked joints are locked at their ``q_deg`` angle.
+    override) whose locked joints are locked at their ``arm_values``.
     """
     full = robot_from_args(args)
-    q_deg = joint_angles_deg(args, full.n_joints, full.dh is not None)
+    arm_values = arm_values_from_args(args, full)
     partition = partition_of(args, full.n_joints)
-    locked = {j: math.radians(q_deg[j - 1]) for j in partition.locked}
+    locked = {j: float(arm_values[j - 1]) for j in partition.locked}
     spec = RobotSpec.create(args.robot, locked=locked, ee_frame=args.ee_frame, **base_override(args))
-    return spec, partition, q_deg
+    return spec, partition, arm_values
 
 
 def print_json(payload: dict) -> None:
@@ -302,16 +304,16 @@ def print_json(payload: dict) -> None:
 
 # -- fsjf global ------------------------------------------------------------------------------
 def run(args: argparse.Namespace) -> int:
-    spec, partition, q_deg = robot_setup(args)
+    spec, partition, arm_values = robot_setup(args)
     robot = cached_robot(spec)
-    q = configuration_from_args(args, robot, q_deg)
+    q = configuration_from_args(args, robot, arm_values)
     with evaluation_from_args(args, robot) as evaluation:
         report = global_indices(spec, partition.passive, partition.active, single_q=q, **evaluation)
     if args.json:
         payload = report.to_dict()
         position, rpy = base_pose(args)
         payload["single_state"] = {
-            "q_deg": [float(x) for x in q_deg],
+            "q": arm_values_display(robot, arm_values),
             "base_position_m": position.tolist(),
             "base_rpy_deg": np.degrees(rpy).tolist(),
         }

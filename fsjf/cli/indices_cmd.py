@@ -12,8 +12,8 @@ from fsjf.cli.options import (
     add_configuration_options,
     add_partition_options,
     add_robot_options,
+    arm_values_from_args,
     configuration_from_args,
-    joint_angles_deg,
     partition_from_args,
     robot_from_args,
 )
@@ -50,14 +50,15 @@ def forms_of(args: argparse.Namespace) -> tuple[str, ...]:
 
 
 def robot_partition_state(args: argparse.Namespace) -> tuple[Robot, Partition, np.ndarray, np.ndarray]:
-    """Robot (with ``--lock`` joints locked at their ``--q-deg`` angle), partition, q, q_deg."""
+    """Robot (with ``--lock`` joints locked at their ``--q`` / ``--q-deg`` value), partition,
+    q, and the full arm's joint values (n_joints,) [rad | m]."""
     unlocked = robot_from_args(args)
     partition = partition_from_args(args, unlocked.n_joints)
-    q_deg = joint_angles_deg(args, unlocked.n_joints, unlocked.dh is not None)
+    arm_values = arm_values_from_args(args, unlocked)
     robot = unlocked
     if partition.locked:
-        robot = robot_from_args(args, locked={j: math.radians(q_deg[j - 1]) for j in partition.locked})
-    return robot, partition, configuration_from_args(args, robot, q_deg), q_deg
+        robot = robot_from_args(args, locked={j: float(arm_values[j - 1]) for j in partition.locked})
+    return robot, partition, configuration_from_args(args, robot, arm_values), arm_values
 
 
 def run(args: argparse.Namespace) -> int:

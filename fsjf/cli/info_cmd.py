@@ -10,8 +10,8 @@ import numpy as np
 from fsjf.cli.options import (
     add_configuration_options,
     add_robot_options,
+    arm_values_from_args,
     configuration_from_args,
-    joint_angles_deg,
     robot_from_args,
 )
 from fsjf.robot.model import Robot
@@ -32,9 +32,9 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     robot = robot_from_args(args)
-    q_deg = joint_angles_deg(args, robot.n_joints, robot.dh is not None)
-    q = configuration_from_args(args, robot, q_deg)
-    summary = model_summary(robot, q, q_deg)
+    arm_values = arm_values_from_args(args, robot)
+    q = configuration_from_args(args, robot, arm_values)
+    summary = model_summary(robot, q, arm_values)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -63,7 +63,7 @@ def format_summary(robot: Robot, s: dict) -> str:
     for note in s["notes"]:
         lines.append(f"note       {note}")
     lines.append("")
-    lines.append(" joint  name     alpha_{i-1}[deg]  a_{i-1}[m]  theta_i[deg]  d_i[m]   m_i[kg]  q_i[deg]")
+    lines.append(" joint  name     alpha_{i-1}[deg]  a_{i-1}[m]  theta_i[deg]  d_i[m]   m_i[kg]  q_i")
     for row in s["joints"]:
         dh = row.get("dh")
         cells = (
@@ -73,7 +73,7 @@ def format_summary(robot: Robot, s: dict) -> str:
             else f"{'(no DH table)':>50}"
         )
         lines.append(
-            f" {row['number']:>5}  {row['name']:<7}  {cells}  {row['mass_kg']:>8g}  {row['q_deg']:>8g}"
+            f" {row['number']:>5}  {row['name']:<7}  {cells}  {row['mass_kg']:>8g}  {row['q']:>8g} {row['q_unit']}"
         )
     lines.append("")
     lines.append(" joint  limits: position [deg]       velocity [deg/s]  effort [N m]")

@@ -16,6 +16,7 @@ import numpy as np
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError, JointNumberError
 from fsjf.robot.base import BASE_PRESETS, resolve_base
+from fsjf.robot.joint_units import joint_units, joint_values_si, parse_joint_value
 from fsjf.robot.model import Robot, load_robot
 from fsjf.robot.state import make_configuration
 
@@ -102,15 +103,23 @@ def add_robot_options(
 
 
 def add_configuration_options(parser: argparse.ArgumentParser) -> None:
-    """``--q-deg`` (joint angles [deg]) and ``--base-pose`` (x,y,z [m], roll,pitch,yaw [deg])."""
+    """``--q`` (joint values with units) or ``--q-deg`` (revolute joint angles [deg]), and
+    ``--base-pose`` (x,y,z [m], roll,pitch,yaw [deg])."""
     group = parser.add_argument_group("state")
-    group.add_argument(
+    values = group.add_mutually_exclusive_group()
+    values.add_argument(
+        "--q",
+        default=None,
+        metavar="VALUES",
+        help="value of every arm joint with its unit, comma-separated: deg or rad for a revolute "
+        "joint, m or mm for a prismatic one (e.g. 10deg,-5deg,0.1m,0deg)",
+    )
+    values.add_argument(
         "--q-deg",
         default=None,
         metavar="Q",
-        help="joint angles q_1..q_n [deg], comma-separated (default: the paper's "
-        + ",".join(f"{x:g}" for x in PAPER_Q_DEG)
-        + " for SSRMS, else zeros)",
+        help="joint angles q_1..q_n [deg], comma-separated, on an arm of revolute joints (default: "
+        "the paper's " + ",".join(f"{x:g}" for x in PAPER_Q_DEG) + " for SSRMS, else zeros)",
     )
     group.add_argument(
         "--base-pose",
@@ -165,13 +174,45 @@ def robot_from_args(args: argparse.Namespace, locked: dict[int, float] | None = 
     )
 
 
-def joint_angles_deg(args: argparse.Namespace, n_joints: int, is_paper_arm: bool) -> np.ndarray:
-    """(n_joints,) angles [deg] from ``--q-deg`` (default: the paper's configuration)."""
+def arm_values_from_args(args: argparse.Namespace, robot: Robot) -> np.ndarray:
+    """(n_joints,) the value of every arm joint [rad | m, per joint] from ``--q`` (each with
+    its unit) or ``--q-deg`` (angles [deg]; refused on a prismatic joint); default: the
+    paper's configuration on the SSRMS arm, else zeros.  Locked joints are included."""
+    n_joints = robot.n_joints
+    if getattr(args, "q", None) is not None:
+        items = [x.strip() for x in args.q.split(",")]
+        if len(items) != n_joints or not all(items):
+            raise InvalidArgumentError("--q", args.q, f"{n_joints} values with units, comma-separated")
+        parsed = [parse_joint_value("--q", item) for item in items]
+        joints = tuple(range(1, n_joints + 1))
+        return np.array(joint_values_si(robot, joints, [v for v, _ in parsed], [u for _, u in parsed], "--q"))
     if args.q_deg is None:
-        if is_paper_arm and n_joints == len(PAPER_Q_DEG):
-            return np.array(PAPER_Q_DEG)
+        if robot.dh is not None and n_joints == len(PAPER_Q_DEG):
+            return np.radians(PAPER_Q_DEG)
         return np.zeros(n_joints)
-    return np.array(parse_floats("--q-deg", args.q_deg, n_joints))
+    degrees = np.array(parse_floats("--q-deg", args.q_deg, n_joints))
+    for joint, joint_type in enumerate(robot.joint_types, start=1):
+        if joint_type == "prismatic":
+            raise InvalidArgumentError(
+                "--q-deg",
+                args.q_deg,
+                f"angles for revolute joints: joint {joint} is prismatic; give "
+                "every joint with its unit in --q (e.g. 0deg,0.1m,...)",
+            )
+    return np.radians(degrees)
+
+
+def arm_values_display(robot: Robot, values_si) -> list[dict]:
+    """``[{"joint", "value", "unit"}]``: each arm joint's value of ``values_si`` (n_joints,)
+    [rad | m] in its display unit (deg | m)."""
+    return [
+        {
+            "joint": j,
+            "value": joint_units(robot, j).to_display(float(x)),
+            "unit": joint_units(robot, j).position,
+        }
+        for j, x in enumerate(values_si, start=1)
+    ]
 
 
 def base_pose(args: argparse.Namespace) -> tuple[np.ndarray, np.ndarray]:
@@ -182,11 +223,12 @@ def base_pose(args: argparse.Namespace) -> tuple[np.ndarray, np.ndarray]:
     return np.array(values[:3]), np.radians(values[3:])
 
 
-def configuration_from_args(args: argparse.Namespace, robot: Robot, q_deg: np.ndarray):
-    """Pinocchio q for ``robot`` from full-arm angles ``q_deg`` (n_joints,) and ``--base-pose``."""
-    model_angles = np.radians([q_deg[k - 1] for k in robot.joint_numbers])
+def configuration_from_args(args: argparse.Namespace, robot: Robot, arm_values_si: np.ndarray):
+    """Pinocchio q for ``robot`` from the full arm's values ``arm_values_si`` (n_joints,)
+    [rad | m] (:func:`arm_values_from_args`) and ``--base-pose``."""
+    model_values = np.array([arm_values_si[k - 1] for k in robot.joint_numbers], float)
     position, rpy = base_pose(args)
-    return make_configuration(robot, model_angles, position, rpy)
+    return make_configuration(robot, model_values, position, rpy)
 
 
 def partition_from_args(args: argparse.Namespace, n_joints: int) -> Partition:

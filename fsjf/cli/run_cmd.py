@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import sys
 from pathlib import Path
 
-from fsjf.cli.options import add_robot_options, base_override, parse_floats, parse_joints, robot_from_args
+from fsjf.cli.options import add_robot_options, base_override, parse_floats, parse_joints
 from fsjf.cli.run_verdict import (
     add_verdict_options,
     missed_message,
@@ -18,12 +17,14 @@ from fsjf.cli.run_verdict import (
     report_verdict,
     task_line,
 )
-from fsjf.errors import InvalidArgumentError, JointNumberError
+from fsjf.errors import InvalidArgumentError
 from fsjf.motion.ocp_spec import OcpTask
 from fsjf.scenarios.events.event_spec import parse_cli_event
+from fsjf.scenarios.headline import passive_line
+from fsjf.scenarios.joint_inputs import check_joint_inputs, with_overrides
 from fsjf.scenarios.outputs import write_outputs
-from fsjf.scenarios.runner import PLANNERS, run_scenario
-from fsjf.scenarios.spec import Scenario, known_scenarios, load_scenario
+from fsjf.scenarios.runner import PLANNERS, run_scenario, scenario_robot
+from fsjf.scenarios.spec import known_scenarios, load_scenario
 from fsjf.viz import write_replay_html
 
 
@@ -80,14 +81,39 @@ def register(subparsers) -> None:
     group.add_argument(
         "--passive", default=None, metavar="J", help="passive joints instead of the scenario's"
     )
-    group.add_argument(
-        "--target-deg", default=None, metavar="DEG", help="passive target angles [deg], one per passive joint"
+    targets = group.add_mutually_exclusive_group()
+    targets.add_argument(
+        "--target",
+        default=None,
+        metavar="VALUES",
+        help="passive targets with their units, one per passive joint, comma-separated: deg or rad for a "
+        "revolute joint, m or mm for a prismatic one, e.g. -30deg or 0.1m,-20deg",
     )
-    group.add_argument(
+    targets.add_argument(
+        "--target-deg",
+        default=None,
+        metavar="DEG",
+        help="passive target angles [deg], one per passive joint (revolute joints only)",
+    )
+    initial = group.add_mutually_exclusive_group()
+    initial.add_argument(
+        "--q",
+        default=None,
+        metavar="VALUES",
+        help="initial value of every arm joint with its unit, comma-separated (e.g. 0deg,0.2m,...)",
+    )
+    initial.add_argument(
         "--q-deg",
         default=None,
         metavar="Q",
-        help="initial joint angles [deg] (default: the scenario's for SSRMS, zeros for other arms)",
+        help="initial joint angles [deg] (revolute arms; default: the scenario's for SSRMS, zeros for "
+        "other arms)",
+    )
+    group.add_argument(
+        "--attempt-infeasible",
+        action="store_true",
+        help="plan and run a task whose ee target is out of reach anyway (default: stop before "
+        "planning, with the reason, task_met: false and exit 1)",
     )
     group.add_argument(
         "--event",
@@ -101,45 +127,36 @@ def register(subparsers) -> None:
     parser.set_defaults(func=run)
 
 
-def apply_overrides(scenario: Scenario, args: argparse.Namespace, n_joints: int, is_ssrms: bool) -> Scenario:
-    """The scenario with ``--passive``, ``--target-deg`` and ``--q-deg`` applied."""
-    changes: dict = {}
+def scenario_overrides(args: argparse.Namespace) -> dict:
+    """The keyword arguments of :func:`fsjf.scenarios.runner.run_scenario` (and
+    :func:`fsjf.scenarios.joint_inputs.with_overrides`) given by ``--passive``, ``--target``,
+    ``--target-deg``, ``--q`` and ``--q-deg`` (parsed here; checked against the robot there,
+    under these option names)."""
     passive = parse_joints("--passive", args.passive)
-    if passive is not None:
-        if not passive:
-            raise InvalidArgumentError("--passive", args.passive, "at least one passive joint")
-        if len(set(passive)) != len(passive):
-            raise InvalidArgumentError("--passive", args.passive, "each joint once")
-        for joint in passive:
-            if not 1 <= joint <= n_joints:
-                raise JointNumberError("--passive", joint, n_joints)
-        changes["passive"] = tuple(passive)
-    n_passive = len(changes.get("passive", scenario.passive))
-    if args.target_deg is not None:
-        target = tuple(parse_floats("--target-deg", args.target_deg, n_passive))
-        if any(abs(x) > 360.0 for x in target):
-            raise InvalidArgumentError("--target-deg", args.target_deg, "angles within [-360, 360] deg")
-        if scenario.kind == "pd":
-            changes["pd"] = {**scenario.pd, "passive_target_deg": target}
-        elif "passive_target_deg" in scenario.plan:
-            changes["plan"] = {**scenario.plan, "passive_target_deg": target}
-        else:
-            raise InvalidArgumentError(
-                "--target-deg", args.target_deg, f"no passive target in scenario {scenario.name}"
-            )
-    elif passive is not None:
-        current = scenario.pd.get("passive_target_deg") or scenario.plan.get("passive_target_deg")
-        if current is not None and len(current) != n_passive:
-            raise InvalidArgumentError(
-                "--passive",
-                args.passive,
-                f"--target-deg with {n_passive} values for {n_passive} passive joints",
-            )
-    if args.q_deg is not None:
-        changes["q0_deg"] = tuple(parse_floats("--q-deg", args.q_deg, n_joints))
-    elif not is_ssrms:
-        changes["q0_deg"] = (0.0,) * n_joints
-    return dataclasses.replace(scenario, **changes) if changes else scenario
+    if passive is not None and not passive:
+        raise InvalidArgumentError("--passive", args.passive, "at least one passive joint")
+    return {
+        "passive": passive,
+        "targets": _split("--target", args.target),
+        "targets_deg": parse_floats("--target-deg", args.target_deg),
+        "q0": _split("--q", args.q),
+        "q0_deg": parse_floats("--q-deg", args.q_deg),
+    }
+
+
+#: The CLI's names of :func:`scenario_overrides`' keys, for error messages.
+OVERRIDE_NAMES = {
+    "passive": "--passive", "targets": "--target", "targets_deg": "--target-deg", "q0": "--q", "q0_deg": "--q-deg"
+}  # fmt: skip
+
+
+def _split(option: str, text: str | None) -> list[str] | None:
+    if text is None:
+        return None
+    values = [x.strip() for x in text.split(",")]
+    if not all(values):
+        raise InvalidArgumentError(option, text, "comma-separated values with units, e.g. -30deg,0.1m")
+    return values
 
 
 def ocp_overrides(args: argparse.Namespace, duration_s: float) -> dict:
@@ -179,8 +196,10 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidArgumentError(
             "--out", str(out), "a directory (new, or an earlier fsjf output) whose parent exists"
         )
-    probe = robot_from_args(args)
-    scenario = apply_overrides(scenario, args, probe.n_joints, probe.name == "ssrms")
+    probe = scenario_robot(scenario, args.robot, args.ee_frame, base_override(args) or None)
+    overrides_given = scenario_overrides(args)
+    scenario = with_overrides(scenario, probe, **overrides_given, names=OVERRIDE_NAMES)
+    check_joint_inputs(probe, scenario)  # before anything runs, under the options' names
     max_wall_s = None if args.max_wall_s is None else parse_wall_s(args.max_wall_s)
     with progress_hook(args, scenario.duration_s, f"fsjf run {scenario.name}") as progress:
         result = run_scenario(
@@ -188,11 +207,12 @@ def run(args: argparse.Namespace) -> int:
             args.planner,
             robot=args.robot,
             ee_frame=args.ee_frame,
-            base=base_override(args),
+            base=base_override(args) or None,
             max_wall_s=max_wall_s,
             progress=progress,
             ocp_overrides=overrides,
             events=events,
+            attempt_infeasible=args.attempt_infeasible,
         )
     written = write_outputs(result, out, html_writer=write_replay_html if args.html else None)
     if args.json:
@@ -232,28 +252,48 @@ def event_lines(s: dict) -> list[str]:
     return lines
 
 
-def _deg(values) -> str:
-    return "None" if values is None else "[" + ", ".join(f"{x:.4f}" for x in values) + "]"
+def _effort_line(records: list[dict]) -> str:
+    return ", ".join(f"joint {r['joint']} {r['max']:.3g} {r['unit']}" for r in records)
 
 
 def format_summary(s: dict) -> str:
-    r = s["replay"]
+    """The run's summary as a few lines for a person: every number the physics, the plan's
+    labelled as such, each joint in its unit."""
+    passive = s.get("passive", [])
+    if "infeasible" in s:  # not run: the ee target is out of reach
+        lines = [f"{s['scenario']}: not run: {s['infeasible']}", task_line(s)]
+        return "\n".join(lines + [f"  warning: {w}" for w in s["warnings"]])
     lines = [
         f"{s['scenario']} ({s['planner']} planner): {s['method']}",
         *([f"  planner auto -> {s['planner']}: {s['planner_reason']}"] if s.get("planner_reason") else []),
-        f"  passive joints {s['passive_joints']}: target {_deg(s['passive_target_deg'])} deg, "
-        f"planned/controlled final {_deg(s['passive_final_deg'])} deg",
-        f"  physics: passive final {_deg(r['passive_final_deg'])} deg, error {_deg(r['passive_error_deg'])} deg, "
-        f"ee error {'n/a' if r['ee_error_m'] is None else format(r['ee_error_m'], '.3g') + ' m'}, "
-        f"base rotated {r['base_attitude_change_deg']:.4g} deg, "
+        f"  passive joints {s['passive_joints']}: target {passive_line(passive, 'target')}",
+        f"  physics: final {passive_line(passive, 'final')}; |target - final| {passive_line(passive, 'final_error')}"
         + (
-            f"passive torque the plan needs {r['passive_torque_required_max_Nm']:.3g} N m"
-            if s["method"].startswith("first-order")
-            else "passive torque 0 N m (free-swinging, closed loop)"
-        ),
-        f"  momentum drift {s['momentum_drift']:.2e}, peak active torque {s['peak_active_torque_Nm']:.3g} N m, "
-        f"simulation {s['wall_s']:.2f} s",
+            ""
+            if s.get("ee_final_error_m") is None
+            else f"; ee |target - final| {s['ee_final_error_m']:.3g} m"
+        )
+        + f"; base rotated {s['base_attitude_change_deg']:.4g} deg; passive effort {_effort_line(s['passive_effort_max'])}",
     ]
+    if any(r["plan_final"] is not None for r in passive):
+        lines.append(f"  plan: final {passive_line(passive, 'plan_final')}")
+    deviation = s.get("plan_deviation")
+    if deviation is not None:
+        ee = deviation.get("ee_max_m")
+        lines.append(
+            f"  plan deviation ({deviation['meaning']}): "
+            + ", ".join(f"joint {r['joint']} {r['max']:.3g} {r['unit']}" for r in deviation["passive"])
+            + ("" if ee is None else f", ee {ee:.3g} m")
+            + (
+                ""
+                if s.get("plan_passive_effort_required_max") is None
+                else f"; passive effort the plan needs {s['plan_passive_effort_required_max']:.3g}"
+            )
+        )
+    lines.append(
+        f"  momentum drift {s['momentum_drift']:.2e}, peak active torque {s['peak_active_torque_Nm']:.3g} N m, "
+        f"simulation {s['wall_s']:.2f} s"
+    )
     if "ocp" in s:
         o = s["ocp"]
         lines.append(
@@ -266,9 +306,14 @@ def format_summary(s: dict) -> str:
         )
     if "pd" in s:
         pd = s["pd"]
+        deviation = ", ".join(f"{r['max']:.2e} {r['unit']}" for r in pd["closed_form_max_deviation"])
+        bands = ", ".join(f"{b['band']:g} {b['unit']}" for b in pd["settle_band"])
+        settled = ", ".join(
+            f"joint {j}: " + ("not within the run" if x is None else f"{x:.2f} s")
+            for j, x in zip(s["passive_joints"], pd["settling_time_s"], strict=True)
+        )
         lines.append(
-            f"  PD: |theta_P - closed form| <= {pd['closed_form_max_deviation_deg']:.2e} deg; settles within "
-            f"{pd['settle_band_deg']} deg at {[None if x is None else round(x, 2) for x in pd['settling_time_s']]} s"
+            f"  PD: |theta_P - closed form| <= {deviation}; settles within {bands} at {settled}"
             + (
                 " (paper, joint 1 on SSRMS: 28.1 s)"
                 if s["scenario"] == "pd-regulate" and s["passive_joints"] == [1]

@@ -17,7 +17,7 @@ import math
 import sys
 
 from fsjf.errors import InvalidArgumentError
-from fsjf.scenarios.targets import missed_message
+from fsjf.scenarios.targets import entry_ratio, missed_message, worst_entry
 
 #: Seconds a run must last before its progress bar appears.
 PROGRESS_DELAY_S = 2.0
@@ -75,23 +75,24 @@ def progress_hook(args: argparse.Namespace, duration_s: float, desc: str):
         bar.close()
 
 
-def _ratio(error, tolerance) -> float:
-    """error / tolerance; a zero tolerance (the joint range) gives 0 when met exactly, else inf."""
-    if error is None:
-        return math.inf
-    if tolerance == 0.0:
-        return 0.0 if error == 0.0 else math.inf
-    return error / tolerance
-
-
 def task_line(summary: dict) -> str:
-    """``  task met: True (3 of 3 targets met under the physics, worst error/tolerance 0.0018)``."""
+    """``  task met: True (3 of 3 targets met under the physics; worst ee_path_deviation at 0.18 x
+    its tolerance)``: the worst entry by :func:`fsjf.scenarios.targets.entry_ratio` (error /
+    tolerance; a joint limit's use, 1 at the limit)."""
     entries = summary.get("task", [])
-    ratios = [_ratio(e["error"], e["tolerance"]) for e in entries]
-    worst = f", worst error/tolerance {max(ratios):.3g}" if ratios else ""
+    worst = worst_entry(entries)
+    shown = ""
+    if worst is not None:
+        ratio = entry_ratio(worst)
+        what = "the limit" if "value_unit" in worst else "its tolerance"
+        shown = (
+            f"; worst {worst['name']}: not judged"
+            if not math.isfinite(ratio)
+            else f"; worst {worst['name']} at {ratio:.3g} x {what}"
+        )
     met = sum(e["met"] for e in entries)
     return (
-        f"  task met: {summary.get('task_met')} ({met} of {len(entries)} targets met under the physics{worst}"
+        f"  task met: {summary.get('task_met')} ({met} of {len(entries)} targets met under the physics{shown}"
         + ("" if summary["completed"] else "; the run did not complete")
         + ")"
     )

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 
 from fsjf.analysis.sweeps import select_active
 from fsjf.cli.global_cmd import (
@@ -75,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     if args.rank_form not in FORMS:
         raise InvalidArgumentError("--rank-form", args.rank_form, " or ".join(FORMS))
     top = parse_count("--top", args.top, 0)
-    spec, partition, q_deg = robot_setup(args, _failure_partition)
+    spec, partition, arm_values = robot_setup(args, _failure_partition)
     healthy = partition.active
     task_dim = None
     if args.task_dim is not None:
@@ -84,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
             raise InvalidArgumentError(
                 "--task-dim", args.task_dim, f"at most the number of healthy joints {list(healthy)}"
             )
-    angles = {j: math.radians(q_deg[j - 1]) for j in range(1, partition.n_joints + 1)}
+    angles = {j: float(arm_values[j - 1]) for j in range(1, partition.n_joints + 1)}
     with evaluation_from_args(args, cached_robot(spec)) as evaluation:
         selection = select_active(
             spec,

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from fsjf.robot.joint_units import joint_units
 from fsjf.robot.model import Robot
 from fsjf.robot.state import base_rotation
 
@@ -21,15 +22,16 @@ def ee_pose_world(robot: Robot, q: np.ndarray) -> pin.SE3:
     return robot.data.oMf[robot.ee_frame_id].copy()
 
 
-def model_summary(robot: Robot, q: np.ndarray, q_deg: np.ndarray) -> dict:
+def model_summary(robot: Robot, q: np.ndarray, arm_values_si: np.ndarray) -> dict:
     """Masses [kg], sizes, joint table (with DH rows and limits), base and ee pose at ``q``.
 
     Each joint's ``limits``: position [deg], velocity [deg/s and rad/s], effort [N m], each
     ``None`` when unbounded (:meth:`fsjf.robot.limits.JointLimits.to_dict`); ``None`` for a
     locked joint.
 
-    ``q_deg`` (n_joints,) are the full-arm joint angles [deg] that ``q`` was built from
-    (locked joints included, at their locked angles).
+    ``arm_values_si`` (n_joints,) [rad | m] are the full arm's joint values that ``q`` was
+    built from (locked joints included, at their locked angles); each joint's ``q`` is shown
+    in its ``q_unit`` (deg for a revolute joint, m for a prismatic one).
     """
     model = robot.model
     limits = {entry["number"]: entry for entry in robot.limits.to_dict()}
@@ -38,9 +40,9 @@ def model_summary(robot: Robot, q: np.ndarray, q_deg: np.ndarray) -> dict:
         entry: dict = {"number": number, "name": robot.joint_names[number - 1]}
         if number in robot.locked:
             entry["locked_at_deg"] = math.degrees(robot.locked[number])
-            entry["q_deg"] = math.degrees(robot.locked[number])
-        else:
-            entry["q_deg"] = float(q_deg[number - 1])
+        units = joint_units(robot, number)
+        value = robot.locked[number] if number in robot.locked else float(arm_values_si[number - 1])
+        entry["q"], entry["q_unit"] = units.to_display(value), units.position
         if robot.dh is not None:
             row = robot.dh.rows[number - 1]
             entry["dh"] = {

@@ -37,25 +37,33 @@ from fsjf.coupling.first_order import first_order_coupling
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.motion.first_order_planner import Plan
-from fsjf.motion.passive_pd import PassivePD, pd_error_closed_form, settling_time
-from fsjf.motion.reachability import require_within_reach
+from fsjf.motion.passive_pd import PassivePD
+from fsjf.motion.reachability import check_ee_reachability, require_within_reach
 from fsjf.robot.model import Robot
 from fsjf.robot.resolve import as_robot
-from fsjf.robot.state import make_configuration
 from fsjf.scenarios.events.event_spec import merge_events
 from fsjf.scenarios.events.event_task import run_event_task
+from fsjf.scenarios.headline import physics_headline
+from fsjf.scenarios.joint_inputs import (  # noqa: F401  (initial_configuration: re-exported)
+    check_joint_inputs,
+    initial_configuration,
+    passive_targets_si,
+    with_overrides,
+)
 from fsjf.scenarios.limit_targets import judge_limits
+from fsjf.scenarios.pd_summary import pd_summary
 from fsjf.scenarios.planners.first_order_task import run_first_order
-from fsjf.scenarios.planners.ocp_task import physics_summary, run_ocp
+from fsjf.scenarios.planners.ocp_task import run_ocp
 from fsjf.scenarios.planners.planner_choice import PLANNERS, choose_planner_with_plan
 from fsjf.scenarios.planners.task_pd_task import run_task_pd
 from fsjf.scenarios.planners.task_reference import build_task as _build_task
 from fsjf.scenarios.planners.task_reference import constant_reference as _constant
 from fsjf.scenarios.planners.task_reference import sample_trajectory, scenario_first_order_plan
 from fsjf.scenarios.spec import Scenario, as_scenario
-from fsjf.scenarios.targets import apply_verdict, failure_set_text, judge_task, scenario_targets
-from fsjf.sim.budget import BUDGET_STATUS, check_budget
-from fsjf.sim.replay import ReplayReport, attitude_change_deg, ee_positions
+from fsjf.scenarios.targets import apply_verdict, failure_set_text, judge_task, scenario_targets, target_entry
+from fsjf.sim.budget import BUDGET_STATUS, GUARD_STATUS, check_budget
+from fsjf.sim.replay import ReplayReport
+from fsjf.sim.setup import metadata as run_metadata
 from fsjf.sim.simulate import SimulationResult, monitor, simulate_torque
 from fsjf.validation import UNSET, renamed_keyword
 
@@ -98,23 +106,13 @@ def scenario_robot(
     return as_robot(robot, ee_frame=ee_frame, base=base or None)
 
 
-def initial_configuration(robot: Robot, scenario: Scenario) -> np.ndarray:
-    """q0 (nq,) from the scenario's joint angles [deg] and base pose [m, deg]."""
-    if len(scenario.q0_deg) != robot.n_joints:
-        raise InvalidArgumentError(
-            f"scenario {scenario.source}: q0_deg",
-            list(scenario.q0_deg),
-            f"{robot.n_joints} joint angles for this robot",
-        )
-    pose = np.asarray(scenario.base_pose)
-    return make_configuration(robot, np.radians(scenario.q0_deg), pose[:3], np.radians(pose[3:]))
-
-
 #: Integration tolerances of every scenario simulation.  Momentum drift scales as about
 #: 1e4 x the tolerance for this arm (momentum scale ~1e4 SI), so 1e-12 keeps it ~1e-8.
 SIM_TOL = 1e-12
 #: Output sampling of scenario simulations [samples per second] (the replay's 30 fps).
 SAMPLES_PER_S = 30
+#: ``physics.status`` of a run that was not simulated (its ee target is out of reach).
+NOT_RUN_STATUS = -4
 
 
 def _run_pd(robot, partition, q0, duration, reference, kp, kd, form, name, null_damping=0.0, clock=None):
@@ -155,13 +153,21 @@ def run_scenario(
     ee_frame: str | None = None,
     base: Any = None,
     *,
+    passive: Any = None,
+    targets: Any = None,
+    targets_deg: Any = None,
+    q0: Any = None,
+    q0_deg: Any = None,
+    events: Any = None,
     max_wall_s: float | None = None,
     progress=None,
     ocp_overrides: dict | None = None,
+    attempt_infeasible: bool = False,
     robot_path: Any = UNSET,
-    events: Any = None,
 ) -> ScenarioRun:
     """Run a scenario under the zero-torque physics with the ``planner`` form; no files written.
+
+    What ``fsjf run`` does, with the same checks and the same one-line errors.
 
     Args:
         scenario: a :class:`Scenario`, a shipped scenario's name (``"pd-regulate"``, ...;
@@ -177,30 +183,43 @@ def run_scenario(
         ee_frame: the end-effector frame (default: the robot's).
         base: another base instead of the scenario's: a preset name (``"paper-light"``) or
             ``{"base_mass_kg": [kg], "base_inertia_kg_m2": [kg m^2]}`` (see :func:`scenario_robot`).
+        passive: the free-swinging joints instead of the scenario's (1-based), e.g. ``[2, 5]``;
+            the scenario's passive target serves each of them when it is the same for each of
+            its own joints.
+        targets: the passive targets with their units, one per passive joint (a sequence, or
+            ``{joint: value}``): ``"-30 deg"``, ``"0.5 rad"``, ``"0.1 m"`` (a prismatic joint).
+        targets_deg: the passive targets in degrees (revolute joints only).
+        q0, q0_deg: the initial value of every arm joint, with units or in degrees (default:
+            the scenario's; a shipped scenario starts another arm at zero).
+        events: joint-mode events (:class:`~fsjf.sim.joint_modes.ModeEvent` objects or dicts
+            such as ``{"t_s": 12.0, "joint": 3, "becomes": "free"}``) extending the scenario's
+            ``[[events]]`` (:func:`fsjf.scenarios.events.event_spec.merge_events`); a run with events
+            goes through :func:`fsjf.scenarios.events.event_task.run_event_task`.
         max_wall_s: wall-time budget [s] of the run's simulations (``None``: the scenario's
             ``max_wall_s``; ``inf``: unbounded); past it the simulation stops and the run
             reports ``completed: false`` and ``task_met: false``.
         progress: ``progress(t)``, called with the simulated time [s] as it advances, or ``None``.
         ocp_overrides: ``knots``, ``integrator``, ``tau_max_Nm`` beating the scenario's ``[ocp]``
             (planners ``ocp`` and ``ocp+task-pd``).
-        events: joint-mode events (:class:`~fsjf.sim.joint_modes.ModeEvent` objects or dicts
-            such as ``{"t_s": 12.0, "joint": 3, "becomes": "free"}``) extending the scenario's
-            ``[[events]]`` (:func:`fsjf.scenarios.events.event_spec.merge_events`); a run with events
-            goes through :func:`fsjf.scenarios.events.event_task.run_event_task`.
+        attempt_infeasible: run a task whose ee target is out of reach anyway (by default the
+            run stops before planning, with ``task_met: false`` and the reason).
 
     Returns:
         A :class:`ScenarioRun`; ``summary`` is the ``summary.json`` content, whose
-        ``task`` / ``task_met`` judge every target under the physics
-        (:mod:`fsjf.scenarios.targets`).
+        ``task`` / ``task_met`` judge every target and every joint limit under the physics
+        (:mod:`fsjf.scenarios.targets`, :mod:`fsjf.scenarios.limit_targets`), and whose
+        top-level numbers are the physics (:mod:`fsjf.scenarios.headline`; the plan's are
+        ``plan_...``).
 
     Raises:
-        InvalidArgumentError (naming ``planner``, ``robot``, ``base`` ...), UnknownScenarioError,
-        ScenarioError, and the robot loader's errors.
+        InvalidArgumentError (naming ``planner``, ``robot``, ``base``, ``passive``, ``targets``
+        ... and, for an initial value or a target outside its joint's range, the joint, the
+        value and the range), UnknownScenarioError, ScenarioError, and the robot loader's errors.
 
     Example::
 
-        run = run_scenario("pd-regulate")
-        run.summary["pd"]["settling_time_s"]
+        run = run_scenario("pd-regulate", passive=[5], targets_deg=[-20.0])
+        run.summary["passive"][0]["final"], run.summary["task_met"]
     """
     robot = renamed_keyword("run_scenario", "robot_path", robot_path, "robot", robot)
     scenario = as_scenario(scenario)
@@ -210,6 +229,10 @@ def run_scenario(
     budget = check_budget(scenario.max_wall_s if max_wall_s is None else max_wall_s)
     clock = _clock(None if budget is None else start_wall + budget, progress)
     robot = scenario_robot(scenario, robot, ee_frame, base)
+    scenario = with_overrides(
+        scenario, robot, passive=passive, targets=targets, targets_deg=targets_deg, q0=q0, q0_deg=q0_deg
+    )
+    check_joint_inputs(robot, scenario)
     partition = Partition.for_robot(robot, scenario.passive)
     q0 = initial_configuration(robot, scenario)
     ocp_overrides = dict(ocp_overrides or {})
@@ -219,6 +242,10 @@ def run_scenario(
         return ScenarioRun(**run_event_task(scenario, robot, q0, events, planner, **kw))
     if scenario.kind == "plan" and "ee_target_m" in scenario.plan:  # bad input for every planner
         require_within_reach(robot, q0, np.zeros(robot.nv), scenario.duration_s, scenario.plan["ee_target_m"])
+        if not attempt_infeasible:
+            unreachable = _unreachable(robot, partition, scenario, q0)
+            if unreachable is not None:
+                return unreachable
     requested, planner_reason, exact_plan = planner, None, None
     if planner == "auto":  # the exact plan it makes to check the joint ranges is not made twice
         planner, planner_reason, exact_plan = choose_planner_with_plan(
@@ -228,14 +255,15 @@ def run_scenario(
         raise InvalidArgumentError("planner", planner, "auto, exact or paper for a PD scenario (kind = pd)")
     duration = scenario.duration_s
     passive_q = [robot.q_index(j) for j in partition.passive]
+    targets_si = passive_targets_si(robot, scenario)
     notes: list[str] = []
     warnings: list[str] = []
-    plan = replay = trajectory = None
+    plan = replay = trajectory = deviation = plan_final = None
+    plan_effort = None
     summary: dict = {}
 
     if scenario.kind == "pd":
-        targets = np.radians(scenario.pd["passive_target_deg"])
-        reference = _constant(targets)
+        reference = _constant(targets_si)
         kp, kd = scenario.pd["kp"], scenario.pd["kd"]
         null_damping = scenario.pd.get("null_space_damping", 0.0)
         physics = _run_pd(
@@ -244,34 +272,9 @@ def run_scenario(
         method = f"second-order PD (eq 82) with {'eq 56 (exact)' if planner == 'exact' else 'eq 49 (paper)'}"
         if null_damping:
             method += f" and eq 78's null-space term zeta = -{null_damping} thetadot_A"
-        error = targets - physics.q[:, passive_q]
-        closed = np.column_stack(
-            [pd_error_closed_form(physics.t, e0, 0.0, kp, kd) for e0 in targets - q0[passive_q]]
-        )
-        band = math.radians(scenario.pd["settle_band_deg"])
-        summary["pd"] = {
-            "kp": kp,
-            "kd": kd,
-            "closed_form_max_deviation_deg": float(np.degrees(np.abs(error - closed).max())),
-            "settle_band_deg": scenario.pd["settle_band_deg"],
-            "settling_time_s": [settling_time(physics.t, error[:, k], band) for k in range(len(targets))],
-            "closed_form_settling_time_s": [
-                settling_time(physics.t, closed[:, k], band) for k in range(len(targets))
-            ],
-        }
-        replay_summary = {
-            "passive_final_deg": np.degrees(physics.q[-1, passive_q]).tolist(),
-            "passive_error_deg": np.degrees(np.abs(error[-1])).tolist(),
-            "passive_error_meaning": "|target - physics| at the end",
-            "ee_error_m": None,
-            "base_attitude_change_deg": attitude_change_deg(physics.q[0], physics.q[-1]),
-            "passive_torque_required_max_Nm": float(np.abs(physics.tau[:, partition.passive_indices]).max()),
-        }
-        passive_target = scenario.pd["passive_target_deg"]
-        passive_final = replay_summary["passive_final_deg"]
+        summary["pd"] = pd_summary(robot, partition, physics, q0, targets_si, scenario.pd)
     elif planner == "ocp":
         rows, task_velocity, reference, trajectory = _build_task(robot, partition, scenario, q0)
-        passive_target = scenario.plan.get("passive_target_deg")
         first_order = None
         wants_warm = scenario.ocp.get("warm_start") == "first-order"
         if wants_warm and exact_plan is not None:
@@ -295,14 +298,8 @@ def run_scenario(
             f"{status.wall_s:.2f} s) executed with sampled Riccati feedback on the zero-torque physics"
         )
         summary["ocp"] = ocp_run.summary
-        replay_summary = physics_summary(
-            robot, partition, physics, passive_target, scenario.plan.get("ee_target_m")
-        )
-        summary["ocp"]["passive_final_error_deg"] = replay_summary["passive_error_deg"]
-        summary["ocp"]["ee_final_error_m"] = replay_summary["ee_error_m"]
-        passive_final = np.degrees(plan.q[-1, passive_q]).tolist()
+        plan_final = plan.q[-1, passive_q]
     elif planner in ("task-pd", "ocp+task-pd"):
-        passive_target = scenario.plan.get("passive_target_deg")
         tpd = run_task_pd(
             robot, partition, scenario, q0, with_ocp=planner == "ocp+task-pd", ocp_overrides=ocp_overrides,
             t_eval=np.linspace(0.0, duration, int(round(duration * SAMPLES_PER_S)) + 1),
@@ -315,12 +312,9 @@ def run_scenario(
         if tpd.ocp_summary is not None:
             summary["ocp"] = tpd.ocp_summary
         method = tpd.method
-        replay_summary = physics_summary(
-            robot, partition, physics, passive_target, scenario.plan.get("ee_target_m")
-        )
-        passive_final = replay_summary["passive_final_deg"]
+        if plan is not None:
+            plan_final = plan.q[-1, passive_q]
     else:
-        passive_target = scenario.plan.get("passive_target_deg")
         fo = run_first_order(
             robot, partition, scenario, q0, planner, sim_options=clock(), tol=SIM_TOL,
             run_pd=lambda *args: _run_pd(*args, clock=clock), plan=exact_plan,
@@ -332,23 +326,28 @@ def run_scenario(
             fo.reference,
             fo.trajectory,
         )
-        method, replay_summary, passive_final = fo.method, fo.replay_summary, fo.passive_final_deg
+        method, deviation, plan_final, plan_effort = (
+            fo.method,
+            fo.plan_deviation,
+            fo.plan_final_si,
+            fo.plan_passive_effort_max,
+        )
         notes.extend(fo.notes)
         warnings.extend(fo.warnings)
 
     completed = physics.success and abs(float(physics.t[-1]) - duration) <= 1e-9 * max(1.0, duration)
+    stop_reason = None
     if not completed:
-        reason = physics.message
-        if physics.status == BUDGET_STATUS and budget is not None:
-            reason = f"the run's wall-time budget of {budget:g} s ran out; raise --max-wall-s to go further"
+        stop_reason = _stop_reason(physics, budget)
         warnings.append(
             f"the simulation stopped at t = {float(physics.t[-1]):.4g} s of {duration:g} s "
-            f"({reason}): every number in this summary describes the truncated run"
+            f"({stop_reason}): every number in this summary describes the truncated run"
         )
     mon = monitor(robot, physics)
     ee_desired, ee_rotation = sample_trajectory(trajectory, physics.t)
     if ee_desired is not None:
         physics.metadata["ee_desired_path_m"] = ee_desired.tolist()
+    ee_target = scenario.plan.get("ee_target_m") if trajectory is not None else None
     summary = {
         "scenario": scenario.name,
         "title": f"{scenario.title}: {failure_set_text(partition)}",
@@ -359,27 +358,89 @@ def run_scenario(
         "passive_joints": list(partition.passive),
         "active_joints": list(partition.active),
         "base_mass_kg": robot.base_mass_kg,
-        "passive_target_deg": None if passive_target is None else list(passive_target),
-        "passive_final_deg": passive_final,
-        "replay": replay_summary,
+        **physics_headline(robot, partition, physics, targets_si, ee_target, plan_final),
+        "plan_deviation": deviation,
+        "plan_passive_effort_required_max": plan_effort,
         "momentum_drift": mon["momentum_drift"],
         "peak_active_torque_Nm": float(np.abs(physics.tau[:, partition.active_indices]).max()),
         "wall_s": float(physics.wall_s),
         "total_wall_s": time.perf_counter() - start_wall,
         "completed": bool(completed),
         "t_end_s": float(physics.t[-1]),
+        "stop_reason": stop_reason,
         "status": int(physics.status),
         "message": physics.message,
         "notes": notes,
         "warnings": warnings,
         **summary,
     }
-    if trajectory is not None:
-        summary["ee_final_m"] = ee_positions(robot, physics.q[-1:])[0].tolist()
-        summary["ee_target_m"] = list(scenario.plan["ee_target_m"])
     verdict = judge_task(physics, robot, partition, scenario_targets(scenario), ee_desired, ee_rotation)
     summary["limits"], limit_entries = judge_limits(robot, partition, physics, scenario)
     apply_verdict(summary, verdict + limit_entries, completed)
     return ScenarioRun(
         scenario, planner, robot, partition, physics, plan, replay, reference, ee_desired, summary
     )
+
+
+def _stop_reason(physics, budget) -> str:
+    """Why a simulation stopped before the end, in words (never the integrator's message alone)."""
+    if physics.status == BUDGET_STATUS and budget is not None:
+        return f"the run's wall-time budget of {budget:g} s ran out; raise --max-wall-s to go further"
+    if physics.status == GUARD_STATUS:
+        return physics.message
+    return (
+        f"the integrator failed at t = {float(physics.t[-1]):.4g} s: {physics.message} (the dynamics "
+        "became too stiff to integrate, e.g. near a singular configuration or under very large torques)"
+    )
+
+
+def _unreachable(robot, partition, scenario, q0) -> ScenarioRun | None:
+    """A run that stops before planning, with its verdict, when the ee target is out of reach
+    for any planner (:func:`fsjf.motion.reachability.check_ee_reachability`), else ``None``."""
+    targets = passive_targets_si(robot, scenario)
+    held = {} if targets is None else dict(zip(scenario.passive, targets, strict=True))
+    report = check_ee_reachability(
+        robot, q0, np.zeros(robot.nv), scenario.duration_s, scenario.plan["ee_target_m"], held
+    )
+    if report.feasible:
+        return None
+    physics = SimulationResult(
+        t=np.zeros(1), q=q0[None, :].copy(), v=np.zeros((1, robot.nv)), tau=np.zeros((1, robot.nv)),
+        status=NOT_RUN_STATUS, message=f"not run: {report.reason}",
+        metadata=run_metadata(robot, partition, "not run", scenario.name, {"max_step": math.inf}),
+    )  # fmt: skip
+    summary = {
+        "scenario": scenario.name,
+        "title": f"{scenario.title}: {failure_set_text(partition)}",
+        "planner": None,
+        "planner_requested": None,
+        "planner_reason": None,
+        "method": "not run: the ee target is out of reach for any planner",
+        "passive_joints": list(partition.passive),
+        "active_joints": list(partition.active),
+        "base_mass_kg": robot.base_mass_kg,
+        "infeasible": report.reason,
+        "completed": False,
+        "t_end_s": 0.0,
+        "stop_reason": (
+            f"not run: the ee target is out of reach for any planner: {report.reason} "
+            "(--attempt-infeasible / attempt_infeasible=True runs it anyway)"
+        ),
+        "status": NOT_RUN_STATUS,
+        "message": physics.message,
+        "notes": [],
+        "warnings": [f"the ee target is out of reach for any planner: {report.reason}; nothing was run"],
+    }
+    entries = [
+        target_entry(
+            t.name,
+            t.wanted if t.kind != "ee_final_orientation_deg" else None,
+            None,
+            math.nan,
+            t.tolerance,
+            t.unit,
+        )
+        for t in scenario_targets(scenario)
+    ]
+    apply_verdict(summary, entries, False)
+    return ScenarioRun(scenario, "none", robot, partition, physics, summary=summary)

@@ -7,13 +7,16 @@ Schema (every scenario)::
     kind = "plan" | "pd"          first-order plan + physics replay, or second-order PD
     duration_s                    > 0 [s]
     passive = [j, ...]            free-swinging joints (1-based)
-    q0_deg = [...]                initial joint angles [deg], one per arm joint
+    q0_deg = [...]                initial joint angles [deg], one per arm joint; or
+    q0 = ["-50 deg", "0.2 m", ...]   the same with a unit on each value (deg or rad for a
+                                  revolute joint, m or mm for a prismatic one)
     base_pose = [x, y, z, roll, pitch, yaw]   [m, deg], optional (default zeros)
     [base] mass_kg, inertia_diag_kg_m2        optional override of the URDF's base (both or neither)
 
     [plan]  (kind = "plan")       task (see TASKS), rows (eq 42 row names), profile
                                   ("quartic" | "quintic"), feedback_gain [1/s], steps,
-                                  and per task: passive_target_deg, path ("arc"|"line"),
+                                  and per task: passive_target_deg (or passive_target with
+                                  units, as q0), path ("arc"|"line"),
                                   ee_target_m, ee_mid_m, ee_target_rpy_deg; damping
                                   (damped least squares, default 0); limit_weighting
                                   (true: joint-limit weighted least-norm rates in the
@@ -32,7 +35,8 @@ Schema (every scenario)::
                                   damping, singular_threshold, max_damping,
                                   null_space_damping [1/s], posture_gain [1/s^2], metric
                                   (fsjf.motion.task_pd.TaskPD)
-    [pd]    (kind = "pd")         passive_target_deg, kp [1/s^2], kd [1/s], settle_band_deg,
+    [pd]    (kind = "pd")         passive_target_deg (or passive_target with units), kp [1/s^2],
+                                  kd [1/s], settle_band_deg (settle_band_m for a prismatic joint),
                                   null_space_damping (eq 78's zeta = -c thetadot_A; default 0,
                                   eq 82 as printed)
     [targets]                     tolerances (> 0) of the targets the physics must meet
@@ -46,7 +50,11 @@ Schema (every scenario)::
                                   default DEFAULT_MAX_WALL_S)
     locked, [[events]], [recovery]   joint-mode events (:mod:`fsjf.scenarios.events.event_spec`)
 
-Every number must be finite (a NaN or inf target is refused by name).
+Every number must be finite (a NaN or inf target is refused by name).  Per-joint values
+(q0, passive targets) are held in their joints' display units, ``"deg"`` or ``"m"``
+(:mod:`fsjf.robot.joint_units`), with the unit of each; whether a unit fits its joint (an
+angle for a revolute joint, a length for a prismatic one) and whether the value lies in the
+joint's range is checked once the robot is known (:mod:`fsjf.scenarios.joint_inputs`).
 
 Errors name the file and the key (:class:`~fsjf.errors.ScenarioError`).
 """
@@ -54,11 +62,12 @@ Errors name the file and the key (:class:`~fsjf.errors.ScenarioError`).
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 
 from fsjf.errors import InvalidArgumentError, ScenarioError, UnknownScenarioError
+from fsjf.robot.joint_units import parse_joint_value
 from fsjf.scenarios.events.event_spec import check_events, parse_events
 from fsjf.scenarios.spec_tables import (  # noqa: F401  (re-exported)
     INTEGRATORS,
@@ -86,6 +95,7 @@ TARGET_KEYS = (
     "ee_final_orientation_deg",
     "ee_orientation_path_deviation_deg",
     "passive_final_deg",
+    "passive_final_m",
     "base_attitude_change_deg",
 )
 #: Default wall-time budget of a scenario's simulations [s].
@@ -101,11 +111,14 @@ class Scenario:
         kind: ``"plan"`` (first-order plan + physics replay) or ``"pd"`` (eq 82 closed loop).
         duration_s: the run's length [s].
         passive: the free-swinging joints (1-based).
-        q0_deg: (n,) initial joint angles [deg].
+        q0: (n,) initial joint values, each in ``q0_units``.
+        q0_units: (n,) ``"deg"`` (revolute joints) or ``"m"`` (prismatic joints).
         base_pose: (6,) base position [m] and roll, pitch, yaw [deg].
         base_mass_kg: m_0 override [kg] or ``None``; with ``base_inertia_diag_kg_m2``
             (3,) [kg m^2] (both or neither).
-        plan, fallback, pd: the task tables (targets [deg] / [m], gains [1/s], [1/s^2]).
+        plan, fallback, pd: the task tables (gains [1/s], [1/s^2]; ee targets [m]); a passive
+            target is ``passive_target`` (p,) in the units ``passive_target_units`` (p,)
+            (``"deg"`` or ``"m"``), one per passive joint.
         targets: tolerances of the task's targets (``[targets]``).
         limits: ``{"effort_Nm": N m, "velocity_rad_s": rad/s}`` tightening the robot's
             limits for every joint (``[limits]``; never loosening them).
@@ -121,7 +134,8 @@ class Scenario:
     kind: str
     duration_s: float
     passive: tuple[int, ...]
-    q0_deg: tuple[float, ...]
+    q0: tuple[float, ...]
+    q0_units: tuple[str, ...] = ()
     base_pose: tuple[float, ...] = (0.0,) * 6
     base_mass_kg: float | None = None
     base_inertia_diag_kg_m2: tuple[float, ...] | None = None
@@ -161,7 +175,7 @@ def _check_joint_list(reader: _Reader, key: str) -> tuple[int, ...]:
 
 
 _TOP_KEYS = (
-    "name title section kind duration_s passive q0_deg base_pose base plan fallback pd targets limits "
+    "name title section kind duration_s passive q0_deg q0 base_pose base plan fallback pd targets limits "
 )
 _TOP_KEYS += "max_wall_s ocp task_pd events locked recovery"
 #: The keys each table may hold; any other key is a typo and is refused by name.
@@ -177,13 +191,22 @@ ALLOWED_KEYS = {
         "damping",
         "limit_weighting",
         "passive_target_deg",
+        "passive_target",
         "path",
         "ee_target_m",
         "ee_mid_m",
         "ee_target_rpy_deg",
     },
     "fallback": {"kp", "kd", "null_space_damping"},
-    "pd": {"passive_target_deg", "kp", "kd", "settle_band_deg", "null_space_damping"},
+    "pd": {
+        "passive_target_deg",
+        "passive_target",
+        "kp",
+        "kd",
+        "settle_band_deg",
+        "settle_band_m",
+        "null_space_damping",
+    },
     "targets": set(TARGET_KEYS),
     "limits": {"effort_Nm", "velocity_rad_s"},
     "ocp": {
@@ -222,7 +245,8 @@ _TARGET_NEEDS = {
     "ee_path_deviation_m": ("path",),
     "ee_final_orientation_deg": ("ee_target_rpy_deg",),
     "ee_orientation_path_deviation_deg": ("ee_target_rpy_deg",),
-    "passive_final_deg": ("passive_target_deg",),
+    "passive_final_deg": ("passive_target",),
+    "passive_final_m": ("passive_target",),
 }
 
 
@@ -254,7 +278,7 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
             "limit_weighting": plan.get("limit_weighting", False, kind=bool),
         }
         if task != "track-ee":
-            plan_table["passive_target_deg"] = plan.numbers("passive_target_deg", length=len(passive))
+            plan_table.update(_passive_target(plan, len(passive)))
         if task in ("track-ee", "track-ee-and-regulate"):
             plan_table["path"] = plan.choice("path", PATHS)
             plan_table["ee_target_m"] = plan.numbers("ee_target_m", length=3)
@@ -272,10 +296,11 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
     else:
         pd = top.table("pd", required=True)
         pd_table = {
-            "passive_target_deg": pd.numbers("passive_target_deg", length=len(passive)),
+            **_passive_target(pd, len(passive)),
             "kp": pd.number("kp", non_negative=True),
             "kd": pd.number("kd", non_negative=True),
             "settle_band_deg": pd.number("settle_band_deg", 0.1, positive=True),
+            "settle_band_m": pd.number("settle_band_m", 0.001, positive=True),
             "null_space_damping": pd.number("null_space_damping", 0.0, non_negative=True),
         }
     mass = base.number("mass_kg", None, positive=True)
@@ -289,6 +314,7 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
             f"given without base.{missing}: give both (else the URDF's {missing.split('_')[0]} would be "
             "kept silently), e.g. mass_kg = 100.0 and inertia_diag_kg_m2 = [100.0, 100.0, 100.0]",
         )
+    q0, q0_units = joint_values(top, "q0")
     targets = top.table("targets")
     _check_target_keys(targets, plan_table, pd_table)
     limits = top.table("limits")
@@ -299,7 +325,8 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
         kind=kind,
         duration_s=top.number("duration_s", positive=True),
         passive=passive,
-        q0_deg=top.numbers("q0_deg"),
+        q0=q0,
+        q0_units=q0_units,
         base_pose=top.numbers("base_pose", [0.0] * 6, length=6),
         base_mass_kg=mass,
         base_inertia_diag_kg_m2=inertia,
@@ -316,15 +343,57 @@ def scenario_from_dict(data: dict, source: str = "<dict>") -> Scenario:
         source=source,
         ocp=ocp_table(top),
         task_pd=task_pd_table(top),
-        **_events_of(data, source),
+        **_events_of(data, source, len(q0)),
     )
 
 
-def _events_of(data: dict, source: str) -> dict:
+def joint_values(reader: _Reader, name: str, length: int | None = None) -> tuple[tuple, tuple]:
+    """``(values, units)`` of a per-joint key given as ``<name>_deg = [numbers]`` (degrees) or
+    ``<name> = ["-30 deg", "0.1 m", ...]`` (each with its unit; :func:`parse_joint_value`),
+    exactly one of the two; values in display units (``deg`` | ``m``)."""
+    deg_key = f"{name}_deg"
+    if deg_key in reader.data and name in reader.data:
+        raise reader.fail(name, f"given together with {deg_key}: give one of them")
+    if name not in reader.data:
+        values = reader.numbers(deg_key, length=length)
+        return values, ("deg",) * len(values)
+    raw = reader.get(name, kind=list)
+    if length is not None and len(raw) != length:
+        raise reader.fail(name, f"expected {length} values with units, got {len(raw)}")
+    try:
+        pairs = [parse_joint_value(f"{name}[{k}]", text) for k, text in enumerate(raw)]
+    except InvalidArgumentError as exc:
+        raise reader.fail(name, str(exc)) from None
+    return tuple(v for v, _ in pairs), tuple(u for _, u in pairs)
+
+
+def _passive_target(reader: _Reader, n_passive: int) -> dict:
+    values, units = joint_values(reader, "passive_target", n_passive)
+    return {"passive_target": values, "passive_target_units": units}
+
+
+def passive_target_of(scenario: Scenario) -> tuple[tuple, tuple] | None:
+    """``(values, units)`` of ``scenario``'s passive targets (its ``[pd]`` or ``[plan]`` table,
+    one per passive joint, in display units), or ``None`` when its task sets none."""
+    table = scenario.pd if scenario.kind == "pd" else scenario.plan
+    if "passive_target" not in table:
+        return None
+    return tuple(table["passive_target"]), tuple(table["passive_target_units"])
+
+
+def with_passive_target(scenario: Scenario, values, units) -> Scenario:
+    """``scenario`` with its passive targets replaced by ``values`` in ``units`` (display units,
+    one per passive joint)."""
+    key = "pd" if scenario.kind == "pd" else "plan"
+    table = {**getattr(scenario, key), "passive_target": tuple(values), "passive_target_units": tuple(units)}
+    return replace(scenario, **{key: table})
+
+
+def _events_of(data: dict, source: str, n_joints: int) -> dict:
     """``events``, ``locked``, ``recovery`` (:mod:`fsjf.scenarios.events.event_spec`), the schedule checked."""
     events, locked, recovery = parse_events(data, source)
     if events or locked:
-        check_events(events, data["passive"], locked, len(data["q0_deg"]), float(data["duration_s"]), source)
+        check_events(events, data["passive"], locked, n_joints, float(data["duration_s"]), source)
     return {"events": events, "locked": locked, "recovery": recovery}
 
 

@@ -13,7 +13,9 @@ Targets (name, unit, error):
 - ``ee_path_deviation`` [m]: ``max_k |p_ee(t_k) - p_desired(t_k)|`` over the samples;
 - ``ee_final_orientation`` [deg]: the angle of ``R_target^T R_ee(t_end)``;
 - ``ee_orientation_path_deviation`` [deg]: ``max_k`` angle of ``R_desired(t_k)^T R_ee(t_k)``;
-- ``passive_final_joint_<j>`` [deg]: ``|theta_j(t_end) - target|``, wrapped to [0, 180];
+- ``passive_final_joint_<j>`` [deg | m]: ``|theta_j(t_end) - target|``, wrapped to [0, 180]
+  deg for a revolute joint; in m, unwrapped, for a prismatic one (tolerance
+  ``passive_final_m``);
 - ``base_attitude_change`` [deg]: ``max_k`` angle of ``R_0(t_0)^T R_0(t_k)`` (the attitude held).
 
 Entries are JSON-ready dicts ``{name, wanted, reached, error, tolerance, met, unit}``
@@ -30,10 +32,10 @@ import numpy as np
 import pinocchio as pin
 
 from fsjf.coupling.partition import Partition
-from fsjf.errors import ShapeError
+from fsjf.errors import InvalidArgumentError, ShapeError
 from fsjf.robot.model import Robot
 from fsjf.robot.state import base_rotation
-from fsjf.scenarios.spec import Scenario
+from fsjf.scenarios.spec import Scenario, passive_target_of
 from fsjf.sim.replay import ee_positions
 from fsjf.sim.results import SimulationResult
 
@@ -44,6 +46,7 @@ DEFAULT_TOLERANCES = {
     "ee_final_orientation_deg": 0.1,
     "ee_orientation_path_deviation_deg": 0.1,
     "passive_final_deg": 0.1,
+    "passive_final_m": 0.001,
     "base_attitude_change_deg": 0.1,
 }
 
@@ -55,7 +58,8 @@ class Target:
     Attributes:
         name: the entry name (``passive_final_joint_4``, ``ee_final_position``, ...).
         kind: the ``[targets]`` key (:data:`fsjf.scenarios.spec.TARGET_KEYS`).
-        wanted: (3,) position [m], (3, 3) rotation, angle [deg], or 0 for deviations.
+        wanted: (3,) position [m], (3, 3) rotation, angle [deg] or displacement [m] of a
+            passive joint, or 0 for deviations.
         tolerance: largest allowed error, in ``unit``.
         unit: ``"m"`` or ``"deg"``.
         joint: the joint number (1-based) of a passive target, else ``None``.
@@ -76,7 +80,9 @@ def _tolerance(scenario: Scenario, key: str) -> float:
 def scenario_targets(scenario: Scenario) -> tuple[Target, ...]:
     """The targets of ``scenario``'s task (with overrides applied), in a fixed order.
 
-    Passive targets follow ``scenario.passive`` (the failure set that runs), one per joint.
+    Passive targets follow ``scenario.passive`` (the failure set that runs), one per joint,
+    each in its unit (deg, or m for a prismatic joint; checked against the robot by
+    :func:`fsjf.scenarios.joint_inputs.check_joint_inputs` before the run).
     """
     task = scenario.plan.get("task", "regulate-passive" if scenario.kind == "pd" else None)
     values = {**scenario.pd, **scenario.plan}
@@ -100,11 +106,11 @@ def scenario_targets(scenario: Scenario) -> tuple[Target, ...]:
         out.append(
             Target("ee_orientation_path_deviation", "ee_orientation_path_deviation_deg", 0.0, tol, "deg")
         )
-    for joint, angle in zip(scenario.passive, values.get("passive_target_deg") or (), strict=False):
-        tol = _tolerance(scenario, "passive_final_deg")
-        out.append(
-            Target(f"passive_final_joint_{joint}", "passive_final_deg", float(angle), tol, "deg", joint)
-        )
+    given = passive_target_of(scenario) or ((), ())
+    for joint, value, unit in zip(scenario.passive, *given, strict=False):
+        kind = f"passive_final_{unit}"
+        tol = _tolerance(scenario, kind)
+        out.append(Target(f"passive_final_joint_{joint}", kind, float(value), tol, unit, joint))
     if held:
         tol = _tolerance(scenario, "base_attitude_change_deg")
         out.append(Target("base_attitude_change", "base_attitude_change_deg", 0.0, tol, "deg"))
@@ -119,19 +125,47 @@ def _json(value):
     return float(value) if isinstance(value, (float, np.floating, int)) else value
 
 
+#: What every verdict entry's ``ratio`` is.
+RATIO_MEANING = "error / tolerance: met when <= 1 (for a joint limit: the limit use, 1 at the limit)"
+
+
 def target_entry(name: str, wanted, reached, error: float, tolerance: float, unit: str, **extra) -> dict:
-    """A verdict entry; ``met`` is ``error <= tolerance`` with a finite error (NaN misses)."""
+    """A verdict entry; ``met`` is ``error <= tolerance`` with a finite error (NaN misses).
+
+    ``ratio`` is ``error / tolerance`` (:data:`RATIO_MEANING`; ``None`` when not judged), the
+    one number by which fsjf ranks targets everywhere (CLI, atlas).  ``tolerance`` must be > 0.
+    """
     error = float(error)
+    tolerance = float(tolerance)
+    if not tolerance > 0.0:
+        raise InvalidArgumentError(f"tolerance of target {name}", tolerance, "a tolerance > 0")
+    finite = math.isfinite(error)
     return {
         "name": name,
         "wanted": _json(wanted),
         "reached": _json(reached),
-        "error": error if math.isfinite(error) else None,
-        "tolerance": float(tolerance),
-        "met": bool(math.isfinite(error) and error <= tolerance),
+        "error": error if finite else None,
+        "tolerance": tolerance,
+        "ratio": error / tolerance if finite else None,
+        "met": bool(finite and error <= tolerance),
         "unit": unit,
         **extra,
     }
+
+
+def entry_ratio(entry: dict) -> float:
+    """The ``ratio`` of a verdict entry (:data:`RATIO_MEANING`); ``inf`` when not judged.
+
+    Reads older entries without ``ratio`` as ``error / tolerance``."""
+    ratio = entry.get("ratio")
+    if ratio is None and entry.get("error") is not None and entry.get("tolerance"):
+        ratio = entry["error"] / entry["tolerance"]
+    return math.inf if ratio is None else float(ratio)
+
+
+def worst_entry(entries: list[dict]) -> dict | None:
+    """The entry with the largest :func:`entry_ratio` (the first on a tie), ``None`` when empty."""
+    return max(entries, key=entry_ratio, default=None)
 
 
 def rotation_angle_deg(r_a: np.ndarray, r_b: np.ndarray) -> float:
@@ -200,6 +234,9 @@ def judge_task(
         elif target.kind == "passive_final_deg":
             reached = math.degrees(q[-1, robot.q_index(target.joint)])
             error = abs((reached - wanted + 180.0) % 360.0 - 180.0)
+        elif target.kind == "passive_final_m":
+            reached = float(q[-1, robot.q_index(target.joint)])
+            error = abs(reached - wanted)
         elif target.kind == "base_attitude_change_deg":
             start = base_rotation(q[0])
             error = reached = max(rotation_angle_deg(start, base_rotation(qk)) for qk in q)
@@ -220,6 +257,13 @@ def _show(value) -> str:
 
 def missed_message(entry: dict) -> str:
     """One line saying which target was missed, by how much, against which tolerance."""
+    if "value_unit" in entry:  # a joint limit: its values in the joint's unit, its error the use
+        value_unit = entry["value_unit"]
+        return (
+            f"target {entry['name']} missed under the physics: joint {entry['at_joint']} reached "
+            f"{_show(entry['reached'])} {value_unit} at t = {entry['time_s']:.4g} s against its limit "
+            f"{_show(entry['wanted'])} {value_unit} ({entry['kind']}): limit use {_show(entry['error'])} > 1"
+        )
     unit = entry["unit"]
     error = "not judged (no reference)" if entry["error"] is None else f"{entry['error']:.3g} {unit}"
     where = f" (joint {entry['at_joint']})" if "at_joint" in entry else ""
@@ -255,12 +299,15 @@ def failure_set_text(partition: Partition) -> str:
 
 __all__ = [
     "DEFAULT_TOLERANCES",
+    "RATIO_MEANING",
     "Target",
     "apply_verdict",
+    "entry_ratio",
     "failure_set_text",
     "judge_task",
     "missed_message",
     "rotation_angle_deg",
     "scenario_targets",
     "target_entry",
+    "worst_entry",
 ]

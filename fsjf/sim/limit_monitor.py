@@ -116,6 +116,10 @@ class LimitReport:
         """(n_model,) the same [deg]."""
         return np.degrees(self.excursion_rad)
 
+    def worst_time_s(self, kind: str, k: int) -> float:
+        """Sample time [s] of the worst value of ``kind`` (:data:`KINDS`) at model joint index ``k``."""
+        return float(self.times_s[self._argmax[kind][k]])
+
     def violations(self, *, position_tolerance_rad: float = 0.0, fraction_tolerance: float = 0.0):
         """The limits broken, as a tuple of :class:`LimitViolation` (joint order, then
         :data:`KINDS` order): a position excursion > ``position_tolerance_rad``, a velocity
@@ -154,8 +158,9 @@ class LimitReport:
             )
             for kind, broken, value, limit in checks:
                 if broken:
-                    t = float(self.times_s[self._argmax[kind][k]])
-                    out.append(LimitViolation(joint, kind, float(value), float(limit), t))
+                    out.append(
+                        LimitViolation(joint, kind, float(value), float(limit), self.worst_time_s(kind, k))
+                    )
         return tuple(out)
 
     def to_dict(self, **tolerances) -> dict:

@@ -33,8 +33,9 @@ class ReplayReport:
 
     Attributes:
         result: the motion-driven simulation, sampled at the plan's times.
-        passive_final_deg: (p,) passive angles at the end of the replay [deg].
-        passive_error_deg: (p,) max over time of |replay - plan| per passive joint [deg].
+        passive_final: (p,) passive joint values at the end of the replay [rad | m].
+        passive_error: (p,) max over time of |replay - plan| per passive joint [rad | m]
+            (a prismatic joint's in m).
         ee_error_m: max over time of the ``ee`` position distance replay - plan [m].
         base_attitude_change_deg: rotation angle of the base from start to end of the
             replay [deg].
@@ -45,24 +46,13 @@ class ReplayReport:
     """
 
     result: SimulationResult
-    passive_final_deg: np.ndarray
-    passive_error_deg: np.ndarray
+    passive_final: np.ndarray
+    passive_error: np.ndarray
     ee_error_m: float
     base_attitude_change_deg: float
     plan_base_attitude_change_deg: float
     passive_torque_required_max_Nm: float
     passive_torque_required_Nm: np.ndarray
-
-    def summary(self) -> dict:
-        """JSON-ready dict with the keys of ``summary.json``'s ``replay`` entry."""
-        return {
-            "passive_final_deg": self.passive_final_deg.tolist(),
-            "passive_error_deg": self.passive_error_deg.tolist(),
-            "ee_error_m": float(self.ee_error_m),
-            "base_attitude_change_deg": float(self.base_attitude_change_deg),
-            "plan_base_attitude_change_deg": float(self.plan_base_attitude_change_deg),
-            "passive_torque_required_max_Nm": float(self.passive_torque_required_max_Nm),
-        }
 
 
 def attitude_change_deg(q_start, q_end) -> float:
@@ -145,15 +135,15 @@ def replay_plan(
         progress=progress,
     )
     planned_q = plan.q[: len(result.t)]  # the samples the replay reached (all, unless stopped early)
-    passive_error = np.degrees(np.abs(result.q[:, passive_q] - planned_q[:, passive_q]).max(axis=0))
+    passive_error = np.abs(result.q[:, passive_q] - planned_q[:, passive_q]).max(axis=0)
     ee_error = float(
         np.linalg.norm(ee_positions(robot, result.q) - ee_positions(robot, planned_q), axis=1).max()
     )
     tau_needed = planned_torques(robot, plan)[:, partition.passive_indices]
     return ReplayReport(
         result=result,
-        passive_final_deg=np.degrees(result.q[-1, passive_q]),
-        passive_error_deg=passive_error,
+        passive_final=result.q[-1, passive_q].copy(),
+        passive_error=passive_error,
         ee_error_m=ee_error,
         base_attitude_change_deg=attitude_change_deg(result.q[0], result.q[-1]),
         plan_base_attitude_change_deg=attitude_change_deg(plan.q[0], plan.q[-1]),

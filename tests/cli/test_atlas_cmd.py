@@ -111,6 +111,6 @@ def test_a_failed_cell_warns_and_exits_1(tmp_path, capsys):
     )
     captured = capsys.readouterr()
     warnings = [line for line in captured.err.splitlines() if "warning" in line]
-    assert code == 1 and len(warnings) == 2 and all("failed" in w and "q0_deg" in w for w in warnings)
+    assert code == 1 and len(warnings) == 2 and all("failed" in w and "q0" in w for w in warnings)
     report = json.loads((out / "atlas.json").read_text())
     assert report["counts"]["failed"] == 2 and "! failed" in (out / "atlas.md").read_text()

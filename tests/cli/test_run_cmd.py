@@ -36,7 +36,7 @@ def test_a_missed_target_warns_exits_1_and_still_writes_the_files(tmp_path, caps
     assert limits["name"] == "joint_position_limits" and limits["met"]  # 2 s: within the range
     assert summary["completed"] and summary["task_met"] is False and not entry["met"]
     # judged on the physics: the final angle of joint 1 is what the simulation reached
-    assert entry["reached"] == pytest.approx(summary["replay"]["passive_final_deg"][0], abs=1e-12)
+    assert entry["reached"] == pytest.approx(summary["passive"][0]["final"], abs=1e-12)
     assert entry["error"] == pytest.approx(abs(entry["reached"] - (-30.0)), abs=1e-12)
     assert entry["error"] > entry["tolerance"] == 0.1
     warnings = [line for line in _lines(captured.err) if "warning" in line]
@@ -45,7 +45,8 @@ def test_a_missed_target_warns_exits_1_and_still_writes_the_files(tmp_path, caps
 
 @pytest.fixture(scope="module")
 def joint_4_exact(tmp_path_factory):
-    """The issue-12 run: the exact planner's PD fallback with joint 4 passive (the full 40 s)."""
+    """The exact planner's PD fallback with joint 4 passive (the full 40 s), attempted although
+    the ee target is out of reach (``--attempt-infeasible``)."""
     out = tmp_path_factory.mktemp("p4") / "run"
     err, std = io.StringIO(), io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(std):
@@ -57,12 +58,25 @@ def joint_4_exact(tmp_path_factory):
                 "4",
                 "--planner",
                 "exact",
+                "--attempt-infeasible",
                 "--out",
                 str(out),
                 "--json",
             ]
         )
     return status, json.loads(std.getvalue()), err.getvalue(), out
+
+
+def test_an_unreachable_ee_target_stops_before_planning_and_says_so(tmp_path, capsys):
+    out = tmp_path / "run"
+    status = main(["run", "track-ee-and-regulate", "--passive", "4", "--out", str(out), "--json"])
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)
+    assert status == 1 and summary["task_met"] is False and summary["completed"] is False
+    assert summary["planner"] is None and summary["t_end_s"] == 0.0  # nothing was solved or run
+    assert "out of reach" in summary["stop_reason"] and "--attempt-infeasible" in summary["stop_reason"]
+    assert any("not run" in line and "infeasible for any planner" in line for line in _lines(captured.err))
+    assert json.loads((out / "summary.json").read_text())["task_met"] is False
 
 
 def test_the_pd_fallback_misses_the_ee_target_and_says_so(joint_4_exact):
@@ -183,3 +197,28 @@ def test_no_refine_reaches_the_ocp_settings():
         ocp_overrides(parser.parse_args(["run", "regulate-passive", "--no-refine"]), 40.0)["refine"] is False
     )
     assert ocp_overrides(parser.parse_args(["run", "regulate-passive"]), 40.0)["refine"] is None  # the file's
+
+
+def test_an_exceeded_urdf_velocity_limit_is_a_missed_target_naming_the_joint(tmp_path, capsys):
+    """Issue 22's case: a URDF joint limited to 0.01 rad/s that the run drives faster."""
+    import numpy as np
+    from conftest import ssrms_urdf_with_limits
+
+    urdf = ssrms_urdf_with_limits(tmp_path, 1, f"velocity_limit_deg_s = {float(np.degrees(0.01))!r}")
+    capsys.readouterr()  # what fsjf urdf printed
+    out = tmp_path / "run"
+    status = main(["run", str(_short_pd(tmp_path)), "--robot", str(urdf), "--out", str(out), "--json"])
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)
+    assert status == 1 and summary["task_met"] is False
+    entries = {e["name"]: e for e in summary["task"]}
+    assert entries["joint_position_limits"]["met"]  # 2 s: inside the range; the rate alone misses
+    velocity = entries["joint_velocity_limits"]
+    rate = np.load(out / "result.npz")["v"][:, 6]  # joint 1's rate [rad/s] (6 base rows first)
+    worst = int(np.argmax(np.abs(rate)))
+    assert not velocity["met"] and velocity["at_joint"] == 1
+    assert velocity["reached"] == pytest.approx(np.degrees(abs(rate[worst])), rel=1e-9)  # [deg/s]
+    assert velocity["ratio"] == pytest.approx(abs(rate[worst]) / 0.01, rel=1e-9) and velocity["ratio"] > 1
+    assert velocity["time_s"] == pytest.approx(np.load(out / "result.npz")["t"][worst])
+    warned = [line for line in captured.err.splitlines() if "joint_velocity_limits" in line]
+    assert len(warned) == 1 and "joint 1" in warned[0]

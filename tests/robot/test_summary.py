@@ -14,7 +14,8 @@ from fsjf.robot.summary import ee_pose_world, model_summary
 def test_summary_masses_and_locked(ssrms):
     robot = load_robot(locked={4: np.radians(-60.0), 7: 0.0})
     q = make_configuration(robot, np.radians(PAPER_Q_DEG[[0, 1, 2, 4, 5]]))
-    s = model_summary(robot, q, PAPER_Q_DEG)
+    s = model_summary(robot, q, np.radians(PAPER_Q_DEG))
+    assert [j["q"] for j in s["joints"]] == pytest.approx(PAPER_Q_DEG) and s["joints"][3]["q_unit"] == "deg"
     assert s["nv"] == 11 and s["locked"] == {"4": pytest.approx(-60.0), "7": 0.0}
     assert sum(s["link_masses_kg"]) + s["base"]["mass_kg"] == pytest.approx(s["total_mass_kg"])
     # locking at the configuration's own angles leaves the ee where it was

@@ -30,8 +30,11 @@ def _run(runs, name, planner):
 def test_pd_regulate_follows_the_closed_form(runs):
     run = _run(runs, "pd-regulate", "exact")
     s = run.summary
-    assert s["pd"]["closed_form_max_deviation_deg"] < 1e-4
-    assert abs(s["passive_final_deg"][0] - (-30.0)) < 0.1
+    assert s["pd"]["closed_form_max_deviation"][0]["max"] < 1e-4
+    assert s["pd"]["closed_form_max_deviation"][0]["unit"] == "deg"
+    assert abs(s["passive"][0]["final"] - (-30.0)) < 0.1 and s["passive"][0]["unit"] == "deg"
+    # the headline is the physics: its last sample
+    assert s["passive"][0]["final"] == pytest.approx(np.degrees(run.physics.q[-1, 7]), abs=1e-12)
     # the settling time of the simulation is the one of e'' + K_D e' + K_P e = 0
     assert s["pd"]["settling_time_s"] == s["pd"]["closed_form_settling_time_s"]
     assert s["completed"] and s["t_end_s"] == 40.0
@@ -41,35 +44,40 @@ def test_pd_regulate_follows_the_closed_form(runs):
 @pytest.mark.parametrize("name", sorted(n for n in known_scenarios() if not load_scenario(n).events))
 def test_exact_planner_meets_the_physics(runs, name):
     s = _run(runs, name, "exact").summary
-    assert max(s["replay"]["passive_error_deg"]) <= 0.05, s["replay"]
-    if s["replay"]["ee_error_m"] is not None:
-        assert s["replay"]["ee_error_m"] <= 1e-3
+    deviation = s["plan_deviation"]
+    if deviation is None:  # a PD run has no plan: its reference is the closed form of eq 82
+        assert load_scenario(name).kind == "pd"
+        assert max(r["max"] for r in s["pd"]["closed_form_max_deviation"]) <= 0.05, s["pd"]
+    else:
+        assert max(r["max"] for r in deviation["passive"]) <= 0.05, deviation
+        if deviation["ee_max_m"] is not None:
+            assert deviation["ee_max_m"] <= 1e-3
     assert s["status"] == 0
     # the verdict judges the physics: its passive angles are the replay's final angles
     for entry in s["task"]:
         if "joint" in entry:
             k = s["passive_joints"].index(entry["joint"])
-            assert entry["reached"] == pytest.approx(s["replay"]["passive_final_deg"][k], abs=1e-9)
+            assert entry["reached"] == pytest.approx(s["passive"][k]["final"], abs=1e-9)
     task = {entry["name"]: entry for entry in s["task"]}
     missed = {n for n, e in task.items() if not e["met"]}
     # the exact plan leaves the arc near the singularity (DLS): missed, not hidden
     expected = {"ee_path_deviation", "ee_orientation_path_deviation"} if name == "track-ee" else set()
     assert missed - {"joint_position_limits"} == expected, s["task"]
     assert s["title"].endswith(" passive") and s["task_met"] is (not missed)
-    # the joint-limit target is the physics' excursion beyond the robot's range, recomputed here
+    # the joint-limit target is the physics' limit use, |q - mid-range| / half-range, recomputed here
     run = _run(runs, name, "exact")
     q = run.physics.q[:, [run.robot.q_index(j) for j in run.robot.joint_numbers]]
     lower, upper = run.robot.limits.lower_rad, run.robot.limits.upper_rad
-    excursion_deg = np.degrees(max(0.0, (q - upper).max(), (lower - q).max()))
-    assert task["joint_position_limits"]["error"] == pytest.approx(excursion_deg, abs=1e-9)
-    assert task["joint_position_limits"]["met"] == bool(excursion_deg == 0.0)
+    use = (np.abs(q - 0.5 * (lower + upper)) / (0.5 * (upper - lower))).max()
+    assert task["joint_position_limits"]["error"] == pytest.approx(use, rel=1e-12)
+    assert task["joint_position_limits"]["met"] == bool(use <= 1.0)
 
 
 def test_exact_planner_switches_to_second_order_for_joint_4(runs):
     s = _run(runs, "regulate-passive", "exact").summary
     assert "second-order" in s["method"]
     assert any("[4]" in note for note in s["notes"])
-    assert s["replay"]["passive_final_deg"] == pytest.approx([-30.0, -30.0], abs=0.05)
+    assert [r["final"] for r in s["passive"]] == pytest.approx([-30.0, -30.0], abs=0.05)
 
 
 @pytest.mark.parametrize("name", ["regulate-passive", "track-ee-and-regulate"])
@@ -77,17 +85,17 @@ def test_paper_planner_reports_its_replay_errors(runs, name):
     s = _run(runs, name, "paper").summary
     assert "paper" in s["method"]
     # the plan meets its own target, the physics does not: both are reported
-    assert s["passive_final_deg"] == pytest.approx(s["passive_target_deg"], abs=1e-3)
-    assert max(s["replay"]["passive_error_deg"]) > 1.0
-    assert s["replay"]["passive_torque_required_max_Nm"] > 0.0
+    targets = [r["target"] for r in s["passive"]]
+    assert [r["plan_final"] for r in s["passive"]] == pytest.approx(targets, abs=1e-3)
+    assert max(r["max"] for r in s["plan_deviation"]["passive"]) > 1.0
+    assert s["plan_passive_effort_required_max"] > 0.0
     # the plan's passive angles meet the target, the physics' do not: the verdict is the physics'
     missed = [e for e in s["task"] if "joint" in e and not e["met"]]
     assert missed and s["task_met"] is False
     for entry in missed:
         k = s["passive_joints"].index(entry["joint"])
-        assert entry["error"] == pytest.approx(
-            abs(s["replay"]["passive_final_deg"][k] - s["passive_target_deg"][k]), abs=1e-9
-        )
+        assert entry["error"] == pytest.approx(abs(s["passive"][k]["final"] - targets[k]), abs=1e-9)
+        assert entry["error"] == pytest.approx(s["passive"][k]["final_error"], abs=1e-12)
 
 
 def test_cli_run_writes_outputs(tmp_path):
@@ -107,22 +115,24 @@ def test_cli_run_writes_outputs(tmp_path):
         "scenario",
         "planner",
         "passive_joints",
-        "passive_target_deg",
-        "passive_final_deg",
-        "replay",
+        "passive",
+        "ee_final_m",
+        "base_attitude_change_deg",
+        "passive_effort_max",
         "momentum_drift",
         "peak_active_torque_Nm",
         "wall_s",
     ):
         assert key in summary
-    for key in (
-        "passive_final_deg",
-        "passive_error_deg",
-        "ee_error_m",
-        "base_attitude_change_deg",
-        "passive_torque_required_max_Nm",
-    ):
-        assert key in summary["replay"]
+    assert set(summary["passive"][0]) == {
+        "joint",
+        "type",
+        "unit",
+        "target",
+        "final",
+        "final_error",
+        "plan_final",
+    }
     assert json.loads((out / "summary.json").read_text()) == summary | {"files": summary["files"]}
     assert (out / "result.npz").is_file() and list(out.glob("*.png"))
 
@@ -183,6 +193,9 @@ def test_a_failed_integration_is_reported_not_hidden(tmp_path, monkeypatch, caps
     assert summary["completed"] is False
     assert summary["t_end_s"] < T_SINGULAR
     assert summary["status"] == -1 and "step size" in summary["message"]
+    # in words, with the time: never the integrator's message alone
+    assert summary["stop_reason"].startswith(f"the integrator failed at t = {summary['t_end_s']:.4g} s")
+    assert "too stiff" in summary["stop_reason"] and summary["task_met"] is False
     assert any("truncated run" in w for w in summary["warnings"])
     assert "stopped at t =" in captured.err and "truncated run" in captured.err
     assert (out / "result.npz").is_file()

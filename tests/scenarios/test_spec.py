@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from fsjf.errors import ScenarioError, UnknownScenarioError
@@ -28,11 +30,12 @@ def test_shipped_scenarios():
     for name in PAPER_SCENARIOS:
         s = load_scenario(name)
         assert s.name == name and s.duration_s == 40.0
-        assert s.q0_deg == (-50.0, -170.0, 150.0, -60.0, 130.0, 170.0, 0.0)
+        assert s.q0 == (-50.0, -170.0, 150.0, -60.0, 130.0, 170.0, 0.0) and s.q0_units == ("deg",) * 7
     assert load_scenario("regulate-passive").passive == (1, 4)
     assert load_scenario("regulate-passive").base_mass_kg == 100.0
     pd = load_scenario("pd-regulate")
-    assert pd.pd["kp"] == 0.1 and pd.pd["kd"] == 0.5 and pd.pd["passive_target_deg"] == (-30.0,)
+    assert pd.pd["kp"] == 0.1 and pd.pd["kd"] == 0.5 and pd.pd["passive_target"] == (-30.0,)
+    assert pd.pd["passive_target_units"] == ("deg",)
     assert pd.base_mass_kg is None  # the Table 2 base of the URDF
 
 
@@ -119,7 +122,7 @@ def test_as_scenario_takes_a_scenario_a_name_or_a_path(tmp_path):
     assert as_scenario(by_name) is by_name
     path = tmp_path / "pd.toml"
     path.write_bytes(scenario_dir().joinpath("pd-regulate.toml").read_bytes())
-    assert as_scenario(path).q0_deg == by_name.q0_deg
+    assert as_scenario(path).q0 == by_name.q0
     with pytest.raises(InvalidArgumentError, match="scenario=3"):
         as_scenario(3)
 
@@ -134,3 +137,41 @@ def test_plan_limit_weighting_is_a_boolean_defaulting_to_false():
     plan["plan"]["limit_weighting"] = "yes"
     with pytest.raises(ScenarioError, match="'plan.limit_weighting': expected bool"):
         scenario_from_dict(plan, "bad.toml")
+
+
+def test_joint_values_carry_their_units():
+    data = _base()
+    del data["q0_deg"], data["pd"]["passive_target_deg"]
+    data["q0"] = ["0 deg", "0.5rad", "0.2 m", "200 mm", "-10deg", "0 deg", "1e1 deg"]
+    data["pd"]["passive_target"] = ["-30 deg"]
+    s = scenario_from_dict(data)
+    assert s.q0 == pytest.approx((0.0, math.degrees(0.5), 0.2, 0.2, -10.0, 0.0, 10.0), rel=1e-15)
+    assert s.q0_units == ("deg", "deg", "m", "m", "deg", "deg", "deg")
+    assert s.pd["passive_target"] == (-30.0,) and s.pd["passive_target_units"] == ("deg",)
+
+
+@pytest.mark.parametrize(
+    ("edit", "key"),
+    [
+        (lambda d: d.update(q0=["0 deg"] * 7), "'q0': given together with q0_deg"),
+        (lambda d: d["pd"].update(passive_target=["3 furlongs"]), "'pd.passive_target': given together"),
+        (
+            lambda d: (d["pd"].pop("passive_target_deg"), d["pd"].update(passive_target=["3 furlongs"])),
+            "furlongs",
+        ),
+        (
+            lambda d: (d["pd"].pop("passive_target_deg"), d["pd"].update(passive_target=["10"])),
+            "with its unit",
+        ),
+        (
+            lambda d: (d["pd"].pop("passive_target_deg"), d["pd"].update(passive_target=["1 m", "2 m"])),
+            "expected 1 values",
+        ),
+        (lambda d: (d.pop("q0_deg"), d.update(q0=["nan deg"] * 7)), "a finite number"),
+    ],
+)
+def test_malformed_joint_values_name_the_key(edit, key):
+    data = _base()
+    edit(data)
+    with pytest.raises(ScenarioError, match=key):
+        scenario_from_dict(data, "bad.toml")

@@ -10,19 +10,21 @@ import pinocchio as pin
 import pytest
 
 from fsjf.coupling.partition import Partition
-from fsjf.errors import ScenarioError
+from fsjf.errors import InvalidArgumentError, ScenarioError
 from fsjf.robot.state import make_configuration
 from fsjf.scenarios import known_scenarios, load_scenario, scenario_from_dict
 from fsjf.scenarios.targets import (
     DEFAULT_TOLERANCES,
     Target,
     apply_verdict,
+    entry_ratio,
     failure_set_text,
     judge_task,
     missed_message,
     rotation_angle_deg,
     scenario_targets,
     target_entry,
+    worst_entry,
 )
 from fsjf.sim.replay import ee_positions
 from fsjf.sim.results import SimulationResult
@@ -155,10 +157,23 @@ def test_entries_and_the_verdict():
     nan = target_entry("x", 0.0, math.nan, math.nan, 1.0, "m")
     assert not nan["met"] and nan["error"] is None  # a NaN never meets a tolerance
     ok = target_entry("y", 1.0, 1.0, 0.0, 0.1, "deg")
-    assert ok["met"] and set(ok) == {"name", "wanted", "reached", "error", "tolerance", "met", "unit"}
-    extra = target_entry(
-        "joint 2 position limit", [-1.0, 1.0], 1.2, 0.2, 0.0, "rad"
-    )  # e.g. issue 14's monitor
+    assert ok["met"] and set(ok) == {
+        "name",
+        "wanted",
+        "reached",
+        "error",
+        "tolerance",
+        "ratio",
+        "met",
+        "unit",
+    }
+    assert ok["ratio"] == 0.0 and nan["ratio"] is None
+    extra = target_entry("joint 2 position limit", [-1.0, 1.0], 1.2, 0.2, 0.05, "rad")
+    assert extra["ratio"] == pytest.approx(4.0) and entry_ratio(extra) == pytest.approx(4.0)
+    assert entry_ratio(nan) == math.inf and worst_entry([ok, extra, nan]) is nan
+    assert worst_entry([ok, extra]) is extra and worst_entry([]) is None
+    with pytest.raises(InvalidArgumentError, match="a tolerance > 0"):
+        target_entry("z", 0.0, 0.0, 0.0, 0.0, "m")  # a ratio needs a tolerance
     summary = {"warnings": ["earlier"]}
     apply_verdict(summary, [ok, extra], completed=True)
     assert summary["task_met"] is False and summary["task"] == [ok, extra]

@@ -38,7 +38,7 @@ def plans(ssrms_light):
 def test_exact_plan_replays_to_itself(plans):
     robot, part, out = plans
     plan, rep = out["exact"]
-    assert rep.passive_error_deg.max() < 1e-3
+    assert np.degrees(rep.passive_error).max() < 1e-3
     assert rep.ee_error_m < 1e-3  # issue 5's 1 mm
     assert rep.base_attitude_change_deg == pytest.approx(rep.plan_base_attitude_change_deg, abs=1e-3)
     # the replay's passive torque is zero and its momentum stays zero
@@ -57,7 +57,7 @@ def test_exact_plan_replays_to_itself(plans):
 def test_paper_plan_is_not_what_the_physics_does(plans):
     _, _, out = plans
     plan, rep = out["paper"]
-    assert rep.passive_error_deg.max() > 1.0
+    assert np.degrees(rep.passive_error).max() > 1.0
     # rnea of the planned motion: the exact plan needs ~0 at the free joint (what remains is
     # the spline differentiation of 0.05 s samples), the paper's plan needs a real torque
     assert out["exact"][1].passive_torque_required_max_Nm < 0.05 * rep.passive_torque_required_max_Nm

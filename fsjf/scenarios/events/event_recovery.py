@@ -33,6 +33,7 @@ from fsjf.coupling.partition import Partition
 from fsjf.coupling.terms import mass_matrix
 from fsjf.motion.ocp import OcpPlan, OcpTask, OcpWeights, plan_ocp
 from fsjf.motion.reachability import check_ee_reachability
+from fsjf.robot.joint_units import joint_units
 from fsjf.robot.model import Robot, load_robot
 from fsjf.scenarios.planners.ocp_task import DEFAULT_KNOTS, DEFAULT_MAX_ITERATIONS, DEFAULT_POSITION_BOUND_DEG
 from fsjf.sim.brakes import constrained_acceleration
@@ -88,14 +89,14 @@ def _task_rows(scenario, free) -> int:
 
 
 def replan(
-    robot: Robot, scenario, t_s: float, q: np.ndarray, v: np.ndarray, modes: dict, ee_target_m, passive_targets_deg,
+    robot: Robot, scenario, t_s: float, q: np.ndarray, v: np.ndarray, modes: dict, ee_target_m, passive_targets_si,
     *, t_eval: np.ndarray, overrides: dict | None = None, rtol: float = 1e-12, atol: float = 1e-12,
 ) -> Recovery:  # fmt: skip
     """Re-plan and execute from ``(q (nq,), v (nv,))`` at ``t_s`` under ``modes`` (module docstring).
 
     Args:
         ee_target_m: (3,) ee target at the end [m, inertial] or ``None``.
-        passive_targets_deg: ``{joint: deg}`` final angles of joints (kept where the joint is free).
+        passive_targets_si: ``{joint: rad | m}`` final values of joints (kept where the joint is free).
         t_eval: (N,) output times in [t_s, T] [s].
         overrides: ``knots``, ``max_iterations``, ``tau_max_Nm`` (``[recovery]`` / CLI).
     """
@@ -107,13 +108,16 @@ def replan(
     free = [k for k in reduced.joint_numbers if modes[k] == "free"]
     active = [k for k in reduced.joint_numbers if modes[k] == "active"]
     partition = Partition.for_robot(reduced, free)
-    targets = {k: math.radians(a) for k, a in (passive_targets_deg or {}).items() if k in free}
+    targets = {k: float(a) for k, a in (passive_targets_si or {}).items() if k in free}
     rows = (3 if ee_target_m is not None else 0) + len(targets)
     summary = {
         "t_s": float(t_s), "modes": {str(k): m for k, m in modes.items()}, "free_joints": free,
         "locked_joints": sorted(set(robot.joint_numbers) - set(reduced.joint_numbers)), "active_joints": active,
         "planner": "ocp", "ee_target_m": None if ee_target_m is None else list(ee_target_m),
-        "passive_targets_deg": {str(k): math.degrees(a) for k, a in targets.items()},
+        "passive_targets": {
+            str(k): {"value": joint_units(robot, k).to_display(a), "unit": joint_units(robot, k).position}
+            for k, a in targets.items()
+        },
         "why": "the arm is moving at the event: the exact first-order relation needs zero generalized "
         "momentum on every passive joint (see free_joint_generalized_momentum_Nms: a joint freed or braked "
         "mid-run carries some) and a start from rest, so the rest of the task is re-planned by "

@@ -35,8 +35,9 @@ from fsjf.scenarios.events.event_control import PDLaw, PlanTracker, switching
 from fsjf.scenarios.events.event_recovery import replan, stitch
 from fsjf.scenarios.events.event_report import event_records, momentum_continuity, peak_torques
 from fsjf.scenarios.events.event_spec import check_events, initial_modes, mode_events
+from fsjf.scenarios.headline import physics_headline
+from fsjf.scenarios.joint_inputs import passive_targets_si
 from fsjf.scenarios.limit_targets import judge_limits
-from fsjf.scenarios.planners.ocp_task import physics_summary
 from fsjf.scenarios.planners.planner_choice import choose_planner
 from fsjf.scenarios.planners.task_reference import (
     build_task,
@@ -65,7 +66,7 @@ def _nominal(robot: Robot, partition: Partition, scenario, q0, planner: str):
         )
     if scenario.kind == "pd":
         pd = scenario.pd
-        ref = constant_reference(np.radians(pd["passive_target_deg"]))
+        ref = constant_reference(passive_targets_si(robot, scenario))
         form = "paper" if planner == "paper" else "exact"
         law = PDLaw(robot, partition, ref, pd["kp"], pd["kd"], form)
         reason = "a PD scenario: its task is the PD law of eq 82" if planner == "auto" else None
@@ -106,12 +107,14 @@ def _verdict(robot, partition, scenario, physics, targets, trajectory, duration)
     return entries + limit_entries, limits, bool(completed)
 
 
-def _replay_summary(robot, partition, physics, passive_target, ee_target) -> dict:
-    """:func:`physics_summary`, its passive torque taken where those joints are free (a
-    locked joint's row holds its brake torque)."""
-    out = physics_summary(robot, partition, physics, passive_target, ee_target)
-    free = [physics.tau[physics.mode_of(j) == "free", robot.v_index(j)] for j in partition.passive]
-    out["passive_torque_required_max_Nm"] = max((float(np.abs(x).max()) for x in free if x.size), default=0.0)
+def _headline(robot, partition, physics, targets_si, ee_target) -> dict:
+    """:func:`~fsjf.scenarios.headline.physics_headline`, each passive joint's effort taken
+    where that joint is free (a locked joint's row holds its brake torque)."""
+    out = physics_headline(robot, partition, physics, targets_si, ee_target)
+    for record in out["passive_effort_max"]:
+        free = physics.tau[physics.mode_of(record["joint"]) == "free", robot.v_index(record["joint"])]
+        record["max"] = float(np.abs(free).max(initial=0.0))
+        record["meaning"] = "max |effort| while the joint is free"
     return out
 
 
@@ -145,6 +148,7 @@ def run_event_task(
     t_eval = np.linspace(0.0, duration, int(round(duration * samples_per_s)) + 1)
     common = {"t_eval": t_eval, "rtol": tol, "atol": tol, "scenario": scenario.name}
     targets = scenario_targets(scenario)
+    targets_si = passive_targets_si(robot, scenario)
     ee_target = scenario.plan.get("ee_target_m") or scenario.recovery.get("ee_target_m")
     notes, warnings = [], []
     open_loop = simulate_with_events(
@@ -165,8 +169,9 @@ def run_event_task(
                 if e.t_s == t_e:
                     modes[e.joint] = e.new_mode
             rest = np.concatenate([[t_e], t_eval[t_eval > t_e + 1e-9]])
-            passive_targets = dict(zip(scenario.passive, scenario.pd.get("passive_target_deg")
-                                       or scenario.plan.get("passive_target_deg") or (), strict=False))  # fmt: skip
+            passive_targets = (
+                {} if targets_si is None else dict(zip(scenario.passive, targets_si, strict=True))
+            )
             overrides = {**{k: scenario.recovery[k] for k in ("knots", "max_iterations") if k in scenario.recovery},
                          **{k: v for k, v in (ocp_overrides or {}).items() if v is not None}}  # fmt: skip
             recovery = replan(
@@ -199,22 +204,18 @@ def run_event_task(
             return None
         return float(np.linalg.norm(ee_positions(robot, run.q[-1:])[0] - np.asarray(ee_target)))
 
-    passive_target = scenario.pd.get("passive_target_deg") or scenario.plan.get("passive_target_deg")
     summary = {
         "scenario": scenario.name,
         "title": f"{scenario.title}: {failure_set_text(partition)} at the start, then joint-mode events",
         "planner": planner_used, "planner_requested": planner, "planner_reason": reason, "method": method,
         "passive_joints": list(partition.passive), "active_joints": list(partition.active),
         "locked_at_start": list(scenario.locked), "base_mass_kg": robot.base_mass_kg,
-        "passive_target_deg": None if passive_target is None else list(passive_target),
-        "passive_final_deg": np.degrees(physics.q[-1, [robot.q_index(j) for j in partition.passive]]).tolist(),
-        "replay": _replay_summary(robot, partition, physics, passive_target, ee_target),
+        **_headline(robot, partition, physics, targets_si, ee_target),
         "events": event_records(robot, physics, scale),
         "momentum_continuity": momentum_continuity(robot, physics, scale),
         "momentum_drift": float(rel_drift * scale), "momentum_drift_relative": rel_drift, "momentum_scale": scale,
         "peak_active_torque_Nm": float(np.abs(physics.tau[:, partition.active_indices]).max()),
         "peak_torque_Nm": peak_torques(robot, physics),
-        "ee_final_error_m": ee_error(physics),
         "recovery": None if recovery is None else recovery.summary,
         "without_recovery": {
             "meaning": "open loop after the first event: the old plan's active torques continue "

@@ -3,8 +3,10 @@
 A :class:`RunData` wraps a :class:`~fsjf.scenarios.runner.ScenarioRun`: the PHYSICS track
 (the zero-torque simulation) and, for first-order runs, the PLAN track, each with ``t``
 (N,) [s], ``q`` (N, nq) and ``v`` (N, nv) in Pinocchio's free-flyer layout, plus the
-passive reference, targets and monitors.  Joint quantities come out in deg, deg/s and
-deg/s^2 for the paper's 1-based joint numbers; positions in m (inertial frame);
+passive reference, targets and monitors.  Joint quantities come out in each joint's display
+unit (:mod:`fsjf.robot.joint_units`): deg, deg/s and deg/s^2 for a revolute joint, m, m/s
+and m/s^2 for a prismatic one, for the paper's 1-based joint numbers; :meth:`RunData.axis_label`
+names an axis's unit; positions in m (inertial frame);
 attitudes as roll-pitch-yaw [deg] in the ``pin.rpy`` convention, unwrapped over time.
 
 Accelerations of the physics are exact, not finite differences: ``pin.aba(q, v, tau)``
@@ -23,8 +25,10 @@ import numpy as np
 import pinocchio as pin
 from scipy.interpolate import CubicSpline
 
+from fsjf.robot.joint_units import joint_units
 from fsjf.robot.state import base_rotation
 from fsjf.scenarios.figures.style import PHYSICS, PLAN
+from fsjf.scenarios.spec import passive_target_of
 from fsjf.sim.monitors import monitor
 from fsjf.sim.replay import ee_positions
 
@@ -103,35 +107,63 @@ class RunData:
         plan = self.run.plan
         return CubicSpline(plan.t, plan.v, axis=0).derivative()(plan.t)
 
-    # joint quantities [deg, deg/s, deg/s^2]
-    def angles_deg(self, track: Track, joints) -> np.ndarray:
-        return np.degrees(track.q[:, [self.robot.q_index(j) for j in joints]])
+    # joint quantities in each joint's unit [deg, deg/s, deg/s^2 | m, m/s, m/s^2]
+    def to_display(self, values: np.ndarray, joints) -> np.ndarray:
+        """(N, len(joints)) SI joint values [rad... | m...] in each joint's display unit."""
+        scale = np.array([1.0 if joint_units(self.robot, j).prismatic else np.degrees(1.0) for j in joints])
+        return np.asarray(values, dtype=float) * scale
 
-    def rates_deg(self, track: Track, joints) -> np.ndarray:
-        return np.degrees(track.v[:, [self.robot.v_index(j) for j in joints]])
+    def positions(self, track: Track, joints) -> np.ndarray:
+        """(N, len(joints)) joint positions [deg | m]."""
+        return self.to_display(track.q[:, [self.robot.q_index(j) for j in joints]], joints)
 
-    def accels_deg(self, track: Track, joints) -> np.ndarray:
-        return np.degrees(track.a[:, [self.robot.v_index(j) for j in joints]])
+    def rates(self, track: Track, joints) -> np.ndarray:
+        """(N, len(joints)) joint rates [deg/s | m/s]."""
+        return self.to_display(track.v[:, [self.robot.v_index(j) for j in joints]], joints)
+
+    def accels(self, track: Track, joints) -> np.ndarray:
+        """(N, len(joints)) joint accelerations [deg/s^2 | m/s^2]."""
+        return self.to_display(track.a[:, [self.robot.v_index(j) for j in joints]], joints)
+
+    def axis_label(self, joints, quantity: str) -> str:
+        """The y label of an axis plotting ``joints``' ``quantity``: ``"position"``,
+        ``"velocity"``, ``"acceleration"``, ``"deviation"`` or ``"effort"``, with the unit of the
+        joints (``"angle [deg]"``, ``"displacement [m]"``; mixed: ``"... [deg; m: joint 3]"``)."""
+        kinds = {
+            "position": ("angle", "displacement", "deg", "m"),
+            "deviation": ("deviation", "deviation", "deg", "m"),
+            "velocity": ("velocity", "velocity", "deg/s", "m/s"),
+            "acceleration": ("acceleration", "acceleration", "deg/s$^2$", "m/s$^2$"),
+            "effort": ("torque", "force", "N m", "N"),
+        }
+        angular, linear, angular_unit, linear_unit = kinds[quantity]
+        prismatic = [j for j in joints if joint_units(self.robot, j).prismatic]
+        if not prismatic:
+            return f"{angular} [{angular_unit}]"
+        if len(prismatic) == len(joints):
+            return f"{linear} [{linear_unit}]"
+        listed = ", ".join(map(str, prismatic))
+        return f"{angular} [{angular_unit}; {linear_unit}: joint {listed}]"
 
     def ee_m(self, track: Track) -> np.ndarray:
         return ee_positions(self.robot, track.q)
 
     @cached_property
     def reference(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """(theta_d [deg] (N, p), thetadot_d [deg/s] (N, p)) at the physics times, or None."""
+        """(theta_d (N, p) [deg | m], thetadot_d (N, p) [deg/s | m/s]) of the passive joints at
+        the physics times, or None."""
         if self.run.reference is None:
             return None
         values = [self.run.reference(float(t)) for t in self.physics.t]
         theta = np.array([np.atleast_1d(v[0]) for v in values], dtype=float)
         rate = np.array([np.atleast_1d(v[1]) for v in values], dtype=float)
-        return np.degrees(theta), np.degrees(rate)
+        return self.to_display(theta, self.passive), self.to_display(rate, self.passive)
 
     @cached_property
-    def passive_targets_deg(self) -> list[float] | None:
-        scenario = self.run.scenario
-        table = scenario.pd if scenario.kind == "pd" else scenario.plan
-        targets = table.get("passive_target_deg")
-        return None if targets is None else list(targets)
+    def passive_targets(self) -> list[tuple[float, str]] | None:
+        """``[(target, unit), ...]`` of the passive joints in display units, or None."""
+        given = passive_target_of(self.run.scenario)
+        return None if given is None else list(zip(*given, strict=True))
 
     @cached_property
     def monitor(self) -> dict:

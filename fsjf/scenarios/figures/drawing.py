@@ -15,6 +15,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from fsjf.robot.joint_units import joint_units
+
 if TYPE_CHECKING:
     from fsjf.scenarios.figures.data import RunData, Track
 
@@ -81,16 +83,16 @@ def plot_reference(ax, data: RunData, values: np.ndarray, joints) -> None:
 
 
 def plot_targets(ax, data: RunData) -> None:
-    targets = data.passive_targets_deg
+    targets = data.passive_targets
     if targets is None:
         return
-    for k, (joint, target) in enumerate(zip(data.passive, targets, strict=True)):
+    for k, (joint, (target, unit)) in enumerate(zip(data.passive, targets, strict=True)):
         ax.axhline(
             target,
             color=COLORS[k % len(COLORS)],
             linewidth=1.0,
             alpha=0.6,
-            label=f"target joint {joint}: {target:g} deg",
+            label=f"target joint {joint}: {target:g} {unit}",
         )
 
 
@@ -100,7 +102,7 @@ LIMIT_MARGIN = 0.5
 
 def plot_limits(ax, data: RunData, joints, kind: str) -> None:
     """Thin dashed lines at the joints' limits, in each joint's colour: ``kind`` is
-    ``"position"`` (angles [deg]) or ``"effort"`` (torques +-limit [N m]).
+    ``"position"`` (each joint's range, [deg | m]) or ``"effort"`` (+-limit [N m | N]).
 
     Unbounded limits draw nothing, and so does a limit farther from the plotted data than
     :data:`LIMIT_MARGIN` of their span (a +-180 deg line would flatten a 10 deg motion);
@@ -115,7 +117,8 @@ def plot_limits(ax, data: RunData, joints, kind: str) -> None:
             continue
         i = limits.index(joint)
         if kind == "position":
-            values = np.degrees([limits.lower_rad[i], limits.upper_rad[i]])
+            units = joint_units(data.robot, joint)
+            values = np.array([units.to_display(limits.lower_rad[i]), units.to_display(limits.upper_rad[i])])
         else:
             values = np.array([-limits.effort_Nm[i], limits.effort_Nm[i]])
         for n, value in enumerate(values):

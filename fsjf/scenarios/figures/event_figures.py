@@ -41,7 +41,7 @@ def events_joints(fig: Figure, data: RunData) -> None:
     physics = data.run.physics
     modes = getattr(physics, "modes", None)
     for c, joint in enumerate(data.robot.joint_numbers):
-        angle = np.degrees(physics.q[:, data.robot.q_index(joint)])
+        angle = data.positions(physics, [joint])[:, 0]
         column = None if modes is None or not len(modes) else modes[:, physics.joint_numbers.index(joint)]
         if column is None:
             ax.plot(physics.t, angle, color=COLORS[c % 10], label=joint_label(joint))
@@ -54,7 +54,7 @@ def events_joints(fig: Figure, data: RunData) -> None:
                         label=joint_label(joint) if first else None)  # fmt: skip
                 first = False
     mark_events(ax, data)
-    ax.set_ylabel("joint angle [deg]")
+    ax.set_ylabel(data.axis_label(data.robot.joint_numbers, "position"))
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
               title="thick: active, thin: free, dashed: locked")  # fmt: skip
     panel_title(ax, "a", "joint angles (physics) with the event times")

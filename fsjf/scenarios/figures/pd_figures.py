@@ -13,6 +13,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from fsjf.motion.passive_pd import pd_error_closed_form
+from fsjf.robot.joint_units import joint_units
 from fsjf.scenarios.figures.data import RunData
 from fsjf.scenarios.figures.drawing import (
     COLORS,
@@ -25,35 +26,38 @@ from fsjf.scenarios.figures.drawing import (
     plot_targets,
     time_axis,
 )
+from fsjf.scenarios.joint_inputs import passive_targets_si
 
 
-def closed_form_passive_deg(t, targets_rad, theta0_rad, rate0_rad_s, kp: float, kd: float):
-    """Closed-form passive angles and accelerations of ``e'' + kd e' + kp e = 0``, ``e = target - theta``.
+def closed_form_passive(t, targets_si, theta0_si, rate0_si, kp: float, kd: float):
+    """Closed-form passive joint values and accelerations of ``e'' + kd e' + kp e = 0``,
+    ``e = target - theta``, in SI.
 
-    ``t`` (N,) [s]; ``targets_rad``, ``theta0_rad`` (p,) [rad] and ``rate0_rad_s`` (p,)
-    [rad/s] are the targets and the initial angles and rates of the passive joints.
-    Returns ``(theta_P (N, p) [deg], thetaddot_P (N, p) [deg/s^2])``.
+    ``t`` (N,) [s]; ``targets_si``, ``theta0_si`` (p,) [rad | m] and ``rate0_si`` (p,)
+    [rad/s | m/s] are the targets and the initial values and rates of the passive joints.
+    Returns ``(theta_P (N, p) [rad | m], thetaddot_P (N, p) [rad/s^2 | m/s^2])``.
     """
     angle, accel = [], []
-    for target, theta0, rate0 in zip(targets_rad, theta0_rad, rate0_rad_s, strict=True):
+    for target, theta0, rate0 in zip(targets_si, theta0_si, rate0_si, strict=True):
         e0, edot0 = target - theta0, -rate0
         # derivatives of a solution of a constant-coefficient linear ODE solve it too
         eddot0 = -kd * edot0 - kp * e0
         e3dot0 = -kd * eddot0 - kp * edot0
         angle.append(target - pd_error_closed_form(t, e0, edot0, kp, kd))
         accel.append(-pd_error_closed_form(t, eddot0, e3dot0, kp, kd))
-    return np.degrees(np.array(angle).T), np.degrees(np.array(accel).T)
+    return np.array(angle).T, np.array(accel).T
 
 
 def closed_form(data: RunData):
-    """Closed-form theta_P, thetaddot_P [deg, deg/s^2] (N, p) of the run's PD gains and targets."""
+    """Closed-form theta_P, thetaddot_P (N, p) [deg, deg/s^2 | m, m/s^2] of the run's PD gains and targets."""
     run = data.run
     kp, kd = run.summary["pd"]["kp"], run.summary["pd"]["kd"]
     t = data.physics.t
     q0 = data.physics.q[0, [data.robot.q_index(j) for j in data.passive]]
     v0 = data.physics.v[0, [data.robot.v_index(j) for j in data.passive]]
-    targets = np.radians(run.scenario.pd["passive_target_deg"])
-    return closed_form_passive_deg(t, targets, q0, v0, kp, kd)
+    targets = passive_targets_si(data.robot, run.scenario)
+    angle, accel = closed_form_passive(t, targets, q0, v0, kp, kd)
+    return data.to_display(angle, data.passive), data.to_display(accel, data.passive)
 
 
 def fig12(fig: Figure, data: RunData) -> None:
@@ -67,13 +71,13 @@ def fig12(fig: Figure, data: RunData) -> None:
         f"$K_D$ = {pd_summary['kd']:g})"
     )
 
-    physics_angle = data.angles_deg(data.physics, data.passive)
+    physics_angle = data.positions(data.physics, data.passive)
     for k, joint in enumerate(data.passive):
         color = COLORS[k % len(COLORS)]
         ax_q.plot(t, physics_angle[:, k], color=color, **PHYSICS, label=f"{joint_label(joint)}: physics")
         ax_q.plot(t, closed_angle[:, k], **closed, label=closed_label if k == 0 else None)
     plot_targets(ax_q, data)
-    band = pd_summary.get("settle_band_deg")
+    bands = [f"{b['band']:g} {b['unit']}" for b in pd_summary["settle_band"]]
     for k, (ts, tc) in enumerate(
         zip(pd_summary["settling_time_s"], pd_summary["closed_form_settling_time_s"], strict=True)
     ):
@@ -83,20 +87,21 @@ def fig12(fig: Figure, data: RunData) -> None:
                 color=COLORS[k % len(COLORS)],
                 linestyle="-.",
                 linewidth=1.3,
-                label=f"settled (within {band:g} deg), physics: {ts:.2f} s",
+                label=f"settled (within {bands[k]}), physics: {ts:.2f} s",
             )
         if tc is not None:
             ax_q.axvline(
                 tc, color="0.4", linestyle=":", linewidth=1.3, label=f"settled, closed form: {tc:.2f} s"
             )
-    ax_q.axvline(
-        28.1, color=COLORS[3], linestyle=(0, (1, 3)), linewidth=1.3, label="paper: settled at 28.1 s"
-    )
+    if data.run.scenario.name == "pd-regulate" and data.passive == (1,) and data.robot.name == "ssrms":
+        ax_q.axvline(
+            28.1, color=COLORS[3], linestyle=(0, (1, 3)), linewidth=1.3, label="paper: settled at 28.1 s"
+        )
     panel_title(ax_q, "a", "passive joint angle $\\theta_P$")
-    ax_q.set_ylabel("angle [deg]")
+    ax_q.set_ylabel(data.axis_label(data.passive, "position"))
     ax_q.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
 
-    physics_accel = data.accels_deg(data.physics, data.passive)
+    physics_accel = data.accels(data.physics, data.passive)
     for k, joint in enumerate(data.passive):
         ax_a.plot(
             t,
@@ -107,7 +112,7 @@ def fig12(fig: Figure, data: RunData) -> None:
         )
         ax_a.plot(t, closed_accel[:, k], **closed, label="closed form" if k == 0 else None)
     panel_title(ax_a, "b", "passive joint acceleration $\\ddot\\theta_P$")
-    ax_a.set_ylabel("acceleration [deg/s$^2$]")
+    ax_a.set_ylabel(data.axis_label(data.passive, "acceleration"))
     ax_a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
 
     for k, joint in enumerate(data.passive):
@@ -117,23 +122,23 @@ def fig12(fig: Figure, data: RunData) -> None:
             deviation,
             color=COLORS[k % len(COLORS)],
             **PHYSICS,
-            label=f"{joint_label(joint)}: max |dev| {np.abs(deviation).max():.2e} deg",
+            label=f"{joint_label(joint)}: max |dev| {np.abs(deviation).max():.2e} {joint_units(data.robot, joint).position}",
         )
     panel_title(ax_e, "c", "physics minus closed form (where the controller's model and the physics part)")
-    ax_e.set_ylabel("deviation [deg]")
+    ax_e.set_ylabel(data.axis_label(data.passive, "deviation"))
     time_axis(ax_e)
     ax_e.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
 
 
 def fig13(fig: Figure, data: RunData) -> None:
     ax_q, ax_a, ax_tau = fig.subplots(3, 1, sharex=True)
-    plot_joints(ax_q, data, data.active, data.angles_deg)
+    plot_joints(ax_q, data, data.active, data.positions)
     plot_limits(ax_q, data, data.active, "position")
     panel_title(ax_q, "a", "active joint angles $\\theta_A$")
-    ax_q.set_ylabel("angle [deg]")
-    plot_joints(ax_a, data, data.active, data.accels_deg)
+    ax_q.set_ylabel(data.axis_label(data.active, "position"))
+    plot_joints(ax_a, data, data.active, data.accels)
     panel_title(ax_a, "b", "active joint accelerations $\\ddot\\theta_A$")
-    ax_a.set_ylabel("acceleration [deg/s$^2$]")
+    ax_a.set_ylabel(data.axis_label(data.active, "acceleration"))
     torque_index = [data.robot.v_index(j) for j in data.active]
     tau = data.run.physics.tau[:, torque_index]
     for k, joint in enumerate(data.active):
@@ -142,10 +147,10 @@ def fig13(fig: Figure, data: RunData) -> None:
         )
     plot_limits(ax_tau, data, data.active, "effort")
     panel_title(ax_tau, "c", "active joint torques $\\tau_A$")
-    ax_tau.set_ylabel("torque [N m]")
+    ax_tau.set_ylabel(data.axis_label(data.active, "effort"))
     time_axis(ax_tau)
     for ax in (ax_q, ax_a, ax_tau):
         add_legend(ax, data, outside=True)
 
 
-__all__ = ["closed_form", "closed_form_passive_deg", "fig12", "fig13"]
+__all__ = ["closed_form", "closed_form_passive", "fig12", "fig13"]

@@ -150,15 +150,16 @@ def path_figure(fig: Figure, data: RunData) -> None:
     ax_err.set_title("(b) distance of the end-effector from the desired path", loc="left")
     ax_err.set_ylabel("distance [m] (log scale)")
     time_axis(ax_err)
-    ax_err.legend(loc="lower right")
+    if ax_err.get_legend_handles_labels()[0]:  # nothing to name in a run that was not run
+        ax_err.legend(loc="lower right")
 
 
 def joint_figure(fig: Figure, data: RunData, joints, highlight, reference: bool) -> None:
     """Figs 5, 6, 7: joint angles and velocities vs time."""
     ax_q, ax_v = fig.subplots(2, 1, sharex=True)
-    plot_joints(ax_q, data, joints, data.angles_deg, highlight)
+    plot_joints(ax_q, data, joints, data.positions, highlight)
     plot_limits(ax_q, data, joints, "position")
-    plot_joints(ax_v, data, joints, data.rates_deg, highlight)
+    plot_joints(ax_v, data, joints, data.rates, highlight)
     ref_label = None
     if reference and data.reference is not None:
         plot_reference(ax_q, data, data.reference[0], data.passive)
@@ -166,9 +167,9 @@ def joint_figure(fig: Figure, data: RunData, joints, highlight, reference: bool)
         ref_label = "passive reference"
         plot_targets(ax_q, data)
     panel_title(ax_q, "a", "joint angles $\\theta$")
-    ax_q.set_ylabel("angle [deg]")
+    ax_q.set_ylabel(data.axis_label(joints, "position"))
     panel_title(ax_v, "b", "joint velocities $\\dot\\theta$")
-    ax_v.set_ylabel("velocity [deg/s]")
+    ax_v.set_ylabel(data.axis_label(joints, "velocity"))
     time_axis(ax_v)
     add_legend(ax_q, data, ref_label, outside=True)
     add_legend(ax_v, data, ref_label, outside=True)
@@ -188,7 +189,7 @@ def fig07(fig: Figure, data: RunData) -> None:
 
 
 def passive_angle_panel(ax, data: RunData, letter: str) -> None:
-    plot_joints(ax, data, data.passive, data.angles_deg)
+    plot_joints(ax, data, data.passive, data.positions)
     plot_limits(ax, data, data.passive, "position")
     ref_label = None
     if data.reference is not None:
@@ -196,7 +197,7 @@ def passive_angle_panel(ax, data: RunData, letter: str) -> None:
         ref_label = "passive reference"
     plot_targets(ax, data)
     panel_title(ax, letter, "passive joint angle $\\theta_P$")
-    ax.set_ylabel("angle [deg]")
+    ax.set_ylabel(data.axis_label(data.passive, "position"))
     add_legend(ax, data, ref_label, outside=True)
 
 

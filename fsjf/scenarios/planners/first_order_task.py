@@ -16,16 +16,19 @@ from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.motion.first_order_planner import Plan
 from fsjf.robot.model import Robot
+from fsjf.scenarios.headline import plan_deviation
 from fsjf.scenarios.planners.task_reference import build_task, scenario_first_order_plan
-from fsjf.sim.replay import ReplayReport, attitude_change_deg, replay_plan
+from fsjf.sim.replay import ReplayReport, replay_plan
 from fsjf.sim.results import SimulationResult
 
 
 @dataclass
 class FirstOrderRun:
     """What the branch produced: the physics, the plan and replay (``None`` for the PD
-    fallback), the passive reference and ee trajectory, ``method``, the ``replay`` summary
-    block, the final passive angles [deg], notes and warnings."""
+    fallback), the passive reference and ee trajectory, ``method``, the ``plan_deviation``
+    block (:func:`fsjf.scenarios.headline.plan_deviation`), the plan's (or reference's) final
+    passive values (p,) [rad | m], the largest passive effort the plan needs [N m | N],
+    notes and warnings."""
 
     physics: SimulationResult
     plan: Plan | None
@@ -33,8 +36,9 @@ class FirstOrderRun:
     reference: object
     trajectory: object
     method: str
-    replay_summary: dict
-    passive_final_deg: list
+    plan_deviation: dict
+    plan_final_si: np.ndarray
+    plan_passive_effort_max: float
     notes: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
 
@@ -93,31 +97,26 @@ def run_first_order(
             robot, partition, q0, duration, reference, kp, kd, "exact", scenario.name, null_damping
         )
         ref = np.array([reference(t)[0] for t in physics.t])
-        replay_summary = {
-            "passive_final_deg": np.degrees(physics.q[-1, passive_q]).tolist(),
-            "passive_error_deg": np.degrees(np.abs(physics.q[:, passive_q] - ref).max(axis=0)).tolist(),
-            "passive_error_meaning": "max over time of |physics - reference|",
-            "ee_error_m": None,
-            "base_attitude_change_deg": attitude_change_deg(physics.q[0], physics.q[-1]),
-            "passive_torque_required_max_Nm": float(np.abs(physics.tau[:, partition.passive_indices]).max()),
-        }
+        error = np.abs(physics.q[:, passive_q] - ref).max(axis=0)
+        deviation = plan_deviation(robot, partition, error, None, "max over time of |physics - reference|")
         return FirstOrderRun(
             physics, None, None, reference, trajectory, "second-order PD fallback (eq 82, exact)",
-            replay_summary, replay_summary["passive_final_deg"], notes, warnings,
+            deviation, ref[-1], 0.0, notes, warnings,
         )  # fmt: skip
     warnings.extend(plan.warnings)
     replay = replay_plan(robot, partition, plan, scenario=scenario.name, rtol=tol, atol=tol, **sim_options)
-    replay_summary = replay.summary()
-    replay_summary["passive_error_meaning"] = "max over time of |physics - plan|"
-    if "ee_linear" not in rows:
-        replay_summary["ee_error_m"] = None
+    ee_error = replay.ee_error_m if "ee_linear" in rows else None
+    deviation = plan_deviation(
+        robot, partition, replay.passive_error, ee_error, "max over time of |physics - plan|"
+    )
+    deviation["plan_base_attitude_change_deg"] = replay.plan_base_attitude_change_deg
     relation = "exact relation" if planner == "exact" else "eq 14-16, paper"
     if plan.limit_weighting:
         relation += ", joint-limit weighted least-norm rates"
     method = f"first-order plan ({relation}) + physics replay"
     return FirstOrderRun(
-        replay.result, plan, replay, reference, trajectory, method, replay_summary,
-        np.degrees(plan.q[-1, passive_q]).tolist(), notes, warnings,
+        replay.result, plan, replay, reference, trajectory, method, deviation,
+        plan.q[-1, passive_q], replay.passive_torque_required_max_Nm, notes, warnings,
     )  # fmt: skip
 
 

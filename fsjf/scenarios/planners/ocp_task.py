@@ -48,11 +48,11 @@ from fsjf.coupling.partition import Partition
 from fsjf.motion.ocp import OcpPlan, OcpTask, OcpWeights, plan_ocp
 from fsjf.motion.reachability import check_ee_reachability
 from fsjf.robot.model import Robot
+from fsjf.scenarios.joint_inputs import passive_targets_si
 from fsjf.scenarios.planners.task_reference import ee_trajectory
 from fsjf.sim.budget import GUARD_STATUS
 from fsjf.sim.knot_defects import KnotDefects, knot_defects
 from fsjf.sim.ocp_execution import execute_ocp, plan_metadata
-from fsjf.sim.replay import attitude_change_deg, ee_positions
 from fsjf.sim.results import SimulationResult
 
 #: Default solver settings of scenario runs: 100 RK4 knots, barrier at +-179 deg: one degree
@@ -92,11 +92,8 @@ def ocp_task_from_scenario(robot: Robot, scenario, q0: np.ndarray, overrides: di
     plan, settings = scenario.plan, ocp_settings(scenario, overrides)
     trajectory = ee_trajectory(robot, plan, q0, scenario.duration_s)
     oriented = trajectory is not None and trajectory.orientation is not None
-    targets = {}
-    if "passive_target_deg" in plan:
-        targets = {
-            j: math.radians(a) for j, a in zip(scenario.passive, plan["passive_target_deg"], strict=True)
-        }
+    given = passive_targets_si(robot, scenario)
+    targets = {} if given is None else dict(zip(scenario.passive, map(float, given), strict=True))
     position_deg = settings.get("position_bound_deg", DEFAULT_POSITION_BOUND_DEG)
     knots = settings.get("knots")
     if knots is None and settings.get("knot_interval_s") is None:
@@ -316,26 +313,6 @@ def run_ocp(
     return OcpRun(physics, plan, summary, planned.notes, planned.warnings)
 
 
-def physics_summary(robot: Robot, partition: Partition, physics, passive_target_deg, ee_target_m) -> dict:
-    """Final passive angles and errors [deg], ee error [m], base rotation [deg] of a physics run."""
-    passive_q = [robot.q_index(j) for j in partition.passive]
-    final_deg = np.degrees(physics.q[-1, passive_q])
-    error = (
-        None if passive_target_deg is None else np.abs(final_deg - np.asarray(passive_target_deg)).tolist()
-    )
-    ee_error = None
-    if ee_target_m is not None:
-        ee_error = float(np.linalg.norm(ee_positions(robot, physics.q[-1:])[0] - np.asarray(ee_target_m)))
-    return {
-        "passive_final_deg": final_deg.tolist(),
-        "passive_error_deg": error,
-        "passive_error_meaning": "|target - physics| at the end",
-        "ee_error_m": ee_error,
-        "base_attitude_change_deg": attitude_change_deg(physics.q[0], physics.q[-1]),
-        "passive_torque_required_max_Nm": float(np.abs(physics.tau[:, partition.passive_indices]).max()),
-    }
-
-
 __all__ = [
     "OcpRun",
     "ee_trajectory",
@@ -344,7 +321,6 @@ __all__ = [
     "ocp_task_from_scenario",
     "plan_scenario_ocp",
     "refined_task",
-    "physics_summary",
     "run_ocp",
     "warm_start_from",
 ]

@@ -30,6 +30,7 @@ from fsjf.motion.task_pd import TaskPD, TaskReference, task_blocks
 from fsjf.motion.trajectories import TrajectoryPoint
 from fsjf.robot.model import Robot
 from fsjf.robot.state import base_rotation
+from fsjf.scenarios.joint_inputs import passive_targets_si
 from fsjf.scenarios.planners.ocp_task import plan_scenario_ocp
 from fsjf.scenarios.planners.task_reference import build_task
 from fsjf.sim.ocp_execution import plan_metadata
@@ -177,9 +178,8 @@ def run_task_pd(
     else:
         reference = TaskReference(ee=trajectory, passive=passive_ref, base_rotation=base_rotation(q0))
         if "ee_target_m" in scenario.plan:
-            targets = dict(
-                zip(partition.passive, np.radians(scenario.plan.get("passive_target_deg", [])), strict=False)
-            )
+            given = passive_targets_si(robot, scenario)
+            targets = {} if given is None else dict(zip(partition.passive, given, strict=True))
             reach = check_ee_reachability(
                 robot, q0, np.zeros(robot.nv), scenario.duration_s, scenario.plan["ee_target_m"], targets
             )

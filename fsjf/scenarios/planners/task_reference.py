@@ -22,6 +22,7 @@ from fsjf.motion.trajectories import (
 )
 from fsjf.robot.model import Robot
 from fsjf.robot.state import base_rotation
+from fsjf.scenarios.joint_inputs import passive_targets_si
 from fsjf.scenarios.spec import Scenario
 
 
@@ -30,11 +31,12 @@ def speed_profile(kind: str, duration_s: float, length: float):
     return (QuarticSpeedProfile if kind == "quartic" else QuinticProfile)(duration_s, length)
 
 
-def passive_reference(robot: Robot, partition: Partition, q0, targets_deg, duration_s, profile: str):
-    """``t -> (theta_d, thetadot_d, thetaddot_d)`` (p,) [rad, rad/s, rad/s^2] from q0's passive
-    angles to the targets [deg] over ``duration_s`` [s]."""
+def passive_reference(robot: Robot, partition: Partition, q0, targets_si, duration_s, profile: str):
+    """``t -> (theta_d, thetadot_d, thetaddot_d)`` (p,) [rad, rad/s, rad/s^2 | m, m/s, m/s^2]
+    from q0's passive joint values to the targets ``targets_si`` (p,) [rad | m] over
+    ``duration_s`` [s]."""
     start = q0[[robot.q_index(j) for j in partition.passive]]
-    delta = np.radians(targets_deg) - start
+    delta = np.asarray(targets_si, dtype=float) - start
     timing = speed_profile(profile, duration_s, 1.0)
 
     def reference(t: float):
@@ -99,10 +101,9 @@ def build_task(robot: Robot, partition: Partition, scenario: Scenario, q0):
     task, gain, duration = plan["task"], plan["feedback_gain"], scenario.duration_s
     passive_q = [robot.q_index(j) for j in partition.passive]
     reference = None
-    if "passive_target_deg" in plan:
-        reference = passive_reference(
-            robot, partition, q0, plan["passive_target_deg"], duration, plan["profile"]
-        )
+    targets = passive_targets_si(robot, scenario)
+    if targets is not None:
+        reference = passive_reference(robot, partition, q0, targets, duration, plan["profile"])
     trajectory = None
     if task in ("track-ee", "track-ee-and-regulate"):
         trajectory = ee_trajectory(robot, plan, q0, duration)

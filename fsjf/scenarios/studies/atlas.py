@@ -42,9 +42,13 @@ from fsjf.coupling.first_order import first_order_coupling
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.motion.reachability import check_ee_reachability
+from fsjf.robot.model import Robot
+from fsjf.scenarios.joint_inputs import initial_configuration, passive_targets_si, with_overrides
+from fsjf.scenarios.limit_targets import is_limit_entry
 from fsjf.scenarios.planners.planner_choice import PLANNERS
-from fsjf.scenarios.runner import initial_configuration, run_scenario, scenario_robot
+from fsjf.scenarios.runner import run_scenario, scenario_robot
 from fsjf.scenarios.spec import Scenario
+from fsjf.scenarios.targets import entry_ratio, worst_entry
 from fsjf.sim.budget import GUARD_STATUS
 
 #: The four planning scenarios of Section 5.1, the atlas's default rows.
@@ -84,23 +88,12 @@ class AtlasCell:
     max_wall_s: float | None = DEFAULT_CELL_WALL_S
 
 
-def cell_scenario(scenario: Scenario, failure_set, n_joints: int, is_ssrms: bool = True) -> Scenario:
-    """``scenario`` with ``passive = failure_set``, its passive target for each of those joints
-    and (not SSRMS) zero initial angles, as ``fsjf run --passive`` does."""
-    changes: dict = {"passive": tuple(failure_set)}
-    table = "pd" if scenario.kind == "pd" else "plan"
-    target = getattr(scenario, table).get("passive_target_deg")
-    if target is not None and tuple(scenario.passive) != tuple(failure_set):
-        if len(set(target)) != 1:
-            raise InvalidArgumentError(
-                f"scenario {scenario.name}: passive_target_deg",
-                list(target),
-                "one angle for every passive joint (to carry it to another failure set)",
-            )
-        changes[table] = {**getattr(scenario, table), "passive_target_deg": (target[0],) * len(failure_set)}
-    if not is_ssrms:
-        changes["q0_deg"] = (0.0,) * n_joints
-    return dataclasses.replace(scenario, **changes)
+def cell_scenario(scenario: Scenario, failure_set, robot: Robot) -> Scenario:
+    """``scenario`` with ``passive = failure_set`` on ``robot``, as ``fsjf run --passive`` does
+    (:func:`fsjf.scenarios.joint_inputs.with_overrides`): its passive target for each of those
+    joints (the same for each of its own joints, else an error) and, on an arm other than
+    SSRMS, a shipped scenario starts at zero."""
+    return with_overrides(scenario, robot, passive=tuple(failure_set), names={"passive": "--failures"})
 
 
 def task_rows(scenario: Scenario) -> int:
@@ -109,8 +102,10 @@ def task_rows(scenario: Scenario) -> int:
     return sum(len(scenario.passive) if r == "passive" else ROW_SIZES[r] for r in rows)
 
 
-def build_cells(scenarios, failure_sets, planner: str, n_joints: int, is_ssrms: bool = True, **run) -> list:
-    """Every (scenario, failure set) cell, scenario-major; ``run``: :class:`AtlasCell`'s other fields."""
+def build_cells(scenarios, failure_sets, planner: str, arm: Robot, **run) -> list:
+    """Every (scenario, failure set) cell on ``arm`` (the loaded robot the cells run on; its
+    joints, types and ranges shape the cells' scenarios), scenario-major; ``run``:
+    :class:`AtlasCell`'s other fields (``robot``: how a worker names that robot)."""
     if planner not in PLANNERS:
         raise InvalidArgumentError("--planner", planner, ", ".join(PLANNERS))
     cells = []
@@ -122,41 +117,31 @@ def build_cells(scenarios, failure_sets, planner: str, n_joints: int, is_ssrms: 
             sc = dataclasses.replace(
                 sc, ocp={**sc.ocp, "max_wall_s": min(sc.ocp.get("max_wall_s", wall), wall)}
             )
-        cells += [
-            AtlasCell(cell_scenario(sc, fs, n_joints, is_ssrms), tuple(fs), planner, **run)
-            for fs in failure_sets
-        ]
+        cells += [AtlasCell(cell_scenario(sc, fs, arm), tuple(fs), planner, **run) for fs in failure_sets]
     return cells
 
 
-def ratio(entry: dict) -> float:
-    """error / tolerance of a verdict entry; ``inf`` when not judged, or past a zero tolerance."""
-    error, tolerance = entry["error"], entry["tolerance"]
-    if error is None:
-        return math.inf
-    return error / tolerance if tolerance > 0 else (0.0 if error == 0 else math.inf)
-
-
 def worst_target(entries: list[dict]) -> tuple[str | None, float | None]:
-    """(name, :func:`ratio`) of the worst verdict entry; the ratio ``None`` when infinite
-    (not judged, or a zero-tolerance limit crossed), the name ``None`` without entries."""
-    if not entries:
+    """(name, ratio) of the worst verdict entry (:func:`fsjf.scenarios.targets.worst_entry`:
+    error / tolerance, a joint limit's use); the ratio ``None`` when not judged, the name
+    ``None`` without entries."""
+    worst = worst_entry(entries)
+    if worst is None:
         return None, None
-    worst = max(entries, key=ratio)
-    value = ratio(worst)
+    value = entry_ratio(worst)
     return worst["name"], (float(value) if math.isfinite(value) else None)
 
 
 def _shown(entry: dict) -> str:
-    value = ratio(entry)
-    if math.isfinite(value):
-        return f"{entry['name']} ({value:.3g} x tolerance)"
-    if entry["error"] is None:
+    value = entry_ratio(entry)
+    if not math.isfinite(value):
         return f"{entry['name']} (not judged)"
-    return f"{entry['name']} ({entry['error']:.3g} {entry['unit']} past the limit)"
+    if is_limit_entry(entry):
+        return f"{entry['name']} (joint {entry['at_joint']}: {value:.3g} x the limit)"
+    return f"{entry['name']} ({value:.3g} x tolerance)"
 
 
-#: Cell fields ``None`` until known (``worst_task_ratio``: without zero-tolerance limit entries).
+#: Cell fields ``None`` until known (``worst_task_ratio``: without the joint-limit entries).
 _UNKNOWN = (
     "planner", "planner_reason", "worst_target", "worst_ratio", "peak_active_torque_Nm", "solver_iterations",
     "worst_task_ratio", "limits_met", "task_rows", "reason", "error", "wall_s", "cpu_s",
@@ -186,7 +171,8 @@ def infeasibility(cell: AtlasCell):
         return "rows", f"{active} active joints < {rows} task rows ({names})"
     plan = cell.scenario.plan
     if plan.get("ee_target_m") is not None:
-        held = dict(zip(cell.failure_set, np.radians(plan.get("passive_target_deg", ())), strict=False))
+        targets = passive_targets_si(robot, cell.scenario)
+        held = {} if targets is None else dict(zip(cell.failure_set, targets, strict=True))
         q0 = initial_configuration(robot, cell.scenario)
         duration = cell.scenario.duration_s
         report = check_ee_reachability(robot, q0, np.zeros(robot.nv), duration, plan["ee_target_m"], held)
@@ -199,7 +185,7 @@ def planner_gap(cell: AtlasCell) -> str | None:
     """Why ``exact`` has no plan for the cell (no exact first-order relation, and eq 82's PD
     fallback needs a passive target the task lacks, e.g. track-ee), else ``None``."""
     plan = cell.scenario.plan
-    if cell.planner != "exact" or cell.scenario.kind != "plan" or "passive_target_deg" in plan:
+    if cell.planner != "exact" or cell.scenario.kind != "plan" or "passive_target" in plan:
         return None
     robot = scenario_robot(cell.scenario, cell.robot, cell.ee_frame, cell.base)
     partition = Partition.for_robot(robot, cell.failure_set)
@@ -274,8 +260,8 @@ def _judged(cell: AtlasCell) -> dict:
     entries = s.get("task", [])
     name, worst = worst_target(entries)
     extra = {k: s["task_pd"][k] for k in ("near_singularity", "sigma_min") if k in (s.get("task_pd") or {})}
-    extra["worst_task_ratio"] = worst_target([e for e in entries if e["tolerance"] > 0])[1]
-    extra["limits_met"] = all(e["met"] for e in entries if e["tolerance"] == 0)
+    extra["worst_task_ratio"] = worst_target([e for e in entries if not is_limit_entry(e)])[1]
+    extra["limits_met"] = all(e["met"] for e in entries if is_limit_entry(e))
     return _record(
         cell, status, planner=s["planner"], planner_reason=s.get("planner_reason"), worst_target=name,
         worst_ratio=worst, peak_active_torque_Nm=s["peak_active_torque_Nm"],
@@ -306,6 +292,6 @@ def run_atlas(cells: list, *, executor=None, jobs: int | None = 1, progress: boo
 
 __all__ = [
     "DEFAULT_CELL_WALL_S", "DEFAULT_SCENARIOS", "REASONS", "STATUSES", "AtlasCell", "build_cells", "cell_scenario",
-    "classify", "failed_cell", "infeasibility", "planner_gap", "ratio", "run_atlas", "run_cell", "task_rows",
+    "classify", "failed_cell", "infeasibility", "planner_gap", "run_atlas", "run_cell", "task_rows",
     "worst_target",
 ]  # fmt: skip

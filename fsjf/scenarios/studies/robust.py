@@ -49,7 +49,8 @@ from fsjf.motion.passive_pd import (
 )
 from fsjf.motion.sliding_mode import PassiveSlidingMode, smc_from_pd_gains
 from fsjf.robot.perturbation import PlantUncertainty, perturb_robot
-from fsjf.scenarios.runner import SAMPLES_PER_S, SIM_TOL, initial_configuration, scenario_robot
+from fsjf.scenarios.joint_inputs import initial_configuration, passive_targets_si
+from fsjf.scenarios.runner import SAMPLES_PER_S, SIM_TOL, scenario_robot
 from fsjf.scenarios.spec import Scenario
 from fsjf.scenarios.studies.robust_task import (
     TASK_CONTROLLERS,
@@ -207,7 +208,7 @@ def smc_design(study: RobustStudy) -> dict:
 def build_controller(kind: str, robot, partition: Partition, scenario: Scenario, design: dict | None):
     """The controller ``kind`` on the nominal ``robot`` (``pd`` as :mod:`fsjf.scenarios.runner` builds it;
     ``smc`` from ``design``, :func:`smc_design`, its null-space damping included)."""
-    reference = constant_reference(np.radians(scenario.pd["passive_target_deg"]))
+    reference = constant_reference(passive_targets_si(robot, scenario))
     null_damping = scenario.pd.get("null_space_damping", 0.0)
     if kind == "smc":
         null_damping = design.get("null_space_damping", null_damping)
@@ -260,7 +261,7 @@ def trial_metrics(physics: SimulationResult, robot, partition: Partition, scenar
     }
     if scenario.kind != "pd":  # a task scenario: judged by its targets (robust_task)
         return out
-    targets = np.radians(scenario.pd["passive_target_deg"])
+    targets = passive_targets_si(robot, scenario)
     error = targets - physics.q[:, [robot.q_index(j) for j in partition.passive]]
     band = math.radians(scenario.pd["settle_band_deg"])
     final = np.degrees(np.abs(error[-1]))

@@ -13,6 +13,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from fsjf.fileio import write_output_files
+from fsjf.scenarios.spec import passive_target_of
 from fsjf.scenarios.studies.robust import RobustStudy
 
 
@@ -57,11 +58,14 @@ def study_report(study: RobustStudy, result: dict) -> dict:
     """The content of ``robust.json``: the study's settings, the SMC design, per-controller
     summaries and every trial."""
     sc = study.scenario
+    given = passive_target_of(sc) or ((), ())
     return {
         "scenario": sc.name,
         "kind": sc.kind,
         "settle_band_deg": sc.pd.get("settle_band_deg"),
-        "passive_target_deg": list((sc.pd if sc.kind == "pd" else sc.plan).get("passive_target_deg", [])),
+        "passive_target": [
+            {"joint": j, "value": v, "unit": u} for j, v, u in zip(sc.passive, *given, strict=False)
+        ],
         "targets": dict(sc.targets),
         "duration_s": sc.duration_s,
         "base": None if study.base is None else {k: np.asarray(v).tolist() for k, v in study.base.items()},

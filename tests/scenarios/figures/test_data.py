@@ -45,4 +45,4 @@ def test_physics_accelerations_are_the_forward_dynamics_of_the_stored_torques(cl
     for t, a in zip(physics.t[1:-1], data.physics.a[1:-1], strict=True):
         fd = (physics.state_at(t + h)[1] - physics.state_at(t - h)[1]) / (2 * h)
         assert np.allclose(a, fd, rtol=0.0, atol=1e-6 * np.abs(a).max())
-    assert np.array_equal(data.angles_deg(data.physics, [1]), np.degrees(physics.q[:, [7]]))
+    assert np.array_equal(data.positions(data.physics, [1]), np.degrees(physics.q[:, [7]]))

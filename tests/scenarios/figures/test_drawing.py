@@ -27,7 +27,7 @@ def test_joints_are_labelled_with_the_paper_numbers(closed_loop_run):
     assert drawing.joint_label(3) == "joint 3" and drawing.joint_label(1, passive=True) == "joint 1 (passive)"
     data = RunData(closed_loop_run)
     ax = _axes()
-    drawing.plot_joints(ax, data, (1, 2, 3), data.angles_deg, highlight=(1,))
+    drawing.plot_joints(ax, data, (1, 2, 3), data.positions, highlight=(1,))
     lines = ax.get_lines()
     assert [line.get_label() for line in lines] == ["joint 1 (passive)", "joint 2", "joint 3"]
     assert [line.get_linewidth() for line in lines] == [3.2, 1.6, 1.6]  # the passive joint stands out
@@ -48,7 +48,7 @@ def test_limits_are_drawn_near_the_data_only(closed_loop_run):
 
     data = RunData(closed_loop_run)
     ax = _axes()
-    drawing.plot_joints(ax, data, (2, 3), data.angles_deg)
+    drawing.plot_joints(ax, data, (2, 3), data.positions)
     drawing.plot_limits(ax, data, (2, 3), "position")  # SSRMS: the paper's [-180, 180] deg
     limit_lines = ax.get_lines()[2:]
     assert sorted(line.get_ydata()[0] for line in limit_lines) == [-180.0, -180.0, 180.0, 180.0]
@@ -57,7 +57,9 @@ def test_limits_are_drawn_near_the_data_only(closed_loop_run):
     assert len(ax.get_lines()) == 6
     # a limit far from the data is left out; a near one is drawn
     limits = JointLimits.create((1,), ("j",), ("revolute",), [-np.pi], [0.01], [1.0], [0.3])
-    fake = SimpleNamespace(robot=SimpleNamespace(limits=limits))
+    fake = SimpleNamespace(
+        robot=SimpleNamespace(limits=limits, joint_numbers=(1,), joint_types=("revolute",))
+    )
     ax = _axes()
     ax.plot([0.0, 1.0], [0.0, 1.0])
     drawing.plot_limits(ax, fake, (1,), "position")

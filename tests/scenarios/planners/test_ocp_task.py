@@ -138,8 +138,8 @@ def test_bounded_ocp_run_meets_its_target_under_physics(bounded_run):
     assert np.abs(physics.tau).max() <= 0.5 + 1e-9 and s["ocp"]["tau_bound_respected"]
     assert np.all(physics.tau[:, :6] == 0.0) and np.all(physics.tau[:, run.partition.passive_indices] == 0.0)
     final = math.degrees(physics.q[-1, run.robot.q_index(1)])
-    assert abs(final + 30.0) < 0.1 and s["ocp"]["passive_final_error_deg"][0] < 0.1
-    assert s["replay"]["passive_final_deg"][0] == pytest.approx(final)
+    assert abs(final + 30.0) < 0.1 and s["passive"][0]["final_error"] < 0.1
+    assert s["passive"][0]["final"] == pytest.approx(final)
     mon = monitor(run.robot, physics)
     assert mon["momentum_drift"] == pytest.approx(s["momentum_drift"])
     assert mon["momentum_drift"] < 1e-6  # momentum ~1e2 SI: relative drift < 1e-8

@@ -29,7 +29,13 @@ def _setup(scenario):
 def _regulate(passive: tuple[int, ...]):
     s = load_scenario("regulate-passive")
     return dataclasses.replace(
-        s, passive=passive, plan={**s.plan, "passive_target_deg": (-30.0,) * len(passive)}
+        s,
+        passive=passive,
+        plan={
+            **s.plan,
+            "passive_target": (-30.0,) * len(passive),
+            "passive_target_units": ("deg",) * len(passive),
+        },
     )
 
 

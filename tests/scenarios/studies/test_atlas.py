@@ -12,6 +12,7 @@ import pinocchio as pin
 import pytest
 
 from fsjf.errors import InvalidArgumentError
+from fsjf.robot.model import load_robot
 from fsjf.scenarios.runner import initial_configuration, scenario_robot
 from fsjf.scenarios.spec import load_scenario
 from fsjf.scenarios.studies.atlas import (
@@ -28,6 +29,8 @@ from fsjf.scenarios.studies.atlas import (
 from fsjf.scenarios.targets import target_entry
 from fsjf.sim.budget import GUARD_STATUS
 
+SSRMS = load_robot()  # the arm the cells run on
+
 
 def short(name: str, duration_s: float = 4.0):
     """A shipped scenario cut to ``duration_s`` (fast cells)."""
@@ -36,19 +39,20 @@ def short(name: str, duration_s: float = 4.0):
 
 def test_cell_scenario_carries_the_failure_set_and_its_target():
     base = load_scenario("regulate-passive")  # joints 1 and 4 -> -30 deg
-    cell = cell_scenario(base, (5,), 7)
-    assert cell.passive == (5,) and cell.plan["passive_target_deg"] == (-30.0,)
+    cell = cell_scenario(base, (5,), SSRMS)
+    assert cell.passive == (5,) and cell.plan["passive_target"] == (-30.0,)
+    assert cell.plan["passive_target_units"] == ("deg",)
     assert base.passive == (1, 4)  # the loaded scenario is left alone
-    assert cell_scenario(base, (2, 3, 6), 7).plan["passive_target_deg"] == (-30.0,) * 3
-    mixed = dataclasses.replace(base, plan={**base.plan, "passive_target_deg": (-30.0, 10.0)})
-    assert cell_scenario(mixed, (1, 4), 7).plan["passive_target_deg"] == (-30.0, 10.0)
-    with pytest.raises(InvalidArgumentError, match="passive_target_deg"):
-        cell_scenario(mixed, (2,), 7)
+    assert cell_scenario(base, (2, 3, 6), SSRMS).plan["passive_target"] == (-30.0,) * 3
+    mixed = dataclasses.replace(base, plan={**base.plan, "passive_target": (-30.0, 10.0)})
+    assert cell_scenario(mixed, (1, 4), SSRMS).plan["passive_target"] == (-30.0, 10.0)
+    with pytest.raises(InvalidArgumentError, match="belong to joints"):
+        cell_scenario(mixed, (2,), SSRMS)
 
 
 def test_task_rows_count_eq_42():
     rows = {
-        name: task_rows(cell_scenario(load_scenario(name), (2, 5), 7))
+        name: task_rows(cell_scenario(load_scenario(name), (2, 5), SSRMS))
         for name in ("track-ee", "regulate-passive", "track-ee-and-regulate", "regulate-fixed-attitude")
     }
     assert rows == {
@@ -60,13 +64,13 @@ def test_task_rows_count_eq_42():
 
 
 def test_build_cells_shares_the_budget_with_the_ocp_solve():
-    cells = build_cells([load_scenario("track-ee")], ((1,), (3,)), "ocp", 7, max_wall_s=7.0)
+    cells = build_cells([load_scenario("track-ee")], ((1,), (3,)), "ocp", SSRMS, max_wall_s=7.0)
     assert [c.failure_set for c in cells] == [(1,), (3,)]
     assert all(c.scenario.ocp["max_wall_s"] == 7.0 and c.max_wall_s == 7.0 for c in cells)
     with pytest.raises(InvalidArgumentError, match="--planner"):
-        build_cells([load_scenario("track-ee")], ((1,),), "lqr", 7)
+        build_cells([load_scenario("track-ee")], ((1,),), "lqr", SSRMS)
     with pytest.raises(InvalidArgumentError, match="PD scenario"):
-        build_cells([load_scenario("pd-regulate")], ((1,),), "ocp", 7)
+        build_cells([load_scenario("pd-regulate")], ((1,),), "ocp", SSRMS)
 
 
 def test_fewer_active_joints_than_rows_is_infeasible_without_running():
@@ -75,7 +79,7 @@ def test_fewer_active_joints_than_rows_is_infeasible_without_running():
     from fsjf.coupling.first_order import first_order_coupling
     from fsjf.coupling.partition import Partition
 
-    [cell] = build_cells([load_scenario("track-ee")], ((1, 7),), "auto", 7)
+    [cell] = build_cells([load_scenario("track-ee")], ((1, 7),), "auto", SSRMS)
     record = run_cell(cell)
     assert record["status"] == "infeasible" and record["reason_kinds"] == ["rows"]
     assert "5 active joints < 6 task rows" in record["reason"]
@@ -91,7 +95,7 @@ def test_fewer_active_joints_than_rows_is_infeasible_without_running():
 def test_unreachable_ee_target_is_infeasible(rng):
     """track-ee-and-regulate with joint 4 at 0 deg: the fixed system CoM is 1.6 m from the
     target, but |ee - CoM| over random configurations with joint 4 at 0 never comes that close."""
-    [cell] = build_cells([load_scenario("track-ee-and-regulate")], ((4,),), "auto", 7)
+    [cell] = build_cells([load_scenario("track-ee-and-regulate")], ((4,),), "auto", SSRMS)
     record = run_cell(cell)
     assert record["status"] == "infeasible" and record["reason_kinds"] == ["reach"], record
     robot = scenario_robot(cell.scenario)
@@ -111,21 +115,22 @@ def test_unreachable_ee_target_is_infeasible(rng):
 
 
 def test_met_cell_reports_the_physics_verdict():
-    [cell] = build_cells([short("regulate-passive")], ((1,),), "auto", 7)
+    [cell] = build_cells([short("regulate-passive")], ((1,),), "auto", SSRMS)
     record = run_cell(cell)
     assert record["status"] == "met" and record["task_met"] is True and record["reason"] is None
     assert record["planner"] == "exact" and "conserves" in record["planner_reason"]
-    assert record["worst_target"] == "passive_final_joint_1" and 0.0 <= record["worst_ratio"] <= 1.0
+    # the worst of the passive target and the joint-limit use, each as a ratio <= 1 (met)
+    assert record["worst_target"] in ("passive_final_joint_1", "joint_position_limits")
+    assert 0.0 <= record["worst_task_ratio"] <= record["worst_ratio"] <= 1.0
     assert record["peak_active_torque_Nm"] > 0.0 and record["solver_iterations"] is None
-    assert record["task_rows"] == 1
-    assert record["limits_met"] is True and record["worst_task_ratio"] == record["worst_ratio"]
+    assert record["task_rows"] == 1 and record["limits_met"] is True
 
 
 def test_a_raising_cell_is_failed_and_the_others_run():
-    good = build_cells([short("regulate-passive")], ((1,),), "exact", 7)[0]
-    bad = dataclasses.replace(good, scenario=dataclasses.replace(good.scenario, q0_deg=(0.0, 0.0, 0.0)))
+    good = build_cells([short("regulate-passive")], ((1,),), "exact", SSRMS)[0]
+    bad = dataclasses.replace(good, scenario=dataclasses.replace(good.scenario, q0=(0.0, 0.0, 0.0)))
     records = run_atlas([bad, good], jobs=2)
-    assert records[0]["status"] == "failed" and "q0_deg" in records[0]["error"]
+    assert records[0]["status"] == "failed" and "q0" in records[0]["error"]
     assert records[0]["task_met"] is None
     assert records[1]["status"] == "met"
 
@@ -138,7 +143,7 @@ def _die_on_joint_3(cell: AtlasCell) -> dict:
 
 
 def test_a_killed_worker_fails_only_its_cell():
-    cells = build_cells([short("regulate-passive")], tuple((j,) for j in range(1, 8)), "exact", 7)
+    cells = build_cells([short("regulate-passive")], tuple((j,) for j in range(1, 8)), "exact", SSRMS)
     records = run_atlas(cells, jobs=2, cell_fn=_die_on_joint_3)
     assert [r["failure_set"] for r in records] == [[j] for j in range(1, 8)]
     assert [r["status"] for r in records] == ["met", "met", "failed", "met", "met", "met", "met"]
@@ -146,8 +151,8 @@ def test_a_killed_worker_fails_only_its_cell():
 
 
 def test_same_atlas_for_one_and_two_jobs():
-    cells = build_cells([short("regulate-passive", 2.0)], ((1,), (1, 7)), "auto", 7)
-    cells += build_cells([load_scenario("track-ee")], ((1, 7),), "auto", 7)
+    cells = build_cells([short("regulate-passive", 2.0)], ((1,), (1, 7)), "auto", SSRMS)
+    cells += build_cells([load_scenario("track-ee")], ((1, 7),), "auto", SSRMS)
 
     def strip(records):
         return [{k: v for k, v in r.items() if k not in ("wall_s", "cpu_s")} for r in records]
@@ -204,21 +209,23 @@ def test_classify_names_each_reason():
     assert classify({**departed, "ocp": fine})[1] == ["diverged"]
 
 
-def test_worst_target_counts_zero_tolerance_limits():
-    small = target_entry("passive_final_joint_1", -30, -30.01, 0.01, 0.1, "deg")
-    large = target_entry("ee_final_position", 0, 0, 0.02, 0.01, "m")
-    inside = target_entry("joint_position_limits", None, None, 0.0, 0.0, "deg")
-    past = target_entry("joint_position_limits", 180, 190, 10.0, 0.0, "deg")
-    assert worst_target([small, inside]) == ("passive_final_joint_1", pytest.approx(0.1))
+def test_worst_target_ranks_limits_by_their_use_like_every_ratio():
+    small = target_entry("passive_final_joint_1", -30, -30.01, 0.01, 0.1, "deg")  # ratio 0.1
+    large = target_entry("ee_final_position", 0, 0, 0.02, 0.01, "m")  # ratio 2
+    inside = target_entry("joint_position_limits", 180, 90, 0.5, 1.0, "fraction of the limit")
+    past = target_entry("joint_position_limits", 180, -361, 2.006, 1.0, "fraction of the limit")
+    assert worst_target([small, inside]) == ("joint_position_limits", pytest.approx(0.5))
     assert worst_target([small, large, inside]) == ("ee_final_position", pytest.approx(2.0))
-    assert worst_target([small, past]) == ("joint_position_limits", None)
+    assert worst_target([small, large, past]) == ("joint_position_limits", pytest.approx(2.006))
+    unjudged = target_entry("ee_path_deviation", 0, None, float("nan"), 0.01, "m")
+    assert worst_target([past, unjudged]) == ("ee_path_deviation", None)  # not judged ranks worst
     assert worst_target([]) == (None, None)
 
 
 def test_dask_executor_gives_the_serial_atlas():
     distributed = pytest.importorskip("distributed")
-    cells = build_cells([short("regulate-passive", 2.0)], ((1,),), "exact", 7)
-    cells += build_cells([load_scenario("track-ee")], ((2, 3), (1, 7)), "auto", 7)
+    cells = build_cells([short("regulate-passive", 2.0)], ((1,),), "exact", SSRMS)
+    cells += build_cells([load_scenario("track-ee")], ((2, 3), (1, 7)), "auto", SSRMS)
 
     def strip(records):
         return [{k: v for k, v in r.items() if k not in ("wall_s", "cpu_s")} for r in records]
@@ -241,7 +248,7 @@ def test_exact_without_a_plan_is_missed_not_failed():
     from fsjf.coupling.conservation import momentum_conservation
     from fsjf.coupling.partition import Partition
 
-    gap, conserving = build_cells([load_scenario("track-ee")], ((2,), (1,)), "exact", 7)
+    gap, conserving = build_cells([load_scenario("track-ee")], ((2,), (1,)), "exact", SSRMS)
     robot = scenario_robot(gap.scenario)
     q0 = initial_configuration(robot, gap.scenario)
     for cell, conserves in ((gap, False), (conserving, True)):  # by finite differences of M
