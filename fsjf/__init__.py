@@ -19,8 +19,8 @@ Layers, in the order the data flows (a layer imports only layers before it; the 
 ``tests/test_layers.py`` reads this list and enforces it):
 
 1. ``errors``: the one exception hierarchy;
-2. ``validation``, ``fileio``, ``robots``: what every layer uses (``robots``: the shipped
-   robot files);
+2. ``validation``, ``fileio``, ``interrupts``, ``robots``: what every layer uses (``robots``:
+   the shipped robot files);
 3. ``robot``: description, model, state conventions;
 4. ``coupling``: partition, terms at a state, first and second order, indices;
 5. ``analysis`` | ``motion``: global indices and sweeps | trajectories, planners, controllers;
@@ -65,7 +65,7 @@ from fsjf.robot.state import PaperState, make_configuration, paper_from_pinocchi
 #: tuple are siblings: neither may import the other.
 LAYERS = (
     ("errors",),
-    ("validation", "fileio", "robots"),
+    ("validation", "fileio", "interrupts", "robots"),
     ("robot",),
     ("coupling",),
     ("analysis", "motion"),

@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 from fsjf.errors import FsjfError
+from fsjf.interrupts import DeferredInterrupts
 
 #: Modules of :mod:`fsjf.cli` whose names end in this register one subcommand each.
 COMMAND_SUFFIX = "_cmd"
@@ -76,23 +77,32 @@ def main(argv: list[str] | None = None) -> int:
     0 success, 1 a failed check, a truncated run or a missed task target, 2 bad input
     (one line on stderr, from any :class:`~fsjf.errors.FsjfError`), 130 interrupted.
     """
-    parser = get_argument_parser()
-    args = parser.parse_args(_join_negative_values(sys.argv[1:] if argv is None else list(argv)))
-    try:
+    args = None
+
+    def name() -> str:  # "fsjf run", or "fsjf" before the command is parsed
+        return "fsjf" if args is None else f"fsjf {args.command}"
+
+    try:  # one try from the first statement: no gap in which a Ctrl-C escapes as a traceback
+        # importing the subcommands loads C extensions, whose initialisation a KeyboardInterrupt
+        # can break (seen: "ImportError: initialization failed", or the interrupt lost): defer it
+        # to the end of parsing, so it is reported with the command's name
+        with DeferredInterrupts():
+            parser = get_argument_parser()
+            args = parser.parse_args(_join_negative_values(sys.argv[1:] if argv is None else list(argv)))
         return int(args.func(args))
     except FsjfError as exc:
-        print(f"fsjf {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{name()}: error: {exc}", file=sys.stderr)
         return 2
     except MemoryError:
         print(
-            f"fsjf {args.command}: error: out of memory: ask for less work (e.g. fewer --samples)",
+            f"{name()}: error: out of memory: ask for less work (e.g. fewer --samples)",
             file=sys.stderr,
         )
         return 2
     except BrokenPipeError:  # e.g. `fsjf ... | head`
         return 0
-    except KeyboardInterrupt:
-        print(f"fsjf {args.command}: interrupted", file=sys.stderr)
+    except KeyboardInterrupt:  # before the command is known only in DeferredInterrupts' set-up
+        print(f"{name()}: interrupted", file=sys.stderr)
         return 130
 
 

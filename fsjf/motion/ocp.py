@@ -26,6 +26,7 @@ import numpy as np
 
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
+from fsjf.interrupts import DeferredInterrupts
 from fsjf.motion.ocp_costs import build_problem
 from fsjf.motion.ocp_spec import INTEGRATORS, OcpTask, OcpWeights
 from fsjf.motion.reachability import require_within_reach
@@ -33,8 +34,12 @@ from fsjf.robot.model import Robot
 from fsjf.robot.state import check_state
 from fsjf.validation import as_finite_array
 
-#: Solver iterations between wall-time checks.
+#: Most solver iterations between wall-time (and Ctrl-C) checks.
 ITERATION_CHUNK = 10
+#: Target wall time [s] of one chunk of iterations: a Ctrl-C is answered within about this.
+#: Chunking does not change the iterates (measured: FDDP and BoxFDDP, chunks of 1, 3 and 10
+#: against one call, identical torques to the last bit).
+CHUNK_WALL_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -130,27 +135,34 @@ def _bounds(robot: Robot, partition: Partition, task: OcpTask) -> tuple[np.ndarr
 
 
 def _solve(problem, task: OcpTask, bounded: bool, xs0, us0):
-    solver = crocoddyl.SolverBoxFDDP(problem) if bounded else crocoddyl.SolverFDDP(problem)
-    solver.th_stop = task.th_stop
-    start = time.perf_counter()
-    budget = task.max_wall_s
-    chunk = task.max_iterations if budget is None else min(ITERATION_CHUNK, task.max_iterations)
-    done, converged, feasible, reg, out_of_time = 0, False, False, 1e-9, False
-    while done < task.max_iterations:
-        n = min(chunk, task.max_iterations - done)
-        converged = bool(solver.solve(xs0, us0, n, feasible, reg))
-        done += int(solver.iter) if converged else n
-        if converged:
-            break
-        xs0, us0, feasible, reg = (
-            list(solver.xs),
-            list(solver.us),
-            bool(solver.isFeasible),
-            float(solver.preg),
-        )
-        if budget is not None and time.perf_counter() - start > budget:
-            out_of_time = True
-            break
+    # Crocoddyl runs our Python actuation inside its C++ solve: a Ctrl-C is deferred there
+    # and delivered between chunks of iterations (fsjf.interrupts), sized to CHUNK_WALL_S.
+    with DeferredInterrupts() as interrupts:
+        solver = crocoddyl.SolverBoxFDDP(problem) if bounded else crocoddyl.SolverFDDP(problem)
+        solver.th_stop = task.th_stop
+        start = time.perf_counter()
+        budget = task.max_wall_s
+        chunk = 1  # the first chunk times an iteration
+        done, converged, feasible, reg, out_of_time = 0, False, False, 1e-9, False
+        while done < task.max_iterations:
+            n = min(chunk, task.max_iterations - done)
+            chunk_start = time.perf_counter()
+            converged = bool(solver.solve(xs0, us0, n, feasible, reg))
+            interrupts.deliver()
+            done += int(solver.iter) if converged else n
+            if converged:
+                break
+            xs0, us0, feasible, reg = (
+                list(solver.xs),
+                list(solver.us),
+                bool(solver.isFeasible),
+                float(solver.preg),
+            )
+            if budget is not None and time.perf_counter() - start > budget:
+                out_of_time = True
+                break
+            per_iteration = (time.perf_counter() - chunk_start) / n
+            chunk = int(min(ITERATION_CHUNK, max(1, CHUNK_WALL_S // max(per_iteration, 1e-9))))
     wall = time.perf_counter() - start
     name = "BoxFDDP" if bounded else "FDDP"
     if converged:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -10,6 +12,7 @@ from conftest import PAPER_Q_DEG
 
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
+from fsjf.motion import ocp
 from fsjf.motion.ocp import OcpTask, plan_ocp
 from fsjf.robot.state import make_configuration
 from fsjf.sim.monitors import relative_momentum_drift
@@ -71,3 +74,66 @@ def test_tau_bound_is_honoured_by_the_plan(case):
     # the held feedback law saturates at the bound, whatever the state
     far = plan.v[10] + 1.0
     assert np.abs(plan.control(10, plan.q[10], far)).max() <= 0.5
+
+
+def test_solving_in_chunks_gives_the_iterates_of_one_call(case, monkeypatch):
+    # _solve stops every chunk of iterations (wall budget, Ctrl-C): the hand-over between
+    # chunks (xs, us, feasibility, regularization) must not change what FDDP computes
+    robot, partition, q0, v0 = case
+    plans = []
+    for most, wall_s in ((1, 0.0), (10_000, 1e9)):  # every iteration alone; 1 then the rest
+        monkeypatch.setattr(ocp, "ITERATION_CHUNK", most)
+        monkeypatch.setattr(ocp, "CHUNK_WALL_S", wall_s)
+        plans.append(plan_ocp(robot, partition, q0, v0, _task(max_iterations=12)))
+    one, rest = plans
+    assert one.status.iterations == rest.status.iterations == 12
+    assert np.array_equal(one.us, rest.us) and np.array_equal(one.xs, rest.xs)
+    assert one.status.cost == rest.status.cost
+
+
+#: A Ctrl-C raised inside the Python actuation that Crocoddyl calls from C++, at call N of
+#: calc or calcDiff; each solve must end in KeyboardInterrupt (before the fix, the process
+#: died: "terminate called after throwing an instance of 'boost::python::error_already_set'").
+_INTERRUPT_IN_CALLBACK = """
+import math, signal, sys
+import numpy as np
+import fsjf
+from fsjf.motion import ocp_actuation
+from fsjf.motion.ocp import OcpTask, plan_ocp
+from fsjf.robot.state import make_configuration
+
+robot = fsjf.load_robot("ssrms", base_mass_kg=100.0, base_inertia_kg_m2=[100.0, 100.0, 100.0])
+q0 = make_configuration(robot, np.radians([-50.0, -170.0, 150.0, -60.0, 130.0, 170.0, 0.0]))
+task = OcpTask(duration_s=20.0, knots=40, passive_targets_rad={1: math.radians(-30.0)},
+               position_bound_rad=None)
+originals = {m: getattr(ocp_actuation.SelectionActuation, m) for m in ("calc", "calcDiff")}
+for method, at in [("calc", 1), ("calc", 30), ("calc", 500), ("calcDiff", 1), ("calcDiff", 500)]:
+    calls = [0]
+    def hooked(self, *args, _method=method, _at=at):
+        calls[0] += 1
+        if calls[0] == _at:
+            signal.raise_signal(signal.SIGINT)
+        return originals[_method](self, *args)
+    setattr(ocp_actuation.SelectionActuation, method, hooked)
+    try:
+        plan_ocp(robot, fsjf.Partition.for_robot(robot, [1]), q0, np.zeros(robot.nv), task)
+        print(method, at, "not interrupted", flush=True)
+    except KeyboardInterrupt:
+        print(method, at, "interrupted", flush=True)
+    setattr(ocp_actuation.SelectionActuation, method, originals[method])
+"""
+
+
+def test_ctrl_c_inside_the_solvers_callbacks_is_a_keyboard_interrupt_after_the_chunk():
+    proc = subprocess.run(
+        [sys.executable, "-c", _INTERRUPT_IN_CALLBACK], capture_output=True, text=True, timeout=300
+    )
+    assert "terminate called" not in proc.stderr
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.splitlines() == [
+        "calc 1 interrupted",
+        "calc 30 interrupted",
+        "calc 500 interrupted",
+        "calcDiff 1 interrupted",
+        "calcDiff 500 interrupted",
+    ]
