@@ -1,7 +1,9 @@
 """``fsjf robust NAME``: Monte Carlo of the passive-joint controllers on perturbed plants.
 
-Exit status: 0 when the study completed (it reports rates; a controller below 100 %
-success gets one warning line on stderr), 2 on bad input (one line).
+Prints ``robust.md`` (the study's conditions, then the table; ``--json``: the report without
+its trials).  Exit status: 0 when the study completed (it reports rates; a controller below
+100 % success gets one warning line on stderr, and so does smc when completed trials end
+outside its nominal boundary-layer error), 2 on bad input (one line).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from fsjf.errors import InvalidArgumentError
 from fsjf.robot.perturbation import PlantUncertainty
 from fsjf.scenarios.spec import known_scenarios, load_scenario
 from fsjf.scenarios.studies.robust import CONTROLLERS, RobustStudy, run_study
-from fsjf.scenarios.studies.robust_report import markdown_table, study_report, write_report
+from fsjf.scenarios.studies.robust_report import bound_warnings, markdown_table, study_report, write_report
 from fsjf.sim.disturbance import DisturbanceBounds
 
 
@@ -132,4 +134,6 @@ def run(args: argparse.Namespace) -> int:
                 f"{summary['trials']} trials ({100 * summary['success_rate']:.1f} %)",
                 file=sys.stderr,
             )
+    for line in bound_warnings(report):
+        print(f"fsjf robust: warning: {line}", file=sys.stderr)
     return 0

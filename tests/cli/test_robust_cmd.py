@@ -54,7 +54,7 @@ def test_task_controller_on_a_pd_scenario_refused(short_scenario, tmp_path, caps
 
 def test_short_study_reports_and_warns(short_scenario, tmp_path, capsys):
     """1 s is too short to settle: the study completes (exit 0), writes its files and warns
-    once per controller below 100 %."""
+    once per controller below 100 %, and once for smc's trials outside its phi/lambda."""
     out = tmp_path / "o"
     argv = [
         "robust",
@@ -83,12 +83,56 @@ def test_short_study_reports_and_warns(short_scenario, tmp_path, capsys):
     payload = json.loads(captured.out)
     assert set(payload["controllers"]) == {"pd", "smc"}
     assert payload["controllers"]["pd"]["success_rate"] == 0.0
-    warnings = [line for line in captured.err.splitlines() if "warning" in line]
+    warnings = [line for line in captured.err.splitlines() if "met the target in" in line]
     assert len(warnings) == 2 and "0 of 2 trials" in warnings[0]
     assert {p.name for p in out.iterdir()} == {"robust.json", "robust.md", "robust.png"}
     saved = json.loads((out / "robust.json").read_text())
+    # 1 s is too short for smc to reach its layer: every completed smc trial ends outside phi/lambda
+    bound = saved["smc_design"]["nominal_boundary_layer_error_deg"]
+    outside = [
+        t
+        for t in saved["trial_results"]
+        if t["controller"] == "smc" and t["completed"] and t["final_error_deg"] > bound
+    ]
+    assert saved["controllers"]["smc"]["trials_outside_nominal_bound"] == len(outside) > 0
+    assert "trials_outside_nominal_bound" not in saved["controllers"]["pd"]  # no bound of its own
+    [line] = [line for line in captured.err.splitlines() if "boundary-layer" in line]
+    assert line.startswith("fsjf robust: warning: smc:") and f"{len(outside)} of 2 completed" in line
     assert len(saved["trial_results"]) == 4 and saved["uncertainty"]["payload_kg"] == 20.0
     assert saved["base"] == {
         "base_mass_kg": 100.0,
         "base_inertia_kg_m2": [[100.0, 0, 0], [0, 100.0, 0], [0, 0, 100.0]],
     }
+
+
+def test_stdout_states_the_study_conditions(short_scenario, tmp_path, capsys):
+    """What was perturbed is on stdout, in robust.md and in robust.png's title, in the same
+    words: mass uncertainty, payload, disturbance, base, trials, seed, scenario, controllers and
+    fsjf version (today only robust.json holds them)."""
+    import fsjf
+
+    out = tmp_path / "o"
+    argv = ["robust", str(short_scenario), "--controller", "pd,smc", "--trials", "2", "--seed", "5"]
+    argv += ["--mass-uncertainty", "0.15", "--payload-kg", "35", "--disturbance-Nm", "0.25"]
+    argv += ["--base", "paper-light", "--jobs", "1", "--out", str(out), "--quiet"]
+    assert main(argv) == 0
+    stdout = capsys.readouterr().out
+    assert stdout == (out / "robust.md").read_text()
+    for stated in (
+        "Scenario pd-regulate (kind pd, 1 s,",
+        "controllers pd, smc",
+        f"fsjf {fsjf.__version__}",
+        "2 per controller, seed 5",
+        "mass uncertainty 0.15",
+        "payload 35 kg",
+        "base force 0.25 N, base moment 0.25 N m, joint torques 0.25 N m",
+        "m_0 100 kg, I_0 diag(100, 100, 100) kg m^2 (--base override)",
+    ):
+        assert stated in stdout, stated
+    from fsjf.scenarios.studies.robust_report import error_plot, study_conditions
+
+    saved = json.loads((out / "robust.json").read_text())
+    conditions = study_conditions(saved)
+    assert all(line in stdout for line in conditions)
+    title = error_plot(saved).get_suptitle()
+    assert title.split() == " ".join(conditions).split()

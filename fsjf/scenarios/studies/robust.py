@@ -91,6 +91,28 @@ def joint_rate_guard(t: float, q, v) -> str | None:
     )
 
 
+#: What :func:`smc_design`'s ``nominal_boundary_layer_error_deg`` is (one line, for the reports).
+NOMINAL_BOUND_MEANING = (
+    "phi/lambda [deg]: the final passive error the boundary layer enforces while the sliding condition "
+    "holds, i.e. on plants whose passive gain error and unmodelled passive acceleration stay within "
+    "gain_error and disturbance_accel, estimated at q0 on the nominal model (disturbance_accel covers the "
+    "disturbance bounds only, not the model's error in the velocity terms); not a guarantee: "
+    "trials_outside_nominal_bound counts the completed trials that end beyond it"
+)
+#: The key of phi/lambda [deg] in robust.json files written before it was renamed.
+OLD_BOUND_KEY = "guaranteed_error_deg"
+
+
+def nominal_bound_deg(design: dict | None) -> float | None:
+    """phi/lambda [deg] of an SMC ``design`` (:func:`smc_design`, or an older robust.json's
+    ``smc_design`` that named it ``guaranteed_error_deg``); ``None`` when it has none (no smc,
+    or task-smc's per-block design)."""
+    if not design:
+        return None
+    value = design.get("nominal_boundary_layer_error_deg", design.get(OLD_BOUND_KEY))
+    return None if value is None else float(value)
+
+
 @dataclasses.dataclass(frozen=True)
 class RobustStudy:
     """What to run: the scenario, its robot, the uncertainty, the disturbance, the trials.
@@ -157,8 +179,9 @@ def smc_design(study: RobustStudy) -> dict:
       ``eta = D`` (a factor 2), at least ``1e-4`` rad/s^2;
     - ``boundary_layer`` phi: the scenario's ``lam * band / 2``, widened to
       ``K / (1 - eps) / BANDWIDTH`` when that is larger, so the loop gain inside the layer
-      stays below :data:`BANDWIDTH`; ``guaranteed_error_deg = phi / lam`` is then the final
-      error the rule guarantees (above the band when the uncertainty is too large for it);
+      stays below :data:`BANDWIDTH`; ``nominal_boundary_layer_error_deg = phi / lam`` is the
+      final error the layer enforces while the sliding condition holds (above the band when
+      the uncertainty is too large for it): :data:`NOMINAL_BOUND_MEANING`;
     - ``null_space_damping`` d [1/s]: eq 78's ``zeta = -d thetadot_A``, the scenario's
       ``[pd] null_space_damping`` where it gives one, else ``2 lam`` (the sliding surface's
       own rate, :data:`NULL_SPACE_DAMPING_PER_LAM`).  The passive rows leave the active
@@ -167,7 +190,15 @@ def smc_design(study: RobustStudy) -> dict:
       undamped it carries the arm into near-singular states where the law's torques grow
       without bound (measured on the 100 kg base: 7 of 10 trials stopped at 1e7 N m).
 
-    The bounds are estimated at the initial state, not proven along the run.
+    The bounds are estimated at the initial state, not proven along the run, and D covers the
+    disturbance only: the model's error in the velocity terms (C_PA) and in what the
+    null-space term does to the plant's passive row are in no bound.  So phi/lambda is no
+    guarantee.  Measured (pd-regulate, U = 0.2, 50 kg payload, seed 3, Table 2 base):
+    eps = 0.37 covers the plant's passive gain along trials 0 and 3 (|G - 1| <= 0.19,
+    sampled every 5 s), but with D = 0 the switching gain is its 1e-4 rad/s^2 floor, while
+    the unmodelled passive acceleration there reaches 1.3e-3 and 2.2e-3 rad/s^2 (5-7e-4
+    after 30 s, an active joint still turning at 0.2 rad/s); s stays 3-6 phi outside the
+    layer, and the trials end at 0.193 and 0.174 deg against phi/lambda = 0.05 deg.
     """
     robot, partition, q0 = study.nominal()
     gains = smc_from_pd_gains(study.scenario.pd["kd"], study.band_rad)
@@ -198,7 +229,7 @@ def smc_design(study: RobustStudy) -> dict:
         "switching_gain": switching,
         "disturbance_accel": accel,
         "bandwidth_per_s": BANDWIDTH,
-        "guaranteed_error_deg": math.degrees(layer / gains["lam"]),
+        "nominal_boundary_layer_error_deg": math.degrees(layer / gains["lam"]),
         "null_space_damping": study.scenario.pd.get("null_space_damping", 0.0)
         or NULL_SPACE_DAMPING_PER_LAM * gains["lam"],
     }
@@ -329,10 +360,12 @@ def run_study(study: RobustStudy, *, executor=None, jobs: int | None = 1, progre
 
 __all__ = [
     "CONTROLLERS",
+    "NOMINAL_BOUND_MEANING",
     "PASSIVE_CONTROLLERS",
     "RobustStudy",
     "build_controller",
     "closed_loop",
+    "nominal_bound_deg",
     "run_study",
     "run_trial",
     "smc_design",

@@ -18,13 +18,17 @@ from fsjf.scenarios.studies.robust import (
     MAX_JOINT_RATE_RAD_S,
     RobustStudy,
     joint_rate_guard,
+    nominal_bound_deg,
     run_study,
     smc_design,
     trial_physics,
 )
 from fsjf.scenarios.studies.robust_report import (
+    bound_warnings,
     controller_summary,
+    error_plot,
     markdown_table,
+    study_conditions,
     study_report,
     write_report,
 )
@@ -84,7 +88,7 @@ def test_smc_design_covers_the_gain_error(pd_regulate):
     assert 0.0 < design["gain_error"] < 0.95
     assert design["switching_gain"] >= 2 * design["disturbance_accel"] > 0
     assert design["boundary_layer"] / design["lam"] == pytest.approx(
-        np.radians(design["guaranteed_error_deg"])
+        np.radians(design["nominal_boundary_layer_error_deg"])
     )
     zero = smc_design(RobustStudy(pd_regulate, *NOMINAL, 1))
     assert zero["gain_error"] == 0.0
@@ -188,3 +192,124 @@ def test_joint_rate_guard_names_the_joint_past_one_turn_per_second():
     v[6 + 4] = -1.01 * MAX_JOINT_RATE_RAD_S
     why = joint_rate_guard(0.0, None, v)
     assert why.startswith("joint 5 turns at") and "diverged" in why
+
+
+def _smc_rows(errors_completed):
+    return [_row("smc", e, e <= 0.1, None, 1.0, 1.0) | {"completed": c} for e, c in errors_completed]
+
+
+#: An smc design as smc_design returns it (numbers of the seed-3, 50 kg study), phi/lambda 0.05 deg.
+DESIGN = {
+    "lam": 0.25,
+    "k": 0.25,
+    "boundary_layer": 2.181661564992912e-4,
+    "gain_error": 0.37,
+    "switching_gain": 1e-4,
+    "disturbance_accel": 0.0,
+    "bandwidth_per_s": 25.0,
+    "nominal_boundary_layer_error_deg": 0.05,
+    "null_space_damping": 0.5,
+}
+
+
+def test_trials_outside_the_nominal_bound_are_counted_and_warned(pd_regulate, tmp_path):
+    """Only completed smc trials count; the bound itself is inside; pd has no bound of its own."""
+    smc = _smc_rows([(0.01, True), (0.2, True), (0.06, True), (5.0, False), (0.05, True), (0.049, True)])
+    pd = [_row("pd", 0.3, False, None, 1.0, 1.0)] * 6
+    study = RobustStudy(pd_regulate, *NOMINAL, trials=6, controllers=("pd", "smc"))
+    report = study_report(study, {"design": DESIGN, "trials": pd + smc})
+    saved = json.loads(write_report(report, tmp_path / "out")[2].read_text())
+    bound = saved["smc_design"]["nominal_boundary_layer_error_deg"]
+    independent = sum(
+        t["completed"] and t["final_error_deg"] > bound
+        for t in saved["trial_results"]
+        if t["controller"] == "smc"
+    )
+    assert independent == 2
+    assert saved["controllers"]["smc"]["trials_outside_nominal_bound"] == independent
+    assert "trials_outside_nominal_bound" not in saved["controllers"]["pd"]
+    assert "not a guarantee" in saved["smc_design"]["nominal_boundary_layer_error_meaning"]
+    [warning] = bound_warnings(saved)
+    assert warning.startswith("smc: 2 of 5 completed trials") and "0.05 deg" in warning
+    md = markdown_table(saved)
+    assert f"**Warning:** {warning}" in md and "2 of 5 completed trials end outside it" in md
+    inside = study_report(study, {"design": DESIGN, "trials": pd + _smc_rows([(0.01, True)] * 6)})
+    assert inside["controllers"]["smc"]["trials_outside_nominal_bound"] == 0
+    assert bound_warnings(inside) == [] and "Warning" not in markdown_table(inside)
+
+
+def test_the_nominal_bound_is_no_guarantee(pd_regulate, tmp_path):
+    """The issue's counterexample (seed 3, 20 % uncertainty, 50 kg payload, Table 2 base):
+    trial 0 of smc ends outside phi/lambda though it completed, so the design's phi/lambda is
+    no guarantee and robust.json must not call it one; the count in the summary is the count
+    of the per-trial final errors above it."""
+    study = RobustStudy(
+        pd_regulate,
+        PlantUncertainty.relative(0.2, payload_kg=50.0),
+        DisturbanceBounds(),
+        trials=2,
+        seed=3,
+        controllers=("smc",),
+    )
+    report = study_report(study, run_study(study))
+    saved = json.loads(write_report(report, tmp_path / "out")[2].read_text())
+    bound = saved["smc_design"]["nominal_boundary_layer_error_deg"]
+    design = saved["smc_design"]
+    assert bound == pytest.approx(np.degrees(design["boundary_layer"] / design["lam"]))  # phi/lambda
+    outside = [t for t in saved["trial_results"] if t["completed"] and t["final_error_deg"] > bound]
+    assert len(outside) >= 1
+    assert saved["controllers"]["smc"]["trials_outside_nominal_bound"] == len(outside)
+    assert "guarantee" not in " ".join(saved["smc_design"]).lower()  # no key claims a guarantee
+    assert len(bound_warnings(saved)) == 1
+
+
+def test_conditions_are_stated_alike_in_markdown_and_figure(pd_regulate):
+    """robust.md and robust.png's title state the conditions in the same words, and the words
+    carry the study's values (mass uncertainty, payload, disturbance, base, trials, seed)."""
+    study = RobustStudy(
+        pd_regulate,
+        PlantUncertainty.relative(0.3, payload_kg=12.5),
+        DisturbanceBounds(base_force_N=0.7, base_torque_Nm=0.4, joint_torque_Nm=0.2),
+        trials=6,
+        seed=11,
+        controllers=("pd", "smc"),
+        base={"base_mass_kg": 250.0, "base_inertia_kg_m2": np.diag([90.0, 80.0, 70.0])},
+    )
+    rows = [_row("pd", 0.3, False, None, 1.0, 1.0)] * 6 + _smc_rows([(0.01, True)] * 6)
+    report = study_report(study, {"design": DESIGN, "trials": rows})
+    conditions = study_conditions(report)
+    text = " ".join(conditions)
+    for stated in (
+        "controllers pd, smc",
+        "6 per controller, seed 11",
+        "mass uncertainty 0.3",
+        "payload 12.5 kg",
+        "base force 0.7 N, base moment 0.4 N m, joint torques 0.2 N m",
+        "m_0 250 kg, I_0 diag(90, 80, 70) kg m^2 (--base override)",
+    ):
+        assert stated in text, stated
+    md = markdown_table(report)
+    assert all(line in md for line in conditions)
+    assert error_plot(report).get_suptitle().split() == text.split()
+    nominal = study_report(RobustStudy(pd_regulate, *NOMINAL, trials=6), {"design": DESIGN, "trials": rows})
+    assert "Disturbance: none" in markdown_table(nominal) and "mass uncertainty 0 " in markdown_table(nominal)
+    assert "m_0 1e+06 kg" in markdown_table(nominal)  # the robot's own (Table 2) base
+
+
+def test_an_older_robust_json_still_reads(pd_regulate):
+    """A robust.json written before the rename (guaranteed_error_deg, no version, base or count)."""
+    study = RobustStudy(pd_regulate, *NOMINAL, trials=1)
+    report = study_report(
+        study, {"design": DESIGN, "trials": _smc_rows([(0.2, True)]) + [_row("pd", 0.3, False, None, 1, 1)]}
+    )
+    old = {k: v for k, v in report.items() if k not in ("fsjf_version", "nominal_base")}
+    old["smc_design"] = {k: v for k, v in DESIGN.items() if k != "nominal_boundary_layer_error_deg"}
+    old["smc_design"]["guaranteed_error_deg"] = 0.05
+    old["controllers"] = {
+        k: {n: x for n, x in s.items() if n != "trials_outside_nominal_bound"}
+        for k, s in report["controllers"].items()
+    }
+    assert nominal_bound_deg(old["smc_design"]) == 0.05
+    md = markdown_table(old)
+    assert "fsjf unknown" in md and "(not recorded)" in md and "Warning" not in md
+    assert error_plot(old).get_suptitle()
