@@ -117,15 +117,22 @@ def test_a_tiny_wall_budget_stops_the_run_reports_and_exits_1(tmp_path, capsys):
             ["--knot-interval-s", "0.7"],
             "--knot-interval-s=0.7 is not allowed: expected an interval that divides",
         ),
-        # joint-mode events (issue 15): the run [0, 40] s, joints 1..7, modes, one per joint and instant
-        (["--event=-1:3:free"], "-1.0 s is outside the run [0, 40] s"),
-        (["--event=41:3:free"], "41.0 s is outside the run [0, 40] s"),
-        (["--event=12:9:free"], "joint=9"),
+        # joint-mode events: the run [0, 40] s, joints 1..7, modes, one per joint and instant;
+        # each error names the option and the text as typed
+        (["--event=-1:3:free"], "--event='-1:3:free' is not allowed: expected T:J:MODE"),
+        (["--event=41:3:free"], "--event='41:3:free' is not allowed: expected T:J:MODE, e.g. 12:3:free"),
+        (["--event=41:3:free"], "41 s is outside the run [0, 40] s"),
+        (["--event=12:9:free"], "--event='12:9:free' is not allowed: expected T:J:MODE"),
+        (["--event=12:9:free"], "joint 9 is not in 1..7"),
+        (["--event=12:0:free"], "--event='12:0:free' is not allowed"),
         (["--event=12:3:broken"], "one of active, free, locked"),
         (["--event=12:3"], "T:J:MODE"),
-        (["--event=5:3:free", "--event=5:3:locked"], "one event per joint and instant"),
+        (
+            ["--event=5:3:free", "--event=5:3:locked"],
+            "--event='5:3:locked' is not allowed: expected one event",
+        ),
         ([f"--event={k}:{k}:free" for k in range(2, 8)], "no active joint"),
-        (["--event=12:1:locked", "--event=13:1:locked"], "already 'locked'"),
+        (["--event=12:1:locked", "--event=13:1:locked"], "--event='13:1:locked' is not allowed"),
     ],
 )
 def test_bad_input_one_line_exit_2(tmp_path, capsys, argv, needle):

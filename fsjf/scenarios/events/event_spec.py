@@ -1,6 +1,6 @@
 """Joint-mode events of a scenario: the ``[[events]]`` tables, ``locked`` and ``[recovery]``.
 
-TOML schema (issue 15)::
+TOML schema::
 
     locked = [j, ...]             joints whose brake holds them at the start (mode locked;
                                   optional); the other ``passive`` joints are free at the start
@@ -29,12 +29,15 @@ raising :class:`~fsjf.errors.ScenarioError` naming the source.
 Events given on the command line (``--event T:J:MODE``) or to
 :func:`~fsjf.scenarios.runner.run_scenario` (``events=``) EXTEND the scenario's: each is
 added, except that a timed event of the same joint at the same time replaces the
-scenario's (:func:`merge_events`).
+scenario's (:func:`merge_events`).  Such an event remembers how the caller wrote it
+(:class:`CallerEvent`), so that an error about it names ``--event '99:3:free'`` or
+``events[0]``, not a key of the scenario file.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable, Mapping
 from typing import Any
 
@@ -46,8 +49,37 @@ WHEN_KEYS = ("joint", "angle_deg", "within_deg")
 RECOVERY_KEYS = ("replan", "ee_target_m", "knots", "max_iterations")
 
 
+#: What ``--event`` takes, for its error messages.
+CLI_EVENT_FORM = (
+    "T:J:MODE, e.g. 12:3:free (at T [s] joint J becomes MODE, one of " + ", ".join(JOINT_MODES) + ")"
+)
+
+
+class CallerEvent(dict):
+    """An event dict given to the run by its caller (``--event`` or ``events=``), not read
+    from the scenario file.  Equal to the plain dict; ``name`` and ``value`` are how the
+    caller wrote it (``"--event"`` and ``"99:3:free"``, or ``"events[0]"`` and the item),
+    for error messages."""
+
+    __slots__ = ("name", "value")
+
+    def __init__(self, fields: Mapping, name: str, value: Any):
+        super().__init__(fields)
+        self.name, self.value = name, value
+
+    def __reduce__(self):
+        return (CallerEvent, (dict(self), self.name, self.value))
+
+    @property
+    def label(self) -> str:
+        """``--event '99:3:free'`` or ``events[0]``."""
+        return f"--event {self.value!r}" if self.name == "--event" else self.name
+
+
 def _fail(source: str, key: str, reason: str) -> ScenarioError:
-    return ScenarioError(f"scenario {source}: key {key!r}: {reason}")
+    err = ScenarioError(f"scenario {source}: key {key!r}: {reason}")
+    err.key, err.reason = key, reason
+    return err
 
 
 def _joint(source: str, key: str, value: Any) -> int:
@@ -137,8 +169,15 @@ def initial_modes(passive: Iterable[int], locked: Iterable[int]) -> dict[int, st
 def check_events(
     events: tuple[dict, ...], passive, locked, n_joints: int, duration_s: float, source: str
 ) -> ModeSchedule:
-    """The :class:`ModeSchedule` of the events over ``(0, duration_s)``, checked; its errors
-    (and a time outside the run) as :class:`ScenarioError` naming ``source``."""
+    """The :class:`ModeSchedule` of the events over ``(0, duration_s)``, checked.
+
+    Its errors (and a time outside the run) are :class:`ScenarioError` naming ``source``,
+    or, for an event the caller gave (:class:`CallerEvent`), :class:`InvalidArgumentError`
+    naming it as the caller wrote it (``--event '99:3:free'``, ``events[0]``).
+    """
+    callers = [e for e in events if isinstance(e, CallerEvent)]
+    for e in callers:
+        _check_caller_event(e, n_joints, duration_s)
     for i, e in enumerate(events):
         if "t_s" in e and not 0.0 <= e["t_s"] <= duration_s:
             raise _fail(
@@ -149,7 +188,16 @@ def check_events(
             initial_modes(passive, locked), mode_events(events), n_joints=n_joints, t_span=(0.0, duration_s)
         )
     except FsjfError as exc:
-        raise ScenarioError(f"scenario {source}: events: {exc}") from exc
+        if not callers:
+            raise ScenarioError(f"scenario {source}: events: {exc}") from exc
+        index = re.fullmatch(r"events\[(\d+)\]", getattr(exc, "name", "") or "")
+        culprit = events[int(index[1])] if index else None
+        if isinstance(exc, InvalidArgumentError) and isinstance(culprit, CallerEvent):
+            raise InvalidArgumentError(
+                culprit.name, culprit.value, _caller_terms(exc.allowed, events)
+            ) from None
+        given = ", ".join(e.label for e in callers)
+        raise ScenarioError(f"scenario {source} with {given}: {_caller_terms(str(exc), events)}") from None
 
 
 def parse_events(data: dict, source: str) -> tuple[tuple[dict, ...], tuple[int, ...], dict]:
@@ -188,32 +236,89 @@ def parse_events(data: dict, source: str) -> tuple[tuple[dict, ...], tuple[int, 
 def merge_events(scenario_events: tuple[dict, ...], extra: Iterable[Any], source: str) -> tuple[dict, ...]:
     """The scenario's events extended by ``extra`` (ModeEvent objects or event dicts); a timed
     extra event of the same joint and time replaces the scenario's."""
-    added = [parse_event(e, source, f"events(extra)[{i}]") for i, e in enumerate(extra or ())]
+    added = [_caller_event(e, source, i) for i, e in enumerate(extra or ())]
+    if not added:
+        return tuple(scenario_events)
     keys = {(e["joint"], e["t_s"]) for e in added if "t_s" in e}
     kept = [e for e in scenario_events if not ("t_s" in e and (e["joint"], e["t_s"]) in keys)]
     return (*kept, *added)
 
 
-def parse_cli_event(text: str) -> dict:
+def _caller_event(item: Any, source: str, index: int) -> CallerEvent:
+    """One extra event (``--event``'s :class:`CallerEvent`, an event dict or a ModeEvent)
+    normalized; an error names ``events[index]`` (the ``events=`` argument)."""
+    if isinstance(item, CallerEvent):
+        return CallerEvent(parse_event(dict(item), source, item.name), item.name, item.value)
+    name = f"events[{index}]"
+    try:
+        return CallerEvent(parse_event(item, source, name), name, item)
+    except ScenarioError as exc:
+        where = exc.key[len(name) + 1 :] or "the event"
+        raise InvalidArgumentError(
+            name,
+            item,
+            f"an event {{joint, becomes, t_s}} or {{joint, becomes, when}} ({where}: {exc.reason})",
+        ) from None
+
+
+def _check_caller_event(e: CallerEvent, n_joints: int, duration_s: float) -> None:
+    """A time in the run and joint numbers in 1..n_joints, in the caller's terms."""
+    problems = []
+    if "t_s" in e and not 0.0 <= e["t_s"] <= duration_s:
+        problems.append(f"{e['t_s']:g} s is outside the run [0, {duration_s:g}] s")
+    joints = [e["joint"]] + ([e["when"]["joint"]] if "when" in e else [])
+    problems += [f"joint {j} is not in 1..{n_joints}" for j in joints if not 1 <= j <= n_joints]
+    if not problems:
+        return
+    if e.name == "--event":
+        allowed = f"{CLI_EVENT_FORM} with T in [0, {duration_s:g}] s and J in 1..{n_joints}"
+    else:
+        allowed = f"an event with t_s in [0, {duration_s:g}] s and joint numbers in 1..{n_joints}"
+    raise InvalidArgumentError(e.name, e.value, f"{allowed}; {' and '.join(problems)}")
+
+
+def _caller_terms(text: str, events: tuple[dict, ...]) -> str:
+    """``text`` (a :class:`ModeSchedule` message) with each ``events[k]`` (an index into the
+    merged events) said as the caller wrote it, or as "a scenario event"."""
+
+    def say(match: re.Match) -> str:
+        e = events[int(match[1])]
+        return e.label if isinstance(e, CallerEvent) else "a scenario event"
+
+    return re.sub(r"events\[(\d+)\]", say, text)
+
+
+def parse_cli_event(text: str) -> CallerEvent:
     """``T:J:MODE`` (e.g. ``12:3:free``: at 12 s joint 3 becomes free) as an event dict.
 
     Raises:
         InvalidArgumentError naming ``--event`` and the text.
     """
     parts = str(text).split(":")
-    want = "T:J:MODE, e.g. 12:3:free (time [s], joint number, one of " + ", ".join(JOINT_MODES) + ")"
     if len(parts) != 3:
-        raise InvalidArgumentError("--event", text, want)
+        raise InvalidArgumentError("--event", text, f"{CLI_EVENT_FORM}; got {len(parts)} field(s)")
     try:
-        t_s, joint = float(parts[0]), int(parts[1])
-    except ValueError as exc:
-        raise InvalidArgumentError("--event", text, want) from exc
-    if not math.isfinite(t_s) or parts[2] not in JOINT_MODES:
-        raise InvalidArgumentError("--event", text, want)
-    return {"t_s": t_s, "joint": joint, "becomes": parts[2]}
+        t_s = float(parts[0])
+    except ValueError:
+        t_s = math.nan
+    if not (math.isfinite(t_s) and t_s >= 0.0):
+        raise InvalidArgumentError("--event", text, f"{CLI_EVENT_FORM}; T={parts[0]!r} is not a time >= 0 s")
+    try:
+        joint = int(parts[1])
+    except ValueError:
+        joint = 0
+    if joint < 1:
+        raise InvalidArgumentError(
+            "--event", text, f"{CLI_EVENT_FORM}; J={parts[1]!r} is not a whole joint number >= 1"
+        )
+    if parts[2] not in JOINT_MODES:
+        raise InvalidArgumentError("--event", text, f"{CLI_EVENT_FORM}; MODE={parts[2]!r} is not a mode")
+    return CallerEvent({"t_s": t_s, "joint": joint, "becomes": parts[2]}, "--event", text)
 
 
 __all__ = [
+    "CLI_EVENT_FORM",
+    "CallerEvent",
     "check_events",
     "event_as_dict",
     "initial_modes",

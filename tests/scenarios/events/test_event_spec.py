@@ -9,7 +9,13 @@ import pytest
 
 from fsjf.errors import InvalidArgumentError, ScenarioError
 from fsjf.scenarios import load_scenario, scenario_from_dict
-from fsjf.scenarios.events.event_spec import event_as_dict, merge_events, mode_events, parse_cli_event
+from fsjf.scenarios.events.event_spec import (
+    check_events,
+    event_as_dict,
+    merge_events,
+    mode_events,
+    parse_cli_event,
+)
 from fsjf.sim.joint_modes import AngleReached, ModeEvent
 
 
@@ -114,3 +120,60 @@ def test_cli_event_text():
     for bad in ("12:3", "12:3:broken", "x:3:free", "12:3.5:free", "nan:3:free", "12:3:free:1"):
         with pytest.raises(InvalidArgumentError, match="--event"):
             parse_cli_event(bad)
+
+
+def _cli_events_checked(*texts, duration_s=40.0):
+    """The pd-regulate schedule with ``--event`` texts merged in, as fsjf run builds it."""
+    scenario = load_scenario("pd-regulate")
+    events = merge_events(scenario.events, [parse_cli_event(t) for t in texts], scenario.source)
+    return check_events(events, scenario.passive, scenario.locked, 7, duration_s, scenario.source)
+
+
+@pytest.mark.parametrize(
+    ("texts", "bad", "needle"),
+    [
+        (["99:3:free"], "99:3:free", "with T in [0, 40] s and J in 1..7; 99 s is outside the run [0, 40] s"),
+        (["12:9:free"], "12:9:free", "joint 9 is not in 1..7"),
+        (["12:0:free"], "12:0:free", "J='0' is not a whole joint number >= 1"),
+        (["12:3:broken"], "12:3:broken", "MODE='broken' is not a mode"),
+        (["-1:3:free"], "-1:3:free", "T='-1' is not a time >= 0 s"),
+        (["12-3-free"], "12-3-free", "T:J:MODE, e.g. 12:3:free"),
+        (["12:3:free:1"], "12:3:free:1", "got 4 field(s)"),
+        (["5:3:free", "5:3:locked"], "5:3:locked", "one event per joint and instant: --event '5:3:free'"),
+        (["12:1:locked", "13:1:locked"], "13:1:locked", "after --event '12:1:locked'"),
+    ],
+)
+def test_a_cli_event_error_names_the_option(texts, bad, needle):
+    """Not "scenario pd-regulate.toml: key 'events[0].t_s'": the option, the text, what is allowed."""
+    with pytest.raises(InvalidArgumentError) as info:
+        _cli_events_checked(*texts)
+    message = str(info.value)
+    assert message.startswith(f"--event={bad!r} is not allowed: expected "), message
+    assert needle in message and "events[" not in message and "scenario" not in message, message
+
+
+def test_an_impossible_set_of_cli_events_names_them():
+    with pytest.raises(ScenarioError) as info:
+        _cli_events_checked(*(f"{k}:{k}:free" for k in range(2, 8)))
+    assert "with --event '2:2:free', --event '3:3:free'" in str(info.value)
+    assert "no active joint from t = 7 s on" in str(info.value)
+
+
+def test_an_api_event_error_names_the_argument():
+    scenario = load_scenario("pd-regulate")
+    with pytest.raises(
+        InvalidArgumentError, match=r"^events\[1\]=\{'t_s': 1.0, 'joint': 0.*joint: expected a joint"
+    ):
+        merge_events(
+            scenario.events, [ModeEvent(2, "free", t_s=1.0), {"t_s": 1.0, "joint": 0, "becomes": "free"}], "s"
+        )
+    events = merge_events(scenario.events, [ModeEvent(2, "free", t_s=50.0)], scenario.source)
+    with pytest.raises(
+        InvalidArgumentError, match=r"^events\[0\]=ModeEvent.*50 s is outside the run \[0, 40\] s"
+    ):
+        check_events(events, scenario.passive, (), 7, 40.0, scenario.source)
+
+
+def test_a_good_cli_event_passes_and_equals_its_plain_dict():
+    schedule = _cli_events_checked("12:3:free", "20:3:locked")
+    assert [(e.joint, e.becomes, e.t_s) for e in schedule.events] == [(3, "free", 12.0), (3, "locked", 20.0)]
