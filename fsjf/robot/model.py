@@ -132,6 +132,34 @@ def _arm_chain(model: pin.Model, ee_frame_id: int) -> list[int]:
     return chain[::-1]
 
 
+def _check_moving_inertia(model: pin.Model, doc) -> None:
+    """Refuse a joint of ``model`` (free-flyer root excluded) that moves no inertia.
+
+    ``M[i, i]`` (CRBA at the neutral configuration) is the composite inertia of everything
+    outboard of joint i about its axis, parallel-axis terms included (revolute) [kg m^2],
+    or the outboard mass (prismatic) [kg].  It is zero exactly when all those bodies are
+    massless (a body of mass > 0 has a positive definite inertia, checked by the reader),
+    at every configuration; then M is singular.  A link without ``<inertial>`` and one of
+    mass 0 are treated alike; massless frames on fixed joints (tool frames) are fine.
+
+    Raises:
+        RobotFileError: naming the joint and its child link.
+    """
+    diagonal = np.diag(pin.crba(model, model.createData(), pin.neutral(model)))
+    child = {j.name: j.child for j in doc.urdf.robot.joints}
+    for jid in range(2, model.njoints):
+        if not diagonal[model.joints[jid].idx_v] > 0.0:
+            name = model.names[jid]
+            kind = doc.joint_limits[name].type
+            what = "mass" if kind == "prismatic" else "inertia about its axis"
+            raise RobotFileError(
+                doc.path,
+                f"joint {name!r} ({kind}) moves no {what}: link {child[name]!r} and every link "
+                "outboard of it are massless (no <inertial>, or mass 0), so the mass matrix is "
+                "singular; give one of them a mass and inertia, or make the joint fixed",
+            )
+
+
 def default_urdf_path() -> Path:
     """The shipped SSRMS URDF."""
     from fsjf.robots import ssrms_urdf_path
@@ -288,6 +316,7 @@ def load_robot(
         model.gravity.setZero()
         ee_id = _frame_id(model, ee_name)
 
+    _check_moving_inertia(model, doc)
     if base_mass_kg is None:  # report the whole base body
         mass, inertia = model.inertias[1].mass, model.inertias[1].inertia.copy()
     numbers = tuple(k for k in range(1, n + 1) if k not in locked)

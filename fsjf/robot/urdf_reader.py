@@ -15,9 +15,10 @@ In this order:
    :data:`~fsjf.robot.limits.UNBOUNDED_SENTINEL` mean unbounded.
 4. **Physics**: every ``<inertial>`` has a finite mass > 0 and a symmetric positive definite
    inertia (the triangle inequality of the principal moments is enforced on DH tables,
-   not on URDFs, whose exported inertias often miss it by rounding).  Massless frames are
-   fine: links without ``<inertial>``, and links welded by a fixed joint whose inertial is
-   exactly zero (mass 0, inertia 0).
+   not on URDFs, whose exported inertias often miss it by rounding), or is exactly zero
+   (mass 0, inertia 0 or none): a massless link, the same as one without ``<inertial>``.
+   Whether each moving joint still moves some inertia is checked on the built model
+   (:func:`fsjf.robot.model.load_robot`): massless tool frames on fixed joints are fine.
 5. **Continuous joints** become revolute joints with limits +-:data:`UNBOUNDED_RAD` in the
    text handed to Pinocchio (one angle in q, not Pinocchio's (cos, sin)); the object model
    is edited and written by yourdfpy.
@@ -165,9 +166,9 @@ def _joint_limit(joint: yourdfpy.Joint, path: Path) -> UrdfJointLimit:
     return UrdfJointLimit(joint.type, lower, upper, velocity, effort)
 
 
-def _link_inertia(link: yourdfpy.Link, path: Path, welded: bool) -> pin.Inertia:
-    """The link's checked inertia about its frame origin.  ``welded``: attached by a fixed
-    joint (or the root), where an explicit zero mass with zero inertia marks a massless frame."""
+def _link_inertia(link: yourdfpy.Link, path: Path) -> pin.Inertia:
+    """The link's checked inertia about its frame origin; zero for a massless link (no
+    ``<inertial>``, or mass 0 with inertia 0 or none)."""
     inertial = link.inertial
     if inertial is None:
         return pin.Inertia.Zero()
@@ -175,7 +176,7 @@ def _link_inertia(link: yourdfpy.Link, path: Path, welded: bool) -> pin.Inertia:
     if inertial.mass is None:
         raise RobotFileError(path, f"{where}: <inertial> without <mass>")
     mass, tensor = float(inertial.mass), inertial.inertia
-    if mass == 0.0 and welded and (tensor is None or not np.any(tensor)):
+    if mass == 0.0 and (tensor is None or not np.any(tensor)):
         return pin.Inertia.Zero()
     if not math.isfinite(mass) or mass <= 0.0:
         raise InvalidMassError(f"{where} mass", mass)
@@ -227,10 +228,7 @@ def read_urdf(path: str | Path) -> UrdfDocument:
     if not urdf.validate():  # yourdfpy's own checks: names, joint types, parent and child
         raise RobotFileError(path, "not a valid URDF: " + "; ".join(str(e) for e in urdf.errors))
     child_type = {j.child: j.type for j in robot.joints}
-    inertias = {
-        link.name: _link_inertia(link, path, welded=child_type.get(link.name, "fixed") == "fixed")
-        for link in robot.links
-    }
+    inertias = {link.name: _link_inertia(link, path) for link in robot.links}
     roots = [link.name for link in robot.links if link.name not in child_type]
     if len(roots) != 1:
         raise RobotFileError(path, f"expected one root link, found {roots}")

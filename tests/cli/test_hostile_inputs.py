@@ -14,6 +14,10 @@ from fsjf.scenarios.spec import scenario_dir
 
 GOOD_LINK = '<link name="{n}"><inertial><mass value="{m}"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>'
 
+MASSLESS_LINK = '<link name="l1"><inertial><mass value="0"/><inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+#: A moving joint whose link has no <inertial>, or mass 0: the same refusal (M singular).
+MOVES_NOTHING = "joint 'j1' (revolute) moves no inertia about its axis: link 'l1'"
+
 
 def _robot(mass="1.0", limit='lower="-3" upper="3" effort="1" velocity="1"'):
     return (
@@ -65,7 +69,9 @@ def _assert_refused(proc, needle):
             "DTD or entity declarations are not allowed",
         ),
         (_robot(mass="-2"), "link 'l1' mass=-2.0"),
-        (_robot(mass="0"), "link 'l1' mass=0.0"),
+        (_robot(mass="0"), "link 'l1' mass=0.0"),  # mass 0 with inertia 1: no body
+        (_robot().replace(GOOD_LINK.format(n="l1", m="1.0"), '<link name="l1"/>'), MOVES_NOTHING),
+        (_robot().replace(GOOD_LINK.format(n="l1", m="1.0"), MASSLESS_LINK), MOVES_NOTHING),
         (_robot(limit='lower="0.2" upper="-0.2" effort="1" velocity="1"'), "joint 'j1' position limits"),
         (_robot(limit='lower="-1" upper="1" effort="-5" velocity="1"'), "joint 'j1' effort limit=-5.0"),
         (_robot(limit='lower="-1" upper="1" effort="5" velocity="-1"'), "joint 'j1' velocity limit=-1.0"),

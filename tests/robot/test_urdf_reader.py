@@ -7,6 +7,7 @@ import re
 import time
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from fsjf.errors import InvalidInertiaError, InvalidMassError, JointNumberError, RobotFileError
@@ -182,3 +183,74 @@ def test_an_inertia_that_breaks_the_triangle_inequality_is_refused(tmp_path):
     path.write_text(text.replace(good, good.replace('izz="0.8854"', 'izz="3.0"'), 1))
     with pytest.raises(InvalidInertiaError, match="triangle"):
         load_robot(path)
+
+
+MASSLESS = {
+    "no <inertial>": '<link name="{name}"/>',
+    "mass 0": '<link name="{name}"><inertial><mass value="0"/><inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial></link>',
+}
+
+
+def _two_joints(first_child: str, second: str = "", joint_type: str = "revolute") -> str:
+    """base -j1 (z axis)-> ``first_child`` link l1 [-j2 (z axis, 1 m off j1's axis)-> l2 (2 kg)]."""
+    text = '<robot name="t">' + LINK.format(name="base", mass="10", i="1") + first_child.format(name="l1")
+    text += (
+        f'<joint name="j1" type="{joint_type}"><parent link="base"/><child link="l1"/>'
+        f'<origin xyz="0 0 0.5"/><axis xyz="0 0 1"/>{LIMIT}</joint>'
+    )
+    if second:
+        text += LINK.format(name="l2", mass="2", i="0.1") + (
+            f'<joint name="j2" type="{second}"><parent link="l1"/><child link="l2"/>'
+            f'<origin xyz="1 0 0"/><axis xyz="0 0 1"/>{LIMIT}</joint>'
+        )
+    return text + "</robot>"
+
+
+@pytest.mark.parametrize("massless", sorted(MASSLESS))
+@pytest.mark.parametrize(
+    ("joint_type", "what"),
+    [("revolute", "inertia about its axis"), ("continuous", "inertia about its axis"), ("prismatic", "mass")],
+)
+def test_a_moving_joint_that_moves_nothing_is_refused(tmp_path, massless, joint_type, what):
+    """No <inertial> and an explicit zero mass are the same massless link, and give the same
+    one-line refusal naming the joint and the link: M's row of j1 would be zero."""
+    path = _write(tmp_path, _two_joints(MASSLESS[massless], joint_type=joint_type))
+    needle = (
+        f"joint 'j1' ({joint_type}) moves no {what}: link 'l1' and every link outboard of it are massless"
+    )
+    with pytest.raises(RobotFileError, match=re.escape(needle)) as info:
+        load_robot(path, ee_frame="l1")
+    assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("massless", sorted(MASSLESS))
+def test_a_massless_link_that_carries_mass_is_fine(tmp_path, massless):
+    """j1's child is massless but carries l2 (2 kg, I_zz 0.1 kg m^2) 1 m off its axis:
+    M[j1, j1] = 0.1 + 2 * 1^2 = 2.1 kg m^2 (parallel axes); through prismatic j2, 2 kg."""
+    robot = load_robot(_write(tmp_path, _two_joints(MASSLESS[massless], "revolute")), ee_frame="l2")
+    m = pin.crba(robot.model, robot.data, pin.neutral(robot.model))
+    assert m[6, 6] == pytest.approx(2.1, rel=1e-12) and m[7, 7] == pytest.approx(0.1, rel=1e-12)
+    assert np.linalg.eigvalsh(m).min() > 0.0
+    slider = load_robot(
+        _write(tmp_path, _two_joints(MASSLESS[massless], "revolute", "prismatic")), ee_frame="l2"
+    )
+    m = pin.crba(slider.model, slider.data, pin.neutral(slider.model))
+    assert m[6, 6] == pytest.approx(2.0, rel=1e-12)
+
+
+def test_a_massless_link_on_a_joint_the_arm_locks_is_fine(tmp_path):
+    """A massless finger off the chain to the ee is locked at zero: it does not move."""
+    extra = '<link name="finger"/><joint name="jf" type="prismatic"><parent link="l1"/><child link="finger"/>'
+    extra += f'<axis xyz="1 0 0"/>{LIMIT}</joint>'
+    robot = load_robot(_write(tmp_path, _chain(extra=extra)), ee_frame="l1")
+    assert robot.joint_names == ("j1",) and any("jf" in note for note in robot.notes)
+
+
+def test_every_known_robot_still_loads():
+    """SSRMS and the example-robot-data arms: every arm joint moves some inertia."""
+    from fsjf import known_robots
+
+    for name in known_robots():
+        robot = load_robot(name)
+        m = pin.crba(robot.model, robot.data, pin.neutral(robot.model))
+        assert np.diag(m)[6:].min() > 0.0, name
