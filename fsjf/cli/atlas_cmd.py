@@ -21,6 +21,7 @@ from pathlib import Path
 
 from fsjf.cli.global_cmd import executor_from_args
 from fsjf.cli.options import add_robot_options, base_override, output_dir, robot_from_args
+from fsjf.cli.progress import show_progress
 from fsjf.cli.run_verdict import parse_wall_s
 from fsjf.errors import InvalidArgumentError, JointNumberError
 from fsjf.scenarios.planners.planner_choice import PLANNERS
@@ -123,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
     out = output_dir(args.out, Path("out") / f"atlas-{args.planner}")
     start = time.perf_counter()
     with executor_from_args(args) as where:
-        records = run_atlas(cells, progress=not args.quiet, **where)
+        records = run_atlas(cells, progress=show_progress(args), **where)
     report = atlas_report(
         records, robot=args.robot or robot.name, planner=args.planner, max_wall_s=max_wall_s,
         total_wall_s=time.perf_counter() - start,

@@ -35,6 +35,7 @@ from fsjf.cli.options import (
     partition_from_args,
     robot_from_args,
 )
+from fsjf.cli.progress import show_progress
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.model import Robot
@@ -273,10 +274,10 @@ def executor_from_args(args: argparse.Namespace):
 def evaluation_from_args(args: argparse.Namespace, robot: Robot):
     """Yields the keyword arguments of :func:`fsjf.analysis.sampling.global_indices` (and the sweeps)
     but the robot and its joints: the sampling options (:func:`sampling_from_args`), where
-    to run (:func:`executor_from_args`) and ``progress`` (no ``--quiet``)."""
+    to run (:func:`executor_from_args`) and ``progress`` (:func:`~fsjf.cli.progress.show_progress`)."""
     options = sampling_from_args(args, robot)
     with executor_from_args(args) as where:
-        yield {**options, **where, "progress": not args.quiet}
+        yield {**options, **where, "progress": show_progress(args)}
 
 
 def robot_setup(

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from fsjf.cli.global_cmd import executor_from_args, parse_count
 from fsjf.cli.options import add_robot_options, base_override, output_dir
+from fsjf.cli.progress import show_progress
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.perturbation import PlantUncertainty
 from fsjf.scenarios.spec import known_scenarios, load_scenario
@@ -115,7 +116,7 @@ def run(args: argparse.Namespace) -> int:
     study = study_from_args(args)
     out = output_dir(args.out, Path("out") / f"robust-{study.scenario.name}")
     with executor_from_args(args) as where:
-        result = run_study(study, progress=not args.quiet, **where)
+        result = run_study(study, progress=show_progress(args), **where)
     report = study_report(study, result)
     written = write_report(report, out)
     if args.json:

@@ -47,7 +47,10 @@ def test_global_lock_uses_q_deg_angles(capsys):
     assert code == 0 and data["locked"] == [4, 7] and data["active"] == [2, 3, 5, 6]
 
 
-def test_progress_bar_goes_to_stderr_and_quiet_silences_it(capsys):
+def test_progress_bar_goes_to_stderr_and_quiet_silences_it(capsys, monkeypatch):
+    code, out, err = run(capsys, ["global", *FAST, "--json"])
+    assert code == 0 and err == ""  # stderr is not a terminal: no bar (tests/cli/test_progress.py)
+    monkeypatch.setattr("fsjf.cli.progress.stderr_is_terminal", lambda: True)
     code, out, err = run(capsys, ["global", *FAST, "--json"])
     assert code == 0 and "state" in err
     json.loads(out)  # stdout is pure JSON
