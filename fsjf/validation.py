@@ -173,12 +173,12 @@ def joint_numbers_arg(name: str, value: Any) -> tuple[int, ...] | None:
         return (int(value),)
     if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__iter__"):
         raise InvalidArgumentError(
-            name, value, "joint numbers (1-based): an int or a list of ints, e.g. [1, 4]"
+            name, value, "joint numbers (1-based): a whole number or a list of whole numbers, e.g. [1, 4]"
         )
     out = tuple(value)
     for number in out:
         if isinstance(number, bool) or not isinstance(number, (int, np.integer)):
             raise InvalidArgumentError(
-                name, value, "joint numbers (1-based): an int or a list of ints, e.g. [1, 4]"
+                name, value, "joint numbers (1-based): a whole number or a list of whole numbers, e.g. [1, 4]"
             )
     return tuple(int(k) for k in out)

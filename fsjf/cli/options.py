@@ -2,6 +2,8 @@
 
 Values are parsed here, not by argparse ``type=`` callables, so that every bad value
 raises an :class:`fsjf.errors.FsjfError` naming the option (exit status 2).
+Where a subcommand does hand argparse a single number, :func:`number_arg` and
+:func:`whole_number_arg` say a bad one in words ("expected a number, got 'abc'").
 Angles are in degrees at this edge, radians inside.
 """
 
@@ -21,6 +23,24 @@ from fsjf.robot.state import make_configuration
 
 #: The configuration quoted throughout Section 5 of the paper [deg].
 PAPER_Q_DEG = (-50.0, -170.0, 150.0, -60.0, 130.0, 170.0, 0.0)
+
+
+def number_arg(text: str) -> float:
+    """argparse ``type=`` for one number: refused as "expected a number", not argparse's
+    "invalid float value" (range checks are the caller's)."""
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+
+
+def whole_number_arg(text: str) -> int:
+    """argparse ``type=`` for one whole number: refused as "expected a whole number", not
+    argparse's "invalid int value" (range checks are the caller's)."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
 
 
 def parse_floats(option: str, text: str | None, count: int | tuple[int, ...] | None = None):

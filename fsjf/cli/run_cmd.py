@@ -9,7 +9,15 @@ import math
 import sys
 from pathlib import Path
 
-from fsjf.cli.options import add_robot_options, base_override, parse_floats, parse_joints, robot_from_args
+from fsjf.cli.options import (
+    add_robot_options,
+    base_override,
+    number_arg,
+    parse_floats,
+    parse_joints,
+    robot_from_args,
+    whole_number_arg,
+)
 from fsjf.cli.run_verdict import (
     add_verdict_options,
     missed_message,
@@ -49,10 +57,12 @@ def register(subparsers) -> None:
     )
     ocp = parser.add_argument_group("optimal-control planner (--planner ocp, or auto when it picks ocp)")
     knots = ocp.add_mutually_exclusive_group()
-    knots.add_argument("--knots", type=int, default=None, metavar="N", help="knot intervals (default 100)")
+    knots.add_argument(
+        "--knots", type=whole_number_arg, default=None, metavar="N", help="knot intervals (default 100)"
+    )
     knots.add_argument(
         "--knot-interval-s",
-        type=float,
+        type=number_arg,
         default=None,
         metavar="S",
         help="the knot interval [s] instead of --knots: in (0, duration], dividing the duration",
@@ -61,7 +71,11 @@ def register(subparsers) -> None:
         "--integrator", choices=("rk4", "euler"), default=None, help="knot integrator (default rk4)"
     )
     ocp.add_argument(
-        "--tau-max", type=float, default=None, metavar="NM", help="torque bound on every active joint [N m]"
+        "--tau-max",
+        type=number_arg,
+        default=None,
+        metavar="NM",
+        help="torque bound on every active joint [N m]",
     )
     ocp.add_argument(
         "--no-refine",

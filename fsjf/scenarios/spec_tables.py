@@ -22,6 +22,27 @@ TASK_PD_KEYS = (
 TASK_PD_BLOCKS = ("ee_linear", "ee_angular", "passive", "base_angular", "base_attitude")
 
 
+#: How a wanted type is said in a message, in TOML's words (never "<class 'int'>").
+TYPE_WORDS = {
+    bool: "true or false",
+    int: "a whole number",
+    float: "a number",
+    (int, float): "a number",
+    str: "a string",
+    list: "a list",
+    dict: "a table",
+    object: "a value",
+}
+
+
+def say_type(kind: type | tuple) -> str:
+    """``kind`` in words: ``(int, float)`` -> ``"a number"``, ``bool`` -> ``"true or false"``."""
+    if kind in TYPE_WORDS:
+        return TYPE_WORDS[kind]
+    kinds = kind if isinstance(kind, tuple) else (kind,)
+    return " or ".join(TYPE_WORDS.get(k, f"a {k.__name__}") for k in kinds)
+
+
 class _Reader:
     """Typed access to a TOML table that names the file and key on every error."""
 
@@ -31,7 +52,11 @@ class _Reader:
     def fail(self, key: str, reason: str) -> ScenarioError:
         return ScenarioError(f"scenario {self.source}: key {self.prefix + key!r}: {reason}")
 
-    def get(self, key: str, default: Any = ..., *, kind: type | tuple = object) -> Any:
+    def get(
+        self, key: str, default: Any = ..., *, kind: type | tuple = object, what: str | None = None
+    ) -> Any:
+        """``data[key]`` (``default`` when absent; ``...``: required) of type ``kind``; a wrong
+        type is refused with ``what`` (default: :func:`say_type` of ``kind``)."""
         if key not in self.data:
             if default is ...:
                 raise self.fail(key, "missing")
@@ -40,7 +65,7 @@ class _Reader:
         if kind is float and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
         if not isinstance(value, kind) or isinstance(value, bool) and kind is not bool:
-            raise self.fail(key, f"expected {getattr(kind, '__name__', kind)}, got {value!r}")
+            raise self.fail(key, f"expected {what or say_type(kind)}, got {value!r}")
         return value
 
     def number(self, key: str, default: Any = ..., *, positive: bool = False, non_negative: bool = False):
@@ -57,7 +82,7 @@ class _Reader:
         return value
 
     def numbers(self, key: str, default: Any = ..., *, length: int | None = None) -> tuple | None:
-        value = self.get(key, default, kind=list)
+        value = self.get(key, default, kind=list, what="a list of numbers")
         if value is None:
             return None
         if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value):
@@ -77,7 +102,7 @@ class _Reader:
         return value
 
     def table(self, key: str, required: bool = False) -> _Reader:
-        value = self.get(key, ... if required else {}, kind=dict)
+        value = self.get(key, ... if required else {}, kind=dict, what=f"a table [{self.prefix}{key}]")
         return _Reader(value, self.source, f"{self.prefix}{key}.")
 
 
@@ -87,7 +112,7 @@ def ocp_table(top: _Reader) -> dict:
     out: dict = {}
     for key in ("knots", "max_iterations"):
         if key in ocp.data:
-            value = ocp.get(key, kind=int)
+            value = ocp.get(key, kind=int, what="a whole number >= 1")
             if value < 1:
                 raise ocp.fail(key, f"expected a whole number >= 1, got {value!r}")
             out[key] = value

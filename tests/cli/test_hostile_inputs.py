@@ -115,6 +115,38 @@ def test_reversed_time_span_in_a_scenario(tmp_path):
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    ("old", "new", "needle"),
+    [
+        ("duration_s = 40.0", 'duration_s = "40"', "key 'duration_s': expected a number, got '40'"),
+        ('section = "5.2.2"', "section = 5.2", "key 'section': expected a string, got 5.2"),
+    ],
+)
+def test_a_wrong_type_in_a_scenario_is_said_in_words(tmp_path, old, new, needle):
+    bad = tmp_path / "typed.toml"
+    bad.write_text(scenario_dir().joinpath("pd-regulate.toml").read_text().replace(old, new))
+    out = tmp_path / "out"
+    proc = _cli("run", str(bad), "--out", str(out))
+    _assert_refused(proc, needle)
+    assert "<class" not in proc.stderr and not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("event", "needle"),
+    [
+        ("99:3:free", "--event='99:3:free' is not allowed: expected T:J:MODE"),
+        ("12:9:free", "joint 9 is not in 1..7"),
+        ("12:0:free", "J='0' is not a whole joint number >= 1"),
+        ("12:3:stuck", "MODE='stuck' is not a mode"),
+    ],
+)
+def test_a_bad_cli_event_names_the_option(tmp_path, event, needle):
+    out = tmp_path / "out"
+    proc = _cli("run", "pd-regulate", "--event", event, "--out", str(out))
+    _assert_refused(proc, needle)
+    assert "scenario" not in proc.stderr and not out.exists()
+
+
 def test_interrupted_run_leaves_no_partial_file(tmp_path, monkeypatch, capsys):
     """Ctrl-C while summary.json is being written: exit 130, the old summary intact, no temp file."""
     out = tmp_path / "run"

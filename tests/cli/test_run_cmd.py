@@ -146,7 +146,10 @@ def test_bad_input_one_line_exit_2(tmp_path, capsys, argv, needle):
     ("argv", "needle"),
     [
         (["--planner", "magic"], "argument --planner: invalid choice: 'magic'"),
-        (["--knots", "abc"], "argument --knots: invalid int value: 'abc'"),
+        (["--knots", "abc"], "argument --knots: expected a whole number, got 'abc'"),
+        (["--knots", "2.5"], "argument --knots: expected a whole number, got '2.5'"),
+        (["--tau-max", "lots"], "argument --tau-max: expected a number, got 'lots'"),
+        (["--knot-interval-s", "1s"], "argument --knot-interval-s: expected a number, got '1s'"),
         (["--no-such-option"], "unrecognized arguments: --no-such-option"),
         (["--knots", "5", "--knot-interval-s", "1"], "not allowed with argument --knots"),
     ],

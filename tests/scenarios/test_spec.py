@@ -132,5 +132,5 @@ def test_plan_limit_weighting_is_a_boolean_defaulting_to_false():
     plan["plan"]["limit_weighting"] = True
     assert scenario_from_dict(plan).plan["limit_weighting"] is True
     plan["plan"]["limit_weighting"] = "yes"
-    with pytest.raises(ScenarioError, match="'plan.limit_weighting': expected bool"):
+    with pytest.raises(ScenarioError, match="'plan.limit_weighting': expected true or false, got 'yes'"):
         scenario_from_dict(plan, "bad.toml")
