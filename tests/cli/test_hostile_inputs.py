@@ -14,6 +14,10 @@ from fsjf.scenarios.spec import scenario_dir
 
 GOOD_LINK = '<link name="{n}"><inertial><mass value="{m}"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>'
 
+MASSLESS_LINK = '<link name="l1"><inertial><mass value="0"/><inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+#: A moving joint whose link has no <inertial>, or mass 0: the same refusal (M singular).
+MOVES_NOTHING = "joint 'j1' (revolute) moves no inertia about its axis: link 'l1'"
+
 
 def _robot(mass="1.0", limit='lower="-3" upper="3" effort="1" velocity="1"'):
     return (
@@ -65,7 +69,9 @@ def _assert_refused(proc, needle):
             "DTD or entity declarations are not allowed",
         ),
         (_robot(mass="-2"), "link 'l1' mass=-2.0"),
-        (_robot(mass="0"), "link 'l1' mass=0.0"),
+        (_robot(mass="0"), "link 'l1' mass=0.0"),  # mass 0 with inertia 1: no body
+        (_robot().replace(GOOD_LINK.format(n="l1", m="1.0"), '<link name="l1"/>'), MOVES_NOTHING),
+        (_robot().replace(GOOD_LINK.format(n="l1", m="1.0"), MASSLESS_LINK), MOVES_NOTHING),
         (_robot(limit='lower="0.2" upper="-0.2" effort="1" velocity="1"'), "joint 'j1' position limits"),
         (_robot(limit='lower="-1" upper="1" effort="-5" velocity="1"'), "joint 'j1' effort limit=-5.0"),
         (_robot(limit='lower="-1" upper="1" effort="5" velocity="-1"'), "joint 'j1' velocity limit=-1.0"),
@@ -107,6 +113,38 @@ def test_reversed_time_span_in_a_scenario(tmp_path):
     out = tmp_path / "out"
     _assert_refused(_cli("run", str(bad), "--out", str(out)), "'duration_s': expected a number > 0")
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "needle"),
+    [
+        ("duration_s = 40.0", 'duration_s = "40"', "key 'duration_s': expected a number, got '40'"),
+        ('section = "5.2.2"', "section = 5.2", "key 'section': expected a string, got 5.2"),
+    ],
+)
+def test_a_wrong_type_in_a_scenario_is_said_in_words(tmp_path, old, new, needle):
+    bad = tmp_path / "typed.toml"
+    bad.write_text(scenario_dir().joinpath("pd-regulate.toml").read_text().replace(old, new))
+    out = tmp_path / "out"
+    proc = _cli("run", str(bad), "--out", str(out))
+    _assert_refused(proc, needle)
+    assert "<class" not in proc.stderr and not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("event", "needle"),
+    [
+        ("99:3:free", "--event='99:3:free' is not allowed: expected T:J:MODE"),
+        ("12:9:free", "joint 9 is not in 1..7"),
+        ("12:0:free", "J='0' is not a whole joint number >= 1"),
+        ("12:3:stuck", "MODE='stuck' is not a mode"),
+    ],
+)
+def test_a_bad_cli_event_names_the_option(tmp_path, event, needle):
+    out = tmp_path / "out"
+    proc = _cli("run", "pd-regulate", "--event", event, "--out", str(out))
+    _assert_refused(proc, needle)
+    assert "scenario" not in proc.stderr and not out.exists()
 
 
 def test_interrupted_run_leaves_no_partial_file(tmp_path, monkeypatch, capsys):
