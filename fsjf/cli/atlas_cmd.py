@@ -23,6 +23,7 @@ from fsjf.cli.global_cmd import executor_from_args
 from fsjf.cli.options import add_robot_options, base_override, output_dir, robot_from_args
 from fsjf.cli.run_verdict import parse_wall_s
 from fsjf.errors import InvalidArgumentError, JointNumberError
+from fsjf.scenarios.outputs import ATLAS_OUTPUT
 from fsjf.scenarios.planners.planner_choice import PLANNERS
 from fsjf.scenarios.spec import known_scenarios, load_scenario
 from fsjf.scenarios.studies.atlas import (
@@ -120,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
         scenarios, failure_sets, args.planner, robot.n_joints, robot.name == "ssrms",
         robot=args.robot, ee_frame=args.ee_frame, base=base_override(args) or None, max_wall_s=max_wall_s,
     )  # fmt: skip
-    out = output_dir(args.out, Path("out") / f"atlas-{args.planner}")
+    out = output_dir(args.out, Path("out") / f"atlas-{args.planner}", ATLAS_OUTPUT)
     start = time.perf_counter()
     with executor_from_args(args) as where:
         records = run_atlas(cells, progress=not args.quiet, **where)

@@ -15,6 +15,7 @@ import numpy as np
 
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError, JointNumberError
+from fsjf.fileio import OutputKind, check_output_directory
 from fsjf.robot.base import BASE_PRESETS, resolve_base
 from fsjf.robot.model import Robot, load_robot
 from fsjf.robot.state import make_configuration
@@ -205,14 +206,13 @@ def partition_from_args(args: argparse.Namespace, n_joints: int) -> Partition:
     return Partition.create(n_joints, passive, active, locked)
 
 
-def output_dir(out: Path | None, default: Path) -> Path:
+def output_dir(out: Path | None, default: Path, kind: OutputKind) -> Path:
     """``--out`` (or ``default`` under ``out/``, created when missing), checked before any
-    work: a directory, new or an earlier fsjf output, whose parent exists."""
+    work by :func:`fsjf.fileio.check_output_directory` for an output of ``kind``: new, empty
+    or an earlier fsjf output of that kind (the files fsjf did not write are kept), whose
+    parent exists."""
     if out is None:
         out = default
         out.parent.mkdir(exist_ok=True)
-    if str(out) in ("", ".") or (out.exists() and not out.is_dir()) or not out.parent.is_dir():
-        raise InvalidArgumentError(
-            "--out", str(out), "a directory (new, or an earlier fsjf output) whose parent exists"
-        )
+    check_output_directory(out, kind, option="--out")
     return out

@@ -16,6 +16,7 @@ from fsjf.cli.global_cmd import executor_from_args, parse_count
 from fsjf.cli.options import add_robot_options, base_override, output_dir
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.perturbation import PlantUncertainty
+from fsjf.scenarios.outputs import ROBUST_OUTPUT
 from fsjf.scenarios.spec import known_scenarios, load_scenario
 from fsjf.scenarios.studies.robust import CONTROLLERS, RobustStudy, run_study
 from fsjf.scenarios.studies.robust_report import markdown_table, study_report, write_report
@@ -113,7 +114,7 @@ def study_from_args(args: argparse.Namespace) -> RobustStudy:
 
 def run(args: argparse.Namespace) -> int:
     study = study_from_args(args)
-    out = output_dir(args.out, Path("out") / f"robust-{study.scenario.name}")
+    out = output_dir(args.out, Path("out") / f"robust-{study.scenario.name}", ROBUST_OUTPUT)
     with executor_from_args(args) as where:
         result = run_study(study, progress=not args.quiet, **where)
     report = study_report(study, result)

@@ -9,7 +9,14 @@ import math
 import sys
 from pathlib import Path
 
-from fsjf.cli.options import add_robot_options, base_override, parse_floats, parse_joints, robot_from_args
+from fsjf.cli.options import (
+    add_robot_options,
+    base_override,
+    output_dir,
+    parse_floats,
+    parse_joints,
+    robot_from_args,
+)
 from fsjf.cli.run_verdict import (
     add_verdict_options,
     missed_message,
@@ -21,7 +28,7 @@ from fsjf.cli.run_verdict import (
 from fsjf.errors import InvalidArgumentError, JointNumberError
 from fsjf.motion.ocp_spec import OcpTask
 from fsjf.scenarios.events.event_spec import parse_cli_event
-from fsjf.scenarios.outputs import write_outputs
+from fsjf.scenarios.outputs import RUN_OUTPUT, write_outputs
 from fsjf.scenarios.runner import PLANNERS, run_scenario
 from fsjf.scenarios.spec import Scenario, known_scenarios, load_scenario
 from fsjf.viz import write_replay_html
@@ -170,15 +177,7 @@ def run(args: argparse.Namespace) -> int:
     events = [parse_cli_event(text) for text in args.event or ()]
     scenario = load_scenario(args.scenario)
     overrides = ocp_overrides(args, scenario.duration_s)  # before anything is written
-    if args.out is None:  # the default out/NAME-PLANNER: create out/ when missing
-        out = Path("out") / f"{scenario.name}-{args.planner}"
-        out.parent.mkdir(exist_ok=True)
-    else:
-        out = args.out
-    if str(out) in ("", ".") or (out.exists() and not out.is_dir()) or not out.parent.is_dir():
-        raise InvalidArgumentError(
-            "--out", str(out), "a directory (new, or an earlier fsjf output) whose parent exists"
-        )
+    out = output_dir(args.out, Path("out") / f"{scenario.name}-{args.planner}", RUN_OUTPUT)
     probe = robot_from_args(args)
     scenario = apply_overrides(scenario, args, probe.n_joints, probe.name == "ssrms")
     max_wall_s = None if args.max_wall_s is None else parse_wall_s(args.max_wall_s)

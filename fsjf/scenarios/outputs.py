@@ -6,14 +6,23 @@ import json
 from collections.abc import Callable
 from pathlib import Path
 
-from fsjf.fileio import atomic_output_dir, atomic_write_text
+from fsjf.fileio import OutputKind, atomic_write_text, output_directory
 from fsjf.robot.model import Robot
-from fsjf.scenarios.figures import scenario_figures
+from fsjf.scenarios.figures import FIGURES, scenario_figures
 from fsjf.scenarios.runner import ScenarioRun
 from fsjf.sim.results import save_result
 
 #: ``(robot, result_npz_path, html_path) -> html_path``: e.g. :func:`fsjf.viz.write_replay_html`.
 HtmlWriter = Callable[[Robot, Path, Path], Path]
+
+#: The output directories fsjf writes (:func:`fsjf.fileio.output_directory`): a scenario run
+#: (:func:`write_outputs`), ``fsjf robust`` and ``fsjf atlas``, each with every file name it
+#: writes (or older fsjf wrote) there.
+RUN_OUTPUT = OutputKind(
+    "run", "summary.json", frozenset({"result.npz", "replay.html", "summary.json", *FIGURES})
+)
+ROBUST_OUTPUT = OutputKind("robust", "robust.json", frozenset({"robust.md", "robust.png", "robust.json"}))
+ATLAS_OUTPUT = OutputKind("atlas", "atlas.json", frozenset({"atlas.md", "atlas.png", "atlas.json"}))
 
 
 def write_outputs(run: ScenarioRun, out_dir: str | Path, html_writer: HtmlWriter | None = None) -> list[Path]:
@@ -21,7 +30,8 @@ def write_outputs(run: ScenarioRun, out_dir: str | Path, html_writer: HtmlWriter
 
     Args:
         run: what :func:`fsjf.scenarios.runner.run_scenario` returned.
-        out_dir: the output directory; created, or replaced as a whole.
+        out_dir: the output directory: new, empty, or an earlier run's output (files there
+            that fsjf did not write are kept; :func:`fsjf.fileio.check_output_directory`).
         html_writer: writes the self-contained replay page, usually
             :func:`fsjf.viz.write_replay_html` (the viewer is a layer above the scenarios,
             so it is handed in); ``None`` writes no page.
@@ -30,11 +40,16 @@ def write_outputs(run: ScenarioRun, out_dir: str | Path, html_writer: HtmlWriter
         The paths written, ``summary.json`` last (the files hold SI units, angles [deg] in
         ``_deg`` keys; the result's arrays q (N, nq), v (N, nv)).
 
-    All or nothing (:func:`fsjf.fileio.atomic_output_dir`): a failure or Ctrl-C part-way
-    leaves ``out_dir`` as it was, never a mix of two runs.
+    All or nothing (:func:`fsjf.fileio.output_directory`): a failure or Ctrl-C while the files
+    are written leaves ``out_dir`` as it was, never a mix of two runs; fsjf's files of an
+    earlier run that this one does not write are removed, and the user's are kept.
+
+    Raises:
+        InvalidArgumentError: ``out_dir`` holds files fsjf did not write and no manifest, or
+            another kind of output (before anything is written).
     """
     out = Path(out_dir)
-    with atomic_output_dir(out) as tmp:
+    with output_directory(out, RUN_OUTPUT) as tmp:
         names = [save_result(tmp / "result.npz", run.physics).name]
         names += [p.name for p in scenario_figures(run, tmp)]
         if html_writer is not None:

@@ -10,7 +10,9 @@ import pytest
 from fsjf.cli.atlas_cmd import parse_failures
 from fsjf.cli.main import main
 from fsjf.errors import InvalidArgumentError, JointNumberError
+from fsjf.fileio import MANIFEST
 from fsjf.scenarios.spec import scenario_dir
+from fsjf.scenarios.studies.atlas_report import markdown_table, write_report
 
 
 def test_failure_sets_singles_pairs_and_explicit():
@@ -95,6 +97,12 @@ def test_small_atlas_writes_its_files(short_regulate, tmp_path, capsys):
     assert table[4].startswith("| regulate-passive | ✓ ") and table[4].endswith("| ∅ rows |")
     assert (out / "atlas.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "warning" not in captured.err
+    (out / "notes.md").write_text("mine")  # a re-write keeps the user's file, replaces fsjf's
+    (out / "atlas.md").write_text("stale")
+    write_report(report, out)
+    assert (out / "notes.md").read_text() == "mine"
+    assert (out / "atlas.md").read_text() == markdown_table(report)
+    assert {p.name for p in out.iterdir()} == {"atlas.json", "atlas.md", "atlas.png", "notes.md", MANIFEST}
 
 
 def test_a_failed_cell_warns_and_exits_1(tmp_path, capsys):

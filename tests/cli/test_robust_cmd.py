@@ -7,7 +7,9 @@ import json
 import pytest
 
 from fsjf.cli.main import main
+from fsjf.fileio import MANIFEST
 from fsjf.scenarios.spec import scenario_dir
+from fsjf.scenarios.studies.robust_report import markdown_table, write_report
 
 SHORT = (
     scenario_dir().joinpath("pd-regulate.toml").read_text().replace("duration_s = 40.0", "duration_s = 1.0")
@@ -85,8 +87,13 @@ def test_short_study_reports_and_warns(short_scenario, tmp_path, capsys):
     assert payload["controllers"]["pd"]["success_rate"] == 0.0
     warnings = [line for line in captured.err.splitlines() if "warning" in line]
     assert len(warnings) == 2 and "0 of 2 trials" in warnings[0]
-    assert {p.name for p in out.iterdir()} == {"robust.json", "robust.md", "robust.png"}
+    assert {p.name for p in out.iterdir()} == {"robust.json", "robust.md", "robust.png", MANIFEST}
     saved = json.loads((out / "robust.json").read_text())
+    (out / "notes.md").write_text("mine")  # a re-write keeps the user's file, replaces fsjf's
+    (out / "robust.md").write_text("stale")
+    write_report(saved, out)
+    assert (out / "notes.md").read_text() == "mine"
+    assert (out / "robust.md").read_text() == markdown_table(saved)
     assert len(saved["trial_results"]) == 4 and saved["uncertainty"]["payload_kg"] == 20.0
     assert saved["base"] == {
         "base_mass_kg": 100.0,

@@ -1,4 +1,5 @@
-"""The files of a scenario run: written all or nothing, the HTML page only when a writer is handed in."""
+"""The files of a scenario run: written all or nothing, the HTML page only when a writer is handed
+in, and a re-run replaces only what fsjf wrote."""
 
 from __future__ import annotations
 
@@ -8,6 +9,8 @@ import json
 import numpy as np
 import pytest
 
+from fsjf.errors import InvalidArgumentError
+from fsjf.fileio import MANIFEST
 from fsjf.scenarios import load_scenario, run_scenario, write_outputs
 from fsjf.sim.results import load_result
 
@@ -23,7 +26,8 @@ def test_files_without_a_page(short_run, tmp_path):
     written = write_outputs(short_run, out)
     names = [p.name for p in written]
     assert names[0] == "result.npz" and names[-1] == "summary.json" and "replay.html" not in names
-    assert sorted(p.name for p in out.iterdir()) == sorted(names)
+    assert sorted(p.name for p in out.iterdir()) == sorted([*names, MANIFEST])
+    assert [e["name"] for e in json.loads((out / MANIFEST).read_text())["files"]] == sorted(names)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["files"] == [str(p) for p in written]
     np.testing.assert_array_equal(load_result(out / "result.npz").q, short_run.physics.q)
@@ -53,3 +57,33 @@ def test_a_failing_writer_leaves_the_earlier_run_as_it_was(short_run, tmp_path):
         write_outputs(short_run, out, html_writer=broken)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert [p.name for p in tmp_path.iterdir()] == ["run"]  # no stray temporary directory
+
+
+def _page_writer(robot, npz, html):
+    html.write_text("<html></html>")
+    return html
+
+
+def test_a_rerun_keeps_the_users_notebook_and_drops_fsjf_files_it_no_longer_writes(short_run, tmp_path):
+    out = tmp_path / "run"
+    first = {p.name for p in write_outputs(short_run, out, html_writer=_page_writer)}
+    assert "replay.html" in first
+    (out / "notebook.ipynb").write_text('{"cells": []}')
+    (out / "summary.json").write_text("edited")  # fsjf's file: a re-run replaces it
+    written = write_outputs(short_run, out)  # no page this time
+    second = {p.name for p in written}
+    assert {p.name for p in out.iterdir()} == second | {"notebook.ipynb", MANIFEST}
+    assert "replay.html" not in second and not (out / "replay.html").exists()
+    assert (out / "notebook.ipynb").read_text() == '{"cells": []}'
+    assert json.loads((out / "summary.json").read_text())["files"] == [str(p) for p in written]
+
+
+def test_a_directory_that_is_not_an_fsjf_output_is_refused_before_writing(short_run, tmp_path):
+    out = tmp_path / "d"
+    out.mkdir()
+    (out / "summary.json").write_text("{}")
+    (out / "thesis.tex").write_text("x")
+    with pytest.raises(InvalidArgumentError, match="thesis.tex"):
+        write_outputs(short_run, out)
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json", "thesis.tex"]
+    assert (out / "thesis.tex").read_text() == "x" and (out / "summary.json").read_text() == "{}"

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from fsjf.fileio import write_output_files
 from fsjf.scenarios.figures.atlas_map import atlas_figure, cell_label, cell_note
+from fsjf.scenarios.outputs import ATLAS_OUTPUT
 from fsjf.scenarios.studies.atlas import REASONS, STATUSES
 
 #: Markdown symbol of each status.
@@ -90,13 +91,14 @@ def markdown_table(report: dict) -> str:
 
 
 def write_report(report: dict, out_dir: str | Path) -> list[Path]:
-    """``atlas.md``, ``atlas.png`` and ``atlas.json`` in ``out_dir`` (all or nothing)."""
+    """``atlas.md``, ``atlas.png`` and ``atlas.json`` in ``out_dir`` (all or nothing; files there that
+    fsjf did not write are kept: :func:`fsjf.fileio.output_directory`)."""
     files = {
         "atlas.md": markdown_table(report),
         "atlas.png": atlas_figure(report),
         "atlas.json": json.dumps(report, indent=2, allow_nan=False) + "\n",
     }
-    return write_output_files(out_dir, files, marker="atlas.json")
+    return write_output_files(out_dir, files, ATLAS_OUTPUT)
 
 
 __all__ = ["SYMBOLS", "atlas_report", "cell_text", "markdown_table", "set_label", "write_report"]

@@ -13,6 +13,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from fsjf.fileio import write_output_files
+from fsjf.scenarios.outputs import ROBUST_OUTPUT
 from fsjf.scenarios.studies.robust import RobustStudy
 
 
@@ -144,13 +145,14 @@ def error_figure(report: dict) -> bytes:
 
 
 def write_report(report: dict, out_dir: str | Path) -> list[Path]:
-    """``robust.md``, ``robust.png`` and ``robust.json`` in ``out_dir`` (all or nothing)."""
+    """``robust.md``, ``robust.png`` and ``robust.json`` in ``out_dir`` (all or nothing; files there that
+    fsjf did not write are kept: :func:`fsjf.fileio.output_directory`)."""
     files = {
         "robust.md": markdown_table(report),
         "robust.png": error_figure(report),
         "robust.json": json.dumps(report, indent=2, allow_nan=False) + "\n",
     }
-    return write_output_files(out_dir, files, marker="robust.json")
+    return write_output_files(out_dir, files, ROBUST_OUTPUT)
 
 
 __all__ = ["controller_summary", "error_figure", "markdown_table", "study_report", "write_report"]
