@@ -6,6 +6,10 @@ keeps serving until Ctrl-C (or returns, with ``--exit-after-play``).  The server
 is stopped on every way out: normal return, Ctrl-C, SIGTERM, or an error.
 
 ``--html FILE``: writes the offline replay page instead (no server).
+
+The robot is the result's (:func:`fsjf.viz.robot_for_result`): its URDF file, or, when that
+file is gone, the URDF text the result stores.  A URDF file that changed since the run is
+refused unless ``--force``.
 """
 
 from __future__ import annotations
@@ -45,6 +49,11 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--ee-frame", default=None, metavar="FRAME", help="end-effector frame (default: the result's)"
     )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="use the result's URDF file even if it changed since the run (its SHA-256 differs)",
+    )
     live = parser.add_argument_group("live viewer")
     live.add_argument("--loop", action="store_true", help="replay until Ctrl-C")
     live.add_argument("--no-wait", action="store_true", help="play at once, without waiting for a browser")
@@ -72,7 +81,10 @@ def run(args: argparse.Namespace) -> int:
     if args.html is not None:
         check_output_dir(args.html)
     replay = viz.load_replay(args.result)
-    robot = viz.robot_for_result(replay, urdf=args.robot, ee_frame=args.ee_frame)
+    robot = viz.robot_for_result(replay, urdf=args.robot, ee_frame=args.ee_frame, force=args.force)
+    for note in robot.notes:
+        if note.startswith(viz.REBUILT_NOTE):
+            print(f"fsjf view: note: {note}", file=sys.stderr)
     if args.html is not None:
         path = viz.write_replay_html(robot, replay, args.html, fps=fps, speed=speed)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")

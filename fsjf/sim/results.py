@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from fsjf.errors import InvalidArgumentError, NoDenseOutputError, ResultFileError
-from fsjf.fileio import atomic_write_bytes
+from fsjf.fileio import atomic_write_bytes, file_sha256
 from fsjf.robot.model import Robot
 from fsjf.validation import as_finite_array
 
@@ -146,13 +146,16 @@ def save_result(path: str | Path, result: SimulationResult) -> Path:
     return atomic_write_bytes(path, buffer.getvalue())
 
 
-def load_result(path: str | Path, robot: Robot | None = None) -> SimulationResult:
+def load_result(path: str | Path, robot: Robot | None = None, force: bool = False) -> SimulationResult:
     """Read a result file written by :func:`save_result` (the one loader; never unpickles).
 
     Args:
         path: the ``.npz`` file (keys ``t (N,), q (N, nq), v (N, nv), tau (N, nv), status,
             message, metadata``; Pinocchio's layout, SI units).
-        robot: when given, the arrays must fit it (q (N, nq), v and tau (N, nv)).
+        robot: when given, the arrays must fit it (q (N, nq), v and tau (N, nv)), and its
+            URDF must be the run's: a file whose SHA-256 differs from the metadata's
+            ``urdf_sha256`` (the URDF changed since the run) is refused.
+        force: accept a ``robot`` whose URDF changed since the run.
 
     Returns:
         A :class:`SimulationResult` without dense output; ``source`` is the file.
@@ -160,7 +163,8 @@ def load_result(path: str | Path, robot: Robot | None = None) -> SimulationResul
     Raises:
         ResultFileError: missing or corrupt file, missing keys, bad shapes, NaN/inf in t or
             q, decreasing times, a zero base quaternion, metadata that is not a JSON object,
-            or arrays that do not fit ``robot``.
+            or arrays that do not fit ``robot``, or a ``robot`` whose URDF
+            changed since the run (unless ``force``).
 
     Example::
 
@@ -191,10 +195,32 @@ def load_result(path: str | Path, robot: Robot | None = None) -> SimulationResul
             f"q has {q.shape[1]} and v {v.shape[1]} columns but the robot has nq = {robot.nq}, "
             f"nv = {robot.nv} (another robot or locked joints?)",
         )
+    if robot is not None:
+        check_urdf_unchanged(path, meta, robot.source, force, how="force=True")
     wall_s = float(meta.pop("wall_s", 0.0))
     return SimulationResult(
         t=t, q=q, v=v, tau=tau, status=status, message=message, metadata=meta, wall_s=wall_s, source=str(path)
     )
+
+
+def check_urdf_unchanged(source: Any, meta: dict, urdf_path: str | Path, force: bool, how: str) -> None:
+    """Raise :class:`ResultFileError` (naming ``source``) when the URDF file ``urdf_path`` is
+    not the one the run recorded (metadata ``urdf_sha256``), unless ``force`` (``how``: the
+    way to say so, e.g. ``"--force"``).  Nothing is checked for files written before fsjf
+    recorded the digest, nor when ``urdf_path`` is not a readable file."""
+    recorded = meta.get("urdf_sha256")
+    if force or not isinstance(recorded, str) or not Path(urdf_path).is_file():
+        return
+    try:
+        digest = file_sha256(urdf_path)
+    except OSError:
+        return
+    if digest != recorded:
+        raise ResultFileError(
+            source,
+            f"the URDF {str(urdf_path)!r} changed since the run (SHA-256 {digest[:12]}... now, "
+            f"{recorded[:12]}... in the run): restore it, or pass {how} to use it as it is now",
+        )
 
 
 def _read_arrays(path: Path) -> dict:
@@ -252,6 +278,7 @@ __all__ = [
     "NoDenseOutputError",
     "SimulationResult",
     "check_trajectory",
+    "check_urdf_unchanged",
     "load_result",
     "save_result",
 ]

@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -22,6 +23,7 @@ from fsjf.errors import InvalidArgumentError, NonFiniteError, ShapeError, TimeSp
 from fsjf.robot.free_flyer import normalize_configuration
 from fsjf.robot.model import Robot
 from fsjf.robot.resolve import as_robot
+from fsjf.robot.summary import robot_identity
 from fsjf.validation import as_finite_array, joint_numbers_arg, per_joint_values
 
 METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
@@ -112,11 +114,14 @@ def check_initial(robot: Robot, partition: Partition, q0: Any, v0: Any) -> tuple
 def metadata(robot: Robot, partition: Partition, mode: str, scenario: str | None, options: dict) -> dict:
     """JSON-ready metadata of a run: robot, base, partition (1-based joints), scenario, mode, solver options.
 
-    The base is recorded twice: ``base_mass_kg`` [kg] and ``base_inertia_kg_m2`` (3x3 [kg m^2])
-    of the whole base body, and ``base_override`` (the ``load_robot`` override, or ``None``).
+    The robot is recorded so that the result plays anywhere (:func:`urdf_record`): ``robot``
+    (the absolute path of its URDF), ``urdf_sha256`` and ``urdf_text``, with ``robot_name``
+    and ``ee_frame``.  The base is recorded twice: ``base_mass_kg`` [kg] and
+    ``base_inertia_kg_m2`` (3x3 [kg m^2]) of the whole base body, and ``base_override`` (the
+    ``load_robot`` override, or ``None``).
     """
     return {
-        "robot": robot.source,
+        **urdf_record(robot),
         "base_mass_kg": float(robot.base_mass_kg),
         "base_inertia_kg_m2": np.asarray(robot.base_inertia_kg_m2, float).tolist(),
         "base_override": _base_override(robot),
@@ -130,6 +135,27 @@ def metadata(robot: Robot, partition: Partition, mode: str, scenario: str | None
         "mode": mode,
         **options,
         "max_step": None if np.isinf(options["max_step"]) else options["max_step"],  # strict JSON
+    }
+
+
+def urdf_record(robot: Robot) -> dict:
+    """``{"robot": absolute URDF path, "urdf_sha256": its digest, "urdf_text": its text}``.
+
+    The digest is the one :func:`fsjf.robot.summary.robot_identity` gives (SHA-256 of the
+    file's bytes, as the global report carries it); the text is the URDF itself (a few kB,
+    meshes are not stored), so that :func:`fsjf.viz.robot_for_result` rebuilds the robot
+    where the file is gone and refuses a file that changed since the run.  ``urdf_sha256``
+    and ``urdf_text`` are ``None`` when ``robot.source`` is not a readable UTF-8 file.
+    """
+    path = Path(robot.source)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except (OSError, UnicodeDecodeError):
+        return {"robot": robot.source, "urdf_sha256": None, "urdf_text": None}
+    return {
+        "robot": str(path.absolute()),
+        "urdf_sha256": robot_identity(robot)["urdf_sha256"],
+        "urdf_text": text,
     }
 
 
@@ -228,4 +254,5 @@ __all__ = [
     "check_t_eval",
     "check_vector",
     "metadata",
+    "urdf_record",
 ]

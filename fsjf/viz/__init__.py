@@ -5,6 +5,8 @@ write_replay_html`` and ``fsjf.viz.LiveViewer`` keep working:
 
 - :mod:`fsjf.viz.replay_data`: result files (``.npz`` of :func:`fsjf.sim.simulate.save_result`,
   read without unpickling), :func:`robot_for_result`, :func:`resample`;
+- :mod:`fsjf.viz.stored_urdf`: :func:`robot_from_stored_urdf`, a result's robot rebuilt
+  from the URDF text it stores (its file gone);
 - :mod:`fsjf.viz.scene`: :class:`ArmScene` (what is drawn, in which colours, and the camera);
 - :mod:`fsjf.viz.page`: :func:`write_replay_html`, a self-contained HTML page that plays
   from ``file://`` with no network (``#t=12.5`` opens paused there, ``#legend=0`` hides the
@@ -43,6 +45,7 @@ from fsjf.viz.scene import (
     ViewerError,
     camera_position,
 )
+from fsjf.viz.stored_urdf import REBUILT_NOTE, robot_from_stored_urdf
 
 __all__ = [
     "BACKGROUND_BOTTOM_RGB",
@@ -55,6 +58,7 @@ __all__ = [
     "LOCKED_JOINT_RGBA",
     "PASSIVE_JOINT_RGBA",
     "PASSIVE_LINK_RGBA",
+    "REBUILT_NOTE",
     "TRIAD_SCALE_M",
     "ArmScene",
     "LiveViewer",
@@ -68,6 +72,7 @@ __all__ = [
     "replay_html",
     "resample",
     "robot_for_result",
+    "robot_from_stored_urdf",
     "serve_loopback",
     "write_replay_html",
 ]

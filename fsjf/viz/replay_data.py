@@ -4,7 +4,8 @@ A result file is the ``.npz`` of :func:`fsjf.sim.results.save_result` (keys ``t,
 status, message, metadata``), read by the one loader :func:`fsjf.sim.results.load_result`;
 :func:`as_replay` cuts a result (a path, arrays or a result object) down to a view's needs, and
 :func:`robot_for_result` rebuilds the robot the result was computed with (base override,
-locked joints) from its metadata.
+locked joints) from its metadata: from its URDF file, or from the URDF text the result
+stores when the file is gone; a file that changed since the run is refused.
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ import numpy as np
 from fsjf.errors import FsjfError, ResultFileError
 from fsjf.robot.catalog import known_robots, resolve_robot
 from fsjf.robot.model import Robot, default_urdf_path, load_robot
-from fsjf.sim.results import check_trajectory, load_result
+from fsjf.sim.results import check_trajectory, check_urdf_unchanged, load_result
+from fsjf.viz.stored_urdf import robot_from_stored_urdf
 
 
 @dataclass(frozen=True)
@@ -138,9 +140,12 @@ def as_replay(result: Any) -> ReplayData:
     return _checked(ReplayData(arrays[0], arrays[1], dict(meta), source, status, message))
 
 
-def _resolve_urdf(name: Any, source: str, robot_name: Any = None) -> str | Path:
+def _resolve_urdf(
+    name: Any, source: str, robot_name: Any = None, stored_text: bool = False
+) -> str | Path | None:
     """A URDF path or a known robot's name (``load_robot``'s first argument) for the metadata's
-    ``robot`` (a path) and ``robot_name``."""
+    ``robot`` (a path) and ``robot_name``; ``None`` when that file is not here and the result
+    stores the URDF's text (``stored_text``: rebuild from it)."""
     known = robot_name if isinstance(robot_name, str) and robot_name in known_robots() else None
     if name in (None, ""):
         return known or default_urdf_path()
@@ -149,6 +154,8 @@ def _resolve_urdf(name: Any, source: str, robot_name: Any = None) -> str | Path:
     for candidate in [given] if given.is_absolute() else [given, here / given]:
         if candidate.is_file():
             return _by_name_if_known(candidate, known)
+    if stored_text:
+        return None
     if known is not None:  # a path on another machine: load the known robot by name
         return known
     if str(name) in known_robots():
@@ -184,7 +191,17 @@ def _source_name(target: str | Path) -> str | None:
         return None  # load_robot says why
 
 
-def robot_for_result(result: Any, urdf: str | Path | None = None, ee_frame: str | None = None) -> Robot:
+def _source_file(target: str | Path) -> Path | None:
+    """The URDF file ``load_robot(target)`` reads, or ``None`` (``load_robot`` says why)."""
+    try:
+        return resolve_robot(target).urdf
+    except FsjfError:
+        return None
+
+
+def robot_for_result(
+    result: Any, urdf: str | Path | None = None, ee_frame: str | None = None, force: bool = False
+) -> Robot:
     """Load the robot a result was computed with, and check that its q fits.
 
     Args:
@@ -192,34 +209,44 @@ def robot_for_result(result: Any, urdf: str | Path | None = None, ee_frame: str 
             with ``t`` (N,) [s], ``q`` (N, nq) and ``metadata``.
         urdf: a robot name or URDF path instead of the metadata's.
         ee_frame: an end-effector frame instead of the metadata's.
+        force: use a URDF file that changed since the run (``fsjf view --force``).
 
     Returns:
         The :class:`~fsjf.robot.model.Robot`, with the result's base and locked joints.
 
-    Uses the metadata's ``robot`` (a URDF path, relative to the working directory or to the
-    result file, or a shipped robot's name such as ``"ssrms"``; ``urdf`` overrides it) and
-    ``robot_name`` (a known robot, :func:`fsjf.robot.catalog.known_robots`, is loaded by name
-    when its path is not a file here), ``ee_frame`` (``ee_frame`` overrides it),
+    Uses the metadata's ``robot`` (a URDF path: absolute in files that store ``urdf_text``;
+    in older files relative to the working directory or to the result file, or a shipped
+    robot's name such as ``"ssrms"``; ``urdf`` overrides it).  When that file is not here,
+    the robot is rebuilt from the stored ``urdf_text``
+    (:func:`fsjf.viz.stored_urdf.robot_from_stored_urdf`); older files without the text load
+    a known robot (:func:`fsjf.robot.catalog.known_robots`) by its ``robot_name``.  A URDF
+    file whose SHA-256 is not the metadata's ``urdf_sha256`` (it changed since the run) is
+    refused unless ``force``.  Also used: ``ee_frame`` (``ee_frame`` overrides it),
     ``base_override`` (or, in older files, ``base_mass_kg`` and ``base_inertia_kg_m2``) and the locked joints
     (``partition.locked`` with their angles in ``locked_angles_rad``, ``{"4": angle}``).
 
     Raises:
-        ResultFileError: the robot cannot be found or built from the metadata, it is not
-            the metadata's ``robot_name``, or the result's q (N, nq) does not fit its nq.
+        ResultFileError: the robot cannot be found or built from the metadata, its URDF
+            changed since the run (unless ``force``), it is not the metadata's
+            ``robot_name``, or the result's q (N, nq) does not fit its nq.
     """
     replay = as_replay(result)
     meta, src = replay.metadata, replay.source
     robot_name = meta.get("robot_name")
     known = robot_name if isinstance(robot_name, str) and robot_name in known_robots() else None
     if urdf is None:
-        target = _resolve_urdf(meta.get("robot"), src, robot_name)
+        target = _resolve_urdf(meta.get("robot"), src, robot_name, meta.get("urdf_text") is not None)
     elif str(urdf) in known_robots():
         target = str(urdf)
     else:
         target = _by_name_if_known(Path(urdf), known)
-    name = _source_name(target)
-    if robot_name and name not in (None, robot_name) and not _is_known_urdf(str(target), robot_name):
-        raise ResultFileError(src, f"result was computed for robot {robot_name!r}, not {name!r}")
+    if target is not None:
+        name = _source_name(target)
+        if robot_name and name not in (None, robot_name) and not _is_known_urdf(str(target), robot_name):
+            raise ResultFileError(src, f"result was computed for robot {robot_name!r}, not {name!r}")
+        file = _source_file(target)
+        if file is not None:
+            check_urdf_unchanged(src, meta, file, force, how="--force (force=True)")
     angles = meta.get("locked_angles_rad") or {}
     locked_numbers = replay.joints("locked")
     try:
@@ -237,10 +264,14 @@ def robot_for_result(result: Any, urdf: str | Path | None = None, ee_frame: str 
         }
     else:  # files written before base_override: the base body's values
         kwargs = {k: meta[k] for k in ("base_mass_kg", "base_inertia_kg_m2") if meta.get(k) is not None}
-    try:
-        robot = load_robot(target, locked=locked, ee_frame=ee_frame or meta.get("ee_frame") or None, **kwargs)
-    except FsjfError as exc:
-        raise ResultFileError(src, f"cannot build its robot: {exc}") from exc
+    kwargs = {"locked": locked, "ee_frame": ee_frame or meta.get("ee_frame") or None, **kwargs}
+    if target is None:  # the file is not here: the URDF text the result stores
+        robot = robot_from_stored_urdf(meta, src, **kwargs)
+    else:
+        try:
+            robot = load_robot(target, **kwargs)
+        except FsjfError as exc:
+            raise ResultFileError(src, f"cannot build its robot: {exc}") from exc
     check_fits(robot, replay)
     return robot
 

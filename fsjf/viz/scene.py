@@ -7,7 +7,8 @@ What is drawn (world = inertial frame, metres):
   ``Sphere``; a URDF cylinder's axis is z, meshcat's is y, so cylinders get a +90 deg
   turn about x), and its mesh files (``.dae`` / ``.stl`` / ``.obj``, ``package://`` URIs
   resolved in ``Robot.package_dirs``) as meshcat mesh geometry, in the URDF's material
-  colours; other geometry is left out and listed in :attr:`ArmScene.skipped`;
+  colours; other geometry, and visuals whose mesh file is missing (e.g. a robot rebuilt
+  from a result's stored URDF text), are left out and listed in :attr:`ArmScene.skipped`;
 - each passive (free-swinging) joint highlighted: its housing in :data:`PASSIVE_JOINT_RGBA`
   (red) and the rest of the link it drives in :data:`PASSIVE_LINK_RGBA` (orange); the
   housings of locked joints in :data:`LOCKED_JOINT_RGBA` (dark grey);
@@ -55,10 +56,11 @@ def _hex(rgb) -> int:
     return (r << 16) | (g << 8) | b
 
 
-def _urdf_materials(urdf_path: str) -> dict[str, list[str]]:
-    """``{link name: [material name of each visual, in order]}`` ("" where none)."""
+def _urdf_materials(urdf: str | ET.Element) -> dict[str, list[str]]:
+    """``{link name: [material name of each visual, in order]}`` ("" where none), of a URDF
+    file or its parsed root."""
     try:
-        root = ET.parse(urdf_path).getroot()
+        root = urdf if isinstance(urdf, ET.Element) else ET.parse(urdf).getroot()
     except (OSError, ET.ParseError):
         return {}
     out = {}
@@ -109,6 +111,39 @@ def _package_dirs(robot: Robot) -> list[str]:
     return out
 
 
+def _mesh_file(filename: str, urdf_dir: Path, package_dirs: list[str]) -> Path | None:
+    """The file a URDF mesh ``filename`` names (``package://`` URIs in ``package_dirs``, as
+    Pinocchio resolves them; relative paths from ``urdf_dir``), or ``None`` when it is missing."""
+    if filename.startswith("package://"):
+        rest = filename[len("package://") :]
+        return next((Path(d) / rest for d in package_dirs if (Path(d) / rest).is_file()), None)
+    path = Path(filename.removeprefix("file://"))
+    path = path if path.is_absolute() else urdf_dir / path
+    return path if path.is_file() else None
+
+
+def _visuals_without_missing_meshes(model: pin.Model, urdf_path: str, package_dirs: list[str]):
+    """``(GeometryModel, parsed URDF, ["link: mesh (not found)", ...])``: the VISUAL geometry
+    with the visuals whose mesh file is missing left out (Pinocchio refuses the whole model
+    for one missing mesh, e.g. of a robot rebuilt from a result's stored URDF text)."""
+    root = ET.parse(urdf_path).getroot()
+    missing = []
+    for link in root.iter("link"):
+        for visual in link.findall("visual"):
+            mesh = visual.find("geometry/mesh")
+            if mesh is None:
+                continue
+            found = _mesh_file(mesh.get("filename", ""), Path(urdf_path).parent, package_dirs)
+            if found is None:
+                link.remove(visual)
+                missing.append(f"{link.get('name')}: {mesh.get('filename')} (not found)")
+            else:
+                mesh.set("filename", str(found))  # the text below has no directory of its own
+    text = ET.tostring(root, encoding="unicode")
+    geom = pin.buildGeomFromUrdfString(model, text, pin.GeometryType.VISUAL, package_dirs=package_dirs)
+    return geom, root, missing
+
+
 class ArmScene:
     """The meshcat scene of one robot: static objects, and node transforms per configuration.
 
@@ -126,13 +161,23 @@ class ArmScene:
         self.data = robot.model.createData()
         self.passive = tuple(passive)
         self.locked = tuple(locked)
+        dirs = _package_dirs(robot)
+        self._missing: list[str] = []  # visuals left out: their mesh file is missing
+        self._materials: str | ET.Element = robot.source
         try:
             self.geom_model = pin.buildGeomFromUrdf(
-                self.model, robot.source, pin.GeometryType.VISUAL, package_dirs=_package_dirs(robot)
+                self.model, robot.source, pin.GeometryType.VISUAL, package_dirs=dirs
             )
-        except (RuntimeError, ValueError, OSError) as exc:
+        except ValueError:  # a mesh file not found: draw the rest
+            try:
+                self.geom_model, self._materials, self._missing = _visuals_without_missing_meshes(
+                    self.model, robot.source, dirs
+                )
+            except (RuntimeError, ValueError, OSError, ET.ParseError) as exc:
+                raise ViewerError(f"cannot read the visuals of {robot.source!r}: {exc}") from exc
+        except (RuntimeError, OSError) as exc:
             raise ViewerError(f"cannot read the visuals of {robot.source!r}: {exc}") from exc
-        self.skipped: list[str] = []
+        self.skipped: list[str] = list(self._missing)
         self.joint_ids = list(range(1, self.model.njoints))
 
     def _joint_path(self, jid: int) -> str:
@@ -150,7 +195,7 @@ class ArmScene:
 
     def _housings(self) -> list[bool]:
         """Per geometry object: whether it is a joint's housing (robots/ssrms.urdf's material)."""
-        materials = _urdf_materials(self.robot.source)
+        materials = _urdf_materials(self._materials)
         seen: dict[str, int] = {}
         out = []
         for obj in self.geom_model.geometryObjects:
@@ -198,7 +243,7 @@ class ArmScene:
         import meshcat.geometry as mg
 
         vis[_ROOT].delete()
-        self.skipped = []
+        self.skipped = list(self._missing)
         changing = {f: k for k in self.mode_joints for f in self._link_frames([k])}
         for obj, rgba, housing in zip(
             self.geom_model.geometryObjects, self._colours(), self._housings(), strict=True

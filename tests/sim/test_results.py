@@ -93,3 +93,38 @@ def test_load_rejects_wrong_robot(short_run, tmp_path):
 
 def test_errors_are_fsjf_errors():
     assert issubclass(NoDenseOutputError, FsjfError)
+
+
+def test_load_result_refuses_a_robot_whose_urdf_changed_since_the_run(tmp_path):
+    """The run's URDF is edited afterwards (a link 1 kg heavier): loading the result with the
+    robot of the edited file is refused in one line naming both digests, unless forced; a
+    file written the old way (no digest) loads as before."""
+    import hashlib
+    import shutil
+
+    urdf = tmp_path / "arm.urdf"
+    shutil.copy(load_robot().source, urdf)
+    robot = load_robot(urdf, base_mass_kg=100.0, base_inertia_kg_m2=[100.0] * 3)
+    path = save_result(tmp_path / "run.npz", _from_rest(robot, (0.0, 0.2)))
+    assert load_result(path, robot).metadata["urdf_sha256"] == hashlib.sha256(urdf.read_bytes()).hexdigest()
+    text = urdf.read_text()
+    old_digest = hashlib.sha256(text.encode()).hexdigest()
+    first_mass = text.index('<mass value="') + len('<mass value="')
+    end = text.index('"', first_mass)
+    urdf.write_text(text[:first_mass] + str(float(text[first_mass:end]) + 1.0) + text[end:])
+    new_digest = hashlib.sha256(urdf.read_bytes()).hexdigest()
+    edited = load_robot(urdf, base_mass_kg=100.0, base_inertia_kg_m2=[100.0] * 3)
+    with pytest.raises(ResultFileError, match="changed since the run") as info:
+        load_result(path, edited)
+    message = str(info.value)
+    assert new_digest[:12] in message and old_digest[:12] in message and "force=True" in message
+    assert "\n" not in message
+    assert load_result(path, edited, force=True).q.shape[1] == edited.nq
+    assert load_result(path).q.shape[1] == robot.nq  # no robot: nothing to compare
+    with np.load(path, allow_pickle=False) as npz:
+        arrays = {k: npz[k] for k in npz.files}
+    meta = json.loads(str(arrays["metadata"]))
+    del meta["urdf_sha256"], meta["urdf_text"]
+    arrays["metadata"] = np.array(json.dumps(meta))
+    np.savez(tmp_path / "old.npz", **arrays)
+    assert load_result(tmp_path / "old.npz", edited).q.shape[1] == edited.nq

@@ -88,3 +88,29 @@ def test_setup_refuses_a_partition_of_another_model(light_locked, ssrms_light):
     q0, v0 = make_configuration(robot, np.zeros(7)), np.zeros(robot.nv)
     with pytest.raises(PartitionError):
         SimulationSetup.check(robot, part, q0, v0, (0.0, 1.0), 1e-9, 1e-9, "DOP853", None, np.inf, None)
+
+
+@pytest.mark.parametrize("name", ["ssrms", "ur5"])
+def test_metadata_records_the_urdf_so_that_a_result_travels(tmp_path, monkeypatch, name):
+    """The absolute path (also for a URDF given by a relative path), the digest the global
+    report carries (robot_identity) and the text, byte for byte."""
+    import hashlib
+    import shutil
+    from pathlib import Path
+
+    from fsjf.robot.model import load_robot
+    from fsjf.robot.summary import robot_identity
+    from fsjf.sim.setup import metadata
+
+    shipped = load_robot(name)
+    shutil.copy(shipped.source, tmp_path / "arm.urdf")
+    monkeypatch.chdir(tmp_path)
+    for robot in (shipped, load_robot("arm.urdf", ee_frame=shipped.ee_frame)):
+        meta = metadata(
+            robot, Partition.for_robot(robot, [2]), "torque", None, check_options(1e-9, 1e-9, "RK45", 1.0)
+        )
+        raw = Path(robot.source).read_bytes()
+        assert Path(meta["robot"]).is_absolute() and Path(meta["robot"]).read_bytes() == raw
+        assert meta["urdf_sha256"] == hashlib.sha256(raw).hexdigest() == robot_identity(robot)["urdf_sha256"]
+        assert meta["urdf_text"].encode("utf-8") == raw and len(raw) < 30_000
+    assert Path(meta["robot"]).samefile(tmp_path / "arm.urdf")

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -217,3 +218,163 @@ def test_robot_for_result_rebuilds_a_base_with_welded_links(tmp_path, base):
     rebuilt = robot_for_result(save_result(tmp_path / "ur5.npz", run))
     assert rebuilt.model.inertias[1].mass == pytest.approx(robot.model.inertias[1].mass, rel=1e-12)
     assert np.allclose(mass_matrix(rebuilt, q0), mass_matrix(robot, q0), rtol=1e-12, atol=1e-12)
+
+
+# -- results that travel: the URDF's path, digest and text in the result ---------------------
+def _inertial(mass: float, z: float) -> str:
+    return (
+        f'<inertial><origin xyz="0 0 {z}"/><mass value="{mass}"/>'
+        '<inertia ixx="0.05" ixy="0" ixz="0" iyy="0.05" iyz="0" izz="0.02"/></inertial>'
+    )
+
+
+def _joint(name: str, parent: str, child: str, z: float, axis: str) -> str:
+    return (
+        f'<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="0 0 {z}"/><axis xyz="{axis}"/>'
+        '<limit lower="-3" upper="3" effort="50" velocity="2"/></joint>'
+    )
+
+
+#: A 3-joint arm on a 50 kg base; link 2 is drawn with a mesh file next to the URDF.
+ARM3 = f"""<?xml version="1.0"?>
+<robot name="arm3">
+  <link name="base">{_inertial(50.0, 0.0)}<visual><geometry><box size="0.5 0.5 0.5"/></geometry></visual></link>
+  <link name="l1">{_inertial(3.0, 0.25)}<visual><geometry><cylinder radius="0.05" length="0.5"/></geometry></visual></link>
+  <link name="l2">{_inertial(2.0, 0.25)}<visual><geometry><mesh filename="meshes/part.stl"/></geometry></visual></link>
+  <link name="l3">{_inertial(1.0, 0.1)}</link>
+  {_joint("j1", "base", "l1", 0.3, "0 0 1")}
+  {_joint("j2", "l1", "l2", 0.5, "0 1 0")}
+  {_joint("j3", "l2", "l3", 0.5, "0 1 0")}
+</robot>
+"""
+STL = "solid p\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.1 0 0\nvertex 0 0.1 0\nendloop\nendfacet\nendsolid p\n"
+
+
+@pytest.fixture
+def travelling(tmp_path, monkeypatch):
+    """``(result path, robot, URDF path)``: 0.2 s of ARM3 (joint 2 passive, joint 1 driven),
+    run with the URDF given by a relative path as on the command line (``--robot robots/arm3.urdf``)."""
+    from fsjf.robot.state import make_configuration
+    from fsjf.sim.results import save_result
+    from fsjf.sim.simulate import simulate_torque
+
+    folder = tmp_path / "robots"
+    (folder / "meshes").mkdir(parents=True)
+    (folder / "meshes" / "part.stl").write_text(STL)
+    (folder / "arm3.urdf").write_text(ARM3)
+    monkeypatch.chdir(tmp_path)
+    robot = load_robot("robots/arm3.urdf")
+    q0 = make_configuration(robot, [0.3, -0.4, 0.5])
+    run = simulate_torque(robot, [2], q0, np.zeros(robot.nv), (0.0, 0.2), lambda t, q, v: {1: 0.5, 3: -0.2})
+    (tmp_path / "results").mkdir()
+    path = save_result(tmp_path / "results" / "result.npz", run)
+    (tmp_path / "elsewhere").mkdir()
+    monkeypatch.chdir(tmp_path / "elsewhere")  # the path as typed means nothing here
+    return path.resolve(), robot, folder / "arm3.urdf"
+
+
+def _same_model(a, b, q):
+    """Same joints (count, names, numbers), masses, mass matrix and forward kinematics
+    (every frame's world pose and the ee pose) at ``q``."""
+    import pinocchio as pin
+
+    from fsjf.coupling.terms import mass_matrix
+    from fsjf.robot.summary import ee_pose_world
+
+    assert (a.nq, a.nv, a.name, a.ee_frame) == (b.nq, b.nv, b.name, b.ee_frame)
+    assert a.model.njoints == b.model.njoints and a.joint_names == b.joint_names
+    assert a.joint_numbers == b.joint_numbers
+    assert a.model.njoints == 1 + 1 + 3  # universe, free flyer, the 3 arm joints
+    assert [i.mass for i in a.model.inertias] == [i.mass for i in b.model.inertias]
+    np.testing.assert_array_equal(mass_matrix(a, q), mass_matrix(b, q))
+    pose_a, pose_b = ee_pose_world(a, q), ee_pose_world(b, q)
+    np.testing.assert_allclose(pose_a.translation, pose_b.translation, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(pose_a.rotation, pose_b.rotation, rtol=0, atol=1e-12)
+    assert np.linalg.norm(pose_a.translation - q[:3]) > 0.5  # q is not a trivial pose: the arm reaches out
+    for robot in (a, b):
+        pin.framesForwardKinematics(robot.model, robot.data, q)
+    assert [f.name for f in a.model.frames] == [f.name for f in b.model.frames]
+    for fa, fb in zip(a.data.oMf, b.data.oMf, strict=True):
+        np.testing.assert_allclose(fa.homogeneous, fb.homogeneous, rtol=0, atol=1e-12)
+
+
+def test_a_result_plays_from_another_directory_and_after_its_urdf_is_gone(travelling):
+    from fsjf.viz.scene import ArmScene
+    from fsjf.viz.stored_urdf import REBUILT_NOTE
+
+    path, robot, urdf = travelling
+    q = load_replay(path).q[-1]
+    here = robot_for_result(path)  # from the recorded absolute path
+    assert Path(here.source).samefile(urdf) and not any(n.startswith(REBUILT_NOTE) for n in here.notes)
+    _same_model(here, robot, q)
+    assert ArmScene(here).skipped == []  # the mesh is found next to the URDF
+    shutil.rmtree(urdf.parent)
+    rebuilt = robot_for_result(path)  # from the URDF text stored in the result
+    assert any(n.startswith(REBUILT_NOTE) for n in rebuilt.notes)
+    _same_model(rebuilt, robot, q)
+    scene = ArmScene(rebuilt, passive=(2,))  # the mesh is gone: drawn without it
+    assert scene.skipped == ["l2: meshes/part.stl (not found)"] and scene.geom_model.ngeoms == 2
+
+
+def test_a_urdf_edited_since_the_run_is_refused_unless_forced(travelling):
+    path, robot, urdf = travelling
+    urdf.write_text(ARM3.replace('<mass value="2.0"/>', '<mass value="2.5"/>'))
+    with pytest.raises(ResultFileError, match="changed since the run") as info:
+        robot_for_result(path)
+    message = str(info.value)
+    digests = re.findall(r"SHA-256 ([0-9a-f]{12})\.\.\. now, ([0-9a-f]{12})\.\.\. in the run", message)
+    assert digests and digests[0][0] != digests[0][1] and "--force" in message and "\n" not in message
+    forced = robot_for_result(path, force=True)  # the file as it is now
+    assert [i.mass for i in forced.model.inertias][3] == 2.5 != robot.model.inertias[3].mass
+    with pytest.raises(ResultFileError, match="changed since the run"):
+        robot_for_result(path, urdf=str(urdf))  # an explicit URDF is checked too
+
+
+def test_a_result_written_before_the_urdf_was_stored_still_loads(travelling, tmp_path):
+    path, robot, urdf = travelling
+    data = dict(np.load(path))
+    meta = json.loads(str(data["metadata"]))
+    del meta["urdf_sha256"], meta["urdf_text"]
+    meta["robot"] = "../robots/arm3.urdf"  # as typed then, relative to the result file's folder
+    data["metadata"] = np.array(json.dumps(meta))
+    old = tmp_path / "results" / "old.npz"
+    np.savez(old, **data)
+    _same_model(robot_for_result(old), robot, load_replay(old).q[0])
+    urdf.write_text(ARM3.replace('<mass value="2.0"/>', '<mass value="2.5"/>'))
+    assert robot_for_result(old).model.inertias[3].mass == 2.5  # no digest: nothing to compare
+
+
+def test_fsjf_view_plays_a_travelled_result_and_refuses_an_edited_urdf(travelling, tmp_path, capsys):
+    from fsjf.cli.main import main
+
+    path, robot, urdf = travelling
+    shutil.rmtree(urdf.parent)
+    assert main(["view", str(path), "--html", str(tmp_path / "gone.html")]) == 0
+    err = capsys.readouterr().err
+    assert "rebuilt from the URDF text stored in the result" in err
+    assert (tmp_path / "gone.html").stat().st_size > 1e5
+    urdf.parent.mkdir()
+    urdf.write_text(ARM3.replace('<mass value="3.0"/>', '<mass value="3.5"/>'))
+    assert main(["view", str(path), "--html", str(tmp_path / "edited.html")]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "changed since the run" in lines[0] and "--force" in lines[0], lines
+    assert str(urdf) in lines[0] and str(path) in lines[0], lines  # names the URDF and the result
+    assert not (tmp_path / "edited.html").exists()
+    assert main(["view", str(path), "--html", str(tmp_path / "edited.html"), "--force"]) == 0
+    assert (tmp_path / "edited.html").is_file()
+
+
+def test_a_stored_urdf_text_that_does_not_match_its_digest_is_refused(travelling, tmp_path):
+    """The URDF file is gone and the stored text was altered (not the text of the run): refused,
+    not rebuilt into another robot."""
+    path, robot, urdf = travelling
+    shutil.rmtree(urdf.parent)
+    data = dict(np.load(path))
+    meta = json.loads(str(data["metadata"]))
+    meta["urdf_text"] = meta["urdf_text"].replace('<mass value="2.0"/>', '<mass value="2.5"/>')
+    data["metadata"] = np.array(json.dumps(meta))
+    tampered = tmp_path / "results" / "tampered.npz"
+    np.savez(tampered, **data)
+    with pytest.raises(ResultFileError, match="does not match its SHA-256"):
+        robot_for_result(tampered)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import fsjf.errors
 import fsjf.viz
-from fsjf.viz import live, page, replay_data, scene
+from fsjf.viz import live, page, replay_data, scene, stored_urdf
 
 #: Names used as ``fsjf.viz.<name>`` outside the package (fsjf/commands/view.py,
 #: fsjf/scenarios/runner.py, tests/test_browser.py, tests/browser_util.py).
@@ -32,7 +32,7 @@ REEXPORTED_ERRORS = {"ViewerError"}
 
 
 def test_package_reexports_every_public_name_of_its_modules():
-    modules = (replay_data, scene, page, live)
+    modules = (replay_data, scene, page, live, stored_urdf)
     defined = {name for module in modules for name in defined_names(module)}
     assert sorted(fsjf.viz.__all__) == sorted(defined | REEXPORTED_ERRORS)
     for name in REEXPORTED_ERRORS:
