@@ -12,6 +12,7 @@ from fsjf.cli.options import (
     add_robot_options,
     base_override,
     number_arg,
+    output_dir,
     parse_floats,
     parse_joints,
     whole_number_arg,
@@ -29,7 +30,7 @@ from fsjf.motion.ocp_spec import OcpTask
 from fsjf.scenarios.events.event_spec import parse_cli_event
 from fsjf.scenarios.headline import passive_line
 from fsjf.scenarios.joint_inputs import check_joint_inputs, with_overrides
-from fsjf.scenarios.outputs import write_outputs
+from fsjf.scenarios.outputs import RUN_OUTPUT, write_outputs
 from fsjf.scenarios.runner import PLANNERS, run_scenario, scenario_robot
 from fsjf.scenarios.spec import known_scenarios, load_scenario
 from fsjf.viz import write_replay_html
@@ -200,15 +201,7 @@ def run(args: argparse.Namespace) -> int:
     events = [parse_cli_event(text) for text in args.event or ()]
     scenario = load_scenario(args.scenario)
     overrides = ocp_overrides(args, scenario.duration_s)  # before anything is written
-    if args.out is None:  # the default out/NAME-PLANNER: create out/ when missing
-        out = Path("out") / f"{scenario.name}-{args.planner}"
-        out.parent.mkdir(exist_ok=True)
-    else:
-        out = args.out
-    if str(out) in ("", ".") or (out.exists() and not out.is_dir()) or not out.parent.is_dir():
-        raise InvalidArgumentError(
-            "--out", str(out), "a directory (new, or an earlier fsjf output) whose parent exists"
-        )
+    out = output_dir(args.out, Path("out") / f"{scenario.name}-{args.planner}", RUN_OUTPUT)
     probe = scenario_robot(scenario, args.robot, args.ee_frame, base_override(args) or None)
     overrides_given = scenario_overrides(args)
     scenario = with_overrides(scenario, probe, **overrides_given, names=OVERRIDE_NAMES)

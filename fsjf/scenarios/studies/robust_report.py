@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 
 from fsjf.fileio import write_output_files
 from fsjf.robot.summary import fsjf_version
+from fsjf.scenarios.outputs import ROBUST_OUTPUT
 from fsjf.scenarios.spec import passive_target_of
 from fsjf.scenarios.studies.robust import NOMINAL_BOUND_MEANING, RobustStudy, nominal_bound_deg
 
@@ -315,13 +316,14 @@ def error_figure(report: dict) -> bytes:
 
 
 def write_report(report: dict, out_dir: str | Path) -> list[Path]:
-    """``robust.md``, ``robust.png`` and ``robust.json`` in ``out_dir`` (all or nothing)."""
+    """``robust.md``, ``robust.png`` and ``robust.json`` in ``out_dir`` (all or nothing; files there that
+    fsjf did not write are kept: :func:`fsjf.fileio.output_directory`)."""
     files = {
         "robust.md": markdown_table(report),
         "robust.png": error_figure(report),
         "robust.json": json.dumps(report, indent=2, allow_nan=False) + "\n",
     }
-    return write_output_files(out_dir, files, marker="robust.json")
+    return write_output_files(out_dir, files, ROBUST_OUTPUT)
 
 
 __all__ = [
