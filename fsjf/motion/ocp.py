@@ -115,7 +115,8 @@ class OcpPlan:
         return self.us[k].copy()
 
 
-def _bounds(robot: Robot, partition: Partition, task: OcpTask) -> tuple[np.ndarray, np.ndarray]:
+def torque_bounds(robot: Robot, partition: Partition, task: OcpTask) -> tuple[np.ndarray, np.ndarray]:
+    """``(tau_lb, tau_ub)`` (a,) [N m]: ``task.tau_max_Nm`` or the robot's effort limits (capped at 1e12)."""
     act = partition.active_indices
     if task.tau_max_Nm is None:
         limit = np.asarray(robot.model.effortLimit, float)[act]
@@ -163,6 +164,30 @@ def _solve(problem, task: OcpTask, bounded: bool, xs0, us0):
     return solver, status
 
 
+def check_ocp_inputs(
+    robot: Robot, partition: Partition, q0, v0, task: OcpTask
+) -> tuple[np.ndarray, np.ndarray]:
+    """The checks every OCP planner makes at its public edge; returns the validated ``(q0, v0)``.
+
+    Raises:
+        InvalidArgumentError: no active joint, a passive target on a joint that is not
+            passive, an ee target beyond the arm's reach.
+        PartitionError / ShapeError / NonFiniteError: a partition or state that does not fit.
+    """
+    partition.check_robot(robot)
+    q0, v0 = check_state(robot, q0, v0)
+    if len(partition.active) == 0:
+        raise InvalidArgumentError("partition", list(partition.passive), "at least one active joint")
+    for joint in task.passive_targets_rad:
+        if joint not in partition.passive:
+            raise InvalidArgumentError(
+                "passive_targets_rad", joint, f"a passive joint of {list(partition.passive)}"
+            )
+    if task.ee_target_m is not None:
+        require_within_reach(robot, q0, v0, task.duration_s, task.ee_target_m)
+    return q0, v0
+
+
 def plan_ocp(
     robot: Robot, partition: Partition, q0, v0, task: OcpTask, warm_start: tuple[Any, Any] | None = None
 ) -> OcpPlan:
@@ -179,18 +204,8 @@ def plan_ocp(
             bounds, an ee target beyond the arm's reach (with the distances), a bad warm start.
         PartitionError / ShapeError / NonFiniteError: a partition or state that does not fit.
     """
-    partition.check_robot(robot)
-    q0, v0 = check_state(robot, q0, v0)
-    if len(partition.active) == 0:
-        raise InvalidArgumentError("partition", list(partition.passive), "at least one active joint")
-    for joint in task.passive_targets_rad:
-        if joint not in partition.passive:
-            raise InvalidArgumentError(
-                "passive_targets_rad", joint, f"a passive joint of {list(partition.passive)}"
-            )
-    if task.ee_target_m is not None:
-        require_within_reach(robot, q0, v0, task.duration_s, task.ee_target_m)
-    tau_lb, tau_ub = _bounds(robot, partition, task)
+    q0, v0 = check_ocp_inputs(robot, partition, q0, v0, task)
+    tau_lb, tau_ub = torque_bounds(robot, partition, task)
     x0 = np.concatenate([q0, v0])
     problem, state = build_problem(robot, partition, x0, task, tau_lb, tau_ub)
     nu = len(partition.active)
@@ -227,4 +242,13 @@ def plan_ocp(
     )
 
 
-__all__ = ["INTEGRATORS", "OcpPlan", "OcpStatus", "OcpTask", "OcpWeights", "plan_ocp"]
+__all__ = [
+    "INTEGRATORS",
+    "OcpPlan",
+    "OcpStatus",
+    "OcpTask",
+    "OcpWeights",
+    "check_ocp_inputs",
+    "plan_ocp",
+    "torque_bounds",
+]

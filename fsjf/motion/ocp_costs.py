@@ -93,12 +93,19 @@ def _barrier_cost(state, nu, task, robot: Robot):
     )
 
 
-def build_problem(robot: Robot, partition, x0: np.ndarray, task, tau_lb: np.ndarray, tau_ub: np.ndarray):
+def build_problem(
+    robot: Robot, partition, x0: np.ndarray, task, tau_lb: np.ndarray, tau_ub: np.ndarray, constraints=None
+):
     """``(problem, state)``: a ``crocoddyl.ShootingProblem`` from ``x0`` (nx,) for ``task``.
 
     ``tau_lb``/``tau_ub`` (a,) [N m] are set on every running model.  ``task`` is a
     validated :class:`~fsjf.motion.ocp.OcpTask`; its passive targets must be passive joints
     of ``partition`` (checked by the caller).
+
+    ``constraints``: ``None`` (FDDP / BoxFDDP problems), or ``(state, nu, k) ->
+    crocoddyl.ConstraintModelManager | None`` called for every knot ``k = 0..K`` (``K``: the
+    terminal knot), whose manager is handed to that knot's differential model (hard
+    constraints for mim-solvers' CSQP, :mod:`fsjf.motion.ocp_constraints`).
     """
     model = robot.model
     state = crocoddyl.StateMultibody(model)
@@ -124,6 +131,12 @@ def build_problem(robot: Robot, partition, x0: np.ndarray, task, tau_lb: np.ndar
     ee_refs = task.ee_references()  # (K, 3) at t_k, or None
     ee_rotations = task.ee_rotation_references()  # (K, 3, 3) at t_k, or None
 
+    def dynamics(k, costs):
+        manager = None if constraints is None else constraints(state, nu, k)
+        if manager is None:
+            return crocoddyl.DifferentialActionModelFreeFwdDynamics(state, actuation, costs)
+        return crocoddyl.DifferentialActionModelFreeFwdDynamics(state, actuation, costs, manager)
+
     running = []
     for k in range(knots):
         costs = crocoddyl.CostModelSum(state, nu)
@@ -140,7 +153,7 @@ def build_problem(robot: Robot, partition, x0: np.ndarray, task, tau_lb: np.ndar
         if ee_rotations is not None and w.ee_orientation_path > 0.0:
             res = crocoddyl.ResidualModelFrameRotation(state, robot.ee_frame_id, ee_rotations[k], nu)
             costs.addCost("ee_orientation_path", _residual_cost(state, res), w.ee_orientation_path)
-        iam = integrated(crocoddyl.DifferentialActionModelFreeFwdDynamics(state, actuation, costs), dt)
+        iam = integrated(dynamics(k, costs), dt)
         iam.u_lb = np.array(tau_lb, float)
         iam.u_ub = np.array(tau_ub, float)
         running.append(iam)
@@ -168,7 +181,7 @@ def build_problem(robot: Robot, partition, x0: np.ndarray, task, tau_lb: np.ndar
             state, robot.ee_frame_id, np.asarray(task.ee_target_rotation), nu
         )
         terminal.addCost("ee_orientation_final", _residual_cost(state, res), w.ee_orientation_final)
-    end = integrated(crocoddyl.DifferentialActionModelFreeFwdDynamics(state, actuation, terminal), 0.0)
+    end = integrated(dynamics(knots, terminal), 0.0)
     return crocoddyl.ShootingProblem(x0, running, end), state
 
 
