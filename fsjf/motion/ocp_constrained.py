@@ -1,0 +1,268 @@
+"""Optimal control with hard constraints: mim-solvers' CSQP, warm-started by a soft FDDP plan.
+
+:func:`plan_ocp_constrained` solves the problem of :func:`fsjf.motion.ocp_costs.build_problem`
+(RK4 knots, the selection actuation, the task's costs) with the hard constraints of a
+:class:`~fsjf.motion.ocp_constraints.HardConstraints` at every knot, by ``SolverCSQP``
+(sequential quadratic programming, each QP solved by ADMM; it stops on a KKT test).
+:func:`plan_two_stage` is the whole recipe of issue 23:
+
+1. a soft FDDP solve (:func:`fsjf.motion.ocp.plan_ocp`) with a joint-velocity cost of at
+   least :data:`WARM_VELOCITY_WEIGHT` (without one, FDDP spins joint 7 like a reaction
+   wheel: -4655 deg at 210 rad/s on track-ee-and-regulate);
+2. CSQP from that plan.  CSQP from rest fails (the filter line search lets the gaps grow to
+   1e7; the merit one crawls with every QP at its cap), so it is always warm-started.
+
+Both return :class:`~fsjf.motion.ocp.OcpPlan` (the CSQP plan's ``status`` is a
+:class:`CsqpStatus`), so :meth:`OcpPlan.control` and
+:func:`fsjf.sim.ocp_execution.execute_ocp` run it with the solver's gains ``K`` as they run
+an FDDP plan.  The solver's ``xs``, ``us`` and ``K`` are copied to numpy right after
+``solve()``: reading ``solver.us`` later once gave a torque above 1e4 N m at knot 0.
+
+State ``x = [q (nq), v (nv)]`` (free-flyer layout, base twist LOCAL); torques [N m];
+times [s]; angles [rad].
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from fsjf.coupling.partition import Partition
+from fsjf.errors import InvalidArgumentError
+from fsjf.motion.csqp_import import import_mim_solvers
+from fsjf.motion.ocp import OcpPlan, OcpStatus, OcpTask, check_ocp_inputs, plan_ocp, torque_bounds
+from fsjf.motion.ocp_constraints import HardConstraints, constraint_builder, plan_violations
+from fsjf.motion.ocp_costs import build_problem
+from fsjf.robot.model import Robot
+from fsjf.validation import as_finite_array
+
+#: Least joint-velocity weight of the soft warm start (issue 23's w_v).
+WARM_VELOCITY_WEIGHT = 1e3
+#: A CSQP plan whose largest violation (:func:`plan_violations`, SI units) is above this is infeasible:
+#: ADMM meets bounds to ~1e-6 (measured 8e-7 m on the ee box); 1e-5 (10 um, 6e-4 deg) is far
+#: inside every margin (0.1 deg on the range, 45 % of the tube).
+FEASIBILITY_TOLERANCE = 1e-5
+
+
+@dataclass(frozen=True)
+class CsqpOptions:
+    """CSQP settings.
+
+    Attributes:
+        termination_tolerance: stop when the KKT residual is below it.
+        max_iterations: SQP iteration cap (passed to ``solve``).
+        max_qp_iterations: ADMM iteration cap of each QP.
+        eps_abs, eps_rel: the QP's (ADMM's) absolute and relative tolerances.  mim-solvers'
+            defaults (1e-4, 1e-4) stop each QP after 25 ADMM iterations with bounds met to
+            ~1e-5 only, and the KKT residual then stalls near 1e-2 (measured on
+            track-ee-and-regulate, 50 knots); 1e-6 and 0 converge in 17 iterations.
+        filter_line_search: the filter line search (else the merit function's).
+        max_wall_s: wall-time budget [s] (``max_solve_time``), or ``None``.
+    """
+
+    termination_tolerance: float = 1e-3
+    max_iterations: int = 50
+    max_qp_iterations: int = 1000
+    eps_abs: float = 1e-6
+    eps_rel: float = 0.0
+    filter_line_search: bool = True
+    max_wall_s: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("termination_tolerance", "eps_abs"):
+            if not float(as_finite_array(name, getattr(self, name), ())) > 0.0:
+                raise InvalidArgumentError(name, getattr(self, name), "a finite number > 0")
+        if not float(as_finite_array("eps_rel", self.eps_rel, ())) >= 0.0:
+            raise InvalidArgumentError("eps_rel", self.eps_rel, "a finite number >= 0")
+        for name in ("max_iterations", "max_qp_iterations"):
+            n = getattr(self, name)
+            if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+                raise InvalidArgumentError(name, n, "a whole number >= 1")
+        if self.max_wall_s is not None and not float(as_finite_array("max_wall_s", self.max_wall_s, ())) > 0:
+            raise InvalidArgumentError("max_wall_s", self.max_wall_s, "a time > 0 s, or None")
+        if not isinstance(self.filter_line_search, (bool, np.bool_)):
+            raise InvalidArgumentError("filter_line_search", self.filter_line_search, "True or False")
+
+
+@dataclass(frozen=True)
+class CsqpStatus(OcpStatus):
+    """:class:`OcpStatus` of a CSQP solve, plus its own measures.
+
+    ``converged``: the KKT test passed *and* the plan meets every constraint
+    (``feasible``).  ``iterations``: SQP iterations; ``qp_iterations``: ADMM iterations
+    of the last QP; ``kkt``: the KKT residual; ``constraint_norm`` and ``gap_norm``: the
+    solver's constraint-violation and dynamics-gap norms (L1 sums over the knots);
+    ``violations``: :func:`~fsjf.motion.ocp_constraints.plan_violations` of the plan;
+    ``stop`` repeats ``kkt`` (OcpStatus's stopping value).
+    """
+
+    kkt: float = float("nan")
+    constraint_norm: float = float("nan")
+    gap_norm: float = float("nan")
+    qp_iterations: int = 0
+    feasible: bool = False
+    violations: dict = field(default_factory=dict)
+
+
+def _warm(warm_start, task: OcpTask, x0: np.ndarray, nu: int):
+    if isinstance(warm_start, OcpPlan):
+        warm_start = (warm_start.xs, warm_start.us)
+    if warm_start is None:
+        raise InvalidArgumentError(
+            "warm_start", None, "a plan or (xs, us): CSQP from rest fails (use plan_two_stage)"
+        )
+    xs = as_finite_array("warm_start xs", warm_start[0], (task.knots + 1, x0.size))
+    us = as_finite_array("warm_start us", warm_start[1], (task.knots, nu))
+    xs0, us0 = [x.copy() for x in xs], [u.copy() for u in us]
+    xs0[0] = x0.copy()
+    return xs0, us0
+
+
+def plan_ocp_constrained(
+    robot: Robot,
+    partition: Partition,
+    q0,
+    v0,
+    task: OcpTask,
+    hard: HardConstraints,
+    *,
+    warm_start: OcpPlan | tuple[Any, Any],
+    options: CsqpOptions | None = None,
+) -> OcpPlan:
+    """Solve ``task`` with the hard constraints ``hard`` by CSQP, from ``warm_start``.
+
+    ``q0`` (nq,), ``v0`` (nv,): the start.  ``warm_start``: an :class:`OcpPlan` of the same
+    knots (e.g. :func:`plan_ocp`'s) or ``(xs (K+1, nx), us (K, a))``.  The costs are the
+    task's (:func:`build_problem`); the task's torque bounds become constraints where finite.
+
+    Returns an :class:`OcpPlan` whose ``status`` is a :class:`CsqpStatus`; a solve that does
+    not converge, or whose plan breaks a constraint, returns its last iterate with
+    ``converged = False`` and the violations in ``status.violations``.
+
+    Raises:
+        InvalidArgumentError: bad inputs (those of :func:`check_ocp_inputs`), no warm start,
+            a tolerance the task has nothing to apply to
+            (:func:`~fsjf.motion.ocp_constraints.constraint_builder`).
+        ImportError: mim-solvers missing (with the install hint).
+    """
+    if not isinstance(hard, HardConstraints):
+        raise InvalidArgumentError("hard", hard, "a HardConstraints")
+    options = CsqpOptions() if options is None else options
+    q0, v0 = check_ocp_inputs(robot, partition, q0, v0, task)
+    tau_lb, tau_ub = torque_bounds(robot, partition, task)
+    x0 = np.concatenate([q0, v0])
+    nu = len(partition.active)
+    xs0, us0 = _warm(warm_start, task, x0, nu)
+    builder = constraint_builder(robot, task, hard, x0, tau_lb, tau_ub)
+    problem, state = build_problem(robot, partition, x0, task, tau_lb, tau_ub, constraints=builder)
+    mim_solvers = import_mim_solvers()
+    solver = mim_solvers.SolverCSQP(problem)
+    solver.termination_tolerance = options.termination_tolerance
+    solver.max_qp_iters = options.max_qp_iterations
+    solver.eps_abs, solver.eps_rel = options.eps_abs, options.eps_rel
+    solver.use_filter_line_search = bool(options.filter_line_search)
+    if options.max_wall_s is not None:
+        solver.max_solve_time = float(options.max_wall_s)
+    solver.setCallbacks([])
+    start = time.perf_counter()
+    kkt_met = bool(solver.solve(xs0, us0, options.max_iterations, False))
+    wall = time.perf_counter() - start
+    # copy at once: the solver's buffers are not to be read later
+    xs = np.array(solver.xs, dtype=float)
+    us = np.array(solver.us, dtype=float).reshape(task.knots, nu)
+    gains = np.array(solver.K, dtype=float).reshape(task.knots, nu, 2 * robot.nv)
+    kkt, iters = float(solver.KKT), int(solver.iter)
+    cnorm, gnorm, qp = float(solver.constraint_norm), float(solver.gap_norm), int(solver.qp_iters)
+    cost, timed_out = float(solver.cost), bool(solver.max_solve_time_reached)
+    violations = plan_violations(robot, xs, us, task, hard, tau_lb, tau_ub)
+    worst_name = max((k for k in violations if k != "ee_path_norm_m"), key=violations.get)
+    worst = violations[worst_name]
+    feasible = worst <= FEASIBILITY_TOLERANCE
+    facts = f"KKT {kkt:.2e}, constraint norm {cnorm:.2e}, gap norm {gnorm:.2e}, {qp} QP iterations"
+    if kkt_met and feasible:
+        message = f"CSQP converged in {iters} iterations ({facts})"
+    elif kkt_met:
+        message = f"CSQP met its KKT test in {iters} iterations but the plan breaks {worst_name} by {worst:.3g} ({facts})"
+    elif timed_out:
+        message = f"CSQP stopped by the wall-time budget {options.max_wall_s:g} s after {iters} iterations ({facts})"
+    else:
+        message = f"CSQP did not converge in {iters} iterations ({facts}; tolerance {options.termination_tolerance:g})"
+    status = CsqpStatus(
+        converged=kkt_met and feasible, iterations=iters, cost=cost, stop=kkt, wall_s=wall, message=message,
+        solver="CSQP", kkt=kkt, constraint_norm=cnorm, gap_norm=gnorm, qp_iterations=qp, feasible=feasible,
+        violations=violations,
+    )  # fmt: skip
+    return OcpPlan(
+        t=task.times, xs=xs, us=us, K=gains, status=status, task=task, tau_lb=tau_lb, tau_ub=tau_ub,
+        bounded=True, active_v=partition.active_indices.copy(), state=state,
+    )  # fmt: skip
+
+
+@dataclass(frozen=True, eq=False)
+class TwoStagePlan:
+    """The two stages of :func:`plan_two_stage`: ``soft`` (FDDP) and ``plan`` (CSQP, the one to run)."""
+
+    soft: OcpPlan
+    plan: OcpPlan
+    hard: HardConstraints
+
+    @property
+    def wall_s(self) -> float:
+        """Both solves' wall time [s]."""
+        return self.soft.status.wall_s + self.plan.status.wall_s
+
+    def as_dict(self) -> dict:
+        """JSON-ready facts of both stages (solver statuses) and the constraints."""
+        return {
+            "warm_start": self.soft.status.as_dict(),
+            "csqp": self.plan.status.as_dict(),
+            "constraints": self.hard.as_dict(),
+            "wall_s": self.wall_s,
+        }
+
+
+def plan_two_stage(
+    robot: Robot,
+    partition: Partition,
+    q0,
+    v0,
+    task: OcpTask,
+    hard: HardConstraints,
+    *,
+    warm_velocity_weight: float = WARM_VELOCITY_WEIGHT,
+    options: CsqpOptions | None = None,
+) -> TwoStagePlan:
+    """Soft FDDP on ``task`` with its velocity weight raised to at least
+    ``warm_velocity_weight``, then CSQP from that plan on the same costs plus ``hard``
+    (module docstring).  Measured on track-ee-and-regulate (50 knots), keeping the velocity
+    cost in the CSQP stage gave a path 0.957 cm off under the physics and joint 1 at
+    -0.007 deg; CSQP on the task's own velocity weight (1e-2), 0.981 cm, and its KKT stalled.
+
+    The CSQP stage runs even when the soft stage did not converge (its status says so);
+    ``result.plan.status.converged`` is the verdict on the plan.
+    """
+    w = float(as_finite_array("warm_velocity_weight", warm_velocity_weight, ()))
+    if not w >= 0.0:
+        raise InvalidArgumentError("warm_velocity_weight", warm_velocity_weight, "a weight >= 0")
+    if not isinstance(hard, HardConstraints):
+        raise InvalidArgumentError("hard", hard, "a HardConstraints")
+    weights = dataclasses.replace(task.weights, velocity=max(task.weights.velocity, w))
+    warm_task = dataclasses.replace(task, weights=weights)
+    soft = plan_ocp(robot, partition, q0, v0, warm_task)
+    plan = plan_ocp_constrained(robot, partition, q0, v0, warm_task, hard, warm_start=soft, options=options)
+    return TwoStagePlan(soft, plan, hard)
+
+
+__all__ = [
+    "FEASIBILITY_TOLERANCE",
+    "WARM_VELOCITY_WEIGHT",
+    "CsqpOptions",
+    "CsqpStatus",
+    "TwoStagePlan",
+    "plan_ocp_constrained",
+    "plan_two_stage",
+]
