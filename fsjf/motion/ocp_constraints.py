@@ -6,7 +6,9 @@
 it by a second route (Pinocchio forward kinematics on the plan's states, not the solver's
 residuals).
 
-At every knot ``k = 0..K`` (``x_k``; the running knots also see the torques ``u_k``):
+At every knot ``k = 1..K`` (on ``x_k``; the running knots ``0..K-1`` also bound the torques
+``u_k``; knot 0's state is the given start, so a constraint on it alone would decide
+nothing; mim-solvers' own examples leave it out too):
 
 - **joint range**: every joint angle inside ``[lower + margin, upper - margin]``: the
   range (default the paper's [-180, 180] deg, intersected with the robot's own limits)
@@ -266,8 +268,7 @@ def constraint_builder(robot: Robot, task, hard: HardConstraints, x0: np.ndarray
             # T_act False: no control at the terminal knot
             manager.addConstraint("torque", crocoddyl.ConstraintModelResidual(state, res, lo, hi, False))
         if k == 0:
-            # x0 is given, not decided: a constraint on it alone can only be met or not (the
-            # caller's check), and its multiplier keeps CSQP's KKT test from closing
+            # x0 is given, not decided: a constraint on it alone can only be met or not
             return manager
         lb, ub = terminal_bounds if terminal else running_bounds
         state_res = crocoddyl.ResidualModelState(state, state.zero(), nu)
