@@ -1,4 +1,4 @@
-"""``fsjf atlas``: what each scenario can still do after each failure (issue 13).
+"""``fsjf atlas``: what each scenario can still do after each failure.
 
 Runs every chosen scenario with every chosen failure set (:mod:`fsjf.scenarios.studies.atlas`) on
 local processes (``--jobs``) or a Dask cluster (``--scheduler``), with a progress bar, and

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from fsjf.errors import FsjfError, ResultFileError
+from fsjf.errors import FsjfError, InvalidArgumentError, ResultFileError
 from fsjf.robot.catalog import known_robots, resolve_robot
 from fsjf.robot.model import Robot, default_urdf_path, load_robot
 from fsjf.sim.results import check_trajectory, check_urdf_unchanged, load_result
@@ -116,6 +116,10 @@ def as_replay(result: Any) -> ReplayData:
         return result
     if isinstance(result, (str, Path)):
         return load_replay(result)
+    if result is None:
+        raise InvalidArgumentError(
+            "result", None, "a result file (.npz), a SimulationResult or ScenarioRun.physics, or a mapping with t and q"
+        )
     get = result.get if isinstance(result, Mapping) else lambda k, d=None: getattr(result, k, d)
     t, q, meta = get("t"), get("q"), get("metadata", {})
     status, message = get("status", 0), get("message", "")

@@ -175,3 +175,20 @@ def test_malformed_joint_values_name_the_key(edit, key):
     edit(data)
     with pytest.raises(ScenarioError, match=key):
         scenario_from_dict(data, "bad.toml")
+
+
+def test_what_a_user_reads_speaks_of_the_scenario_not_of_our_issue_tracker():
+    """Titles and the text of every shipped scenario file, and every CLI help text."""
+    import re
+
+    from fsjf.cli.main import get_argument_parser
+
+    tracker = re.compile(r"\bissue\s*#?\d+", re.IGNORECASE)
+    for name in known_scenarios():
+        assert not tracker.search(load_scenario(name).title), name
+        assert not tracker.search(scenario_dir().joinpath(f"{name}.toml").read_text()), name
+    parser = get_argument_parser()
+    texts = [parser.format_help()]
+    for action in parser._subparsers._group_actions:  # each subcommand's own --help
+        texts += [sub.format_help() for sub in action.choices.values()]
+    assert len(texts) > 5 and not [t for t in texts if tracker.search(t)]

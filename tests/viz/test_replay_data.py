@@ -378,3 +378,12 @@ def test_a_stored_urdf_text_that_does_not_match_its_digest_is_refused(travelling
     np.savez(tampered, **data)
     with pytest.raises(ResultFileError, match="does not match its SHA-256"):
         robot_for_result(tampered)
+
+
+def test_no_result_is_refused_naming_what_is_allowed(ssrms, tmp_path):
+    from fsjf.errors import InvalidArgumentError
+    from fsjf.viz import write_replay_html
+
+    with pytest.raises(InvalidArgumentError, match=r"result=None is not allowed: expected a result file"):
+        write_replay_html(ssrms, None, tmp_path / "replay.html")
+    assert not (tmp_path / "replay.html").exists()
