@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+from pathlib import Path
 
 import pytest
 
@@ -22,6 +23,30 @@ def _short_pd(tmp_path, duration_s: float = 2.0):
     text = scenario_dir().joinpath("pd-regulate.toml").read_text()
     path.write_text(text.replace("duration_s = 40.0", f"duration_s = {duration_s}"))
     return path
+
+
+def test_a_met_task_exits_0_with_no_warning(tmp_path, capsys, monkeypatch):
+    """tests/data/prismatic-pd.toml brings passive prismatic joint 3 to 0.1 m within 1 mm in
+    12 s and stays in every joint's range: every target met, exit 0, nothing warned.  (The
+    figures are left out to keep the test fast; the verdict does not read them.)"""
+    import numpy as np
+
+    import fsjf.scenarios.outputs as outputs
+    from fsjf.robot.model import load_robot
+
+    monkeypatch.setattr(outputs, "scenario_figures", lambda run, out_dir: [])
+    data = Path(__file__).resolve().parents[1] / "data"
+    out = tmp_path / "run"
+    argv = ["run", str(data / "prismatic-pd.toml"), "--robot", str(data / "arm4_prismatic.urdf")]
+    status = main([*argv, "--out", str(out), "--json"])
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)
+    assert status == 0
+    assert summary["completed"] and summary["task_met"] is True and all(e["met"] for e in summary["task"])
+    assert "warning" not in captured.err
+    robot = load_robot(data / "arm4_prismatic.urdf")
+    q3 = np.load(out / "result.npz")["q"][-1, robot.q_index(3)]  # the physics' final joint 3 [m]
+    assert abs(q3 - 0.1) <= 0.001
 
 
 def test_a_missed_target_warns_exits_1_and_still_writes_the_files(tmp_path, capsys):
@@ -191,7 +216,7 @@ def test_an_event_on_the_command_line_runs_with_events(tmp_path, capsys):
     out = tmp_path / "run"
     status = main(["run", str(_short_pd(tmp_path)), "--event", "1:2:free", "--out", str(out), "--json"])
     summary = json.loads(capsys.readouterr().out)
-    assert status in (0, 1)
+    assert status == 1 and summary["task_met"] is False  # 2 s: joint 1 short of its target, as above
     (event,) = summary["events"]
     assert (event["t_s"], event["joint"], event["old_mode"], event["new_mode"]) == (1.0, 2, "active", "free")
     assert event["velocity_jump_norm"] == 0.0 and "without_recovery" in summary

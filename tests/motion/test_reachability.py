@@ -115,3 +115,27 @@ def test_far_target_is_bad_input_with_the_distance(robot, q0):
         require_within_reach(robot, q0, v0, 40.0, far)
     with pytest.raises(InvalidArgumentError, match="ee_target_m"):
         check_ee_reachability(robot, q0, v0, 40.0, [float("nan"), 0.0, 0.0])
+
+
+def test_a_target_beyond_the_range_but_within_the_bound_is_infeasible(robot, q0):
+    """Joints 1, 2 and 4-7 held at the paper's angles, joint 3 free: every angle of joint 3
+    keeps |ee - CoM| far below 8 m, so a target 8 m from the CoM (inside the reach bound of the
+    free arm) is too far away; a target in the middle of the range is reachable."""
+    v0 = np.zeros(robot.nv)
+    angles = [robot.q_index(j) for j in robot.joint_numbers]
+    fixed = {j: float(q0[i]) for j, i in zip(robot.joint_numbers, angles, strict=True) if j != 3}
+    swept = []
+    for a in np.radians(np.arange(-180.0, 180.0, 5.0)):
+        q = q0.copy()
+        q[robot.q_index(3)] = a
+        swept.append(ee_com_distance(robot, q))
+    assert max(swept) < 7.0  # no angle of joint 3 reaches 8 m
+    com = _com(robot, q0)
+    direction = np.array([1.0, 2.0, -2.0]) / 3.0
+    far = com + 8.0 * direction
+    report = check_ee_reachability(robot, q0, v0, 40.0, far, fixed)
+    assert report.distance_m == pytest.approx(8.0, rel=1e-12) and report.distance_m < report.bound_m
+    assert report.range_m[1] < report.distance_m and not report.feasible
+    assert "infeasible for any planner" in report.reason
+    middle = com + 0.5 * (min(swept) + max(swept)) * direction
+    assert check_ee_reachability(robot, q0, v0, 40.0, middle, fixed).feasible

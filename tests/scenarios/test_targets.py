@@ -254,3 +254,107 @@ def test_failure_set_text(ssrms_light, light_locked):
     assert (
         failure_set_text(Partition.for_robot(light_locked, [1])) == "joint 1 passive, joints 4 and 7 locked"
     )
+
+
+def _moving_record(robot, n: int = 7):
+    """Physics whose every sample differs: the base translates along x while joints 6 and 7
+    turn, so the ee moves and turns (the first sample is not the last)."""
+    qs = []
+    for k in range(n):
+        angles = Q0_DEG.copy()
+        angles[5] += 4.0 * k
+        angles[6] += 7.0 * k
+        qs.append(make_configuration(robot, np.radians(angles), [0.1 * k, 0.0, 0.0]))
+    physics = _result(robot, qs)
+    return physics, ee_positions(robot, physics.q), np.array([_ee_rotation(robot, q) for q in physics.q])
+
+
+def _ee_rotation(robot, q) -> np.ndarray:
+    pin.framesForwardKinematics(robot.model, robot.data, q)
+    return robot.data.oMf[robot.ee_frame_id].rotation.copy()
+
+
+def test_path_deviation_is_the_euclidean_distance_not_the_largest_component(ssrms_light, part):
+    """A desired path 6 mm off the ee on each axis at one sample is sqrt(3) * 6 mm = 10.4 mm
+    away: a 1 cm path tolerance is missed, though no single component exceeds 6 mm."""
+    robot = ssrms_light
+    physics, positions, _ = _moving_record(robot)
+    assert np.linalg.norm(positions[-1] - positions[0]) > 0.1  # the ee really moved
+    desired = positions.copy()
+    desired[3] += [0.006, -0.006, 0.006]  # a diagonal offset, at a middle sample
+    target = (Target("path", "ee_path_deviation_m", 0.0, 0.01, "m"),)
+    (entry,) = judge_task(physics, robot, part, target, ee_desired_m=desired)
+    assert entry["error"] == pytest.approx(0.006 * math.sqrt(3.0), rel=1e-9)
+    assert not entry["met"]
+
+
+def test_the_first_sample_of_a_path_is_judged(ssrms_light, part):
+    """The physics leaves the desired path only at t_0 (by 0.3 deg and 2 cm): both path
+    targets are missed; with that sample on the path too, both are met."""
+    robot = ssrms_light
+    physics, positions, rotations = _moving_record(robot)
+    assert rotation_angle_deg(rotations[0], rotations[-1]) > 10.0  # the ee really turned
+    desired_p, desired_r = positions.copy(), rotations.copy()
+    desired_p[0] += [0.0, 0.02, 0.0]
+    desired_r[0] = rotations[0] @ _rotation([1.0, -1.0, 2.0], math.radians(0.3))
+    targets = (
+        Target("path", "ee_path_deviation_m", 0.0, 0.01, "m"),
+        Target("orient", "ee_orientation_path_deviation_deg", 0.0, 0.1, "deg"),
+    )
+    path, orient = judge_task(
+        physics, robot, part, targets, ee_desired_m=desired_p, ee_desired_rotation=desired_r
+    )
+    assert path["error"] == pytest.approx(0.02, rel=1e-9) and not path["met"]
+    assert orient["error"] == pytest.approx(0.3, rel=1e-9) and not orient["met"]
+    on_path = judge_task(physics, robot, part, targets, ee_desired_m=positions, ee_desired_rotation=rotations)
+    assert all(e["met"] and e["error"] < 1e-9 for e in on_path)
+
+
+def test_each_path_target_is_judged_with_its_own_tolerance(ssrms_light, part):
+    """The file's final and path tolerances differ: a 1 deg (and 3 cm) deviation along the
+    path meets the 2 deg (5 cm) path tolerance, though it is above the final 0.5 deg (2 cm)."""
+    robot = ssrms_light
+    scenario = dataclasses.replace(
+        load_scenario("track-ee"),
+        targets={
+            "ee_final_position_m": 0.02,
+            "ee_path_deviation_m": 0.05,
+            "ee_final_orientation_deg": 0.5,
+            "ee_orientation_path_deviation_deg": 2.0,
+        },
+    )
+    targets = {t.name: t for t in scenario_targets(scenario)}
+    paths = (targets["ee_path_deviation"], targets["ee_orientation_path_deviation"])
+    physics, positions, rotations = _moving_record(robot)
+    desired_p, desired_r = positions.copy(), rotations.copy()
+    desired_p[2] += [0.0, 0.0, 0.03]
+    desired_r[4] = rotations[4] @ _rotation([0.0, 1.0, 0.0], math.radians(1.0))
+    path, orient = judge_task(
+        physics, robot, part, paths, ee_desired_m=desired_p, ee_desired_rotation=desired_r
+    )
+    assert path["error"] == pytest.approx(0.03, rel=1e-9) and path["tolerance"] == 0.05 and path["met"]
+    assert orient["error"] == pytest.approx(1.0, rel=1e-9) and orient["tolerance"] == 2.0 and orient["met"]
+    # the final targets keep theirs: the same errors at the end miss them
+    final_p = Target("fp", "ee_final_position_m", tuple(positions[-1] + [0.0, 0.0, 0.03]), 1.0, "m")
+    final_r = Target(
+        "fr", "ee_final_orientation_deg", desired_r[4] @ rotations[4].T @ rotations[-1], 1.0, "deg"
+    )
+    for name, final in (("ee_final_position", final_p), ("ee_final_orientation", final_r)):
+        own = dataclasses.replace(final, tolerance=targets[name].tolerance)
+        (entry,) = judge_task(physics, robot, part, (own,))
+        assert entry["error"] > entry["tolerance"] and not entry["met"]
+
+
+def test_every_missed_target_warns_once():
+    """Two missed targets and one met: two warnings, one naming each missed target."""
+    entries = [
+        target_entry("first", 0.0, 0.5, 0.5, 0.1, "deg"),
+        target_entry("met", 0.0, 0.05, 0.05, 0.1, "deg"),
+        target_entry("second", 0.0, 0.03, 0.03, 0.01, "m"),
+    ]
+    summary = apply_verdict({}, entries, completed=True)
+    assert summary["task_met"] is False
+    assert summary["warnings"] == [missed_message(entries[0]), missed_message(entries[2])]
+    assert (
+        "target first missed" in summary["warnings"][0] and "target second missed" in summary["warnings"][1]
+    )

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from fsjf.motion.ocp import OcpTask, plan_ocp
-from fsjf.sim.knot_defects import KNOT_DEFECT_WARN_DEG, knot_defects
+from fsjf.sim.knot_defects import KNOT_DEFECT_WARN_DEG, KnotDefects, knot_defects
 from fsjf.sim.sampled import simulate_sampled
 
 
@@ -96,3 +96,15 @@ def test_a_non_finite_planned_state_is_listed_not_run(light_case, plan):
     defects = knot_defects(robot, partition, dataclasses.replace(plan, xs=xs))
     assert defects.incomplete == (4, 5) and defects.coarse and "intervals [4, 5]" in defects.warning()
     assert np.isfinite(defects.angle_rad).all()
+
+
+@pytest.mark.parametrize(("fraction", "coarse"), [(0.5, False), (0.99, False), (1.5, True)])
+def test_the_coarse_threshold_is_in_degrees(fraction, coarse):
+    """A largest defect of ``fraction`` x KNOT_DEFECT_WARN_DEG [deg] (stored in rad): coarse
+    only above the threshold (a threshold in the wrong unit, 0.1 deg / 57, calls all three coarse)."""
+    angle = np.zeros((4, 3))
+    angle[2, 1] = math.radians(fraction * KNOT_DEFECT_WARN_DEG)
+    defects = KnotDefects(angle, np.zeros_like(angle), (1, 2, 3), np.linspace(0.0, 4.0, 5))
+    assert defects.max_angle_deg == pytest.approx(fraction * KNOT_DEFECT_WARN_DEG, rel=1e-12)
+    assert defects.coarse is coarse and defects.as_dict()["coarse"] is coarse
+    assert (defects.warning() is not None) is coarse

@@ -102,3 +102,29 @@ def test_bad_inputs(tight_robot, ssrms_light):
         monitor_limits(locked, result, part)
     with pytest.raises(InvalidArgumentError, match="tolerances"):
         monitor_limits(tight_robot, result, part).violations(position_tolerance_rad=-1.0)
+
+
+def test_negative_rates_and_torques_break_their_limits(ssrms_light):
+    """A synthetic record (5 samples, 1 s apart, different angles at each) in which joint 3
+    turns only backwards, at up to -0.03 rad/s, and active joint 5 pushes only backwards, with
+    up to -60 N m: both break limits of 0.01 rad/s and 40 N m at the sample of the peak, while
+    their positive values stay within; a rate of -0.005 rad/s is within."""
+    from fsjf.sim.results import SimulationResult
+
+    robot, part = ssrms_light, Partition.for_robot(ssrms_light, [1])
+    n = 5
+    q = np.array([make_configuration(robot, np.radians(PAPER_Q_DEG) + 0.01 * k) for k in range(n)])
+    v, tau = np.zeros((n, robot.nv)), np.zeros((n, robot.nv))
+    v[:, robot.v_index(3)] = [0.0, -0.01, -0.03, -0.02, 0.002]
+    v[:, robot.v_index(6)] = [0.0, -0.005, 0.0, 0.004, 0.0]
+    tau[:, robot.v_index(5)] = [5.0, -20.0, 10.0, -60.0, 0.0]
+    result = SimulationResult(t=np.arange(float(n)), q=q, v=v, tau=tau, status=0, message="synthetic")
+    limits = robot.limits.tightened(velocity_rad_s=0.01, effort_Nm=40.0)
+    report = monitor_limits(robot, result, part, limits=limits)
+    found = {(x.joint, x.kind): x for x in report.violations() if not x.kind.startswith("position")}
+    assert set(found) == {(3, "velocity"), (5, "effort")}
+    assert found[3, "velocity"].value == pytest.approx(0.03) and found[3, "velocity"].time_s == 2.0
+    assert found[5, "effort"].value == pytest.approx(60.0) and found[5, "effort"].time_s == 3.0
+    assert report.velocity_fraction[limits.index(3)] == pytest.approx(3.0)
+    assert report.effort_fraction[limits.index(5)] == pytest.approx(1.5)
+    assert report.velocity_fraction[limits.index(6)] == pytest.approx(0.5)  # -0.005 of 0.01 rad/s
