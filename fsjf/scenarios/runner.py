@@ -292,10 +292,23 @@ def run_scenario(
         notes.extend(ocp_run.notes)
         warnings.extend(ocp_run.warnings)
         status = plan.status
-        method = (
-            f"optimal control (Crocoddyl {status.solver}, {plan.task.knots} {plan.task.integrator.upper()} knots, "
+        solve = (
+            f"Crocoddyl {status.solver}, {plan.task.knots} {plan.task.integrator.upper()} knots, "
             f"{'converged' if status.converged else 'NOT converged'} in {status.iterations} iterations, "
-            f"{status.wall_s:.2f} s) executed with sampled Riccati feedback on the zero-torque physics"
+            f"{status.wall_s:.2f} s"
+        )
+        if ocp_run.summary.get("constrained"):
+            o = ocp_run.summary
+            soft = o["stages"]["soft"]
+            solve = (
+                f"two stages: soft FDDP ({soft['iterations']} iterations, {soft['wall_s']:.2f} s), then CSQP "
+                f"with hard constraints ({o['stages']['csqp']['iterations']} iterations, "
+                f"{o['stages']['csqp']['wall_s']:.2f} s, "
+                + ("every constraint met" if o["constrained_feasible"] else "NO feasible plan")
+                + f"; the {o['executed_plan']} plan runs, {plan.task.knots} {plan.task.integrator.upper()} knots"
+            )
+        method = (
+            f"optimal control ({solve}) executed with sampled Riccati feedback on the zero-torque physics"
         )
         summary["ocp"] = ocp_run.summary
         plan_final = plan.q[-1, passive_q]

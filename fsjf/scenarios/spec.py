@@ -28,7 +28,10 @@ Schema (every scenario)::
                                   tau_max_Nm, velocity_bound_rad_s, position_bound_deg,
                                   max_iterations, max_wall_s, warm_start ("rest" |
                                   "first-order"), refine (bool, default true: re-solve
-                                  coarse knots, fsjf.scenarios.planners.ocp_task), and
+                                  coarse knots, fsjf.scenarios.planners.ocp_task),
+                                  hard_constraints (bool, default true: the two-stage
+                                  solve with hard constraints, ...planners.ocp_hard;
+                                  false: soft FDDP alone), and
                                   [ocp.weights] (OcpWeights)
     [task_pd] (optional)          --planner task-pd / ocp+task-pd: kp [1/s^2], kd [1/s],
                                   weights (each a number or a table {row block: number}),
@@ -220,6 +223,7 @@ ALLOWED_KEYS = {
         "max_wall_s",
         "warm_start",
         "refine",
+        "hard_constraints",
         "weights",
     },
     "task_pd": set(TASK_PD_KEYS),

@@ -123,8 +123,9 @@ def ocp_table(top: _Reader) -> dict:
         out["integrator"] = ocp.choice("integrator", INTEGRATORS)
     if "warm_start" in ocp.data:
         out["warm_start"] = ocp.choice("warm_start", WARM_STARTS)
-    if "refine" in ocp.data:
-        out["refine"] = ocp.get("refine", kind=bool)
+    for key in ("refine", "hard_constraints"):
+        if key in ocp.data:
+            out[key] = ocp.get(key, kind=bool)
     if "weights" in ocp.data:
         weights = ocp.table("weights")
         for key in weights.data:

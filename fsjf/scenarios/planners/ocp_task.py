@@ -19,6 +19,19 @@ deg), ``max_iterations`` (default 300), ``max_wall_s`` (solver budget, default 1
 (default true, below) and ``[ocp.weights]`` (the fields of
 :class:`~fsjf.motion.ocp.OcpWeights`).
 
+**Hard constraints (the default).**  The plan is the two-stage solve of issue 23
+(:mod:`fsjf.scenarios.planners.ocp_hard`): a soft FDDP solve with a velocity cost, then
+mim-solvers' CSQP from it with hard constraints from the robot and the task (joint range
+with a 0.1 deg margin, joint rates, torques, the ee tube, the base attitude band, and at the
+end the passive targets, the ee target and rest, each tighter than its ``[targets]``
+tolerance).  ``summary["ocp"]["stages"]`` records both solves.  Where CSQP reaches no
+feasible plan the better of the two plans runs, with a warning saying what failed.
+``[ocp] hard_constraints = false`` gives the soft FDDP solve alone (what ``ocp+task-pd``
+tracks), with the refinement below; the constrained solve never refines (its rates are
+bounded hard).  Measured on track-ee-and-regulate (100 knots): soft 104 iterations, CSQP 17
+(KKT 8.9e-4), under the physics path 0.954 cm, joint 1 -0.0065 deg, every joint inside
+(joint 6 at 179.33 deg).
+
 **Refinement of coarse knots.**  After the solve, :func:`fsjf.sim.knot_defects.knot_defects`
 runs each knot interval on the physics; a largest joint-angle defect above
 :data:`~fsjf.sim.knot_defects.KNOT_DEFECT_WARN_DEG` means the plan moves too fast for its
@@ -49,6 +62,7 @@ from fsjf.motion.ocp import OcpPlan, OcpTask, OcpWeights, plan_ocp
 from fsjf.motion.reachability import check_ee_reachability
 from fsjf.robot.model import Robot
 from fsjf.scenarios.joint_inputs import passive_targets_si
+from fsjf.scenarios.planners.ocp_hard import NO_FEASIBLE_PLAN, plan_hard
 from fsjf.scenarios.planners.task_reference import ee_trajectory
 from fsjf.sim.budget import GUARD_STATUS
 from fsjf.sim.knot_defects import KnotDefects, knot_defects
@@ -197,10 +211,19 @@ def plan_scenario_ocp(
     *,
     overrides: dict | None = None,
     first_order=None,
+    constrained: bool | None = None,
 ) -> OcpPlanned:
-    """Check the ee target's reachability and solve the scenario's OCP (module docstring)."""
+    """Check the ee target's reachability and solve the scenario's OCP (module docstring).
+
+    ``constrained`` (``None``: ``[ocp] hard_constraints``, default true): the two-stage solve
+    with hard constraints (:mod:`fsjf.scenarios.planners.ocp_hard`), which ignores
+    ``first_order`` (its soft stage starts from rest) and never refines; ``False``: the soft
+    FDDP solve alone."""
     v0 = np.zeros(robot.nv)
     task = ocp_task_from_scenario(robot, scenario, q0, overrides)
+    settings = ocp_settings(scenario, overrides)
+    if constrained is None:
+        constrained = bool(settings.get("hard_constraints", True))
     notes, warnings = [], []
     reach = None
     if task.ee_target_m is not None:
@@ -208,15 +231,37 @@ def plan_scenario_ocp(
             robot, q0, v0, task.duration_s, task.ee_target_m, task.passive_targets_rad
         )
         (notes if reach.feasible else warnings).append(f"reachability: {reach.reason}")
-    warm = None
-    if first_order is not None:
-        warm = warm_start_from(first_order, task, len(partition.active))
-        notes.append("OCP warm-started from the exact first-order plan")
-    plan = plan_ocp(robot, partition, q0, v0, task, warm_start=warm)
-    defects = knot_defects(robot, partition, plan)
-    warnings.extend(_plan_warnings(plan, defects))
+    warm, hard = None, None
+    if constrained:
+        hard = plan_hard(robot, partition, scenario, q0, task)
+        plan, task = hard.plan, hard.plan.task
+        defects = knot_defects(robot, partition, plan)
+        if defects.warning() is not None:
+            warnings.append(defects.warning())
+        if first_order is not None:
+            notes.append("the constrained OCP's soft stage starts from rest, not from the first-order plan")
+        if hard.feasible and not plan.status.converged:
+            notes.append(
+                f"CSQP stopped before its KKT test, with every constraint met: {plan.status.message}"
+            )
+        if not hard.feasible:
+            warnings.append(
+                f"{NO_FEASIBLE_PLAN}: {hard.failure}; the {hard.executed} plan runs (the smaller largest "
+                "violation relative to its bound) and the physics judges every target"
+            )
+    else:
+        if first_order is not None:
+            warm = warm_start_from(first_order, task, len(partition.active))
+            notes.append("OCP warm-started from the exact first-order plan")
+        plan = plan_ocp(robot, partition, q0, v0, task, warm_start=warm)
+        defects = knot_defects(robot, partition, plan)
+        warnings.extend(_plan_warnings(plan, defects))
     summary = {
-        "warm_start": "first-order plan" if warm is not None else "rest",
+        "constrained": bool(constrained),
+        "warm_start": (
+            "soft FDDP from rest (velocity weight >= 1e3), then CSQP from it" if constrained
+            else "first-order plan" if warm is not None else "rest"
+        ),
         "tau_max_Nm": None if task.tau_max_Nm is None else np.asarray(task.tau_max_Nm).tolist(),
         "position_bound_deg": None if task.position_bound_rad is None else math.degrees(task.position_bound_rad),
         "position_bound_within_robot_limits": bool(task.use_robot_limits),
@@ -226,8 +271,9 @@ def plan_scenario_ocp(
             "range_m": None if reach.range_m is None else list(reach.range_m), "com_m": list(reach.com_m),
         },
         "knot_defects": defects.as_dict(),
+        **({} if hard is None else hard.as_dict()),
     }  # fmt: skip
-    refine = bool(ocp_settings(scenario, overrides).get("refine", True))
+    refine = not constrained and bool(settings.get("refine", True))
     return OcpPlanned(plan, task, reach, summary, notes, warnings, defects, refine)
 
 

@@ -168,7 +168,7 @@ def run_task_pd(
     notes, warnings = [], []
     plan = ocp_summary = None
     if with_ocp:
-        ocp = plan_scenario_ocp(robot, partition, scenario, q0, overrides=ocp_overrides)
+        ocp = plan_scenario_ocp(robot, partition, scenario, q0, overrides=ocp_overrides, constrained=False)
         plan, ocp_summary = ocp.plan, {**plan_metadata(ocp.plan), **ocp.summary}
         notes.extend(ocp.notes)
         warnings.extend(ocp.warnings)

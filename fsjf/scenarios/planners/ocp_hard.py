@@ -1,0 +1,231 @@
+"""A scenario's OCP with hard constraints: the two-stage solve of issue 23, planned for a run.
+
+:func:`scenario_hard_constraints` derives the :class:`~fsjf.motion.ocp_constraints.HardConstraints`
+from the robot and the task:
+
+- **joint range**: every joint inside the paper's [-180, 180] deg intersected with the
+  robot's own position limits, :data:`~fsjf.motion.ocp_constraints.DEFAULT_POSITION_MARGIN_RAD`
+  (0.1 deg) inside: an active joint that a constraint holds lands *on* its bound, and the
+  knots are exact only to the integrator's accuracy (without a margin, joint 6 reached
+  180.0001 deg under the physics, which the limits verdict counts);
+- **joint rates**: within the scenario's ``[ocp] velocity_bound_rad_s``, else the smallest
+  finite velocity limit of the robot's joints, else :data:`DEFAULT_RATE_BOUND_RAD_S`;
+- **torques**: the effort limits or ``--tau-max`` / ``[ocp] tau_max_Nm``
+  (:func:`fsjf.motion.ocp.torque_bounds`), where finite;
+- **ee path tube** (a task with a ``path``): the ee inside a box of half-width
+  :data:`~fsjf.motion.ocp_constraints.EE_BOX_FRACTION` = 0.55 x ``ee_path_deviation_m``
+  around the reference at each knot's time.  The target is a Euclidean distance; the box
+  inscribed in that ball has half-width ``tol / sqrt(3) = 0.577 tol``, and 0.55 leaves about
+  5 % of the tolerance for the executed ee's drift between the knots (measured: 0.957 cm for
+  a 1 cm tube on track-ee-and-regulate);
+- **base attitude band** (a task that holds the base attitude): ``log3(R_0(0)^T R_0)``
+  within +-0.55 x ``base_attitude_change_deg`` per axis (the same inscribed-box argument);
+- **at the end**: the ee inside the box of 0.55 x ``ee_final_position_m`` around the
+  target; each passive angle within +-:data:`~fsjf.motion.ocp_constraints.TERMINAL_FRACTION`
+  = 0.5 x ``passive_final_deg`` of its target (0.05 deg for a 0.1 deg target: the other half
+  is for the execution's drift from the plan, and as a soft cost joint 1 ended 0.60 deg off);
+  every joint rate within 1e-3 rad/s (rest).
+
+The tolerances are the scenario's ``[targets]`` (with the defaults of
+:data:`fsjf.scenarios.targets.DEFAULT_TOLERANCES`), so the constraint is always tighter
+than the target the physics is judged against.  The ee *orientation* targets of track-ee
+have no constraint: they stay the task's costs, and the physics judges them.
+
+:func:`plan_hard` runs :func:`fsjf.motion.ocp_constrained.plan_two_stage` (a soft FDDP solve
+with a velocity cost, then CSQP from it) and picks the plan to execute: the CSQP plan where
+it meets every constraint (:data:`~fsjf.motion.ocp_constrained.FEASIBILITY_TOLERANCE`);
+else the one of the two (CSQP's last iterate, the soft plan) with the smaller largest
+violation relative to its bound, and a warning saying what failed (the warm start, the QP
+iteration cap, the constraints never met).  The run is still judged on every target under
+the physics.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from fsjf.coupling.partition import Partition
+from fsjf.motion.ocp import OcpPlan, OcpTask
+from fsjf.motion.ocp_constrained import FEASIBILITY_TOLERANCE, CsqpOptions, TwoStagePlan, plan_two_stage
+from fsjf.motion.ocp_constraints import HardConstraints, joint_box, plan_violations
+from fsjf.robot.model import Robot
+from fsjf.scenarios.targets import DEFAULT_TOLERANCES
+
+#: The joint range the constraint keeps every joint inside [rad] (the paper's [-180, 180]
+#: deg), intersected with the robot's own limits.
+PAPER_RANGE_RAD = (-math.pi, math.pi)
+#: Joint-rate bound [rad/s] (29 deg/s) where neither the scenario nor the robot gives one.
+DEFAULT_RATE_BOUND_RAD_S = 0.5
+#: How the warning of a constrained solve without a feasible plan begins.
+NO_FEASIBLE_PLAN = "the constrained OCP found no plan that meets every hard constraint"
+
+
+def _tolerance(scenario, key: str) -> float:
+    return float(scenario.targets.get(key, DEFAULT_TOLERANCES[key]))
+
+
+def rate_bound(robot: Robot, task: OcpTask) -> float:
+    """The joint-rate bound [rad/s] of the constraints (module docstring)."""
+    if task.velocity_bound_rad_s is not None:
+        return float(task.velocity_bound_rad_s)
+    limits = np.asarray(robot.limits.velocity_rad_s, float)
+    finite = limits[np.isfinite(limits) & (limits < 1e10)]
+    return float(finite.min()) if finite.size else DEFAULT_RATE_BOUND_RAD_S
+
+
+def scenario_hard_constraints(robot: Robot, scenario, task: OcpTask) -> HardConstraints:
+    """The hard constraints of ``scenario``'s OCP ``task`` (module docstring).
+
+    A passive tolerance is ``passive_final_deg`` (in rad) for revolute joints and
+    ``passive_final_m`` for prismatic ones (the smaller of the two where both kinds are
+    passive: one bound serves every passive joint)."""
+    path = task.ee_path is not None and "path" in scenario.plan
+    passive_tol = None
+    if task.passive_targets_rad:
+        kinds = {robot.limits.joint_types[robot.limits.index(j)] for j in task.passive_targets_rad}
+        tols = []
+        if kinds - {"prismatic"}:
+            tols.append(math.radians(_tolerance(scenario, "passive_final_deg")))
+        if "prismatic" in kinds:
+            tols.append(_tolerance(scenario, "passive_final_m"))
+        passive_tol = min(tols)
+    return HardConstraints(
+        position_lower_rad=PAPER_RANGE_RAD[0],
+        position_upper_rad=PAPER_RANGE_RAD[1],
+        use_robot_limits=True,
+        velocity_bound_rad_s=rate_bound(robot, task),
+        ee_path_tolerance_m=_tolerance(scenario, "ee_path_deviation_m") if path else None,
+        ee_final_tolerance_m=(
+            _tolerance(scenario, "ee_final_position_m") if task.ee_target_m is not None else None
+        ),
+        passive_tolerance_rad=passive_tol,
+        base_attitude_tolerance_rad=(
+            math.radians(_tolerance(scenario, "base_attitude_change_deg"))
+            if task.hold_base_attitude
+            else None
+        ),
+        rest=task.rest_at_end,
+    )
+
+
+def _bound_scales(robot: Robot, hard: HardConstraints, plan: OcpPlan) -> dict:
+    """Each constraint family's bound (the scale of its violation), for comparing plans."""
+    lo, hi = joint_box(robot, hard)
+    finite = np.abs(np.asarray(plan.tau_ub, float))
+    finite = finite[finite < 1e11]
+    scales = {
+        "joint_range": float(np.min(hi - lo)) / 2.0,
+        "joint_rate": hard.velocity_bound_rad_s or 1.0,
+        "ee_box": hard.ee_box_fraction * (hard.ee_path_tolerance_m or 1.0),
+        "passive_final": hard.terminal_fraction * (hard.passive_tolerance_rad or 1.0),
+        "rest": hard.rest_tolerance_rad_s,
+        "torque": float(finite.min()) if finite.size else 1.0,
+        "base_attitude": hard.ee_box_fraction * (hard.base_attitude_tolerance_rad or 1.0),
+    }
+    return scales
+
+
+def relative_violation(robot: Robot, hard: HardConstraints, plan: OcpPlan, violations: dict) -> float:
+    """The largest violation of ``plan`` relative to its family's bound (0 where all are met)."""
+    scales = _bound_scales(robot, hard, plan)
+    return max((v / scales[k] for k, v in violations.items() if k in scales), default=0.0)
+
+
+@dataclass
+class HardPlan:
+    """The outcome of :func:`plan_hard`: both stages, the plan that runs and why.
+
+    Attributes:
+        stages: the :class:`TwoStagePlan` (``soft``, ``plan`` = CSQP, ``hard``).
+        plan: the plan to execute (``stages.plan``, or ``stages.soft`` where it breaks less).
+        executed: ``"csqp"`` or ``"soft"``.
+        feasible: whether the CSQP plan meets every constraint.
+        failure: what failed (``None`` where the CSQP plan is feasible).
+        soft_violations: :func:`plan_violations` of the soft plan under the same constraints.
+    """
+
+    stages: TwoStagePlan
+    plan: OcpPlan
+    executed: str
+    feasible: bool
+    failure: str | None
+    soft_violations: dict
+
+    def as_dict(self) -> dict:
+        """JSON-ready: ``summary["ocp"]["stages"]`` and friends."""
+        soft, csqp = self.stages.soft.status, self.stages.plan.status
+        return {
+            "stages": {
+                "soft": {**soft.as_dict(), "violations": self.soft_violations},
+                "csqp": csqp.as_dict(),
+                "wall_s": self.stages.wall_s,
+            },
+            "constraints": self.stages.hard.as_dict(),
+            "constrained_feasible": bool(self.feasible),
+            "executed_plan": self.executed,
+            "constrained_failure": self.failure,
+        }
+
+
+def _failure(stages: TwoStagePlan, options: CsqpOptions) -> str:
+    """What failed, in words: the warm start, the QP cap, the constraints never met."""
+    soft, csqp = stages.soft.status, stages.plan.status
+    parts = []
+    if not soft.converged:
+        parts.append(f"the soft FDDP warm start did not converge ({soft.message})")
+    if csqp.qp_iterations >= options.max_qp_iterations:
+        parts.append(f"the last QP stopped at its cap of {options.max_qp_iterations} ADMM iterations")
+    if csqp.iterations >= options.max_iterations and not csqp.converged:
+        parts.append(f"CSQP used all {options.max_iterations} SQP iterations")
+    broken = {k: v for k, v in csqp.violations.items() if k != "ee_path_norm_m" and v > 0.0}
+    never = [f"{k} by {v:.3g}" for k, v in broken.items() if v > FEASIBILITY_TOLERANCE]
+    if never:
+        parts.append("constraints never met: " + ", ".join(never) + " (SI units)")
+    parts.append(csqp.message)
+    return "; ".join(parts)
+
+
+def plan_hard(
+    robot: Robot,
+    partition: Partition,
+    scenario,
+    q0: np.ndarray,
+    task: OcpTask,
+    *,
+    options: CsqpOptions | None = None,
+) -> HardPlan:
+    """The two-stage constrained solve of ``scenario``'s ``task`` (module docstring).
+
+    ``task``'s joint-rate bound is set to the constraints' (so the soft stage's soft bound
+    matches the hard one); ``options`` default to :class:`CsqpOptions` with the task's
+    wall-time budget."""
+    hard = scenario_hard_constraints(robot, scenario, task)
+    task = dataclasses.replace(task, velocity_bound_rad_s=hard.velocity_bound_rad_s)
+    if options is None:
+        options = CsqpOptions(max_wall_s=task.max_wall_s)
+    stages = plan_two_stage(robot, partition, q0, np.zeros(robot.nv), task, hard, options=options)
+    soft, csqp = stages.soft, stages.plan
+    soft_violations = plan_violations(robot, soft.xs, soft.us, soft.task, hard, soft.tau_lb, soft.tau_ub)
+    if csqp.status.feasible:
+        return HardPlan(stages, csqp, "csqp", True, None, soft_violations)
+    failure = _failure(stages, options)
+    csqp_worst = relative_violation(robot, hard, csqp, csqp.status.violations)
+    soft_worst = relative_violation(robot, hard, soft, soft_violations)
+    executed = "csqp" if csqp_worst <= soft_worst else "soft"
+    return HardPlan(stages, csqp if executed == "csqp" else soft, executed, False, failure, soft_violations)
+
+
+__all__ = [
+    "DEFAULT_RATE_BOUND_RAD_S",
+    "NO_FEASIBLE_PLAN",
+    "PAPER_RANGE_RAD",
+    "HardPlan",
+    "plan_hard",
+    "rate_bound",
+    "relative_violation",
+    "scenario_hard_constraints",
+]
