@@ -10,7 +10,8 @@
   simulator (:mod:`fsjf.scenarios.planners.ocp_task`); ``summary["ocp"]`` holds the solver's
   statistics.  ``planner="auto"`` (:func:`~fsjf.scenarios.planners.planner_choice.choose_planner`)
   picks ``exact`` where every passive joint conserves its momentum, no torque bound is
-  asked for and the exact plan stays inside every joint's range, else ``ocp``.
+  asked for and the exact plan, as planned, stays inside every joint's range and meets
+  every target, else ``ocp`` (by default with hard constraints: :mod:`~fsjf.scenarios.planners.ocp_hard`).
 - ``kind = "plan"`` with ``planner="task-pd"`` or ``"ocp+task-pd"``: the task-space PD of
   :mod:`fsjf.motion.task_pd` on the scenario's rows, tracking its reference or an OCP plan
   (:mod:`fsjf.scenarios.planners.task_pd_task`); ``summary["task_pd"]`` holds its gains, damping and

@@ -62,14 +62,14 @@ def choose_planner(
 
     Returns:
         ``("exact", why)`` where every passive joint conserves its generalized momentum, the
-        task is first-order (a ``plan`` task without a torque bound) and the exact plan stays
-        inside every joint's range (as planned, or else with joint-limit weighted least-norm
-        rates, :mod:`fsjf.motion.joint_range`, if that plan also meets every target as
-        planned, :func:`planned_misses`; the weighted plan is then the one run), or
-        leaves it on a task with ee orientation rows (measured on track-ee, joint 1: the OCP,
-        which costs the orientation, meets the final pose but leaves the path by 1.5 m and
-        the orientation path by 92 deg, against 0.54 m and 21.9 deg for the exact plan);
-        ``("ocp", why)`` otherwise;
+        task is first-order (a ``plan`` task without a torque bound) and the exact plan, as
+        planned, stays inside every joint's range and meets every target
+        (:func:`planned_misses`), or else does so with joint-limit weighted least-norm
+        rates (:mod:`fsjf.motion.joint_range`; the weighted plan is then the one run);
+        ``("ocp", why)`` otherwise: the constrained optimal-control plan (hard joint
+        range, ee tube and terminal targets, :mod:`fsjf.scenarios.planners.ocp_hard`).
+        This includes tasks with ee orientation rows, which before the hard constraints
+        kept the exact plan (the soft OCP strayed further from the path on track-ee).
         PD scenarios keep their PD law (``"exact"``, eq 56).
 
     ``task-pd`` is never chosen: it met regulate-passive (joints 1 and 4) but diverged at a
@@ -101,8 +101,11 @@ def choose_planner_with_plan(
     except NoExactFirstOrderRelation as exc:
         return "ocp", f"the exact first-order relation is lost along the plan ({exc})", None
     outside = plan_leaves_joint_range(robot, plan)
+    misses = planned_misses(robot, partition, scenario, plan, trajectory)
+    if outside is None and not misses:
+        return "exact", why + ", and its plan stays inside every joint's range and meets every target", plan
     if outside is None:
-        return "exact", why + ", and its plan stays inside every joint's range", plan
+        outside = f"the exact first-order plan stays inside every joint's range, but misses {', '.join(misses)} as planned"
     if not plan.limit_weighting:  # the redundancy may keep the joints inside: weighted least norm
         weighted = scenario_first_order_plan(
             robot, partition, scenario, q0, rows, task_velocity, "exact", limit_weighting=True
@@ -124,14 +127,8 @@ def choose_planner_with_plan(
                 f"the joint-limit weighted plan stays inside, but misses {', '.join(misses)} as planned"
             )
         outside += f" ({weighted_outside})"
-    if "ee_angular" in scenario.plan["rows"]:
-        return (
-            "exact",
-            (
-                f"{why}; {outside}, but on a task with ee orientation rows the optimal-control plan "
-                "strays further from the path (measured on track-ee), so the exact plan runs and the "
-                "limits verdict judges it"
-            ),
-            plan,
-        )
-    return "ocp", f"{outside}; the optimal-control planner keeps joints inside their limits", plan
+    return (
+        "ocp",
+        f"{outside}; the constrained optimal-control planner holds the joint range and the targets as hard constraints",
+        plan,
+    )
