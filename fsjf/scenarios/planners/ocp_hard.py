@@ -8,10 +8,11 @@ from the robot and the task:
   (0.1 deg) inside: an active joint that a constraint holds lands *on* its bound, and the
   knots are exact only to the integrator's accuracy (without a margin, joint 6 reached
   180.0001 deg under the physics, which the limits verdict counts);
-- **joint rates**: within the scenario's ``[ocp] velocity_bound_rad_s``, else the smallest
-  finite velocity limit of the robot's joints, else :data:`DEFAULT_RATE_BOUND_RAD_S`;
-- **torques**: the effort limits or ``--tau-max`` / ``[ocp] tau_max_Nm``
-  (:func:`fsjf.motion.ocp.torque_bounds`), where finite;
+- **joint rates**: within the smallest of the scenario's ``[ocp] velocity_bound_rad_s`` and
+  the finite velocity limits (the robot's, tightened by ``[limits] velocity_rad_s``), else
+  :data:`DEFAULT_RATE_BOUND_RAD_S` (one bound for every joint);
+- **torques**: the effort limits (tightened by ``[limits] effort_Nm``) or ``--tau-max`` /
+  ``[ocp] tau_max_Nm``, the smaller (:func:`fsjf.motion.ocp.torque_bounds`), where finite;
 - **ee path tube** (a task with a ``path``): the ee inside a box of half-width
   :data:`~fsjf.motion.ocp_constraints.EE_BOX_FRACTION` = 0.55 x ``ee_path_deviation_m``
   around the reference at each knot's time.  The target is a Euclidean distance; the box
@@ -35,7 +36,8 @@ have no constraint: they stay the task's costs, and the physics judges them.
 with a velocity cost, then CSQP from it) and picks the plan to execute: the CSQP plan where
 it meets every constraint (:data:`~fsjf.motion.ocp_constrained.FEASIBILITY_TOLERANCE`);
 else the one of the two (CSQP's last iterate, the soft plan) with the smaller largest
-violation relative to its bound, and a warning saying what failed (the warm start, the QP
+violation relative to its bound (CSQP's only where its dynamics gaps are closed,
+:data:`GAP_TOLERANCE`), and a warning saying what failed (the warm start, the QP
 iteration cap, the constraints never met).  The run is still judged on every target under
 the physics.
 """
@@ -53,6 +55,7 @@ from fsjf.motion.ocp import OcpPlan, OcpTask
 from fsjf.motion.ocp_constrained import FEASIBILITY_TOLERANCE, CsqpOptions, TwoStagePlan, plan_two_stage
 from fsjf.motion.ocp_constraints import HardConstraints, joint_box, plan_violations
 from fsjf.robot.model import Robot
+from fsjf.scenarios.limit_targets import scenario_limits
 from fsjf.scenarios.targets import DEFAULT_TOLERANCES
 
 #: The joint range the constraint keeps every joint inside [rad] (the paper's [-180, 180]
@@ -60,6 +63,10 @@ from fsjf.scenarios.targets import DEFAULT_TOLERANCES
 PAPER_RANGE_RAD = (-math.pi, math.pi)
 #: Joint-rate bound [rad/s] (29 deg/s) where neither the scenario nor the robot gives one.
 DEFAULT_RATE_BOUND_RAD_S = 0.5
+#: A CSQP iterate whose dynamics gap norm (L1 over the knots) is above this is not a
+#: trajectory of the dynamics, and never runs (measured: a feasible plan's is ~1e-11; a
+#: failed 30-knot solve of track-ee-and-regulate stopped at 0.18, and its execution left it).
+GAP_TOLERANCE = 1e-6
 #: How the warning of a constrained solve without a feasible plan begins.
 NO_FEASIBLE_PLAN = "the constrained OCP found no plan that meets every hard constraint"
 
@@ -68,13 +75,30 @@ def _tolerance(scenario, key: str) -> float:
     return float(scenario.targets.get(key, DEFAULT_TOLERANCES[key]))
 
 
-def rate_bound(robot: Robot, task: OcpTask) -> float:
-    """The joint-rate bound [rad/s] of the constraints (module docstring)."""
+def rate_bound(robot: Robot, scenario, task: OcpTask) -> float:
+    """The joint-rate bound [rad/s] of the constraints: the smallest of the task's bound and
+    the finite velocity limits (the robot's, tightened by the scenario's ``[limits]``), else
+    :data:`DEFAULT_RATE_BOUND_RAD_S`."""
+    limits = np.asarray(scenario_limits(robot, scenario).velocity_rad_s, float)
+    bounds = list(limits[np.isfinite(limits) & (limits < 1e10)])
     if task.velocity_bound_rad_s is not None:
-        return float(task.velocity_bound_rad_s)
-    limits = np.asarray(robot.limits.velocity_rad_s, float)
-    finite = limits[np.isfinite(limits) & (limits < 1e10)]
-    return float(finite.min()) if finite.size else DEFAULT_RATE_BOUND_RAD_S
+        bounds.append(float(task.velocity_bound_rad_s))
+    return float(min(bounds)) if bounds else DEFAULT_RATE_BOUND_RAD_S
+
+
+def effort_bound(robot: Robot, partition: Partition, scenario, task: OcpTask):
+    """The task's torque bound [N m] with the scenario's ``[limits] effort_Nm`` folded in:
+    ``task.tau_max_Nm`` where the scenario tightens nothing, else (a,) per active joint,
+    the smaller of the two."""
+    effort = np.asarray(scenario_limits(robot, scenario).effort_Nm, float)
+    own = np.asarray(robot.limits.effort_Nm, float)
+    if np.array_equal(effort, own):
+        return task.tau_max_Nm
+    rows = [robot.limits.index(j) for j in partition.active]
+    bound = effort[rows]
+    if task.tau_max_Nm is not None:
+        bound = np.minimum(bound, np.broadcast_to(task.tau_max_Nm, bound.shape))
+    return np.minimum(bound, 1e12)
 
 
 def scenario_hard_constraints(robot: Robot, scenario, task: OcpTask) -> HardConstraints:
@@ -97,7 +121,7 @@ def scenario_hard_constraints(robot: Robot, scenario, task: OcpTask) -> HardCons
         position_lower_rad=PAPER_RANGE_RAD[0],
         position_upper_rad=PAPER_RANGE_RAD[1],
         use_robot_limits=True,
-        velocity_bound_rad_s=rate_bound(robot, task),
+        velocity_bound_rad_s=rate_bound(robot, scenario, task),
         ee_path_tolerance_m=_tolerance(scenario, "ee_path_deviation_m") if path else None,
         ee_final_tolerance_m=(
             _tolerance(scenario, "ee_final_position_m") if task.ee_target_m is not None else None
@@ -204,7 +228,11 @@ def plan_hard(
     matches the hard one); ``options`` default to :class:`CsqpOptions` with the task's
     wall-time budget."""
     hard = scenario_hard_constraints(robot, scenario, task)
-    task = dataclasses.replace(task, velocity_bound_rad_s=hard.velocity_bound_rad_s)
+    task = dataclasses.replace(
+        task,
+        velocity_bound_rad_s=hard.velocity_bound_rad_s,
+        tau_max_Nm=effort_bound(robot, partition, scenario, task),
+    )
     if options is None:
         options = CsqpOptions(max_wall_s=task.max_wall_s)
     stages = plan_two_stage(robot, partition, q0, np.zeros(robot.nv), task, hard, options=options)
@@ -215,16 +243,28 @@ def plan_hard(
     failure = _failure(stages, options)
     csqp_worst = relative_violation(robot, hard, csqp, csqp.status.violations)
     soft_worst = relative_violation(robot, hard, soft, soft_violations)
-    executed = "csqp" if csqp_worst <= soft_worst else "soft"
-    return HardPlan(stages, csqp if executed == "csqp" else soft, executed, False, failure, soft_violations)
+    consistent = csqp.status.gap_norm <= GAP_TOLERANCE  # else CSQP's iterate is no trajectory
+    executed = "csqp" if consistent and csqp_worst <= soft_worst else "soft"
+    if not consistent:
+        why = f"CSQP's last iterate has dynamics gaps (norm {csqp.status.gap_norm:.2g}): the soft plan runs"
+    else:
+        why = (
+            f"the {executed} plan runs: its largest violation is {min(csqp_worst, soft_worst):.3g} x its bound "
+            f"(the other plan's {max(csqp_worst, soft_worst):.3g} x)"
+        )
+    return HardPlan(
+        stages, csqp if executed == "csqp" else soft, executed, False, f"{failure}; {why}", soft_violations
+    )
 
 
 __all__ = [
     "DEFAULT_RATE_BOUND_RAD_S",
+    "GAP_TOLERANCE",
     "NO_FEASIBLE_PLAN",
     "PAPER_RANGE_RAD",
     "HardPlan",
     "plan_hard",
+    "effort_bound",
     "rate_bound",
     "relative_violation",
     "scenario_hard_constraints",

@@ -245,10 +245,7 @@ def plan_scenario_ocp(
                 f"CSQP stopped before its KKT test, with every constraint met: {plan.status.message}"
             )
         if not hard.feasible:
-            warnings.append(
-                f"{NO_FEASIBLE_PLAN}: {hard.failure}; the {hard.executed} plan runs (the smaller largest "
-                "violation relative to its bound) and the physics judges every target"
-            )
+            warnings.append(f"{NO_FEASIBLE_PLAN}: {hard.failure}; the physics judges every target")
     else:
         if first_order is not None:
             warm = warm_start_from(first_order, task, len(partition.active))
