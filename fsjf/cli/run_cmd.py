@@ -310,6 +310,16 @@ def format_summary(s: dict) -> str:
                 else ""
             )
         )
+        if o.get("constrained"):
+            soft, csqp = o["stages"]["soft"], o["stages"]["csqp"]
+            lines.append(
+                f"  OCP stages: soft FDDP {soft['iterations']} iterations, {soft['wall_s']:.2f} s"
+                f"{'' if soft['converged'] else ' (not converged)'}; CSQP {csqp['iterations']} iterations, "
+                f"{csqp['wall_s']:.2f} s, KKT {csqp['kkt']:.2e}, constraint norm {csqp['constraint_norm']:.2e}, "
+                f"gap norm {csqp['gap_norm']:.2e}, {csqp['qp_iterations']} QP iterations; "
+                + ("every hard constraint met" if o["constrained_feasible"] else "NO feasible plan")
+                + f"; the {o['executed_plan']} plan ran"
+            )
     if "pd" in s:
         pd = s["pd"]
         deviation = ", ".join(f"{r['max']:.2e} {r['unit']}" for r in pd["closed_form_max_deviation"])

@@ -298,16 +298,16 @@ def run_scenario(
             f"{'converged' if status.converged else 'NOT converged'} in {status.iterations} iterations, "
             f"{status.wall_s:.2f} s"
         )
-        if ocp_run.summary.get("constrained"):
-            o = ocp_run.summary
-            soft = o["stages"]["soft"]
+        o = ocp_run.summary
+        if o.get("constrained") and o["constrained_feasible"]:
+            soft, csqp = o["stages"]["soft"], o["stages"]["csqp"]
             solve = (
                 f"two stages: soft FDDP ({soft['iterations']} iterations, {soft['wall_s']:.2f} s), then CSQP "
-                f"with hard constraints ({o['stages']['csqp']['iterations']} iterations, "
-                f"{o['stages']['csqp']['wall_s']:.2f} s, "
-                + ("every constraint met" if o["constrained_feasible"] else "NO feasible plan")
-                + f"; the {o['executed_plan']} plan runs, {plan.task.knots} {plan.task.integrator.upper()} knots"
+                f"with hard constraints ({csqp['iterations']} iterations, {csqp['wall_s']:.2f} s, every "
+                f"constraint met), {plan.task.knots} {plan.task.integrator.upper()} knots"
             )
+        elif o.get("constrained"):
+            solve = f"the soft-only solve, as the constrained one found no feasible plan: {solve}"
         method = (
             f"optimal control ({solve}) executed with sampled Riccati feedback on the zero-torque physics"
         )

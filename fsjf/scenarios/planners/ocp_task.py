@@ -25,10 +25,14 @@ mim-solvers' CSQP from it with hard constraints from the robot and the task (joi
 with a 0.1 deg margin, joint rates, torques, the ee tube, the base attitude band, and at the
 end the passive targets, the ee target and rest, each tighter than its ``[targets]``
 tolerance).  ``summary["ocp"]["stages"]`` records both solves.  Where CSQP reaches no
-feasible plan the better of the two plans runs, with a warning saying what failed.
+feasible plan, the soft-only plan (below: what ran before the hard constraints) runs
+instead, with a warning saying what failed (``summary["ocp"]["executed_plan"] =
+"soft-only"``); measured on regulate-fixed-attitude (50 knots): CSQP stopped with every QP
+at its cap and the base band broken by 1.3e-4 rad, and the two-stage soft plan left the
+base attitude band by 0.23 deg under the physics.
 ``[ocp] hard_constraints = false`` gives the soft FDDP solve alone (what ``ocp+task-pd``
-tracks), with the refinement below; the constrained solve never refines (its rates are
-bounded hard).  Measured on track-ee-and-regulate (100 knots): soft 104 iterations, CSQP 17
+tracks), with the refinement below; the two-stage plan never refines (its rates are bounded
+hard).  Measured on track-ee-and-regulate (100 knots): soft 104 iterations, CSQP 17
 (KKT 8.9e-4), under the physics path 0.954 cm, joint 1 -0.0065 deg, every joint inside
 (joint 6 at 179.33 deg).
 
@@ -146,13 +150,15 @@ def warm_start_from(first_order, task: OcpTask, nu: int):
 @dataclass
 class OcpRun:
     """A planned and executed OCP run: ``physics`` (feedback, fsjf's simulator), the plan,
-    ``summary`` (summary["ocp"]: solver statistics, reachability, final errors) and notes."""
+    ``summary`` (summary["ocp"]: solver statistics, reachability, final errors) and notes;
+    ``soft_plan``: the constrained solve's soft first stage (``None`` for the soft solve alone)."""
 
     physics: SimulationResult
     plan: OcpPlan
     summary: dict
     notes: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    soft_plan: OcpPlan | None = None
 
 
 @dataclass
@@ -168,6 +174,7 @@ class OcpPlanned:
     warnings: list[str] = field(default_factory=list)
     defects: KnotDefects | None = None
     refine: bool = True
+    soft_plan: OcpPlan | None = None
 
 
 def refined_task(task: OcpTask) -> OcpTask | None:
@@ -234,19 +241,26 @@ def plan_scenario_ocp(
     warm, hard = None, None
     if constrained:
         hard = plan_hard(robot, partition, scenario, q0, task)
-        plan, task = hard.plan, hard.plan.task
-        defects = knot_defects(robot, partition, plan)
-        if defects.warning() is not None:
-            warnings.append(defects.warning())
-        if first_order is not None:
-            notes.append("the constrained OCP's soft stage starts from rest, not from the first-order plan")
-        if hard.feasible and not plan.status.converged:
-            notes.append(
-                f"CSQP stopped before its KKT test, with every constraint met: {plan.status.message}"
+        if hard.feasible:
+            plan, task = hard.plan, hard.plan.task
+            defects = knot_defects(robot, partition, plan)
+            if defects.warning() is not None:
+                warnings.append(defects.warning())
+            if first_order is not None:
+                notes.append(
+                    "the constrained OCP's soft stage starts from rest, not from the first-order plan"
+                )
+            if not plan.status.converged:
+                notes.append(
+                    f"CSQP stopped before its KKT test, with every constraint met: {plan.status.message}"
+                )
+        else:
+            warnings.append(
+                f"{NO_FEASIBLE_PLAN}: {hard.failure}; the soft-only plan (FDDP on the task's own costs, as "
+                "with [ocp] hard_constraints = false) runs instead, and the physics judges every target"
             )
-        if not hard.feasible:
-            warnings.append(f"{NO_FEASIBLE_PLAN}: {hard.failure}; the physics judges every target")
-    else:
+    two_stage = hard is not None and hard.feasible
+    if not two_stage:
         if first_order is not None:
             warm = warm_start_from(first_order, task, len(partition.active))
             notes.append("OCP warm-started from the exact first-order plan")
@@ -256,7 +270,7 @@ def plan_scenario_ocp(
     summary = {
         "constrained": bool(constrained),
         "warm_start": (
-            "soft FDDP from rest (velocity weight >= 1e3), then CSQP from it" if constrained
+            "soft FDDP from rest (velocity weight >= 1e3), then CSQP from it" if two_stage
             else "first-order plan" if warm is not None else "rest"
         ),
         "tau_max_Nm": None if task.tau_max_Nm is None else np.asarray(task.tau_max_Nm).tolist(),
@@ -270,8 +284,11 @@ def plan_scenario_ocp(
         "knot_defects": defects.as_dict(),
         **({} if hard is None else hard.as_dict()),
     }  # fmt: skip
-    refine = not constrained and bool(settings.get("refine", True))
-    return OcpPlanned(plan, task, reach, summary, notes, warnings, defects, refine)
+    if hard is not None and not two_stage:
+        summary["executed_plan"] = "soft-only"
+    refine = not two_stage and bool(settings.get("refine", True))
+    soft = None if hard is None else hard.stages.soft
+    return OcpPlanned(plan, task, reach, summary, notes, warnings, defects, refine, soft)
 
 
 def run_ocp(
@@ -353,7 +370,7 @@ def run_ocp(
         "velocity_bound_rad_s": plan.task.velocity_bound_rad_s,
         "refinement": refinement,
     }  # fmt: skip
-    return OcpRun(physics, plan, summary, planned.notes, planned.warnings)
+    return OcpRun(physics, plan, summary, planned.notes, planned.warnings, planned.soft_plan)
 
 
 __all__ = [
