@@ -124,7 +124,9 @@ def bounded_run():
     data = _raw("regulate-passive")
     data.update(passive=[1], duration_s=20.0)
     data["plan"]["passive_target_deg"] = [-30.0]
-    data["ocp"] = {"knots": 40, "position_bound_deg": 720.0}
+    # the soft BoxFDDP solve alone: this test is about its torque bound (the constrained solve
+    # has its own tests, test_ocp_hard.py; on this task its CSQP stage hits the QP cap)
+    data["ocp"] = {"knots": 40, "position_bound_deg": 720.0, "hard_constraints": False}
     return run_scenario(scenario_from_dict(data), "auto", ocp_overrides={"tau_max_Nm": 0.5})
 
 
@@ -249,7 +251,12 @@ def _coarse_scenario(**ocp):
     data = _raw("regulate-passive")
     data.update(passive=[1], duration_s=20.0)
     data["plan"]["passive_target_deg"] = [-30.0]
-    data["ocp"] = {"knots": 10, "integrator": "euler", **ocp}
+    data["ocp"] = {
+        "knots": 10,
+        "integrator": "euler",
+        "hard_constraints": False,
+        **ocp,
+    }  # refining: soft only
     return scenario_from_dict(data)
 
 
