@@ -170,6 +170,7 @@ class HardPlan:
         feasible: whether the CSQP plan meets every constraint.
         failure: what failed (``None`` where the CSQP plan is feasible).
         soft_violations: :func:`plan_violations` of the soft plan under the same constraints.
+        choice: why ``plan`` is the better of the two stages' plans (``None`` where feasible).
     """
 
     stages: TwoStagePlan
@@ -178,6 +179,7 @@ class HardPlan:
     feasible: bool
     failure: str | None
     soft_violations: dict
+    choice: str | None = None
 
     def as_dict(self) -> dict:
         """JSON-ready: ``summary["ocp"]["stages"]`` and friends."""
@@ -253,7 +255,7 @@ def plan_hard(
             f"(the other plan's {max(csqp_worst, soft_worst):.3g} x)"
         )
     return HardPlan(
-        stages, csqp if executed == "csqp" else soft, executed, False, f"{failure}; {why}", soft_violations
+        stages, csqp if executed == "csqp" else soft, executed, False, failure, soft_violations, why
     )
 
 
