@@ -10,7 +10,8 @@
   simulator (:mod:`fsjf.scenarios.planners.ocp_task`); ``summary["ocp"]`` holds the solver's
   statistics.  ``planner="auto"`` (:func:`~fsjf.scenarios.planners.planner_choice.choose_planner`)
   picks ``exact`` where every passive joint conserves its momentum, no torque bound is
-  asked for and the exact plan stays inside every joint's range, else ``ocp``.
+  asked for and the exact plan, as planned, stays inside every joint's range and meets
+  every target, else ``ocp`` (by default with hard constraints: :mod:`~fsjf.scenarios.planners.ocp_hard`).
 - ``kind = "plan"`` with ``planner="task-pd"`` or ``"ocp+task-pd"``: the task-space PD of
   :mod:`fsjf.motion.task_pd` on the scenario's rows, tracking its reference or an OCP plan
   (:mod:`fsjf.scenarios.planners.task_pd_task`); ``summary["task_pd"]`` holds its gains, damping and
@@ -292,10 +293,23 @@ def run_scenario(
         notes.extend(ocp_run.notes)
         warnings.extend(ocp_run.warnings)
         status = plan.status
-        method = (
-            f"optimal control (Crocoddyl {status.solver}, {plan.task.knots} {plan.task.integrator.upper()} knots, "
+        solve = (
+            f"Crocoddyl {status.solver}, {plan.task.knots} {plan.task.integrator.upper()} knots, "
             f"{'converged' if status.converged else 'NOT converged'} in {status.iterations} iterations, "
-            f"{status.wall_s:.2f} s) executed with sampled Riccati feedback on the zero-torque physics"
+            f"{status.wall_s:.2f} s"
+        )
+        o = ocp_run.summary
+        if o.get("constrained") and o["constrained_feasible"]:
+            soft, csqp = o["stages"]["soft"], o["stages"]["csqp"]
+            solve = (
+                f"two stages: soft FDDP ({soft['iterations']} iterations, {soft['wall_s']:.2f} s), then CSQP "
+                f"with hard constraints ({csqp['iterations']} iterations, {csqp['wall_s']:.2f} s, every "
+                f"constraint met), {plan.task.knots} {plan.task.integrator.upper()} knots"
+            )
+        elif o.get("constrained"):
+            solve = f"the soft-only solve, as the constrained one found no feasible plan: {solve}"
+        method = (
+            f"optimal control ({solve}) executed with sampled Riccati feedback on the zero-torque physics"
         )
         summary["ocp"] = ocp_run.summary
         plan_final = plan.q[-1, passive_q]
