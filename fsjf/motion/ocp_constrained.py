@@ -225,6 +225,11 @@ class TwoStagePlan:
         }
 
 
+#: The least wall time [s] the CSQP stage gets when the soft stage used up the budget (one
+#: iteration at 100 knots takes about 0.5-2 s here): it then stops at once, with its status.
+MIN_STAGE_WALL_S = 1.0
+
+
 def plan_two_stage(
     robot: Robot,
     partition: Partition,
@@ -243,7 +248,9 @@ def plan_two_stage(
     -0.007 deg; CSQP on the task's own velocity weight (1e-2), 0.981 cm, and its KKT stalled.
 
     The CSQP stage runs even when the soft stage did not converge (its status says so);
-    ``result.plan.status.converged`` is the verdict on the plan.
+    ``result.plan.status.converged`` is the verdict on the plan.  ``options.max_wall_s`` is
+    the budget of both stages: CSQP gets what the soft stage left (at least
+    :data:`MIN_STAGE_WALL_S`).
     """
     w = float(as_finite_array("warm_velocity_weight", warm_velocity_weight, ()))
     if not w >= 0.0:
@@ -253,6 +260,9 @@ def plan_two_stage(
     weights = dataclasses.replace(task.weights, velocity=max(task.weights.velocity, w))
     warm_task = dataclasses.replace(task, weights=weights)
     soft = plan_ocp(robot, partition, q0, v0, warm_task)
+    if options is not None and options.max_wall_s is not None:  # one budget for both stages
+        left = max(float(options.max_wall_s) - soft.status.wall_s, MIN_STAGE_WALL_S)
+        options = dataclasses.replace(options, max_wall_s=left)
     plan = plan_ocp_constrained(robot, partition, q0, v0, warm_task, hard, warm_start=soft, options=options)
     return TwoStagePlan(soft, plan, hard)
 

@@ -118,7 +118,9 @@ def as_replay(result: Any) -> ReplayData:
         return load_replay(result)
     if result is None:
         raise InvalidArgumentError(
-            "result", None, "a result file (.npz), a SimulationResult or ScenarioRun.physics, or a mapping with t and q"
+            "result",
+            None,
+            "a result file (.npz), a SimulationResult or ScenarioRun.physics, or a mapping with t and q",
         )
     get = result.get if isinstance(result, Mapping) else lambda k, d=None: getattr(result, k, d)
     t, q, meta = get("t"), get("q"), get("metadata", {})

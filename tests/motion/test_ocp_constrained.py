@@ -137,3 +137,24 @@ def test_bad_inputs_raise_one_line(solved):
         with pytest.raises(InvalidArgumentError) as err:
             case()
         assert "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize(("budget_s", "soft_s", "csqp_gets_s"), [(30.0, 12.0, 18.0), (10.0, 25.0, 1.0)])
+def test_both_stages_share_one_wall_budget(monkeypatch, budget_s, soft_s, csqp_gets_s):
+    """The CSQP stage gets what the soft stage left of ``max_wall_s`` (at least
+    MIN_STAGE_WALL_S), so a run's budget bounds the two-stage solve, not each stage."""
+    from types import SimpleNamespace
+
+    from fsjf.motion import ocp_constrained
+    from fsjf.motion.ocp_constrained import CsqpOptions, plan_two_stage
+
+    given = {}
+    monkeypatch.setattr(
+        ocp_constrained, "plan_ocp", lambda *a, **k: SimpleNamespace(status=SimpleNamespace(wall_s=soft_s))
+    )
+    monkeypatch.setattr(
+        ocp_constrained, "plan_ocp_constrained", lambda *a, options, **k: given.setdefault("options", options)
+    )
+    task = OcpTask(duration_s=4.0, knots=4, passive_targets_rad={1: 0.0})
+    plan_two_stage(None, None, None, None, task, HardConstraints(), options=CsqpOptions(max_wall_s=budget_s))
+    assert given["options"].max_wall_s == pytest.approx(max(csqp_gets_s, ocp_constrained.MIN_STAGE_WALL_S))

@@ -63,6 +63,7 @@ import numpy as np
 
 from fsjf.coupling.partition import Partition
 from fsjf.motion.ocp import OcpPlan, OcpTask, OcpWeights, plan_ocp
+from fsjf.motion.ocp_constrained import MIN_STAGE_WALL_S
 from fsjf.motion.reachability import check_ee_reachability
 from fsjf.robot.model import Robot
 from fsjf.scenarios.joint_inputs import passive_targets_si
@@ -264,6 +265,9 @@ def plan_scenario_ocp(
         if first_order is not None:
             warm = warm_start_from(first_order, task, len(partition.active))
             notes.append("OCP warm-started from the exact first-order plan")
+        if hard is not None and task.max_wall_s is not None:  # the fallback shares the budget
+            left = max(task.max_wall_s - hard.stages.wall_s, MIN_STAGE_WALL_S)
+            task = dataclasses.replace(task, max_wall_s=left)
         plan = plan_ocp(robot, partition, q0, v0, task, warm_start=warm)
         defects = knot_defects(robot, partition, plan)
         warnings.extend(_plan_warnings(plan, defects))
