@@ -62,7 +62,7 @@ from fsjf.scenarios.planners.task_reference import constant_reference as _consta
 from fsjf.scenarios.planners.task_reference import sample_trajectory, scenario_first_order_plan
 from fsjf.scenarios.spec import Scenario, as_scenario
 from fsjf.scenarios.targets import apply_verdict, failure_set_text, judge_task, scenario_targets, target_entry
-from fsjf.sim.budget import BUDGET_STATUS, GUARD_STATUS, check_budget
+from fsjf.sim.budget import check_budget, stop_reason_in_words
 from fsjf.sim.replay import ReplayReport
 from fsjf.sim.setup import metadata as run_metadata
 from fsjf.sim.simulate import SimulationResult, monitor, simulate_torque
@@ -352,7 +352,7 @@ def run_scenario(
     completed = physics.success and abs(float(physics.t[-1]) - duration) <= 1e-9 * max(1.0, duration)
     stop_reason = None
     if not completed:
-        stop_reason = _stop_reason(physics, budget)
+        stop_reason = stop_reason_in_words(physics, budget)
         warnings.append(
             f"the simulation stopped at t = {float(physics.t[-1]):.4g} s of {duration:g} s "
             f"({stop_reason}): every number in this summary describes the truncated run"
@@ -393,18 +393,6 @@ def run_scenario(
     apply_verdict(summary, verdict + limit_entries, completed)
     return ScenarioRun(
         scenario, planner, robot, partition, physics, plan, replay, reference, ee_desired, summary
-    )
-
-
-def _stop_reason(physics, budget) -> str:
-    """Why a simulation stopped before the end, in words (never the integrator's message alone)."""
-    if physics.status == BUDGET_STATUS and budget is not None:
-        return f"the run's wall-time budget of {budget:g} s ran out; raise --max-wall-s to go further"
-    if physics.status == GUARD_STATUS:
-        return physics.message
-    return (
-        f"the integrator failed at t = {float(physics.t[-1]):.4g} s: {physics.message} (the dynamics "
-        "became too stiff to integrate, e.g. near a singular configuration or under very large torques)"
     )
 
 

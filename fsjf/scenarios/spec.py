@@ -30,9 +30,8 @@ Schema (every scenario)::
                                   "first-order"), refine (bool, default true: re-solve
                                   coarse knots, fsjf.scenarios.planners.ocp_task),
                                   hard_constraints (bool, default true: the two-stage
-                                  solve with hard constraints, ...planners.ocp_hard;
-                                  false: soft FDDP alone), and
-                                  [ocp.weights] (OcpWeights)
+                                  solve, ...planners.ocp_hard; false: soft FDDP alone),
+                                  and [ocp.weights] (OcpWeights)
     [task_pd] (optional)          --planner task-pd / ocp+task-pd: kp [1/s^2], kd [1/s],
                                   weights (each a number or a table {row block: number}),
                                   damping, singular_threshold, max_damping,

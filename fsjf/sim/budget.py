@@ -123,4 +123,26 @@ class IntegrationWatch:
         return f"wall-time budget of {self.max_wall_s:.4g} s ran out at t = {self.stopped_at:.6g} s"
 
 
-__all__ = ["BUDGET_STATUS", "GUARD_STATUS", "IntegrationWatch", "ProgressHook", "StateGuard", "check_budget"]
+def stop_reason_in_words(physics, budget_s: float | None) -> str:
+    """Why ``physics`` (a :class:`~fsjf.sim.results.SimulationResult`) stopped before its end,
+    in words, never the integrator's message alone: the wall-time budget ``budget_s`` [s], a
+    guard (its message), or the integrator's failure with the time."""
+    if physics.status == BUDGET_STATUS and budget_s is not None:
+        return f"the run's wall-time budget of {budget_s:g} s ran out; raise --max-wall-s to go further"
+    if physics.status == GUARD_STATUS:
+        return physics.message
+    return (
+        f"the integrator failed at t = {float(physics.t[-1]):.4g} s: {physics.message} (the dynamics "
+        "became too stiff to integrate, e.g. near a singular configuration or under very large torques)"
+    )
+
+
+__all__ = [
+    "BUDGET_STATUS",
+    "GUARD_STATUS",
+    "IntegrationWatch",
+    "ProgressHook",
+    "StateGuard",
+    "check_budget",
+    "stop_reason_in_words",
+]

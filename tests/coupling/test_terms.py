@@ -83,7 +83,8 @@ def test_shared_terms_give_the_same_indices(ssrms_light, rng):
 
 
 def test_one_indices_call_computes_m_once(monkeypatch, capsys):
-    """``fsjf indices --form both`` at the Table 3 state: one crba for both forms (ten before StateTerms)."""
+    """``fsjf indices --form both`` at the Table 3 state: one crba for both forms (ten before
+    StateTerms), after the one of loading the robot (its massless-joint check, fsjf.robot.model)."""
     calls = []
     crba = pin.crba
     monkeypatch.setattr(pin, "crba", lambda *args: calls.append(1) or crba(*args))
@@ -100,4 +101,4 @@ def test_one_indices_call_computes_m_once(monkeypatch, capsys):
     ]
     assert main([*argv, "--q-deg=" + ",".join(f"{x:g}" for x in PAPER_Q_DEG)]) == 0
     assert "w_pA" in capsys.readouterr().out
-    assert len(calls) == 1
+    assert len(calls) == 2  # load + both forms
