@@ -137,7 +137,9 @@ def test_a_stopped_run_is_explained_in_words():
         return SimpleNamespace(status=status, message=message, t=np.array([0.0, 22.4]))
 
     assert "budget of 5 s ran out" in stop_reason_in_words(stopped(BUDGET_STATUS, "budget"), 5.0)
-    assert stop_reason_in_words(stopped(GUARD_STATUS, "joint 2 rate 30 rad/s"), None) == "joint 2 rate 30 rad/s"
+    assert (
+        stop_reason_in_words(stopped(GUARD_STATUS, "joint 2 rate 30 rad/s"), None) == "joint 2 rate 30 rad/s"
+    )
     scipy_says = "Required step size is less than spacing between numbers."
     said = stop_reason_in_words(stopped(-1, scipy_says), None)
     assert said.startswith("the integrator failed at t = 22.4 s") and scipy_says in said and "stiff" in said
