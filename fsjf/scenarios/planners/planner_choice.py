@@ -66,10 +66,12 @@ def choose_planner(
         planned, stays inside every joint's range and meets every target
         (:func:`planned_misses`), or else does so with joint-limit weighted least-norm
         rates (:mod:`fsjf.motion.joint_range`; the weighted plan is then the one run);
-        ``("ocp", why)`` otherwise: the constrained optimal-control plan (hard joint
-        range, ee tube and terminal targets, :mod:`fsjf.scenarios.planners.ocp_hard`).
-        This includes tasks with ee orientation rows, which before the hard constraints
-        kept the exact plan (the soft OCP strayed further from the path on track-ee).
+        or leaves it on a task with ee orientation rows (measured on track-ee, joint 1, auto
+        at 100 knots: CSQP ends infeasible, gap norm 16, and its soft-only fallback leaves
+        the path by 1.5 m and the orientation path by 92 deg, against 0.54 m and 21.9 deg
+        for the exact plan); ``("ocp", why)`` otherwise: the constrained optimal-control
+        plan (hard joint range, ee tube and terminal targets,
+        :mod:`fsjf.scenarios.planners.ocp_hard`).
         PD scenarios keep their PD law (``"exact"``, eq 56).
 
     ``task-pd`` is never chosen: it met regulate-passive (joints 1 and 4) but diverged at a
@@ -127,6 +129,16 @@ def choose_planner_with_plan(
                 f"the joint-limit weighted plan stays inside, but misses {', '.join(misses)} as planned"
             )
         outside += f" ({weighted_outside})"
+    if "ee_angular" in scenario.plan["rows"]:
+        return (
+            "exact",
+            (
+                f"{why}; {outside}, but on a task with ee orientation rows the constrained optimal-control "
+                "plan finds no feasible plan (measured on track-ee: CSQP gap norm 16) and its soft fallback "
+                "strays further from the path, so the exact plan runs and the limits verdict judges it"
+            ),
+            plan,
+        )
     return (
         "ocp",
         f"{outside}; the constrained optimal-control planner holds the joint range and the targets as hard constraints",

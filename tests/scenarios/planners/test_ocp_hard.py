@@ -118,11 +118,10 @@ def test_a_torque_bound_too_small_is_a_verdict_with_the_reason():
 
 
 def test_auto_picks_the_constrained_ocp_where_the_exact_plan_breaks_the_range():
-    for name in ("track-ee-and-regulate", "track-ee"):  # track-ee: orientation rows no longer keep exact
-        s = load_scenario(name)
-        robot, partition, q0 = _setup(s)
-        picked, why = choose_planner(robot, partition, s, q0)
-        assert picked == "ocp" and "outside its range" in why and "constrained" in why
+    s = load_scenario("track-ee-and-regulate")
+    robot, partition, q0 = _setup(s)
+    picked, why = choose_planner(robot, partition, s, q0)
+    assert picked == "ocp" and "outside its range" in why and "constrained" in why
 
 
 @pytest.mark.parametrize(

@@ -82,21 +82,25 @@ def test_auto_picks_exact_only_where_its_plan_conserves_and_stays_in_range(scena
     if "joint-limit weighted least-norm rates" in why and "meets every target" in why:
         assert picked == "exact" and not weighted_outside  # and the targets: the next test
         return
-    # otherwise the constrained OCP, orientation rows or not (issue 23)
-    assert picked == "ocp" and "constrained optimal-control planner" in why
+    # a task with orientation rows keeps exact (the constrained OCP finds no feasible plan
+    # there and its soft fallback strays further from the path); otherwise the constrained OCP
+    orientation = "ee_angular" in scenario.plan["rows"]
+    assert picked == ("exact" if orientation else "ocp")
+    assert ("task with ee orientation rows" in why) == orientation
+    assert orientation or "constrained optimal-control planner" in why
 
 
 def test_the_choice_covers_every_outcome():
     """The cases above are not all one kind: joint 1 alone stays in range; joint 7's plain
     plan leaves it (joint 2 past -180 deg) but its weighted plan stays inside; track-ee
-    leaves it either way and, since the hard constraints, goes to the OCP despite its
-    orientation rows; regulate-fixed-attitude leaves it and goes to the OCP."""
+    leaves it either way and keeps exact for its orientation rows; regulate-fixed-attitude
+    leaves it and goes to the OCP."""
     inside = _regulate((1,))
     robot, partition, q0 = _setup(inside)
     assert choose_planner(robot, partition, inside, q0)[0] == "exact"
     for scenario, picked in (
         (_regulate((7,)), "exact"),
-        (load_scenario("track-ee"), "ocp"),
+        (load_scenario("track-ee"), "exact"),
         (load_scenario("regulate-fixed-attitude"), "ocp"),
     ):
         robot, partition, q0 = _setup(scenario)
