@@ -91,6 +91,25 @@ def ssrms_urdf_with_limits(directory, joint: int, toml_lines: str):
     return urdf
 
 
+def raw_scenario(name: str) -> dict:
+    """The TOML table of the shipped scenario ``name``, to edit before ``scenario_from_dict``."""
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # pragma: no cover  (Python 3.10)
+        import tomli as tomllib
+    from fsjf.scenarios.spec import scenario_dir
+
+    return tomllib.loads(scenario_dir().joinpath(f"{name}.toml").read_text())
+
+
+def scenario_setup(scenario):
+    """``(robot, partition, q0)`` of ``scenario``: its robot, failure set and start (nq,)."""
+    from fsjf.scenarios.runner import initial_configuration, scenario_robot
+
+    robot = scenario_robot(scenario)
+    return robot, Partition.for_robot(robot, scenario.passive), initial_configuration(robot, scenario)
+
+
 def random_state(robot, rng, position_scale=1.0, velocity_scale=1.0):
     """A random (q, v): base anywhere within +-position_scale m and any attitude."""
     n = robot.nv - 6

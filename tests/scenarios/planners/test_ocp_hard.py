@@ -10,36 +10,22 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import raw_scenario, scenario_setup
 
-from fsjf.coupling.partition import Partition
 from fsjf.motion.ocp_constraints import DEFAULT_POSITION_MARGIN_RAD, EE_BOX_FRACTION, TERMINAL_FRACTION
 from fsjf.scenarios.planners.ocp_hard import NO_FEASIBLE_PLAN, scenario_hard_constraints
 from fsjf.scenarios.planners.ocp_task import ocp_task_from_scenario
 from fsjf.scenarios.planners.planner_choice import choose_planner
-from fsjf.scenarios.runner import initial_configuration, run_scenario, scenario_robot
+from fsjf.scenarios.runner import run_scenario
 from fsjf.scenarios.spec import load_scenario, scenario_dir, scenario_from_dict
 from fsjf.sim.replay import ee_positions
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover
-    import tomli as tomllib
-
-
-def _raw(name: str) -> dict:
-    return tomllib.loads(scenario_dir().joinpath(f"{name}.toml").read_text())
-
-
-def _setup(scenario):
-    robot = scenario_robot(scenario)
-    return robot, Partition.for_robot(robot, scenario.passive), initial_configuration(robot, scenario)
 
 
 def _coarse_line(**ocp):
     """track-ee-and-regulate (joint 1 -> 0 deg, the ee on its 1 cm line) on 20 RK4 knots, and
     no soft joint barrier (position_bound_deg = 720): the soft stage then turns a joint far
     past 180 deg (measured 231 deg), which the hard range must undo."""
-    data = _raw("track-ee-and-regulate")
+    data = raw_scenario("track-ee-and-regulate")
     data["ocp"] = {"knots": 20, "velocity_bound_rad_s": 0.5, "position_bound_deg": 720.0, **ocp}
     return scenario_from_dict(data)
 
@@ -51,7 +37,7 @@ def coarse_run():
 
 def test_constraints_come_from_the_targets_and_are_tighter():
     s = load_scenario("track-ee-and-regulate")
-    robot, _, q0 = _setup(s)
+    robot, _, q0 = scenario_setup(s)
     hard = scenario_hard_constraints(robot, s, ocp_task_from_scenario(robot, s, q0, {"knots": 4}))
     assert hard.ee_path_tolerance_m == s.targets["ee_path_deviation_m"] == 0.01
     assert hard.ee_final_tolerance_m == s.targets["ee_final_position_m"]
@@ -63,7 +49,7 @@ def test_constraints_come_from_the_targets_and_are_tighter():
     # the box's corner (Euclidean) and the terminal passive bound sit inside the tolerances
     assert math.sqrt(3) * EE_BOX_FRACTION < 1.0 and TERMINAL_FRACTION < 1.0
     s = load_scenario("regulate-fixed-attitude")
-    robot, _, q0 = _setup(s)
+    robot, _, q0 = scenario_setup(s)
     hard = scenario_hard_constraints(robot, s, ocp_task_from_scenario(robot, s, q0))
     assert hard.base_attitude_tolerance_rad == pytest.approx(math.radians(0.1))
     assert hard.ee_path_tolerance_m is None and hard.ee_final_tolerance_m is None
@@ -119,7 +105,7 @@ def test_a_torque_bound_too_small_is_a_verdict_with_the_reason():
 
 def test_auto_picks_the_constrained_ocp_where_the_exact_plan_breaks_the_range():
     s = load_scenario("track-ee-and-regulate")
-    robot, partition, q0 = _setup(s)
+    robot, partition, q0 = scenario_setup(s)
     picked, why = choose_planner(robot, partition, s, q0)
     assert picked == "ocp" and "outside its range" in why and "constrained" in why
 

@@ -11,8 +11,8 @@ import sys
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import raw_scenario, scenario_setup
 
-from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError, ScenarioError
 from fsjf.motion.ocp import OcpTask
 from fsjf.scenarios.planners.ocp_task import (
@@ -22,30 +22,16 @@ from fsjf.scenarios.planners.ocp_task import (
     refined_task,
     run_ocp,
 )
-from fsjf.scenarios.runner import initial_configuration, run_scenario, scenario_robot
+from fsjf.scenarios.runner import run_scenario
 from fsjf.scenarios.spec import load_scenario, scenario_dir, scenario_from_dict
 from fsjf.sim.budget import GUARD_STATUS
 from fsjf.sim.knot_defects import KNOT_DEFECT_WARN_DEG, KNOT_DEFECT_WARNING_START, knot_defects
 from fsjf.sim.monitors import monitor
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover
-    import tomli as tomllib
-
-
-def _raw(name: str) -> dict:
-    return tomllib.loads(scenario_dir().joinpath(f"{name}.toml").read_text())
-
-
-def _setup(scenario):
-    robot = scenario_robot(scenario)
-    return robot, Partition.for_robot(robot, scenario.passive), initial_configuration(robot, scenario)
-
 
 def test_translation_of_the_shipped_scenarios():
     s = load_scenario("regulate-passive")
-    robot, _, q0 = _setup(s)
+    robot, _, q0 = scenario_setup(s)
     task = ocp_task_from_scenario(robot, s, q0)
     assert task.passive_targets_rad == {1: math.radians(-30.0), 4: math.radians(-30.0)}
     assert task.ee_target_m is None and not task.hold_base_attitude and task.rest_at_end
@@ -61,7 +47,7 @@ def test_translation_of_the_shipped_scenarios():
     assert ocp_task_from_scenario(robot, file_interval, q0, {"knots": 8}).knots == 8
 
     s = load_scenario("track-ee-and-regulate")
-    robot, _, q0 = _setup(s)
+    robot, _, q0 = scenario_setup(s)
     task = ocp_task_from_scenario(robot, s, q0, {"knots": 20, "integrator": "euler", "tau_max_Nm": None})
     np.testing.assert_array_equal(task.ee_target_m, [4.0, 2.0, 3.0])
     refs = task.ee_references()
@@ -78,12 +64,12 @@ def test_translation_of_the_shipped_scenarios():
     assert task.ee_target_rotation is None and task.ee_rotation_references() is None  # no orientation
 
     s = load_scenario("regulate-fixed-attitude")
-    robot, _, q0 = _setup(s)
+    robot, _, q0 = scenario_setup(s)
     assert ocp_task_from_scenario(robot, s, q0).hold_base_attitude
 
     # track-ee: the orientation target (pin.rpy of the file) and the geodesic from the start
     s = load_scenario("track-ee")
-    robot, _, q0 = _setup(s)
+    robot, _, q0 = scenario_setup(s)
     task = ocp_task_from_scenario(robot, s, q0, {"knots": 20})
     target = pin.rpy.rpyToMatrix(np.radians(s.plan["ee_target_rpy_deg"]))
     np.testing.assert_allclose(task.ee_target_rotation, target, atol=1e-12)
@@ -95,7 +81,7 @@ def test_translation_of_the_shipped_scenarios():
 
 
 def test_ocp_table_is_validated_by_name():
-    data = _raw("regulate-passive")
+    data = raw_scenario("regulate-passive")
     data["ocp"] = {"knots": 50, "integrator": "euler", "weights": {"control": 0.1}}
     s = scenario_from_dict(data)
     assert s.ocp == {"knots": 50, "integrator": "euler", "weights": {"control": 0.1}}
@@ -112,7 +98,7 @@ def test_ocp_table_is_validated_by_name():
 
 
 def test_nan_ee_target_in_a_scenario_is_refused():
-    data = _raw("track-ee-and-regulate")
+    data = raw_scenario("track-ee-and-regulate")
     data["plan"]["ee_target_m"] = [4.0, float("nan"), 3.0]
     with pytest.raises(ScenarioError, match="ee_target_m"):
         scenario_from_dict(data)
@@ -121,7 +107,7 @@ def test_nan_ee_target_in_a_scenario_is_refused():
 @pytest.fixture(scope="module")
 def bounded_run():
     """Joint 1 passive -50 -> -30 deg in 20 s, 40 knots, |tau| <= 0.5 N m: auto picks ocp."""
-    data = _raw("regulate-passive")
+    data = raw_scenario("regulate-passive")
     data.update(passive=[1], duration_s=20.0)
     data["plan"]["passive_target_deg"] = [-30.0]
     # the soft BoxFDDP solve alone: this test is about its torque bound (the constrained solve
@@ -158,7 +144,7 @@ def test_bounded_ocp_run_meets_its_target_under_physics(bounded_run):
 def test_execution_budget_override_stops_the_execution():
     """``execution_max_wall_s`` (the atlas's per-cell budget) stops the plan's execution on the
     physics, which then reports a truncated run, never a met task."""
-    data = _raw("regulate-passive")
+    data = raw_scenario("regulate-passive")
     data.update(passive=[1], duration_s=20.0)
     data["plan"]["passive_target_deg"] = [-30.0]
     data["ocp"] = {"knots": 40, "position_bound_deg": 720.0}
@@ -248,7 +234,7 @@ def test_refined_task_halves_the_knot_interval_and_bounds_the_rates():
 
 def _coarse_scenario(**ocp):
     """Joint 1 passive -50 -> -30 deg in 20 s on 10 Euler knots: far from the physics."""
-    data = _raw("regulate-passive")
+    data = raw_scenario("regulate-passive")
     data.update(passive=[1], duration_s=20.0)
     data["plan"]["passive_target_deg"] = [-30.0]
     data["ocp"] = {
@@ -262,7 +248,7 @@ def _coarse_scenario(**ocp):
 
 def test_a_coarse_plan_whose_execution_leaves_it_is_solved_again():
     s = _coarse_scenario()  # 10 Euler knots: 11 deg defects, the execution leaves the plan at 18 s
-    robot, partition, q0 = _setup(s)
+    robot, partition, q0 = scenario_setup(s)
     run = run_ocp(robot, partition, s, q0)
     refinement = run.summary["refinement"]
     first, refined = refinement["first"], refinement["refined"]
@@ -290,7 +276,7 @@ def test_a_coarse_plan_whose_execution_leaves_it_is_solved_again():
 
 def test_no_refinement_when_the_execution_holds_or_when_turned_off():
     s = _coarse_scenario(knots=20)  # 4 deg defects, but the execution holds to the end
-    robot, partition, q0 = _setup(s)
+    robot, partition, q0 = scenario_setup(s)
     held = run_ocp(robot, partition, s, q0)
     assert held.physics.success and held.summary["refinement"] is None and held.plan.task.knots == 20
     assert held.summary["knot_defects"]["max_angle_deg"] > KNOT_DEFECT_WARN_DEG
@@ -304,7 +290,7 @@ def test_no_refinement_when_the_execution_holds_or_when_turned_off():
 
 def test_no_refinement_when_the_run_has_no_time_left_for_another_solve():
     s = _coarse_scenario()  # the execution leaves the plan, as above
-    robot, partition, q0 = _setup(s)
+    robot, partition, q0 = scenario_setup(s)
     left = iter([100.0, 1e-6])  # enough for the first execution; then less than the first solve took
 
     def clock():

@@ -11,19 +11,13 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from conftest import scenario_setup
 
 from fsjf.coupling.first_order import first_order_coupling
-from fsjf.coupling.partition import Partition
 from fsjf.motion.first_order_planner import plan_first_order
 from fsjf.scenarios.planners.planner_choice import choose_planner, plan_leaves_joint_range
 from fsjf.scenarios.planners.task_reference import build_task
-from fsjf.scenarios.runner import initial_configuration, scenario_robot
 from fsjf.scenarios.spec import load_scenario
-
-
-def _setup(scenario):
-    robot = scenario_robot(scenario)
-    return robot, Partition.for_robot(robot, scenario.passive), initial_configuration(robot, scenario)
 
 
 def _regulate(passive: tuple[int, ...]):
@@ -70,7 +64,7 @@ def _outside(robot, low, high, limits):
     ids=["regulate-1", "regulate-7", "regulate-fixed-attitude", "track-ee"],
 )
 def test_auto_picks_exact_only_where_its_plan_conserves_and_stays_in_range(scenario):
-    robot, partition, q0 = _setup(scenario)
+    robot, partition, q0 = scenario_setup(scenario)
     assert first_order_coupling(robot, partition, q0, "exact").exists  # joints 1 and 7 conserve
     outside = _outside(robot, *_exact_plan_extremes_deg(robot, partition, scenario, q0))
     picked, why = choose_planner(robot, partition, scenario, q0)
@@ -96,14 +90,14 @@ def test_the_choice_covers_every_outcome():
     leaves it either way and keeps exact for its orientation rows; regulate-fixed-attitude
     leaves it and goes to the OCP."""
     inside = _regulate((1,))
-    robot, partition, q0 = _setup(inside)
+    robot, partition, q0 = scenario_setup(inside)
     assert choose_planner(robot, partition, inside, q0)[0] == "exact"
     for scenario, picked in (
         (_regulate((7,)), "exact"),
         (load_scenario("track-ee"), "exact"),
         (load_scenario("regulate-fixed-attitude"), "ocp"),
     ):
-        robot, partition, q0 = _setup(scenario)
+        robot, partition, q0 = scenario_setup(scenario)
         low, high, _ = _exact_plan_extremes_deg(robot, partition, scenario, q0)
         assert high.max() > 180.0 or low.min() < -180.0  # the known excursion (README)
         choice, why = choose_planner(robot, partition, scenario, q0)
@@ -119,7 +113,7 @@ def test_the_weighted_plan_auto_runs_conserves_meets_its_target_and_stays_in_ran
     from fsjf.scenarios.runner import run_scenario
 
     scenario = _regulate((7,))
-    robot, partition, q0 = _setup(scenario)
+    robot, partition, q0 = scenario_setup(scenario)
     plan = _exact_plan(robot, partition, scenario, q0, weighted=True)
     assert plan.limit_weighting
     for q, v in zip(plan.q[::40], plan.v[::40], strict=True):
@@ -140,14 +134,14 @@ def test_the_weighted_plan_auto_runs_conserves_meets_its_target_and_stays_in_ran
 
 def test_other_reasons_and_the_switch_that_skips_the_limit_check():
     s = load_scenario("regulate-passive")  # joints 1 and 4: joint 4 does not conserve
-    robot, partition, q0 = _setup(s)
+    robot, partition, q0 = scenario_setup(s)
     picked, why = choose_planner(robot, partition, s, q0)
     assert picked == "ocp" and "no exact first-order plan" in why
     s = load_scenario("pd-regulate")
-    robot, partition, q0 = _setup(s)
+    robot, partition, q0 = scenario_setup(s)
     assert choose_planner(robot, partition, s, q0)[0] == "exact"
     s = load_scenario("regulate-fixed-attitude")
-    robot, partition, q0 = _setup(s)
+    robot, partition, q0 = scenario_setup(s)
     assert choose_planner(robot, partition, s, q0, tau_max=0.5)[0] == "ocp"
     assert "torque bound" in choose_planner(robot, partition, s, q0, tau_max=0.5)[1]
     picked, why = choose_planner(robot, partition, s, q0, check_limits=False)
@@ -156,7 +150,7 @@ def test_other_reasons_and_the_switch_that_skips_the_limit_check():
 
 def test_plan_leaves_joint_range_names_the_joint_and_its_angle():
     s = _regulate((1,))
-    robot, _, q0 = _setup(s)
+    robot, _, q0 = scenario_setup(s)
     q = np.tile(q0, (3, 1))
     assert plan_leaves_joint_range(robot, SimpleNamespace(q=q)) is None
     q[1, robot.q_index(3)] = math.radians(190.0)
