@@ -195,14 +195,26 @@ def robot_from_args(args: argparse.Namespace, locked: dict[int, float] | None = 
     )
 
 
+def split_values(option: str, text: str | None) -> list[str] | None:
+    """``"-30deg, 0.1 m"`` -> ``["-30deg", "0.1 m"]`` (values with units, for
+    :func:`fsjf.robot.joint_units.parse_joint_value`); ``None`` stays ``None``; an empty item
+    is refused naming ``option``."""
+    if text is None:
+        return None
+    values = [x.strip() for x in text.split(",")]
+    if not all(values):
+        raise InvalidArgumentError(option, text, "comma-separated values with units, e.g. -30deg,0.1m")
+    return values
+
+
 def arm_values_from_args(args: argparse.Namespace, robot: Robot) -> np.ndarray:
     """(n_joints,) the value of every arm joint [rad | m, per joint] from ``--q`` (each with
     its unit) or ``--q-deg`` (angles [deg]; refused on a prismatic joint); default: the
     paper's configuration on the SSRMS arm, else zeros.  Locked joints are included."""
     n_joints = robot.n_joints
     if getattr(args, "q", None) is not None:
-        items = [x.strip() for x in args.q.split(",")]
-        if len(items) != n_joints or not all(items):
+        items = split_values("--q", args.q)
+        if len(items) != n_joints:
             raise InvalidArgumentError("--q", args.q, f"{n_joints} values with units, comma-separated")
         parsed = [parse_joint_value("--q", item) for item in items]
         joints = tuple(range(1, n_joints + 1))

@@ -15,6 +15,7 @@ from fsjf.cli.options import (
     output_dir,
     parse_floats,
     parse_joints,
+    split_values,
     whole_number_arg,
 )
 from fsjf.cli.run_verdict import (
@@ -151,9 +152,9 @@ def scenario_overrides(args: argparse.Namespace) -> dict:
         raise InvalidArgumentError("--passive", args.passive, "at least one passive joint")
     return {
         "passive": passive,
-        "targets": _split("--target", args.target),
+        "targets": split_values("--target", args.target),
         "targets_deg": parse_floats("--target-deg", args.target_deg),
-        "q0": _split("--q", args.q),
+        "q0": split_values("--q", args.q),
         "q0_deg": parse_floats("--q-deg", args.q_deg),
     }
 
@@ -162,15 +163,6 @@ def scenario_overrides(args: argparse.Namespace) -> dict:
 OVERRIDE_NAMES = {
     "passive": "--passive", "targets": "--target", "targets_deg": "--target-deg", "q0": "--q", "q0_deg": "--q-deg"
 }  # fmt: skip
-
-
-def _split(option: str, text: str | None) -> list[str] | None:
-    if text is None:
-        return None
-    values = [x.strip() for x in text.split(",")]
-    if not all(values):
-        raise InvalidArgumentError(option, text, "comma-separated values with units, e.g. -30deg,0.1m")
-    return values
 
 
 def ocp_overrides(args: argparse.Namespace, duration_s: float) -> dict:
