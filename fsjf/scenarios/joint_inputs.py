@@ -36,6 +36,7 @@ from fsjf.scenarios.spec import (
     passive_target_of,
     with_passive_target,
 )
+from fsjf.validation import joint_numbers_arg
 
 #: Largest |angle| [deg] accepted for a revolute joint without position limits.
 UNBOUNDED_ANGLE_DEG = 360.0
@@ -152,10 +153,7 @@ def _with_units(name: str, values: list) -> tuple[list, list]:
 
 
 def _joint_numbers(name: str, value: Any, n_joints: int) -> tuple[int, ...]:
-    try:
-        joints = [int(j) for j in ([value] if isinstance(value, int | np.integer) else value)]
-    except (TypeError, ValueError):
-        raise InvalidArgumentError(name, value, "joint numbers (1-based), e.g. [2, 5]") from None
+    joints = joint_numbers_arg(name, value)  # a string or a float is refused, never read digit by digit
     if not joints:
         raise InvalidArgumentError(name, value, "at least one passive joint")
     if len(set(joints)) != len(joints):

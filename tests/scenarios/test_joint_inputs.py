@@ -61,6 +61,8 @@ def test_overrides_change_the_failure_set_targets_and_start(ssrms):
         ({"passive": [2, 2]}, "each joint once"),
         ({"passive": []}, "at least one passive joint"),
         ({"passive": "two"}, "joint numbers"),
+        ({"passive": "25"}, "passive='25' is not allowed: expected joint numbers"),  # not joints 2 and 5
+        ({"passive": [2.7]}, "joint numbers"),  # not joint 2
         ({"targets_deg": [1.0, 2.0]}, "1 values, one for each of joints [1]"),
         ({"targets_deg": ["x"]}, "finite numbers [deg]"),
         ({"targets": ["30"]}, "with its unit"),
