@@ -102,7 +102,8 @@ class HardConstraints:
         position_margin_rad: how far inside the range the constraint sits [rad] (>= 0,
             default 0.1 deg; less than half the range).
         velocity_bound_rad_s: bound on every |joint rate| [rad/s], or ``None``.
-        ee_path_tolerance_m: the ee path tolerance [m] (the tube), or ``None``.
+        ee_path_tolerance_m: the ee path tolerance [m] (the tube: a box about the reference
+            point, axes of the inertial frame), or ``None``.
         ee_final_tolerance_m: the terminal ee tolerance [m], or ``None``.
         passive_tolerance_rad: the terminal passive tolerance [rad], or ``None``.
         base_attitude_tolerance_rad: the base attitude band [rad], or ``None``.
@@ -299,7 +300,8 @@ def plan_violations(robot: Robot, xs, us, task, hard: HardConstraints, tau_lb=No
     (0.0 where met; units of the family: rad, rad/s, m, N m), with families ``joint_range``,
     ``joint_rate``, ``ee_box``, ``passive_final``, ``rest``, ``torque`` and ``base_attitude``
     (the ones that apply), and ``ee_path_norm_m``: the largest Euclidean distance from the
-    reference at the knots (not a violation: for comparison with the tolerance).
+    reference at the knots (inertial frame; not a violation: for comparison with the
+    tolerance).
     """
     model, data = robot.model, robot.data
     xs = np.asarray(xs, float)

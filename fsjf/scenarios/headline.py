@@ -93,7 +93,7 @@ def physics_headline(
     plan_final_si=None,
 ) -> dict:
     """The top-level physics keys of a summary: ``passive`` (:func:`passive_records`),
-    ``ee_final_m``, ``ee_target_m`` and ``ee_final_error_m`` [m] (``None`` without an ee
+    ``ee_final_m`` (3,), ``ee_target_m`` (3,) [m, inertial frame] and ``ee_final_error_m`` [m] (``None`` without an ee
     target), ``base_attitude_change_deg`` (start to end) and ``passive_effort_max`` (the
     largest |generalized force| on the passive rows of the record, per joint in N m or N:
     0 for free-swinging joints)."""
