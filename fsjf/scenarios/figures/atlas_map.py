@@ -34,10 +34,23 @@ def cell_label(record: dict) -> str:
     return "-" if ratio is None else f"{ratio:.2g}"
 
 
+def tube_note(record: dict) -> str:
+    """``"feasible at 3.2 cm"`` for a cell not met whose constrained OCP was feasible only in a
+    tube wider than its path tolerance (``smallest_feasible_tube_m``), ``"no tube feasible"``
+    where the search found none, else ``""``."""
+    tube, tolerance = record.get("smallest_feasible_tube_m"), record.get("tube_tolerance_m")
+    if record["status"] != "missed" or tolerance is None:
+        return ""
+    if tube is None:
+        return "no tube feasible"
+    return f"feasible at {100.0 * tube:.2g} cm" if tube > tolerance else ""
+
+
 def cell_note(record: dict) -> str:
-    """The small line under the label: the planner used, ``+limits`` where a joint limit was crossed."""
+    """The small line under the label: the planner used, ``+limits`` where a joint limit was
+    crossed, and :func:`tube_note`."""
     crossed = "+limits" if record.get("limits_met") is False else ""
-    return " ".join(x for x in (record.get("planner") or "", crossed) if x)
+    return " ".join(x for x in (record.get("planner") or "", crossed, tube_note(record)) if x)
 
 
 def status_grid(report: dict) -> tuple[np.ndarray, list[list[str]]]:

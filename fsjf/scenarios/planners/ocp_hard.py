@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,6 +57,7 @@ from fsjf.motion.ocp_constrained import FEASIBILITY_TOLERANCE, CsqpOptions, TwoS
 from fsjf.motion.ocp_constraints import HardConstraints, joint_box, plan_violations
 from fsjf.robot.model import Robot
 from fsjf.scenarios.limit_targets import scenario_limits
+from fsjf.scenarios.planners.tube_search import TubeSearch, search_tube
 from fsjf.scenarios.targets import DEFAULT_TOLERANCES
 
 #: The joint range the constraint keeps every joint inside [rad] (the paper's [-180, 180]
@@ -171,6 +173,9 @@ class HardPlan:
         failure: what failed (``None`` where the CSQP plan is feasible).
         soft_violations: :func:`plan_violations` of the soft plan under the same constraints.
         choice: why ``plan`` is the better of the two stages' plans (``None`` where feasible).
+        tube: the search for the smallest feasible ee path tube
+            (:mod:`fsjf.scenarios.planners.tube_search`), where the CSQP plan is infeasible
+            on a task with a path; else ``None``.
     """
 
     stages: TwoStagePlan
@@ -180,6 +185,15 @@ class HardPlan:
     failure: str | None
     soft_violations: dict
     choice: str | None = None
+    tube: TubeSearch | None = None
+
+    def smallest_feasible_tube_m(self) -> float | None:
+        """The smallest ee path tube [m] with a feasible plan: the task's own tolerance where
+        the CSQP plan is feasible, the search's answer where it is not; ``None`` without a
+        path, or where no tube was feasible."""
+        if self.tube is not None:
+            return self.tube.smallest_feasible_tube_m
+        return self.stages.hard.ee_path_tolerance_m if self.feasible else None
 
     def as_dict(self) -> dict:
         """JSON-ready: ``summary["ocp"]["stages"]`` and friends."""
@@ -194,6 +208,8 @@ class HardPlan:
             "constrained_feasible": bool(self.feasible),
             "executed_plan": self.executed,
             "constrained_failure": self.failure,
+            "smallest_feasible_tube_m": self.smallest_feasible_tube_m(),
+            **({} if self.tube is None else self.tube.as_dict()),
         }
 
 
@@ -228,7 +244,9 @@ def plan_hard(
 
     ``task``'s joint-rate bound is set to the constraints' (so the soft stage's soft bound
     matches the hard one); ``options`` default to :class:`CsqpOptions` with the task's
-    wall-time budget."""
+    wall-time budget, shared by both stages and the tube search
+    (:func:`~fsjf.scenarios.planners.tube_search.search_tube`, run where the CSQP plan is
+    infeasible on a task with a path)."""
     hard = scenario_hard_constraints(robot, scenario, task)
     task = dataclasses.replace(
         task,
@@ -237,12 +255,19 @@ def plan_hard(
     )
     if options is None:
         options = CsqpOptions(max_wall_s=task.max_wall_s)
+    start = time.perf_counter()
     stages = plan_two_stage(robot, partition, q0, np.zeros(robot.nv), task, hard, options=options)
     soft, csqp = stages.soft, stages.plan
     soft_violations = plan_violations(robot, soft.xs, soft.us, soft.task, hard, soft.tau_lb, soft.tau_ub)
     if csqp.status.feasible:
         return HardPlan(stages, csqp, "csqp", True, None, soft_violations)
     failure = _failure(stages, options)
+    tube = None
+    if hard.ee_path_tolerance_m is not None:
+        deadline = None if options.max_wall_s is None else start + float(options.max_wall_s)
+        tube = search_tube(
+            robot, partition, q0, csqp.task, hard, soft, options=options, deadline=deadline
+        )
     csqp_worst = relative_violation(robot, hard, csqp, csqp.status.violations)
     soft_worst = relative_violation(robot, hard, soft, soft_violations)
     consistent = csqp.status.gap_norm <= GAP_TOLERANCE  # else CSQP's iterate is no trajectory
@@ -255,7 +280,7 @@ def plan_hard(
             f"(the other plan's {max(csqp_worst, soft_worst):.3g} x)"
         )
     return HardPlan(
-        stages, csqp if executed == "csqp" else soft, executed, False, failure, soft_violations, why
+        stages, csqp if executed == "csqp" else soft, executed, False, failure, soft_violations, why, tube
     )
 
 

@@ -255,12 +255,20 @@ def plan_scenario_ocp(
                 notes.append(
                     f"CSQP stopped before its KKT test, with every constraint met: {plan.status.message}"
                 )
+        elif hard.tube is not None and hard.tube.plan is not None:  # feasible in a wider tube: that plan runs
+            plan, task = hard.tube.plan, hard.tube.plan.task
+            defects = knot_defects(robot, partition, plan)
+            if defects.warning() is not None:
+                warnings.append(defects.warning())
+            warnings.append(f"{NO_FEASIBLE_PLAN}: {hard.failure}; {hard.tube.summary_line()}")
         else:
+            tube = "" if hard.tube is None else f"; {hard.tube.summary_line()}"
             warnings.append(
-                f"{NO_FEASIBLE_PLAN}: {hard.failure}; the soft-only plan (FDDP on the task's own costs, as "
-                "with [ocp] hard_constraints = false) runs instead, and the physics judges every target"
+                f"{NO_FEASIBLE_PLAN}: {hard.failure}{tube}; the soft-only plan (FDDP on the task's own costs, "
+                "as with [ocp] hard_constraints = false) runs instead, and the physics judges every target"
             )
-    two_stage = hard is not None and hard.feasible
+    widened = hard is not None and not hard.feasible and hard.tube is not None and hard.tube.plan is not None
+    two_stage = hard is not None and (hard.feasible or widened)
     if not two_stage:
         if first_order is not None:
             warm = warm_start_from(first_order, task, len(partition.active))
@@ -290,6 +298,8 @@ def plan_scenario_ocp(
     }  # fmt: skip
     if hard is not None and not two_stage:
         summary["executed_plan"] = "soft-only"
+    elif widened:
+        summary["executed_plan"] = "csqp-widened-tube"
     refine = not two_stage and bool(settings.get("refine", True))
     soft = None if hard is None else hard.stages.soft
     return OcpPlanned(plan, task, reach, summary, notes, warnings, defects, refine, soft)

@@ -145,6 +145,7 @@ def _shown(entry: dict) -> str:
 _UNKNOWN = (
     "planner", "planner_reason", "worst_target", "worst_ratio", "peak_active_torque_Nm", "solver_iterations",
     "worst_task_ratio", "limits_met", "task_rows", "reason", "error", "wall_s", "cpu_s",
+    "smallest_feasible_tube_m", "tube_tolerance_m",
 )  # fmt: skip
 
 
@@ -262,6 +263,10 @@ def _judged(cell: AtlasCell) -> dict:
     extra = {k: s["task_pd"][k] for k in ("near_singularity", "sigma_min") if k in (s.get("task_pd") or {})}
     extra["worst_task_ratio"] = worst_target([e for e in entries if not is_limit_entry(e)])[1]
     extra["limits_met"] = all(e["met"] for e in entries if is_limit_entry(e))
+    ocp = s.get("ocp") or {}
+    if ocp.get("constrained") and "ee_path_deviation" in {e["name"] for e in entries}:
+        extra["smallest_feasible_tube_m"] = ocp.get("smallest_feasible_tube_m")
+        extra["tube_tolerance_m"] = (ocp.get("constraints") or {}).get("ee_path_tolerance_m")
     return _record(
         cell, status, planner=s["planner"], planner_reason=s.get("planner_reason"), worst_target=name,
         worst_ratio=worst, peak_active_torque_Nm=s["peak_active_torque_Nm"],

@@ -56,7 +56,8 @@ def atlas_report(records: list[dict], *, robot: str, planner: str, max_wall_s, t
 
 def cell_text(record: dict) -> str:
     """``✓ 0.02 ocp``: symbol, :func:`~fsjf.scenarios.figures.atlas_map.cell_label`, then
-    :func:`~fsjf.scenarios.figures.atlas_map.cell_note` (planner used, ``+limits``)."""
+    :func:`~fsjf.scenarios.figures.atlas_map.cell_note` (planner used, ``+limits``, the
+    smallest feasible tube)."""
     return " ".join(x for x in (SYMBOLS[record["status"]], cell_label(record), cell_note(record)) if x)
 
 
@@ -77,9 +78,11 @@ def markdown_table(report: dict) -> str:
         lines.append(f"| {name} | " + " | ".join(row) + " |")
     lines += [
         "",
-        "✓ met, ✗ missed, ∅ infeasible (rows: fewer active joints than task rows; reach: target outside "
-        "the reachable workspace), ! failed (no_plan: missed, the planner has no plan); the number is the worst error / tolerance under the physics "
-        "of the task's targets (-: one not judged; +limits: a joint limit crossed too), then the planner used.",
+        "✓ met, ✗ missed (no_plan: the planner has no plan), ∅ infeasible (rows: fewer active joints than "
+        "task rows; reach: target outside the reachable workspace), ! failed; the number is the worst error / "
+        "tolerance under the physics of the task's targets (-: one not judged; +limits: a joint limit crossed "
+        "too), then the planner used; \"feasible at X cm\": the constrained OCP met every hard constraint only "
+        "with the ee path tube widened to X cm (no tube feasible: not even at 10 x the tolerance).",
     ]
     notes = [r for r in report["cells"] if r["status"] != "met"]
     if notes:

@@ -63,3 +63,15 @@ def test_colours_follow_the_statuses():
     assert _pixels(png_three, "met") > 2.5 * _pixels(png_one, "met") > 0
     assert _pixels(png_one, "infeasible") > _pixels(png_three, "infeasible") > 0
     assert 0 < _pixels(png_three, "failed") < _pixels(png_three, "met") / 10  # the legend's patch only
+
+
+def test_a_missed_cell_shows_its_smallest_feasible_tube_in_centimetres():
+    missed = {**_cell("a", (1,), "missed", 3.0, kinds=["missed"]), "planner": "ocp", "tube_tolerance_m": 0.01}
+    assert cell_note({**missed, "smallest_feasible_tube_m": 0.05}) == "ocp feasible at 5 cm"
+    assert cell_note({**missed, "smallest_feasible_tube_m": None}) == "ocp no tube feasible"
+    # the task's own tube was feasible (the miss is elsewhere), or the cell was met: no note
+    assert cell_note({**missed, "smallest_feasible_tube_m": 0.01}) == "ocp"
+    met = {**_cell("a", (1,), "met", 0.5), "planner": "ocp", "tube_tolerance_m": 0.01}
+    assert cell_note({**met, "smallest_feasible_tube_m": 0.01}) == "ocp"
+    # a cell without a path tube (no tolerance recorded) says nothing of tubes
+    assert cell_note({**missed, "tube_tolerance_m": None, "smallest_feasible_tube_m": None}) == "ocp"
