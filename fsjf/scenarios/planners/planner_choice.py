@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -44,6 +45,30 @@ def planned_misses(robot: Robot, partition: Partition, scenario: Scenario, plan,
     desired, rotations = sample_trajectory(trajectory, plan.t)
     entries = judge_task(plan, robot, partition, scenario_targets(scenario), desired, rotations)
     return [entry["name"] for entry in entries if not entry["met"]]
+
+
+def unique_motion_note(robot: Robot, partition: Partition, scenario: Scenario, q0, rows, task_velocity) -> str | None:
+    """Why no planner can track a *square* task (as many task rows as active joints) that
+    the damped exact plan misses: the rows fix the active rates (eq 44 has one solution
+    where its Jacobian is regular), so the undamped exact plan is the only motion that
+    tracks the task exactly; its peak joint rate [rad/s] and smallest task index say how
+    far out of reach that motion is.  ``None`` for a non-square task or an undamped
+    scenario (whose plan is that motion already)."""
+    if np.asarray(task_velocity(0.0, q0)).size != len(partition.active) or not scenario.plan["damping"]:
+        return None
+    undamped = dataclasses.replace(scenario, plan={**scenario.plan, "damping": 0.0})
+    try:
+        plan = scenario_first_order_plan(robot, partition, undamped, q0, rows, task_velocity, "exact")
+    except NoExactFirstOrderRelation as exc:
+        return f"the undamped exact plan, the only motion that tracks the task exactly, is lost ({exc})"
+    rates = np.abs(plan.active_rates).max(axis=1)
+    k, worst = int(np.argmax(rates)), int(np.argmin(plan.task_index))
+    return (
+        f"the task has as many rows as active joints ({len(partition.active)}), so the undamped exact plan is "
+        f"the only motion that tracks it exactly: it needs joint rates up to {rates[k]:.3g} rad/s "
+        f"(t = {plan.t[k]:.3g} s) and passes a task index of {plan.task_index[worst]:.2g} "
+        f"(t = {plan.t[worst]:.3g} s; {plan.task_index[0]:.2g} at the start)"
+    )
 
 
 def choose_planner(
@@ -130,12 +155,14 @@ def choose_planner_with_plan(
             )
         outside += f" ({weighted_outside})"
     if "ee_angular" in scenario.plan["rows"]:
+        unique = unique_motion_note(robot, partition, scenario, q0, rows, task_velocity)
         return (
             "exact",
             (
                 f"{why}; {outside}, but on a task with ee orientation rows the constrained optimal-control "
                 "plan finds no feasible plan (measured on track-ee: CSQP gap norm 16) and its soft fallback "
                 "strays further from the path, so the exact plan runs and the limits verdict judges it"
+                + ("" if unique is None else f"; {unique}")
             ),
             plan,
         )

@@ -15,7 +15,8 @@ from conftest import scenario_setup
 
 from fsjf.coupling.first_order import first_order_coupling
 from fsjf.motion.first_order_planner import plan_first_order
-from fsjf.scenarios.planners.planner_choice import choose_planner, plan_leaves_joint_range
+from fsjf.scenarios.planners.ocp_hard import DEFAULT_RATE_BOUND_RAD_S
+from fsjf.scenarios.planners.planner_choice import choose_planner, plan_leaves_joint_range, unique_motion_note
 from fsjf.scenarios.planners.task_reference import build_task
 from fsjf.scenarios.spec import load_scenario
 
@@ -177,3 +178,28 @@ def test_auto_plans_the_exact_plan_once(monkeypatch):
     )
     run = run_scenario(scenario, "auto")
     assert run.planner == "exact" and len(made) == 1 and run.plan is made[0]
+
+
+def test_a_square_task_the_damped_plan_misses_says_how_fast_its_only_exact_motion_is():
+    """track-ee: 6 ee rows, 6 active joints, so eq 44 has one solution where its Jacobian is
+    regular; the note quotes that motion's peak rate, recomputed here from its own plan."""
+    s = load_scenario("track-ee")
+    robot, partition, q0 = scenario_setup(s)
+    rows, velocity, _, _ = build_task(robot, partition, s, q0)
+    assert len(rows) and np.asarray(velocity(0.0, q0)).size == len(partition.active)
+    note = unique_motion_note(robot, partition, s, q0, rows, velocity)
+    undamped = plan_first_order(
+        robot, partition, q0, rows, velocity, s.duration_s, form="exact", steps=s.plan["steps"], damping=0.0
+    )
+    peak = np.abs(undamped.active_rates).max()
+    assert note is not None and f"{peak:.3g} rad/s" in note
+    assert peak > 10 * DEFAULT_RATE_BOUND_RAD_S  # far beyond what the constrained OCP allows
+    assert undamped.task_index[0] > 1.0  # regular at the start: the rows fix the active rates
+    # not square (ee line + passive row: 4 rows, 6 active joints), or undamped: no note
+    s2 = load_scenario("track-ee-and-regulate")
+    robot2, partition2, q02 = scenario_setup(s2)
+    rows2, velocity2, _, _ = build_task(robot2, partition2, s2, q02)
+    assert unique_motion_note(robot2, partition2, s2, q02, rows2, velocity2) is None
+    s3 = dataclasses.replace(s, plan={**s.plan, "damping": 0.0})
+    assert unique_motion_note(robot, partition, s3, q0, rows, velocity) is None
+    assert note in choose_planner(robot, partition, s, q0)[1]
