@@ -136,7 +136,8 @@ class OutputKind:
     names: frozenset[str]
 
 
-def _fsjf_version() -> str:
+def fsjf_version() -> str:
+    """The installed fsjf distribution's version (``"unknown"`` when not installed)."""
     try:
         return metadata.version("fsjf")
     except metadata.PackageNotFoundError:  # pragma: no cover - not installed
@@ -261,7 +262,7 @@ def check_output_directory(
 def _manifest_text(kind: OutputKind, files: dict[str, dict], complete: bool) -> str:
     manifest = {
         "format": MANIFEST_FORMAT,
-        "fsjf_version": _fsjf_version(),
+        "fsjf_version": fsjf_version(),
         "kind": kind.name,
         "complete": complete,
         "files": [{"name": name, **files[name]} for name in sorted(files)],

@@ -39,6 +39,14 @@ AMPLITUDE = np.array([5.0, -8.0, 30.0, -5.0, 3.0, 0.002])
 OMEGA = 2.0 * np.pi / T_LONG * np.array([1.0, 2.0, 1.0, 2.0, 1.0, 1.0])
 
 
+@pytest.fixture(autouse=True)
+def _private_cache_home(tmp_path, monkeypatch):
+    """Every test's XDG cache home is its own temporary directory: nothing a test runs (e.g.
+    ``fsjf atlas``'s cell cache, :mod:`fsjf.scenarios.studies.atlas_cache`) writes to the real
+    ``~/.cache``."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg-cache"))
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20261212)

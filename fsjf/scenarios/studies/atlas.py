@@ -48,6 +48,7 @@ from fsjf.scenarios.limit_targets import is_limit_entry
 from fsjf.scenarios.planners.planner_choice import PLANNERS
 from fsjf.scenarios.runner import run_scenario, scenario_robot
 from fsjf.scenarios.spec import Scenario
+from fsjf.scenarios.studies.atlas_cache import CellCache, StoredCellFn, cell_key
 from fsjf.scenarios.targets import entry_ratio, worst_entry
 from fsjf.sim.budget import GUARD_STATUS
 
@@ -275,19 +276,36 @@ def failed_cell(cell: AtlasCell, exc: BaseException) -> dict:
     return _record(cell, "failed", error=f"{type(exc).__name__}: {exc}")
 
 
-def run_atlas(cells: list, *, executor=None, jobs: int | None = 1, progress: bool = False, cell_fn=run_cell):
+def run_atlas(
+    cells: list, *, executor=None, jobs: int | None = 1, progress: bool = False, cell_fn=run_cell,
+    cache: CellCache | None = None,
+):  # fmt: skip
     """Every cell on ``executor`` or ``jobs`` local processes, in cell order (a tqdm bar on
-    stderr with ``progress``); a cell that raises or whose worker dies is ``failed``."""
+    stderr with ``progress``); a cell that raises or whose worker dies is ``failed``.
+
+    With ``cache`` (:mod:`fsjf.scenarios.studies.atlas_cache`) a cell whose record is stored
+    there is not run: its stored record comes back with ``cached: True``; the others run, and
+    each one that does not fail is stored by its worker as it finishes.  Every record carries
+    ``cached`` (``False``: it ran now).
+    """
+    keys = [None if cache is None else cell_key(c) for c in cells]
+    stored = [None if key is None else cache.load(key) for key in keys]
+    todo = [i for i, record in enumerate(stored) if record is None]
+    if cache is None:
+        tasks, fn, on_error = [cells[i] for i in todo], cell_fn, failed_cell
+    else:
+        tasks, fn = [(keys[i], cells[i]) for i in todo], StoredCellFn(cell_fn, cache)
+        on_error = lambda task, exc: failed_cell(task[1], exc)  # noqa: E731
     with progress_bar(len(cells), progress, "atlas") as bar:
         bar.unit = "cell"
-        return run_tasks(
-            cells,
-            cell_fn,
-            executor=executor,
-            jobs=jobs,
-            progress=lambda _: bar.update(),
-            on_error=failed_cell,
+        bar.update(len(cells) - len(todo))
+        ran = run_tasks(
+            tasks, fn, executor=executor, jobs=jobs, progress=lambda _: bar.update(), on_error=on_error
         )
+    records = [None if record is None else {**record, "cached": True} for record in stored]
+    for i, record in zip(todo, ran, strict=True):
+        records[i] = {**record, "cached": False}
+    return records
 
 
 __all__ = [

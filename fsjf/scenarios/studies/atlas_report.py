@@ -27,8 +27,11 @@ def set_label(failure_set) -> str:
     return ",".join(map(str, failure_set))
 
 
-def atlas_report(records: list[dict], *, robot: str, planner: str, max_wall_s, total_wall_s: float) -> dict:
-    """The content of ``atlas.json``: settings, counts per status, the grid's axes and every cell."""
+def atlas_report(
+    records: list[dict], *, robot: str, planner: str, max_wall_s, total_wall_s: float, cache_dir=None
+) -> dict:
+    """The content of ``atlas.json``: settings, counts per status, the grid's axes, every cell, and
+    ``cache`` (:func:`cache_counts`; ``None`` without a cache, ``cache_dir``)."""
     scenarios = list(dict.fromkeys(r["scenario"] for r in records))
     sets = list(dict.fromkeys(tuple(r["failure_set"]) for r in records))
     slowest = max((r for r in records if r["wall_s"] is not None), key=lambda r: r["wall_s"], default=None)
@@ -50,8 +53,16 @@ def atlas_report(records: list[dict], *, robot: str, planner: str, max_wall_s, t
             "failure_set": slowest["failure_set"],
             "wall_s": slowest["wall_s"],
         },
+        "cache": None if cache_dir is None else cache_counts(records, cache_dir),
         "cells": records,
     }
+
+
+def cache_counts(records: list[dict], cache_dir) -> dict:
+    """``{"dir", "reused", "ran"}``: the cache directory, the cells taken from it (``cached``)
+    and the cells that ran."""
+    reused = sum(bool(r.get("cached")) for r in records)
+    return {"dir": str(cache_dir), "reused": reused, "ran": len(records) - reused}
 
 
 def cell_text(record: dict) -> str:
@@ -101,4 +112,6 @@ def write_report(report: dict, out_dir: str | Path) -> list[Path]:
     return write_output_files(out_dir, files, ATLAS_OUTPUT)
 
 
-__all__ = ["SYMBOLS", "atlas_report", "cell_text", "markdown_table", "set_label", "write_report"]
+__all__ = [
+    "SYMBOLS", "atlas_report", "cache_counts", "cell_text", "markdown_table", "set_label", "write_report",
+]  # fmt: skip
