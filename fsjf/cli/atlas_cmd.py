@@ -1,8 +1,13 @@
 """``fsjf atlas``: what each scenario can still do after each failure.
 
 Runs every chosen scenario with every chosen failure set (:mod:`fsjf.scenarios.studies.atlas`) on
-local processes (``--jobs``) or a Dask cluster (``--scheduler``), with a progress bar, and
-writes ``atlas.json``, ``atlas.md`` and ``atlas.png`` to ``--out``.
+local processes (``--jobs``) or a Dask cluster (``--scheduler``, ``local`` for one on this
+machine), with a progress bar, and writes ``atlas.json``, ``atlas.md`` and ``atlas.png`` to ``--out``.
+
+Each finished cell is kept in a content-addressed cache (``--cache``, default
+``$XDG_CACHE_HOME/fsjf/atlas`` or ``~/.cache/fsjf/atlas``; :mod:`fsjf.scenarios.studies.atlas_cache`)
+as it finishes: a re-run reuses every cell whose scenario, failure set, planner, robot, budget and
+fsjf code are unchanged, so an interrupted atlas resumes where it stopped (``--no-cache``: run all).
 
 Exit status: 0 when every cell ran (met, missed or infeasible: a missed or infeasible
 cell is an answer of the atlas, not an error, and each missed cell gets one warning line
@@ -33,6 +38,7 @@ from fsjf.scenarios.studies.atlas import (
     build_cells,
     run_atlas,
 )
+from fsjf.scenarios.studies.atlas_cache import CellCache, default_cache_dir
 from fsjf.scenarios.studies.atlas_report import atlas_report, markdown_table, set_label, write_report
 
 
@@ -58,8 +64,22 @@ def register(subparsers) -> None:
     parser.add_argument("--planner", default="auto", metavar="P", help="one of " + ", ".join(PLANNERS))
     parser.add_argument("--jobs", default=None, metavar="J", help="worker processes (default: every core)")
     parser.add_argument(
-        "--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler (tcp://host:8786)"
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="a Dask scheduler (tcp://host:8786), or local: a Dask LocalCluster of --jobs worker "
+        "processes (one thread each), closed afterwards",
     )
+    store = parser.add_mutually_exclusive_group()
+    store.add_argument(
+        "--cache",
+        default=None,
+        metavar="DIR",
+        help="the cell cache, created if missing (default $XDG_CACHE_HOME/fsjf/atlas, else "
+        "~/.cache/fsjf/atlas): a cell stored there is reused, each finished cell is stored as it "
+        "finishes (with a cluster, DIR must be on the workers' filesystem)",
+    )
+    store.add_argument("--no-cache", action="store_true", help="run every cell, store none")
     parser.add_argument(
         "--max-wall-s",
         default=str(DEFAULT_CELL_WALL_S),
@@ -123,12 +143,14 @@ def run(args: argparse.Namespace) -> int:
         robot=args.robot, ee_frame=args.ee_frame, base=base_override(args) or None, max_wall_s=max_wall_s,
     )  # fmt: skip
     out = output_dir(args.out, Path("out") / f"atlas-{args.planner}", ATLAS_OUTPUT)
+    directory = default_cache_dir() if args.cache is None else args.cache
+    cache = None if args.no_cache else CellCache.open(directory, "--cache")
     start = time.perf_counter()
     with executor_from_args(args) as where:
-        records = run_atlas(cells, progress=show_progress(args), **where)
+        records = run_atlas(cells, progress=show_progress(args), cache=cache, **where)
     report = atlas_report(
         records, robot=args.robot or robot.name, planner=args.planner, max_wall_s=max_wall_s,
-        total_wall_s=time.perf_counter() - start,
+        total_wall_s=time.perf_counter() - start, cache_dir=None if cache is None else cache.directory,
     )  # fmt: skip
     written = write_report(report, out)
     if args.json:
@@ -136,6 +158,12 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(markdown_table(report), end="")
         print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr)
+    if report["cache"] is not None:
+        c = report["cache"]
+        print(
+            f"fsjf atlas: {c['reused']} cells reused from the cache {c['dir']}, {c['ran']} ran",
+            file=sys.stderr,
+        )
     for r in records:
         where = f"{r['scenario']}, joints {set_label(r['failure_set'])}"
         if r["status"] == "missed":

@@ -22,6 +22,7 @@ from fsjf.analysis.domain import (
     SAMPLERS,
     SamplingDomain,
 )
+from fsjf.analysis.executors import resolve_jobs
 from fsjf.analysis.sampling import DEFAULT_CHUNK_SIZE, global_indices
 from fsjf.cli.options import (
     add_configuration_options,
@@ -123,8 +124,9 @@ def add_sampling_options(parser: argparse.ArgumentParser, default_samples: int) 
         "--scheduler",
         default=None,
         metavar="ADDRESS",
-        help="run on a Dask cluster (e.g. tcp://host:8786) through Client.get_executor(); "
-        "needs the 'distributed' extra",
+        help="run on a Dask cluster (e.g. tcp://host:8786) through Client.get_executor(), or "
+        "local: start a Dask LocalCluster of --jobs worker processes (one thread each) and close it "
+        "afterwards; needs the 'distributed' extra",
     )
     group.add_argument(
         "--chunk-size",
@@ -245,30 +247,44 @@ def sampling_from_args(args: argparse.Namespace, robot: Robot) -> dict:
     }
 
 
+#: ``--scheduler`` value that starts a Dask LocalCluster on this machine.
+LOCAL_SCHEDULER = "local"
+
+
 @contextlib.contextmanager
 def executor_from_args(args: argparse.Namespace):
     """Yields ``{"executor": ..., "jobs": ...}`` for the evaluation: a Dask executor for
-    ``--scheduler`` (closed afterwards), else local processes (``--jobs``)."""
+    ``--scheduler`` (closed afterwards), else local processes (``--jobs``).
+
+    ``--scheduler local`` starts a :class:`distributed.LocalCluster` of ``--jobs`` worker
+    processes (default: every core), one thread each, and closes it afterwards; any other
+    value is the address of a running scheduler."""
     jobs = None if args.jobs is None else parse_count("--jobs", args.jobs, 1)
     if args.scheduler is None:
         yield {"executor": None, "jobs": jobs}
         return
     try:
-        from distributed import Client
+        from distributed import Client, LocalCluster
     except ImportError as exc:
         raise InvalidArgumentError(
             "--scheduler", args.scheduler, "dask.distributed installed: pip install 'fsjf[distributed]'"
         ) from exc
-    try:
-        client = Client(args.scheduler, timeout=10)
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise InvalidArgumentError(
-            "--scheduler", args.scheduler, f"the address of a reachable Dask scheduler ({exc})"
-        ) from exc
-    try:
+    with contextlib.ExitStack() as stack:
+        if args.scheduler == LOCAL_SCHEDULER:
+            cluster = stack.enter_context(
+                LocalCluster(
+                    n_workers=resolve_jobs(jobs), threads_per_worker=1, processes=True, dashboard_address=None
+                )
+            )
+            client = stack.enter_context(Client(cluster))
+        else:
+            try:
+                client = stack.enter_context(Client(args.scheduler, timeout=10))
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise InvalidArgumentError(
+                    "--scheduler", args.scheduler, f"the address of a reachable Dask scheduler ({exc})"
+                ) from exc
         yield {"executor": client.get_executor(), "jobs": None}
-    finally:
-        client.close()
 
 
 @contextlib.contextmanager

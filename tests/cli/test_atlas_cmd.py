@@ -122,3 +122,56 @@ def test_a_failed_cell_warns_and_exits_1(tmp_path, capsys):
     assert code == 1 and len(warnings) == 2 and all("failed" in w and "q0" in w for w in warnings)
     report = json.loads((out / "atlas.json").read_text())
     assert report["counts"]["failed"] == 2 and "! failed" in (out / "atlas.md").read_text()
+
+
+#: Cells decided before running (infeasible: 2 active joints < 5 task rows), each in ~0.1 s.
+FAST = ["--scenario", "track-ee-and-regulate", "--failures", "1,2,3,4,5;2,3,4,5,6"]
+
+
+def _atlas(options, capsys):
+    code = main(["atlas", *FAST, "--quiet", "--json", *options])
+    captured = capsys.readouterr()
+    return code, json.loads(captured.out) if code == 0 else None, captured.err
+
+
+def test_the_cache_is_reused_and_says_so(tmp_path, capsys):
+    cache = tmp_path / "cache"
+    options = ["--jobs", "1", "--cache", str(cache), "--out", str(tmp_path / "o")]
+    code, first, err = _atlas(options, capsys)
+    assert code == 0 and first["cache"] == {"dir": str(cache), "reused": 0, "ran": 2}, err
+    assert "0 cells reused" in err and len(list(cache.iterdir())) == 2
+    code, second, err = _atlas(options, capsys)
+    assert code == 0 and second["cache"] == {"dir": str(cache), "reused": 2, "ran": 0}, err
+    assert "2 cells reused from the cache" in err
+    assert [c["cached"] for c in second["cells"]] == [True, True]
+    assert [{**c, "cached": False} for c in second["cells"]] == first["cells"]
+
+
+def test_the_default_cache_is_the_xdg_one_and_no_cache_stores_nothing(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    code, report, err = _atlas(["--jobs", "1", "--out", str(tmp_path / "o")], capsys)
+    default = tmp_path / "xdg" / "fsjf" / "atlas"
+    assert code == 0 and report["cache"]["dir"] == str(default) and len(list(default.iterdir())) == 2, err
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "other"))
+    code, report, err = _atlas(["--jobs", "1", "--no-cache", "--out", str(tmp_path / "o")], capsys)
+    assert code == 0 and report["cache"] is None and "reused" not in err
+    assert [c["cached"] for c in report["cells"]] == [False, False] and not (tmp_path / "other").exists()
+
+
+@pytest.mark.parametrize("which", ["file", "under-file", "empty", "both"])
+def test_bad_cache_one_line_exit_2(tmp_path, capsys, which):
+    mine = tmp_path / "mine.txt"
+    mine.write_text("mine")
+    value = {"file": str(mine), "under-file": str(mine / "cache"), "empty": "", "both": str(tmp_path / "c")}
+    options = ["--cache", value[which]] + (["--no-cache"] if which == "both" else [])
+    out = tmp_path / "o"
+    try:
+        code = main(["atlas", *FAST, "--jobs", "1", "--out", str(out), "--quiet", *options])
+    except SystemExit as exc:  # argparse's usage error (one line: main.OneLineErrorParser)
+        code = exc.code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and err[0].startswith("fsjf atlas: error:"), err
+    assert ("--no-cache" if which == "both" else "--cache") in err[0]
+    assert which in ("empty", "both") or value[which] in err[0]
+    assert mine.read_text() == "mine" and not out.exists() and not (tmp_path / "c").exists()
+
