@@ -175,3 +175,28 @@ def test_bad_cache_one_line_exit_2(tmp_path, capsys, which):
     assert which in ("empty", "both") or value[which] in err[0]
     assert mine.read_text() == "mine" and not out.exists() and not (tmp_path / "c").exists()
 
+
+def test_process_pool_and_local_dask_cluster_give_the_same_atlas(short_regulate, tmp_path, capsys):
+    """One real cell (joint 1 of the 4 s regulate-passive: met) and two decided before running
+    (2 active joints < 5 passive rows); each worker stores its cells in the cache as they finish."""
+    pytest.importorskip("distributed")
+    reports = {}
+    for name, where in (("pool", []), ("dask", ["--scheduler", "local"])):
+        cache = tmp_path / f"cache-{name}"
+        code = main(
+            ["atlas", "--scenario", str(short_regulate), "--failures", "1;1,2,3,4,5;2,3,4,5,6", "--jobs", "2", *where, "--cache", str(cache),
+             "--out", str(tmp_path / name), "--quiet"]
+        )  # fmt: skip
+        err = capsys.readouterr().err
+        assert code == 0, err
+        reports[name] = json.loads((tmp_path / name / "atlas.json").read_text())
+        assert reports[name]["cache"] == {"dir": str(cache), "reused": 0, "ran": 3}
+        assert len(list(cache.iterdir())) == 3  # stored by the workers
+    untimed = ("wall_s", "cpu_s")
+    for report in reports.values():
+        for key in ("total_wall_s", "slowest_cell", "cache"):
+            report.pop(key)
+        report["cells"] = [{k: v for k, v in c.items() if k not in untimed} for c in report["cells"]]
+    assert reports["pool"] == reports["dask"]
+    statuses = [c["status"] for c in reports["pool"]["cells"]]
+    assert statuses == ["met", "infeasible", "infeasible"], statuses
