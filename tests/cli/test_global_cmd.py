@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import argparse
 import json
+import os
 
 import pytest
 from conftest import ssrms_urdf_with_limits
 
 from fsjf.cli import main
+from fsjf.cli.global_cmd import executor_from_args
 from fsjf.coupling.indices import INDEX_NAMES
 
 FAST = ["--samples", "128", "--jobs", "1"]
@@ -139,3 +142,16 @@ def test_global_reports_the_domain_used_and_stays_inside_it(capsys, tmp_path):
     assert [(j["min_deg"], j["max_deg"], j["source"]) for j in joints] == [(-180.0, 180.0, "default")] * 7
     code, out, err = run(capsys, [*common, "--joint-range-deg", "20,30"])
     assert code == 2 and out == "" and err.count("\n") == 1 and "joint 2 range" in err
+
+
+def test_scheduler_local_starts_a_local_cluster_and_closes_it():
+    """``--scheduler local`` (``fsjf global``, ``fsjf atlas``, ...): a Dask LocalCluster of
+    --jobs worker processes, one thread each, closed afterwards."""
+    distributed = pytest.importorskip("distributed")
+
+    with executor_from_args(argparse.Namespace(jobs="2", scheduler="local")) as where:
+        client = distributed.default_client()
+        assert where["jobs"] is None and sorted(client.nthreads().values()) == [1, 1]
+        assert os.getpid() not in set(client.run(os.getpid).values())  # worker processes
+        assert where["executor"].submit(pow, 2, 10).result() == 1024
+    assert client.status == "closed"

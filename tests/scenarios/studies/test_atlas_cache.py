@@ -6,10 +6,10 @@ import dataclasses
 import json
 
 import pytest
+from fsjf.robots import ssrms_urdf_path
 
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.model import load_robot
-from fsjf.robots import ssrms_urdf_path
 from fsjf.scenarios.spec import load_scenario
 from fsjf.scenarios.studies import atlas_cache
 from fsjf.scenarios.studies.atlas import build_cells, run_atlas, run_cell
@@ -52,7 +52,9 @@ def test_key_changes_with_each_ingredient_and_only_then(tmp_path, monkeypatch):
     sc = cell.scenario
     mass_urdf = ssrms_urdf_path().read_text()
     copies = [tmp_path / "a" / "arm.urdf", tmp_path / "b" / "other.urdf", tmp_path / "c" / "arm.urdf"]
-    for path, text in zip(copies, [mass_urdf, mass_urdf, mass_urdf.replace('<mass value="', '<mass value="1')]):
+    for path, text in zip(
+        copies, [mass_urdf, mass_urdf, mass_urdf.replace('<mass value="', '<mass value="1')], strict=True
+    ):
         path.parent.mkdir()
         path.write_text(text)
     assert mass_urdf.count('<mass value="') >= 1
@@ -158,13 +160,19 @@ def test_a_failed_cell_is_not_stored_and_runs_again(tmp_path):
     run_atlas([bad, good], jobs=1, cache=cache, cell_fn=again)
     assert again.calls == [bad.failure_set, good.failure_set]
     path = cache.path(cell_key(bad))  # a failed record put there by hand is not trusted either
-    path.write_text(json.dumps({"format": atlas_cache.CACHE_FORMAT, "key": cell_key(bad), "record": records[0]}))
+    path.write_text(
+        json.dumps({"format": atlas_cache.CACHE_FORMAT, "key": cell_key(bad), "record": records[0]})
+    )
     assert cache.load(cell_key(bad)) is None
 
 
 def test_open_refuses_what_is_not_a_writable_directory(tmp_path):
     (tmp_path / "file").write_text("mine")
-    for bad, why in (("", "a directory path"), (tmp_path / "file", "not one"), (tmp_path / "file" / "x", "create")):
+    for bad, why in (
+        ("", "a directory path"),
+        (tmp_path / "file", "not one"),
+        (tmp_path / "file" / "x", "create"),
+    ):
         with pytest.raises(InvalidArgumentError, match=why) as info:
             CellCache.open(bad, "--cache")
         assert "--cache" in str(info.value) and str(bad) in str(info.value)
