@@ -24,7 +24,7 @@ import sys
 import time
 from pathlib import Path
 
-from fsjf.cli.global_cmd import executor_from_args
+from fsjf.cli.global_cmd import SCHEDULER_HELP, executor_from_args
 from fsjf.cli.options import add_robot_options, base_override, output_dir, robot_from_args
 from fsjf.cli.progress import show_progress
 from fsjf.cli.run_verdict import parse_wall_s
@@ -63,13 +63,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument("--planner", default="auto", metavar="P", help="one of " + ", ".join(PLANNERS))
     parser.add_argument("--jobs", default=None, metavar="J", help="worker processes (default: every core)")
-    parser.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="a Dask scheduler (tcp://host:8786), or local: a Dask LocalCluster of --jobs worker "
-        "processes (one thread each), closed afterwards",
-    )
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS", help=SCHEDULER_HELP)
     store = parser.add_mutually_exclusive_group()
     store.add_argument(
         "--cache",

@@ -44,6 +44,14 @@ from fsjf.robot.model import Robot
 from fsjf.robot.robot_spec import RobotSpec, cached_robot
 
 DEFAULT_SAMPLES = 16384
+#: ``--scheduler`` value that starts a Dask LocalCluster on this machine.
+LOCAL_SCHEDULER = "local"
+#: Help of every ``--scheduler`` option (:func:`executor_from_args`).
+SCHEDULER_HELP = (
+    "run on a Dask cluster (e.g. tcp://host:8786) through Client.get_executor(), or "
+    f"{LOCAL_SCHEDULER}: start a Dask LocalCluster of --jobs worker processes (one thread each) and "
+    "close it afterwards; needs the 'distributed' extra"
+)
 
 
 def register(subparsers) -> None:
@@ -124,9 +132,7 @@ def add_sampling_options(parser: argparse.ArgumentParser, default_samples: int) 
         "--scheduler",
         default=None,
         metavar="ADDRESS",
-        help="run on a Dask cluster (e.g. tcp://host:8786) through Client.get_executor(), or "
-        "local: start a Dask LocalCluster of --jobs worker processes (one thread each) and close it "
-        "afterwards; needs the 'distributed' extra",
+        help=SCHEDULER_HELP,
     )
     group.add_argument(
         "--chunk-size",
@@ -245,10 +251,6 @@ def sampling_from_args(args: argparse.Namespace, robot: Robot) -> dict:
         "chunk_size": parse_count("--chunk-size", args.chunk_size, 1, MAX_CHUNK_SIZE),
         "domain": domain_from_args(args, robot),
     }
-
-
-#: ``--scheduler`` value that starts a Dask LocalCluster on this machine.
-LOCAL_SCHEDULER = "local"
 
 
 @contextlib.contextmanager
