@@ -176,16 +176,18 @@ def test_bad_cache_one_line_exit_2(tmp_path, capsys, which):
     assert mine.read_text() == "mine" and not out.exists() and not (tmp_path / "c").exists()
 
 
-def test_process_pool_and_local_dask_cluster_give_the_same_atlas(short_regulate, tmp_path, capsys):
-    """One real cell (joint 1 of the 4 s regulate-passive: met) and two decided before running
-    (2 active joints < 5 passive rows); each worker stores its cells in the cache as they finish."""
+def test_process_pool_and_local_dask_cluster_give_the_same_atlas(tmp_path, capsys):
+    """Three cells decided before running (2 active joints < 5 task rows), to keep it cheap: the
+    cost is the cluster's start and its workers' imports (~15 s on 2 busy cores); a real cell
+    adds ~5 s per run (a real cell on Dask: test_atlas.test_dask_executor_gives_the_serial_atlas).
+    Each worker stores its cells in the cache as they finish."""
     pytest.importorskip("distributed")
     reports = {}
     for name, where in (("pool", []), ("dask", ["--scheduler", "local"])):
         cache = tmp_path / f"cache-{name}"
         code = main(
-            ["atlas", "--scenario", str(short_regulate), "--failures", "1;1,2,3,4,5;2,3,4,5,6", "--jobs", "2", *where, "--cache", str(cache),
-             "--out", str(tmp_path / name), "--quiet"]
+            ["atlas", "--scenario", "track-ee-and-regulate", "--failures", "1,2,3,4,5;2,3,4,5,6;1,3,4,5,7",
+             "--jobs", "2", *where, "--cache", str(cache), "--out", str(tmp_path / name), "--quiet"]
         )  # fmt: skip
         err = capsys.readouterr().err
         assert code == 0, err
@@ -199,4 +201,4 @@ def test_process_pool_and_local_dask_cluster_give_the_same_atlas(short_regulate,
         report["cells"] = [{k: v for k, v in c.items() if k not in untimed} for c in report["cells"]]
     assert reports["pool"] == reports["dask"]
     statuses = [c["status"] for c in reports["pool"]["cells"]]
-    assert statuses == ["met", "infeasible", "infeasible"], statuses
+    assert statuses == ["infeasible"] * 3, statuses
