@@ -42,6 +42,17 @@ def as_finite_array(name: str, value: Any, shape: tuple[int, ...] | None = None)
     return arr
 
 
+def check_gain(name: str, value: Any) -> float:
+    """A finite controller gain >= 0, as a float (its unit is the caller's)."""
+    try:
+        gain = float(value)
+    except (TypeError, ValueError):
+        gain = float("nan")
+    if not np.isfinite(gain) or gain < 0.0:
+        raise InvalidArgumentError(name, value, "a finite gain >= 0")
+    return gain
+
+
 #: Range of masses accepted [kg]: from a gram's millionth to ten times a space station
 #: squared; outside it the dynamics overflow or underflow double precision.
 MASS_RANGE_KG = (1e-9, 1e12)

@@ -29,7 +29,7 @@ from fsjf.coupling.partition import Partition
 from fsjf.coupling.second_order import active_elimination
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.model import Robot
-from fsjf.validation import as_finite_array
+from fsjf.validation import as_finite_array, check_gain
 
 Reference = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
@@ -64,13 +64,8 @@ class PassivePD:
     def __post_init__(self) -> None:
         check_form(self.form)
         self.partition.check_robot(self.robot)
-        for name, gain in (("kp", self.kp), ("kd", self.kd)):
-            try:
-                ok = np.isfinite(float(gain)) and float(gain) >= 0
-            except (TypeError, ValueError):
-                ok = False
-            if not ok:
-                raise InvalidArgumentError(name, gain, "a finite gain >= 0")
+        for name in ("kp", "kd"):
+            check_gain(name, getattr(self, name))
         p, a = len(self.partition.passive), len(self.partition.active)
         if p > a:
             raise InvalidArgumentError(

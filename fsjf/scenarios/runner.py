@@ -16,7 +16,8 @@
   :mod:`fsjf.motion.task_pd` on the scenario's rows, tracking its reference or an OCP plan
   (:mod:`fsjf.scenarios.planners.task_pd_task`); ``summary["task_pd"]`` holds its gains, damping and
   what its singularity monitor saw.  The exact/paper branch is :mod:`fsjf.scenarios.planners.first_order_task`.
-- ``kind = "pd"``: the PD law of eq 82 (``planner`` picks eq 56 or eq 49 for M_PA, C_PA)
+- ``kind = "pd"``: the PD law of eq 82 (``planner`` picks eq 56 or eq 49 for M_PA, C_PA;
+  ``auto`` adds eq 78's joint-range null-space term, :mod:`~fsjf.scenarios.planners.pd_task`)
   run closed loop in the torque-driven simulator; compared with the closed-form
   solution of ``e'' + K_D e' + K_P e = 0``.
 
@@ -52,13 +53,12 @@ from fsjf.scenarios.joint_inputs import (  # noqa: F401  (initial_configuration:
     with_overrides,
 )
 from fsjf.scenarios.limit_targets import judge_limits
-from fsjf.scenarios.pd_summary import pd_summary
 from fsjf.scenarios.planners.first_order_task import run_first_order
 from fsjf.scenarios.planners.ocp_task import run_ocp
+from fsjf.scenarios.planners.pd_task import run_pd_task
 from fsjf.scenarios.planners.planner_choice import PLANNERS, choose_planner_with_plan
 from fsjf.scenarios.planners.task_pd_task import run_task_pd
 from fsjf.scenarios.planners.task_reference import build_task as _build_task
-from fsjf.scenarios.planners.task_reference import constant_reference as _constant
 from fsjf.scenarios.planners.task_reference import sample_trajectory, scenario_first_order_plan
 from fsjf.scenarios.spec import Scenario, as_scenario
 from fsjf.scenarios.targets import apply_verdict, failure_set_text, judge_task, scenario_targets, target_entry
@@ -116,10 +116,14 @@ SAMPLES_PER_S = 30
 NOT_RUN_STATUS = -4
 
 
-def _run_pd(robot, partition, q0, duration, reference, kp, kd, form, name, null_damping=0.0, clock=None):
+def _run_pd(
+    robot, partition, q0, duration, reference, kp, kd, form, name, damping=0.0, clock=None, zeta=None
+):
+    """Eq 82 closed loop; eq 78's zeta is ``zeta(t, q, v)`` if given, else ``-damping thetadot_A``."""
     active = partition.active_indices
-    null_space = None if null_damping == 0.0 else (lambda t, q, v: -null_damping * v[active])
-    controller = PassivePD(robot, partition, reference, kp=kp, kd=kd, form=form, null_space=null_space)
+    if zeta is None and damping != 0.0:
+        zeta = lambda t, q, v: -damping * v[active]  # noqa: E731
+    controller = PassivePD(robot, partition, reference, kp=kp, kd=kd, form=form, null_space=zeta)
     t_eval = np.linspace(0.0, duration, int(round(duration * SAMPLES_PER_S)) + 1)
     return simulate_torque(
         robot,
@@ -263,17 +267,11 @@ def run_scenario(
     plan_effort = None
     summary: dict = {}
 
-    if scenario.kind == "pd":
-        reference = _constant(targets_si)
-        kp, kd = scenario.pd["kp"], scenario.pd["kd"]
-        null_damping = scenario.pd.get("null_space_damping", 0.0)
-        physics = _run_pd(
-            robot, partition, q0, duration, reference, kp, kd, planner, scenario.name, null_damping, clock
-        )
-        method = f"second-order PD (eq 82) with {'eq 56 (exact)' if planner == 'exact' else 'eq 49 (paper)'}"
-        if null_damping:
-            method += f" and eq 78's null-space term zeta = -{null_damping} thetadot_A"
-        summary["pd"] = pd_summary(robot, partition, physics, q0, targets_si, scenario.pd)
+    if scenario.kind == "pd":  # auto: with eq 78's joint-range term (planners.pd_task)
+        physics, reference, method, summary["pd"] = run_pd_task(
+            robot, partition, scenario, q0, targets_si, planner, requested == "auto",
+            lambda *args, **kw: _run_pd(*args, clock=clock, **kw),
+        )  # fmt: skip
     elif planner == "ocp":
         rows, task_velocity, reference, trajectory = _build_task(robot, partition, scenario, q0)
         first_order = None

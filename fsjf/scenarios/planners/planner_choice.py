@@ -10,6 +10,7 @@ from fsjf.coupling.first_order import NoExactFirstOrderRelation, first_order_cou
 from fsjf.coupling.partition import Partition
 from fsjf.motion.first_order_planner import Plan
 from fsjf.robot.model import Robot
+from fsjf.scenarios.planners.pd_task import AUTO_PD_REASON
 from fsjf.scenarios.planners.task_reference import build_task, sample_trajectory, scenario_first_order_plan
 from fsjf.scenarios.spec import Scenario
 from fsjf.scenarios.targets import judge_task, scenario_targets
@@ -72,7 +73,8 @@ def choose_planner(
         for the exact plan); ``("ocp", why)`` otherwise: the constrained optimal-control
         plan (hard joint range, ee tube and terminal targets,
         :mod:`fsjf.scenarios.planners.ocp_hard`).
-        PD scenarios keep their PD law (``"exact"``, eq 56).
+        PD scenarios keep their PD law (``"exact"``, eq 56), with eq 78's joint-range
+        null-space term (:mod:`fsjf.scenarios.planners.pd_task`).
 
     ``task-pd`` is never chosen: it met regulate-passive (joints 1 and 4) but diverged at a
     dynamic singularity of its row stack on track-ee-and-regulate with joint 4 passive
@@ -88,7 +90,7 @@ def choose_planner_with_plan(
     check the joint ranges (``None`` where it made none; the joint-limit weighted one where
     that is the plan chosen), so the caller need not plan again."""
     if scenario.kind == "pd":
-        return "exact", "a PD scenario: its task is the PD law of eq 82 (eq 56, exact)", None
+        return "exact", AUTO_PD_REASON, None
     if tau_max is not None or "tau_max_Nm" in scenario.ocp:
         return "ocp", "a torque bound is asked for, which a first-order plan cannot honour", None
     check = first_order_coupling(robot, partition, q0, "exact")
