@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fsjf.errors import InvalidInertiaError, InvalidMassError, NonFiniteError, ShapeError
-from fsjf.validation import as_finite_array, check_inertia, check_mass
+from fsjf.validation import as_finite_array, check_gain, check_inertia, check_mass
 
 
 def test_as_finite_array():
@@ -16,6 +16,15 @@ def test_as_finite_array():
         as_finite_array("x", [1, 2, 3], (2,))
     with pytest.raises(NonFiniteError, match=r"index \[1\]"):
         as_finite_array("x", [1, np.inf])
+
+
+def test_gain():
+    from fsjf.errors import InvalidArgumentError
+
+    assert check_gain("kp", "0.5") == 0.5 and check_gain("kd", 0) == 0.0
+    for bad in (-1e-9, np.nan, np.inf, "abc", None):
+        with pytest.raises(InvalidArgumentError, match="kp.*a finite gain >= 0"):
+            check_gain("kp", bad)
 
 
 def test_mass_and_inertia():

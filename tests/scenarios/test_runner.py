@@ -108,9 +108,10 @@ def test_cli_run_writes_outputs(tmp_path):
     )
     summary = json.loads(proc.stdout)
     missed = [e["name"] for e in summary["task"] if not e["met"]]
-    # eq 82 leaves the active joints free: joint 2 turns past the paper's [-180, 180] deg range
-    assert missed == ["joint_position_limits"] and summary["task_met"] is False
-    assert proc.returncode == 1 and proc.stderr.count("warning") == 1, proc.stderr
+    # auto adds eq 78's joint-range term to eq 82: every joint stays in its range (the paper's
+    # law, --planner exact, turns joint 2 to -361 deg: tests/scenarios/planners/test_pd_task.py)
+    assert missed == [] and summary["task_met"] is True and summary["planner_requested"] == "auto"
+    assert proc.returncode == 0 and "warning" not in proc.stderr, proc.stderr
     for key in (
         "scenario",
         "planner",

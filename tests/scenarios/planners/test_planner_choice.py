@@ -139,7 +139,8 @@ def test_other_reasons_and_the_switch_that_skips_the_limit_check():
     assert picked == "ocp" and "no exact first-order plan" in why
     s = load_scenario("pd-regulate")
     robot, partition, q0 = scenario_setup(s)
-    assert choose_planner(robot, partition, s, q0)[0] == "exact"
+    picked, why = choose_planner(robot, partition, s, q0)
+    assert picked == "exact" and "joint-range null-space term" in why  # eq 82 + eq 78 under auto
     s = load_scenario("regulate-fixed-attitude")
     robot, partition, q0 = scenario_setup(s)
     assert choose_planner(robot, partition, s, q0, tau_max=0.5)[0] == "ocp"
