@@ -39,8 +39,8 @@ Schema (every scenario)::
                                   (fsjf.motion.task_pd.TaskPD)
     [pd]    (kind = "pd")         passive_target_deg (or passive_target with units), kp [1/s^2],
                                   kd [1/s], settle_band_deg (settle_band_m for a prismatic joint),
-                                  null_space_damping (eq 78's zeta = -c thetadot_A; default 0,
-                                  eq 82 as printed)
+                                  null_space_damping (eq 78's zeta = -c thetadot_A; default 0:
+                                  eq 82 as printed; auto's joint-range term's c, planners.pd_task)
     [targets]                     tolerances (> 0) of the targets the physics must meet
                                   (see TARGET_KEYS; :mod:`fsjf.scenarios.targets` judges them):
                                   the task implies its targets, with default tolerances where

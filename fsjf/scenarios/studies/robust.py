@@ -237,7 +237,7 @@ def smc_design(study: RobustStudy) -> dict:
 
 
 def build_controller(kind: str, robot, partition: Partition, scenario: Scenario, design: dict | None):
-    """The controller ``kind`` on the nominal ``robot`` (``pd`` as :mod:`fsjf.scenarios.runner` builds it;
+    """The controller ``kind`` on the nominal ``robot`` (``pd`` as ``fsjf run --planner exact`` builds it;
     ``smc`` from ``design``, :func:`smc_design`, its null-space damping included)."""
     reference = constant_reference(passive_targets_si(robot, scenario))
     null_damping = scenario.pd.get("null_space_damping", 0.0)
