@@ -46,6 +46,12 @@ WARM_VELOCITY_WEIGHT = 1e3
 #: ADMM meets bounds to ~1e-6 (measured 8e-7 m on the ee box); 1e-5 (10 um, 6e-4 deg) is far
 #: inside every margin (0.1 deg on the range, 45 % of the tube).
 FEASIBILITY_TOLERANCE = 1e-5
+#: A CSQP iterate whose dynamics gap norm (L1 over the knots) is above this is not a
+#: trajectory of the dynamics, so it is not feasible, whatever its states meet (measured: a
+#: feasible plan's is ~1e-11; a failed 30-knot solve of track-ee-and-regulate stopped at
+#: 0.18, and its execution left it; regulate-fixed-attitude with joint 5 stopped with every
+#: state bound met but gaps of 1.6, and its execution crossed joint 2's limit).
+GAP_TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -92,8 +98,9 @@ class CsqpOptions:
 class CsqpStatus(OcpStatus):
     """:class:`OcpStatus` of a CSQP solve, plus its own measures.
 
-    ``converged``: the KKT test passed *and* the plan meets every constraint
-    (``feasible``).  ``iterations``: SQP iterations; ``qp_iterations``: ADMM iterations
+    ``converged``: the KKT test passed *and* the plan is ``feasible``: it meets every
+    constraint (:data:`FEASIBILITY_TOLERANCE`) and its dynamics gaps are closed
+    (:data:`GAP_TOLERANCE`).  ``iterations``: SQP iterations; ``qp_iterations``: ADMM iterations
     of the last QP; ``kkt``: the KKT residual; ``constraint_norm`` and ``gap_norm``: the
     solver's constraint-violation and dynamics-gap norms (L1 sums over the knots);
     ``violations``: :func:`~fsjf.motion.ocp_constraints.plan_violations` of the plan;
@@ -181,12 +188,14 @@ def plan_ocp_constrained(
     violations = plan_violations(robot, xs, us, task, hard, tau_lb, tau_ub)
     worst_name = max((k for k in violations if k != "ee_path_norm_m"), key=violations.get)
     worst = violations[worst_name]
-    feasible = worst <= FEASIBILITY_TOLERANCE
+    feasible = worst <= FEASIBILITY_TOLERANCE and gnorm <= GAP_TOLERANCE
     facts = f"KKT {kkt:.2e}, constraint norm {cnorm:.2e}, gap norm {gnorm:.2e}, {qp} QP iterations"
     if kkt_met and feasible:
         message = f"CSQP converged in {iters} iterations ({facts})"
-    elif kkt_met:
+    elif kkt_met and worst > FEASIBILITY_TOLERANCE:
         message = f"CSQP met its KKT test in {iters} iterations but the plan breaks {worst_name} by {worst:.3g} ({facts})"
+    elif kkt_met:
+        message = f"CSQP met its KKT test in {iters} iterations but its dynamics gaps are open ({facts})"
     elif timed_out:
         message = f"CSQP stopped by the wall-time budget {options.max_wall_s:g} s after {iters} iterations ({facts})"
     else:
@@ -269,6 +278,7 @@ def plan_two_stage(
 
 __all__ = [
     "FEASIBILITY_TOLERANCE",
+    "GAP_TOLERANCE",
     "WARM_VELOCITY_WEIGHT",
     "CsqpOptions",
     "CsqpStatus",

@@ -53,7 +53,13 @@ import numpy as np
 
 from fsjf.coupling.partition import Partition
 from fsjf.motion.ocp import OcpPlan, OcpTask
-from fsjf.motion.ocp_constrained import FEASIBILITY_TOLERANCE, CsqpOptions, TwoStagePlan, plan_two_stage
+from fsjf.motion.ocp_constrained import (
+    FEASIBILITY_TOLERANCE,
+    GAP_TOLERANCE,
+    CsqpOptions,
+    TwoStagePlan,
+    plan_two_stage,
+)
 from fsjf.motion.ocp_constraints import HardConstraints, joint_box, plan_violations
 from fsjf.robot.model import Robot
 from fsjf.scenarios.limit_targets import scenario_limits
@@ -65,10 +71,6 @@ from fsjf.scenarios.targets import DEFAULT_TOLERANCES
 PAPER_RANGE_RAD = (-math.pi, math.pi)
 #: Joint-rate bound [rad/s] (29 deg/s) where neither the scenario nor the robot gives one.
 DEFAULT_RATE_BOUND_RAD_S = 0.5
-#: A CSQP iterate whose dynamics gap norm (L1 over the knots) is above this is not a
-#: trajectory of the dynamics, and never runs (measured: a feasible plan's is ~1e-11; a
-#: failed 30-knot solve of track-ee-and-regulate stopped at 0.18, and its execution left it).
-GAP_TOLERANCE = 1e-6
 #: How the warning of a constrained solve without a feasible plan begins.
 NO_FEASIBLE_PLAN = "the constrained OCP found no plan that meets every hard constraint"
 
@@ -186,6 +188,12 @@ class HardPlan:
     soft_violations: dict
     choice: str | None = None
     tube: TubeSearch | None = None
+
+    @property
+    def wall_s(self) -> float:
+        """Wall time [s] of both stages and the tube search."""
+        tube = 0.0 if self.tube is None else sum(a["wall_s"] for a in self.tube.attempts)
+        return self.stages.wall_s + tube
 
     def smallest_feasible_tube_m(self) -> float | None:
         """The smallest ee path tube [m] with a feasible plan: the task's own tolerance where

@@ -63,7 +63,7 @@ import numpy as np
 
 from fsjf.coupling.partition import Partition
 from fsjf.motion.ocp import OcpPlan, OcpTask, OcpWeights, plan_ocp
-from fsjf.motion.ocp_constrained import MIN_STAGE_WALL_S
+from fsjf.motion.ocp_constrained import MIN_STAGE_WALL_S, CsqpOptions
 from fsjf.motion.reachability import check_ee_reachability
 from fsjf.robot.model import Robot
 from fsjf.scenarios.joint_inputs import passive_targets_si
@@ -88,6 +88,11 @@ DEFAULT_MAX_WALL_S = 120.0
 #: keeps them), so that a refinement of a default-sized task costs one more default solve.
 REFINE_VELOCITY_BOUND_RAD_S = 0.5
 REFINE_MAX_KNOTS = DEFAULT_KNOTS
+#: The share of the OCP's wall-time budget (``[ocp] max_wall_s``) that the constrained solve
+#: (both stages and the tube search) may use; the rest is kept for the soft-only fallback
+#: where it finds no plan (measured in the singles atlas at 60 s a cell: with the whole
+#: budget, failed constrained solves left the fallback 1 s and its plan was never run).
+CONSTRAINED_SHARE = 0.6
 #: How the warning of an OCP solve that did not converge begins.
 NOT_CONVERGED = "the OCP solve did not converge"
 #: Wall-time budget [s] of the execution on the physics (a diverging feedback run is stiff):
@@ -241,7 +246,8 @@ def plan_scenario_ocp(
         (notes if reach.feasible else warnings).append(f"reachability: {reach.reason}")
     warm, hard = None, None
     if constrained:
-        hard = plan_hard(robot, partition, scenario, q0, task)
+        share = None if task.max_wall_s is None else CONSTRAINED_SHARE * task.max_wall_s
+        hard = plan_hard(robot, partition, scenario, q0, task, options=CsqpOptions(max_wall_s=share))
         if hard.feasible:
             plan, task = hard.plan, hard.plan.task
             defects = knot_defects(robot, partition, plan)
@@ -274,7 +280,7 @@ def plan_scenario_ocp(
             warm = warm_start_from(first_order, task, len(partition.active))
             notes.append("OCP warm-started from the exact first-order plan")
         if hard is not None and task.max_wall_s is not None:  # the fallback shares the budget
-            left = max(task.max_wall_s - hard.stages.wall_s, MIN_STAGE_WALL_S)
+            left = max(task.max_wall_s - hard.wall_s, MIN_STAGE_WALL_S)
             task = dataclasses.replace(task, max_wall_s=left)
         plan = plan_ocp(robot, partition, q0, v0, task, warm_start=warm)
         defects = knot_defects(robot, partition, plan)

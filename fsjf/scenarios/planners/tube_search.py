@@ -24,7 +24,9 @@ How an operator reads the answer (``summary["ocp"]["smallest_feasible_tube_m"]``
   cap, a constraint never met), or that the wall-time budget ran out first.
 
 The factors are a ladder, not a bisection: each rung costs a CSQP solve (1-40 s at 50-100
-knots), and the three rungs tell an operator the order of magnitude the task needs.
+knots), and the three rungs tell an operator the order of magnitude the task needs.  Each
+rung has the whole SQP iteration cap: capped at 25, the 5 x rung of a 0.2 mm tube on 20
+knots (feasible at 50 iterations) ended with gaps of 3.6.
 """
 
 from __future__ import annotations

@@ -23,10 +23,10 @@ The failure set replaces the scenario's ``passive`` list; the scenario's passive
 when one value for all its passive joints (every shipped scenario: -30 or 0 deg), is
 given to each joint of the set.  Cells are independent: each loads its own robot, so the
 atlas is the same for any executor or job count (wall and CPU times aside), except for a
-cell stopped by its wall-time budget (``max_wall_s``, shared by its simulations and its
-OCP solve, and given again to the OCP plan's execution on the physics, so an OCP cell
-takes at most about twice it): where it stops depends on the machine's speed, and its
-reason says so.
+cell stopped by its wall-time budget (``max_wall_s``: the OCP solve's, and given again to
+the OCP plan's execution on the physics; the run's simulations and solve together get
+:data:`RUN_BUDGET_FACTOR` = 2 x it, so a cell takes at most about twice it): where it
+stops depends on the machine's speed, and its reason says so.
 """
 
 from __future__ import annotations
@@ -70,6 +70,10 @@ REASONS = {
 #: Task rows of each eq 42 row group (``passive``: one per passive joint).
 ROW_SIZES = {"base_linear": 3, "base_angular": 3, "ee_linear": 3, "ee_angular": 3}
 DEFAULT_CELL_WALL_S = 60.0  #: wall-time budget of one cell [s] (``fsjf atlas --max-wall-s``)
+#: A cell's run may take this many times its budget: the OCP solve has the budget, and the
+#: execution of its plan the budget again (measured: a solve that used its whole budget left
+#: an execution sharing it 1e-9 s, and the cell was judged on a run stopped at t = 0).
+RUN_BUDGET_FACTOR = 2.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -146,7 +150,7 @@ def _shown(entry: dict) -> str:
 _UNKNOWN = (
     "planner", "planner_reason", "worst_target", "worst_ratio", "peak_active_torque_Nm", "solver_iterations",
     "worst_task_ratio", "limits_met", "task_rows", "reason", "error", "wall_s", "cpu_s",
-    "smallest_feasible_tube_m", "tube_tolerance_m",
+    "smallest_feasible_tube_m", "tube_tolerance_m", "tube_search_stopped",
 )  # fmt: skip
 
 
@@ -254,9 +258,10 @@ def _judged(cell: AtlasCell) -> dict:
     if gap is not None:
         reason = f"{REASONS['no_plan']}: {gap}"
         return _record(cell, "missed", reason=reason, reason_kinds=["no_plan"], task_rows=rows)
+    run_wall = None if cell.max_wall_s is None else RUN_BUDGET_FACTOR * cell.max_wall_s
     s = run_scenario(
         cell.scenario, cell.planner, robot=cell.robot, ee_frame=cell.ee_frame, base=cell.base,
-        max_wall_s=cell.max_wall_s, ocp_overrides={"execution_max_wall_s": cell.max_wall_s},
+        max_wall_s=run_wall, ocp_overrides={"execution_max_wall_s": cell.max_wall_s},
     ).summary  # fmt: skip
     status, kinds, reasons = classify(s)
     entries = s.get("task", [])
@@ -268,6 +273,7 @@ def _judged(cell: AtlasCell) -> dict:
     if ocp.get("constrained") and "ee_path_deviation" in {e["name"] for e in entries}:
         extra["smallest_feasible_tube_m"] = ocp.get("smallest_feasible_tube_m")
         extra["tube_tolerance_m"] = (ocp.get("constraints") or {}).get("ee_path_tolerance_m")
+        extra["tube_search_stopped"] = ocp.get("tube_search_stopped")
     return _record(
         cell, status, planner=s["planner"], planner_reason=s.get("planner_reason"), worst_target=name,
         worst_ratio=worst, peak_active_torque_Nm=s["peak_active_torque_Nm"],

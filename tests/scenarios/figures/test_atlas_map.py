@@ -69,6 +69,8 @@ def test_a_missed_cell_shows_its_smallest_feasible_tube_in_centimetres():
     missed = {**_cell("a", (1,), "missed", 3.0, kinds=["missed"]), "planner": "ocp", "tube_tolerance_m": 0.01}
     assert cell_note({**missed, "smallest_feasible_tube_m": 0.05}) == "ocp feasible at 5 cm"
     assert cell_note({**missed, "smallest_feasible_tube_m": None}) == "ocp no tube feasible"
+    cut = {**missed, "smallest_feasible_tube_m": None, "tube_search_stopped": "the budget ran out"}
+    assert cell_note(cut) == "ocp tube search cut by budget"
     # the task's own tube was feasible (the miss is elsewhere), or the cell was met: no note
     assert cell_note({**missed, "smallest_feasible_tube_m": 0.01}) == "ocp"
     met = {**_cell("a", (1,), "met", 0.5), "planner": "ocp", "tube_tolerance_m": 0.01}
