@@ -18,9 +18,7 @@ exact float repr) of :func:`key_content`, which holds everything that decides th
   and bytes: any code or shipped-scenario change gives new keys; computed once per process),
   and the versions of the numerical libraries the cells run on.
 
-A ``failed`` cell (it raised, or its worker died) is never stored, so it runs again; nor is a
-cell stopped by its wall-time budget (``reason_kinds`` holds ``"budget"``): where it stops
-depends on the machine's speed and load, so it runs again too.  A cache
+A ``failed`` cell (it raised, or its worker died) is never stored, so it runs again.  A cache
 file that cannot be read, is not one of these files, or stores another key than its name is
 ignored and its cell recomputed (one warning line on stderr), never trusted.  The cache
 writes ``<key>.json`` files (and their temporary files) and nothing else: it never removes a
@@ -195,10 +193,9 @@ class CellCache:
         return None
 
     def store(self, key: str, record: dict) -> bool:
-        """Write ``record`` under ``key`` (atomically); a failed cell, or one stopped by its
-        wall-time budget, is not stored (module docstring).  Whether it was written: a write
-        that fails warns and leaves the cell's result alone."""
-        if record.get("status") == "failed" or "budget" in (record.get("reason_kinds") or ()):
+        """Write ``record`` under ``key`` (atomically); a failed cell is not stored.  Whether it
+        was written: a write that fails warns and leaves the cell's result alone."""
+        if record.get("status") == "failed":
             return False
         stored = {"format": CACHE_FORMAT, "key": key, "record": record}
         try:

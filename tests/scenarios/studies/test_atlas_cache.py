@@ -186,13 +186,3 @@ def test_default_cache_dir_follows_xdg(tmp_path):
     assert home.parts[-3:] == (".cache", "fsjf", "atlas")
     assert default_cache_dir({"XDG_CACHE_HOME": "relative/dir"}) == home  # XDG: relative is ignored
     assert default_cache_dir() == tmp_path / "xdg-cache" / "fsjf" / "atlas"  # conftest's private home
-
-
-def test_a_cell_stopped_by_its_budget_is_not_stored(tmp_path):
-    """Where a budget stops a cell depends on the machine: it runs again next time."""
-    cache, [cell] = CellCache.open(tmp_path / "cache"), fast_cells()[:1]
-    record = run_cell(cell)
-    assert cache.store(cell_key(cell), record) and cache.load(cell_key(cell)) is not None
-    stopped = {**record, "status": "missed", "reason_kinds": ["budget", "missed"]}
-    other = cell_key(dataclasses.replace(cell, max_wall_s=7.0))
-    assert not cache.store(other, stopped) and not cache.path(other).exists()
