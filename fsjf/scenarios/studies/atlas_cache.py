@@ -18,7 +18,11 @@ exact float repr) of :func:`key_content`, which holds everything that decides th
   and bytes: any code or shipped-scenario change gives new keys; computed once per process),
   and the versions of the numerical libraries the cells run on.
 
-A ``failed`` cell (it raised, or its worker died) is never stored, so it runs again.  A cache
+A ``failed`` cell (it raised, or its worker died) is never stored, so it runs again.  A cell
+stopped by its wall-time budget is stored and reused like any other (its reason says
+``budget``): the budget is part of the key, so a run with another ``--max-wall-s`` runs it
+again (measured: not storing them made a second singles atlas take 96 s instead of about
+10, re-running its two budget-stopped cells).  A cache
 file that cannot be read, is not one of these files, or stores another key than its name is
 ignored and its cell recomputed (one warning line on stderr), never trusted.  The cache
 writes ``<key>.json`` files (and their temporary files) and nothing else: it never removes a

@@ -186,3 +186,12 @@ def test_default_cache_dir_follows_xdg(tmp_path):
     assert home.parts[-3:] == (".cache", "fsjf", "atlas")
     assert default_cache_dir({"XDG_CACHE_HOME": "relative/dir"}) == home  # XDG: relative is ignored
     assert default_cache_dir() == tmp_path / "xdg-cache" / "fsjf" / "atlas"  # conftest's private home
+
+
+def test_a_cell_stopped_by_its_budget_is_reused_until_the_budget_changes(tmp_path):
+    """Its budget is in the key: the same budget reuses it, another one runs it again."""
+    cache, [cell] = CellCache.open(tmp_path / "cache"), fast_cells()[:1]
+    stopped = {**run_cell(cell), "status": "missed", "reason_kinds": ["budget", "missed"]}
+    assert cache.store(cell_key(cell), stopped) and cache.load(cell_key(cell)) == stopped
+    longer = dataclasses.replace(cell, max_wall_s=2 * cell.max_wall_s)
+    assert cell_key(longer) != cell_key(cell) and cache.load(cell_key(longer)) is None
