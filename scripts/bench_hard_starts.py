@@ -1,0 +1,121 @@
+"""Hard starts for the constrained OCP (issue 23, item 4): do continuations reach a feasible
+CSQP plan where the two-stage solve (soft FDDP, then CSQP) does not?
+
+``python scripts/bench_hard_starts.py [--scenario NAME] [--passive J] [--target-deg DEG]
+[--knots K] [--steps N]``
+
+Default: track-ee-and-regulate with joint 4 passive, its target -135 deg, 50 knots.  The
+constraints and the task are those of ``fsjf run NAME --planner ocp``
+(:func:`fsjf.scenarios.planners.ocp_hard.scenario_hard_constraints`).  Three starts, each
+printed step by step (feasible, SQP iterations, KKT, gap norm, wall time):
+
+1. **two-stage**: the default (soft FDDP with a velocity cost, then CSQP from it);
+2. **passive-target homotopy**: the two-stage solve with the passive target moved
+   1/N of the way from its start angle, then CSQP from each feasible plan with the target
+   moved on, N steps in all (stops at the first infeasible step);
+3. **tube continuation**: CSQP from the soft plan with the ee tube wide enough to hold that
+   plan (1.2 x its largest deviation / the box fraction), then halved step by step down to
+   the task's tolerance, each from the previous feasible plan.
+
+Single core (BLAS pinned to one thread); one run each (a continuation is a sequence of
+solves, not a repeatable kernel).
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import dataclasses  # noqa: E402
+import math  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from fsjf.coupling.partition import Partition  # noqa: E402
+from fsjf.motion.ocp import plan_ocp  # noqa: E402
+from fsjf.motion.ocp_constrained import WARM_VELOCITY_WEIGHT, plan_ocp_constrained, plan_two_stage  # noqa: E402
+from fsjf.motion.ocp_constraints import plan_violations  # noqa: E402
+from fsjf.scenarios.joint_inputs import initial_configuration, with_overrides  # noqa: E402
+from fsjf.scenarios.planners.ocp_hard import scenario_hard_constraints  # noqa: E402
+from fsjf.scenarios.planners.ocp_task import ocp_task_from_scenario  # noqa: E402
+from fsjf.scenarios.runner import scenario_robot  # noqa: E402
+from fsjf.scenarios.spec import load_scenario  # noqa: E402
+
+
+def _line(label: str, plan) -> bool:
+    st = plan.status
+    print(
+        f"  {label}: feasible {st.feasible}, {st.iterations} SQP iterations, KKT {st.kkt:.2e}, "
+        f"gap norm {st.gap_norm:.1e}, {st.wall_s:.1f} s"
+    )
+    return bool(st.feasible)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--scenario", default="track-ee-and-regulate")
+    parser.add_argument("--passive", type=int, default=4)
+    parser.add_argument("--target-deg", type=float, default=-135.0)
+    parser.add_argument("--knots", type=int, default=50)
+    parser.add_argument("--steps", type=int, default=3)
+    args = parser.parse_args()
+    base = load_scenario(args.scenario)
+    robot = scenario_robot(base)
+    scenario = with_overrides(base, robot, passive=(args.passive,), targets_deg=[args.target_deg])
+    partition = Partition.for_robot(robot, scenario.passive)
+    q0, v0 = initial_configuration(robot, scenario), np.zeros(robot.nv)
+    task = ocp_task_from_scenario(robot, scenario, q0, {"knots": args.knots})
+    hard = scenario_hard_constraints(robot, scenario, task)
+    weights = dataclasses.replace(task.weights, velocity=max(task.weights.velocity, WARM_VELOCITY_WEIGHT))
+    task = dataclasses.replace(task, velocity_bound_rad_s=hard.velocity_bound_rad_s, weights=weights)
+    joint = args.passive
+    print(f"{args.scenario}, joint {joint} passive -> {args.target_deg:g} deg, {task.knots} knots")
+
+    print("1. two-stage")
+    start = time.perf_counter()
+    two = plan_two_stage(robot, partition, q0, v0, task, hard)
+    print(f"  soft: {two.soft.status.message} ({two.soft.status.wall_s:.1f} s)")
+    _line("CSQP", two.plan)
+    print(f"  total {time.perf_counter() - start:.1f} s")
+
+    print(f"2. passive-target homotopy, {args.steps} steps")
+    start = time.perf_counter()
+    theta0, target = q0[robot.q_index(joint)], task.passive_targets_rad[joint]
+    previous = None
+    for step in range(1, args.steps + 1):
+        angle = theta0 + step / args.steps * (target - theta0)
+        step_task = dataclasses.replace(task, passive_targets_rad={joint: angle})
+        label = f"target {math.degrees(angle):.1f} deg"
+        if previous is None:
+            stages = plan_two_stage(robot, partition, q0, v0, step_task, hard)
+            print(f"  soft at {label}: {stages.soft.status.message}")
+            plan = stages.plan
+        else:
+            plan = plan_ocp_constrained(robot, partition, q0, v0, step_task, hard, warm_start=previous)
+        if not _line(label, plan):
+            break
+        previous = plan
+    print(f"  total {time.perf_counter() - start:.1f} s")
+
+    print("3. tube continuation from the soft plan")
+    start = time.perf_counter()
+    soft = plan_ocp(robot, partition, q0, v0, task)
+    deviation = plan_violations(robot, soft.xs, soft.us, task, hard, soft.tau_lb, soft.tau_ub)["ee_path_norm_m"]
+    tube = max(1.2 * deviation / hard.ee_box_fraction, hard.ee_path_tolerance_m)
+    print(f"  soft: {soft.status.message}; its ee leaves the path by {deviation:.3g} m")
+    previous = soft
+    while True:
+        widened = dataclasses.replace(hard, ee_path_tolerance_m=tube)
+        plan = plan_ocp_constrained(robot, partition, q0, v0, task, widened, warm_start=previous)
+        if not _line(f"tube {tube:.3g} m", plan) or tube <= hard.ee_path_tolerance_m:
+            break
+        previous, tube = plan, max(0.5 * tube, hard.ee_path_tolerance_m)
+    print(f"  total {time.perf_counter() - start:.1f} s")
+
+
+if __name__ == "__main__":
+    main()
