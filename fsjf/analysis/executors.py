@@ -46,7 +46,10 @@ def run_tasks(
     task completes.
 
     ``on_error(task, exc) -> result``, when given, stands in for a task that raised ``exc``
-    (anywhere) or whose worker died; the others still run.  A dead worker breaks a local
+    (anywhere) or whose worker died; the others still run.  With ``on_error`` and
+    ``jobs > 1`` even a single task runs in a worker process, so that its death is reported
+    and not fatal (with ``jobs=1`` everything runs in-process, and a task that aborts the
+    process takes it down).  A dead worker breaks a local
     pool: the tasks it had not finished are run again, the ones that were in flight
     (at most ``jobs + 1``, the pool's dispatch window) each alone in a pool of its own, so
     the one that kills its worker is found and reported (``BrokenProcessPool``), and the
@@ -60,7 +63,11 @@ def run_tasks(
         if progress is not None:
             progress(tasks[i])
 
-    if executor is None and (jobs == 1 or len(tasks) <= 1):
+    # one task runs in-process too, unless on_error asks for isolation on several jobs: a
+    # task can kill its process (measured: mim-solvers' CSQP aborted in tryStep with
+    # "terminate called" on an atlas cell, and a re-run of that one cell took fsjf with it)
+    lone = len(tasks) <= 1 and on_error is None
+    if executor is None and (jobs == 1 or lone or not tasks):
         for i, task in enumerate(tasks):
             if on_error is None:
                 done(i, fn(task))

@@ -92,3 +92,10 @@ def test_a_dead_worker_fails_only_its_task(jobs):
     got = run_tasks(tasks, _square_or_fail, jobs=jobs, on_error=_report, progress=done.append)
     assert got == [0, 1, 4, "3: ValueError", 16, "5: BrokenProcessPool", 36, 49, 64, 81]
     assert sorted(done) == tasks  # each task reported once
+
+
+def test_a_lone_task_whose_process_dies_is_reported_with_on_error_and_jobs():
+    """One task left (e.g. an atlas re-run over its cache) still runs in a worker."""
+    assert run_tasks([5], _square_or_fail, jobs=2, on_error=_report) == ["5: BrokenProcessPool"]
+    assert run_tasks([4], _square_or_fail, jobs=2, on_error=_report) == [16]
+    assert run_tasks([], _square_or_fail, jobs=2, on_error=_report) == []
