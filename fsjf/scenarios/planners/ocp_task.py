@@ -244,10 +244,11 @@ def plan_scenario_ocp(
             robot, q0, v0, task.duration_s, task.ee_target_m, task.passive_targets_rad
         )
         (notes if reach.feasible else warnings).append(f"reachability: {reach.reason}")
-    warm, hard = None, None
+    warm, hard, widened = None, None, False
     if constrained:
         share = None if task.max_wall_s is None else CONSTRAINED_SHARE * task.max_wall_s
         hard = plan_hard(robot, partition, scenario, q0, task, options=CsqpOptions(max_wall_s=share))
+        widened = not hard.feasible and hard.tube is not None and hard.tube.plan is not None
         if hard.feasible:
             plan, task = hard.plan, hard.plan.task
             defects = knot_defects(robot, partition, plan)
@@ -261,7 +262,7 @@ def plan_scenario_ocp(
                 notes.append(
                     f"CSQP stopped before its KKT test, with every constraint met: {plan.status.message}"
                 )
-        elif hard.tube is not None and hard.tube.plan is not None:  # feasible in a wider tube: that plan runs
+        elif widened:  # feasible in a wider tube: that plan runs
             plan, task = hard.tube.plan, hard.tube.plan.task
             defects = knot_defects(robot, partition, plan)
             if defects.warning() is not None:
@@ -273,7 +274,6 @@ def plan_scenario_ocp(
                 f"{NO_FEASIBLE_PLAN}: {hard.failure}{tube}; the soft-only plan (FDDP on the task's own costs, "
                 "as with [ocp] hard_constraints = false) runs instead, and the physics judges every target"
             )
-    widened = hard is not None and not hard.feasible and hard.tube is not None and hard.tube.plan is not None
     two_stage = hard is not None and (hard.feasible or widened)
     if not two_stage:
         if first_order is not None:
