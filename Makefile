@@ -5,12 +5,12 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.fsjf-installed
 
-.PHONY: demo test lint urdf clean
+.PHONY: demo test test-slow test-all lint docs results urdf clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,robots,distributed]'
+	$(PY) -m pip install --quiet -e '.[test,robots,distributed,docs]'
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -19,7 +19,21 @@ demo: $(STAMP)
 test: $(STAMP)
 	.ci/install-browser.sh
 	$(PY) -m ruff check .
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto -m "not slow"
+
+# the long runs left out of `make test`; .ci/run runs them after it
+test-slow: $(STAMP)
+	$(PY) -m pytest -q -n auto -m slow || test $$? -eq 5  # 5: no test is marked slow
+
+test-all: test test-slow
+
+# the documentation site, into site/; strict: a broken link or a warning fails the build
+docs: $(STAMP)
+	$(VENV)/bin/mkdocs build --strict --site-dir site
+
+# regenerates docs/results/ from real runs (scripts/results.py)
+results: $(STAMP)
+	$(PY) scripts/results.py
 
 lint: $(STAMP)
 	$(PY) -m ruff check .
@@ -28,4 +42,4 @@ urdf: $(STAMP)
 	$(VENV)/bin/fsjf urdf
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build site *.egg-info
