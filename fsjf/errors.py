@@ -19,8 +19,24 @@ def _fmt_choices(choices: Iterable[Any]) -> str:
     return ", ".join(str(c) for c in choices)
 
 
+def _rebuild(cls: type, args: tuple, state: dict) -> Exception:
+    """Unpickle an :class:`FsjfError` without calling its ``__init__`` (see ``__reduce__``)."""
+    err = cls.__new__(cls)
+    Exception.__init__(err, *args)
+    err.__dict__.update(state)
+    return err
+
+
 class FsjfError(Exception):
-    """Base class of every fsjf error.  ``str(err)`` is a one-line message."""
+    """Base class of every fsjf error.  ``str(err)`` is a one-line message.
+
+    Every fsjf error pickles with its message and attributes (``__reduce__``), so that one
+    raised in a worker or child process is raised again, whole, in the parent: the
+    subclasses' ``__init__`` take other arguments than ``args`` (the message), which
+    pickle's default would pass them."""
+
+    def __reduce__(self):
+        return _rebuild, (type(self), self.args, dict(self.__dict__))
 
 
 class InvalidArgumentError(FsjfError, ValueError):

@@ -33,3 +33,29 @@ def test_numpy_values_are_shown_as_plain_numbers():
 
     pair = namedtuple("pair", "a b")(np.float64(1.5), 2)
     assert "p=(1.5, 2) is not allowed" in str(errors.InvalidArgumentError("p", pair, "x"))
+
+
+def test_errors_cross_a_process_boundary_whole():
+    """Pickled (as a worker or child process sends them) and back: same class, message, attributes."""
+    import pickle
+
+    import numpy as np
+
+    raised = [
+        errors.InvalidArgumentError("--knots", -1, "a whole number >= 1"),
+        errors.ShapeError("q0", (3,), "(7,)"),
+        errors.NonFiniteError("v0", [2, 5]),
+        errors.JointNumberError("--passive", 9, 7),
+        errors.RobotFileError("/no/such.toml", "it does not exist"),
+        errors.FrameNotFoundError("tool", ["base", "ee"]),
+        errors.UnknownScenarioError("nope", ["track-ee", "pd-regulate"]),
+        errors.TimeSpanError("t_span", 2.0, 1.0),
+        errors.InvalidMassError("mass", np.float64(-1.0)),
+    ]
+    for err in raised:
+        back = pickle.loads(pickle.dumps(err))
+        assert type(back) is type(err)
+        assert str(back) == str(err) and back.args == err.args
+        assert set(vars(back)) == set(vars(err))
+        for name, value in vars(err).items():
+            assert np.array_equal(vars(back)[name], value) or vars(back)[name] == value, name

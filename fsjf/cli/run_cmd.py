@@ -306,9 +306,14 @@ def format_summary(s: dict) -> str:
             soft, csqp = o["stages"]["soft"], o["stages"]["csqp"]
             lines.append(
                 f"  OCP stages: soft FDDP {soft['iterations']} iterations, {soft['wall_s']:.2f} s"
-                f"{'' if soft['converged'] else ' (not converged)'}; CSQP {csqp['iterations']} iterations, "
-                f"{csqp['wall_s']:.2f} s, KKT {csqp['kkt']:.2e}, constraint norm {csqp['constraint_norm']:.2e}, "
-                f"gap norm {csqp['gap_norm']:.2e}, {csqp['qp_iterations']} QP iterations; "
+                f"{'' if soft['converged'] else ' (not converged)'}; "
+                + (
+                    f"CSQP aborted after {csqp['wall_s']:.2f} s ({csqp['aborted']}); "
+                    if csqp.get("aborted")
+                    else f"CSQP {csqp['iterations']} iterations, {csqp['wall_s']:.2f} s, KKT {csqp['kkt']:.2e}, "
+                    f"constraint norm {csqp['constraint_norm']:.2e}, gap norm {csqp['gap_norm']:.2e}, "
+                    f"{csqp['qp_iterations']} QP iterations; "
+                )
                 + ("every hard constraint met" if o["constrained_feasible"] else "NO feasible plan")
                 + f"; the {o['executed_plan']} plan ran"
             )

@@ -33,6 +33,7 @@ import numpy as np
 
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
+from fsjf.motion.child_call import call_in_child
 from fsjf.motion.csqp_import import import_mim_solvers
 from fsjf.motion.ocp import OcpPlan, OcpStatus, OcpTask, check_ocp_inputs, plan_ocp, torque_bounds
 from fsjf.motion.ocp_constraints import HardConstraints, constraint_builder, plan_violations
@@ -104,7 +105,11 @@ class CsqpStatus(OcpStatus):
     of the last QP; ``kkt``: the KKT residual; ``constraint_norm`` and ``gap_norm``: the
     solver's constraint-violation and dynamics-gap norms (L1 sums over the knots);
     ``violations``: :func:`~fsjf.motion.ocp_constraints.plan_violations` of the plan;
-    ``stop`` repeats ``kkt`` (OcpStatus's stopping value).
+    ``stop`` repeats ``kkt`` (OcpStatus's stopping value); ``aborted``: how the solver's
+    process died (:meth:`~fsjf.motion.child_call.ChildOutcome.describe`), ``""`` when it
+    returned.  The solve runs in a forked child (:func:`~fsjf.motion.child_call.call_in_child`):
+    an abort there (mim-solvers' NaN trial step) leaves the warm start as the plan, with
+    NaN solver measures and ``converged = False``.
     """
 
     kkt: float = float("nan")
@@ -113,6 +118,13 @@ class CsqpStatus(OcpStatus):
     qp_iterations: int = 0
     feasible: bool = False
     violations: dict = field(default_factory=dict)
+    aborted: str = ""
+
+    def as_dict(self) -> dict:
+        """:meth:`OcpStatus.as_dict`, with a measure the solver never gave (NaN, after an
+        abort) as ``None`` (JSON null: not measured)."""
+        facts = super().as_dict()
+        return {k: None if isinstance(v, float) and not np.isfinite(v) else v for k, v in facts.items()}
 
 
 def _warm(warm_start, task: OcpTask, x0: np.ndarray, nu: int):
@@ -175,22 +187,43 @@ def plan_ocp_constrained(
     if options.max_wall_s is not None:
         solver.max_solve_time = float(options.max_wall_s)
     solver.setCallbacks([])
+
+    def solve_and_copy() -> dict:
+        # copy at once: the solver's buffers are not to be read later (module docstring)
+        kkt_met = bool(solver.solve(xs0, us0, options.max_iterations, False))
+        return {
+            "kkt_met": kkt_met, "xs": np.array(solver.xs, dtype=float),
+            "us": np.array(solver.us, dtype=float).reshape(task.knots, nu),
+            "K": np.array(solver.K, dtype=float).reshape(task.knots, nu, 2 * robot.nv),
+            "kkt": float(solver.KKT), "iter": int(solver.iter), "cnorm": float(solver.constraint_norm),
+            "gnorm": float(solver.gap_norm), "qp": int(solver.qp_iters), "cost": float(solver.cost),
+            "timed_out": bool(solver.max_solve_time_reached),
+        }  # fmt: skip
+
     start = time.perf_counter()
-    kkt_met = bool(solver.solve(xs0, us0, options.max_iterations, False))
+    outcome = call_in_child(solve_and_copy)  # an abort in mim-solvers ends the child only
     wall = time.perf_counter() - start
-    # copy at once: the solver's buffers are not to be read later
-    xs = np.array(solver.xs, dtype=float)
-    us = np.array(solver.us, dtype=float).reshape(task.knots, nu)
-    gains = np.array(solver.K, dtype=float).reshape(task.knots, nu, 2 * robot.nv)
-    kkt, iters = float(solver.KKT), int(solver.iter)
-    cnorm, gnorm, qp = float(solver.constraint_norm), float(solver.gap_norm), int(solver.qp_iters)
-    cost, timed_out = float(solver.cost), bool(solver.max_solve_time_reached)
+    aborted = outcome.describe()
+    if outcome.died:  # nothing came back: the plan is the warm start, judged as such
+        nan = float("nan")
+        raw = {
+            "kkt_met": False, "xs": np.array(xs0), "us": np.array(us0).reshape(task.knots, nu),
+            "K": np.zeros((task.knots, nu, 2 * robot.nv)), "kkt": nan, "iter": 0, "cnorm": nan,
+            "gnorm": nan, "qp": 0, "cost": nan, "timed_out": False,
+        }  # fmt: skip
+    else:
+        raw = outcome.value
+    kkt_met, xs, us, gains = raw["kkt_met"], raw["xs"], raw["us"], raw["K"]
+    kkt, iters, cnorm, gnorm, qp = raw["kkt"], raw["iter"], raw["cnorm"], raw["gnorm"], raw["qp"]
+    cost, timed_out = raw["cost"], raw["timed_out"]
     violations = plan_violations(robot, xs, us, task, hard, tau_lb, tau_ub)
     worst_name = max((k for k in violations if k != "ee_path_norm_m"), key=violations.get)
     worst = violations[worst_name]
     feasible = worst <= FEASIBILITY_TOLERANCE and gnorm <= GAP_TOLERANCE
     facts = f"KKT {kkt:.2e}, constraint norm {cnorm:.2e}, gap norm {gnorm:.2e}, {qp} QP iterations"
-    if kkt_met and feasible:
+    if aborted:
+        message = f"CSQP aborted the process it ran in ({aborted}); the plan is its warm start"
+    elif kkt_met and feasible:
         message = f"CSQP converged in {iters} iterations ({facts})"
     elif kkt_met and worst > FEASIBILITY_TOLERANCE:
         message = f"CSQP met its KKT test in {iters} iterations but the plan breaks {worst_name} by {worst:.3g} ({facts})"
@@ -203,7 +236,7 @@ def plan_ocp_constrained(
     status = CsqpStatus(
         converged=kkt_met and feasible, iterations=iters, cost=cost, stop=kkt, wall_s=wall, message=message,
         solver="CSQP", kkt=kkt, constraint_norm=cnorm, gap_norm=gnorm, qp_iterations=qp, feasible=feasible,
-        violations=violations,
+        violations=violations, aborted=aborted,
     )  # fmt: skip
     return OcpPlan(
         t=task.times, xs=xs, us=us, K=gains, status=status, task=task, tau_lb=tau_lb, tau_ub=tau_ub,

@@ -1,0 +1,77 @@
+"""call_in_child: a call that aborts its process ends the child only, and says how it died."""
+
+from __future__ import annotations
+
+import os
+import signal
+
+import numpy as np
+import pytest
+
+from fsjf.errors import InvalidArgumentError
+from fsjf.motion.child_call import ChildOutcome, call_in_child
+
+
+def test_a_value_comes_back_whole():
+    data = np.arange(12.0).reshape(3, 4)
+    outcome = call_in_child(lambda: {"sum": float(data.sum()), "data": data * 2})
+    assert not outcome.died and outcome.describe() == ""
+    assert outcome.value["sum"] == 66.0
+    np.testing.assert_array_equal(outcome.value["data"], data * 2)
+
+
+def test_a_large_value_is_not_cut_at_the_pipe_buffer():
+    outcome = call_in_child(lambda: np.ones(400_000))  # 3.2 MB, far above a 64 kB pipe
+    assert outcome.value.shape == (400_000,) and outcome.value.sum() == 400_000
+
+
+def test_the_child_runs_in_another_process_on_what_was_built_here():
+    built_here = {"pid": os.getpid(), "model": np.eye(3)}
+    outcome = call_in_child(lambda: (os.getpid(), built_here["model"].trace()))
+    child_pid, trace = outcome.value
+    assert child_pid != os.getpid() and trace == 3.0
+
+
+def test_an_abort_ends_the_child_and_is_described_with_what_it_said(capfd):
+    def abort():
+        os.write(2, b"terminate called after throwing an instance of 'crocoddyl::Exception'\n")
+        os.write(2, b"step_error\n")
+        os.abort()
+
+    outcome = call_in_child(abort)
+    assert outcome.died and outcome.value is None
+    assert outcome.signal_number == signal.SIGABRT
+    line = outcome.describe()
+    assert "signal 6 (SIGABRT)" in line and "step_error" in line and "\n" not in line
+    assert "terminate called" not in capfd.readouterr().err  # the child's stderr was its own
+
+
+def test_an_early_exit_is_a_death_with_its_status():
+    outcome = call_in_child(lambda: os._exit(3))
+    assert outcome == ChildOutcome(died=True, exit_code=3)
+    assert outcome.describe() == "exited with status 3 before returning"
+
+
+def test_an_exception_is_raised_again_here():
+    def bad():
+        raise InvalidArgumentError("knots", -1, "a whole number >= 1")
+
+    with pytest.raises(InvalidArgumentError, match="knots"):
+        call_in_child(bad)
+
+
+def test_an_exception_that_does_not_pickle_keeps_its_text():
+    class Local(Exception):  # defined in a function: pickle cannot find it
+        pass
+
+    def bad():
+        raise Local("cannot travel")
+
+    with pytest.raises(RuntimeError, match="Local: cannot travel"):
+        call_in_child(bad)
+
+
+def test_what_a_returning_child_wrote_to_stderr_is_not_lost(capfd):
+    outcome = call_in_child(lambda: os.write(2, b"a warning from C++\n"))
+    assert outcome.value == len(b"a warning from C++\n")
+    assert "a warning from C++" in capfd.readouterr().err
