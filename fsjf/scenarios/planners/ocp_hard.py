@@ -195,6 +195,17 @@ class HardPlan:
         tube = 0.0 if self.tube is None else sum(a["wall_s"] for a in self.tube.attempts)
         return self.stages.wall_s + tube
 
+    @property
+    def runnable_plan(self) -> OcpPlan | None:
+        """The constrained plan to run: ``plan`` (CSQP's) where it is feasible, else the
+        tube search's plan in the smallest feasible tube (wider than the task's tolerance),
+        else ``None`` (no constrained plan runs; the caller falls back to a soft plan)."""
+        if self.feasible:
+            return self.plan
+        if self.tube is not None and self.tube.plan is not None:
+            return self.tube.plan
+        return None
+
     def smallest_feasible_tube_m(self) -> float | None:
         """The smallest ee path tube [m] with a feasible plan: the task's own tolerance where
         the CSQP plan is feasible, the search's answer where it is not; ``None`` without a

@@ -244,16 +244,17 @@ def plan_scenario_ocp(
             robot, q0, v0, task.duration_s, task.ee_target_m, task.passive_targets_rad
         )
         (notes if reach.feasible else warnings).append(f"reachability: {reach.reason}")
-    warm, hard, widened = None, None, False
+    warm, hard, runnable = None, None, None
     if constrained:
         share = None if task.max_wall_s is None else CONSTRAINED_SHARE * task.max_wall_s
         hard = plan_hard(robot, partition, scenario, q0, task, options=CsqpOptions(max_wall_s=share))
-        widened = not hard.feasible and hard.tube is not None and hard.tube.plan is not None
-        if hard.feasible:
-            plan, task = hard.plan, hard.plan.task
+        runnable = hard.runnable_plan
+        if runnable is not None:  # the CSQP plan, or the one feasible in a wider tube
+            plan, task = runnable, runnable.task
             defects = knot_defects(robot, partition, plan)
             if defects.warning() is not None:
                 warnings.append(defects.warning())
+        if hard.feasible:
             if first_order is not None:
                 notes.append(
                     "the constrained OCP's soft stage starts from rest, not from the first-order plan"
@@ -262,11 +263,7 @@ def plan_scenario_ocp(
                 notes.append(
                     f"CSQP stopped before its KKT test, with every constraint met: {plan.status.message}"
                 )
-        elif widened:  # feasible in a wider tube: that plan runs
-            plan, task = hard.tube.plan, hard.tube.plan.task
-            defects = knot_defects(robot, partition, plan)
-            if defects.warning() is not None:
-                warnings.append(defects.warning())
+        elif runnable is not None:
             warnings.append(f"{NO_FEASIBLE_PLAN}: {hard.failure}; {hard.tube.summary_line()}")
         else:
             tube = "" if hard.tube is None else f"; {hard.tube.summary_line()}"
@@ -274,7 +271,8 @@ def plan_scenario_ocp(
                 f"{NO_FEASIBLE_PLAN}: {hard.failure}{tube}; the soft-only plan (FDDP on the task's own costs, "
                 "as with [ocp] hard_constraints = false) runs instead, and the physics judges every target"
             )
-    two_stage = hard is not None and (hard.feasible or widened)
+    two_stage = runnable is not None
+    widened = two_stage and not hard.feasible
     if not two_stage:
         if first_order is not None:
             warm = warm_start_from(first_order, task, len(partition.active))
