@@ -33,9 +33,9 @@ Layers, in the order the data flows (a layer imports only layers before it; the 
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import warnings
 
-from fsjf.coupling.partition import Partition
 from fsjf.errors import (
     FrameNotFoundError,
     FsjfError,
@@ -56,10 +56,6 @@ from fsjf.errors import (
     UnknownScenarioError,
     ViewerError,
 )
-from fsjf.robot.base import BASE_PRESETS
-from fsjf.robot.catalog import known_robots
-from fsjf.robot.model import Robot, load_robot
-from fsjf.robot.state import PaperState, make_configuration, paper_from_pinocchio, pinocchio_from_paper
 
 #: The layers of the package, lowest first (see the module docstring).  Entries of one
 #: tuple are siblings: neither may import the other.
@@ -83,8 +79,18 @@ _MOVED = {
 }
 
 
-#: Front-door names imported on first use (so that ``import fsjf`` stays light): name -> module.
+#: Front-door names imported on first use (so that ``import fsjf`` imports neither Pinocchio
+#: nor numpy, and the ``fsjf`` command starts fast): name -> module.  Only the errors are eager.
 _LAZY = {
+    "BASE_PRESETS": "fsjf.robot.base",
+    "known_robots": "fsjf.robot.catalog",
+    "Robot": "fsjf.robot.model",
+    "load_robot": "fsjf.robot.model",
+    "PaperState": "fsjf.robot.state",
+    "make_configuration": "fsjf.robot.state",
+    "paper_from_pinocchio": "fsjf.robot.state",
+    "pinocchio_from_paper": "fsjf.robot.state",
+    "Partition": "fsjf.coupling.partition",
     "as_robot": "fsjf.robot.resolve",
     "RobotSpec": "fsjf.robot.robot_spec",
     "first_order_coupling": "fsjf.coupling.first_order",
@@ -132,6 +138,8 @@ def __getattr__(name: str):
             stacklevel=2,
         )
         return _namespace(name, targets)
+    if not name.startswith("_") and importlib.util.find_spec(f"fsjf.{name}") is not None:
+        return importlib.import_module(f"fsjf.{name}")  # a subpackage, as an eager import left it
     raise AttributeError(f"module 'fsjf' has no attribute {name!r}")
 
 

@@ -12,23 +12,55 @@ batched over many.
 - :mod:`~fsjf.coupling.batch`: the same indices over stacks of states (numpy, no loop).
 """
 
-from fsjf.coupling.batch import BatchIndices, batch_indices
-from fsjf.coupling.conservation import ConservationCheck, momentum_conservation
-from fsjf.coupling.first_order import FirstOrderCoupling, first_order_coupling
-from fsjf.coupling.forms import FORMS
-from fsjf.coupling.indices import INDEX_NAMES, LocalIndices, index_terms, local_indices, manipulability
-from fsjf.coupling.labels import BASE_ROWS, EE_ROWS
-from fsjf.coupling.partition import Partition
-from fsjf.coupling.second_order import SecondOrderCoupling, active_elimination, second_order_coupling
-from fsjf.coupling.structural_conservation import structurally_conserving
-from fsjf.coupling.terms import (
-    StateTerms,
-    bias_forces,
-    ee_jacobian,
-    mass_matrix,
-    momentum_matrix,
-    momentum_world,
-)
+import importlib
+import importlib.util
+
+#: Public name -> the module that defines it, imported on first use (so that ``import fsjf.coupling``
+#: imports none of them; every name of ``__all__`` resolves, and ``dir()`` lists it).
+_LAZY = {
+    name: module
+    for module, names in {
+        "fsjf.coupling.batch": ("BatchIndices", "batch_indices"),
+        "fsjf.coupling.conservation": ("ConservationCheck", "momentum_conservation"),
+        "fsjf.coupling.first_order": ("FirstOrderCoupling", "first_order_coupling"),
+        "fsjf.coupling.forms": ("FORMS",),
+        "fsjf.coupling.indices": (
+            "INDEX_NAMES",
+            "LocalIndices",
+            "index_terms",
+            "local_indices",
+            "manipulability",
+        ),
+        "fsjf.coupling.labels": ("BASE_ROWS", "EE_ROWS"),
+        "fsjf.coupling.partition": ("Partition",),
+        "fsjf.coupling.second_order": ("SecondOrderCoupling", "active_elimination", "second_order_coupling"),
+        "fsjf.coupling.structural_conservation": ("structurally_conserving",),
+        "fsjf.coupling.terms": (
+            "StateTerms",
+            "bias_forces",
+            "ee_jacobian",
+            "mass_matrix",
+            "momentum_matrix",
+            "momentum_world",
+        ),
+    }.items()
+    for name in names
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value  # later look-ups are plain attribute reads
+        return value
+    if not name.startswith("_") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        return importlib.import_module(f"{__name__}.{name}")  # a submodule, as an eager import left it
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = [
     "BASE_ROWS",

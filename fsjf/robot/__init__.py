@@ -15,22 +15,48 @@ arms), the Pinocchio model on a free-flyer root, and the state conventions.
 - :mod:`~fsjf.robot.summary`: the model summary of ``fsjf info`` and a robot's identity for reports.
 """
 
-from fsjf.robot.base import BASE_PRESETS, resolve_base
-from fsjf.robot.catalog import known_robots, resolve_robot
-from fsjf.robot.dh import DHRobot, load_dh_table
-from fsjf.robot.limits import JointLimits
-from fsjf.robot.model import Robot, load_robot
-from fsjf.robot.resolve import as_robot, as_robot_spec
-from fsjf.robot.robot_spec import RobotSpec, cached_robot
-from fsjf.robot.state import (
-    PaperState,
-    base_rotation,
-    check_state,
-    make_configuration,
-    paper_from_pinocchio,
-    pinocchio_from_paper,
-)
-from fsjf.robot.summary import fsjf_version, model_summary, robot_identity
+import importlib
+import importlib.util
+
+#: Public name -> the module that defines it, imported on first use (so that ``import fsjf.robot``
+#: imports none of them; every name of ``__all__`` resolves, and ``dir()`` lists it).
+_LAZY = {
+    name: module
+    for module, names in {
+        "fsjf.robot.base": ("BASE_PRESETS", "resolve_base"),
+        "fsjf.robot.catalog": ("known_robots", "resolve_robot"),
+        "fsjf.robot.dh": ("DHRobot", "load_dh_table"),
+        "fsjf.robot.limits": ("JointLimits",),
+        "fsjf.robot.model": ("Robot", "load_robot"),
+        "fsjf.robot.resolve": ("as_robot", "as_robot_spec"),
+        "fsjf.robot.robot_spec": ("RobotSpec", "cached_robot"),
+        "fsjf.robot.state": (
+            "PaperState",
+            "base_rotation",
+            "check_state",
+            "make_configuration",
+            "paper_from_pinocchio",
+            "pinocchio_from_paper",
+        ),
+        "fsjf.robot.summary": ("fsjf_version", "model_summary", "robot_identity"),
+    }.items()
+    for name in names
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value  # later look-ups are plain attribute reads
+        return value
+    if not name.startswith("_") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        return importlib.import_module(f"{__name__}.{name}")  # a submodule, as an eager import left it
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = [
     "BASE_PRESETS",

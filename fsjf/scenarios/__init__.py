@@ -13,9 +13,41 @@
 - :mod:`~fsjf.scenarios.outputs`: the files of a run (:func:`write_outputs`).
 """
 
-from fsjf.scenarios.outputs import write_outputs
-from fsjf.scenarios.runner import PLANNERS, ScenarioRun, run_scenario
-from fsjf.scenarios.spec import Scenario, as_scenario, known_scenarios, load_scenario, scenario_from_dict
+import importlib
+import importlib.util
+
+#: Public name -> the module that defines it, imported on first use (so that ``import fsjf.scenarios``
+#: imports none of them; every name of ``__all__`` resolves, and ``dir()`` lists it).
+_LAZY = {
+    name: module
+    for module, names in {
+        "fsjf.scenarios.outputs": ("write_outputs",),
+        "fsjf.scenarios.runner": ("PLANNERS", "ScenarioRun", "run_scenario"),
+        "fsjf.scenarios.spec": (
+            "Scenario",
+            "as_scenario",
+            "known_scenarios",
+            "load_scenario",
+            "scenario_from_dict",
+        ),
+    }.items()
+    for name in names
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value  # later look-ups are plain attribute reads
+        return value
+    if not name.startswith("_") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        return importlib.import_module(f"{__name__}.{name}")  # a submodule, as an eager import left it
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = [
     "PLANNERS",

@@ -19,33 +19,59 @@ write_replay_html`` and ``fsjf.viz.LiveViewer`` keep working:
 
 from __future__ import annotations
 
-from fsjf.viz.live import LiveViewer, play, serve_loopback
-from fsjf.viz.page import replay_html, write_replay_html
-from fsjf.viz.replay_data import (
-    ReplayData,
-    as_replay,
-    check_fits,
-    load_replay,
-    resample,
-    robot_for_result,
-)
-from fsjf.viz.scene import (
-    BACKGROUND_BOTTOM_RGB,
-    BACKGROUND_TOP_RGB,
-    CAMERA_FOV_DEG,
-    COM_RADIUS_M,
-    COM_RGB,
-    DESIRED_PATH_RGB,
-    EE_PATH_RGB,
-    LOCKED_JOINT_RGBA,
-    PASSIVE_JOINT_RGBA,
-    PASSIVE_LINK_RGBA,
-    TRIAD_SCALE_M,
-    ArmScene,
-    ViewerError,
-    camera_position,
-)
-from fsjf.viz.stored_urdf import REBUILT_NOTE, robot_from_stored_urdf
+import importlib
+import importlib.util
+
+#: Public name -> the module that defines it, imported on first use (so that ``import fsjf.viz``
+#: imports none of them; every name of ``__all__`` resolves, and ``dir()`` lists it).
+_LAZY = {
+    name: module
+    for module, names in {
+        "fsjf.viz.live": ("LiveViewer", "play", "serve_loopback"),
+        "fsjf.viz.page": ("replay_html", "write_replay_html"),
+        "fsjf.viz.replay_data": (
+            "ReplayData",
+            "as_replay",
+            "check_fits",
+            "load_replay",
+            "resample",
+            "robot_for_result",
+        ),
+        "fsjf.viz.scene": (
+            "BACKGROUND_BOTTOM_RGB",
+            "BACKGROUND_TOP_RGB",
+            "CAMERA_FOV_DEG",
+            "COM_RADIUS_M",
+            "COM_RGB",
+            "DESIRED_PATH_RGB",
+            "EE_PATH_RGB",
+            "LOCKED_JOINT_RGBA",
+            "PASSIVE_JOINT_RGBA",
+            "PASSIVE_LINK_RGBA",
+            "TRIAD_SCALE_M",
+            "ArmScene",
+            "ViewerError",
+            "camera_position",
+        ),
+        "fsjf.viz.stored_urdf": ("REBUILT_NOTE", "robot_from_stored_urdf"),
+    }.items()
+    for name in names
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value  # later look-ups are plain attribute reads
+        return value
+    if not name.startswith("_") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        return importlib.import_module(f"{__name__}.{name}")  # a submodule, as an eager import left it
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = [
     "BACKGROUND_BOTTOM_RGB",
