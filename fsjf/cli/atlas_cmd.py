@@ -42,15 +42,12 @@ from fsjf.scenarios.studies.atlas_cache import CellCache, default_cache_dir
 from fsjf.scenarios.studies.atlas_report import atlas_report, markdown_table, set_label, write_report
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "atlas",
-        help="the failure atlas: every scenario for every failure set, met / missed / infeasible",
-        description=(
-            "Run each --scenario (default: " + ", ".join(DEFAULT_SCENARIOS) + "; shipped: "
-            + ", ".join(known_scenarios()) + ") with each failure set (--failures) and judge every target "
-            "under the zero-torque physics. Writes atlas.json, atlas.md and atlas.png to --out."
-        ),
+def build_parser(parser: argparse.ArgumentParser) -> None:
+    """Fill in the ``fsjf atlas`` parser: description, options and ``func`` (built on first use)."""
+    parser.description = (
+        "Run each --scenario (default: " + ", ".join(DEFAULT_SCENARIOS) + "; shipped: "
+        + ", ".join(known_scenarios()) + ") with each failure set (--failures) and judge every target "
+        "under the zero-torque physics. Writes atlas.json, atlas.md and atlas.png to --out."
     )  # fmt: skip
     parser.add_argument(
         "--scenario", action="append", default=None, metavar="NAME", help="a scenario (repeat for more)"

@@ -54,11 +54,10 @@ SCHEDULER_HELP = (
 )
 
 
-def register(subparsers) -> None:
+def build_parser(parser: argparse.ArgumentParser) -> None:
+    """Fill in the ``fsjf global`` parser: description, options and ``func`` (built on first use)."""
     add_sampling_command(
-        subparsers,
-        "global",
-        help="global coupling indices (eq 79) by sampling the state space",
+        parser,
         description=(
             "Every local coupling index, exact and paper forms, averaged over sampled states "
             "(eq 79), in Table 3's layout: the value at --q-deg, the maximum and minimum over "
@@ -75,21 +74,19 @@ def register(subparsers) -> None:
 
 # -- shared by the sampling commands --------------------------------------------------------
 def add_sampling_command(
-    subparsers,
-    name: str,
+    parser: argparse.ArgumentParser,
     *,
-    help: str,
     description: str,
     default_samples: int,
     run,
     robot_options=add_robot_options,
     failure_options=add_partition_options,
 ) -> argparse.ArgumentParser:
-    """The subcommand ``name``, which samples global indices: its robot, state, joint-failure,
-    sampling (eq 79) and output options, in that order.  ``robot_options(parser)`` and
-    ``failure_options(parser)`` add the robot and joint-failure groups.  Returns the parser,
-    for options of the command's own."""
-    parser = subparsers.add_parser(name, help=help, description=description)
+    """Fill in ``parser``, of a subcommand that samples global indices: its description, its
+    robot, state, joint-failure, sampling (eq 79) and output options, in that order, and
+    ``func=run``.  ``robot_options(parser)`` and ``failure_options(parser)`` add the robot and
+    joint-failure groups.  Returns the parser, for options of the command's own."""
+    parser.description = description
     robot_options(parser)
     add_configuration_options(parser)
     failure_options(parser)

@@ -31,12 +31,9 @@ def add_form_option(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "indices",
-        help="local coupling indices at one state (Table 3 layout)",
-        description="Local kinematic (w_*) and dynamic (eta_*) coupling indices at one state.",
-    )
+def build_parser(parser: argparse.ArgumentParser) -> None:
+    """Fill in the ``fsjf indices`` parser: description, options and ``func`` (built on first use)."""
+    parser.description = "Local kinematic (w_*) and dynamic (eta_*) coupling indices at one state."
     add_partition_options(parser)
     add_robot_options(parser)
     add_configuration_options(parser)

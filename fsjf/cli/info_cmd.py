@@ -18,11 +18,11 @@ from fsjf.robot.model import Robot
 from fsjf.robot.summary import model_summary
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "info",
-        help="print the model summary",
-        description="Masses, nq/nv, the joint table with its DH rows and limits (deg, deg/s, N m), the base, and the ee pose.",
+def build_parser(parser: argparse.ArgumentParser) -> None:
+    """Fill in the ``fsjf info`` parser: description, options and ``func`` (built on first use)."""
+    parser.description = (
+        "Masses, nq/nv, the joint table with its DH rows and limits (deg, deg/s, N m), the base, "
+        "and the ee pose."
     )
     add_robot_options(parser)
     add_configuration_options(parser)

@@ -3,6 +3,11 @@
 ``main(argv)`` returns the exit status: 0 on success, 1 for a failed check (e.g.
 ``fsjf urdf --check`` on a stale file, or ``fsjf run`` missing a task target), 2 for bad
 input with a one-line message.
+
+Start-up: a subcommand's module is imported, and its parser filled in, only when that command
+is parsed or its own help is shown (:class:`CommandParser`).  ``fsjf --help`` needs only the
+lines of :data:`COMMANDS`, so it imports no numerics; ``fsjf info`` imports what ``info`` needs,
+not the scenarios, figures and optimal control of ``fsjf run``.
 """
 
 from __future__ import annotations
@@ -17,12 +22,46 @@ from pathlib import Path
 from fsjf.errors import FsjfError
 from fsjf.interrupts import DeferredInterrupts
 
-#: Modules of :mod:`fsjf.cli` whose names end in this register one subcommand each.
+#: Modules of :mod:`fsjf.cli` whose names end in this build and run one subcommand each.
 COMMAND_SUFFIX = "_cmd"
+
+#: Every subcommand, in the order of ``fsjf --help``: name -> (its module, its line in ``fsjf
+#: --help``).  The module's ``build_parser(parser)`` adds the description and options and sets
+#: ``func``, the function that runs the command (``func(args) -> exit status``).
+COMMANDS = {
+    "atlas": (
+        "fsjf.cli.atlas_cmd",
+        "the failure atlas: every scenario for every failure set, met / missed / infeasible",
+    ),
+    "global": ("fsjf.cli.global_cmd", "global coupling indices (eq 79) by sampling the state space"),
+    "indices": ("fsjf.cli.indices_cmd", "local coupling indices at one state (Table 3 layout)"),
+    "info": ("fsjf.cli.info_cmd", "print the model summary"),
+    "reproduce": ("fsjf.cli.reproduce_cmd", "reproduce the paper's Table 3 or Table 4 (single-state column)"),
+    "robust": (
+        "fsjf.cli.robust_cmd",
+        "Monte Carlo of pd, smc, task-pd, task-smc on perturbed plants (model uncertainty, payload, "
+        "disturbance)",
+    ),
+    "run": (
+        "fsjf.cli.run_cmd",
+        "run a task scenario of Section 5 (plan or control, physics replay, figures)",
+    ),
+    "select-active": (
+        "fsjf.cli.select_active_cmd",
+        "rank every choice of active joints for a failure set by a global index",
+    ),
+    "sweep-mass": (
+        "fsjf.cli.sweep_mass_cmd",
+        "global w_PA^g and eta_PA^g against the base equivalent mass m_c (Fig 11)",
+    ),
+    "urdf": ("fsjf.cli.urdf_cmd", "generate robots/ssrms.urdf from robots/ssrms.toml"),
+    "view": ("fsjf.cli.view_cmd", "play a result file in meshcat (live, or --html FILE)"),
+}
 
 
 def command_modules() -> list[str]:
-    """Every subcommand module of :mod:`fsjf.cli` (``*_cmd``; each registers one subcommand)."""
+    """Every subcommand module of :mod:`fsjf.cli` (``*_cmd``, found without importing them;
+    each is in :data:`COMMANDS`)."""
     package = Path(__file__).parent
     return sorted(
         f"fsjf.cli.{info.name}"
@@ -41,15 +80,54 @@ class OneLineErrorParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+class CommandParser(OneLineErrorParser):
+    """The parser of one subcommand, filled in by its module's ``build_parser`` on first use:
+    when it parses arguments or formats its help or usage (:meth:`build`).  Until then it has
+    only ``-h``, and its module is not imported.
+
+    Attributes:
+        module: the dotted name of the module that builds it, ``None`` once built.
+    """
+
+    def __init__(self, *args, module: str | None = None, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.module = module
+
+    def build(self) -> None:
+        """Import the command's module and let it fill in this parser (the first time only)."""
+        if self.module is not None:
+            importlib.import_module(self.module).build_parser(self)
+            self.module = None
+
+    def parse_known_args(self, args=None, namespace=None):
+        self.build()
+        return super().parse_known_args(args, namespace)
+
+    def parse_known_intermixed_args(self, args=None, namespace=None):
+        self.build()
+        return super().parse_known_intermixed_args(args, namespace)
+
+    def format_usage(self) -> str:
+        self.build()
+        return super().format_usage()
+
+    def format_help(self) -> str:
+        self.build()
+        return super().format_help()
+
+
 def get_argument_parser() -> argparse.ArgumentParser:
-    """The ``fsjf`` parser with every subcommand of :mod:`fsjf.cli` registered."""
+    """The ``fsjf`` parser with every subcommand of :data:`COMMANDS`, each a
+    :class:`CommandParser` built when it is first used (``fsjf --help`` builds none)."""
     parser = OneLineErrorParser(
         prog="fsjf",
         description="Free-floating space manipulators with free-swinging joint failures.",
     )
-    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for name in command_modules():
-        importlib.import_module(name).register(subparsers)
+    subparsers = parser.add_subparsers(
+        dest="command", metavar="COMMAND", required=True, parser_class=CommandParser
+    )
+    for name, (module, line) in COMMANDS.items():
+        subparsers.add_parser(name, help=line, module=module)
     return parser
 
 
@@ -83,9 +161,10 @@ def main(argv: list[str] | None = None) -> int:
         return "fsjf" if args is None else f"fsjf {args.command}"
 
     try:  # one try from the first statement: no gap in which a Ctrl-C escapes as a traceback
-        # importing the subcommands loads C extensions, whose initialisation a KeyboardInterrupt
-        # can break (seen: "ImportError: initialization failed", or the interrupt lost): defer it
-        # to the end of parsing, so it is reported with the command's name
+        # importing the subcommand (while parsing: CommandParser) loads C extensions, whose
+        # initialisation a KeyboardInterrupt can break (seen: "ImportError: initialization failed",
+        # or the interrupt lost): defer it to the end of parsing, so it is reported with the
+        # command's name
         with DeferredInterrupts():
             parser = get_argument_parser()
             args = parser.parse_args(_join_negative_values(sys.argv[1:] if argv is None else list(argv)))

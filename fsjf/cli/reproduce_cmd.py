@@ -9,15 +9,12 @@ from fsjf.analysis.reproduction import MATCH_RTOL, TABLES, reproduce_table
 from fsjf.cli.indices_cmd import fmt_value
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "reproduce",
-        help="reproduce the paper's Table 3 or Table 4 (single-state column)",
-        description=(
-            "Printed value, ours in the paper form, ours in the exact form, and a reason for "
-            "each row where they differ.  State: q = [-50,-170,150,-60,130,170,0] deg, base at "
-            "the origin, m_0 = 100 kg, I_0 = diag(100) kg m^2, joint 1 passive."
-        ),
+def build_parser(parser: argparse.ArgumentParser) -> None:
+    """Fill in the ``fsjf reproduce`` parser: description, options and ``func`` (built on first use)."""
+    parser.description = (
+        "Printed value, ours in the paper form, ours in the exact form, and a reason for "
+        "each row where they differ.  State: q = [-50,-170,150,-60,130,170,0] deg, base at "
+        "the origin, m_0 = 100 kg, I_0 = diag(100) kg m^2, joint 1 passive."
     )
     parser.add_argument("table", choices=sorted(TABLES), help="which table")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")

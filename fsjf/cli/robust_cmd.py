@@ -26,19 +26,16 @@ from fsjf.scenarios.studies.robust_report import bound_warnings, markdown_table,
 from fsjf.sim.disturbance import DisturbanceBounds
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "robust",
-        help="Monte Carlo of pd, smc, task-pd, task-smc on perturbed plants (model uncertainty, payload, disturbance)",
-        description=(
-            "Run each controller, designed on the nominal robot, closed loop on --trials plants drawn "
-            "around it (masses, centroids, inertias within --mass-uncertainty, a --payload-kg payload at "
-            "the ee, band-limited disturbances), and report success rates (task met under the plant), "
-            "final errors, settling times, peak torques and chattering. pd and smc need a scenario of "
-            "kind pd (pd-regulate), task-pd and task-smc one of kind plan (an ee task). Shipped scenarios: "
-            + ", ".join(known_scenarios())
-            + ". Writes robust.json, robust.md and robust.png to --out."
-        ),
+def build_parser(parser: argparse.ArgumentParser) -> None:
+    """Fill in the ``fsjf robust`` parser: description, options and ``func`` (built on first use)."""
+    parser.description = (
+        "Run each controller, designed on the nominal robot, closed loop on --trials plants drawn "
+        "around it (masses, centroids, inertias within --mass-uncertainty, a --payload-kg payload at "
+        "the ee, band-limited disturbances), and report success rates (task met under the plant), "
+        "final errors, settling times, peak torques and chattering. pd and smc need a scenario of "
+        "kind pd (pd-regulate), task-pd and task-smc one of kind plan (an ee task). Shipped scenarios: "
+        + ", ".join(known_scenarios())
+        + ". Writes robust.json, robust.md and robust.png to --out."
     )
     parser.add_argument(
         "scenario",

@@ -37,14 +37,11 @@ from fsjf.scenarios.spec import known_scenarios, load_scenario
 from fsjf.viz import write_replay_html
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "run",
-        help="run a task scenario of Section 5 (plan or control, physics replay, figures)",
-        description=(
-            "Run a scenario: " + ", ".join(known_scenarios()) + ", or a scenario .toml file. "
-            "Writes result.npz, summary.json and figures to --out."
-        ),
+def build_parser(parser: argparse.ArgumentParser) -> None:
+    """Fill in the ``fsjf run`` parser: description, options and ``func`` (built on first use)."""
+    parser.description = (
+        "Run a scenario: " + ", ".join(known_scenarios()) + ", or a scenario .toml file. "
+        "Writes result.npz, summary.json and figures to --out."
     )
     parser.add_argument("scenario", metavar="NAME", help="scenario name or path to a .toml file")
     parser.add_argument(

@@ -22,11 +22,10 @@ from fsjf.robot.robot_spec import cached_robot
 DEFAULT_SAMPLES = 1024
 
 
-def register(subparsers) -> None:
-    parser = add_sampling_command(
-        subparsers,
-        "select-active",
-        help="rank every choice of active joints for a failure set by a global index",
+def build_parser(parser: argparse.ArgumentParser) -> None:
+    """Fill in the ``fsjf select-active`` parser: description, options and ``func`` (built on first use)."""
+    add_sampling_command(
+        parser,
         description=(
             "For the passive joints of --passive, lock every subset of the healthy joints (at "
             "their --q-deg angle) that leaves at least --task-dim active joints, compute the "

@@ -14,11 +14,10 @@ from fsjf.robot.robot_spec import cached_robot
 DEFAULT_SAMPLES = 8192
 
 
-def register(subparsers) -> None:
-    parser = add_sampling_command(
-        subparsers,
-        "sweep-mass",
-        help="global w_PA^g and eta_PA^g against the base equivalent mass m_c (Fig 11)",
+def build_parser(parser: argparse.ArgumentParser) -> None:
+    """Fill in the ``fsjf sweep-mass`` parser: description, options and ``func`` (built on first use)."""
+    add_sampling_command(
+        parser,
         description=(
             "Eq 81: m_0 = m_c, I_0 = m_c E for each m_c of --masses; the global indices of "
             "every m_c, exact and paper forms, from the same samples.  --png writes Fig 11."

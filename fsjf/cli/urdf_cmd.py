@@ -12,14 +12,11 @@ from fsjf.robot.dh import load_dh_table
 from fsjf.robot.urdf_writer import dh_to_urdf
 
 
-def register(subparsers) -> None:
+def build_parser(parser: argparse.ArgumentParser) -> None:
+    """Fill in the ``fsjf urdf`` parser: description, options and ``func`` (built on first use)."""
     from fsjf.robots import ssrms_table_path, ssrms_urdf_path
 
-    parser = subparsers.add_parser(
-        "urdf",
-        help="generate robots/ssrms.urdf from robots/ssrms.toml",
-        description="Generate a URDF from a DH table (deterministic: same table, same bytes).",
-    )
+    parser.description = "Generate a URDF from a DH table (deterministic: same table, same bytes)."
     parser.add_argument("--table", type=Path, default=ssrms_table_path(), help="DH table (TOML)")
     parser.add_argument("--out", type=Path, default=ssrms_urdf_path(), help="URDF to write")
     parser.add_argument(

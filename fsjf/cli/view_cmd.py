@@ -25,15 +25,12 @@ from fsjf.errors import InvalidArgumentError
 from fsjf.fileio import check_output_dir
 
 
-def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "view",
-        help="play a result file in meshcat (live, or --html FILE)",
-        description=(
-            "Show a result .npz (from a simulation): the arm with its passive joints in red/orange, "
-            "the ee frame and path, the desired path, and the centre of mass.  Live by default "
-            "(meshcat server on 127.0.0.1; Ctrl-C quits), or a self-contained offline HTML page."
-        ),
+def build_parser(parser: argparse.ArgumentParser) -> None:
+    """Fill in the ``fsjf view`` parser: description, options and ``func`` (built on first use)."""
+    parser.description = (
+        "Show a result .npz (from a simulation): the arm with its passive joints in red/orange, "
+        "the ee frame and path, the desired path, and the centre of mass.  Live by default "
+        "(meshcat server on 127.0.0.1; Ctrl-C quits), or a self-contained offline HTML page."
     )
     parser.add_argument("result", metavar="RESULT.npz", help="result file (fsjf.sim.simulate.save_result)")
     parser.add_argument(
