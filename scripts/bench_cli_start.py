@@ -6,7 +6,9 @@ the median, min and max wall time [s].  The rows:
 - ``python -c pass``: the interpreter alone (the floor of every row);
 - ``import fsjf``: the front door (``python -c 'import fsjf'``);
 - ``import fsjf + pinocchio``: the front door and Pinocchio (what ``import fsjf`` cost before
-  it was lazy; the floor of any command that builds a robot);
+  it was lazy);
+- ``fsjf.load_robot()``: the SSRMS model read from its URDF (the floor of ``fsjf info`` and of
+  every command that builds a robot);
 - ``fsjf --help``, ``fsjf info``, and any ``--cmd "ARGS"`` given (as ``python -m fsjf ARGS``).
 
 ``--against REV`` also times the package as it was at git revision ``REV`` (exported with
@@ -37,17 +39,28 @@ REFERENCE_ROWS = (
     ("python -c pass", ["-c", "pass"]),
     ("import fsjf", ["-c", "import fsjf"]),
     ("import fsjf + pinocchio", ["-c", "import fsjf, pinocchio"]),
+    ("fsjf.load_robot()", ["-c", "import fsjf; fsjf.load_robot()"]),
 )
 DEFAULT_COMMANDS = ("--help", "info")
 
 
-def run_once(argv: list[str], tree: Path) -> float:
-    """Wall time [s] of ``sys.executable argv`` with ``tree`` first on ``PYTHONPATH``; a
-    non-zero exit is an error (a command that fails fast is no measurement)."""
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tree), os.environ.get("PYTHONPATH", "")])}
+def _env(tree: Path) -> dict[str, str]:
+    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(tree), os.environ.get("PYTHONPATH", "")])}
+
+
+def run_once(argv: list[str], tree: Path, cwd: Path) -> float:
+    """Wall time [s] of ``sys.executable argv`` with ``tree`` first on ``PYTHONPATH``, run in
+    ``cwd`` (an empty folder: ``python -c`` and ``-m`` put the working directory first on
+    ``sys.path``, where a checkout's ``fsjf/`` would shadow ``tree``'s); a non-zero exit is an
+    error (a command that fails fast is no measurement)."""
     start = time.perf_counter()
     proc = subprocess.run(
-        [sys.executable, *argv], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+        [sys.executable, *argv],
+        env=_env(tree),
+        cwd=cwd,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
     )
     elapsed = time.perf_counter() - start
     if proc.returncode != 0:
@@ -62,15 +75,15 @@ def _group(module: str) -> str:
     return ".".join(parts[:2]) if parts[0] == "fsjf" else parts[0]
 
 
-def import_offenders(argv: list[str], tree: Path, top: int) -> list[tuple[float, str, str]]:
+def import_offenders(argv: list[str], tree: Path, cwd: Path, top: int) -> list[tuple[float, str, str]]:
     """``(seconds, group, first importer)`` of the ``top`` costliest parts of one run under
     ``-X importtime``: the self time of every module of a group (a top-level package, or a
     subpackage of fsjf), summed, so that no cost is counted twice; ``first importer`` is the
     module whose import first entered the group (``-`` for the script itself)."""
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tree), os.environ.get("PYTHONPATH", "")])}
     proc = subprocess.run(
         [sys.executable, "-X", "importtime", *argv],
-        env=env,
+        env=_env(tree),
+        cwd=cwd,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
@@ -101,6 +114,7 @@ def import_offenders(argv: list[str], tree: Path, top: int) -> list[tuple[float,
 
 def export_revision(rev: str, into: Path) -> Path:
     """The package (``fsjf/``) as it was at git revision ``rev``, extracted below ``into``."""
+    into.mkdir()
     archive = subprocess.run(
         ["git", "-C", str(REPO), "archive", rev, "fsjf"], check=True, capture_output=True
     ).stdout
@@ -128,14 +142,16 @@ def main(argv: list[str] | None = None) -> int:
     rows = [*REFERENCE_ROWS, *((f"fsjf {c}", ["-m", "fsjf", *shlex.split(c)]) for c in commands)]
 
     with tempfile.TemporaryDirectory(prefix="fsjf-bench-") as tmp:
+        cwd = Path(tmp) / "cwd"
+        cwd.mkdir()
         trees = {"this tree": REPO}
         if args.against:
-            trees[args.against] = export_revision(args.against, Path(tmp))
+            trees[args.against] = export_revision(args.against, Path(tmp) / "against")
         times: dict[tuple[str, str], list[float]] = {}
         for _ in range(args.repeat):  # round-robin: noise falls on every row and tree alike
             for label, row_argv in rows:
                 for name, tree in trees.items():
-                    times.setdefault((label, name), []).append(run_once(row_argv, tree))
+                    times.setdefault((label, name), []).append(run_once(row_argv, tree, cwd))
 
         print(f"wall time [s] of a fresh process, median [min - max] of {args.repeat} runs ({sys.executable})")
         width = max(len(label) for label, _ in rows)
@@ -152,7 +168,7 @@ def main(argv: list[str] | None = None) -> int:
             for label, row_argv in rows[1:]:
                 for name, tree in trees.items():
                     print(f"\n{label} ({name}): costliest imports [s] (summed self time; first imported by)")
-                    for seconds, group, importer in import_offenders(row_argv, tree, args.top):
+                    for seconds, group, importer in import_offenders(row_argv, tree, cwd, args.top):
                         print(f"  {seconds:7.3f}  {group:<28} {importer}")
     return 0
 
