@@ -79,7 +79,8 @@ def import_offenders(argv: list[str], tree: Path, cwd: Path, top: int) -> list[t
     """``(seconds, group, first importer)`` of the ``top`` costliest parts of one run under
     ``-X importtime``: the self time of every module of a group (a top-level package, or a
     subpackage of fsjf), summed, so that no cost is counted twice; ``first importer`` is the
-    module whose import first entered the group (``-`` for the script itself)."""
+    module whose import first entered the group (``-``: none recorded, for the script itself
+    and for :func:`importlib.import_module`, which ``-X importtime`` does not nest)."""
     proc = subprocess.run(
         [sys.executable, "-X", "importtime", *argv],
         env=_env(tree),
