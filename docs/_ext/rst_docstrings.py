@@ -63,7 +63,8 @@ def _literal_blocks(text: str) -> str:
                 j += 1
             block_end = j
             while block_end < len(lines) and (
-                not lines[block_end].strip() or len(lines[block_end]) - len(lines[block_end].lstrip()) > indent
+                not lines[block_end].strip()
+                or len(lines[block_end]) - len(lines[block_end].lstrip()) > indent
             ):
                 block_end += 1
             if j < block_end:
