@@ -9,7 +9,8 @@ This turns them into Markdown before mkdocstrings parses them, so the pages read
 - grouped entries of an ``Args:`` or ``Raises:`` section (``robot, partition: ...``, the
   house style) become one entry per name, and a ``Raises:`` section written as prose
   (``As simulate_torque, plus ...``) becomes a paragraph, so griffe's Google parser reads
-  every section without a warning.
+  every section without a warning;
+- an attribute documented by Sphinx's ``#:`` comments above it gets them as its docstring.
 
 Only the docs build uses it; the docstrings in fsjf/ are not touched.
 """
@@ -158,9 +159,27 @@ def markdown_docstring(text: str) -> str:
     return _sections(_literal_blocks(text))
 
 
+def _sphinx_comment(obj) -> str:
+    """The ``#:`` comment lines right above an attribute's assignment, as text."""
+    try:
+        lines = Path(obj.filepath).read_text().splitlines()
+    except (OSError, TypeError):
+        return ""
+    k = obj.lineno - 2
+    comment: list[str] = []
+    while k >= 0 and lines[k].strip().startswith("#:"):
+        comment.insert(0, lines[k].strip()[2:].strip())
+        k -= 1
+    return "\n".join(comment)
+
+
 class RstDocstrings(griffe.Extension):
     """Rewrite every docstring once the tree is loaded."""
 
     def on_object(self, *, obj, **kwargs) -> None:
+        if obj.is_attribute and obj.docstring is None:
+            comment = _sphinx_comment(obj)
+            if comment:
+                obj.docstring = griffe.Docstring(comment, parent=obj)
         if obj.docstring is not None:
             obj.docstring.value = markdown_docstring(obj.docstring.value)
