@@ -367,10 +367,16 @@ def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> 
             f"(`{_home(c['dir'])}`), {c['ran']} ran now. A cached cell is the record stored by the run that "
             "computed it, numbers and wall time included; its key covers every fsjf source file, the "
             "scenario, the robot, the budget and the numerical libraries' versions, so it is reused only "
-            "for unchanged code. `--atlas-no-cache` runs every cell (about 11 min on 2 cores)."
+            "for unchanged code. `--atlas-no-cache` runs every cell (11 min on 2 idle cores, as the README measured it)."
         )
     elif report is not None:
         notes.append("**Source of the cells:** every cell ran now (`--no-cache`).")
+    if report is not None:
+        budget = sum("budget" in (r.get("reason") or "") for r in report["cells"])
+        notes.append(
+            f"**Load matters:** {budget} of {len(report['cells'])} cells had a solve or run cut by its wall-time "
+            "budget (their reasons say so); such a cell's verdict depends on the machine's load when it ran."
+        )
     body = [
         "What can still be done after each single free-swinging failure: SSRMS's seven joints, each "
         "alone passive (the failure set replaces the scenario's passive joints), over the four planning "
@@ -394,7 +400,9 @@ def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> 
         f"**{len(report['cells'])} cells:** "
         + ", ".join(f"{counts.get(s, 0)} {s}" for s in ATLAS_STATUSES)
         + f"; robot {report['robot']}, planner {report['planner']}, budget {num(report['max_wall_s_per_cell'])} s a cell; "
-        f"this run took {fixed(report['total_wall_s'], 1)} s.",
+        f"this run took {fixed(report['total_wall_s'], 1)} s; the cells' own wall times sum to "
+        f"{fixed(sum(r.get('wall_s') or 0.0 for r in report['cells']), 1)} s, their CPU times to "
+        f"{fixed(sum(r.get('cpu_s') or 0.0 for r in report['cells']), 1)} s.",
         "",
         "## Map",
         "",
@@ -407,7 +415,7 @@ def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> 
             if r is None:
                 row.append("")
                 continue
-            ratio = "" if r.get("worst_ratio") is None else " " + num(r["worst_ratio"], 2)
+            ratio = "" if r.get("worst_ratio") is None else " " + num(r["worst_ratio"], 3)
             row.append(f"{ATLAS_SYMBOLS.get(r['status'], r['status'])}{ratio}")
         rows.append(row)
     body += table(["scenario \\ passive joint"] + [_set_label(s) for s in sets], rows, "l" + "r" * len(sets))
