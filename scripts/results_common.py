@@ -45,6 +45,12 @@ def num(x, digits: int = 4) -> str:
         return "yes" if x else "no"
     if isinstance(x, int):
         return str(x)
+    if isinstance(x, (list, tuple)):
+        return "[" + ", ".join(num(v, digits) for v in x) + "]"
+    if isinstance(x, dict):
+        return "{" + ", ".join(f"{k}: {num(v, digits)}" for k, v in x.items()) + "}"
+    if isinstance(x, str):
+        return x
     x = float(x)
     if math.isnan(x):
         return "nan"

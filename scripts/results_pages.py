@@ -255,6 +255,17 @@ def scenarios(ctx: Context, tmp: Path, figures: Path, *, names=SCENARIO_NAMES) -
         if effort:
             measured.append("largest applied passive effort " + ", ".join(effort) + " N m")
         body.append("- **Physics:** " + "; ".join(measured))
+        pd = s.get("pd") or {}
+        if pd:
+            dev = ", ".join(
+                f"joint {d['joint']} {num(d['max'], 3)} {d.get('unit', '')}"
+                for d in pd.get("closed_form_max_deviation") or []
+            )
+            body.append(
+                f"- PD law: K_P {num(pd.get('kp'))}, K_D {num(pd.get('kd'))}; settling time {num(pd.get('settling_time_s'))} s "
+                f"(closed form {num(pd.get('closed_form_settling_time_s'))} s) into the {num(pd.get('settle_band_deg'))} deg band; "
+                f"largest deviation from the closed form {dev or '-'}"
+            )
         ocp = _ocp_line(s.get("ocp") or {})
         if ocp:
             body.append(f"- {ocp}")
