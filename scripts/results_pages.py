@@ -608,6 +608,8 @@ def benchmarks(ctx: Context, tmp: Path, figures: Path) -> list[str]:
     ]
     for script, args, what in BENCHMARKS:
         body += [f"## `{script}`", "", f"{what[0].upper()}{what[1:]}.", ""]
+        if args:
+            body += [f"The full benchmark: `python {script}` (this page runs `{' '.join(args)}`).", ""]
         if not (ROOT / script).exists():
             body += [f"**Not run:** `{script}` does not exist at this commit.", ""]
             continue
