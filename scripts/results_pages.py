@@ -239,10 +239,13 @@ def scenarios(ctx: Context, tmp: Path, figures: Path, *, names=SCENARIO_NAMES) -
         ]
         for p in s.get("passive") or []:
             unit = p.get("unit", "")
-            body.append(
-                f"- Passive joint {p['joint']}: target {num(p.get('target'), 6)} {unit}, final "
-                f"{num(p.get('final'), 6)} {unit}, |error| {num(p.get('final_error'))} {unit}"
-            )
+            if p.get("target") is None:
+                body.append(f"- Passive joint {p['joint']}: no target; final {num(p.get('final'), 6)} {unit}")
+            else:
+                body.append(
+                    f"- Passive joint {p['joint']}: target {num(p.get('target'), 6)} {unit}, final "
+                    f"{num(p.get('final'), 6)} {unit}, |error| {num(p.get('final_error'))} {unit}"
+                )
         if s.get("ee_final_error_m") is not None:
             body.append(f"- End effector: final error {num(s['ee_final_error_m'])} m")
         measured = [
