@@ -112,54 +112,12 @@ class Command:
         return f"exit {self.returncode}" + (f"; stderr ends:\n\n```text\n{tail}\n```" if tail else "")
 
 
-#: A ``sitecustomize`` for the commands: ``fsjf.robots`` (the shipped robot files, which the
-#: editable install maps to the repository's ``robots/``, not a folder of ``fsjf/``) from this
-#: checkout too, whatever checkout the interpreter's editable install points at.
-_BOOT = """\
-import importlib.util
-import sys
-
-_ROBOTS = {robots!r}
-
-
-class _CheckoutRobots:
-    @staticmethod
-    def find_spec(name, path=None, target=None):
-        if name != "fsjf.robots":
-            return None
-        return importlib.util.spec_from_file_location(
-            name, _ROBOTS + "/__init__.py", submodule_search_locations=[_ROBOTS]
-        )
-
-
-sys.meta_path.insert(0, _CheckoutRobots)
-"""
-_boot: list[Path] = []
-
-
-def boot_dir() -> Path | None:
-    """A directory holding the ``sitecustomize`` above (made once per process, removed at exit),
-    or None when this checkout has no ``robots/`` package."""
-    if not (ROOT / "robots" / "__init__.py").exists():
-        return None
-    if not _boot:
-        import atexit
-        import shutil
-        import tempfile
-
-        path = Path(tempfile.mkdtemp(prefix="fsjf-results-boot-"))
-        (path / "sitecustomize.py").write_text(_BOOT.format(robots=str(ROOT / "robots")), encoding="utf-8")
-        atexit.register(shutil.rmtree, path, True)
-        _boot.append(path)
-    return _boot[0]
-
-
 def child_env() -> dict:
     """The environment of every command: this checkout first on PYTHONPATH (the pages describe
-    the code at the commit in their header, not whatever fsjf the interpreter has installed),
-    its robot files included (:func:`boot_dir`)."""
+    the code at the commit in their header; ``make`` installs this checkout in ``.venv``, so
+    there ``fsjf.robots`` is this checkout's too)."""
     env = dict(os.environ)
-    first = [str(ROOT)] + ([str(boot_dir())] if boot_dir() is not None else [])
+    first = [str(ROOT)]
     rest = [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
     env["PYTHONPATH"] = os.pathsep.join(first + rest)
     env.setdefault("MPLBACKEND", "Agg")
