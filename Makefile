@@ -27,9 +27,11 @@ test-slow: $(STAMP)
 
 test-all: test test-slow
 
-# the documentation site, into site/; strict: a broken link or a warning fails the build
+# the documentation site, into site/; strict: a broken link or a warning fails the build.
+# NO_MKDOCS_2_WARNING: mkdocs-material 9.7+ prints a banner at every build that it reaches end
+# of life on 2027-05-05 (its successor is Zensical); a notice about the tool, not our docs
 docs: $(STAMP)
-	$(VENV)/bin/mkdocs build --strict --site-dir site
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --site-dir site
 
 # regenerates docs/results/ from real runs (scripts/results.py)
 results: $(STAMP)
