@@ -19,6 +19,7 @@ demo: $(STAMP)
 test: $(STAMP)
 	.ci/install-browser.sh
 	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
 	$(PY) -m pytest -q -n auto -m "not slow"
 
 # the long runs left out of `make test`; .ci/run runs them after it
@@ -39,6 +40,7 @@ results: $(STAMP)
 
 lint: $(STAMP)
 	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
 
 urdf: $(STAMP)
 	$(VENV)/bin/fsjf urdf

@@ -154,7 +154,9 @@ def main(argv: list[str] | None = None) -> int:
                 for name, tree in trees.items():
                     times.setdefault((label, name), []).append(run_once(row_argv, tree, cwd))
 
-        print(f"wall time [s] of a fresh process, median [min - max] of {args.repeat} runs ({sys.executable})")
+        print(
+            f"wall time [s] of a fresh process, median [min - max] of {args.repeat} runs ({sys.executable})"
+        )
         width = max(len(label) for label, _ in rows)
         header = "".join(f"  {name:>24}" for name in trees)
         print(f"{'':<{width}}{header}")

@@ -104,7 +104,9 @@ def main() -> None:
     print("3. tube continuation from the soft plan")
     start = time.perf_counter()
     soft = plan_ocp(robot, partition, q0, v0, task)
-    deviation = plan_violations(robot, soft.xs, soft.us, task, hard, soft.tau_lb, soft.tau_ub)["ee_path_norm_m"]
+    deviation = plan_violations(robot, soft.xs, soft.us, task, hard, soft.tau_lb, soft.tau_ub)[
+        "ee_path_norm_m"
+    ]
     tube = max(1.2 * deviation / hard.ee_box_fraction, hard.ee_path_tolerance_m)
     print(f"  soft: {soft.status.message}; its ee leaves the path by {deviation:.3g} m")
     previous = soft

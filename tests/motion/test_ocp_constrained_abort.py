@@ -54,7 +54,9 @@ def test_an_aborting_solve_leaves_the_warm_start_and_says_why(ssrms_light, light
     xs = np.tile(x0, (KNOTS + 1, 1))
     us = np.zeros((KNOTS, len(partition.active)))
 
-    plan = plan_ocp_constrained(robot, partition, light_q0, np.zeros(robot.nv), task, hard, warm_start=(xs, us))
+    plan = plan_ocp_constrained(
+        robot, partition, light_q0, np.zeros(robot.nv), task, hard, warm_start=(xs, us)
+    )
 
     status = plan.status
     assert isinstance(status, CsqpStatus)

@@ -284,9 +284,7 @@ def plan_hard(
     tube = None
     if hard.ee_path_tolerance_m is not None:
         deadline = None if options.max_wall_s is None else start + float(options.max_wall_s)
-        tube = search_tube(
-            robot, partition, q0, csqp.task, hard, soft, options=options, deadline=deadline
-        )
+        tube = search_tube(robot, partition, q0, csqp.task, hard, soft, options=options, deadline=deadline)
     csqp_worst = relative_violation(robot, hard, csqp, csqp.status.violations)
     soft_worst = relative_violation(robot, hard, soft, soft_violations)
     consistent = csqp.status.gap_norm <= GAP_TOLERANCE  # else CSQP's iterate is no trajectory

@@ -48,7 +48,9 @@ def planned_misses(robot: Robot, partition: Partition, scenario: Scenario, plan,
     return [entry["name"] for entry in entries if not entry["met"]]
 
 
-def unique_motion_note(robot: Robot, partition: Partition, scenario: Scenario, q0, rows, task_velocity) -> str | None:
+def unique_motion_note(
+    robot: Robot, partition: Partition, scenario: Scenario, q0, rows, task_velocity
+) -> str | None:
     """Why no planner can track a *square* task (as many task rows as active joints) that
     the damped exact plan misses: the rows fix the active rates (eq 44 has one solution
     where its Jacobian is regular), so the undamped exact plan is the only motion that

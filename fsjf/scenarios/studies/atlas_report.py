@@ -92,7 +92,7 @@ def markdown_table(report: dict) -> str:
         "✓ met, ✗ missed (no_plan: the planner has no plan), ∅ infeasible (rows: fewer active joints than "
         "task rows; reach: target outside the reachable workspace), ! failed; the number is the worst error / "
         "tolerance under the physics of the task's targets (-: one not judged; +limits: a joint limit crossed "
-        "too), then the planner used; \"feasible at X cm\": the constrained OCP met every hard constraint only "
+        'too), then the planner used; "feasible at X cm": the constrained OCP met every hard constraint only '
         "with the ee path tube widened to X cm (no tube feasible: not even at 10 x the tolerance).",
     ]
     notes = [r for r in report["cells"] if r["status"] != "met"]
