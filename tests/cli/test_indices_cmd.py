@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
+from fresh_cli import run_fresh
 
 from fsjf.cli import main
 from fsjf.coupling.indices import INDEX_NAMES
@@ -42,20 +41,24 @@ def test_locked_joints(capsys):
     assert data["indices"]["paper"]["w_pA"] == pytest.approx(0.1338, rel=0.04)
 
 
-@pytest.mark.parametrize(
-    ("argv", "needle"),
-    [
-        (["--passive", "8"], "--passive=8"),
-        (["--passive", "1", "--active", "1,2,3,4,5,6,7"], "both active and passive"),
-        (["--q-deg", "1,2,3,4,5,6"], "7 comma-separated values"),
-        (["--active", "2,3,4", "--lock", "4,7"], "both active and locked"),
-        (["--form", "approx"], "invalid choice"),
-    ],
-)
-def test_bad_input(argv, needle):
-    proc = subprocess.run(
-        [sys.executable, "-m", "fsjf", "indices", *argv], capture_output=True, text=True, check=False
-    )
+BAD_INPUTS = [
+    (["--passive", "8"], "--passive=8"),
+    (["--passive", "1", "--active", "1,2,3,4,5,6,7"], "both active and passive"),
+    (["--q-deg", "1,2,3,4,5,6"], "7 comma-separated values"),
+    (["--active", "2,3,4", "--lock", "4,7"], "both active and locked"),
+    (["--form", "approx"], "invalid choice"),
+]
+
+
+@pytest.fixture(scope="module")
+def bad_input_runs():
+    """``python -m fsjf indices *argv`` of every ``BAD_INPUTS`` case, in one fresh interpreter."""
+    return run_fresh([["indices", *argv] for argv, _ in BAD_INPUTS])
+
+
+@pytest.mark.parametrize(("argv", "needle"), BAD_INPUTS)
+def test_bad_input(bad_input_runs, argv, needle):
+    proc = bad_input_runs[BAD_INPUTS.index((argv, needle))]
     assert proc.returncode == 2
     assert needle in proc.stderr and "Traceback" not in proc.stderr
 

@@ -3,16 +3,11 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
+from fresh_cli import run_fresh
 
 from fsjf.cli import get_argument_parser, main
-
-
-def _run(*argv):
-    return subprocess.run([sys.executable, "-m", "fsjf", *argv], capture_output=True, text=True, check=False)
 
 
 def test_parser_lists_commands():
@@ -21,19 +16,25 @@ def test_parser_lists_commands():
         assert command in text
 
 
-@pytest.mark.parametrize(
-    ("argv", "needle"),
-    [
-        (["info", "--base-mass", "-1"], "--base-mass=-1.0"),
-        (["info", "--q-deg", "1,2,3,4,5,6"], "7 comma-separated values (got 6)"),
-        (["info", "--robot", "/does/not/exist.urdf"], "no such file"),
-        (["info", "--base-inertia", "1,1,-1"], "not positive definite"),
-        (["info", "--base-inertia", "1,1,5"], "triangle inequality"),
-        (["info", "--q-deg", "1,2,x,4,5,6,7"], "comma-separated numbers"),
-    ],
-)
-def test_bad_input_one_line_exit_2(argv, needle):
-    proc = _run(*argv)
+BAD_INPUTS = [
+    (["info", "--base-mass", "-1"], "--base-mass=-1.0"),
+    (["info", "--q-deg", "1,2,3,4,5,6"], "7 comma-separated values (got 6)"),
+    (["info", "--robot", "/does/not/exist.urdf"], "no such file"),
+    (["info", "--base-inertia", "1,1,-1"], "not positive definite"),
+    (["info", "--base-inertia", "1,1,5"], "triangle inequality"),
+    (["info", "--q-deg", "1,2,x,4,5,6,7"], "comma-separated numbers"),
+]
+
+
+@pytest.fixture(scope="module")
+def bad_input_runs():
+    """``python -m fsjf *argv`` of every ``BAD_INPUTS`` case, all in one fresh interpreter."""
+    return run_fresh([argv for argv, _ in BAD_INPUTS])
+
+
+@pytest.mark.parametrize(("argv", "needle"), BAD_INPUTS)
+def test_bad_input_one_line_exit_2(bad_input_runs, argv, needle):
+    proc = bad_input_runs[BAD_INPUTS.index((argv, needle))]
     assert proc.returncode == 2
     assert proc.stdout == ""
     lines = proc.stderr.strip().splitlines()

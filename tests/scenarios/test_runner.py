@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from fresh_cli import run_fresh
 
 from fsjf.cli import main
 from fsjf.motion.passive_pd import PassivePD
@@ -98,14 +97,35 @@ def test_paper_planner_reports_its_replay_errors(runs, name):
         assert entry["error"] == pytest.approx(s["passive"][k]["final_error"], abs=1e-12)
 
 
-def test_cli_run_writes_outputs(tmp_path):
-    out = tmp_path / "run"
-    proc = subprocess.run(
-        [sys.executable, "-m", "fsjf", "run", "pd-regulate", "--out", str(out), "--json"],
-        capture_output=True,
-        text=True,
-        check=False,
+CLI_BAD_INPUTS = [
+    (["run", "nope"], "known scenarios: " + ", ".join(sorted(known_scenarios()))),
+    (["run", "pd-regulate", "--planner", "magic"], "invalid choice"),
+]
+
+
+@pytest.fixture(scope="module")
+def cli_runs(tmp_path_factory):
+    """``{"run": (proc, out), "bad": [proc, ...], "span": proc}``: ``fsjf run pd-regulate
+    --json`` into ``out``, each ``CLI_BAD_INPUTS`` case, and pd-regulate with a zero
+    duration, all in one fresh interpreter, as ``python -m fsjf`` would run them."""
+    folder = tmp_path_factory.mktemp("cli")
+    out = folder / "run"
+    short = folder / "short.toml"
+    text = scenario_dir().joinpath("pd-regulate.toml").read_text()
+    short.write_text(text.replace("duration_s = 40.0", "duration_s = 0.0"))
+    run, *bad, span = run_fresh(
+        [
+            ["run", "pd-regulate", "--out", str(out), "--json"],
+            *(argv for argv, _ in CLI_BAD_INPUTS),
+            ["run", str(short)],
+        ],
+        cwd=folder,
     )
+    return {"run": (run, out), "bad": bad, "span": span}
+
+
+def test_cli_run_writes_outputs(cli_runs):
+    proc, out = cli_runs["run"]
     summary = json.loads(proc.stdout)
     missed = [e["name"] for e in summary["task"] if not e["met"]]
     # auto adds eq 78's joint-range term to eq 82: every joint stays in its range (the paper's
@@ -138,25 +158,14 @@ def test_cli_run_writes_outputs(tmp_path):
     assert (out / "result.npz").is_file() and list(out.glob("*.png"))
 
 
-@pytest.mark.parametrize(
-    ("argv", "needle"),
-    [
-        (["run", "nope"], "known scenarios: " + ", ".join(sorted(known_scenarios()))),
-        (["run", "pd-regulate", "--planner", "magic"], "invalid choice"),
-    ],
-)
-def test_cli_bad_input(argv, needle):
-    proc = subprocess.run([sys.executable, "-m", "fsjf", *argv], capture_output=True, text=True, check=False)
+@pytest.mark.parametrize(("argv", "needle"), CLI_BAD_INPUTS)
+def test_cli_bad_input(cli_runs, argv, needle):
+    proc = cli_runs["bad"][CLI_BAD_INPUTS.index((argv, needle))]
     assert proc.returncode == 2 and needle in proc.stderr and "Traceback" not in proc.stderr
 
 
-def test_cli_bad_time_span(tmp_path):
-    bad = tmp_path / "short.toml"
-    text = scenario_dir().joinpath("pd-regulate.toml").read_text()
-    bad.write_text(text.replace("duration_s = 40.0", "duration_s = 0.0"))
-    proc = subprocess.run(
-        [sys.executable, "-m", "fsjf", "run", str(bad)], capture_output=True, text=True, check=False
-    )
+def test_cli_bad_time_span(cli_runs):
+    proc = cli_runs["span"]
     assert proc.returncode == 2 and "duration_s" in proc.stderr
 
 

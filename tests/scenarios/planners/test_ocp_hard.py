@@ -5,12 +5,11 @@ auto's choice, and bad input."""
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 from conftest import raw_scenario, scenario_setup
+from fresh_cli import run_fresh
 
 from fsjf.motion.ocp_constraints import DEFAULT_POSITION_MARGIN_RAD, EE_BOX_FRACTION, TERMINAL_FRACTION
 from fsjf.scenarios.planners.ocp_hard import NO_FEASIBLE_PLAN, scenario_hard_constraints
@@ -110,34 +109,33 @@ def test_auto_picks_the_constrained_ocp_where_the_exact_plan_breaks_the_range():
     assert picked == "ocp" and "outside its range" in why and "constrained" in why
 
 
-@pytest.mark.parametrize(
-    ("edit", "argv", "needle"),
-    [
-        (("ee_path_deviation_m = 0.01", "ee_path_deviation_m = 0.0"), [], "ee_path_deviation_m"),
-        (("ee_path_deviation_m = 0.01", "ee_path_deviation_m = -0.01"), [], "ee_path_deviation_m"),
-        (None, ["--tau-max", "0"], "--tau-max"),
-        (None, ["--tau-max", "-2"], "--tau-max"),
-    ],
-)
-def test_cli_bad_tube_or_torque_bound_is_one_line_exit_2(edit, argv, needle, tmp_path):
-    text = scenario_dir().joinpath("track-ee-and-regulate.toml").read_text()
-    if edit is not None:
-        assert edit[0] in text
-        text = text.replace(*edit)
-    path = tmp_path / "bad.toml"
-    path.write_text(text)
-    cmd = [
-        sys.executable,
-        "-m",
-        "fsjf",
-        "run",
-        str(path),
-        "--planner",
-        "ocp",
-        "--out",
-        str(tmp_path / "o"),
-        *argv,
-    ]
-    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+BAD_TUBES_OR_BOUNDS = [
+    (("ee_path_deviation_m = 0.01", "ee_path_deviation_m = 0.0"), [], "ee_path_deviation_m"),
+    (("ee_path_deviation_m = 0.01", "ee_path_deviation_m = -0.01"), [], "ee_path_deviation_m"),
+    (None, ["--tau-max", "0"], "--tau-max"),
+    (None, ["--tau-max", "-2"], "--tau-max"),
+]
+
+
+@pytest.fixture(scope="module")
+def bad_tube_runs(tmp_path_factory):
+    """``fsjf run --planner ocp`` of each ``BAD_TUBES_OR_BOUNDS`` case (track-ee-and-regulate,
+    edited), all in one fresh interpreter, as ``python -m fsjf`` would."""
+    lines = []
+    for edit, argv, _ in BAD_TUBES_OR_BOUNDS:
+        folder = tmp_path_factory.mktemp("bad-tube")
+        text = scenario_dir().joinpath("track-ee-and-regulate.toml").read_text()
+        if edit is not None:
+            assert edit[0] in text
+            text = text.replace(*edit)
+        path = folder / "bad.toml"
+        path.write_text(text)
+        lines.append(["run", str(path), "--planner", "ocp", "--out", str(folder / "o"), *argv])
+    return run_fresh(lines)
+
+
+@pytest.mark.parametrize(("edit", "argv", "needle"), BAD_TUBES_OR_BOUNDS)
+def test_cli_bad_tube_or_torque_bound_is_one_line_exit_2(edit, argv, needle, bad_tube_runs):
+    proc = bad_tube_runs[BAD_TUBES_OR_BOUNDS.index((edit, argv, needle))]
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert needle in proc.stderr and len(proc.stderr.strip().splitlines()) == 1

@@ -5,13 +5,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import raw_scenario, scenario_setup
+from fresh_cli import run_fresh
 
 from fsjf.errors import InvalidArgumentError, ScenarioError
 from fsjf.motion.ocp import OcpTask
@@ -159,28 +158,36 @@ def test_ocp_planner_refuses_a_pd_scenario():
         run_scenario(load_scenario("pd-regulate"), "ocp")
 
 
-@pytest.mark.parametrize(
-    ("argv", "needle"),
-    [
-        (["--knots", "0"], "--knots=0"),
-        (["--tau-max", "-1"], "--tau-max=-1.0"),
-        (["--integrator", "midpoint"], "invalid choice"),
-    ],
-)
-def test_cli_bad_ocp_options(argv, needle, tmp_path):
-    cmd = [sys.executable, "-m", "fsjf", "run", "regulate-passive", "--out", str(tmp_path / "o"), *argv]
-    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+BAD_OCP_OPTIONS = [
+    (["--knots", "0"], "--knots=0"),
+    (["--tau-max", "-1"], "--tau-max=-1.0"),
+    (["--integrator", "midpoint"], "invalid choice"),
+]
+
+
+@pytest.fixture(scope="module")
+def cli_refusals(tmp_path_factory):
+    """``fsjf run`` of each ``BAD_OCP_OPTIONS`` case, then of track-ee-and-regulate with its
+    ee target moved 40 m out: all in one fresh interpreter, as ``python -m fsjf`` would."""
+    folder = tmp_path_factory.mktemp("cli")
+    bad = folder / "far.toml"
+    text = scenario_dir().joinpath("track-ee-and-regulate.toml").read_text()
+    bad.write_text(text.replace("ee_target_m = [4.0, 2.0, 3.0]", "ee_target_m = [40.0, 2.0, 3.0]"))
+    lines = [
+        ["run", "regulate-passive", "--out", str(folder / f"o{k}"), *argv]
+        for k, (argv, _) in enumerate(BAD_OCP_OPTIONS)
+    ]
+    return run_fresh([*lines, ["run", str(bad), "--out", str(folder / "o")]])
+
+
+@pytest.mark.parametrize(("argv", "needle"), BAD_OCP_OPTIONS)
+def test_cli_bad_ocp_options(argv, needle, cli_refusals):
+    proc = cli_refusals[BAD_OCP_OPTIONS.index((argv, needle))]
     assert proc.returncode == 2 and needle in proc.stderr and "Traceback" not in proc.stderr
 
 
-def test_cli_far_ee_target_says_how_far(tmp_path):
-    bad = tmp_path / "far.toml"
-    text = scenario_dir().joinpath("track-ee-and-regulate.toml").read_text()
-    bad.write_text(text.replace("ee_target_m = [4.0, 2.0, 3.0]", "ee_target_m = [40.0, 2.0, 3.0]"))
-    proc = subprocess.run(
-        [sys.executable, "-m", "fsjf", "run", str(bad), "--out", str(tmp_path / "o")],
-        capture_output=True, text=True, check=False,
-    )  # fmt: skip
+def test_cli_far_ee_target_says_how_far(cli_refusals):
+    proc = cli_refusals[-1]
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert "m too far" in proc.stderr and "from the system CoM" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
