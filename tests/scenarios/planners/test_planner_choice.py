@@ -6,6 +6,7 @@ from the physics (momentum conservation, the plans' joint excursions)."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from types import SimpleNamespace
 
@@ -59,21 +60,48 @@ def _outside(robot, low, high, limits):
     ]
 
 
-@pytest.mark.parametrize(
-    "scenario",
-    [_regulate((1,)), _regulate((7,)), load_scenario("regulate-fixed-attitude"), load_scenario("track-ee")],
-    ids=["regulate-1", "regulate-7", "regulate-fixed-attitude", "track-ee"],
-)
-def test_auto_picks_exact_only_where_its_plan_conserves_and_stays_in_range(scenario):
-    robot, partition, q0 = scenario_setup(scenario)
+#: The scenarios several tests ask the same questions of (their choice, their exact plans'
+#: extremes): each computed once per process, by the cached helpers below.
+SCENARIOS = {
+    "regulate-1": lambda: _regulate((1,)),
+    "regulate-7": lambda: _regulate((7,)),
+    "regulate-fixed-attitude": lambda: load_scenario("regulate-fixed-attitude"),
+    "track-ee": lambda: load_scenario("track-ee"),
+}
+
+
+@functools.cache
+def _case(label):
+    """``(scenario, robot, partition, q0)`` of ``SCENARIOS[label]``."""
+    scenario = SCENARIOS[label]()
+    return (scenario, *scenario_setup(scenario))
+
+
+@functools.cache
+def _choice(label):
+    """``choose_planner``'s ``(picked, why)`` for ``SCENARIOS[label]``, default arguments."""
+    scenario, robot, partition, q0 = _case(label)
+    return choose_planner(robot, partition, scenario, q0)
+
+
+@functools.cache
+def _extremes(label, weighted=False):
+    """``_exact_plan_extremes_deg`` of ``SCENARIOS[label]``."""
+    scenario, robot, partition, q0 = _case(label)
+    return _exact_plan_extremes_deg(robot, partition, scenario, q0, weighted)
+
+
+@pytest.mark.parametrize("label", list(SCENARIOS))
+def test_auto_picks_exact_only_where_its_plan_conserves_and_stays_in_range(label):
+    scenario, robot, partition, q0 = _case(label)
     assert first_order_coupling(robot, partition, q0, "exact").exists  # joints 1 and 7 conserve
-    outside = _outside(robot, *_exact_plan_extremes_deg(robot, partition, scenario, q0))
-    picked, why = choose_planner(robot, partition, scenario, q0)
+    outside = _outside(robot, *_extremes(label))
+    picked, why = _choice(label)
     if not outside:
         assert picked == "exact" and "stays inside every joint's range" in why
         return
     assert f"joint {outside[0]} to" in why and "outside its range" in why
-    weighted_outside = _outside(robot, *_exact_plan_extremes_deg(robot, partition, scenario, q0, True))
+    weighted_outside = _outside(robot, *_extremes(label, True))
     if "joint-limit weighted least-norm rates" in why and "meets every target" in why:
         assert picked == "exact" and not weighted_outside  # and the targets: the next test
         return
@@ -90,18 +118,11 @@ def test_the_choice_covers_every_outcome():
     plan leaves it (joint 2 past -180 deg) but its weighted plan stays inside; track-ee
     leaves it either way and keeps exact for its orientation rows; regulate-fixed-attitude
     leaves it and goes to the OCP."""
-    inside = _regulate((1,))
-    robot, partition, q0 = scenario_setup(inside)
-    assert choose_planner(robot, partition, inside, q0)[0] == "exact"
-    for scenario, picked in (
-        (_regulate((7,)), "exact"),
-        (load_scenario("track-ee"), "exact"),
-        (load_scenario("regulate-fixed-attitude"), "ocp"),
-    ):
-        robot, partition, q0 = scenario_setup(scenario)
-        low, high, _ = _exact_plan_extremes_deg(robot, partition, scenario, q0)
+    assert _choice("regulate-1")[0] == "exact"
+    for label, picked in (("regulate-7", "exact"), ("track-ee", "exact"), ("regulate-fixed-attitude", "ocp")):
+        low, high, _ = _extremes(label)
         assert high.max() > 180.0 or low.min() < -180.0  # the known excursion (README)
-        choice, why = choose_planner(robot, partition, scenario, q0)
+        choice, why = _choice(label)
         assert choice == picked and "outside its range" in why
 
 
@@ -144,8 +165,8 @@ def test_other_reasons_and_the_switch_that_skips_the_limit_check():
     assert picked == "exact" and "joint-range null-space term" in why  # eq 82 + eq 78 under auto
     s = load_scenario("regulate-fixed-attitude")
     robot, partition, q0 = scenario_setup(s)
-    assert choose_planner(robot, partition, s, q0, tau_max=0.5)[0] == "ocp"
-    assert "torque bound" in choose_planner(robot, partition, s, q0, tau_max=0.5)[1]
+    picked, why = choose_planner(robot, partition, s, q0, tau_max=0.5)
+    assert picked == "ocp" and "torque bound" in why
     picked, why = choose_planner(robot, partition, s, q0, check_limits=False)
     assert picked == "exact" and "range" not in why
 
@@ -203,4 +224,4 @@ def test_a_square_task_the_damped_plan_misses_says_how_fast_its_only_exact_motio
     assert unique_motion_note(robot2, partition2, s2, q02, rows2, velocity2) is None
     s3 = dataclasses.replace(s, plan={**s.plan, "damping": 0.0})
     assert unique_motion_note(robot, partition, s3, q0, rows, velocity) is None
-    assert note in choose_planner(robot, partition, s, q0)[1]
+    assert note in _choice("track-ee")[1]  # choose_planner(robot, partition, s, q0): the same call
