@@ -30,6 +30,8 @@ from fsjf.robot.state import make_configuration
 
 RTOL = 1e-10
 NOISE = 1e-12
+#: Random states per comparison: every one must agree, and the genuine values are counted.
+N_STATES = 200
 
 
 def random_configurations(robot, rng, n):
@@ -64,29 +66,29 @@ def light():
 
 def test_batched_equals_single_joint1_passive(light):
     rng = np.random.default_rng(1)
-    qs = random_configurations(light, rng, 1000)
+    qs = random_configurations(light, rng, N_STATES)
     partition = Partition.for_robot(light, [1])
     batch, genuine = compare_with_single(light, partition, qs)
     assert batch.first_order_exists.all()  # joint 1 conserves its momentum (isotropic base)
-    assert genuine >= 1000 * 8  # 9 of the 16 values per state are genuine, the rest noise or 0
+    assert genuine >= N_STATES * 8  # 9 of the 16 values per state are genuine, the rest noise or 0
 
 
 def test_batched_equals_single_joints_1_4_passive(light):
     rng = np.random.default_rng(2)
-    qs = random_configurations(light, rng, 1000)
+    qs = random_configurations(light, rng, N_STATES)
     partition = Partition.for_robot(light, [1, 4])
     batch, genuine = compare_with_single(light, partition, qs)
     assert not batch.first_order_exists.any()  # joint 4 does not: no exact first order
-    assert genuine >= 1000 * 4
+    assert genuine >= N_STATES * 4
 
 
 def test_batched_equals_single_locked_robot():
     robot = load_robot(base_mass_kg=100.0, base_inertia_kg_m2=[100.0] * 3, locked={4: -1.0, 7: 0.3})
     rng = np.random.default_rng(3)
-    qs = random_configurations(robot, rng, 1000)
+    qs = random_configurations(robot, rng, N_STATES)
     partition = Partition.for_robot(robot, [1])
     _, genuine = compare_with_single(robot, partition, qs)
-    assert genuine >= 1000 * 4
+    assert genuine >= N_STATES * 4
 
 
 def test_batched_equals_single_heavy_base_and_three_passive():

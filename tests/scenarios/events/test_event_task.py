@@ -106,6 +106,7 @@ def test_release_lock_physics(lock_run):
     assert s["without_recovery"]["ee_final_error_m"] > 0.01
 
 
+@pytest.mark.slow  # the whole 40 s scenario with its OCP re-plan: minutes; make test-slow runs it
 def test_fail_during_track_physics(fail_run):
     run = fail_run
     robot, physics, s = run.robot, run.physics, run.summary
