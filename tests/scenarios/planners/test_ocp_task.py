@@ -193,6 +193,9 @@ def test_cli_far_ee_target_says_how_far(cli_refusals):
     assert len(proc.stderr.strip().splitlines()) == 1
 
 
+# slow: the shipped 40 s scenario end to end; an OCP run judged under physics also runs cheaply
+# in test_bounded_ocp_run_meets_its_target_under_physics
+@pytest.mark.slow
 def test_shipped_regulate_fixed_attitude_is_met_by_auto_under_physics():
     """Section 5.1.4 with the default planner: ``auto`` picks the OCP (the exact plan leaves
     the joint range) and its executed run holds the base attitude within 0.1 deg over the

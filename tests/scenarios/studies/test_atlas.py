@@ -150,6 +150,9 @@ def test_a_killed_worker_fails_only_its_cell():
     assert "died" in records[2]["error"]
 
 
+# slow: the atlas twice, a full track-ee cell included; jobs=2 agreeing with serial runs is also
+# checked cheaply (test_dask_executor_gives_the_serial_atlas, test_atlas_cmd's process pool vs dask)
+@pytest.mark.slow
 def test_same_atlas_for_one_and_two_jobs():
     cells = build_cells([short("regulate-passive", 2.0)], ((1,), (1, 7)), "auto", SSRMS)
     cells += build_cells([load_scenario("track-ee")], ((1, 7),), "auto", SSRMS)

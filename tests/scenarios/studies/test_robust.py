@@ -152,6 +152,9 @@ def test_summary_statistics_and_files(pd_regulate, tmp_path):
     assert json.loads(paths[2].read_text())["controllers"]["pd"]["task_met"] == 3
 
 
+# slow: a task-pd run, its trial and a two-controller study; the bit-for-bit nominal-plant check
+# runs cheaply for pd in test_nominal_plant_reproduces_fsjf_run_bit_for_bit
+@pytest.mark.slow
 def test_task_controllers_on_the_nominal_plant_reproduce_fsjf_run_task_pd():
     """An ee task (the short line, joint 1 passive): a task-pd trial on a plant identical to
     the nominal model is ``fsjf run --planner task-pd`` bit for bit, and meets every target
