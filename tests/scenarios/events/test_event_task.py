@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -30,7 +31,9 @@ def lock_run():
 
 @pytest.fixture(scope="module")
 def fail_run():
-    return run_scenario("fail-during-track")
+    # no wall-time budget: on a busy machine the default 120 s cut this run short before its
+    # event (t_end 4 s of 40, no event, zero momentum), which is the machine, not the physics
+    return run_scenario("fail-during-track", max_wall_s=math.inf)
 
 
 def _mass(robot, q):
