@@ -20,11 +20,11 @@ test: $(STAMP)
 	.ci/install-browser.sh
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
-	$(PY) -m pytest -q -n auto -m "not slow"
+	$(PY) -m pytest -q -n auto --dist loadfile -m "not slow"
 
 # the long runs left out of `make test`; .ci/run runs them after it
 test-slow: $(STAMP)
-	$(PY) -m pytest -q -n auto -m slow || test $$? -eq 5  # 5: no test is marked slow
+	$(PY) -m pytest -q -n auto --dist loadfile -m slow || test $$? -eq 5  # 5: no test is marked slow
 
 test-all: test test-slow
 
