@@ -19,8 +19,8 @@ Layers, in the order the data flows (a layer imports only layers before it; the 
 ``tests/test_layers.py`` reads this list and enforces it):
 
 1. ``errors``: the one exception hierarchy;
-2. ``validation``, ``fileio``, ``interrupts``, ``robots``: what every layer uses (``robots``:
-   the shipped robot files);
+2. ``validation``, ``fileio``, ``interrupts``, ``lazy_exports``, ``robots``: what every
+   layer uses (``lazy_exports``: the packages' lazy names; ``robots``: the shipped robot files);
 3. ``robot``: description, model, state conventions;
 4. ``coupling``: partition, terms at a state, first and second order, indices;
 5. ``analysis`` | ``motion``: global indices and sweeps | trajectories, planners, controllers;
@@ -33,7 +33,6 @@ Layers, in the order the data flows (a layer imports only layers before it; the 
 from __future__ import annotations
 
 import importlib
-import importlib.util
 import warnings
 
 from fsjf.errors import (
@@ -56,12 +55,13 @@ from fsjf.errors import (
     UnknownScenarioError,
     ViewerError,
 )
+from fsjf.lazy_exports import lazy_attributes
 
 #: The layers of the package, lowest first (see the module docstring).  Entries of one
 #: tuple are siblings: neither may import the other.
 LAYERS = (
     ("errors",),
-    ("validation", "fileio", "interrupts", "robots"),
+    ("validation", "fileio", "interrupts", "lazy_exports", "robots"),
     ("robot",),
     ("coupling",),
     ("analysis", "motion"),
@@ -125,11 +125,10 @@ _LAZY = {
 }
 
 
+_lazy_getattr, __dir__ = lazy_attributes("fsjf", globals(), _LAZY)
+
+
 def __getattr__(name: str):
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value  # later look-ups are plain attribute reads
-        return value
     if name in _MOVED:
         targets = _MOVED[name]
         warnings.warn(
@@ -138,13 +137,7 @@ def __getattr__(name: str):
             stacklevel=2,
         )
         return _namespace(name, targets)
-    if not name.startswith("_") and importlib.util.find_spec(f"fsjf.{name}") is not None:
-        return importlib.import_module(f"fsjf.{name}")  # a subpackage, as an eager import left it
-    raise AttributeError(f"module 'fsjf' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+    return _lazy_getattr(name)
 
 
 def _namespace(name: str, targets: tuple[str, ...]):

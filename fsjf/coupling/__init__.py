@@ -12,14 +12,12 @@ batched over many.
 - :mod:`~fsjf.coupling.batch`: the same indices over stacks of states (numpy, no loop).
 """
 
-import importlib
-import importlib.util
+from fsjf.lazy_exports import exports_by_module, lazy_attributes
 
 #: Public name -> the module that defines it, imported on first use (so that ``import fsjf.coupling``
 #: imports none of them; every name of ``__all__`` resolves, and ``dir()`` lists it).
-_LAZY = {
-    name: module
-    for module, names in {
+_LAZY = exports_by_module(
+    {
         "fsjf.coupling.batch": ("BatchIndices", "batch_indices"),
         "fsjf.coupling.conservation": ("ConservationCheck", "momentum_conservation"),
         "fsjf.coupling.first_order": ("FirstOrderCoupling", "first_order_coupling"),
@@ -43,23 +41,11 @@ _LAZY = {
             "momentum_matrix",
             "momentum_world",
         ),
-    }.items()
-    for name in names
-}
+    }
+)
 
 
-def __getattr__(name: str):
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value  # later look-ups are plain attribute reads
-        return value
-    if not name.startswith("_") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
-        return importlib.import_module(f"{__name__}.{name}")  # a submodule, as an eager import left it
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_attributes(__name__, globals(), _LAZY)
 
 
 __all__ = [

@@ -2,14 +2,12 @@
 the passive joints (eq 82), the optimal-control planners (Crocoddyl FDDP; hard constraints by mim-solvers CSQP) and reachability.
 """
 
-import importlib
-import importlib.util
+from fsjf.lazy_exports import exports_by_module, lazy_attributes
 
 #: Public name -> the module that defines it, imported on first use (so that ``import fsjf.motion``
 #: imports none of them; every name of ``__all__`` resolves, and ``dir()`` lists it).
-_LAZY = {
-    name: module
-    for module, names in {
+_LAZY = exports_by_module(
+    {
         "fsjf.motion.first_order_planner": ("Plan", "plan_first_order"),
         "fsjf.motion.ocp": ("OcpPlan", "OcpStatus", "OcpTask", "OcpWeights", "plan_ocp"),
         "fsjf.motion.ocp_constrained": (
@@ -30,23 +28,11 @@ _LAZY = {
             "QuinticProfile",
             "Trajectory",
         ),
-    }.items()
-    for name in names
-}
+    }
+)
 
 
-def __getattr__(name: str):
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value  # later look-ups are plain attribute reads
-        return value
-    if not name.startswith("_") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
-        return importlib.import_module(f"{__name__}.{name}")  # a submodule, as an eager import left it
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_attributes(__name__, globals(), _LAZY)
 
 
 __all__ = [

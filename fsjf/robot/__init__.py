@@ -15,14 +15,12 @@ arms), the Pinocchio model on a free-flyer root, and the state conventions.
 - :mod:`~fsjf.robot.summary`: the model summary of ``fsjf info`` and a robot's identity for reports.
 """
 
-import importlib
-import importlib.util
+from fsjf.lazy_exports import exports_by_module, lazy_attributes
 
 #: Public name -> the module that defines it, imported on first use (so that ``import fsjf.robot``
 #: imports none of them; every name of ``__all__`` resolves, and ``dir()`` lists it).
-_LAZY = {
-    name: module
-    for module, names in {
+_LAZY = exports_by_module(
+    {
         "fsjf.robot.base": ("BASE_PRESETS", "resolve_base"),
         "fsjf.robot.catalog": ("known_robots", "resolve_robot"),
         "fsjf.robot.dh": ("DHRobot", "load_dh_table"),
@@ -39,23 +37,11 @@ _LAZY = {
             "pinocchio_from_paper",
         ),
         "fsjf.robot.summary": ("fsjf_version", "model_summary", "robot_identity"),
-    }.items()
-    for name in names
-}
+    }
+)
 
 
-def __getattr__(name: str):
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value  # later look-ups are plain attribute reads
-        return value
-    if not name.startswith("_") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
-        return importlib.import_module(f"{__name__}.{name}")  # a submodule, as an eager import left it
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_attributes(__name__, globals(), _LAZY)
 
 
 __all__ = [

@@ -4,14 +4,12 @@ their file format, the physics replay of plans, the execution of optimal-control
 feedback, and runs whose joints switch mode (active, free, locked) at events.
 """
 
-import importlib
-import importlib.util
+from fsjf.lazy_exports import exports_by_module, lazy_attributes
 
 #: Public name -> the module that defines it, imported on first use (so that ``import fsjf.sim``
 #: imports none of them; every name of ``__all__`` resolves, and ``dir()`` lists it).
-_LAZY = {
-    name: module
-    for module, names in {
+_LAZY = exports_by_module(
+    {
         "fsjf.sim.event_result": ("EventResult", "ModeChange"),
         "fsjf.sim.events": ("simulate_with_events",),
         "fsjf.sim.joint_modes": ("JOINT_MODES", "ModeEvent", "ModeSchedule"),
@@ -22,23 +20,11 @@ _LAZY = {
         "fsjf.sim.results": ("SimulationResult", "load_result", "save_result"),
         "fsjf.sim.sampled": ("simulate_sampled",),
         "fsjf.sim.simulate": ("simulate_motion", "simulate_torque"),
-    }.items()
-    for name in names
-}
+    }
+)
 
 
-def __getattr__(name: str):
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value  # later look-ups are plain attribute reads
-        return value
-    if not name.startswith("_") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
-        return importlib.import_module(f"{__name__}.{name}")  # a submodule, as an eager import left it
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_attributes(__name__, globals(), _LAZY)
 
 
 __all__ = [

@@ -19,14 +19,12 @@ write_replay_html`` and ``fsjf.viz.LiveViewer`` keep working:
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
+from fsjf.lazy_exports import exports_by_module, lazy_attributes
 
 #: Public name -> the module that defines it, imported on first use (so that ``import fsjf.viz``
 #: imports none of them; every name of ``__all__`` resolves, and ``dir()`` lists it).
-_LAZY = {
-    name: module
-    for module, names in {
+_LAZY = exports_by_module(
+    {
         "fsjf.viz.live": ("LiveViewer", "play", "serve_loopback"),
         "fsjf.viz.page": ("replay_html", "write_replay_html"),
         "fsjf.viz.replay_data": (
@@ -54,23 +52,11 @@ _LAZY = {
             "camera_position",
         ),
         "fsjf.viz.stored_urdf": ("REBUILT_NOTE", "robot_from_stored_urdf"),
-    }.items()
-    for name in names
-}
+    }
+)
 
 
-def __getattr__(name: str):
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value  # later look-ups are plain attribute reads
-        return value
-    if not name.startswith("_") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
-        return importlib.import_module(f"{__name__}.{name}")  # a submodule, as an eager import left it
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_attributes(__name__, globals(), _LAZY)
 
 
 __all__ = [
