@@ -22,14 +22,5 @@ _LAZY = exports_by_module(
 __getattr__, __dir__ = lazy_attributes(__name__, globals(), _LAZY)
 
 
-__all__ = [
-    "global_indices",
-    "GlobalReport",
-    "mass_sweep",
-    "MassSweep",
-    "reproduce_table",
-    "run_tasks",
-    "SamplingDomain",
-    "select_active",
-    "unit_samples",
-]
+#: Every name of the table above.
+__all__ = sorted(_LAZY)

@@ -48,30 +48,5 @@ _LAZY = exports_by_module(
 __getattr__, __dir__ = lazy_attributes(__name__, globals(), _LAZY)
 
 
-__all__ = [
-    "BASE_ROWS",
-    "EE_ROWS",
-    "StateTerms",
-    "index_terms",
-    "active_elimination",
-    "batch_indices",
-    "BatchIndices",
-    "bias_forces",
-    "ConservationCheck",
-    "ee_jacobian",
-    "first_order_coupling",
-    "FirstOrderCoupling",
-    "FORMS",
-    "INDEX_NAMES",
-    "local_indices",
-    "LocalIndices",
-    "manipulability",
-    "mass_matrix",
-    "momentum_conservation",
-    "momentum_matrix",
-    "momentum_world",
-    "Partition",
-    "second_order_coupling",
-    "SecondOrderCoupling",
-    "structurally_conserving",
-]
+#: Every name of the table above.
+__all__ = sorted(_LAZY)

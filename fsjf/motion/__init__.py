@@ -35,30 +35,5 @@ _LAZY = exports_by_module(
 __getattr__, __dir__ = lazy_attributes(__name__, globals(), _LAZY)
 
 
-__all__ = [
-    "ArcPath",
-    "check_ee_reachability",
-    "CsqpOptions",
-    "CsqpStatus",
-    "GeodesicOrientation",
-    "HardConstraints",
-    "LinePath",
-    "OcpPlan",
-    "OcpStatus",
-    "OcpTask",
-    "OcpWeights",
-    "PassivePD",
-    "pd_error_closed_form",
-    "Plan",
-    "plan_first_order",
-    "plan_ocp",
-    "plan_ocp_constrained",
-    "plan_two_stage",
-    "QuarticSpeedProfile",
-    "QuinticProfile",
-    "reach_bound",
-    "ReachabilityReport",
-    "settling_time",
-    "Trajectory",
-    "TwoStagePlan",
-]
+#: Every name of the table above.
+__all__ = sorted(_LAZY)

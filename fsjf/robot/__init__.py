@@ -44,27 +44,5 @@ _LAZY = exports_by_module(
 __getattr__, __dir__ = lazy_attributes(__name__, globals(), _LAZY)
 
 
-__all__ = [
-    "BASE_PRESETS",
-    "as_robot",
-    "as_robot_spec",
-    "base_rotation",
-    "cached_robot",
-    "check_state",
-    "DHRobot",
-    "JointLimits",
-    "known_robots",
-    "load_dh_table",
-    "fsjf_version",
-    "load_robot",
-    "make_configuration",
-    "model_summary",
-    "paper_from_pinocchio",
-    "PaperState",
-    "pinocchio_from_paper",
-    "resolve_base",
-    "resolve_robot",
-    "robot_identity",
-    "Robot",
-    "RobotSpec",
-]
+#: Every name of the table above.
+__all__ = sorted(_LAZY)

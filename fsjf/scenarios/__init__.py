@@ -35,14 +35,5 @@ _LAZY = exports_by_module(
 __getattr__, __dir__ = lazy_attributes(__name__, globals(), _LAZY)
 
 
-__all__ = [
-    "PLANNERS",
-    "Scenario",
-    "ScenarioRun",
-    "as_scenario",
-    "known_scenarios",
-    "load_scenario",
-    "run_scenario",
-    "scenario_from_dict",
-    "write_outputs",
-]
+#: Every name of the table above.
+__all__ = sorted(_LAZY)

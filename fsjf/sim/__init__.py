@@ -27,24 +27,5 @@ _LAZY = exports_by_module(
 __getattr__, __dir__ = lazy_attributes(__name__, globals(), _LAZY)
 
 
-__all__ = [
-    "EventResult",
-    "JOINT_MODES",
-    "LimitReport",
-    "LimitViolation",
-    "execute_ocp",
-    "load_result",
-    "ModeChange",
-    "ModeEvent",
-    "ModeSchedule",
-    "monitor",
-    "monitor_limits",
-    "replay_plan",
-    "ReplayReport",
-    "save_result",
-    "simulate_motion",
-    "simulate_sampled",
-    "simulate_torque",
-    "simulate_with_events",
-    "SimulationResult",
-]
+#: Every name of the table above.
+__all__ = sorted(_LAZY)

@@ -59,32 +59,5 @@ _LAZY = exports_by_module(
 __getattr__, __dir__ = lazy_attributes(__name__, globals(), _LAZY)
 
 
-__all__ = [
-    "BACKGROUND_BOTTOM_RGB",
-    "BACKGROUND_TOP_RGB",
-    "CAMERA_FOV_DEG",
-    "COM_RADIUS_M",
-    "COM_RGB",
-    "DESIRED_PATH_RGB",
-    "EE_PATH_RGB",
-    "LOCKED_JOINT_RGBA",
-    "PASSIVE_JOINT_RGBA",
-    "PASSIVE_LINK_RGBA",
-    "REBUILT_NOTE",
-    "TRIAD_SCALE_M",
-    "ArmScene",
-    "LiveViewer",
-    "ReplayData",
-    "ViewerError",
-    "as_replay",
-    "camera_position",
-    "check_fits",
-    "load_replay",
-    "play",
-    "replay_html",
-    "resample",
-    "robot_for_result",
-    "robot_from_stored_urdf",
-    "serve_loopback",
-    "write_replay_html",
-]
+#: Every name of the table above.
+__all__ = sorted(_LAZY)
