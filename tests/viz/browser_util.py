@@ -148,25 +148,37 @@ def screenshot(
     *,
     size: tuple[int, int] = (1280, 800),
     budget_ms: int = 3000,
-    timeout_s: float = 60.0,
+    timeout_s: float = 90.0,
+    attempts: int = 2,
 ) -> Path:
     """Load ``url`` in a fresh headless Chromium and save a ``size`` PNG after ``budget_ms``
-    of virtual time (the page's clocks, so animations, advance by that much)."""
+    of virtual time (the page's clocks, so animations, advance by that much).
+
+    A Chromium that has not finished within ``timeout_s`` is killed and started again with a
+    fresh profile, up to ``attempts`` times: alone a page takes 3-14 s here, but with the
+    other test worker busy one start in a full ``-n 2`` run once hung past 60 s, and the
+    next start of the same page finished.  The timeout guards against a hang; it measures
+    nothing."""
     png_path = Path(png_path)
-    profile = tempfile.mkdtemp(prefix="fsjf-chromium-")
-    args = _chromium_args(
-        profile, size, f"--virtual-time-budget={int(budget_ms)}", f"--screenshot={png_path}", url
-    )
-    proc = subprocess.Popen(
-        args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True
-    )
-    try:
-        _, err = proc.communicate(timeout=timeout_s)
-    except subprocess.TimeoutExpired as exc:
-        raise RuntimeError(f"chromium did not finish {url} within {timeout_s} s") from exc
-    finally:
-        _kill_group(proc)
-        shutil.rmtree(profile, ignore_errors=True)
+    for attempt in range(1, attempts + 1):
+        profile = tempfile.mkdtemp(prefix="fsjf-chromium-")
+        args = _chromium_args(
+            profile, size, f"--virtual-time-budget={int(budget_ms)}", f"--screenshot={png_path}", url
+        )
+        proc = subprocess.Popen(
+            args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True
+        )
+        try:
+            _, err = proc.communicate(timeout=timeout_s)
+            break
+        except subprocess.TimeoutExpired as exc:
+            if attempt == attempts:
+                raise RuntimeError(
+                    f"chromium did not finish {url} within {timeout_s} s, {attempts} times"
+                ) from exc
+        finally:
+            _kill_group(proc)
+            shutil.rmtree(profile, ignore_errors=True)
     if proc.returncode != 0 or not png_path.is_file() or png_path.stat().st_size == 0:
         raise RuntimeError(f"chromium made no screenshot of {url} (status {proc.returncode}): {err[-800:]}")
     return png_path
