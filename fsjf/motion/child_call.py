@@ -79,7 +79,10 @@ class ChildOutcome:
 def _child(fn: Callable[[], Any], write_fd: int, stderr_fd: int) -> None:
     """The child's side: run, send ``("ok", value)`` or ``("raised", exception)``, leave."""
     try:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        except ValueError:  # only a main thread may set handlers; CPython makes the forking one main
+            pass
         faulthandler.disable()  # its dump (pytest enables it) would go to the parent's stderr
         os.dup2(stderr_fd, 2)
         try:

@@ -75,3 +75,14 @@ def test_what_a_returning_child_wrote_to_stderr_is_not_lost(capfd):
     outcome = call_in_child(lambda: os.write(2, b"a warning from C++\n"))
     assert outcome.value == len(b"a warning from C++\n")
     assert "a warning from C++" in capfd.readouterr().err
+
+
+def test_a_call_from_a_worker_thread_comes_back_too():
+    """A Dask worker runs its tasks in threads: the fork happens there."""
+    import threading
+
+    outcome = {}
+    worker = threading.Thread(target=lambda: outcome.update(o=call_in_child(lambda: 6 * 7)))
+    worker.start()
+    worker.join()
+    assert outcome["o"] == ChildOutcome(value=42)
