@@ -20,6 +20,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from fsjf.fileio import atomic_write_text
+
 #: The repository root (the parent of scripts/).
 ROOT = Path(__file__).resolve().parents[1]
 #: How a command's temporary output directory is shown in the pages.
@@ -230,12 +232,8 @@ def header(title: str, page: str, ctx: Context, commands: list[Command], notes: 
 
 def write_page(out_dir: Path, name: str, lines: list[str]) -> Path:
     """Write ``out_dir/name.md`` (one trailing newline, no trailing spaces)."""
-    path = out_dir / f"{name}.md"
     text = "\n".join(line.rstrip() for line in lines).rstrip("\n") + "\n"
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    return atomic_write_text(out_dir / f"{name}.md", text)
 
 
 def read_marker(path: Path) -> dict | None:

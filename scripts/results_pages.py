@@ -25,6 +25,9 @@ from results_common import (
     yes_no,
 )
 
+from fsjf.scenarios.studies.atlas import STATUSES
+from fsjf.scenarios.studies.atlas_report import SYMBOLS, set_label
+
 # ------------------------------------------------------------------------------ reproduction
 
 TABLES = {
@@ -350,14 +353,8 @@ def copy_run_figures(out: Path, dest: Path) -> list[str]:
 
 # ------------------------------------------------------------------------------------- atlas
 
-ATLAS_SYMBOLS = {"met": "✓", "missed": "✗", "infeasible": "∅", "failed": "!"}
-ATLAS_STATUSES = ("met", "missed", "infeasible", "failed")
 #: The atlas run on the page: SSRMS's single failures over the default four planning scenarios.
 ATLAS_JOBS = "2"
-
-
-def _set_label(s) -> str:
-    return ",".join(str(j) for j in s)
 
 
 def _home(path: str) -> str:
@@ -412,7 +409,7 @@ def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> 
     sets = [tuple(s) for s in report["failure_sets"]]
     body += [
         f"**{len(report['cells'])} cells:** "
-        + ", ".join(f"{counts.get(s, 0)} {s}" for s in ATLAS_STATUSES)
+        + ", ".join(f"{counts.get(s, 0)} {s}" for s in STATUSES)
         + f"; robot {report['robot']}, planner {report['planner']}, budget {num(report['max_wall_s_per_cell'])} s a cell; "
         f"this run took {fixed(report['total_wall_s'], 1)} s; the cells' own wall times sum to "
         f"{fixed(sum(r.get('wall_s') or 0.0 for r in report['cells']), 1)} s, their CPU times to "
@@ -430,9 +427,9 @@ def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> 
                 row.append("")
                 continue
             ratio = "" if r.get("worst_ratio") is None else " " + num(r["worst_ratio"], 3)
-            row.append(f"{ATLAS_SYMBOLS.get(r['status'], r['status'])}{ratio}")
+            row.append(f"{SYMBOLS.get(r['status'], r['status'])}{ratio}")
         rows.append(row)
-    body += table(["scenario \\ passive joint"] + [_set_label(s) for s in sets], rows, "l" + "r" * len(sets))
+    body += table(["scenario \\ passive joint"] + [set_label(s) for s in sets], rows, "l" + "r" * len(sets))
     png = out / "atlas.png"
     if png.exists():
         figures.mkdir(parents=True, exist_ok=True)
@@ -448,7 +445,7 @@ def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> 
             detail.append(
                 [
                     name,
-                    _set_label(s),
+                    set_label(s),
                     r["status"],
                     r.get("planner") or "-",
                     f"`{r['worst_target']}`" if r.get("worst_target") else "-",
@@ -487,7 +484,7 @@ def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> 
         body += ["", "## Why cells were not met", ""]
         for r in not_met:
             why = r.get("error") if r["status"] == "failed" else r.get("reason")
-            body.append(f"- **{r['scenario']}, joint {_set_label(r['failure_set'])}** ({r['status']}): {why}")
+            body.append(f"- **{r['scenario']}, joint {set_label(r['failure_set'])}** ({r['status']}): {why}")
     body.append("")
     return header("Failure atlas: single failures", "atlas", ctx, [cmd], notes) + body
 
