@@ -328,26 +328,25 @@ def trajectory_fingerprint(out: Path) -> str | None:
 def copy_run_figures(out: Path, dest: Path) -> list[str]:
     """Copy a run's PNGs into ``dest`` unless ``dest`` holds the figures of the same trajectory
     already (so a re-run does not rewrite figures whose only change is a solve time in the title).
+    Only files this script wrote there (listed in the stamp) are replaced or removed.
     Returns the figure names, sorted."""
     pngs = sorted(p.name for p in out.glob("*.png"))
     if not pngs:
         return []
     fp = trajectory_fingerprint(out)
     stamp = dest / FINGERPRINT
-    if (
-        fp is not None
-        and stamp.exists()
-        and stamp.read_text().strip() == fp
-        and all((dest / p).exists() for p in pngs)
-    ):
+    # the stamp: the fingerprint, then the figures this script wrote there (only those are replaced)
+    stamped = stamp.read_text().split() if stamp.exists() else []
+    if fp is not None and stamped[:1] == [fp] and all((dest / p).exists() for p in pngs):
         return pngs
-    if dest.exists():
-        shutil.rmtree(dest)
-    dest.mkdir(parents=True)
+    dest.mkdir(parents=True, exist_ok=True)
+    for old in stamped[1:]:
+        if old not in pngs:
+            (dest / old).unlink(missing_ok=True)
     for png in pngs:
         shutil.copyfile(out / png, dest / png)
     if fp is not None:
-        stamp.write_text(fp + "\n")
+        stamp.write_text("\n".join([fp, *pngs]) + "\n")
     return pngs
 
 
