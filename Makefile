@@ -17,13 +17,13 @@ demo: $(STAMP)
 	$(PY) scripts/demo.py
 
 test: $(STAMP)
-	.ci/install-browser.sh
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
 	$(PY) -m pytest -q -n auto --dist loadfile -m "not slow"
 
-# the long runs left out of `make test`; .ci/run runs them after it
+# the browser tests and long runs left out of `make test`; .ci/run runs them after it
 test-slow: $(STAMP)
+	.ci/install-browser.sh
 	$(PY) -m pytest -q -n auto --dist loadfile -m slow || test $$? -eq 5  # 5: no test is marked slow
 
 test-all: test test-slow

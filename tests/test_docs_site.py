@@ -134,6 +134,7 @@ def nav_titles(html: str) -> list[str]:
     return [re.sub(r"\s+", " ", t).strip() for t in re.findall(r'class="md-ellipsis">\s*([^<]+?)\s*<', html)]
 
 
+@pytest.mark.slow  # Chromium: make test-slow (and .ci/run) runs it
 def test_pages_render_with_their_navigation(site):
     with serve(site) as root:
         home = dump_dom(root)

@@ -176,6 +176,7 @@ def test_bad_cache_one_line_exit_2(tmp_path, capsys, which):
     assert mine.read_text() == "mine" and not out.exists() and not (tmp_path / "c").exists()
 
 
+@pytest.mark.slow  # a process pool and a Dask LocalCluster: ~6 s; make test-slow (and .ci/run) runs it
 def test_process_pool_and_local_dask_cluster_give_the_same_atlas(tmp_path, capsys):
     """Three cells decided before running (2 active joints < 5 task rows), to keep it cheap: the
     cost is the cluster's start and its workers' imports (~15 s on 2 busy cores); a real cell

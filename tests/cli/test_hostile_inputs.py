@@ -175,6 +175,7 @@ def test_a_bad_cli_event_names_the_option(refused, event, needle):
     assert "scenario" not in procs[key].stderr and not (folders[key] / "out").exists()
 
 
+@pytest.mark.slow  # a CLI run interrupted: ~6 s; make test-slow (and .ci/run) runs it
 def test_interrupted_run_leaves_no_partial_file(tmp_path, monkeypatch, capsys):
     """Ctrl-C while summary.json is being written: exit 130, the old summary intact, no temp file."""
     out = tmp_path / "run"

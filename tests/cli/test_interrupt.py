@@ -21,6 +21,8 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 #: Seconds after "ready": the subcommands' imports (1-4 s), then set-up and the solve (>= 5 s).
 #: Not 0: the few statements between "ready" and main's ``try`` are not covered.
 OFFSETS_S = (0.3, 1.5, 3.0)
@@ -29,6 +31,7 @@ INTERRUPTED = "fsjf run: interrupted"
 _CHILD = "import sys; from fsjf.cli import main; print('ready', flush=True); sys.exit(main(sys.argv[1:]))"
 
 
+@pytest.mark.slow  # SIGINT at many moments of a CLI OCP run: ~10 s; make test-slow (and .ci/run) runs it
 def test_sigint_at_any_moment_of_an_ocp_run_exits_130_with_one_line(tmp_path):
     sent, stopped = [], []
     for offset in OFFSETS_S:

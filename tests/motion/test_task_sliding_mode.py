@@ -86,9 +86,9 @@ def test_inside_the_layer_the_closed_loop_is_the_linear_law(ssrms_light):
         max_damping=0.0,
         **gains,
     )
-    t = np.linspace(0.0, 6.0, 13)
+    t = np.linspace(0.0, 3.0, 7)  # 3 s: the slower mode (rate lam = 0.6 /s) has decayed by 1/6
     run = simulate_torque(
-        robot, part, q0, np.zeros(robot.nv), (0.0, 6.0), ctl, t_eval=t, rtol=1e-11, atol=1e-11
+        robot, part, q0, np.zeros(robot.nv), (0.0, 3.0), ctl, t_eval=t, rtol=1e-11, atol=1e-11
     )
     assert run.success
     for block, e0 in (("ee_linear", d_ee), ("passive", np.array([d_theta]))):

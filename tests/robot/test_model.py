@@ -133,6 +133,7 @@ def test_malformed_urdf(tmp_path):
         load_robot(bad)
 
 
+@pytest.mark.slow  # builds and installs a wheel: ~5 s; make test-slow (and .ci/run) runs it
 def test_default_urdf_ships_as_package_data(tmp_path):
     """A regular (non-editable) install finds the SSRMS URDF inside the installed package."""
     target = tmp_path / "site"

@@ -5,13 +5,14 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import pathlib
 
 import numpy as np
 import pytest
 
 from fsjf.errors import InvalidArgumentError
 from fsjf.fileio import MANIFEST
-from fsjf.scenarios import load_scenario, run_scenario, write_outputs
+from fsjf.scenarios import load_scenario, outputs, run_scenario, write_outputs
 from fsjf.sim.results import load_result
 
 
@@ -19,6 +20,20 @@ from fsjf.sim.results import load_result
 def short_run():
     scenario = dataclasses.replace(load_scenario("pd-regulate"), duration_s=2.0)
     return run_scenario(scenario, "exact")
+
+
+@pytest.fixture
+def stub_figures(monkeypatch):
+    """write_outputs with one tiny stand-in figure instead of the scenario's (matplotlib takes
+    ~1 s a figure here): the tests that use it check how files are replaced and kept, which
+    does not depend on what a figure shows (test_files_without_a_page writes the real ones)."""
+
+    def one_figure(run, directory):
+        path = pathlib.Path(directory) / "stub_figure.png"
+        path.write_bytes(b"\x89PNG stand-in")
+        return [path]
+
+    monkeypatch.setattr(outputs, "scenario_figures", one_figure)
 
 
 def test_files_without_a_page(short_run, tmp_path):
@@ -33,7 +48,7 @@ def test_files_without_a_page(short_run, tmp_path):
     np.testing.assert_array_equal(load_result(out / "result.npz").q, short_run.physics.q)
 
 
-def test_the_handed_in_writer_makes_the_page(short_run, tmp_path):
+def test_the_handed_in_writer_makes_the_page(short_run, tmp_path, stub_figures):
     seen = []
 
     def writer(robot, npz, html):
@@ -45,7 +60,7 @@ def test_the_handed_in_writer_makes_the_page(short_run, tmp_path):
     assert "replay.html" in names and seen == [(short_run.robot, "result.npz")]
 
 
-def test_a_failing_writer_leaves_the_earlier_run_as_it_was(short_run, tmp_path):
+def test_a_failing_writer_leaves_the_earlier_run_as_it_was(short_run, tmp_path, stub_figures):
     out = tmp_path / "run"
     write_outputs(short_run, out)
     before = {p.name: p.read_bytes() for p in out.iterdir()}
@@ -64,7 +79,9 @@ def _page_writer(robot, npz, html):
     return html
 
 
-def test_a_rerun_keeps_the_users_notebook_and_drops_fsjf_files_it_no_longer_writes(short_run, tmp_path):
+def test_a_rerun_keeps_the_users_notebook_and_drops_fsjf_files_it_no_longer_writes(
+    short_run, tmp_path, stub_figures
+):
     out = tmp_path / "run"
     first = {p.name for p in write_outputs(short_run, out, html_writer=_page_writer)}
     assert "replay.html" in first

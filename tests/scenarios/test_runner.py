@@ -184,6 +184,7 @@ class _SingularPD(PassivePD):
         return super().__call__(t, q, v) + (1.0 / gap if gap > 0.0 else np.inf)
 
 
+@pytest.mark.slow  # the integrator runs into a torque singularity: ~10 s; make test-slow (and .ci/run) runs it
 def test_a_failed_integration_is_reported_not_hidden(tmp_path, monkeypatch, capsys):
     """A run whose integration stops early (here deterministically, at a torque
     singularity) says so: ``completed`` false, ``t_end_s`` before the singularity, the

@@ -38,6 +38,11 @@ MIN_PER_COLOUR = {"base": 800, "link": 800, "passive_joint": 50, "passive_link":
 MIN_MOVED_PIXELS = 2000
 
 
+#: Chromium runs: 3-14 s a page alone, minutes when two heavy tests share the 2 cores, so
+#: ``make test`` leaves them to ``make test-slow`` (which .ci/run runs too).
+pytestmark = pytest.mark.slow
+
+
 @pytest.fixture(scope="module")
 def browser():
     return chromium()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import sys
 
@@ -25,9 +26,16 @@ EXPECTED = {
 }
 
 
+#: Run length [s]: the figures need a run, not the paper's whole 40 s (that is the results pages').
+FIGURE_RUN_S = 6.0
+
+
 @pytest.fixture(scope="module")
 def runs():
-    return {name: run_scenario(load_scenario(name), "exact") for name in EXPECTED}
+    return {
+        name: run_scenario(dataclasses.replace(load_scenario(name), duration_s=FIGURE_RUN_S), "exact")
+        for name in EXPECTED
+    }
 
 
 @pytest.fixture(scope="module")

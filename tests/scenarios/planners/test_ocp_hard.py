@@ -91,6 +91,7 @@ def test_summary_records_both_stages(coarse_run):
     assert "two stages" in coarse_run.summary["method"]
 
 
+@pytest.mark.slow  # a CSQP run and the 40 s physics: ~5 s; make test-slow (and .ci/run) runs it
 def test_a_torque_bound_too_small_is_a_verdict_with_the_reason():
     s = _coarse_line(knots=10, max_wall_s=5.0, tau_max_Nm=1e-4, refine=False)
     run = run_scenario(s, "ocp")
@@ -102,6 +103,7 @@ def test_a_torque_bound_too_small_is_a_verdict_with_the_reason():
     assert np.abs(run.physics.tau[:, run.partition.active_indices]).max() <= 1e-4 + 1e-9
 
 
+@pytest.mark.slow  # a whole auto run with CSQP: ~8 s; make test-slow (and .ci/run) runs it
 def test_auto_picks_the_constrained_ocp_where_the_exact_plan_breaks_the_range():
     s = load_scenario("track-ee-and-regulate")
     robot, partition, q0 = scenario_setup(s)

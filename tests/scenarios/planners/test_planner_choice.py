@@ -91,7 +91,14 @@ def _extremes(label, weighted=False):
     return _exact_plan_extremes_deg(robot, partition, scenario, q0, weighted)
 
 
-@pytest.mark.parametrize("label", list(SCENARIOS))
+#: choose_planner on a whole scenario takes 4-15 s; regulate-1 stays in make test, the rest
+#: run in make test-slow (and .ci/run).
+CHOICE_CASES = [
+    label if label == "regulate-1" else pytest.param(label, marks=pytest.mark.slow) for label in SCENARIOS
+]
+
+
+@pytest.mark.parametrize("label", CHOICE_CASES)
 def test_auto_picks_exact_only_where_its_plan_conserves_and_stays_in_range(label):
     scenario, robot, partition, q0 = _case(label)
     assert first_order_coupling(robot, partition, q0, "exact").exists  # joints 1 and 7 conserve
@@ -113,6 +120,7 @@ def test_auto_picks_exact_only_where_its_plan_conserves_and_stays_in_range(label
     assert orientation or "constrained optimal-control planner" in why
 
 
+@pytest.mark.slow  # choose_planner on four whole scenarios: ~35 s; make test-slow (and .ci/run) runs it
 def test_the_choice_covers_every_outcome():
     """The cases above are not all one kind: joint 1 alone stays in range; joint 7's plain
     plan leaves it (joint 2 past -180 deg) but its weighted plan stays inside; track-ee
@@ -126,6 +134,7 @@ def test_the_choice_covers_every_outcome():
         assert choice == picked and "outside its range" in why
 
 
+@pytest.mark.slow  # the whole 40 s scenario under auto: ~20 s; make test-slow (and .ci/run) runs it
 def test_the_weighted_plan_auto_runs_conserves_meets_its_target_and_stays_in_range():
     """Joint 7 passive: ``auto`` runs the joint-limit weighted exact plan.  Recomputed here: the
     plan conserves the base momentum (eq 13) and joint 7's generalized momentum, every joint
@@ -202,6 +211,7 @@ def test_auto_plans_the_exact_plan_once(monkeypatch):
     assert run.planner == "exact" and len(made) == 1 and run.plan is made[0]
 
 
+@pytest.mark.slow  # choose_planner on track-ee: ~15 s; make test-slow (and .ci/run) runs it
 def test_a_square_task_the_damped_plan_misses_says_how_fast_its_only_exact_motion_is():
     """track-ee: 6 ee rows, 6 active joints, so eq 44 has one solution where its Jacobian is
     regular; the note quotes that motion's peak rate, recomputed here from its own plan."""

@@ -139,7 +139,7 @@ def test_the_shipped_joint_4_target_is_reported_infeasible_with_the_reason():
     stopped = run_scenario(scenario, planner="task-pd").summary
     assert stopped["planner"] is None and stopped["t_end_s"] == 0.0 and not stopped["task_met"]
     assert "joint 4 at 0 deg" in stopped["infeasible"]
-    s = run_scenario(scenario, planner="task-pd", max_wall_s=20.0, attempt_infeasible=True).summary
+    s = run_scenario(scenario, planner="task-pd", max_wall_s=3.0, attempt_infeasible=True).summary
     reason = [w for w in s["warnings"] if w.startswith("reachability:")]
     assert len(reason) == 1 and "infeasible for any planner" in reason[0] and "joint 4 at 0 deg" in reason[0]
     assert s["task_met"] is False

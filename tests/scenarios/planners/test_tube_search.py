@@ -64,6 +64,7 @@ def test_a_spent_budget_stops_the_ladder_and_says_so(monkeypatch):
     assert "wall-time budget" in found.stopped and "wall-time budget" in found.summary_line()
 
 
+@pytest.mark.slow  # CSQP on every tube rung, then the 40 s run: ~20 s; make test-slow (and .ci/run) runs it
 def test_a_tube_too_tight_for_the_knots_runs_the_smallest_feasible_one_and_misses_by_less():
     """The 1 cm line of track-ee-and-regulate on 20 knots with a 0.2 mm tube: CSQP finds no
     plan inside it; a wider rung is feasible, its plan runs inside the joint range, and the

@@ -225,6 +225,7 @@ def test_worst_target_ranks_limits_by_their_use_like_every_ratio():
     assert worst_target([]) == (None, None)
 
 
+@pytest.mark.slow  # starts a Dask LocalCluster: ~6 s; make test-slow (and .ci/run) runs it
 def test_dask_executor_gives_the_serial_atlas():
     distributed = pytest.importorskip("distributed")
     cells = build_cells([short("regulate-passive", 2.0)], ((1,),), "exact", SSRMS)

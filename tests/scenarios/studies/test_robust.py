@@ -241,6 +241,7 @@ def test_trials_outside_the_nominal_bound_are_counted_and_warned(pd_regulate, tm
     assert bound_warnings(inside) == [] and "Warning" not in markdown_table(inside)
 
 
+@pytest.mark.slow  # a study of closed-loop runs: ~8 s; make test-slow (and .ci/run) runs it
 def test_the_nominal_bound_is_no_guarantee(pd_regulate, tmp_path):
     """The issue's counterexample (seed 3, 20 % uncertainty, 50 kg payload, Table 2 base):
     trial 0 of smc ends outside phi/lambda though it completed, so the design's phi/lambda is
