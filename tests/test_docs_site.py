@@ -75,6 +75,7 @@ def test_api_reference_lists_every_public_name():
         assert getattr(importlib.import_module(module), attr) is getattr(fsjf, name), path
 
 
+@pytest.mark.slow  # mkdocs build --strict: ~10 s; make test-slow (and .ci/run) runs it
 def test_strict_build_documents_every_name(site):
     html = {p: p.read_text() for p in (site / "api").rglob("index.html")}
     for name, path in api_entries().items():
@@ -84,6 +85,7 @@ def test_strict_build_documents_every_name(site):
         assert (site / page).is_file(), page
 
 
+@pytest.mark.slow  # reads the built site (the same module fixture); make test-slow (and .ci/run) runs it
 def test_docstrings_read_as_markdown(site):
     """No reStructuredText left in the rendered reference (roles, ``::`` literal blocks)."""
     for page in (site / "api").rglob("index.html"):

@@ -46,6 +46,7 @@ def reproduction(tmp_path_factory):
     return out, done
 
 
+@pytest.mark.slow  # runs scripts/results.py: ~10 s; make test-slow (and .ci/run) runs it
 def test_page_header(reproduction):
     out, done = reproduction
     assert done.stderr == ""  # progress only on a terminal
@@ -64,6 +65,7 @@ def test_page_header(reproduction):
     assert "| Scenarios |" in index and "not generated" in index  # the others were not asked for
 
 
+@pytest.mark.slow  # runs scripts/results.py (the same module fixture); make test-slow (and .ci/run) runs it
 def test_numbers_agree_with_the_api(reproduction):
     """Table 3's and Table 4's w_pA and eta_ptau, both forms, recomputed through fsjf's API."""
     out, _ = reproduction

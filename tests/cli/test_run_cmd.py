@@ -104,6 +104,7 @@ def test_an_unreachable_ee_target_stops_before_planning_and_says_so(tmp_path, ca
     assert json.loads((out / "summary.json").read_text())["task_met"] is False
 
 
+@pytest.mark.slow  # the full 40 s PD fallback through the CLI: ~10 s; make test-slow (and .ci/run) runs it
 def test_the_pd_fallback_misses_the_ee_target_and_says_so(joint_4_exact):
     status, summary, err, out = joint_4_exact
     assert status == 1 and summary["task_met"] is False and summary["completed"]

@@ -64,6 +64,7 @@ def _check_momentum_across_events(run):
     assert np.abs(h - h[0]).max() <= 1e-8 * scale
 
 
+@pytest.mark.slow  # the whole release-regulate-lock run: ~7 s; make test-slow (and .ci/run) runs it
 def test_release_lock_physics(lock_run):
     run = lock_run
     robot, physics, s = run.robot, run.physics, run.summary

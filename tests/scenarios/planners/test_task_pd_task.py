@@ -22,6 +22,7 @@ from fsjf.scenarios.spec import load_scenario
 TASK_PD_KEYS = {"gains", "weights", "damping", "sigma_min", "near_singularity", "singular_times_s"}
 
 
+@pytest.mark.slow  # a whole task-pd run: ~8 s; make test-slow (and .ci/run) runs it
 def test_task_pd_meets_regulate_passive_with_a_non_conserving_joint():
     """regulate-passive (joints 1 and 4; joint 4 conserves no momentum, so no exact
     first-order plan exists): task-pd brings both to -30 deg within 0.1 deg and keeps every
