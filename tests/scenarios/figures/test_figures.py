@@ -30,25 +30,43 @@ EXPECTED = {
 FIGURE_RUN_S = 6.0
 
 
+class _Lazy(dict):
+    """``{scenario: value}`` computed on first use, so that the tests of one scenario (the
+    PD run, 0.4 s, in make test) do not pay for the others (5-15 s each, make test-slow)."""
+
+    def __init__(self, make):
+        super().__init__()
+        self.make = make
+
+    def __missing__(self, name):
+        self[name] = self.make(name)
+        return self[name]
+
+
+#: pd-regulate in make test; the plan and fallback runs in make test-slow (and .ci/run).
+NAMES = [n if n == "pd-regulate" else pytest.param(n, marks=pytest.mark.slow) for n in sorted(EXPECTED)]
+
+
 @pytest.fixture(scope="module")
 def runs():
-    return {
-        name: run_scenario(dataclasses.replace(load_scenario(name), duration_s=FIGURE_RUN_S), "exact")
-        for name in EXPECTED
-    }
+    return _Lazy(
+        lambda name: run_scenario(dataclasses.replace(load_scenario(name), duration_s=FIGURE_RUN_S), "exact")
+    )
 
 
 @pytest.fixture(scope="module")
 def written(runs, tmp_path_factory):
-    """{scenario: (out_dir, returned paths, rcParams before)}."""
-    out = {}
-    for name, run in runs.items():
+    """{scenario: (out_dir, returned paths, rcParams before)}, each written on first use."""
+
+    def write(name):
         directory = tmp_path_factory.mktemp(name)
         before = dict(matplotlib.rcParams)
-        out[name] = (directory, scenario_figures(run, directory), before)
-    return out
+        return directory, scenario_figures(runs[name], directory), before
+
+    return _Lazy(write)
 
 
+@pytest.mark.slow  # runs all three scenarios: make test-slow (and .ci/run) runs it
 def test_runs_are_the_intended_kinds(runs):
     assert runs["pd-regulate"].plan is None and runs["pd-regulate"].scenario.kind == "pd"
     assert runs["track-ee-and-regulate"].plan is not None
@@ -56,7 +74,7 @@ def test_runs_are_the_intended_kinds(runs):
     assert fallback.plan is None and fallback.scenario.kind == "plan" and fallback.reference is not None
 
 
-@pytest.mark.parametrize("name", sorted(EXPECTED))
+@pytest.mark.parametrize("name", NAMES)
 def test_expected_files_written(name, runs, written):
     directory, paths, _ = written[name]
     assert figure_names(runs[name]) == EXPECTED[name]
@@ -64,7 +82,7 @@ def test_expected_files_written(name, runs, written):
     assert sorted(p.name for p in directory.iterdir()) == sorted(EXPECTED[name])  # no temporary left over
 
 
-@pytest.mark.parametrize("name", sorted(EXPECTED))
+@pytest.mark.parametrize("name", NAMES)
 def test_pngs_valid_sized_and_not_blank(name, written):
     _, paths, _ = written[name]
     for path in paths:
@@ -81,6 +99,7 @@ def test_pngs_valid_sized_and_not_blank(name, written):
 
 
 def test_no_global_matplotlib_state(written):
+    written["pd-regulate"]  # at least one scenario's figures written in this process
     for _, _, before in written.values():
         assert dict(matplotlib.rcParams) == before
     if "matplotlib.pyplot" in sys.modules:  # imported by someone else: no figure of ours is registered
