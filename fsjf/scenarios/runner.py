@@ -406,7 +406,7 @@ def _unreachable(robot, partition, scenario, q0) -> ScenarioRun | None:
         return None
     physics = SimulationResult(
         t=np.zeros(1), q=q0[None, :].copy(), v=np.zeros((1, robot.nv)), tau=np.zeros((1, robot.nv)),
-        status=NOT_RUN_STATUS, message=f"not run: {report.reason}",
+        tau_cmd=np.zeros((1, robot.nv)), status=NOT_RUN_STATUS, message=f"not run: {report.reason}",
         metadata=run_metadata(robot, partition, "not run", scenario.name, {"max_step": math.inf}),
     )  # fmt: skip
     summary = {

@@ -102,6 +102,7 @@ class EventResult(SimulationResult):
         q = np.concatenate([s[1] for s in samples]) if samples else np.zeros((0, nq))
         v = np.concatenate([s[2] for s in samples]) if samples else np.zeros((0, nv))
         tau = np.concatenate([s[3] for s in samples]) if samples else np.zeros((0, nv))
+        tau_cmd = np.concatenate([s[5] for s in samples]) if samples else np.zeros((0, nv))
         modes = [
             np.array([[s[4][k] for k in numbers]] * len(s[0]), dtype="<U6").reshape(-1, len(numbers))
             for s in samples
@@ -116,7 +117,7 @@ class EventResult(SimulationResult):
             t=t, q=q, v=v, tau=tau, status=int(status), message=message, metadata=meta,
             wall_s=time.perf_counter() - setup.start, dense=dense, events=tuple(records),
             modes=np.concatenate(modes) if modes else np.zeros((0, len(numbers)), dtype="<U6"),
-            joint_numbers=tuple(numbers), mode_segments=seg,
+            joint_numbers=tuple(numbers), mode_segments=seg, tau_cmd=tau_cmd,
         )  # fmt: skip
 
 

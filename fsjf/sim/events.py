@@ -13,6 +13,13 @@ and the base zero, locked joints their brake's constraint torque
   braked rows only; momentum conserved; kinetic energy does not rise);
 - to ``active``: the controller takes the joint back; no jump.
 
+The torques the controller COMMANDED are recorded beside those applied (``tau_cmd``).  By
+default it commands only the joints active now, so the two are equal on those rows.  A
+controller that has not yet noticed a failure (``believed_active``) keeps commanding the
+joints it believes active: a free joint's command is recorded and not applied (tau = 0), a
+locked joint's command is recorded beside its brake torque.  That difference is what fault
+detection sees (:mod:`fsjf.diagnosis`).
+
 Several events at one instant are applied in the schedule's order (timed: by time, then
 joint; condition events after the timed ones).  Not thread-safe (``robot.data`` is the
 workspace).
@@ -37,6 +44,7 @@ from fsjf.sim.budget import IntegrationWatch, ProgressHook
 from fsjf.sim.event_result import EventResult, ModeChange, piecewise_dense
 from fsjf.sim.joint_modes import ModeSchedule
 from fsjf.sim.setup import SimulationSetup, active_torques, check_callable
+from fsjf.validation import per_joint_values
 
 #: ``tau_active(t [s], q (nq,), v (nv,), modes {joint: mode}) -> {joint: N m} or (a,)``.
 ModeTorqueFunction = Callable[[float, np.ndarray, np.ndarray, Mapping[int, str]], Any]
@@ -65,6 +73,7 @@ def simulate_with_events(
     progress: ProgressHook | None = None,
     scenario: str | None = None,
     stop_after_event: bool = False,
+    believed_active: Any = None,
 ) -> EventResult:
     """Zero-torque physics with joints that switch between active, free and locked.
 
@@ -91,11 +100,18 @@ def simulate_with_events(
         stop_after_event: stop at the first instant after t0 at which events fire (all the
             events of that instant applied and recorded; the last sample is the state just
             before them, ``events[-1].v_after`` the state after), e.g. to re-plan there.
+        believed_active: joint numbers the controller believes active (``None``: the joints
+            active now, the default).  ``tau_active`` may then return a mapping over any of
+            them, also after one has gone free or locked; commands to a joint that is not
+            active now are recorded in ``tau_cmd`` and not applied.  An array output still
+            covers the joints active now.
 
     Returns:
         An :class:`~fsjf.sim.event_result.EventResult`: ``tau`` (N, nv) holds every
         generalized force acting (controller torques on active rows, 0 on base and free
         rows, the brake's constraint torque on locked rows), so ``pin.rnea(q, v, a) = tau``;
+        ``tau_cmd`` (N, nv) the controller's commands (0 on the base rows and on joints it
+        did not command);
         ``events`` the :class:`~fsjf.sim.event_result.ModeChange` records; ``modes`` the
         (N, n) mode of each model joint per sample.
 
@@ -121,6 +137,7 @@ def simulate_with_events(
     check_callable(
         "tau_active", tau_active, "a callable tau_active(t, q, v, modes) -> {joint: torque} or (a,)"
     )
+    believed = _believed_joints(robot, believed_active)
     events = schedule.events
     for i in schedule.timed_events:
         if not setup.t0 <= events[i].t_s <= setup.t1:
@@ -139,7 +156,8 @@ def simulate_with_events(
     t_eval_all = setup.t_eval
     pending = list(schedule.condition_events)
     timed = list(schedule.timed_events)
-    samples: list[tuple] = []  # (t (k,), q (k, nq), v (k, nv), tau (k, nv), modes dict)
+    # (t (k,), q (k, nq), v (k, nv), tau (k, nv), modes dict, tau_cmd (k, nv))
+    samples: list[tuple] = []
     segments: list[tuple] = []  # (t_a, t_b, dense, modes)
     records: list[ModeChange] = []
     status, message = 0, "The solver successfully reached the end of the integration interval."
@@ -153,13 +171,25 @@ def simulate_with_events(
         locked = [vi[k] for k in robot.joint_numbers if modes_now[k] == "locked"]
         view = MappingProxyType(dict(modes_now))
 
+        commanded_joints = tuple(sorted({*part.active, *believed}))
+        commanded_rows = [vi[k] for k in commanded_joints]
+
         def tau_and_acc(tt, qq, vv):
+            """(applied tau (nv,), a (nv,), commanded tau (nv,))."""
             out = tau_active(tt, qq.copy(), vv.copy(), view)
+            name = f"tau_active(t={tt:.6g})"
+            cmd = np.zeros(nv)
+            if believed and isinstance(out, Mapping):
+                cmd[commanded_rows] = per_joint_values(
+                    name, out, commanded_joints, robot.n_joints, what="joint the controller believes active"
+                )
+            else:
+                cmd[act] = active_torques(robot, part, name, out)
             tau = np.zeros(nv)
-            tau[act] = active_torques(robot, part, f"tau_active(t={tt:.6g})", out)
+            tau[act] = cmd[act]
             a, lam = constrained_acceleration(robot, qq, vv, tau, locked)
             tau[locked] = lam
-            return tau, a
+            return tau, a, cmd
 
         def rhs(tt, y):
             qq = normalize_configuration(y[:nq])
@@ -230,8 +260,10 @@ def simulate_with_events(
         seg_modes = dict(modes)
         qs = np.array([normalize_configuration(y) for y in sol.y[:nq].T]).reshape(-1, nq)
         vs = sol.y[nq:].T.copy()
-        taus = np.array([tau_and_acc(tt, qq, vv)[0] for tt, qq, vv in zip(sol.t, qs, vs, strict=True)])
-        samples.append((sol.t.copy(), qs, vs, taus.reshape(-1, nv), seg_modes))
+        both = [tau_and_acc(tt, qq, vv) for tt, qq, vv in zip(sol.t, qs, vs, strict=True)]
+        taus = np.array([x[0] for x in both]).reshape(-1, nv)
+        cmds = np.array([x[2] for x in both]).reshape(-1, nv)
+        samples.append((sol.t.copy(), qs, vs, taus, seg_modes, cmds))
         n_eval_done += len(sol.t) if seg_eval is not None else 0
         if watch.expired:
             t_end = watch.stopped_at
@@ -263,6 +295,23 @@ def simulate_with_events(
     )  # fmt: skip
     result.metadata["max_wall_s"] = watch.max_wall_s
     return result
+
+
+def _believed_joints(robot, believed_active) -> tuple[int, ...]:
+    """The joint numbers of ``believed_active`` (``()`` for ``None``), each a joint of ``robot``."""
+    if believed_active is None:
+        return ()
+    if isinstance(believed_active, (str, bytes, Mapping)) or not hasattr(believed_active, "__iter__"):
+        raise InvalidArgumentError(
+            "believed_active", believed_active, f"None or joint numbers among {list(robot.joint_numbers)}"
+        )
+    joints = tuple(believed_active)
+    for k in joints:
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or int(k) not in robot.joint_numbers:
+            raise InvalidArgumentError(
+                "believed_active", list(joints), f"joint numbers among {list(robot.joint_numbers)}"
+            )
+    return tuple(sorted({int(k) for k in joints}))
 
 
 def _event_function(function, nq):

@@ -5,8 +5,10 @@ frame [m], quaternion x y z w (4), joint angles [rad]]`` and ``v = [v_0, omega_0
 base frame) [m/s, rad/s], joint rates [rad/s]]``.
 
 Files (:func:`save_result`, :func:`load_result`): ``.npz`` with the keys ``t, q, v,
-tau, status, message`` (Pinocchio's layout) and ``metadata`` (a JSON string).  Loading
-never unpickles; a loaded result has no dense output.
+tau, status, message`` (Pinocchio's layout) and ``metadata`` (a JSON string), and
+``tau_cmd`` (the commanded torques) where the run recorded them; files written before fsjf
+recorded ``tau_cmd`` still load (``tau_cmd`` is ``None``).  Loading never unpickles; a
+loaded result has no dense output.
 """
 
 from __future__ import annotations
@@ -27,6 +29,8 @@ from fsjf.robot.model import Robot
 from fsjf.validation import as_finite_array
 
 RESULT_KEYS = ("t", "q", "v", "tau", "status", "message", "metadata")
+#: Keys a result file may have besides :data:`RESULT_KEYS`.
+OPTIONAL_RESULT_KEYS = ("tau_cmd",)
 
 
 @dataclass(eq=False)
@@ -50,6 +54,12 @@ class SimulationResult:
         wall_s: wall-clock time of the simulation [s].
         dense: ``t -> (q, v)`` normalized dense output, or ``None`` (loaded results).
         source: the file it was loaded from (``""`` for a fresh simulation).
+        tau_cmd: (N, nv) the torques the controller COMMANDED [N m] (zero on the base rows),
+            or ``None`` where the run did not record them (motion mode, older files).  It
+            equals ``tau`` on the rows of joints that are active; on a joint that has failed
+            (free: ``tau`` = 0; locked: ``tau`` = the brake torque) a controller that has not
+            noticed keeps commanding it, and the two differ.  The telemetry of fault
+            detection (:mod:`fsjf.diagnosis`).
     """
 
     t: np.ndarray
@@ -62,6 +72,7 @@ class SimulationResult:
     wall_s: float = 0.0
     dense: Callable[[float], tuple[np.ndarray, np.ndarray]] | None = field(default=None, repr=False)
     source: str = ""
+    tau_cmd: np.ndarray | None = None
 
     @property
     def success(self) -> bool:
@@ -125,7 +136,8 @@ def save_result(path: str | Path, result: SimulationResult) -> Path:
     Returns:
         The path written.  Keys: ``t (N,)`` [s], ``q (N, nq)``, ``v (N, nv)``, ``tau (N, nv)``
         (Pinocchio's layout, SI), ``status`` (int), ``message`` (str) and ``metadata`` (JSON
-        string of ``result.metadata`` plus ``wall_s``).  The dense output is not saved.
+        string of ``result.metadata`` plus ``wall_s``), and ``tau_cmd (N, nv)`` [N m] when
+        the result has it.  The dense output is not saved.
 
     Raises:
         InvalidArgumentError: the directory of ``path`` does not exist; OSError on a failed write.
@@ -133,8 +145,10 @@ def save_result(path: str | Path, result: SimulationResult) -> Path:
     meta = dict(result.metadata)
     meta["wall_s"] = float(result.wall_s)
     buffer = io.BytesIO()
+    commanded = {} if result.tau_cmd is None else {"tau_cmd": np.asarray(result.tau_cmd, float)}
     np.savez(
         buffer,
+        **commanded,
         t=np.asarray(result.t, float),
         q=np.asarray(result.q, float),
         v=np.asarray(result.v, float),
@@ -151,18 +165,21 @@ def load_result(path: str | Path, robot: Robot | None = None, force: bool = Fals
 
     Args:
         path: the ``.npz`` file (keys ``t (N,), q (N, nq), v (N, nv), tau (N, nv), status,
-            message, metadata``; Pinocchio's layout, SI units).
+            message, metadata``, and ``tau_cmd (N, nv)`` if the run recorded it; Pinocchio's
+            layout, SI units).
         robot: when given, the arrays must fit it (q (N, nq), v and tau (N, nv)), and its
             URDF must be the run's: a file whose SHA-256 differs from the metadata's
             ``urdf_sha256`` (the URDF changed since the run) is refused.
         force: accept a ``robot`` whose URDF changed since the run.
 
     Returns:
-        A :class:`SimulationResult` without dense output; ``source`` is the file.
+        A :class:`SimulationResult` without dense output; ``source`` is the file; ``tau_cmd``
+        is ``None`` for a file without it.
 
     Raises:
         ResultFileError: missing or corrupt file, missing keys, bad shapes, NaN/inf in t or
-            q, decreasing times, a zero base quaternion, metadata that is not a JSON object,
+            q, decreasing times, a zero base quaternion, a ``tau_cmd`` that is not (N, nv) or
+            not finite, metadata that is not a JSON object,
             or arrays that do not fit ``robot``, or a ``robot`` whose URDF
             changed since the run (unless ``force``).
 
@@ -180,6 +197,7 @@ def load_result(path: str | Path, robot: Robot | None = None, force: bool = Fals
         status = int(arrays["status"])
         message = str(arrays["message"][()])
         meta_text = str(arrays["metadata"][()])
+        tau_cmd = None if "tau_cmd" not in arrays else np.asarray(arrays["tau_cmd"], dtype=float)
     except (TypeError, ValueError) as exc:
         raise ResultFileError(path, f"bad value ({exc})") from exc
     try:
@@ -189,6 +207,10 @@ def load_result(path: str | Path, robot: Robot | None = None, force: bool = Fals
     if not isinstance(meta, dict):
         raise ResultFileError(path, "metadata is not a JSON object")
     _check_samples(path, t, q, v, tau)
+    if tau_cmd is not None and (tau_cmd.shape != v.shape or not np.isfinite(tau_cmd).all()):
+        raise ResultFileError(
+            path, f"tau_cmd has shape {tau_cmd.shape} or holds NaN/inf: expected finite {v.shape} like v"
+        )
     if robot is not None and (q.shape[1] != robot.nq or v.shape[1] != robot.nv):
         raise ResultFileError(
             path,
@@ -199,7 +221,16 @@ def load_result(path: str | Path, robot: Robot | None = None, force: bool = Fals
         check_urdf_unchanged(path, meta, robot.source, force, how="force=True")
     wall_s = float(meta.pop("wall_s", 0.0))
     return SimulationResult(
-        t=t, q=q, v=v, tau=tau, status=status, message=message, metadata=meta, wall_s=wall_s, source=str(path)
+        t=t,
+        q=q,
+        v=v,
+        tau=tau,
+        status=status,
+        message=message,
+        metadata=meta,
+        wall_s=wall_s,
+        source=str(path),
+        tau_cmd=tau_cmd,
     )
 
 
@@ -224,7 +255,8 @@ def check_urdf_unchanged(source: Any, meta: dict, urdf_path: str | Path, force: 
 
 
 def _read_arrays(path: Path) -> dict:
-    """The arrays of :data:`RESULT_KEYS` from ``path`` (no pickle), or :class:`ResultFileError`."""
+    """The arrays of :data:`RESULT_KEYS` (and those of :data:`OPTIONAL_RESULT_KEYS` it has)
+    from ``path`` (no pickle), or :class:`ResultFileError`."""
     if not path.is_file():
         raise ResultFileError(path, "no such file")
     try:
@@ -241,7 +273,7 @@ def _read_arrays(path: Path) -> dict:
             missing = [k for k in RESULT_KEYS if k not in npz.files]
             if missing:
                 raise ResultFileError(path, f"missing keys {missing} (it has {sorted(npz.files)})")
-            return {k: npz[k] for k in RESULT_KEYS}
+            return {k: npz[k] for k in (*RESULT_KEYS, *OPTIONAL_RESULT_KEYS) if k in npz.files}
     except ResultFileError:
         raise
     except Exception as exc:  # BadZipFile, zlib.error, ValueError (object arrays), OSError ...
@@ -274,6 +306,7 @@ def check_trajectory(source: Any, t: np.ndarray, q: np.ndarray) -> None:
 
 
 __all__ = [
+    "OPTIONAL_RESULT_KEYS",
     "RESULT_KEYS",
     "NoDenseOutputError",
     "SimulationResult",

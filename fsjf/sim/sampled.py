@@ -172,18 +172,20 @@ def simulate_sampled(
         yy = pieces[i][2](t)
         return normalize_configuration(yy[:nq]), yy[nq:].copy()
 
+    applied = np.vstack(taus).reshape(-1, nv) if taus else np.zeros((0, nv))
     meta = setup.metadata("torque")
     meta.update({"nfev": nfev, "knots": n_int, "torque_hold": "sample-and-hold"})
     return SimulationResult(
         t=t_all,
         q=qs,
         v=vs,
-        tau=np.vstack(taus).reshape(-1, nv) if taus else np.zeros((0, nv)),
+        tau=applied,
         status=status,
         message=message,
         metadata=meta,
         wall_s=time.perf_counter() - setup.start,
         dense=dense if pieces else None,
+        tau_cmd=applied.copy(),  # every joint it commands is active: commanded = applied
     )
 
 

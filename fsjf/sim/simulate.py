@@ -97,6 +97,8 @@ def _result(
         metadata=meta,
         wall_s=time.perf_counter() - setup.start,
         dense=dense if sol.sol is not None else None,
+        # torque mode applies what it commands; motion mode commands no torque
+        tau_cmd=taus.copy() if mode == "torque" else None,
     )
 
 

@@ -349,3 +349,62 @@ def test_stop_after_event_ends_at_the_first_event_after_the_start(robot, q0, run
     (event,) = hit.events
     assert event.cause == "condition" and hit.t[-1] == event.t_s < T_END
     assert abs(np.degrees(event.q[robot.q_index(2)] - q0[robot.q_index(2)]) - 1.0) <= 0.01 + 1e-9
+
+
+def drive_believing(t, q, v, modes=None):
+    """The sinusoids on joints 2..7 whatever the modes: a controller that never noticed."""
+    return drive(t, q, v)
+
+
+def test_commands_to_joints_that_failed_are_recorded_not_applied(robot, q0, run):
+    """believed_active: the controller keeps commanding joints 3, 4 and 6 after they fail; the
+    physics is the run that commands only the active joints (the module fixture), bit for bit
+    in the applied torques, and ``tau_cmd`` holds the commands: equal to ``tau`` on the active
+    rows, the sinusoid on the failed rows, where ``tau`` is 0 (free) or the brake's torque."""
+    schedule = ModeSchedule.for_robot(
+        robot,
+        {1: "free"},
+        [
+            ModeEvent(3, "free", t_s=1.0),
+            ModeEvent(4, "locked", t_s=1.5),
+            ModeEvent(6, "locked", t_s=2.2),
+            ModeEvent(4, "free", t_s=2.6),
+        ],
+        t_span=(0.0, T_END),
+    )
+    believed = simulate_with_events(
+        robot, q0, np.zeros(robot.nv), (0.0, T_END), schedule, drive_believing,
+        believed_active=range(2, 8), **TOL,
+    )  # fmt: skip
+    assert np.array_equal(believed.t, run.t)
+    assert np.abs(believed.q - run.q).max() <= 1e-12 and np.abs(believed.tau - run.tau).max() <= 1e-9
+    commanded = np.array([[drive(t, None, None)[k] for k in range(2, 8)] for t in believed.t])
+    rows = [robot.v_index(k) for k in range(2, 8)]
+    np.testing.assert_allclose(believed.tau_cmd[:, rows], commanded, rtol=0, atol=1e-12)
+    assert not believed.tau_cmd[:, :6].any() and not believed.tau_cmd[:, robot.v_index(1)].any()
+    for k in range(2, 8):
+        active = believed.mode_of(k) == "active"
+        row = robot.v_index(k)
+        assert np.array_equal(believed.tau_cmd[active, row], believed.tau[active, row])
+    free3 = believed.mode_of(3) == "free"
+    assert not believed.tau[free3, robot.v_index(3)].any()
+    assert np.abs(believed.tau_cmd[free3, robot.v_index(3)]).max() > 10.0  # 30 N m sinusoid
+    # the default records the commands of the active joints only: tau_cmd == tau off the brakes
+    braked = np.zeros_like(run.tau, dtype=bool)
+    for k in range(2, 8):
+        braked[:, robot.v_index(k)] = run.mode_of(k) == "locked"
+    assert np.array_equal(run.tau_cmd[~braked], run.tau[~braked]) and not run.tau_cmd[braked].any()
+
+
+def test_believed_active_must_name_joints_of_the_robot(robot, q0):
+    schedule = ModeSchedule.for_robot(robot, {1: "free"}, [], t_span=(0.0, 0.5))
+    for bad in ([9], "2,3", [True], 3):
+        with pytest.raises(InvalidArgumentError, match="believed_active"):
+            simulate_with_events(
+                robot, q0, np.zeros(robot.nv), (0.0, 0.5), schedule, drive, believed_active=bad
+            )
+    with pytest.raises(JointNumberError, match="believes active"):  # joint 1 is not believed active
+        simulate_with_events(
+            robot, q0, np.zeros(robot.nv), (0.0, 0.5), schedule, lambda t, q, v, m: {1: 1.0},
+            believed_active=[2, 3],
+        )  # fmt: skip

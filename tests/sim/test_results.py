@@ -45,13 +45,14 @@ def short_run(robot):
 def test_save_load_round_trip(robot, short_run, tmp_path):
     path = save_result(tmp_path / "run.npz", short_run)
     with np.load(path, allow_pickle=False) as npz:
-        assert sorted(npz.files) == sorted(RESULT_KEYS)
+        assert sorted(npz.files) == sorted([*RESULT_KEYS, "tau_cmd"])
         meta = json.loads(str(npz["metadata"]))
     assert meta["passive"] == [1] and meta["active"] == [2, 3, 4, 5, 6, 7] and meta["scenario"] == "unit-test"
     assert meta["base_mass_kg"] == 100.0 and meta["mode"] == "torque"
     back = load_result(path, robot)
-    for key in ("t", "q", "v", "tau"):
+    for key in ("t", "q", "v", "tau", "tau_cmd"):
         assert np.array_equal(getattr(back, key), getattr(short_run, key)), key
+    assert np.array_equal(back.tau_cmd, back.tau)  # torque mode: every command is applied
     assert back.status == short_run.status and back.message == short_run.message
     assert back.metadata == short_run.metadata and back.wall_s == short_run.wall_s
     with pytest.raises(NoDenseOutputError):
@@ -128,3 +129,24 @@ def test_load_result_refuses_a_robot_whose_urdf_changed_since_the_run(tmp_path):
     arrays["metadata"] = np.array(json.dumps(meta))
     np.savez(tmp_path / "old.npz", **arrays)
     assert load_result(tmp_path / "old.npz", edited).q.shape[1] == edited.nq
+
+
+def test_a_file_without_commanded_torques_still_loads(robot, short_run, tmp_path):
+    """Files written before fsjf recorded ``tau_cmd`` load with ``tau_cmd`` None; a
+    ``tau_cmd`` of the wrong shape or with NaN is refused, naming it."""
+    path = save_result(tmp_path / "run.npz", short_run)
+    with np.load(path, allow_pickle=False) as npz:
+        arrays = {k: npz[k] for k in RESULT_KEYS}
+    np.savez(tmp_path / "old.npz", **arrays)
+    old = load_result(tmp_path / "old.npz", robot)
+    assert old.tau_cmd is None and np.array_equal(old.tau, short_run.tau)
+    assert (
+        save_result(tmp_path / "old-again.npz", old)
+        and load_result(tmp_path / "old-again.npz").tau_cmd is None
+    )
+    bad = short_run.tau.copy()
+    bad[2, 7] = np.nan
+    for name, value in (("nan", bad), ("short", short_run.tau[:-1])):
+        np.savez(tmp_path / f"{name}.npz", **arrays, tau_cmd=value)
+        with pytest.raises(ResultFileError, match="tau_cmd"):
+            load_result(tmp_path / f"{name}.npz")

@@ -51,7 +51,8 @@ RECOVERY_EXECUTION_MAX_WALL_S = 300.0
 @dataclass
 class Recovery:
     """A re-plan at ``t_s`` and its execution (``t``, ``q``, ``v``, ``tau`` in the full layout,
-    time from the run's start); ``summary`` is JSON-ready."""
+    time from the run's start; ``tau_cmd`` the commands, the applied torques of the joints
+    active in it and zero elsewhere); ``summary`` is JSON-ready."""
 
     t_s: float
     modes: dict
@@ -64,6 +65,7 @@ class Recovery:
     message: str
     summary: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
+    tau_cmd: np.ndarray | None = None
 
 
 def _model_for(robot: Robot, modes: dict, q: np.ndarray) -> Robot:
@@ -183,6 +185,7 @@ def replan(
     v_full = np.zeros((n, robot.nv))
     tau_full = np.zeros((n, robot.nv))
     q_full[:, q_cols], v_full[:, v_cols], tau_full[:, v_cols] = run.q, run.v, run.tau
+    commanded = tau_full.copy()  # the re-plan commands the joints active in it, no other
     locked_idx = [robot.v_index(k) for k in robot.joint_numbers if modes[k] == "locked"]
     if locked_idx:
         for i in range(n):
@@ -191,7 +194,7 @@ def replan(
             )[1]
     summary["peak_applied_torque_Nm"] = float(np.abs(run.tau).max()) if run.tau.size else 0.0
     return Recovery(t_s, dict(modes), plan, run.t + t_s, q_full, v_full, tau_full, int(run.status),
-                    str(run.message), summary, warnings)  # fmt: skip
+                    str(run.message), summary, warnings, commanded)  # fmt: skip
 
 
 def stitch(before: EventResult, recovery: Recovery) -> EventResult:
@@ -209,6 +212,9 @@ def stitch(before: EventResult, recovery: Recovery) -> EventResult:
         q=np.concatenate([before.q, recovery.q]),
         v=np.concatenate([before.v, recovery.v]),
         tau=np.concatenate([before.tau, recovery.tau]),
+        tau_cmd=None
+        if before.tau_cmd is None or recovery.tau_cmd is None
+        else np.concatenate([before.tau_cmd, recovery.tau_cmd]),
         modes=np.concatenate([before.modes, np.repeat(row, len(recovery.t), axis=0)]),
         mode_segments=segments,
         status=recovery.status,
