@@ -1,0 +1,22 @@
+"""Fault detection and isolation from telemetry: the generalized-momentum residual, sampled
+telemetry with sensor noise, thresholds from fault-free runs, and the decision per joint
+(free-swinging, locked, partial torque loss, or not detectable yet).  Fed only by arrays and
+a robot model.
+"""
+
+from fsjf.lazy_exports import exports_by_module, lazy_attributes
+
+#: Public name -> the module that defines it, imported on first use.
+_LAZY = exports_by_module(
+    {
+        "fsjf.diagnosis.observer": ("MomentumResidual", "momentum_residual"),
+        "fsjf.diagnosis.telemetry": ("Telemetry", "sample_telemetry"),
+    }
+)
+
+
+__getattr__, __dir__ = lazy_attributes(__name__, globals(), _LAZY)
+
+
+#: Every name of the table above.
+__all__ = sorted(_LAZY)
