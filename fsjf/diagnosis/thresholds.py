@@ -1,0 +1,131 @@
+"""Detection thresholds from fault-free runs, and persistent crossings of them.
+
+Rule (per row k of the residual, joint rows in [N m], base rows in [N] or [N m]):
+
+    level_k = factor * max over the fault-free runs and their samples of |r_k|  +  floor
+
+``factor`` (> 1) leaves headroom for noise the calibration runs did not happen to draw;
+``floor`` (>= 0) keeps a level above zero where the calibration residual is only the
+integration error (noise-free runs).  A row is *detected* when ``|r_k| > level_k`` at every
+sample of a window lasting at least ``persistence_s`` [s]: the onset is the window's first
+sample, the detection time its last (the earliest time a causal detector could decide).
+A single noisy sample above the level is no detection.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from fsjf.diagnosis.observer import MomentumResidual
+from fsjf.errors import InvalidArgumentError
+from fsjf.validation import as_finite_array
+
+
+def _number(name: str, value: Any, low: float, allowed: str, strict: bool) -> float:
+    x = float(as_finite_array(name, value, ()))
+    if x < low or (strict and x == low):
+        raise InvalidArgumentError(name, value, allowed)
+    return x
+
+
+@dataclass(frozen=True, eq=False)
+class ResidualThresholds:
+    """Per-row detection levels and the persistence window (module docstring: the rule).
+
+    Attributes:
+        levels: (nv,) level per residual row (Pinocchio's v order; joint rows [N m]).
+        persistence_s: how long ``|r_k|`` must stay above its level [s], >= 0.
+        factor: the factor of the rule (> 0).
+        floor: the absolute floor of the rule (same unit as each row).
+        calibration_max: (nv,) max |r_k| over the fault-free runs.
+        runs: how many fault-free runs were used.
+    """
+
+    levels: np.ndarray
+    persistence_s: float
+    factor: float
+    floor: float
+    calibration_max: np.ndarray
+    runs: int
+
+    def level(self, residual: MomentumResidual, joint_number: int) -> float:
+        """The level of arm joint ``joint_number``'s row [N m]."""
+        return float(self.levels[residual.row(joint_number)])
+
+
+def calibrate_thresholds(
+    fault_free: Sequence[MomentumResidual],
+    *,
+    factor: float = 3.0,
+    floor: float = 0.5,
+    persistence_s: float = 0.1,
+) -> ResidualThresholds:
+    """Levels from the residuals of fault-free runs (one or more, same rows), by the rule of
+    the module docstring.
+
+    Raises:
+        InvalidArgumentError: no run, runs with different rows, ``factor <= 0``, ``floor < 0``
+            or ``persistence_s < 0``.
+    """
+    runs = list(fault_free)
+    if not runs or not all(isinstance(r, MomentumResidual) for r in runs):
+        raise InvalidArgumentError(
+            "fault_free", f"<{len(runs)} items>", "one or more MomentumResidual of fault-free runs"
+        )
+    nv = runs[0].r.shape[1]
+    if any(r.r.shape[1] != nv or r.joint_numbers != runs[0].joint_numbers for r in runs):
+        raise InvalidArgumentError(
+            "fault_free", "<residuals of different robots>", f"residuals with {nv} rows each"
+        )
+    factor = _number("factor", factor, 0.0, "a factor > 0", strict=True)
+    floor = _number("floor", floor, 0.0, "a floor >= 0", strict=False)
+    persistence_s = _number("persistence_s", persistence_s, 0.0, "a window >= 0 s", strict=False)
+    peak = np.max([np.abs(r.r).max(axis=0) for r in runs], axis=0)
+    return ResidualThresholds(
+        levels=factor * peak + floor,
+        persistence_s=persistence_s,
+        factor=factor,
+        floor=floor,
+        calibration_max=peak,
+        runs=len(runs),
+    )
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """A persistent crossing of row ``row``: onset and detection times [s]."""
+
+    row: int
+    onset_s: float
+    detected_s: float
+
+
+def persistent_crossings(residual: MomentumResidual, thresholds: ResidualThresholds) -> tuple[Crossing, ...]:
+    """The first persistent crossing of each row that has one (rows in increasing order)."""
+    levels = thresholds.levels
+    if levels.shape != (residual.r.shape[1],):
+        raise InvalidArgumentError(
+            "thresholds",
+            f"<levels of {levels.size} rows>",
+            f"levels for the residual's {residual.r.shape[1]} rows",
+        )
+    t = residual.t
+    slack = 1e-9 * max(1.0, float(np.abs(t).max()))
+    out = []
+    for row in range(levels.size):
+        above = np.abs(residual.r[:, row]) > levels[row]
+        start = None
+        for i in np.flatnonzero(above):
+            if start is None or i == 0 or not above[i - 1]:
+                start = i
+            if t[i] - t[start] >= thresholds.persistence_s - slack:
+                out.append(Crossing(row, float(t[start]), float(t[i])))
+                break
+    return tuple(out)
+
+
+__all__ = ["Crossing", "ResidualThresholds", "calibrate_thresholds", "persistent_crossings"]
