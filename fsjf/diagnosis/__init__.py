@@ -9,8 +9,22 @@ from fsjf.lazy_exports import exports_by_module, lazy_attributes
 #: Public name -> the module that defines it, imported on first use.
 _LAZY = exports_by_module(
     {
-        "fsjf.diagnosis.observer": ("MomentumResidual", "momentum_residual"),
+        "fsjf.diagnosis.decision": (
+            "FAULT_KINDS",
+            "NOT_DETECTABLE",
+            "FaultDecision",
+            "Undetectable",
+            "decide",
+        ),
+        "fsjf.diagnosis.observer": ("MomentumResidual", "filtered", "momentum_residual"),
+        "fsjf.diagnosis.report": ("BASE_ROWS", "DiagnosisReport", "diagnose"),
         "fsjf.diagnosis.telemetry": ("Telemetry", "sample_telemetry"),
+        "fsjf.diagnosis.thresholds": (
+            "Crossing",
+            "ResidualThresholds",
+            "calibrate_thresholds",
+            "persistent_crossings",
+        ),
     }
 )
 
