@@ -59,6 +59,7 @@ nav:
       - The atlas: atlas.md
       - Other arms: robots.md
       - The viewer: viewer.md
+      - Fault detection: diagnosis.md
   - Results:
       - results/index.md
       - Reproduction of the paper: results/reproduction.md
@@ -72,6 +73,7 @@ nav:
       - Coupling and indices: api/coupling.md
       - Global indices: api/analysis.md
       - Simulation and results: api/simulation.md
+      - Fault detection: api/diagnosis.md
       - Scenarios: api/scenarios.md
       - Viewer: api/viewer.md
       - Errors: api/errors.md

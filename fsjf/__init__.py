@@ -23,7 +23,8 @@ Layers, in the order the data flows (a layer imports only layers before it; the 
    layer uses (``lazy_exports``: the packages' lazy names; ``robots``: the shipped robot files);
 3. ``robot``: description, model, state conventions;
 4. ``coupling``: partition, terms at a state, first and second order, indices;
-5. ``analysis`` | ``motion``: global indices and sweeps | trajectories, planners, controllers;
+5. ``analysis`` | ``motion`` | ``diagnosis``: global indices and sweeps | trajectories, planners,
+   controllers | fault detection and isolation from telemetry (the momentum residual);
 6. ``sim``: the zero-torque simulator, results, physics replay;
 7. ``scenarios``: the Section 5 tasks, their runner, figures and files;
 8. ``viz``: the meshcat scene, live viewer, offline page, other figures;
@@ -64,7 +65,7 @@ LAYERS = (
     ("validation", "fileio", "interrupts", "lazy_exports", "robots"),
     ("robot",),
     ("coupling",),
-    ("analysis", "motion"),
+    ("analysis", "motion", "diagnosis"),
     ("sim",),
     ("scenarios",),
     ("viz",),
@@ -113,6 +114,10 @@ _LAZY = {
     "ModeSchedule": "fsjf.sim.joint_modes",
     "simulate_with_events": "fsjf.sim.events",
     "EventResult": "fsjf.sim.event_result",
+    "momentum_residual": "fsjf.diagnosis.observer",
+    "diagnose_record": "fsjf.diagnosis.record",
+    "RecordSettings": "fsjf.diagnosis.record",
+    "DiagnosisReport": "fsjf.diagnosis.report",
     "ModeChange": "fsjf.sim.event_result",
     "Scenario": "fsjf.scenarios.spec",
     "load_scenario": "fsjf.scenarios.spec",
@@ -195,6 +200,11 @@ __all__ = [
     "simulate_with_events",
     "write_outputs",
     "write_replay_html",
+    # fault detection and isolation
+    "DiagnosisReport",
+    "RecordSettings",
+    "diagnose_record",
+    "momentum_residual",
     # errors
     "FrameNotFoundError",
     "FsjfError",

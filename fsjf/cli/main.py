@@ -33,6 +33,10 @@ COMMANDS = {
         "fsjf.cli.atlas_cmd",
         "the failure atlas: every scenario for every failure set, met / missed / infeasible",
     ),
+    "detect": (
+        "fsjf.cli.detect_cmd",
+        "which joint failed, when, and how sure: fault detection from a result's telemetry",
+    ),
     "global": ("fsjf.cli.global_cmd", "global coupling indices (eq 79) by sampling the state space"),
     "indices": ("fsjf.cli.indices_cmd", "local coupling indices at one state (Table 3 layout)"),
     "info": ("fsjf.cli.info_cmd", "print the model summary"),

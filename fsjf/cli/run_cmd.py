@@ -135,6 +135,13 @@ def build_parser(parser: argparse.ArgumentParser) -> None:
         help="a joint-mode event, e.g. 12:3:free (at 12 s joint 3 becomes active, free or locked); "
         "repeatable; extends the scenario's [[events]] (one at the same joint and time replaces it)",
     )
+    group.add_argument(
+        "--detect",
+        action="store_true",
+        help="recover when the momentum observer detects the failure, not at the event itself: the "
+        "controller keeps commanding the failed joint until then (the scenario's [detect] settings, "
+        "else 100 Hz telemetry without noise); needs events; judged beside the oracle recovery",
+    )
     add_verdict_options(parser)
     parser.set_defaults(func=run)
 
@@ -208,6 +215,7 @@ def run(args: argparse.Namespace) -> int:
             ocp_overrides=overrides,
             events=events,
             attempt_infeasible=args.attempt_infeasible,
+            detect=True if args.detect and scenario.recovery.get("detect") is None else None,
         )
     written = write_outputs(result, out, html_writer=write_replay_html if args.html else None)
     if args.json:

@@ -17,6 +17,7 @@ _LAZY = exports_by_module(
             "decide",
         ),
         "fsjf.diagnosis.observer": ("MomentumResidual", "filtered", "momentum_residual"),
+        "fsjf.diagnosis.record": ("RecordSettings", "diagnose_record"),
         "fsjf.diagnosis.report": ("BASE_ROWS", "DiagnosisReport", "diagnose"),
         "fsjf.diagnosis.telemetry": ("Telemetry", "sample_telemetry"),
         "fsjf.diagnosis.thresholds": (

@@ -1,12 +1,14 @@
 """The decision per joint: which fault, when, how sure; or why a loss could not be seen yet.
 
 For a joint whose residual crossed its level persistently (:mod:`fsjf.diagnosis.thresholds`),
-the kind is read over an *evaluation window*: the samples from ``onset + settle / K``
-(``settle`` time constants, default 5, after which the filter's start-up transient is below
-e^-5 = 0.7 %) to the end of the record; when the record ends sooner, the samples after
-the detection.  On that window, with ``r`` the joint's residual, ``y`` the observer's filter
-applied to the joint's command (:func:`fsjf.diagnosis.observer.filtered`: the residual a
-total loss would give, with the same lag) and ``qdot`` its measured rate:
+the fault's start ``t_f`` and lost fraction ``f`` are fitted together: for every sample time
+``t_f`` from ``settle / K`` before the onset up to the onset, ``y`` is the observer's filter
+applied to the joint's command from ``t_f`` on (:func:`fsjf.diagnosis.observer.filtered`: the
+residual a total loss from ``t_f`` would give, with the same lag), ``f`` the least-squares
+fraction of ``r = -f y`` over the samples from the first candidate to the end of the
+record, and the ``t_f`` of the smallest misfit wins (``fault_s``).  The kind is then read on
+the *evaluation window* from ``t_f`` to the end of the record (which may be the detection
+itself, in the loop), with ``r`` the joint's residual and ``qdot`` its measured rate:
 
 - ``locked``: rms(qdot) < ``locked_rate_deg_s``; ``brake_torque_nm`` = mean(r + tau_cmd)
   on the window, the generalized force the joint got (filtered, so lagging by 1/K);
@@ -51,6 +53,7 @@ class FaultDecision:
         joint: joint number (1-based, paper numbering).
         kind: one of :data:`FAULT_KINDS`.
         onset_s: first sample of the persistent crossing [s].
+        fault_s: the fitted start of the fault [s] (module docstring), at or before the onset.
         detected_s: detection time (end of the persistence window) [s].
         fraction_lost: estimated lost fraction f of the command (``None`` for ``locked``).
         brake_torque_nm: estimated torque the locked joint got [N m] (else ``None``).
@@ -64,6 +67,7 @@ class FaultDecision:
     joint: int
     kind: str
     onset_s: float
+    fault_s: float
     detected_s: float
     fraction_lost: float | None
     brake_torque_nm: float | None
@@ -97,6 +101,30 @@ def _clip01(x: float) -> float:
     return float(min(1.0, max(0.0, x)))
 
 
+def _fit_start(t, r, tau, gain: float, onset: float, settle: float):
+    """``(t_f, f, y)``: the fault start among the samples from ``settle / gain`` before
+    ``onset`` up to it, the lost fraction, and the regressor ``y`` (N,) (zero before ``t_f``)
+    of the best fit of ``r = -f y`` (module docstring)."""
+    first = onset - settle / gain - 1e-9 * max(1.0, abs(onset))
+    candidates = np.flatnonzero((t >= first) & (t <= onset + 1e-9 * max(1.0, abs(onset))))
+    lo = int(candidates[0])
+    best = None
+    for i in candidates:
+        u = np.where(np.arange(t.size) >= i, tau, 0.0)
+        y = np.zeros_like(r)
+        y[lo:] = filtered(t[lo:], u[lo:], gain)
+        yy = float(np.sum(y**2))
+        if yy <= 0.0:
+            continue
+        f = -float(np.sum(r[lo:] * y[lo:])) / yy
+        misfit = float(np.sum((r[lo:] + f * y[lo:]) ** 2))
+        if best is None or misfit < best[0]:
+            best = (misfit, float(t[i]), f, y)
+    if best is None:  # nothing commanded: no fraction to fit
+        return float(onset), None, np.zeros_like(r)
+    return best[1], best[2], best[3]
+
+
 def decide(
     residual: MomentumResidual,
     telemetry: Telemetry,
@@ -113,7 +141,7 @@ def decide(
         residual: the momentum residual of ``telemetry`` (same samples).
         telemetry: the record (its joint rates and commands are read).
         thresholds: levels and persistence window.
-        settle: time constants after the onset before the window starts (>= 0).
+        settle: how many time constants before the onset the fault's start is looked for (>= 0).
         window_s: the window length that gives full confidence, and the look-back of the
             detectability check [s] (> 0).
         locked_rate_deg_s: rms joint rate below which a joint is taken as locked [deg/s].
@@ -160,37 +188,34 @@ def decide(
             continue
         c = crossing[row]
         gain = float(residual.gain[row])
-        start = c.onset_s + settle / gain
-        if start > t[-1] - 1e-9 * max(1.0, abs(t[-1])):
-            start = c.detected_s
-        w = t >= start
-        r, y, rate = residual.r[w, row], filtered(t, tau, gain)[w], telemetry.v[w, row]
+        start, fraction, y = _fit_start(t, residual.r[:, row], tau, gain, c.onset_s, settle)
+        w = t >= start - 1e-9 * max(1.0, abs(start))
+        r, rate = residual.r[w, row], telemetry.v[w, row]
+        y = y[w]
         rms_r = float(np.sqrt(np.mean(r**2)))
         margin = _clip01(1.0 - level / rms_r) if rms_r > 0.0 else 0.0
         data = _clip01((t[-1] - start) / window_s)
         rms_rate = float(np.degrees(np.sqrt(np.mean(rate**2))))
-        fraction = brake = None
+        brake = None
         if rms_rate < locked_rate_deg_s:
-            kind, fit = "locked", 1.0 - rms_rate / locked_rate_deg_s
+            kind, fit, fraction = "locked", 1.0 - rms_rate / locked_rate_deg_s, None
             brake = float(np.mean(r + tau[w]))
+        elif fraction is None:
+            kind, fit = "unexplained", 0.0
         else:
-            yy = float(np.sum(y**2))
-            fraction = -float(np.sum(r * y)) / yy if yy > 0.0 else None
-            if fraction is None:
-                kind, fit = "unexplained", 0.0
+            fit = 1.0 - float(np.sum((r + fraction * y) ** 2)) / float(np.sum(r**2))
+            if abs(fraction - 1.0) <= free_tolerance:
+                kind = "free-swinging"
+            elif 0.0 < fraction < 1.0 - free_tolerance:
+                kind = "partial"
             else:
-                fit = 1.0 - float(np.sum((r + fraction * y) ** 2)) / float(np.sum(r**2))
-                if abs(fraction - 1.0) <= free_tolerance:
-                    kind = "free-swinging"
-                elif 0.0 < fraction < 1.0 - free_tolerance:
-                    kind = "partial"
-                else:
-                    kind = "unexplained"
+                kind = "unexplained"
         faults.append(
             FaultDecision(
                 joint=joint,
                 kind=kind,
                 onset_s=c.onset_s,
+                fault_s=float(start),
                 detected_s=c.detected_s,
                 fraction_lost=fraction,
                 brake_torque_nm=brake,

@@ -88,11 +88,12 @@ def observer_gain(gain: Any, nv: int) -> np.ndarray:
 def momentum_and_drift(robot: Robot, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``p = M(q) v`` (N, nv) and ``b = C(q, v)^T v`` (N, nv) along validated samples."""
     model, data = robot.model, robot.data
+    if np.any(model.gravity.linear != 0.0):
+        raise InvalidArgumentError("robot", robot, "a model without gravity (fsjf's models: space)")
     p, b = np.empty_like(v), np.empty_like(v)
+    zero = np.zeros(model.nv)
     for i in range(v.shape[0]):
-        m = pin.crba(model, data, q[i])
-        m = np.triu(m) + np.triu(m, 1).T  # CRBA fills the upper triangle only
-        p[i] = m @ v[i]
+        p[i] = pin.rnea(model, data, q[i], zero, v[i])  # M(q) v: no gravity in fsjf's models
         b[i] = pin.computeCoriolisMatrix(model, data, q[i], v[i]).T @ v[i]
     return p, b
 

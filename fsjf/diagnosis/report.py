@@ -34,8 +34,9 @@ class DiagnosisReport:
         healthy: joint numbers judged healthy (a total loss would have crossed the level).
         base_alarms: names of the base rows (:data:`BASE_ROWS`) whose residual crossed its
             level persistently: a model error or an external wrench, not a joint fault.
-        residual: the :class:`MomentumResidual` of the record.
-        thresholds: the :class:`ResidualThresholds` used.
+        residual: the :class:`MomentumResidual` of the record: ``t`` (N,) [s], ``r`` (N, nv)
+            [N, N m] (base rows in the LOCAL base frame, then the joints).
+        thresholds: the :class:`ResidualThresholds` used: ``levels`` (nv,) [N, N m].
     """
 
     faults: tuple[FaultDecision, ...]

@@ -20,16 +20,13 @@
   ``auto`` adds eq 78's joint-range null-space term, :mod:`~fsjf.scenarios.planners.pd_task`)
   run closed loop in the torque-driven simulator; compared with the closed-form
   solution of ``e'' + K_D e' + K_P e = 0``.
-
-Outputs (each written atomically) in the output directory: ``result.npz`` (the physics
-run), ``summary.json``, and PNG figures in the style of the paper's figures.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +40,7 @@ from fsjf.motion.passive_pd import PassivePD
 from fsjf.motion.reachability import check_ee_reachability, require_within_reach
 from fsjf.robot.model import Robot
 from fsjf.robot.resolve import as_robot
+from fsjf.scenarios.events.detect_spec import parse_detect
 from fsjf.scenarios.events.event_spec import merge_events
 from fsjf.scenarios.events.event_task import run_event_task
 from fsjf.scenarios.headline import physics_headline
@@ -168,6 +166,7 @@ def run_scenario(
     progress=None,
     ocp_overrides: dict | None = None,
     attempt_infeasible: bool = False,
+    detect: Any = None,
     robot_path: Any = UNSET,
 ) -> ScenarioRun:
     """Run a scenario under the zero-torque physics with the ``planner`` form; no files written.
@@ -208,6 +207,8 @@ def run_scenario(
             (planners ``ocp`` and ``ocp+task-pd``).
         attempt_infeasible: run a task whose ee target is out of reach anyway (by default the
             run stops before planning, with ``task_met: false`` and the reason).
+        detect: a run with events recovers when the momentum observer detects the failure:
+            ``True`` (the defaults) or a ``[detect]`` table (:mod:`fsjf.scenarios.events.detect_spec`).
 
     Returns:
         A :class:`ScenarioRun`; ``summary`` is the ``summary.json`` content, whose
@@ -242,6 +243,14 @@ def run_scenario(
     q0 = initial_configuration(robot, scenario)
     ocp_overrides = dict(ocp_overrides or {})
     events = merge_events(scenario.events, events, scenario.source or scenario.name)
+    if detect is not None:
+        scenario = replace(
+            scenario, recovery={**scenario.recovery, "detect": parse_detect(detect, "detect=")}
+        )
+    if scenario.recovery.get("detect") is not None and not events:
+        raise InvalidArgumentError(
+            "detect", detect or "[detect]", "a run with events ([[events]] or --event)"
+        )
     if events or scenario.locked:  # joint-mode events: their own module
         kw = {"clock": clock, "ocp_overrides": ocp_overrides, "tol": SIM_TOL, "samples_per_s": SAMPLES_PER_S}
         return ScenarioRun(**run_event_task(scenario, robot, q0, events, planner, **kw))
@@ -410,18 +419,11 @@ def _unreachable(robot, partition, scenario, q0) -> ScenarioRun | None:
         metadata=run_metadata(robot, partition, "not run", scenario.name, {"max_step": math.inf}),
     )  # fmt: skip
     summary = {
-        "scenario": scenario.name,
-        "title": f"{scenario.title}: {failure_set_text(partition)}",
-        "planner": None,
-        "planner_requested": None,
-        "planner_reason": None,
+        "scenario": scenario.name, "title": f"{scenario.title}: {failure_set_text(partition)}",
+        "planner": None, "planner_requested": None, "planner_reason": None,
         "method": "not run: the ee target is out of reach for any planner",
-        "passive_joints": list(partition.passive),
-        "active_joints": list(partition.active),
-        "base_mass_kg": robot.base_mass_kg,
-        "infeasible": report.reason,
-        "completed": False,
-        "t_end_s": 0.0,
+        "passive_joints": list(partition.passive), "active_joints": list(partition.active),
+        "base_mass_kg": robot.base_mass_kg, "infeasible": report.reason, "completed": False, "t_end_s": 0.0,
         "stop_reason": (
             f"not run: the ee target is out of reach for any planner: {report.reason} "
             "(--attempt-infeasible / attempt_infeasible=True runs it anyway)"
@@ -430,17 +432,11 @@ def _unreachable(robot, partition, scenario, q0) -> ScenarioRun | None:
         "message": physics.message,
         "notes": [],
         "warnings": [f"the ee target is out of reach for any planner: {report.reason}; nothing was run"],
-    }
+    }  # fmt: skip
     entries = [
-        target_entry(
-            t.name,
-            t.wanted if t.kind != "ee_final_orientation_deg" else None,
-            None,
-            math.nan,
-            t.tolerance,
-            t.unit,
-        )
+        target_entry(t.name, t.wanted if t.kind != "ee_final_orientation_deg" else None, None, math.nan,
+                     t.tolerance, t.unit)
         for t in scenario_targets(scenario)
-    ]
+    ]  # fmt: skip
     apply_verdict(summary, entries, False)
     return ScenarioRun(scenario, "none", robot, partition, physics, summary=summary)

@@ -50,7 +50,7 @@ Schema (every scenario)::
                                   robot's limits (:mod:`fsjf.scenarios.limit_targets`)
     max_wall_s                    wall-time budget [s] of the run's simulations (optional,
                                   default DEFAULT_MAX_WALL_S)
-    locked, [[events]], [recovery]   joint-mode events (:mod:`fsjf.scenarios.events.event_spec`)
+    locked, [[events]], [recovery], [detect]   joint-mode events (:mod:`fsjf.scenarios.events.event_spec`)
 
 Every number must be finite (a NaN or inf target is refused by name).  Per-joint values
 (q0, passive targets) are held in their joints' display units, ``"deg"`` or ``"m"``
@@ -179,7 +179,7 @@ def _check_joint_list(reader: _Reader, key: str) -> tuple[int, ...]:
 _TOP_KEYS = (
     "name title section kind duration_s passive q0_deg q0 base_pose base plan fallback pd targets limits "
 )
-_TOP_KEYS += "max_wall_s ocp task_pd events locked recovery"
+_TOP_KEYS += "max_wall_s ocp task_pd events locked recovery detect"
 #: The keys each table may hold; any other key is a typo and is refused by name.
 ALLOWED_KEYS = {
     "": set(_TOP_KEYS.split()),

@@ -111,7 +111,7 @@ class EventResult(SimulationResult):
         meta["nfev"] = int(nfev)
         meta["initial_modes"] = {str(k): m for k, m in schedule.initial_modes.items()}
         meta["mode_events"] = [r.as_dict() for r in records]
-        seg = tuple((float(a), float(b), dict(m)) for a, b, _, m in segments)
+        seg = _merged_segments(segments)
         meta["mode_segments"] = [[a, b, {str(k): x for k, x in m.items()}] for a, b, m in seg]
         return cls(
             t=t, q=q, v=v, tau=tau, status=int(status), message=message, metadata=meta,
@@ -119,6 +119,18 @@ class EventResult(SimulationResult):
             modes=np.concatenate(modes) if modes else np.zeros((0, len(numbers)), dtype="<U6"),
             joint_numbers=tuple(numbers), mode_segments=seg, tau_cmd=tau_cmd,
         )  # fmt: skip
+
+
+def _merged_segments(segments) -> tuple:
+    """``((t_start, t_end, modes), ...)`` with neighbours of the same modes joined (a digital
+    controller's knots split the integration, not the modes)."""
+    out: list = []
+    for a, b, _, m in segments:
+        if out and out[-1][2] == m and out[-1][1] == a:
+            out[-1] = (out[-1][0], float(b), out[-1][2])
+        else:
+            out.append((float(a), float(b), dict(m)))
+    return tuple(out)
 
 
 def piecewise_dense(segments, nq: int):

@@ -18,7 +18,9 @@ default it commands only the joints active now, so the two are equal on those ro
 controller that has not yet noticed a failure (``believed_active``) keeps commanding the
 joints it believes active: a free joint's command is recorded and not applied (tau = 0), a
 locked joint's command is recorded beside its brake torque.  That difference is what fault
-detection sees (:mod:`fsjf.diagnosis`).
+detection sees (:mod:`fsjf.diagnosis`).  A digital controller (``control_period_s``) is asked
+at the knots ``t0 + k * period`` only and its torques are held until the next knot (the
+integration restarts at every knot, so a step never falls inside a solver step).
 
 Several events at one instant are applied in the schedule's order (timed: by time, then
 joint; condition events after the timed ones).  Not thread-safe (``robot.data`` is the
@@ -74,6 +76,7 @@ def simulate_with_events(
     scenario: str | None = None,
     stop_after_event: bool = False,
     believed_active: Any = None,
+    control_period_s: float | None = None,
 ) -> EventResult:
     """Zero-torque physics with joints that switch between active, free and locked.
 
@@ -105,6 +108,10 @@ def simulate_with_events(
             them, also after one has gone free or locked; commands to a joint that is not
             active now are recorded in ``tau_cmd`` and not applied.  An array output still
             covers the joints active now.
+        control_period_s: ask ``tau_active`` only at the knots ``t0 + k * period`` [s] > 0 and
+            hold its torques until the next knot (sample and hold; a joint that leaves the
+            active mode between knots stops getting its held torque at once).  ``None``
+            (default): a continuous controller, asked at every evaluation.
 
     Returns:
         An :class:`~fsjf.sim.event_result.EventResult`: ``tau`` (N, nv) holds every
@@ -138,6 +145,7 @@ def simulate_with_events(
         "tau_active", tau_active, "a callable tau_active(t, q, v, modes) -> {joint: torque} or (a,)"
     )
     believed = _believed_joints(robot, believed_active)
+    period = _control_period(control_period_s)
     events = schedule.events
     for i in schedule.timed_events:
         if not setup.t0 <= events[i].t_s <= setup.t1:
@@ -174,8 +182,8 @@ def simulate_with_events(
         commanded_joints = tuple(sorted({*part.active, *believed}))
         commanded_rows = [vi[k] for k in commanded_joints]
 
-        def tau_and_acc(tt, qq, vv):
-            """(applied tau (nv,), a (nv,), commanded tau (nv,))."""
+        def command(tt, qq, vv):
+            """(nv,) the controller's command at (tt, qq, vv), checked."""
             out = tau_active(tt, qq.copy(), vv.copy(), view)
             name = f"tau_active(t={tt:.6g})"
             cmd = np.zeros(nv)
@@ -185,6 +193,11 @@ def simulate_with_events(
                 )
             else:
                 cmd[act] = active_torques(robot, part, name, out)
+            return cmd
+
+        def tau_and_acc(tt, qq, vv):
+            """(applied tau (nv,), a (nv,), commanded tau (nv,))."""
+            cmd = command(tt, qq, vv) if period is None else hold["cmd"]
             tau = np.zeros(nv)
             tau[act] = cmd[act]
             a, lam = constrained_acceleration(robot, qq, vv, tau, locked)
@@ -196,7 +209,7 @@ def simulate_with_events(
             vv = y[nq:]
             return state_rate(qq, vv, tau_and_acc(tt, qq, vv)[1])
 
-        return rhs, tau_and_acc
+        return rhs, tau_and_acc, command
 
     def fire(i, cause):
         nonlocal v
@@ -234,9 +247,16 @@ def simulate_with_events(
                     fire(i, "condition")
 
     apply_instant(True)
+    hold = {"cmd": None, "until": -np.inf}  # the digital controller's held command
     while t < setup.t1:
         t_next = events[timed[0]].t_s if timed else setup.t1
-        rhs, tau_and_acc = rates(modes)
+        rhs, tau_and_acc, command = rates(modes)
+        if period is not None:
+            if t >= hold["until"] - 1e-9 * period:  # a knot: ask the controller
+                hold["cmd"] = command(t, q, v)
+                k = np.floor((t - setup.t0) / period + 1e-9) + 1.0
+                hold["until"] = _on_grid(setup.t0 + k * period, t_eval_all, 1e-9 * period)
+            t_next = min(t_next, hold["until"])
         triggers, owners = [], []
         for i in pending:
             for trig in schedule.triggers(i, robot.q_index):
@@ -254,17 +274,20 @@ def simulate_with_events(
             atol=setup.options["atol"], max_step=setup.options["max_step"],
         )  # fmt: skip
         nfev += int(sol.nfev)
+        seg_modes = dict(modes)
+        ts = np.asarray(sol.t, float).reshape(-1)  # a segment without output time gives []
+        ys = np.asarray(sol.y, float).reshape(nq + nv, ts.size)
+        keep = np.isfinite(ys).all(axis=0)  # a failed segment keeps the samples it reached
+        qs = np.array([normalize_configuration(y) for y in ys[:nq, keep].T]).reshape(-1, nq)
+        vs = ys[nq:, keep].T.copy()
+        both = [tau_and_acc(tt, qq, vv) for tt, qq, vv in zip(ts[keep], qs, vs, strict=True)]
+        taus = np.array([x[0] for x in both]).reshape(-1, nv)
+        cmds = np.array([x[2] for x in both]).reshape(-1, nv)
+        samples.append((ts[keep].copy(), qs, vs, taus, seg_modes, cmds))
         if sol.status == -1:
             status, message = -1, str(sol.message)
             break
-        seg_modes = dict(modes)
-        qs = np.array([normalize_configuration(y) for y in sol.y[:nq].T]).reshape(-1, nq)
-        vs = sol.y[nq:].T.copy()
-        both = [tau_and_acc(tt, qq, vv) for tt, qq, vv in zip(sol.t, qs, vs, strict=True)]
-        taus = np.array([x[0] for x in both]).reshape(-1, nv)
-        cmds = np.array([x[2] for x in both]).reshape(-1, nv)
-        samples.append((sol.t.copy(), qs, vs, taus, seg_modes, cmds))
-        n_eval_done += len(sol.t) if seg_eval is not None else 0
+        n_eval_done += ts.size if seg_eval is not None else 0
         if watch.expired:
             t_end = watch.stopped_at
         elif sol.status == 1:
@@ -312,6 +335,30 @@ def _believed_joints(robot, believed_active) -> tuple[int, ...]:
                 "believed_active", list(joints), f"joint numbers among {list(robot.joint_numbers)}"
             )
     return tuple(sorted({int(k) for k in joints}))
+
+
+def _on_grid(knot: float, t_eval, tol: float) -> float:
+    """``knot`` [s], or the output time within ``tol`` of it: a sample at a knot must start
+    the knot's interval and record its command (``k * 0.01`` and ``k / 100`` differ in the
+    last bit for some k)."""
+    if t_eval is None or not len(t_eval):
+        return knot
+    i = int(np.searchsorted(t_eval, knot))
+    near = [t_eval[j] for j in (i - 1, i) if 0 <= j < len(t_eval) and abs(t_eval[j] - knot) <= tol]
+    return float(near[0]) if near else knot
+
+
+def _control_period(value) -> float | None:
+    """``None`` or a finite period [s] > 0."""
+    if value is None:
+        return None
+    try:
+        period = float(value)
+    except (TypeError, ValueError):
+        period = float("nan")
+    if not (np.isfinite(period) and period > 0.0):
+        raise InvalidArgumentError("control_period_s", value, "None or a finite period > 0 s")
+    return period
 
 
 def _event_function(function, nq):

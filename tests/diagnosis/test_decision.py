@@ -44,15 +44,17 @@ def test_a_fault_free_run_has_no_fault(thresholds):
 
 def test_a_free_swinging_joint_is_isolated_and_classified(thresholds):
     """Joint 3 loses its 40 N m at t_f: only joint 3 is reported, free-swinging with
-    f = 1 within 0.02 (noise ~0.2 N m rms on this row against 40 N m, and the start-up
-    transient is below e^-5 on the window), detected one persistence window after onset."""
+    f = 1 within 0.02 (noise ~0.2 N m rms on this row against 40 N m; the regressor is the
+    command filtered from the fitted start, so its lag is the residual's), the start fitted
+    to within one sample (10 ms) of t_f, detected one persistence window after onset."""
     faults, quiet, healthy = _decide(sampled_run(3), thresholds)
     (fault,) = faults
     assert (fault.joint, fault.kind) == (3, "free-swinging")
     assert fault.fraction_lost == pytest.approx(1.0, abs=0.02) and fault.brake_torque_nm is None
     assert T_FAIL_S < fault.onset_s < T_FAIL_S + 0.3
     assert fault.detected_s - fault.onset_s == pytest.approx(0.1, abs=1e-9)
-    assert fault.residual_nm == pytest.approx(-40.0, abs=0.5) and 0.0 < fault.confidence <= 1.0
+    assert fault.fault_s == pytest.approx(T_FAIL_S, abs=0.0101) and fault.fault_s <= fault.onset_s
+    assert fault.residual_nm < -20.0 and 0.0 < fault.confidence <= 1.0
     assert 3 not in healthy and 3 not in [u.joint for u in quiet]
 
 

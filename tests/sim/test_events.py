@@ -408,3 +408,36 @@ def test_believed_active_must_name_joints_of_the_robot(robot, q0):
             robot, q0, np.zeros(robot.nv), (0.0, 0.5), schedule, lambda t, q, v, m: {1: 1.0},
             believed_active=[2, 3],
         )  # fmt: skip
+
+
+def test_a_digital_controller_is_the_sampled_simulation(robot, q0):
+    """control_period_s: asked at the knots only and held; with no event the run is
+    :func:`fsjf.sim.sampled.simulate_sampled`'s on the same knots (two routes, one physics)."""
+    from fsjf.sim.sampled import simulate_sampled
+
+    period, t_end = 0.1, 1.0
+    knots = np.linspace(0.0, t_end, 11)
+    schedule = ModeSchedule.for_robot(robot, {1: "free"}, [], t_span=(0.0, t_end))
+    asked = []
+
+    def law(t, q, v, modes):
+        asked.append(t)
+        return drive(t, q, v, modes)
+
+    held = simulate_with_events(
+        robot, q0, np.zeros(robot.nv), (0.0, t_end), schedule, law, control_period_s=period,
+        t_eval=knots, **TOL,
+    )  # fmt: skip
+    np.testing.assert_allclose(asked, knots[:-1], rtol=0, atol=1e-12)  # once per knot, at the knot
+    part = Partition.for_robot(robot, [1])
+    ref = simulate_sampled(
+        robot, part, q0, np.zeros(robot.nv), knots,
+        lambda k, q, v: [drive(knots[k], q, v)[j] for j in range(2, 8)], t_eval=knots, **TOL,
+    )  # fmt: skip
+    assert np.abs(held.q - ref.q).max() <= 1e-10 and np.abs(held.v - ref.v).max() <= 1e-10
+    np.testing.assert_allclose(held.tau_cmd, ref.tau, rtol=0, atol=1e-12)
+    assert len(held.mode_segments) == 1  # the knots split the integration, not the modes
+    with pytest.raises(InvalidArgumentError, match="control_period_s"):
+        simulate_with_events(
+            robot, q0, np.zeros(robot.nv), (0.0, t_end), schedule, drive, control_period_s=0.0
+        )

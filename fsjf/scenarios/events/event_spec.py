@@ -19,6 +19,9 @@ TOML schema::
     ee_target_m = [x, y, z]       [m] the ee target after the events (default: [plan]'s)
     knots, max_iterations         the re-plan's optimal-control settings
 
+    [detect]                      (optional) the recovery starts when the momentum observer
+                                  detects the failure (:mod:`~fsjf.scenarios.events.detect_spec`)
+
 Events are plain dicts here (``{"joint", "becomes", "t_s"}`` or ``{"joint", "becomes",
 "when": {"joint", "angle_deg", "within_deg"}}``); :func:`mode_events` turns them into
 :class:`~fsjf.sim.joint_modes.ModeEvent` objects and :func:`check_events` runs
@@ -42,6 +45,7 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 from fsjf.errors import FsjfError, InvalidArgumentError, ScenarioError
+from fsjf.scenarios.events.detect_spec import parse_detect
 from fsjf.sim.joint_modes import JOINT_MODES, AngleReached, ModeEvent, ModeSchedule
 
 EVENT_KEYS = ("t_s", "joint", "becomes", "when")
@@ -202,7 +206,8 @@ def check_events(
 
 def parse_events(data: dict, source: str) -> tuple[tuple[dict, ...], tuple[int, ...], dict]:
     """``(events, locked, recovery)`` of a scenario table (structure checked; the schedule
-    is checked by :func:`check_events` once the number of joints is known)."""
+    is checked by :func:`check_events` once the number of joints is known); a ``[detect]``
+    table becomes ``recovery["detect"]`` (its settings, defaults filled in)."""
     raw = data.get("events", [])
     if not isinstance(raw, list):
         raise _fail(source, "events", f"expected [[events]] tables, got {raw!r}")
@@ -230,6 +235,9 @@ def parse_events(data: dict, source: str) -> tuple[tuple[dict, ...], tuple[int, 
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise _fail(source, f"recovery.{key}", f"expected a whole number >= 1, got {value!r}")
             recovery[key] = value
+    detect = parse_detect(data.get("detect"), source)
+    if detect is not None:
+        recovery["detect"] = detect
     return events, locked, recovery
 
 

@@ -16,9 +16,15 @@ scenario has events):
    (:func:`fsjf.scenarios.events.event_recovery.replan`).  Events after that first one are not
    part of the recovery run (said in the notes).
 
-Both runs are judged against the ORIGINAL targets (:mod:`fsjf.scenarios.targets`); the
-summary's ``task`` / ``task_met`` are the run with recovery (or the open-loop run when
-``replan = false``), ``without_recovery`` holds the other verdict.
+4. With ``[detect]`` (:mod:`fsjf.scenarios.events.detect_spec`): the recovery that starts when
+   the momentum observer detects the failure, under the failure set it isolated
+   (:mod:`fsjf.scenarios.events.event_detect`).
+
+Every run is judged against the ORIGINAL targets (:mod:`fsjf.scenarios.targets`); the
+summary's ``task`` / ``task_met`` are the run with recovery (the detected one with
+``[detect]``, else the oracle's; the open-loop run when ``replan = false``);
+``without_recovery`` and, with ``[detect]``, ``oracle_recovery`` hold the others, and
+``comparison`` puts the three side by side.
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.robot.model import Robot
 from fsjf.scenarios.events.event_control import PDLaw, PlanTracker, switching
+from fsjf.scenarios.events.event_detect import detected_recovery
 from fsjf.scenarios.events.event_recovery import replan, stitch
 from fsjf.scenarios.events.event_report import event_records, momentum_continuity, peak_torques
 from fsjf.scenarios.events.event_spec import check_events, initial_modes, mode_events
@@ -118,6 +125,32 @@ def _headline(robot, partition, physics, targets_si, ee_target) -> dict:
     return out
 
 
+def _comparison(robot, physics, entries, completed, oracle, summary, ee_target) -> list[dict]:
+    """The three recoveries side by side: oracle (re-plan at the failure), detected (at the
+    detection), none (open loop); ee error at the end [m], task met, peak |tau| [N m]."""
+    detection, none = summary["detection"], summary["without_recovery"]
+    rows = [
+        ("oracle recovery", summary["recovery"]["t_s"] if summary["recovery"] else None, oracle),
+        ("detected recovery", detection.get("t_detect_s"), {
+            "ee_final_error_m": ee_error_m(robot, physics, ee_target),
+            "task_met": bool(completed and all(e["met"] for e in entries)),
+            "peak_torque_Nm": peak_torques(robot, physics)}),
+        ("no recovery", None, none),
+    ]  # fmt: skip
+    return [
+        {"run": name, "replan_at_s": at, "ee_final_error_m": r["ee_final_error_m"], "task_met": r["task_met"],
+         "peak_torque_Nm": max(r["peak_torque_Nm"].values(), default=0.0)}
+        for name, at, r in rows
+    ]  # fmt: skip
+
+
+def ee_error_m(robot: Robot, run, ee_target) -> float | None:
+    """|ee(q at the run's end) - ee_target| [m], or ``None`` without an ee target."""
+    if ee_target is None:
+        return None
+    return float(np.linalg.norm(ee_positions(robot, run.q[-1:])[0] - np.asarray(ee_target)))
+
+
 def run_event_task(
     scenario, robot: Robot, q0: np.ndarray, events: tuple[dict, ...], planner: str, *,
     clock, ocp_overrides: dict | None = None, tol: float = 1e-12, samples_per_s: int = 30,
@@ -156,6 +189,9 @@ def run_event_task(
         **common, **clock(),
     )  # fmt: skip
     physics, recovery = open_loop, None
+    passive_targets = {} if targets_si is None else dict(zip(scenario.passive, targets_si, strict=True))
+    overrides = {**{k: scenario.recovery[k] for k in ("knots", "max_iterations") if k in scenario.recovery},
+                 **{k: v for k, v in (ocp_overrides or {}).items() if v is not None}}  # fmt: skip
     if scenario.recovery.get("replan", True):
         before = simulate_with_events(
             robot, q0, np.zeros(robot.nv), (0.0, duration), schedule, controller.closed_loop,
@@ -169,11 +205,6 @@ def run_event_task(
                 if e.t_s == t_e:
                     modes[e.joint] = e.new_mode
             rest = np.concatenate([[t_e], t_eval[t_eval > t_e + 1e-9]])
-            passive_targets = (
-                {} if targets_si is None else dict(zip(scenario.passive, targets_si, strict=True))
-            )
-            overrides = {**{k: scenario.recovery[k] for k in ("knots", "max_iterations") if k in scenario.recovery},
-                         **{k: v for k, v in (ocp_overrides or {}).items() if v is not None}}  # fmt: skip
             recovery = replan(
                 robot, scenario, t_e, last.q, last.v_after, modes, ee_target, passive_targets,
                 t_eval=rest, overrides=overrides, rtol=tol, atol=tol,
@@ -189,6 +220,21 @@ def run_event_task(
             physics = before
             notes.append("no event after the start changed the modes: nothing to recover from")
     entries, limits, completed = _verdict(robot, partition, scenario, physics, targets, trajectory, duration)
+    detection, oracle = None, None
+    if scenario.recovery.get("detect") is not None:
+        oracle = {"ee_final_error_m": ee_error_m(robot, physics, ee_target), "completed": completed,
+                  "task": entries, "task_met": bool(completed and all(e["met"] for e in entries)),
+                  "peak_torque_Nm": peak_torques(robot, physics)}  # fmt: skip
+        detected = detected_recovery(
+            robot, scenario, q0, schedule, controller, _armed_modes(schedule), scenario.recovery["detect"],
+            trajectory=trajectory, ee_target=ee_target, passive_targets=passive_targets, overrides=overrides,
+            tol=tol, clock=clock,
+        )  # fmt: skip
+        physics, detection = detected.physics, detected.summary
+        warnings.extend(detected.warnings)
+        entries, limits, completed = _verdict(
+            robot, partition, scenario, physics, targets, trajectory, duration
+        )
     ol_entries, _, ol_completed = _verdict(
         robot, partition, scenario, open_loop, targets, trajectory, duration
     )
@@ -198,11 +244,6 @@ def run_event_task(
             f"the simulation stopped at t = {float(physics.t[-1]):.4g} s of {duration:g} s ({why})"
         )
     rel_drift, scale = relative_momentum_drift(robot, physics.q, physics.v)
-
-    def ee_error(run):
-        if ee_target is None:
-            return None
-        return float(np.linalg.norm(ee_positions(robot, run.q[-1:])[0] - np.asarray(ee_target)))
 
     summary = {
         "scenario": scenario.name,
@@ -220,7 +261,7 @@ def run_event_task(
         "without_recovery": {
             "meaning": "open loop after the first event: the old plan's active torques continue "
             "(a joint no longer active loses its torque; a PD law keeps running)",
-            "ee_final_error_m": ee_error(open_loop), "peak_torque_Nm": peak_torques(robot, open_loop),
+            "ee_final_error_m": ee_error_m(robot, open_loop, ee_target), "peak_torque_Nm": peak_torques(robot, open_loop),
             "completed": ol_completed, "task": ol_entries,
             "task_met": bool(ol_completed and all(e["met"] for e in ol_entries)),
         },
@@ -228,6 +269,9 @@ def run_event_task(
         "completed": completed, "t_end_s": float(physics.t[-1]), "status": int(physics.status),
         "message": physics.message, "notes": notes, "warnings": warnings, "limits": limits,
     }  # fmt: skip
+    if detection is not None:
+        summary["detection"], summary["oracle_recovery"] = detection, oracle
+        summary["comparison"] = _comparison(robot, physics, entries, completed, oracle, summary, ee_target)
     apply_verdict(summary, entries, completed)
     return {
         "scenario": scenario, "planner": planner_used, "robot": robot, "partition": partition,
