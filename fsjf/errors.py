@@ -176,6 +176,13 @@ class ResultFileError(FsjfError, OSError):
 class ScenarioError(FsjfError, ValueError):
     """A malformed scenario file; the message names the key."""
 
+    @classmethod
+    def for_key(cls, source: str, key: str, reason: str) -> ScenarioError:
+        """``scenario SOURCE: key 'KEY': REASON``, with ``key`` and ``reason`` as attributes."""
+        err = cls(f"scenario {source}: key {key!r}: {reason}")
+        err.key, err.reason = key, reason
+        return err
+
 
 class UnknownScenarioError(FsjfError, KeyError):
     """A scenario name that fsjf does not know."""

@@ -53,6 +53,18 @@ def check_gain(name: str, value: Any) -> float:
     return gain
 
 
+def check_positive(name: str, value: Any, allowed: str) -> float:
+    """A finite number > 0, as a float; else InvalidArgumentError naming ``name``, the value
+    and ``allowed`` (e.g. ``"a finite sample rate > 0 Hz"``)."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = float("nan")
+    if not (np.isfinite(number) and number > 0.0):
+        raise InvalidArgumentError(name, value, allowed)
+    return number
+
+
 #: Range of masses accepted [kg]: from a gram's millionth to ten times a space station
 #: squared; outside it the dynamics overflow or underflow double precision.
 MASS_RANGE_KG = (1e-9, 1e12)

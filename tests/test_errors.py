@@ -59,3 +59,10 @@ def test_errors_cross_a_process_boundary_whole():
         assert set(vars(back)) == set(vars(err))
         for name, value in vars(err).items():
             assert np.array_equal(vars(back)[name], value) or vars(back)[name] == value, name
+
+
+def test_a_scenario_error_for_a_key_names_it():
+    err = errors.ScenarioError.for_key("a.toml", "detect.rate_hz", "expected a rate > 0 Hz, got 0")
+    assert str(err) == "scenario a.toml: key 'detect.rate_hz': expected a rate > 0 Hz, got 0"
+    assert (err.key, err.reason) == ("detect.rate_hz", "expected a rate > 0 Hz, got 0")
+    assert isinstance(err, errors.FsjfError) and isinstance(err, ValueError)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fsjf.errors import InvalidInertiaError, InvalidMassError, NonFiniteError, ShapeError
-from fsjf.validation import as_finite_array, check_gain, check_inertia, check_mass
+from fsjf.validation import as_finite_array, check_gain, check_inertia, check_mass, check_positive
 
 
 def test_as_finite_array():
@@ -51,3 +51,12 @@ def test_physical_ranges():
         check_mass("m", 1e-300)
     with pytest.raises(InvalidInertiaError, match="above"):
         check_inertia("I", [1e300, 1e300, 1e300])
+
+
+def test_positive():
+    from fsjf.errors import InvalidArgumentError
+
+    assert check_positive("rate_hz", "100", "a rate > 0 Hz") == 100.0
+    for bad in (0.0, -1.0, float("nan"), float("inf"), "x", None):
+        with pytest.raises(InvalidArgumentError, match="rate_hz.*a rate > 0 Hz"):
+            check_positive("rate_hz", bad, "a rate > 0 Hz")

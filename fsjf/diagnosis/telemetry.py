@@ -29,7 +29,7 @@ import pinocchio as pin
 
 from fsjf.errors import InvalidArgumentError, ShapeError
 from fsjf.robot.state import check_unit_quaternion
-from fsjf.validation import as_finite_array
+from fsjf.validation import as_finite_array, check_positive
 
 
 def check_series(
@@ -113,12 +113,7 @@ def _non_negative(name: str, value: Any) -> float:
 
 def sample_times(t0: float, t1: float, rate_hz: Any) -> np.ndarray:
     """(M,) times ``t0 + j / rate_hz`` [s] in ``[t0, t1]`` (``rate_hz`` > 0 [Hz])."""
-    try:
-        rate = float(rate_hz)
-    except (TypeError, ValueError):
-        rate = float("nan")
-    if not (np.isfinite(rate) and rate > 0.0):
-        raise InvalidArgumentError("rate_hz", rate_hz, "a finite sample rate > 0 Hz")
+    rate = check_positive("rate_hz", rate_hz, "a finite sample rate > 0 Hz")
     count = int(np.floor((t1 - t0) * rate + 1e-9)) + 1
     return t0 + np.arange(count) / rate
 

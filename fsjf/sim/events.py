@@ -46,7 +46,7 @@ from fsjf.sim.budget import IntegrationWatch, ProgressHook
 from fsjf.sim.event_result import EventResult, ModeChange, piecewise_dense
 from fsjf.sim.joint_modes import ModeSchedule
 from fsjf.sim.setup import SimulationSetup, active_torques, check_callable
-from fsjf.validation import per_joint_values
+from fsjf.validation import check_positive, per_joint_values
 
 #: ``tau_active(t [s], q (nq,), v (nv,), modes {joint: mode}) -> {joint: N m} or (a,)``.
 ModeTorqueFunction = Callable[[float, np.ndarray, np.ndarray, Mapping[int, str]], Any]
@@ -352,13 +352,7 @@ def _control_period(value) -> float | None:
     """``None`` or a finite period [s] > 0."""
     if value is None:
         return None
-    try:
-        period = float(value)
-    except (TypeError, ValueError):
-        period = float("nan")
-    if not (np.isfinite(period) and period > 0.0):
-        raise InvalidArgumentError("control_period_s", value, "None or a finite period > 0 s")
-    return period
+    return check_positive("control_period_s", value, "None or a finite period > 0 s")
 
 
 def _event_function(function, nq):

@@ -71,12 +71,6 @@ _WHOLE = {"seed": 0, "calibration_runs": 1}
 DETECT_KEYS = tuple(DetectSettings.__dataclass_fields__)
 
 
-def _fail(source: str, key: str, reason: str) -> ScenarioError:
-    err = ScenarioError(f"scenario {source}: key {key!r}: {reason}")
-    err.key, err.reason = key, reason
-    return err
-
-
 def parse_detect(table: Any, source: str) -> dict | None:
     """The ``[detect]`` table as a JSON-ready dict of every setting (defaults filled in), or
     ``None`` when the scenario has none (``table`` is ``None``).
@@ -89,21 +83,25 @@ def parse_detect(table: Any, source: str) -> dict | None:
     if table is True:  # run_scenario(detect=True), fsjf run --detect
         return DetectSettings().as_dict()
     if not isinstance(table, Mapping):
-        raise _fail(source, "detect", f"expected a table, got {table!r}")
+        raise ScenarioError.for_key(source, "detect", f"expected a table, got {table!r}")
     values: dict = {}
     for key, value in table.items():
         if key not in DETECT_KEYS:
-            raise _fail(source, f"detect.{key}", f"unknown; allowed: {', '.join(DETECT_KEYS)}")
+            raise ScenarioError.for_key(
+                source, f"detect.{key}", f"unknown; allowed: {', '.join(DETECT_KEYS)}"
+            )
         if key in _WHOLE:
             low = _WHOLE[key]
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise _fail(source, f"detect.{key}", f"expected a whole number >= {low}, got {value!r}")
+                raise ScenarioError.for_key(
+                    source, f"detect.{key}", f"expected a whole number >= {low}, got {value!r}"
+                )
             values[key] = value
             continue
         allowed, test = _RULES[key]
         number = value if isinstance(value, (int, float)) and not isinstance(value, bool) else math.nan
         if not (math.isfinite(number) and test(float(number))):
-            raise _fail(source, f"detect.{key}", f"expected {allowed}, got {value!r}")
+            raise ScenarioError.for_key(source, f"detect.{key}", f"expected {allowed}, got {value!r}")
         values[key] = float(number)
     return DetectSettings(**values).as_dict()
 

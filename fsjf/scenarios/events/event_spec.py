@@ -80,21 +80,15 @@ class CallerEvent(dict):
         return f"--event {self.value!r}" if self.name == "--event" else self.name
 
 
-def _fail(source: str, key: str, reason: str) -> ScenarioError:
-    err = ScenarioError(f"scenario {source}: key {key!r}: {reason}")
-    err.key, err.reason = key, reason
-    return err
-
-
 def _joint(source: str, key: str, value: Any) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise _fail(source, key, f"expected a joint number >= 1, got {value!r}")
+        raise ScenarioError.for_key(source, key, f"expected a joint number >= 1, got {value!r}")
     return value
 
 
 def _number(source: str, key: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise _fail(source, key, f"expected a finite number, got {value!r}")
+        raise ScenarioError.for_key(source, key, f"expected a finite number, got {value!r}")
     return float(value)
 
 
@@ -103,27 +97,37 @@ def parse_event(item: Any, source: str, key: str) -> dict:
     if isinstance(item, ModeEvent):
         return event_as_dict(item)
     if not isinstance(item, Mapping):
-        raise _fail(source, key, f"expected a table with {', '.join(EVENT_KEYS)}, got {item!r}")
+        raise ScenarioError.for_key(
+            source, key, f"expected a table with {', '.join(EVENT_KEYS)}, got {item!r}"
+        )
     for name in item:
         if name not in EVENT_KEYS:
-            raise _fail(source, f"{key}.{name}", f"unknown; allowed: {', '.join(EVENT_KEYS)}")
+            raise ScenarioError.for_key(source, f"{key}.{name}", f"unknown; allowed: {', '.join(EVENT_KEYS)}")
     for name in ("joint", "becomes"):
         if name not in item:
-            raise _fail(source, f"{key}.{name}", "missing")
+            raise ScenarioError.for_key(source, f"{key}.{name}", "missing")
     out = {"joint": _joint(source, f"{key}.joint", item["joint"]), "becomes": item["becomes"]}
     if out["becomes"] not in JOINT_MODES:
-        raise _fail(source, f"{key}.becomes", f"{out['becomes']!r} is not one of {', '.join(JOINT_MODES)}")
+        raise ScenarioError.for_key(
+            source, f"{key}.becomes", f"{out['becomes']!r} is not one of {', '.join(JOINT_MODES)}"
+        )
     if ("t_s" in item) == ("when" in item):
-        raise _fail(source, key, "give exactly one of t_s (a time [s]) and when (a condition table)")
+        raise ScenarioError.for_key(
+            source, key, "give exactly one of t_s (a time [s]) and when (a condition table)"
+        )
     if "t_s" in item:
         out["t_s"] = _number(source, f"{key}.t_s", item["t_s"])
         return out
     when = item["when"]
     if not isinstance(when, Mapping) or set(when) != set(WHEN_KEYS):
-        raise _fail(source, f"{key}.when", f"expected {{{', '.join(WHEN_KEYS)}}}, got {when!r}")
+        raise ScenarioError.for_key(
+            source, f"{key}.when", f"expected {{{', '.join(WHEN_KEYS)}}}, got {when!r}"
+        )
     within = _number(source, f"{key}.when.within_deg", when["within_deg"])
     if not within > 0.0:
-        raise _fail(source, f"{key}.when.within_deg", f"expected a tolerance > 0 deg, got {within!r}")
+        raise ScenarioError.for_key(
+            source, f"{key}.when.within_deg", f"expected a tolerance > 0 deg, got {within!r}"
+        )
     out["when"] = {
         "joint": _joint(source, f"{key}.when.joint", when["joint"]),
         "angle_deg": _number(source, f"{key}.when.angle_deg", when["angle_deg"]),
@@ -184,7 +188,7 @@ def check_events(
         _check_caller_event(e, n_joints, duration_s)
     for i, e in enumerate(events):
         if "t_s" in e and not 0.0 <= e["t_s"] <= duration_s:
-            raise _fail(
+            raise ScenarioError.for_key(
                 source, f"events[{i}].t_s", f"{e['t_s']!r} s is outside the run [0, {duration_s:g}] s"
             )
     try:
@@ -210,30 +214,38 @@ def parse_events(data: dict, source: str) -> tuple[tuple[dict, ...], tuple[int, 
     table becomes ``recovery["detect"]`` (its settings, defaults filled in)."""
     raw = data.get("events", [])
     if not isinstance(raw, list):
-        raise _fail(source, "events", f"expected [[events]] tables, got {raw!r}")
+        raise ScenarioError.for_key(source, "events", f"expected [[events]] tables, got {raw!r}")
     events = tuple(parse_event(item, source, f"events[{i}]") for i, item in enumerate(raw))
     locked_raw = data.get("locked", [])
     if not isinstance(locked_raw, list):
-        raise _fail(source, "locked", f"expected a list of joint numbers, got {locked_raw!r}")
+        raise ScenarioError.for_key(source, "locked", f"expected a list of joint numbers, got {locked_raw!r}")
     locked = tuple(_joint(source, "locked", j) for j in locked_raw)
     rec = data.get("recovery", {})
     if not isinstance(rec, dict):
-        raise _fail(source, "recovery", f"expected a table, got {rec!r}")
+        raise ScenarioError.for_key(source, "recovery", f"expected a table, got {rec!r}")
     recovery: dict = {}
     for key, value in rec.items():
         if key not in RECOVERY_KEYS:
-            raise _fail(source, f"recovery.{key}", f"unknown; allowed: {', '.join(RECOVERY_KEYS)}")
+            raise ScenarioError.for_key(
+                source, f"recovery.{key}", f"unknown; allowed: {', '.join(RECOVERY_KEYS)}"
+            )
         if key == "replan":
             if not isinstance(value, bool):
-                raise _fail(source, "recovery.replan", f"expected true or false, got {value!r}")
+                raise ScenarioError.for_key(
+                    source, "recovery.replan", f"expected true or false, got {value!r}"
+                )
             recovery[key] = value
         elif key == "ee_target_m":
             if not isinstance(value, list) or len(value) != 3:
-                raise _fail(source, "recovery.ee_target_m", f"expected 3 numbers [m], got {value!r}")
+                raise ScenarioError.for_key(
+                    source, "recovery.ee_target_m", f"expected 3 numbers [m], got {value!r}"
+                )
             recovery[key] = tuple(_number(source, "recovery.ee_target_m", x) for x in value)
         else:
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise _fail(source, f"recovery.{key}", f"expected a whole number >= 1, got {value!r}")
+                raise ScenarioError.for_key(
+                    source, f"recovery.{key}", f"expected a whole number >= 1, got {value!r}"
+                )
             recovery[key] = value
     detect = parse_detect(data.get("detect"), source)
     if detect is not None:
