@@ -148,7 +148,10 @@ def format_report(r: dict) -> str:
     if not r["faults"]:
         lines.append("no fault detected")
     for u in r["not_detectable"]:
-        lines.append(f"joint {u['joint']}: not detectable yet ({u})")
+        lines.append(
+            f"joint {u['joint']}: not detectable yet (commanded at most {u['commanded_torque_nm']:.3g} N m "
+            f"at the end, its level {u['level_nm']:.3g} N m: even a total loss would not show)"
+        )
     if r["base_alarms"]:
         lines.append(f"base rows above their level (a model error or an external wrench): {r['base_alarms']}")
     levels = ", ".join(f"{k}: {v:.3g}" for k, v in r["levels_nm"].items())
