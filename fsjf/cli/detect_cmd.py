@@ -21,7 +21,8 @@ from fsjf.cli.options import number_arg, output_dir
 from fsjf.errors import InvalidArgumentError
 from fsjf.fileio import OutputKind
 
-#: What ``fsjf detect --out`` writes.
+#: What ``fsjf detect --out`` writes (here, not in fsjf.scenarios.outputs: importing that
+#: module loads the scenario runner, which ``fsjf detect`` does not need).
 DETECT_OUTPUT = OutputKind("detect", "detect.json", frozenset({"detect.json", "residuals.png"}))
 
 

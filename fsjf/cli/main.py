@@ -37,6 +37,10 @@ COMMANDS = {
         "fsjf.cli.detect_cmd",
         "which joint failed, when, and how sure: fault detection from a result's telemetry",
     ),
+    "fdi": (
+        "fsjf.cli.fdi_cmd",
+        "the fault-detection study: random failures during a task against fault-free runs",
+    ),
     "global": ("fsjf.cli.global_cmd", "global coupling indices (eq 79) by sampling the state space"),
     "indices": ("fsjf.cli.indices_cmd", "local coupling indices at one state (Table 3 layout)"),
     "info": ("fsjf.cli.info_cmd", "print the model summary"),

@@ -10,8 +10,9 @@ record, and the ``t_f`` of the smallest misfit wins (``fault_s``).  The kind is 
 the *evaluation window* from ``t_f`` to the end of the record (which may be the detection
 itself, in the loop), with ``r`` the joint's residual and ``qdot`` its measured rate:
 
-- ``locked``: rms(qdot) < ``locked_rate_deg_s``; ``brake_torque_nm`` = mean(r + tau_cmd)
-  on the window, the generalized force the joint got (filtered, so lagging by 1/K);
+- ``locked``: rms(qdot) < ``locked_rate_deg_s`` from the onset on (the fitted start may lie
+  before a lock, where the joint still moved); ``brake_torque_nm`` = mean(r + tau_cmd) on the
+  window, the generalized force the joint got (filtered, so lagging by 1/K);
 - else the lost fraction ``f = -sum(r y) / sum(y^2)`` (least squares of ``r = -f y``):
   ``free-swinging`` when ``|f - 1| <= free_tolerance``, ``partial`` when
   ``0 < f < 1 - free_tolerance``, and ``unexplained`` otherwise (the joint got more torque
@@ -190,7 +191,10 @@ def decide(
         gain = float(residual.gain[row])
         start, fraction, y = _fit_start(t, residual.r[:, row], tau, gain, c.onset_s, settle)
         w = t >= start - 1e-9 * max(1.0, abs(start))
-        r, rate = residual.r[w, row], telemetry.v[w, row]
+        r = residual.r[w, row]
+        rate = telemetry.v[
+            t >= c.onset_s - 1e-9 * max(1.0, abs(c.onset_s)), row
+        ]  # after the onset: the fault
         y = y[w]
         rms_r = float(np.sqrt(np.mean(r**2)))
         margin = _clip01(1.0 - level / rms_r) if rms_r > 0.0 else 0.0

@@ -23,6 +23,7 @@ RUN_OUTPUT = OutputKind(
 )
 ROBUST_OUTPUT = OutputKind("robust", "robust.json", frozenset({"robust.md", "robust.png", "robust.json"}))
 ATLAS_OUTPUT = OutputKind("atlas", "atlas.json", frozenset({"atlas.md", "atlas.png", "atlas.json"}))
+FDI_OUTPUT = OutputKind("fdi", "fdi.json", frozenset({"fdi.json", "fdi.md", "fdi.png"}))
 
 
 def write_outputs(run: ScenarioRun, out_dir: str | Path, html_writer: HtmlWriter | None = None) -> list[Path]:

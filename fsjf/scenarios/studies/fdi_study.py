@@ -1,0 +1,194 @@
+"""The fault-detection study (``fsjf fdi``): random failures during a task, and fault-free runs.
+
+On a scenario's nominal motion (its controller run as a digital one at ``rate_hz``, which keeps
+commanding every joint it believes active, as in :mod:`fsjf.scenarios.events.event_detect`):
+
+- **faulty trials**: a random joint among those active at the start fails at a random time in
+  ``[earliest_s, latest_s]`` (on the telemetry grid) and a random kind (``free`` or
+  ``locked``); the run goes on for ``watch_s`` with the controller unaware.  Its telemetry
+  (the fault-free motion before the failure, the failed one after) goes to the observer;
+- **fault-free trials**: the nominal motion to ``latest_s + watch_s``, each with its own
+  noise draw: every fault found there is a false alarm.
+
+Each trial draws its noise, its observer model (``mass_uncertainty``) and, if faulty, its
+failure from ``np.random.SeedSequence(seed, spawn_key=(kind, trial))``, so the results are
+bit-identical for any number of workers.  The levels of each trial come from three fault-free
+noise draws through that trial's observer (:func:`fsjf.diagnosis.thresholds.calibrate_thresholds`).
+A trial does not re-plan: whether the recovered task succeeds is not measured here (a
+re-plan per trial costs 20-60 s; ``fsjf run NAME --detect`` measures one).
+"""
+
+from __future__ import annotations
+
+import functools
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from fsjf.coupling.partition import Partition
+from fsjf.diagnosis.report import diagnose
+from fsjf.diagnosis.telemetry import sample_telemetry
+from fsjf.errors import InvalidArgumentError
+from fsjf.robot.perturbation import PlantUncertainty, perturb_robot
+from fsjf.scenarios.events import event_task
+from fsjf.scenarios.events.event_spec import initial_modes
+from fsjf.scenarios.runner import initial_configuration, scenario_robot
+from fsjf.scenarios.spec import load_scenario
+from fsjf.sim.events import simulate_with_events
+from fsjf.sim.joint_modes import ModeEvent, ModeSchedule
+
+#: The kinds of failure drawn, and what the observer should call them.
+FAILURE_KINDS = {"free": "free-swinging", "locked": "locked"}
+
+
+@dataclass(frozen=True)
+class FdiStudy:
+    """A study's settings (module docstring).  Noise std in deg and deg/s, ``mass_uncertainty``
+    a relative bound in [0, 1), times [s], the observer gain [1/s] and level rule as
+    :mod:`fsjf.scenarios.events.detect_spec`'s."""
+
+    scenario: str = "fail-during-track"
+    trials: int = 100
+    seed: int = 0
+    noise_deg: float = 0.0
+    noise_deg_s: float = 0.0
+    mass_uncertainty: float = 0.0
+    rate_hz: float = 100.0
+    gain_per_s: float = 5.0
+    factor: float = 3.0
+    floor_nm: float = 0.1
+    persistence_s: float = 0.05
+    watch_s: float = 2.0
+    earliest_s: float = 2.0
+    latest_s: float = 10.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.earliest_s < self.latest_s:
+            raise InvalidArgumentError(
+                "latest_s", self.latest_s, f"a time after earliest_s = {self.earliest_s} s"
+            )
+        if not 0.0 <= self.mass_uncertainty < 1.0:
+            raise InvalidArgumentError(
+                "mass_uncertainty", self.mass_uncertainty, "a relative bound in [0, 1)"
+            )
+        if self.noise_deg < 0.0 or self.noise_deg_s < 0.0:
+            raise InvalidArgumentError(
+                "noise", (self.noise_deg, self.noise_deg_s), "standard deviations >= 0"
+            )
+
+    @property
+    def span_s(self) -> float:
+        """The fault-free run's length [s]."""
+        return self.latest_s + self.watch_s
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@functools.lru_cache(maxsize=4)
+def nominal(study: FdiStudy):
+    """``(robot, controller law, believed joints, armed modes, fault-free run, grid)``, once per
+    process: the scenario's nominal controller run as a digital one over ``span_s``."""
+    scenario = load_scenario(study.scenario)
+    if study.span_s > scenario.duration_s:
+        raise InvalidArgumentError(
+            "latest_s",
+            study.latest_s,
+            f"at most {scenario.duration_s - study.watch_s:g} s (the task's length minus the watch)",
+        )
+    robot = scenario_robot(scenario, None, None, None)
+    q0 = initial_configuration(robot, scenario)
+    controller = event_task._nominal(
+        robot, Partition.for_robot(robot, scenario.passive), scenario, q0, "auto"
+    )[0]
+    start = ModeSchedule.for_robot(
+        robot, initial_modes(scenario.passive, scenario.locked), [], t_span=(0.0, 1.0)
+    )
+    armed = event_task._armed_modes(start)
+    believed = tuple(k for k, m in armed.items() if m == "active")
+
+    def law(t, q, v, modes):
+        return controller.closed_loop(t, q, v, armed)
+
+    grid = np.arange(int(np.floor(study.span_s * study.rate_hz + 1e-9)) + 1) / study.rate_hz
+    quiet = ModeSchedule.for_robot(robot, armed, [], t_span=(0.0, study.span_s))
+    fault_free = simulate_with_events(
+        robot, q0, np.zeros(robot.nv), (0.0, study.span_s), quiet, law, believed_active=believed,
+        control_period_s=1.0 / study.rate_hz, t_eval=grid, rtol=1e-10, atol=1e-10,
+    )  # fmt: skip
+    if fault_free.status != 0:
+        raise InvalidArgumentError(
+            "scenario", study.scenario, f"a nominal run that completes ({fault_free.message})"
+        )
+    return robot, law, believed, armed, fault_free, grid
+
+
+def _telemetry(study: FdiStudy, t, q, v, cmd, seed: int):
+    return sample_telemetry(
+        t, q, v, cmd, rate_hz=study.rate_hz, angle_noise_deg=study.noise_deg,
+        rate_noise_deg_s=study.noise_deg_s, seed=seed,
+    )  # fmt: skip
+
+
+def run_trial(task: tuple) -> dict:
+    """One trial ``(study, kind, index)``, ``kind`` ``"faulty"`` or ``"fault-free"``: its record."""
+    study, kind, index = task
+    start = time.perf_counter()
+    robot, law, believed, armed, fault_free, grid = nominal(study)
+    seeds = np.random.SeedSequence(study.seed, spawn_key=(0 if kind == "faulty" else 1, index))
+    rng = np.random.default_rng(seeds)
+    noise_seed = int(rng.integers(2**31))
+    observer = robot
+    if study.mass_uncertainty > 0.0:
+        observer = perturb_robot(robot, PlantUncertainty.relative(study.mass_uncertainty), rng)
+    ff = (fault_free.t, fault_free.q, fault_free.v, fault_free.tau_cmd)
+    calibration = [_telemetry(study, *ff, noise_seed + 1 + i) for i in range(3)]
+    rule = {
+        "gain": study.gain_per_s,
+        "factor": study.factor,
+        "floor": study.floor_nm,
+        "persistence_s": study.persistence_s,
+    }
+    if kind == "fault-free":
+        report = diagnose(observer, _telemetry(study, *ff, noise_seed), calibration, **rule)
+        return {
+            "kind": kind, "trial": index, "alarms": [f.as_dict() for f in report.faults],
+            "hours": float(fault_free.t[-1] - fault_free.t[0]) / 3600.0, "wall_s": time.perf_counter() - start,
+        }  # fmt: skip
+    joint = int(rng.choice(believed))
+    mode = str(rng.choice(sorted(FAILURE_KINDS)))
+    t_f = float(
+        np.round((study.earliest_s + rng.random() * (study.latest_s - study.earliest_s)) * study.rate_hz)
+        / study.rate_hz
+    )
+    i_f = int(np.flatnonzero(np.abs(grid - t_f) <= 1e-9)[0])
+    end = t_f + study.watch_s
+    schedule = ModeSchedule.for_robot(robot, armed, [ModeEvent(joint, mode, t_s=t_f)], t_span=(t_f, end))
+    after = simulate_with_events(
+        robot, fault_free.q[i_f], fault_free.v[i_f], (t_f, end), schedule, law, believed_active=believed,
+        control_period_s=1.0 / study.rate_hz, t_eval=grid[(grid >= t_f - 1e-9) & (grid <= end + 1e-9)],
+        rtol=1e-10, atol=1e-10,
+    )  # fmt: skip
+    row = robot.v_index(joint)
+    loss = float(np.abs(after.tau[1, row] - after.tau_cmd[1, row])) if after.t.size > 1 else 0.0
+    record = [
+        np.concatenate([a[:i_f], b])
+        for a, b in zip(ff, (after.t, after.q, after.v, after.tau_cmd), strict=True)
+    ]
+    report = diagnose(observer, _telemetry(study, *record, noise_seed), calibration, **rule)
+    first = min(report.faults, key=lambda f: f.detected_s, default=None)
+    quiet = {u.joint: u for u in report.not_detectable}
+    return {
+        "kind": kind, "trial": index, "joint": joint, "mode": mode, "t_fail_s": t_f, "loss_nm": loss,
+        "completed": after.status == 0, "detected": first is not None,
+        "isolated": first is not None and first.joint == joint and len({f.joint for f in report.faults}) == 1,
+        "typed": first is not None and first.kind == FAILURE_KINDS[mode],
+        "detected_joint": None if first is None else first.joint, "detected_kind": None if first is None else first.kind,
+        "delay_s": None if first is None else first.detected_s - t_f,
+        "level_nm": float(report.thresholds.levels[row]),
+        "not_detectable": joint in quiet, "wall_s": time.perf_counter() - start,
+    }  # fmt: skip
+
+
+__all__ = ["FAILURE_KINDS", "FdiStudy", "nominal", "run_trial"]

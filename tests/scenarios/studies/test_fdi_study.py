@@ -1,0 +1,60 @@
+"""The fault-detection study: seeded trials, the same for any executor, judged against the
+failure each one drew, and every false alarm counted."""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+
+from fsjf.analysis.executors import run_tasks
+from fsjf.errors import InvalidArgumentError
+from fsjf.scenarios.studies.fdi_report import markdown_table, study_report
+from fsjf.scenarios.studies.fdi_study import FAILURE_KINDS, FdiStudy, run_trial
+
+STUDY = FdiStudy(trials=3, latest_s=6.0, watch_s=1.0, noise_deg=5.73e-5, noise_deg_s=5.73e-4)
+
+
+def _tasks(study):
+    return [(study, kind, i) for kind in ("faulty", "fault-free") for i in range(study.trials)]
+
+
+@pytest.fixture(scope="module")
+def trials():
+    return run_tasks(_tasks(STUDY), run_trial, jobs=1)
+
+
+def _same(a, b):
+    return [{k: v for k, v in t.items() if k != "wall_s"} for t in a] == [
+        {k: v for k, v in t.items() if k != "wall_s"} for t in b
+    ]
+
+
+def test_every_drawn_failure_is_found_on_its_joint_as_its_kind(trials):
+    faulty = [t for t in trials if t["kind"] == "faulty"]
+    assert len(faulty) == 3 and all(t["completed"] for t in faulty)
+    for t in faulty:
+        assert STUDY.earliest_s <= t["t_fail_s"] <= STUDY.latest_s and t["mode"] in FAILURE_KINDS
+        if not t["not_detectable"]:
+            assert t["detected"] and t["detected_joint"] == t["joint"] and t["isolated"], t
+            assert t["detected_kind"] == FAILURE_KINDS[t["mode"]] and 0.0 < t["delay_s"] <= STUDY.watch_s
+    clean = [t for t in trials if t["kind"] == "fault-free"]
+    assert len(clean) == 3 and all(t["alarms"] == [] for t in clean)
+
+
+def test_the_same_trials_on_threads_and_a_report(trials):
+    with ThreadPoolExecutor(2) as pool:
+        again = run_tasks(_tasks(STUDY), run_trial, executor=pool)
+    assert _same(trials, again)
+    report = study_report(STUDY, trials)
+    assert report["faulty_trials"] == report["fault_free_trials"] == 3 and report["false_alarms"] == 0
+    assert report["recovered_task_success"] is None and "not measured" in markdown_table(report)
+    seen = [t for t in trials if t["kind"] == "faulty" and not t["not_detectable"]]
+    assert report["detection_rate"] == (1.0 if seen else None)
+
+
+def test_bad_settings_are_refused():
+    with pytest.raises(InvalidArgumentError, match="latest_s"):
+        FdiStudy(earliest_s=5.0, latest_s=4.0)
+    with pytest.raises(InvalidArgumentError, match="mass_uncertainty"):
+        FdiStudy(mass_uncertainty=1.0)
