@@ -34,6 +34,7 @@ def study_report(study: FdiStudy, trials: list[dict]) -> dict:
     return {
         "study": study.as_dict(),
         "faulty_trials": len(faulty), "fault_free_trials": len(clean), "detectable": len(seen),
+        "incomplete_trials": [t["trial"] for t in faulty if not t["completed"]],
         "detection_rate": rate("detected"), "isolation_rate": rate("isolated"), "typed_rate": rate("typed"),
         "false_alarms": alarms, "fault_free_hours": hours,
         "false_alarms_per_hour": None if hours == 0.0 else alarms / hours,
@@ -72,6 +73,8 @@ def markdown_table(report: dict) -> str:
         "",
         "Rates over the faulty trials whose loss could be seen; a loss below its joint's level is not detectable "
         "(listed in fdi.json with its loss and level).",
+        f"Faulty trials whose run stopped at its wall-time budget (judged on the samples they have): "
+        f"{report['incomplete_trials'] or 'none'}.",
     ]
     return "\n".join(lines) + "\n"
 

@@ -38,6 +38,10 @@ from fsjf.scenarios.spec import load_scenario
 from fsjf.sim.events import simulate_with_events
 from fsjf.sim.joint_modes import ModeEvent, ModeSchedule
 
+#: Wall-time budget of a faulty trial's run [s]: a failure that makes the unaware controller's
+#: run stiff (measured: one trial of 100 ran for minutes) stops there, ``completed: false``, and
+#: is judged on the samples it has.
+TRIAL_WALL_S = 20.0
 #: The kinds of failure drawn, and what the observer should call them.
 FAILURE_KINDS = {"free": "free-swinging", "locked": "locked"}
 
@@ -163,12 +167,13 @@ def run_trial(task: tuple) -> dict:
         / study.rate_hz
     )
     i_f = int(np.flatnonzero(np.abs(grid - t_f) <= 1e-9)[0])
-    end = t_f + study.watch_s
+    i_end = min(i_f + int(round(study.watch_s * study.rate_hz)), grid.size - 1)
+    end = float(grid[i_end])  # on the grid: t_f + watch_s may fall a bit short of it
     schedule = ModeSchedule.for_robot(robot, armed, [ModeEvent(joint, mode, t_s=t_f)], t_span=(t_f, end))
     after = simulate_with_events(
         robot, fault_free.q[i_f], fault_free.v[i_f], (t_f, end), schedule, law, believed_active=believed,
-        control_period_s=1.0 / study.rate_hz, t_eval=grid[(grid >= t_f - 1e-9) & (grid <= end + 1e-9)],
-        rtol=1e-10, atol=1e-10,
+        control_period_s=1.0 / study.rate_hz, t_eval=grid[i_f : i_end + 1],
+        rtol=1e-10, atol=1e-10, max_wall_s=TRIAL_WALL_S,
     )  # fmt: skip
     row = robot.v_index(joint)
     loss = float(np.abs(after.tau[1, row] - after.tau_cmd[1, row])) if after.t.size > 1 else 0.0
@@ -191,4 +196,4 @@ def run_trial(task: tuple) -> dict:
     }  # fmt: skip
 
 
-__all__ = ["FAILURE_KINDS", "FdiStudy", "nominal", "run_trial"]
+__all__ = ["FAILURE_KINDS", "TRIAL_WALL_S", "FdiStudy", "nominal", "run_trial"]
