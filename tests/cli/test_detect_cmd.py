@@ -37,6 +37,7 @@ def record(tmp_path_factory):
     return save_result(tmp_path_factory.mktemp("detect") / "result.npz", run)
 
 
+@pytest.mark.slow  # a 3 s held-control run and the CLI: ~8 s; make test-slow (and .ci/run) runs it
 def test_the_failed_joint_is_found_with_its_delay_and_the_files_written(record, tmp_path, capsys):
     out = tmp_path / "d"
     assert main(["detect", str(record), "--json", "--out", str(out)]) == 0
@@ -52,6 +53,7 @@ def test_the_failed_joint_is_found_with_its_delay_and_the_files_written(record, 
     assert "joint 3: free-swinging, detected at" in text and "after it became free" in text
 
 
+@pytest.mark.slow  # seven CLI refusals in a fresh interpreter, on the same run: ~10 s; make test-slow (and .ci/run) runs it
 def test_bad_inputs_are_one_line_exit_2_and_nothing_written(record, tmp_path):
     with np.load(record, allow_pickle=False) as npz:
         arrays = {k: npz[k] for k in npz.files}

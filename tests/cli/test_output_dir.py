@@ -63,6 +63,7 @@ def test_a_directory_fsjf_did_not_write_is_refused_before_any_work(
     assert _snapshot(thesis_dir) == before
 
 
+@pytest.mark.slow  # two CLI runs with figures and a page: ~9 s; make test-slow (and .ci/run) runs it
 def test_a_rerun_keeps_the_users_notebook_and_replaces_fsjf_files(tmp_path, capsys):
     out = tmp_path / "run"
     scenario = str(_short_pd(tmp_path))

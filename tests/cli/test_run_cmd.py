@@ -212,6 +212,7 @@ def test_a_nan_ee_target_in_a_scenario_file_is_refused(tmp_path, capsys):
     assert "'plan.ee_target_m': expected finite numbers" in err
 
 
+@pytest.mark.slow  # a CLI event run with its re-plan: ~6 s; make test-slow (and .ci/run) runs it
 def test_an_event_on_the_command_line_runs_with_events(tmp_path, capsys):
     """--event on a short pd-regulate: joint 2 goes free at 1 s; the record says so."""
     out = tmp_path / "run"

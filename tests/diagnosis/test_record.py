@@ -35,6 +35,7 @@ def _record(robot, events, believed=True):
     )  # fmt: skip
 
 
+@pytest.mark.slow  # two 3 s held-control runs: ~5 s; make test-slow (and .ci/run) runs it
 def test_a_free_swinging_failure_is_found_on_its_joint_and_a_healthy_record_has_none(robot):
     failed = diagnose_record(robot, _record(robot, [ModeEvent(3, "free", t_s=1.0)]))
     (fault,) = failed.faults

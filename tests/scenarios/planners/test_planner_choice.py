@@ -98,6 +98,7 @@ CHOICE_CASES = [
 ]
 
 
+@pytest.mark.slow  # choose_planner on a whole scenario: 4-15 s a case; make test-slow (and .ci/run) runs it
 @pytest.mark.parametrize("label", CHOICE_CASES)
 def test_auto_picks_exact_only_where_its_plan_conserves_and_stays_in_range(label):
     scenario, robot, partition, q0 = _case(label)

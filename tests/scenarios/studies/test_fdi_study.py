@@ -30,6 +30,7 @@ def _same(a, b):
     ]
 
 
+@pytest.mark.slow  # the nominal 7 s run and six trials: ~15 s; make test-slow (and .ci/run) runs it
 def test_every_drawn_failure_is_found_on_its_joint_as_its_kind(trials):
     faulty = [t for t in trials if t["kind"] == "faulty"]
     assert len(faulty) == 3 and all(t["completed"] for t in faulty)
@@ -42,6 +43,7 @@ def test_every_drawn_failure_is_found_on_its_joint_as_its_kind(trials):
     assert len(clean) == 3 and all(t["alarms"] == [] for t in clean)
 
 
+@pytest.mark.slow  # the same module fixture; make test-slow (and .ci/run) runs it
 def test_the_same_trials_on_threads_and_a_report(trials):
     with ThreadPoolExecutor(2) as pool:
         again = run_tasks(_tasks(STUDY), run_trial, executor=pool)
