@@ -17,7 +17,7 @@ import math
 import sys
 from pathlib import Path
 
-from fsjf.cli.options import number_arg, output_dir
+from fsjf.cli.options import add_observer_options, number_arg, observer_options, output_dir
 from fsjf.errors import InvalidArgumentError
 from fsjf.fileio import OutputKind
 
@@ -38,26 +38,8 @@ def build_parser(parser: argparse.ArgumentParser) -> None:
         "--rate-hz", type=number_arg, default=None, metavar="F",
         help="telemetry rate [Hz] (default: the record's own; its sample times must be the record's)",
     )  # fmt: skip
-    parser.add_argument(
-        "--noise-deg",
-        type=number_arg,
-        default=0.0,
-        metavar="S",
-        help="joint-angle noise std [deg] (default 0)",
-    )
-    parser.add_argument(
-        "--noise-deg-s", type=number_arg, default=0.0, metavar="S",
-        help="noise std [deg/s] on the joint rates and the base angular rates (default 0)",
-    )  # fmt: skip
-    parser.add_argument(
-        "--mass-uncertainty", type=number_arg, default=0.0, metavar="U",
-        help="the observer's model: link masses, inertias and centroids off by up to U (relative, "
-        "in [0, 1), seeded; default 0)",
-    )  # fmt: skip
+    add_observer_options(parser)
     parser.add_argument("--seed", type=int, default=0, metavar="S", help="noise and model seed (default 0)")
-    parser.add_argument(
-        "--gain", type=number_arg, default=5.0, metavar="K", help="observer gain K_O [1/s] (default 5)"
-    )
     parser.add_argument(
         "--robot", default=None, metavar="PATH", help="URDF (or robot name) to use instead of the result's"
     )
@@ -69,21 +51,11 @@ def build_parser(parser: argparse.ArgumentParser) -> None:
 def _settings(args: argparse.Namespace):
     from fsjf.diagnosis.record import RecordSettings
 
-    checks = (
-        ("--rate-hz", args.rate_hz, lambda x: x is None or (math.isfinite(x) and x > 0.0), "a rate > 0 Hz"),
-        ("--noise-deg", args.noise_deg, lambda x: math.isfinite(x) and x >= 0.0, "a std >= 0 deg"),
-        ("--noise-deg-s", args.noise_deg_s, lambda x: math.isfinite(x) and x >= 0.0, "a std >= 0 deg/s"),
-        ("--mass-uncertainty", args.mass_uncertainty, lambda x: 0.0 <= x < 1.0, "a relative bound in [0, 1)"),
-        ("--gain", args.gain, lambda x: math.isfinite(x) and x > 0.0, "a gain > 0 1/s"),
-        ("--seed", args.seed, lambda x: x >= 0, "a whole number >= 0"),
-    )
-    for option, value, ok, allowed in checks:
-        if not ok(value):
-            raise InvalidArgumentError(option, value, allowed)
-    return RecordSettings(
-        rate_hz=args.rate_hz, noise_deg=args.noise_deg, noise_deg_s=args.noise_deg_s,
-        mass_uncertainty=args.mass_uncertainty, seed=args.seed, gain_per_s=args.gain,
-    )  # fmt: skip
+    if args.rate_hz is not None and not (math.isfinite(args.rate_hz) and args.rate_hz > 0.0):
+        raise InvalidArgumentError("--rate-hz", args.rate_hz, "a rate > 0 Hz")
+    if args.seed < 0:
+        raise InvalidArgumentError("--seed", args.seed, "a whole number >= 0")
+    return RecordSettings(rate_hz=args.rate_hz, seed=args.seed, **observer_options(args))
 
 
 def run(args: argparse.Namespace) -> int:

@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 from fsjf.cli.global_cmd import parse_count
-from fsjf.cli.options import output_dir
+from fsjf.cli.options import add_observer_options, number_arg, observer_options, output_dir
 from fsjf.errors import InvalidArgumentError
 
 
@@ -33,19 +33,13 @@ def build_parser(parser: argparse.ArgumentParser) -> None:
         "--trials", default="100", metavar="N", help="faulty trials, and as many fault-free (default 100)"
     )
     parser.add_argument("--seed", default="0", metavar="S", help="seed, >= 0 (default 0)")
+    add_observer_options(parser)
     parser.add_argument(
-        "--noise-deg", default="0", metavar="S", help="joint-angle noise std [deg] (default 0)"
-    )
-    parser.add_argument(
-        "--noise-deg-s", default="0", metavar="S", help="joint- and base-rate noise std [deg/s] (default 0)"
-    )
-    parser.add_argument(
-        "--mass-uncertainty", default="0", metavar="U",
-        help="the observer's model off by up to U (relative, in [0, 1); link masses, inertias, centroids)",
-    )  # fmt: skip
-    parser.add_argument("--gain", default="5", metavar="K", help="observer gain K_O [1/s] (default 5)")
-    parser.add_argument(
-        "--factor", default="3", metavar="F", help="level = F x max |r| fault-free + floor (default 3)"
+        "--factor",
+        type=number_arg,
+        default=3.0,
+        metavar="F",
+        help="level = F x max |r| fault-free + floor (default 3)",
     )
     parser.add_argument("--jobs", default=None, metavar="J", help="worker processes (default: every core)")
     parser.add_argument(
@@ -57,14 +51,10 @@ def build_parser(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(func=run)
 
 
-def _number(option: str, text: str, test, allowed: str) -> float:
-    try:
-        value = float(text)
-    except (TypeError, ValueError):
-        value = math.nan
-    if not (math.isfinite(value) and test(value)):
-        raise InvalidArgumentError(option, text, allowed)
-    return value
+def _factor(value: float) -> float:
+    if not (math.isfinite(value) and value >= 1.0):
+        raise InvalidArgumentError("--factor", value, "a factor >= 1")
+    return float(value)
 
 
 def study_from_args(args: argparse.Namespace):
@@ -77,16 +67,8 @@ def study_from_args(args: argparse.Namespace):
         scenario=args.scenario,
         trials=parse_count("--trials", args.trials, 1, 100_000),
         seed=parse_count("--seed", args.seed, 0),
-        noise_deg=_number("--noise-deg", args.noise_deg, lambda x: x >= 0.0, "a std >= 0 deg"),
-        noise_deg_s=_number("--noise-deg-s", args.noise_deg_s, lambda x: x >= 0.0, "a std >= 0 deg/s"),
-        mass_uncertainty=_number(
-            "--mass-uncertainty",
-            args.mass_uncertainty,
-            lambda x: 0.0 <= x < 1.0,
-            "a relative bound in [0, 1)",
-        ),
-        gain_per_s=_number("--gain", args.gain, lambda x: x > 0.0, "a gain > 0 1/s"),
-        factor=_number("--factor", args.factor, lambda x: x >= 1.0, "a factor >= 1"),
+        **observer_options(args),
+        factor=_factor(args.factor),
     )
 
 

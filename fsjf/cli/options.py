@@ -36,6 +36,47 @@ def number_arg(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
 
 
+def add_observer_options(parser: argparse.ArgumentParser) -> None:
+    """``--noise-deg``, ``--noise-deg-s``, ``--mass-uncertainty`` and ``--gain``: the sensor
+    noise, model error and gain of the momentum observer (``fsjf detect``, ``fsjf fdi``);
+    :func:`observer_options` checks them."""
+    parser.add_argument(
+        "--noise-deg",
+        type=number_arg,
+        default=0.0,
+        metavar="S",
+        help="joint-angle noise std [deg] (default 0)",
+    )
+    parser.add_argument(
+        "--noise-deg-s", type=number_arg, default=0.0, metavar="S",
+        help="noise std [deg/s] on the joint rates and the base angular rates (default 0)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--mass-uncertainty", type=number_arg, default=0.0, metavar="U",
+        help="the observer's model: link masses, inertias and centroids off by up to U (relative, "
+        "in [0, 1), seeded; default 0)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--gain", type=number_arg, default=5.0, metavar="K", help="observer gain K_O [1/s] (default 5)"
+    )
+
+
+def observer_options(args: argparse.Namespace) -> dict:
+    """``{noise_deg, noise_deg_s, mass_uncertainty, gain_per_s}`` of :func:`add_observer_options`,
+    each checked (InvalidArgumentError naming the option and what is allowed)."""
+    checks = (
+        ("--noise-deg", "noise_deg", args.noise_deg, lambda x: x >= 0.0, "a std >= 0 deg"),
+        ("--noise-deg-s", "noise_deg_s", args.noise_deg_s, lambda x: x >= 0.0, "a std >= 0 deg/s"),
+        ("--mass-uncertainty", "mass_uncertainty", args.mass_uncertainty, lambda x: 0.0 <= x < 1.0,
+         "a relative bound in [0, 1)"),
+        ("--gain", "gain_per_s", args.gain, lambda x: x > 0.0, "a gain > 0 1/s"),
+    )  # fmt: skip
+    for option, _, value, ok, allowed in checks:
+        if not (math.isfinite(value) and ok(value)):
+            raise InvalidArgumentError(option, value, allowed)
+    return {key: float(value) for _, key, value, _, _ in checks}
+
+
 def whole_number_arg(text: str) -> int:
     """argparse ``type=`` for one whole number: refused as "expected a whole number", not
     argparse's "invalid int value" (range checks are the caller's)."""
