@@ -23,8 +23,9 @@ Layers, in the order the data flows (a layer imports only layers before it; the 
    layer uses (``lazy_exports``: the packages' lazy names; ``robots``: the shipped robot files);
 3. ``robot``: description, model, state conventions;
 4. ``coupling``: partition, terms at a state, first and second order, indices;
-5. ``analysis`` | ``motion`` | ``diagnosis``: global indices and sweeps | trajectories, planners,
-   controllers | fault detection and isolation from telemetry (the momentum residual);
+5. ``analysis`` | ``motion`` | ``diagnosis`` | ``identify``: global indices and sweeps |
+   trajectories, planners, controllers | fault detection and isolation from telemetry (the
+   momentum residual) | inertial parameters (a payload) from the momentum regressor;
 6. ``sim``: the zero-torque simulator, results, physics replay;
 7. ``scenarios``: the Section 5 tasks, their runner, figures and files;
 8. ``viz``: the meshcat scene, live viewer, offline page, other figures;
@@ -65,7 +66,7 @@ LAYERS = (
     ("validation", "fileio", "interrupts", "lazy_exports", "robots"),
     ("robot",),
     ("coupling",),
-    ("analysis", "motion", "diagnosis"),
+    ("analysis", "motion", "diagnosis", "identify"),
     ("sim",),
     ("scenarios",),
     ("viz",),

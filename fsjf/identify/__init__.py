@@ -1,0 +1,37 @@
+"""Inertial-parameter identification from the momentum of a free-floating system (issue 26):
+
+- :mod:`~fsjf.identify.regressor`: the momentum regressor ``Y(q, v)`` (6, P) with
+  ``Y pi`` = the total spatial momentum, stacked over samples; parameter vectors, names,
+  units, body numbers, and a robot with other parameters;
+- :mod:`~fsjf.identify.physical`: one body's pseudo-inertia, physical consistency, frame changes.
+
+Fed only by arrays and a robot model.
+"""
+
+from fsjf.lazy_exports import exports_by_module, lazy_attributes
+
+#: Public name -> the module that defines it, imported on first use.
+_LAZY = exports_by_module(
+    {
+        "fsjf.identify.regressor": (
+            "body_columns",
+            "body_labels",
+            "body_numbers",
+            "momentum_regressor",
+            "parameter_names",
+            "parameter_units",
+            "parameter_vector",
+            "payload_body",
+            "stacked_regressor",
+            "with_parameters",
+        ),
+        "fsjf.identify.physical": ("is_consistent", "pseudo_inertia"),
+    }
+)
+
+
+__getattr__, __dir__ = lazy_attributes(__name__, globals(), _LAZY)
+
+
+#: Every name of the table above.
+__all__ = sorted(_LAZY)
