@@ -3,6 +3,8 @@
 - :mod:`~fsjf.identify.regressor`: the momentum regressor ``Y(q, v)`` (6, P) with
   ``Y pi`` = the total spatial momentum, stacked over samples; parameter vectors, names,
   units, body numbers, and a robot with other parameters;
+- :mod:`~fsjf.identify.base_parameters`: which parameters (or combinations) a stacked
+  regressor identifies: rank, base parameters, named null space, condition number;
 - :mod:`~fsjf.identify.physical`: one body's pseudo-inertia, physical consistency, frame changes.
 
 Fed only by arrays and a robot model.
@@ -24,6 +26,13 @@ _LAZY = exports_by_module(
             "payload_body",
             "stacked_regressor",
             "with_parameters",
+        ),
+        "fsjf.identify.base_parameters": (
+            "RANK_RTOL",
+            "Identifiability",
+            "body_identifiability",
+            "identifiable_parameters",
+            "typical_scale",
         ),
         "fsjf.identify.physical": ("is_consistent", "pseudo_inertia"),
     }
