@@ -5,7 +5,9 @@
   units, body numbers, and a robot with other parameters;
 - :mod:`~fsjf.identify.base_parameters`: which parameters (or combinations) a stacked
   regressor identifies: rank, base parameters, named null space, condition number;
-- :mod:`~fsjf.identify.physical`: one body's pseudo-inertia, physical consistency, frame changes.
+- :mod:`~fsjf.identify.physical`: one body's pseudo-inertia, physical consistency, frame changes;
+- :mod:`~fsjf.identify.estimate`: the physically consistent estimate of unknown bodies (a
+  payload) from zero-momentum samples, with its covariance, and the payload in the ee frame.
 
 Fed only by arrays and a robot model.
 """
@@ -35,6 +37,14 @@ _LAZY = exports_by_module(
             "typical_scale",
         ),
         "fsjf.identify.physical": ("is_consistent", "pseudo_inertia"),
+        "fsjf.identify.estimate": (
+            "BodyError",
+            "EstimateErrors",
+            "ParameterEstimate",
+            "PayloadEstimate",
+            "estimate_parameters",
+            "payload_from_estimate",
+        ),
     }
 )
 
