@@ -23,6 +23,9 @@ above that start's residual.
 
 Covariance from the residual r: ``sigma^2 = |r|^2 / (6N - |u|)``, ``cov = sigma^2 (Y_u^T Y_u)^-1``
 (the unconstrained, linearized one, also for a constrained fit: it ignores the constraint).
+It takes Y as exact; noise on the measured q and v is in Y itself (errors in variables), which
+biases least squares, so with such noise the true error can be several of these standard
+deviations (``scripts/bench_identify.py``: 6 for a payload's mass at 1e-4 noise on 0.1 rad/s rates).
 Rows are unweighted, so angular rows (about the world origin) weigh more the farther the
 system is from the origin; scale Y's rows beforehand for another weighting.
 """
@@ -286,13 +289,20 @@ def _constrained(r, c, d, body_cols, unknown, full, model_or_robot) -> np.ndarra
         ]
     )
     r_scaled = r / d[None, :]
+    last: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}  # fun and jac are asked at the same x
 
     def pi_of(x):
-        out = np.empty(len(unknown))
-        jac = np.zeros((len(unknown), len(x)))
-        for k, (slot, length) in enumerate(zip(slots, lengths, strict=True)):
-            out[slot], jac[slot, 10 * k : 10 * k + 10] = from_cholesky_factor(x[10 * k : 10 * k + 10], length)
-        return out, jac
+        key = x.tobytes()
+        if key not in last:
+            out = np.empty(len(unknown))
+            jac = np.zeros((len(unknown), len(x)))
+            for k, (slot, length) in enumerate(zip(slots, lengths, strict=True)):
+                out[slot], jac[slot, 10 * k : 10 * k + 10] = from_cholesky_factor(
+                    x[10 * k : 10 * k + 10], length
+                )
+            last.clear()
+            last[key] = out, jac
+        return last[key]
 
     def fun(x):
         return r_scaled @ pi_of(x)[0] - c
@@ -301,7 +311,9 @@ def _constrained(r, c, d, body_cols, unknown, full, model_or_robot) -> np.ndarra
         return r_scaled @ pi_of(x)[1]
 
     start = fun(x0)
-    sol = scipy.optimize.least_squares(fun, x0, jac=jac, method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12)
+    # Levenberg-Marquardt: at a boundary optimum (singular J, a rank-deficient factor) it took
+    # 60 to 300 evaluations where "trf" took 40 to 1000 (its limit), 10 to 50 times as long
+    sol = scipy.optimize.least_squares(fun, x0, jac=jac, method="lm", xtol=1e-12, ftol=1e-12, gtol=1e-12)
     best = sol.x if sol.fun @ sol.fun <= start @ start else x0
     return pi_of(best)[0]
 
