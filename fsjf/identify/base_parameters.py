@@ -34,6 +34,7 @@ combinations are excited (noise amplification).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -138,16 +139,47 @@ def identifiable_parameters(
     names = parameter_names(model_or_robot)
     y = as_finite_array("Y", y, (-1, len(names)))
     cols = check_columns(columns, len(names))
-    scale_all = (
-        typical_scale(model_or_robot) if scale is None else as_finite_array("scale", scale, (len(names),))
-    )
+    scale_all = _check_options(model_or_robot, scale, rtol, len(names))
+    return _analysis(names, y, cols, scale_all[cols], rtol, keep_q=False).identifiability
+
+
+class Factored(NamedTuple):
+    """An :class:`Identifiability` with the factorization behind it, ``Y_s[:, perm] = q r``
+    (``Y_s = Y[:, columns] * scale``; q (6N, k) or ``None``, r (k, n), perm (n,), k = min(6N, n)),
+    so that :mod:`fsjf.identify.estimate` solves its least squares on the same QR."""
+
+    identifiability: Identifiability
+    q: np.ndarray | None
+    r: np.ndarray
+    perm: np.ndarray
+
+
+def factored_identifiability(model_or_robot, y, columns, scale=None, rtol: float = RANK_RTOL) -> Factored:
+    """:func:`identifiable_parameters` of ``columns``, with its QR factors (:class:`Factored`)."""
+    names = parameter_names(model_or_robot)
+    y = as_finite_array("Y", y, (-1, len(names)))
+    cols = check_columns(columns, len(names))
+    scale_all = _check_options(model_or_robot, scale, rtol, len(names))
+    return _analysis(names, y, cols, scale_all[cols], rtol, keep_q=True)
+
+
+def _check_options(model_or_robot, scale, rtol, p: int) -> np.ndarray:
+    """The (P,) column scales (given or typical), checked, and a checked ``rtol``."""
+    scale_all = typical_scale(model_or_robot) if scale is None else as_finite_array("scale", scale, (p,))
     if not np.all(scale_all > 0.0):
         raise InvalidArgumentError("scale", scale_all, "typical parameter magnitudes > 0")
     if not (isinstance(rtol, (int, float)) and 0.0 < rtol < 1.0):
         raise InvalidArgumentError("rtol", rtol, "a relative rank tolerance in (0, 1)")
-    d = scale_all[cols]
+    return scale_all
+
+
+def _analysis(names, y, cols, d, rtol, *, keep_q: bool) -> Factored:
     ys = y[:, cols] * d
-    _, r, perm = scipy.linalg.qr(ys, mode="economic", pivoting=True)
+    if keep_q:
+        q, r, perm = scipy.linalg.qr(ys, mode="economic", pivoting=True)
+    else:
+        q, (r, perm) = None, scipy.linalg.qr(ys, mode="r", pivoting=True)
+        r = r[: min(ys.shape)]
     diag = np.abs(np.diag(r))
     ratios = np.zeros(len(cols))
     if diag.size and diag[0] > 0.0:
@@ -173,7 +205,7 @@ def identifiable_parameters(
         _combination([1.0, *(-beta[:, j])], [1.0, *(-beta_s[:, j])], (dep_names[j], *ind_names))
         for j in range(len(dep))
     )
-    return Identifiability(
+    ident = Identifiability(
         columns=cols,
         names=col_names,
         rank=rank,
@@ -190,6 +222,7 @@ def identifiable_parameters(
         scale=d,
         rtol=float(rtol),
     )
+    return Factored(ident, q, r, perm)
 
 
 def body_identifiability(model_or_robot, y, body: int, **options) -> Identifiability:
@@ -234,7 +267,9 @@ def _combination(coefs, scaled, names) -> str:
 __all__ = [
     "RANK_RTOL",
     "Identifiability",
+    "Factored",
     "body_identifiability",
+    "factored_identifiability",
     "check_columns",
     "identifiable_parameters",
     "typical_scale",

@@ -15,11 +15,14 @@ Physical consistency (:mod:`fsjf.identify.physical`): every body with unknown pa
 have ``m > 0`` and a PSD pseudo-inertia J.  The unconstrained least squares (on the scaled
 columns, via QR) is used when it already is (method ``"least-squares"``): it is then also the
 constrained optimum.  Otherwise (method ``"constrained"``, only when whole bodies are unknown)
-the bodies are parametrized by Pinocchio's log-Cholesky parameters, which span exactly the
-bodies with a PD J, and ``scipy.optimize.least_squares`` minimizes the same residual, on the
+each body is parametrized by the upper-triangular Cholesky factor of its (length-scaled)
+pseudo-inertia, which spans exactly the consistent bodies, the boundary included
+(:func:`fsjf.identify.physical.from_cholesky_factor`; that module says why not log-Cholesky),
+and ``scipy.optimize.least_squares`` (Levenberg-Marquardt) minimizes the same residual on the
 QR-reduced problem (|u| rows instead of 6N), warm-started from the least-squares solution
 projected onto the consistent set (:func:`fsjf.identify.physical.projected`); it never ends
-above that start's residual.
+above that start's residual.  With only part of a body unknown (``columns=``), an inconsistent
+least-squares estimate is returned as it is, ``consistent=False``, and ``message`` says so.
 
 Covariance from the residual r: ``sigma^2 = |r|^2 / (6N - |u|)``, ``cov = sigma^2 (Y_u^T Y_u)^-1``
 (the unconstrained, linearized one, also for a constrained fit: it ignores the constraint).
@@ -40,7 +43,7 @@ import scipy.linalg
 import scipy.optimize
 
 from fsjf.errors import InvalidArgumentError, NonFiniteError, ShapeError
-from fsjf.identify.base_parameters import RANK_RTOL, check_columns, identifiable_parameters, typical_scale
+from fsjf.identify.base_parameters import RANK_RTOL, check_columns, factored_identifiability, typical_scale
 from fsjf.identify.physical import (
     centroidal,
     change_frame_matrix,
@@ -179,7 +182,8 @@ def estimate_parameters(
     known_mask[unknown] = False
     known = _known_vector(known, known_mask)
     known_values = known[known_mask]
-    ident = identifiable_parameters(model_or_robot, y, columns=unknown, scale=scale, rtol=rtol)
+    factors = factored_identifiability(model_or_robot, y, unknown, scale=scale, rtol=rtol)
+    ident = factors.identifiability
     if not ident.full_rank:
         raise InvalidArgumentError(
             "unknown parameters",
@@ -195,10 +199,13 @@ def estimate_parameters(
             "<parameters that leave no trace in Y>",
             "known parameters that the samples excite (Y_k pi_k != 0)",
         )
-    d = ident.scale
-    q, r = scipy.linalg.qr(y[:, unknown] * d, mode="economic")
-    c = q.T @ b
-    x_ls = scipy.linalg.solve_triangular(r, c)
+    # least squares on the rank check's QR: Y_s[:, perm] = Q R, Y_s = Y_u D, x = D^-1 pi_u
+    d, perm = ident.scale, factors.perm
+    c = factors.q.T @ b
+    r = np.empty_like(factors.r)
+    r[:, perm] = factors.r  # R with the columns back in the order of `unknown`: R x[perm] = r x
+    x_ls = np.empty(len(unknown))
+    x_ls[perm] = scipy.linalg.solve_triangular(factors.r, c)
     pi_ls = d * x_ls
     full = known.copy()
     full[unknown] = pi_ls
@@ -218,8 +225,10 @@ def estimate_parameters(
     residual_sq = float(np.sum((y[:, unknown] @ full[unknown] - b) ** 2))  # |Y full|^2, directly
     rows, k = y.shape[0], len(unknown)
     dof = rows - k
-    r_inv = scipy.linalg.solve_triangular(r, np.eye(k))
-    cov = (d[:, None] * (r_inv @ r_inv.T) * d[None, :]) * (residual_sq / dof if dof > 0 else np.nan)
+    r_inv = scipy.linalg.solve_triangular(factors.r, np.eye(k))
+    unscaled = np.empty((k, k))
+    unscaled[np.ix_(perm, perm)] = r_inv @ r_inv.T  # (Y_s^T Y_s)^-1, back in `unknown` order
+    cov = (d[:, None] * unscaled * d[None, :]) * (residual_sq / dof if dof > 0 else np.nan)
     std = np.zeros(p)
     std[unknown] = np.sqrt(np.maximum(np.diag(cov), 0.0)) if dof > 0 else np.nan
     return ParameterEstimate(

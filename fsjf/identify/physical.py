@@ -111,13 +111,18 @@ def _skew(x: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
 
 
+def _length_scale(length_m: float) -> np.ndarray:
+    """(4,) the diagonal of ``S = diag(1/L, 1/L, 1/L, 1)``, which makes J's entries all kg."""
+    return np.array([1.0 / length_m] * 3 + [1.0])
+
+
 def projected(p: np.ndarray, length_m: float, floor: float = 1e-6) -> np.ndarray:
     """(10,) a consistent body near ``p`` (10,): its pseudo-inertia, made dimensionless with the
     body's typical length ``length_m`` [m] (``S J S``, ``S = diag(1/L, 1/L, 1/L, 1)``), with
     eigenvalues raised to at least ``floor`` times the largest (the nearest PD matrix in the
-    scaled Frobenius norm, kept strictly PD for :func:`log_cholesky`).  A body without a
+    scaled Frobenius norm, kept strictly PD for :func:`cholesky_factor`).  A body without a
     positive eigenvalue becomes a uniform ball-like body of mass 1 kg and size ``length_m``."""
-    s = np.array([1.0 / length_m] * 3 + [1.0])
+    s = _length_scale(length_m)
     js = s[:, None] * pseudo_inertia(p) * s[None, :]
     values, vectors = np.linalg.eigh(js)
     if not values[-1] > 0.0:
@@ -130,10 +135,6 @@ def projected(p: np.ndarray, length_m: float, floor: float = 1e-6) -> np.ndarray
 FACTOR_ENTRIES = tuple((a, b) for a in range(4) for b in range(a, 4))
 _ROWS = np.array([a for a, _ in FACTOR_ENTRIES])
 _COLS = np.array([b for _, b in FACTOR_ENTRIES])
-
-
-def _length_scale(length_m: float) -> np.ndarray:
-    return np.array([1.0 / length_m] * 3 + [1.0])
 
 
 def cholesky_factor(p: np.ndarray, length_m: float) -> np.ndarray:
@@ -172,15 +173,15 @@ def from_cholesky_factor(x: np.ndarray, length_m: float) -> tuple[np.ndarray, np
 
 __all__ = [
     "CONSISTENCY_RTOL",
+    "FACTOR_ENTRIES",
     "centroidal",
     "change_frame_matrix",
+    "cholesky_factor",
     "cross_square",
+    "from_cholesky_factor",
     "from_pseudo_inertia",
     "inertia_matrix",
     "is_consistent",
-    "cholesky_factor",
-    "from_cholesky_factor",
-    "FACTOR_ENTRIES",
     "projected",
     "pseudo_inertia",
 ]

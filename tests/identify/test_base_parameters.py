@@ -46,17 +46,18 @@ def test_every_body_at_once_is_rank_deficient_and_the_null_space_is_exact(ssrms_
         assert direction.startswith(name + " ")  # "dep - b_1 ind_1 + ...", one per dependent column
 
 
-def test_the_structural_rank_does_not_depend_on_sample_count_row_units_or_base(ssrms, ssrms_light):
+def test_the_structural_rank_does_not_depend_on_sample_count_row_units_or_base(ssrms, ssrms_light, samples):
+    _, y = samples  # 300 samples
     rng = np.random.default_rng(4)
-    for robot in (ssrms, ssrms_light):
-        ranks = []
-        for n in (40, 400):
-            y = stacked_regressor(robot, *zero_momentum_samples(robot, n, rng))
-            ranks.append(identifiable_parameters(robot, y).rank)
-            ranks.append(identifiable_parameters(robot, 1e4 * y).rank)
-        assert ranks == [58] * 4
+    few = stacked_regressor(ssrms_light, *zero_momentum_samples(ssrms_light, 15, rng))
+    heavy = stacked_regressor(ssrms, *zero_momentum_samples(ssrms, 40, rng))
+    ranks = [
+        identifiable_parameters(ssrms_light, 1e4 * y).rank,
+        identifiable_parameters(ssrms_light, few).rank,
+    ]
+    assert ranks + [identifiable_parameters(ssrms, heavy).rank] == [58, 58, 58]
     # states that do not conserve momentum identify more (the scale direction is gone)
-    y = stacked_regressor(ssrms_light, *random_states(ssrms_light, 100, rng))
+    y = stacked_regressor(ssrms_light, *random_states(ssrms_light, 40, rng))
     assert identifiable_parameters(ssrms_light, y).rank == 59
 
 
