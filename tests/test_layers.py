@@ -14,6 +14,7 @@ and no module of the package may import them (``from fsjf import X`` names a sub
 
 from __future__ import annotations
 
+import tomllib
 import ast
 import re
 import textwrap
@@ -249,3 +250,14 @@ def test_siblings_may_not_import_each_other(tmp_path):
     graph = import_graph(pkg, "demo")
     assert find_cycle(graph) is None
     assert layer_violations(graph, (("a", "b"),)) == ["demo.a.m -> demo.b.n (a is layer 0, b is layer 0)"]
+
+
+def test_every_subpackage_is_in_the_wheel():
+    """pyproject's explicit ``packages`` list names every package of the tree: a package left
+    out is missing from a non-editable install (fsjf.diagnosis and fsjf.identify were)."""
+    listed = set(
+        tomllib.loads((PACKAGE_DIR.parent / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+    )
+    tree = {name for name, path in module_names(PACKAGE_DIR, "fsjf").items() if path.name == "__init__.py"}
+    assert tree - listed == set()
+    assert listed - tree - set(MAPPED) == set()
