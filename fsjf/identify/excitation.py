@@ -21,11 +21,16 @@ The active joints track it through the NOMINAL model (:class:`ExcitationTracker`
     f = kd (thetadot_d - thetadot_A) + kp (theta_d - theta_A)                 [rad/s^2]
     tau_A = M_tauA (thetaddot_d + f) + C_tauA + J_floor f                      [N m]
 
-with ``J_floor = inertia_floor_kg_m2 * E``: a decentralised stiffness that does not rely on
-the model.  Without it a joint whose nominal inertia is small (the wrist's, joint 7 of SSRMS)
+with ``J_floor = diag(max(0, inertia_floor_kg_m2 - (M_tauA)_jj))``: each joint's feedback acts
+on at least ``inertia_floor_kg_m2``, whatever the model says.  Without it a joint whose nominal inertia is small (the wrist's, joint 7 of SSRMS)
 has almost no feedback on a plant whose unknown payload multiplies that inertia by 13-109:
 measured on the light base with a 20 kg payload, joint 7 then lagged its reference by 15-39
-deg and turned at up to 0.35 rad/s against a 0.05 rad/s reference.  The passive joints swing
+deg and turned at up to 0.35 rad/s against a 0.05 rad/s reference (its nominal inertia
+(M_tauA)_77 is 0.05 kg m^2, the plant's 1.5-2.4).  A floor far above the plant's makes the
+loop stiff on the nominal model.  Measured there (light base, 20 kg payload, kp = kd = 4,
+joint 7's largest tracking error and rate): floor 2 kg m^2, 2.9 deg and 0.10 rad/s; 10 kg m^2
+(the default), 0.31 deg and 0.05 rad/s; 25 kg m^2, 0.12 deg, but its runs took 2.4 times as
+long; 50 kg m^2 slowed them a hundredfold.  The passive joints swing
 free and the base floats, so their motion comes from the plant's physics, which is what
 identification needs.
 
@@ -49,7 +54,7 @@ from fsjf.validation import as_finite_array, check_gain, check_positive
 _CHECK_SAMPLES_PER_PERIOD = 64
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Excitation:
     """A periodic excitation of the active joints (module docstring).
 
@@ -89,6 +94,8 @@ class Excitation:
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(theta_d (a,), thetadot_d (a,), thetaddot_d (a,)) at time ``t`` [s]; held at the
         start (rest) outside [0, T]."""
+        if not np.isfinite(t):
+            raise InvalidArgumentError("t", t, "a finite time [s]")
         if not 0.0 <= t <= self.duration_s:
             zero = np.zeros(len(self.joints))
             return self.start_rad.copy(), zero, zero.copy()
@@ -164,7 +171,16 @@ def draw_excitation(
             f"an angle more than {math.degrees(margin):.3g} deg inside its range "
             f"[{math.degrees(lower[k]):.4g}, {math.degrees(upper[k]):.4g}] deg",
         )
-    rate_limit = np.minimum(max_rate_rad_s, robot.limits.velocity_rad_s[[robot.limits.index(j) for j in joints]])
+    rate_limit = np.minimum(
+        max_rate_rad_s, robot.limits.velocity_rad_s[[robot.limits.index(j) for j in joints]]
+    )
+    if np.any(rate_limit <= 0.0):
+        k = int(np.argmin(rate_limit))
+        raise InvalidArgumentError(
+            f"rate limit of joint {joints[k]}",
+            f"{rate_limit[k]:.4g} rad/s",
+            "a limit > 0 rad/s (an active joint that can move)",
+        )
     raw = rng.uniform(-1.0, 1.0, (len(joints), int(harmonics))) / np.arange(1, harmonics + 1)
     probe = Excitation(joints, start, raw, duration_s).extremes()
     down, up = start - probe["lowest_rad"], probe["highest_rad"] - start
@@ -177,7 +193,9 @@ def draw_excitation(
             rate_limit / np.maximum(probe["peak_rate_rad_s"], tiny),
         ]
     )
-    return Excitation(joints, start, raw * scale[:, None], duration_s)
+    # 1 - 1e-9: scaled exactly onto a bound, rounding can put the sampled extreme an ulp beyond
+    # it, which check_excitation would refuse (20 of 100 seeds against a 0.02 rad/s limit)
+    return Excitation(joints, start, raw * (scale * (1.0 - 1e-9))[:, None], duration_s)
 
 
 def check_excitation(robot: Robot, excitation: Excitation) -> None:
@@ -210,7 +228,7 @@ class ExcitationTracker:
         robot, partition: the controller's model and the failure set.
         excitation: the motion of the active joints.
         kp [1/s^2], kd [1/s]: tracking gains, >= 0.
-        inertia_floor_kg_m2: J_floor [kg m^2] >= 0, the model-free part of the feedback.
+        inertia_floor_kg_m2: the smallest inertia [kg m^2] >= 0 a joint's feedback acts on.
     """
 
     robot: Robot
@@ -218,7 +236,7 @@ class ExcitationTracker:
     excitation: Excitation
     kp: float = 4.0
     kd: float = 4.0
-    inertia_floor_kg_m2: float = 50.0
+    inertia_floor_kg_m2: float = 10.0
 
     def __post_init__(self) -> None:
         self.partition.check_robot(self.robot)
@@ -227,7 +245,9 @@ class ExcitationTracker:
         check_gain("inertia_floor_kg_m2", self.inertia_floor_kg_m2)
         if tuple(self.excitation.joints) != tuple(self.partition.active):
             raise InvalidArgumentError(
-                "excitation joints", list(self.excitation.joints), f"the active joints {list(self.partition.active)}"
+                "excitation joints",
+                list(self.excitation.joints),
+                f"the active joints {list(self.partition.active)}",
             )
 
     def __call__(self, t: float, q, v) -> np.ndarray:
@@ -237,7 +257,8 @@ class ExcitationTracker:
         rate = np.asarray(v)[self.partition.active_indices]
         feedback = self.kd * (rate_d - rate) + self.kp * (angle_d - angle)
         coupling = active_elimination(self.robot, self.partition, q, v)
-        return coupling.M_tauA @ (acc_d + feedback) + coupling.C_tauA + self.inertia_floor_kg_m2 * feedback
+        floor = np.maximum(self.inertia_floor_kg_m2 - np.diag(coupling.M_tauA), 0.0)
+        return coupling.M_tauA @ (acc_d + feedback) + coupling.C_tauA + floor * feedback
 
 
 __all__ = ["Excitation", "ExcitationTracker", "check_excitation", "draw_excitation"]

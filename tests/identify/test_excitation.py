@@ -197,8 +197,7 @@ def test_draw_stays_in_its_bounds_with_one_of_them_active(case, rate, limited):
     for seed in range(4):
         bounds = dict(max_rate_rad_s=rate, max_excursion_rad=excursion, range_margin_rad=margin)
         ex = draw_excitation(robot, part, q0, np.random.default_rng(seed), duration_s=duration, **bounds)
-        if not limited:  # with its rate limit binding, check_excitation may refuse the draw by an ulp
-            check_excitation(robot, ex)
+        check_excitation(robot, ex)  # the draw stays 1e-9 inside its bounds: never refused by an ulp
         s = ex.start_rad
         # the true motion (a fine grid) within the bounds up to the sampling slack
         angle, velocity, _ = ex.series(fine_grid(ex))
@@ -218,11 +217,11 @@ def test_draw_stays_in_its_bounds_with_one_of_them_active(case, rate, limited):
                 ext["peak_rate_rad_s"] / rate_limit,
             ]
         )
-        assert np.all(use <= 1.0 + 1e-12)
-        assert np.allclose(use.max(axis=0), 1.0, rtol=0.0, atol=1e-12)
+        assert np.all(use <= 1.0)
+        assert np.allclose(use.max(axis=0), 1.0, rtol=0.0, atol=2e-9)
         active_kinds.update(use.argmax(axis=0).tolist())
         if limited:  # the robot's rate limit, not max_rate_rad_s, bounds joint 4
-            assert ext["peak_rate_rad_s"][2] == pytest.approx(0.02, rel=1e-12)
+            assert ext["peak_rate_rad_s"][2] == pytest.approx(0.02, rel=2e-9)
     if limited:  # excursion, range below (joint 2), range above (joint 6) and rate all met
         assert active_kinds == {0, 1, 2, 3}
     else:  # 15 s at 0.05 rad/s: about 7 deg, so the rate binds every joint
@@ -343,9 +342,12 @@ def test_tracker_torque_gives_the_commanded_acceleration_through_aba(case, excit
         tau = np.zeros(robot.nv)
         tau[act] = tracker(t, q, v)
         acc = pin.aba(robot.model, robot.data, q, v, tau)[act]
-        # M_tauA (thetaddot_A - thetaddot_d - f) = J_floor f; on the reference f = 0
+        # M_tauA (thetaddot_A - thetaddot_d - f) = J_floor f, J_floor = diag(max(0, floor - M_jj));
+        # on the reference f = 0
         m = active_elimination(robot, part, q, v).M_tauA
-        assert np.linalg.norm(m @ (acc - acc_d - f) - floor * f) <= 1e-9 * np.linalg.norm(m @ acc)
+        j_floor = np.maximum(floor - np.diag(m), 0.0)
+        assert floor == 0.0 or j_floor.max() > 0.0  # the floor acts on the wrist (0.05 kg m^2)
+        assert np.linalg.norm(m @ (acc - acc_d - f) - j_floor * f) <= 1e-9 * np.linalg.norm(m @ acc)
         if on_reference or floor == 0.0:
             assert np.linalg.norm(acc - acc_d - f) <= 1e-9 * np.linalg.norm(acc)
 
@@ -367,9 +369,8 @@ def momentum_check(robot, result, tol: float) -> None:
 
 
 def test_tracker_on_the_nominal_model_tracks_exactly_and_keeps_zero_momentum(case, excitation):
-    # default gains and J_floor = 50: with the wrist's nominal inertia 0.053 kg m^2 the error
-    # pole is at kd (1 + 50 / 0.053) ~ 3800 1/s, stiff for DOP853 (~12000 calls per simulated
-    # second), so an implicit method
+    # default gains and floor (10 kg m^2): with the wrist's nominal inertia 0.053 kg m^2 the
+    # error pole is at about kd * 10 / 0.053 ~ 750 1/s, stiff for DOP853, so an implicit method
     robot, part, q0 = case
     tracker = ExcitationTracker(robot, part, excitation)
     t = np.linspace(0.0, 3.0, 31)
