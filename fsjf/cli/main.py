@@ -37,11 +37,19 @@ COMMANDS = {
         "fsjf.cli.detect_cmd",
         "which joint failed, when, and how sure: fault detection from a result's telemetry",
     ),
+    "excite": (
+        "fsjf.cli.excite_cmd",
+        "record an excitation on a plant with an unknown payload, for fsjf identify",
+    ),
     "fdi": (
         "fsjf.cli.fdi_cmd",
         "the fault-detection study: random failures during a task against fault-free runs",
     ),
     "global": ("fsjf.cli.global_cmd", "global coupling indices (eq 79) by sampling the state space"),
+    "identify": (
+        "fsjf.cli.identify_cmd",
+        "inertial parameters (a payload) from a recorded run's momentum, with their uncertainty",
+    ),
     "indices": ("fsjf.cli.indices_cmd", "local coupling indices at one state (Table 3 layout)"),
     "info": ("fsjf.cli.info_cmd", "print the model summary"),
     "reproduce": ("fsjf.cli.reproduce_cmd", "reproduce the paper's Table 3 or Table 4 (single-state column)"),
