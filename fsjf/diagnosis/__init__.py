@@ -10,11 +10,15 @@ from fsjf.lazy_exports import exports_by_module, lazy_attributes
 _LAZY = exports_by_module(
     {
         "fsjf.diagnosis.decision": (
+            "COUPLED",
             "FAULT_KINDS",
             "NOT_DETECTABLE",
+            "Coupled",
+            "Decisions",
             "FaultDecision",
             "Undetectable",
             "decide",
+            "isolate",
         ),
         "fsjf.diagnosis.observer": ("MomentumResidual", "filtered", "momentum_residual"),
         "fsjf.diagnosis.record": ("RecordSettings", "diagnose_record"),

@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from fsjf.diagnosis.decision import FaultDecision, Undetectable, decide
+from fsjf.diagnosis.decision import Coupled, FaultDecision, Undetectable, decide
 from fsjf.diagnosis.observer import MomentumResidual, momentum_residual
 from fsjf.diagnosis.telemetry import Telemetry
 from fsjf.diagnosis.thresholds import ResidualThresholds, calibrate_thresholds, persistent_crossings
@@ -29,7 +29,8 @@ class DiagnosisReport:
     """What the detector concluded from one record.
 
     Attributes:
-        faults: the faults found, in joint order (:class:`FaultDecision`).
+        faults: the fault found, none or one (:class:`FaultDecision`; one fault per record,
+            :mod:`fsjf.diagnosis.decision`).
         not_detectable: joints whose loss could not be seen yet (:class:`Undetectable`).
         healthy: joint numbers judged healthy (a total loss would have crossed the level).
         base_alarms: names of the base rows (:data:`BASE_ROWS`) whose residual crossed its
@@ -37,6 +38,8 @@ class DiagnosisReport:
         residual: the :class:`MomentumResidual` of the record: ``t`` (N,) [s], ``r`` (N, nv)
             [N, N m] (base rows in the LOCAL base frame, then the joints).
         thresholds: the :class:`ResidualThresholds` used: ``levels`` (nv,) [N, N m].
+        coupled: the other joints whose rows crossed their levels (:class:`Coupled`): the
+            isolated fault's leak through the model error, or the motion after it.
     """
 
     faults: tuple[FaultDecision, ...]
@@ -45,6 +48,7 @@ class DiagnosisReport:
     base_alarms: tuple[str, ...]
     residual: MomentumResidual
     thresholds: ResidualThresholds
+    coupled: tuple[Coupled, ...] = ()
 
     def as_dict(self) -> dict:
         """JSON-safe summary (no arrays but the per-joint levels; ``None`` where undefined)."""
@@ -53,6 +57,7 @@ class DiagnosisReport:
             "faults": [f.as_dict() for f in self.faults],
             "not_detectable": [u.as_dict() for u in self.not_detectable],
             "healthy": list(self.healthy),
+            "coupled": [c.as_dict() for c in self.coupled],
             "base_alarms": list(self.base_alarms),
             "levels_nm": {str(k): float(th.levels[res.row(k)]) for k in res.joint_numbers},
             "persistence_s": th.persistence_s,
@@ -100,9 +105,11 @@ def diagnose(
     else:
         calib = [_residual(robot, tel, gain) for tel in fault_free]
         thresholds = calibrate_thresholds(calib, factor=factor, floor=floor, persistence_s=persistence_s)
-    faults, quiet, healthy = decide(residual, telemetry, thresholds, **decide_options)
+    found = decide(residual, telemetry, thresholds, **decide_options)
     base = tuple(BASE_ROWS[c.row] for c in persistent_crossings(residual, thresholds) if c.row < 6)
-    return DiagnosisReport(faults, quiet, healthy, base, residual, thresholds)
+    return DiagnosisReport(
+        found.faults, found.not_detectable, found.healthy, base, residual, thresholds, found.coupled
+    )
 
 
 __all__ = ["BASE_ROWS", "DiagnosisReport", "diagnose"]

@@ -114,18 +114,31 @@ def persistent_crossings(residual: MomentumResidual, thresholds: ResidualThresho
             f"levels for the residual's {residual.r.shape[1]} rows",
         )
     t = residual.t
-    slack = 1e-9 * max(1.0, float(np.abs(t).max()))
     out = []
     for row in range(levels.size):
-        above = np.abs(residual.r[:, row]) > levels[row]
-        start = None
-        for i in np.flatnonzero(above):
-            if start is None or i == 0 or not above[i - 1]:
-                start = i
-            if t[i] - t[start] >= thresholds.persistence_s - slack:
-                out.append(Crossing(row, float(t[start]), float(t[i])))
-                break
+        run = first_persistent(t, np.abs(residual.r[:, row]) > levels[row], thresholds.persistence_s)
+        if run is not None:
+            out.append(Crossing(row, float(t[run[0]]), float(t[run[1]])))
     return tuple(out)
 
 
-__all__ = ["Crossing", "ResidualThresholds", "calibrate_thresholds", "persistent_crossings"]
+def first_persistent(t: np.ndarray, above: np.ndarray, persistence_s: float) -> tuple[int, int] | None:
+    """``(first, last)`` sample indices of the first run of ``above`` (N,) bool that lasts at
+    least ``persistence_s`` [s] (``t`` (N,) [s]), ending at the sample that completes it; or None."""
+    slack = 1e-9 * max(1.0, float(np.abs(t).max())) if t.size else 0.0
+    start = None
+    for i in np.flatnonzero(above):
+        if start is None or i == 0 or not above[i - 1]:
+            start = i
+        if t[i] - t[start] >= persistence_s - slack:
+            return int(start), int(i)
+    return None
+
+
+__all__ = [
+    "Crossing",
+    "ResidualThresholds",
+    "calibrate_thresholds",
+    "first_persistent",
+    "persistent_crossings",
+]
