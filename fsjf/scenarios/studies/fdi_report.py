@@ -17,9 +17,11 @@ def study_report(study: FdiStudy, trials: list[dict]) -> dict:
     """The summary of every trial (JSON-ready; ``None`` where undefined, never NaN).
 
     ``detection_rate``, ``isolation_rate``, ``typed_rate``: over the faulty trials whose loss
-    could be seen (the joint not listed as not detectable); ``not_detectable``: the others, each
-    with its loss and level [N m]; ``false_alarms_per_hour`` over the fault-free telemetry;
-    ``delay_s`` median and 95th percentile of the detected faults [s].
+    could be seen (the joint not listed as not detectable); ``not_isolated``: those of them not
+    isolated to their joint alone (the must-show: none); ``not_detectable``: the others, each
+    with its loss, the loss shown through the filter, its level [N m] and the decision's reason;
+    ``false_alarms_per_hour`` over the fault-free telemetry; ``delay_s`` median and 95th
+    percentile of the detected faults [s].
     """
     faulty = [t for t in trials if t["kind"] == "faulty"]
     clean = [t for t in trials if t["kind"] == "fault-free"]
@@ -42,8 +44,12 @@ def study_report(study: FdiStudy, trials: list[dict]) -> dict:
             "median": None if not delays.size else float(np.median(delays)),
             "p95": None if not delays.size else float(np.percentile(delays, 95)),
         },
+        "not_isolated": [
+            {k: t[k] for k in ("trial", "joint", "mode", "detected_joint", "detected_kind", "coupled", "shown_loss_nm", "level_nm")}
+            for t in seen if not t["isolated"]
+        ],
         "not_detectable": [
-            {"trial": t["trial"], "joint": t["joint"], "mode": t["mode"], "loss_nm": t["loss_nm"], "level_nm": t["level_nm"]}
+            {k: t[k] for k in ("trial", "joint", "mode", "loss_nm", "shown_loss_nm", "level_nm", "not_detectable_reason")}
             for t in faulty if t["not_detectable"]
         ],
         "recovered_task_success": None,
@@ -71,8 +77,10 @@ def markdown_table(report: dict) -> str:
         f"| {fmt(report['false_alarms_per_hour'])} | {fmt(d['median'])} | {fmt(d['p95'])} "
         f"| {len(report['not_detectable'])} of {report['faulty_trials']} | not measured |",
         "",
-        "Rates over the faulty trials whose loss could be seen; a loss below its joint's level is not detectable "
-        "(listed in fdi.json with its loss and level).",
+        "Rates over the faulty trials whose loss could be seen; a joint whose total loss could not show above its "
+        "level is not detectable (listed in fdi.json with its loss, the loss shown, its level and the reason).",
+        f"Detectable faults not isolated to their joint alone: "
+        f"{[t['trial'] for t in report['not_isolated']] or 'none'}.",
         f"Faulty trials whose run stopped at its wall-time budget (judged on the samples they have): "
         f"{report['incomplete_trials'] or 'none'}.",
     ]

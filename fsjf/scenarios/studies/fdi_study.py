@@ -16,6 +16,13 @@ bit-identical for any number of workers.  The levels of each trial come from thr
 noise draws through that trial's observer (:func:`fsjf.diagnosis.thresholds.calibrate_thresholds`).
 A trial does not re-plan: whether the recovered task succeeds is not measured here (a
 re-plan per trial costs 20-60 s; ``fsjf run NAME --detect`` measures one).
+
+A faulty trial's record gives the failure drawn, the decision (the isolated joint, its kind,
+the delay, the isolation ratio, the coupled rows), the joint's level, and two measures of the
+true loss [N m]: ``loss_nm``, ``|tau_applied - tau_cmd|`` on the failed joint at the first
+sample after the failure, and ``shown_loss_nm``, the largest ``|r|`` that loss gives through
+the observer's filter over the watch (the applied torques: a lock's impulse is not in it).
+A joint the decision lists as not detectable carries its reason.
 """
 
 from __future__ import annotations
@@ -27,6 +34,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from fsjf.coupling.partition import Partition
+from fsjf.diagnosis.observer import filtered
 from fsjf.diagnosis.report import diagnose
 from fsjf.diagnosis.telemetry import sample_telemetry
 from fsjf.errors import InvalidArgumentError
@@ -176,7 +184,9 @@ def run_trial(task: tuple) -> dict:
         rtol=1e-10, atol=1e-10, max_wall_s=TRIAL_WALL_S,
     )  # fmt: skip
     row = robot.v_index(joint)
-    loss = float(np.abs(after.tau[1, row] - after.tau_cmd[1, row])) if after.t.size > 1 else 0.0
+    lost = after.tau[:, row] - after.tau_cmd[:, row]
+    loss = float(np.abs(lost[1])) if after.t.size > 1 else 0.0
+    shown = float(np.abs(filtered(after.t, lost, study.gain_per_s)).max())
     record = [
         np.concatenate([a[:i_f], b])
         for a, b in zip(ff, (after.t, after.q, after.v, after.tau_cmd), strict=True)
@@ -186,13 +196,16 @@ def run_trial(task: tuple) -> dict:
     quiet = {u.joint: u for u in report.not_detectable}
     return {
         "kind": kind, "trial": index, "joint": joint, "mode": mode, "t_fail_s": t_f, "loss_nm": loss,
-        "completed": after.status == 0, "detected": first is not None,
+        "shown_loss_nm": shown, "completed": after.status == 0, "detected": first is not None,
         "isolated": first is not None and first.joint == joint and len({f.joint for f in report.faults}) == 1,
         "typed": first is not None and first.kind == FAILURE_KINDS[mode],
         "detected_joint": None if first is None else first.joint, "detected_kind": None if first is None else first.kind,
+        "isolation_ratio": None if first is None else first.isolation_ratio,
+        "coupled": [c.joint for c in report.coupled],
         "delay_s": None if first is None else first.detected_s - t_f,
         "level_nm": float(report.thresholds.levels[row]),
-        "not_detectable": joint in quiet, "wall_s": time.perf_counter() - start,
+        "not_detectable": joint in quiet, "not_detectable_reason": quiet[joint].reason if joint in quiet else None,
+        "wall_s": time.perf_counter() - start,
     }  # fmt: skip
 
 

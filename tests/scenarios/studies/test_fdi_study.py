@@ -60,3 +60,34 @@ def test_bad_settings_are_refused():
         FdiStudy(earliest_s=5.0, latest_s=4.0)
     with pytest.raises(InvalidArgumentError, match="mass_uncertainty"):
         FdiStudy(mass_uncertainty=1.0)
+
+
+def _faulty(trial, **kw):
+    out = {
+        "kind": "faulty", "trial": trial, "joint": 2, "mode": "locked", "t_fail_s": 5.0, "loss_nm": 200.0,
+        "shown_loss_nm": 190.0, "completed": True, "detected": True, "isolated": True, "typed": True,
+        "detected_joint": 2, "detected_kind": "locked", "isolation_ratio": 14.0, "coupled": [1], "delay_s": 0.05,
+        "level_nm": 20.0, "not_detectable": False, "not_detectable_reason": None, "wall_s": 1.0,
+    }  # fmt: skip
+    return out | kw
+
+
+def test_the_report_lists_wrong_isolations_and_the_losses_not_detectable_with_their_reason():
+    """Rates are over the detectable faults; a wrong isolation is listed (the must-show wants none),
+    and a loss below its level is listed as not detectable with the decision's reason, not as a
+    missed isolation."""
+    reason = "a total loss of its command ... would show at most 0.05 N m ..."
+    trials = [
+        _faulty(0),
+        _faulty(1, isolated=False, detected_joint=1, detected_kind="unexplained", typed=False),
+        _faulty(2, joint=7, mode="free", loss_nm=1e-4, shown_loss_nm=1e-4, level_nm=0.13, detected=False,
+                isolated=False, typed=False, detected_joint=None, detected_kind=None, delay_s=None,
+                not_detectable=True, not_detectable_reason=reason),
+        {"kind": "fault-free", "trial": 0, "alarms": [], "hours": 0.01, "wall_s": 1.0},
+    ]  # fmt: skip
+    report = study_report(STUDY, trials)
+    assert report["detectable"] == 2 and report["detection_rate"] == 1.0 and report["isolation_rate"] == 0.5
+    assert [(t["trial"], t["detected_joint"]) for t in report["not_isolated"]] == [(1, 1)]
+    (quiet,) = report["not_detectable"]
+    assert (quiet["trial"], quiet["not_detectable_reason"]) == (2, reason)
+    assert "not isolated to their joint alone: [1]" in markdown_table(report)
