@@ -54,10 +54,14 @@ Confidence, in [0, 1], the product of three factors, each in [0, 1]:
 - data: ``min(1, window length / window_s)``.
 
 A joint with no crossing is ``not detectable yet`` when even a total loss of its command could
-not have crossed its level: the observer's filter of ``|tau_cmd|`` from the record's start
-(the largest ``|r|`` that a loss of all of it, from any start, can give: ``shown_nm``) does
-not stay above the level for a persistence window within the record's last ``window_s``.
-Silence then says nothing about that joint.  The filter matters: a command that grows past
+not surely have crossed its level: ``(1 - model_error)`` times the observer's filter of
+``|tau_cmd|`` from the record's start (``shown_nm``) does not stay above the level for a
+persistence window within the record's last ``window_s``.  The filter of ``|tau_cmd|`` is the
+largest ``|r|`` that a loss of all of it, from any start, can give in the observer's model.
+With the model off the plant's by a relative ``model_error`` (the mass uncertainty), a loss
+``d`` on row k shows as ``(M_obs M_plant^-1)_kk d``, which that error moves by about
+``model_error``: a loss is sure to show only as ``1 - model_error`` of it.  Silence then says
+nothing about that joint.  The filter matters: a command that grows past
 the level only in the last tenths of a second (the unaware controller pushing a joint that
 drifts) does not yet show, and the joint is not judged healthy on it.  Otherwise it is
 healthy.
@@ -223,19 +227,20 @@ def isolate(residual: MomentumResidual, levels: np.ndarray, onset_s: float, dete
     return joints[int(order[0])], joints[int(order[1])], ratio
 
 
-def _undetectable(joint, t, tau, gain, level, persistence_s, window_s) -> Undetectable | None:
+def _undetectable(joint, t, tau, gain, level, persistence_s, window_s, model_error) -> Undetectable | None:
     """The :class:`Undetectable` of a joint with no crossing, or None when a total loss of its
     command would have shown (module docstring)."""
     recent = t >= t[-1] - window_s
-    shown = filtered(t, np.abs(tau), gain)[recent]
+    shown = (1.0 - model_error) * filtered(t, np.abs(tau), gain)[recent]
     if first_persistent(t[recent], shown > level, persistence_s) is not None:
         return None
     commanded = float(np.abs(tau[recent]).max())
     peak = float(shown.max())
+    model = f" with the model off by {model_error:g}" if model_error else ""
     reason = (
         f"a total loss of its command (at most {commanded:.3g} N m over the last {window_s:g} s) would "
-        f"show at most {peak:.3g} N m through the observer's filter, not above its level {level:.3g} N m "
-        "for a persistence window"
+        f"surely show only {peak:.3g} N m through the observer's filter{model}, not above its level "
+        f"{level:.3g} N m for a persistence window"
     )
     return Undetectable(joint, commanded, peak, level, reason)
 
@@ -279,6 +284,7 @@ def decide(
     window_s: float = 0.5,
     locked_rate_deg_s: float = 0.05,
     free_tolerance: float = 0.1,
+    model_error: float = 0.0,
 ) -> Decisions:
     """Decisions for every arm joint (module docstring: the rules).
 
@@ -291,6 +297,9 @@ def decide(
             detectability check [s] (> 0).
         locked_rate_deg_s: rms joint rate below which a joint is taken as locked [deg/s].
         free_tolerance: how far from 1 a lost fraction may be and still be free-swinging.
+        model_error: relative bound of the observer model's error (the mass uncertainty), in
+            [0, 1): a loss is sure to show on its row as ``1 - model_error`` of it only
+            (detectability check, module docstring).
 
     Returns:
         :class:`Decisions` ``(faults, not_detectable, healthy, coupled)``: the isolated fault
@@ -307,6 +316,7 @@ def decide(
         or not settle >= 0.0
         or not locked_rate_deg_s > 0.0
         or not 0.0 < free_tolerance < 1.0
+        or not 0.0 <= model_error < 1.0
     ):
         raise InvalidArgumentError(
             "decide options",
@@ -315,8 +325,9 @@ def decide(
                 "window_s": window_s,
                 "locked_rate_deg_s": locked_rate_deg_s,
                 "free_tolerance": free_tolerance,
+                "model_error": model_error,
             },
-            "settle >= 0, window_s > 0, locked_rate_deg_s > 0, 0 < free_tolerance < 1",
+            "settle >= 0, window_s > 0, locked_rate_deg_s > 0, 0 < free_tolerance < 1, 0 <= model_error < 1",
         )
     levels = thresholds.levels
     crossing = {c.row: c for c in persistent_crossings(residual, thresholds) if c.row >= 6}
@@ -335,7 +346,7 @@ def decide(
                 peak = float(np.abs(residual.r[:, row]).max() / level)
                 coupled.append(Coupled(joint, crossing[row].onset_s, peak))
                 continue
-            nd = _undetectable(joint, t, tau, gain, level, thresholds.persistence_s, window_s)
+            nd = _undetectable(joint, t, tau, gain, level, thresholds.persistence_s, window_s, model_error)
             if nd is None:
                 healthy.append(joint)
             else:

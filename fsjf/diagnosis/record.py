@@ -117,7 +117,7 @@ def diagnose_record(
         observer = perturb_robot(robot, uncertainty, np.random.default_rng(settings.seed))
     return diagnose(
         observer, observed, twins, gain=settings.gain_per_s, factor=settings.factor,
-        floor=settings.floor_nm, persistence_s=settings.persistence_s,
+        floor=settings.floor_nm, persistence_s=settings.persistence_s, model_error=settings.mass_uncertainty,
     )  # fmt: skip
 
 

@@ -93,8 +93,8 @@ def diagnose(
             them with ``factor``, ``floor`` [N m] and ``persistence_s`` [s]) or ready
             :class:`ResidualThresholds`.
         gain: observer gain K_O [1/s], scalar or (nv,).
-        decide_options: ``settle``, ``window_s``, ``locked_rate_deg_s``, ``free_tolerance``
-            of :func:`~fsjf.diagnosis.decision.decide`.
+        decide_options: ``settle``, ``window_s``, ``locked_rate_deg_s``, ``free_tolerance``,
+            ``model_error`` of :func:`~fsjf.diagnosis.decision.decide`.
 
     Returns:
         A :class:`DiagnosisReport`.

@@ -181,21 +181,25 @@ def test_isolate_ranks_rows_in_units_of_their_levels():
     assert (joint, runner_up) == (3, 2) and ratio == pytest.approx(2.0)
 
 
-@pytest.mark.parametrize(("last_s", "detectable"), [(0.08, False), (0.5, True)])
-def test_a_command_rising_past_the_level_at_the_end_is_not_detectable_yet(last_s, detectable):
+@pytest.mark.parametrize(
+    ("last_s", "model_error", "detectable"), [(0.08, 0.0, False), (0.5, 0.0, True), (0.5, 0.3, False)]
+)
+def test_a_command_rising_past_the_level_at_the_end_is_not_detectable_yet(last_s, model_error, detectable):
     """Joint 3 is commanded 1.5 N m (level 1 N m) over the last ``last_s`` only, and no row
     crosses.  Over 0.08 s a total loss of it shows at most 1.5 (1 - e^(-5 x 0.08)) = 0.49 N m
     through the filter: not detectable yet, with that number (the raw command above the level
     would have called the joint healthy).  Over 0.5 s it shows up to 1.38 N m, above the level
-    for 0.28 s: silence then means healthy."""
+    for 0.28 s: silence then means healthy; unless the observer's model may be 30 % off, when
+    only 0.7 x 1.38 = 0.97 N m of it is sure to show."""
     tau = np.zeros((T.size, 3))
     tau[T >= T[-1] - last_s - 1e-9, 2] = 1.5
-    faults, quiet, healthy, coupled = decide(*_synthetic(np.zeros((T.size, 3)), tau, np.zeros((T.size, 3))))
+    zero = np.zeros((T.size, 3))
+    faults, quiet, healthy, coupled = decide(*_synthetic(zero, tau, zero), model_error=model_error)
     assert faults == () and coupled == ()
     nd = {u.joint: u for u in quiet}
     assert (3 in healthy) is detectable and (3 in nd) is not detectable
     if not detectable:
-        assert nd[3].commanded_torque_nm == 1.5 and nd[3].shown_nm == pytest.approx(
-            1.5 * (1.0 - np.exp(-GAIN * last_s)), rel=0.15
-        )
-        assert nd[3].shown_nm < nd[3].level_nm == 1.0 and "0.49" in nd[3].reason
+        bound = (1.0 - model_error) * 1.5 * (1.0 - np.exp(-GAIN * last_s))
+        assert nd[3].commanded_torque_nm == 1.5 and nd[3].shown_nm == pytest.approx(bound, rel=0.15)
+        assert nd[3].shown_nm < nd[3].level_nm == 1.0 and f"{nd[3].shown_nm:.3g}" in nd[3].reason
+        assert ("model off by 0.3" in nd[3].reason) is (model_error > 0.0)

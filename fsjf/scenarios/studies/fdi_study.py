@@ -161,6 +161,7 @@ def run_trial(task: tuple) -> dict:
         "factor": study.factor,
         "floor": study.floor_nm,
         "persistence_s": study.persistence_s,
+        "model_error": study.mass_uncertainty,
     }
     if kind == "fault-free":
         report = diagnose(observer, _telemetry(study, *ff, noise_seed), calibration, **rule)
