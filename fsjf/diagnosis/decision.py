@@ -14,9 +14,9 @@ window* ``[t_o, t_d]``, leaves the misfit ``sum_i sum_(j != k) z_ij^2``; the joi
 smallest misfit is the one of the largest ``S_k = sum_i z_ik^2``, and it is isolated.  This is
 not the first row to cross: with the observer's model off the plant's, ``r ~ M_obs M_plant^-1
 d`` filtered, so a loss on k leaks into other rows, in proportion to it.  A lock makes this
-plain: the brake's impulse jumps every row in the same sample (a large one on k, tens of times
-its level; a few per cent of it on the neighbours, which is a few levels on a row with a low
-level), so the first crossings tie, and a tie broken by joint number names joint 1.  The window is
+plain: the brake's impulse jumps every row in the same sample (tens of levels on k, one to a
+few levels on rows whose levels are low), so the first crossings tie, and a tie broken by
+joint number names joint 1.  The window is
 the persistence window of the detection, so the in-loop decision at ``t_d`` (the telemetry up
 to ``t_d`` only) isolates the same joint.  ``isolation_ratio`` is ``sqrt(S_k / S_next)``
 against the runner-up.
