@@ -121,9 +121,11 @@ def format_report(r: dict) -> str:
     if not r["faults"]:
         lines.append("no fault detected")
     for u in r["not_detectable"]:
+        lines.append(f"joint {u['joint']}: not detectable yet ({u['reason']})")
+    for c in r.get("coupled", []):
         lines.append(
-            f"joint {u['joint']}: not detectable yet (commanded at most {u['commanded_torque_nm']:.3g} N m "
-            f"at the end, its level {u['level_nm']:.3g} N m: even a total loss would not show)"
+            f"joint {c['joint']}: crossed its level from {c['onset_s']:.3f} s (at most {c['peak_ratio']:.3g} "
+            "times it), coupled to the isolated fault through the model error, not a fault of its own"
         )
     if r["base_alarms"]:
         lines.append(f"base rows above their level (a model error or an external wrench): {r['base_alarms']}")

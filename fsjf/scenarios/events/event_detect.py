@@ -129,7 +129,7 @@ def detected_recovery(
         uncertainty = PlantUncertainty.relative(settings["mass_uncertainty"])
         observer_robot = perturb_robot(robot, uncertainty, np.random.default_rng(seed))
     options = {"gain": settings["gain_per_s"], "factor": settings["factor"], "floor": settings["floor_nm"],
-               "persistence_s": settings["persistence_s"]}  # fmt: skip
+               "persistence_s": settings["persistence_s"], "model_error": settings["mass_uncertainty"]}  # fmt: skip
     telemetry = _telemetry(undetected, settings, seed)
     whole = diagnose(observer_robot, telemetry, calibration, **options)
     first_event = min((e.t_s for e in undetected.events if e.t_s > 0.0), default=None)
@@ -201,7 +201,7 @@ def detected_recovery(
 
 def _decide_only(options: dict) -> dict:
     """The options of :func:`~fsjf.diagnosis.report.diagnose` once the levels are set."""
-    return {"gain": options["gain"]}
+    return {"gain": options["gain"], "model_error": options["model_error"]}
 
 
 __all__ = ["DetectedRun", "detected_recovery"]
