@@ -26,7 +26,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-import scipy.linalg
 
 from fsjf.coupling.partition import Partition
 from fsjf.diagnosis.telemetry import sample_telemetry
@@ -225,14 +224,15 @@ def whitened(robot: Robot, qs, y, noise_std_v=None) -> np.ndarray:
     qs = np.asarray(qs, dtype=float)
     y = np.asarray(y, dtype=float)
     std = np.ones(robot.nv) if noise_std_v is None else np.asarray(noise_std_v, dtype=float)
-    out = np.empty_like(y)
     data = robot.model.createData()
+    h = np.empty((len(qs), 6, robot.nv))
     for k, q in enumerate(qs):
-        pin.crba(robot.model, data, q)
-        h = np.triu(data.M)[:6] + np.triu(data.M, 1).T[:6]
-        low = np.linalg.cholesky((h * std**2) @ h.T)
-        out[6 * k : 6 * k + 6] = scipy.linalg.solve_triangular(low, y[6 * k : 6 * k + 6], lower=True)
-    return out
+        pin.crba(robot.model, data, q)  # the upper triangle; the base rows are M[:6] = triu rows
+        h[k] = np.triu(data.M)[:6]
+    h[:, :, :6] += np.transpose(np.triu(h[:, :, :6], 1), (0, 2, 1))  # the base block's lower part
+    low = np.linalg.cholesky(np.einsum("kij,j,klj->kil", h, std**2, h))
+    blocks = y.reshape(len(qs), 6, -1)
+    return np.linalg.solve(low, blocks).reshape(y.shape)
 
 
 def regressor_condition(model, qs, vs, columns) -> float:
