@@ -12,22 +12,30 @@ On pd-regulate's arm (SSRMS, joint 1 free-swinging) on the paper's light base (1
    and base rates [rad/s, m/s] (seeded), and the payload's mass, centroid and inertia about
    its centroid are compared with the truth.
 
-Prints a table per noise level and the worst errors.
+Prints a table per noise level, the worst errors and the median time of an identification
+(telemetry, filter, regressor, whitening and fit; not the excitation run) with BLAS on one
+thread, as a trial of a study runs it.
 """
 
 from __future__ import annotations
 
-import argparse
-import time
+import os
 
-import numpy as np
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from fsjf.coupling.partition import Partition
-from fsjf.identify.regressor import body_columns, payload_body
-from fsjf.robot.perturbation import PlantUncertainty, payload_inertia, perturb_robot
-from fsjf.scenarios import load_scenario
-from fsjf.scenarios.runner import initial_configuration, scenario_robot
-from fsjf.scenarios.studies.identification import (
+import argparse  # noqa: E402
+import statistics  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from fsjf.coupling.partition import Partition  # noqa: E402
+from fsjf.identify.regressor import body_columns, payload_body  # noqa: E402
+from fsjf.robot.perturbation import PlantUncertainty, payload_inertia, perturb_robot  # noqa: E402
+from fsjf.scenarios import load_scenario  # noqa: E402
+from fsjf.scenarios.runner import initial_configuration, scenario_robot  # noqa: E402
+from fsjf.scenarios.studies.identification import (  # noqa: E402
     ExcitationSettings,
     IdentificationSettings,
     design_excitation,
@@ -108,7 +116,8 @@ def main() -> None:
         worst = np.array([[r[1], r[3], r[4]] for r in table])
         print(
             f"worst: mass {100 * np.nanmax(worst[:, 0]):.3g} %, centroid {1e3 * np.nanmax(worst[:, 1]):.3g} mm, "
-            f"inertia {100 * np.nanmax(worst[:, 2]):.3g} %"
+            f"inertia {100 * np.nanmax(worst[:, 2]):.3g} %; identification median "
+            f"{statistics.median(r[6] for r in table):.3f} s (the first includes imports)"
         )
 
 
