@@ -103,6 +103,11 @@ def _finite(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
+def _std(est, k: int) -> float | None:
+    """The standard deviation of parameter ``k`` where the estimate has one (least squares)."""
+    return _finite(est.std[k]) if hasattr(est, "std") else None
+
+
 def report_dict(found, robot, truth=None) -> dict:
     """JSON-ready report of a :class:`~fsjf.scenarios.studies.identification.RunIdentification`
     against the nominal ``robot``; ``truth`` (P,) the plant's parameters, when known, adds the
@@ -119,9 +124,7 @@ def report_dict(found, robot, truth=None) -> dict:
         "analysed": len(ident.columns),
         "condition_number": _finite(est.condition),
         "not_identifiable": list(ident.dependent),
-        "estimate": {
-            est.names[k]: {"value": float(est.estimate[k]), "std": _finite(est.std[k])} for k in unknown
-        },
+        "estimate": {est.names[k]: {"value": float(est.estimate[k]), "std": _std(est, k)} for k in unknown},
         "payload": None,
         "errors": None,
     }
@@ -134,7 +137,7 @@ def report_dict(found, robot, truth=None) -> dict:
             "inertia_kg_m2": None if p.inertia_kg_m2 is None else p.inertia_kg_m2.tolist(),
             "consistent": bool(p.consistent),
         }
-    if truth is not None:
+    if truth is not None and hasattr(est, "error_against"):
         truth = np.asarray(truth, dtype=float)
         errors = est.error_against(truth)
         out["errors"] = {

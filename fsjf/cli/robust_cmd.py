@@ -64,6 +64,16 @@ def build_parser(parser: argparse.ArgumentParser) -> None:
         metavar="B",
         help="bound of the band-limited joint torques and base moment [N m] and base force [N] (default 0)",
     )
+    parser.add_argument(
+        "--identify", action="store_true",
+        help="also run each controller on the model identified from an excitation of the trial's plant "
+        "(pd+id, smc+id: same plants and seeds)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--identify-noise", default="0", metavar="S",
+        help="with --identify: telemetry noise std on joint angles [rad] and on joint and base rates "
+        "[rad/s, m/s] (default 0)",
+    )  # fmt: skip
     parser.add_argument("--trials", default="100", metavar="N", help="plants per controller (default 100)")
     parser.add_argument("--seed", default="0", metavar="S", help="seed, >= 0 (default 0)")
     parser.add_argument("--jobs", default=None, metavar="J", help="worker processes (default: every core)")
@@ -109,6 +119,8 @@ def study_from_args(args: argparse.Namespace) -> RobustStudy:
         robot_path=args.robot,
         ee_frame=args.ee_frame,
         base=base_override(args) or None,
+        identify=bool(args.identify),
+        identify_noise_rad=_number("--identify-noise", args.identify_noise),
     )
 
 

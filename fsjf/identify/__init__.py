@@ -7,7 +7,10 @@
   regressor identifies: rank, base parameters, named null space, condition number;
 - :mod:`~fsjf.identify.physical`: one body's pseudo-inertia, physical consistency, frame changes;
 - :mod:`~fsjf.identify.estimate`: the physically consistent estimate of unknown bodies (a
-  payload) from zero-momentum samples, with its covariance, and the payload in the ee frame.
+  payload) from zero-momentum samples, with its covariance, and the payload in the ee frame;
+- :mod:`~fsjf.identify.combinations`: every identifiable combination at once (all bodies
+  uncertain), by a truncated least-squares step from the nominal model;
+- :mod:`~fsjf.identify.excitation`: the excitation motion of the active joints and its tracker.
 
 Fed only by arrays and a robot model.
 """
@@ -37,6 +40,7 @@ _LAZY = exports_by_module(
             "typical_scale",
         ),
         "fsjf.identify.physical": ("is_consistent", "pseudo_inertia"),
+        "fsjf.identify.combinations": ("COMBINATIONS_RCOND", "CombinationEstimate", "estimate_combinations"),
         "fsjf.identify.estimate": (
             "BodyError",
             "EstimateErrors",

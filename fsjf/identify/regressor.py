@@ -136,17 +136,24 @@ def check_parameter_vector(model_or_robot, pi, name: str = "pi") -> np.ndarray:
     return as_finite_array(name, pi, (10 * (model.njoints - 1),))
 
 
-def with_parameters(robot: Robot, pi) -> Robot:
+def with_parameters(robot: Robot, pi, *, physical: bool = True) -> Robot:
     """A copy of ``robot`` whose bodies have the parameters ``pi`` (P,) (module docstring).
 
     The copy has its own model and data; ``robot`` is not changed.  ``base_mass_kg`` and
     ``base_inertia_kg_m2`` become the new base body's (as :func:`fsjf.robot.perturbation.perturb_robot`
     does) when the base's parameters change.  ``robot.recipe`` still describes the nominal robot.
 
+    ``physical=False`` takes each body as ``pin.Inertia.FromDynamicParameters`` gives it, unchecked:
+    for an estimate of the identifiable combinations only (:mod:`fsjf.scenarios.studies.identification`'s
+    ``"all"``), whose split among the bodies is one of many.  The mass matrix of such a model is
+    the plant's wherever the combinations are right (the momentum's null directions leave no
+    trace in the joint torques), but a body may be unphysical on its own, so use it for M(q) and
+    the bias forces (crba, rnea), not for the articulated-body algorithm.
+
     Raises:
         ShapeError, NonFiniteError: ``pi`` is not a finite (P,) array.
-        InvalidMassError, InvalidInertiaError: a body is not physical (mass <= 0, or an inertia
-            about its centroid that is not SPD or breaks the triangle inequality), naming it.
+        InvalidMassError, InvalidInertiaError: with ``physical``, a body is not physical (mass <= 0,
+            or an inertia about its centroid that is not SPD or breaks the triangle inequality), naming it.
     """
     model, robot = _split(robot)
     if robot is None:
@@ -155,6 +162,9 @@ def with_parameters(robot: Robot, pi) -> Robot:
     new = pin.Model(model)
     for b, label in enumerate(body_labels(robot), start=1):
         p = pi[10 * (b - 1) : 10 * b]
+        if not physical:
+            new.inertias[b] = pin.Inertia.FromDynamicParameters(p)
+            continue
         mass = check_mass(f"{label} mass", p[0])
         lever = p[1:4] / mass
         inertia = inertia_matrix(p) - mass * cross_square(lever)

@@ -301,8 +301,9 @@ class IdentificationSettings:
         unknown: ``"payload"``: the body that carries the ee (link and payload together) is
             unknown, every other body is the nominal one; ``"all"``: every parameter but the
             base's mass (which fixes the scale of the homogeneous equations ``Y pi = 0``) is
-            unknown, and the identifiable combinations are estimated (the others, which leave
-            no trace in the momentum, keep their nominal values).
+            unknown, and the identifiable combinations are estimated by the truncated step of
+            :mod:`fsjf.identify.combinations` (the others, which leave no trace in the momentum
+            nor in the joint torques, keep their nominal values).
         rate_hz: telemetry rate [Hz].
         angle_noise_rad, rate_noise_rad_s: noise standard deviations on the joint angles
             [rad] and on the joint and base rates [rad/s and m/s].
@@ -343,7 +344,8 @@ class RunIdentification:
     """What :func:`identify_run` found.
 
     Attributes:
-        estimate: the :class:`~fsjf.identify.estimate.ParameterEstimate`.
+        estimate: the :class:`~fsjf.identify.estimate.ParameterEstimate` (``"payload"``) or
+            :class:`~fsjf.identify.combinations.CombinationEstimate` (``"all"``).
         identifiability: the :class:`~fsjf.identify.base_parameters.Identifiability` of the
             unknown columns on these samples (its ``dependent`` ones: not identifiable on their
             own, kept at their nominal values for ``"all"``).
@@ -365,12 +367,14 @@ def identify_run(
     """Identify ``settings.unknown`` from the excitation ``run`` (from rest, momentum zero) of the
     plant, with ``robot`` the NOMINAL model: telemetry (:func:`momentum_samples`), the low-pass
     filter when noisy (:func:`smoothed`), the regressor (:func:`~fsjf.identify.regressor.stacked_regressor`),
-    rows whitened (:func:`whitened`), then :func:`~fsjf.identify.estimate.estimate_parameters`.
+    rows whitened (:func:`whitened`), then :func:`~fsjf.identify.estimate.estimate_parameters`
+    (``"payload"``) or :func:`~fsjf.identify.combinations.estimate_combinations` (``"all"``).
 
     Raises InvalidArgumentError for bad settings or samples that do not identify the unknown
     parameters (the error names them).
     """
     from fsjf.identify.base_parameters import identifiable_parameters
+    from fsjf.identify.combinations import estimate_combinations
     from fsjf.identify.estimate import estimate_parameters, payload_from_estimate
     from fsjf.identify.regressor import body_columns, parameter_vector, payload_body
 
@@ -397,7 +401,7 @@ def identify_run(
         estimate = estimate_parameters(robot, y, known, bodies=[payload_body(robot)])
         payload = payload_from_estimate(robot, estimate)
     else:
-        estimate = estimate_parameters(robot, y, known, columns=ident.independent_columns)
+        estimate = estimate_combinations(robot, y, known, columns)
         payload = None
     return RunIdentification(estimate, ident, payload, int(t.size), settings)
 

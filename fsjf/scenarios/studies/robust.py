@@ -52,6 +52,11 @@ from fsjf.robot.perturbation import PlantUncertainty, perturb_robot
 from fsjf.scenarios.joint_inputs import initial_configuration, passive_targets_si
 from fsjf.scenarios.runner import SAMPLES_PER_S, SIM_TOL, scenario_robot
 from fsjf.scenarios.spec import Scenario
+from fsjf.scenarios.studies.robust_identify import (
+    IDENTIFIED,
+    design_study_excitation,
+    identified_trial_physics,
+)
 from fsjf.scenarios.studies.robust_task import (
     TASK_CONTROLLERS,
     build_task_controller,
@@ -130,6 +135,8 @@ class RobustStudy:
     robot_path: str | None = None
     ee_frame: str | None = None
     base: dict | None = None
+    identify: bool = False
+    identify_noise_rad: float = 0.0
 
     def __post_init__(self) -> None:
         if isinstance(self.trials, bool) or not isinstance(self.trials, (int, np.integer)) or self.trials < 1:
@@ -149,6 +156,24 @@ class RobustStudy:
                 f"scenario {self.scenario.name}: kind {kind!r}; controller {', '.join(wrong) or '-'} "
                 f"needs kind = {'pd' if kind == 'plan' else 'plan'} (for kind = {kind!r}: {allowed})"
             )
+        if self.identify and kind != "pd":
+            raise ScenarioError(
+                f"scenario {self.scenario.name}: kind {kind!r}; identify runs the passive-joint controllers "
+                "(kind = 'pd') on an identified model"
+            )
+        noise = self.identify_noise_rad
+        if (
+            isinstance(noise, bool)
+            or not isinstance(noise, (int, float))
+            or not (math.isfinite(noise) and noise >= 0)
+        ):
+            raise InvalidArgumentError("identify_noise_rad", noise, "a noise std >= 0 (rad, rad/s, m/s)")
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        """The controllers run: ``controllers``, then with ``identify`` each one on the identified
+        model (``"pd+id"``, ``"smc+id"``; :mod:`fsjf.scenarios.studies.robust_identify`)."""
+        return self.controllers + (tuple(c + IDENTIFIED for c in self.controllers) if self.identify else ())
 
     def nominal(self):
         """(robot, partition, q0) of the nominal system (a fresh robot, own ``data``)."""
@@ -252,10 +277,13 @@ def build_controller(kind: str, robot, partition: Partition, scenario: Scenario,
     return PassiveSlidingMode(robot, partition, reference, null_space=null_space, **design)
 
 
-def closed_loop(plant, partition, q0, scenario: Scenario, controller, disturbance=None) -> SimulationResult:
-    """``controller`` closed loop on ``plant`` for the scenario's duration: the simulation of
-    ``fsjf run`` (same samples, tolerances and arguments), with the ``disturbance`` added and
-    :func:`joint_rate_guard` (which changes nothing until it stops a diverging trial)."""
+def closed_loop(
+    plant, partition, q0, scenario: Scenario, controller, disturbance=None, *, v0=None
+) -> SimulationResult:
+    """``controller`` closed loop on ``plant`` for the scenario's duration from ``(q0, v0)``
+    (default at rest): the simulation of ``fsjf run`` (same samples, tolerances and arguments),
+    with the ``disturbance`` added and :func:`joint_rate_guard` (which changes nothing until it
+    stops a diverging trial)."""
     duration = scenario.duration_s
     t_eval = np.linspace(0.0, duration, int(round(duration * SAMPLES_PER_S)) + 1)
     kwargs = {} if disturbance is None else {"disturbance": disturbance}
@@ -263,7 +291,7 @@ def closed_loop(plant, partition, q0, scenario: Scenario, controller, disturbanc
         plant,
         partition,
         q0,
-        np.zeros(plant.nv),
+        np.zeros(plant.nv) if v0 is None else v0,
         (0.0, duration),
         controller,
         t_eval=t_eval,
@@ -320,10 +348,17 @@ def trial_physics(study: RobustStudy, kind: str, trial: int, design: dict | None
 
 
 def run_trial(task: tuple) -> dict:
-    """One trial ``(study, controller, trial, design)``: draw the plant and disturbance, run, judge."""
-    study, kind, trial, design = task
+    """One trial ``(study, controller, trial, design, excitation)``: draw the plant and
+    disturbance, (excite and identify for a ``"+id"`` controller), run, judge."""
+    study, kind, trial, design, excitation = task
     start = time.perf_counter()
-    physics, plant, partition = trial_physics(study, kind, trial, design)
+    extra = {}
+    if kind.endswith(IDENTIFIED):
+        physics, plant, partition, extra = identified_trial_physics(
+            study, kind, trial, design, excitation, closed_loop=closed_loop, build=build_controller
+        )
+    else:
+        physics, plant, partition = trial_physics(study, kind, trial, design)
     metrics = trial_metrics(physics, plant, partition, study.scenario)
     if kind in TASK_CONTROLLERS:
         metrics.update(
@@ -336,6 +371,7 @@ def run_trial(task: tuple) -> dict:
         "trial": int(trial),
         "plant_mass_kg": plant.total_mass_kg(),
         **metrics,
+        **extra,
         "wall_s": time.perf_counter() - start,
     }
 
@@ -352,11 +388,22 @@ def run_study(study: RobustStudy, *, executor=None, jobs: int | None = 1, progre
         robot, partition, q0 = study.nominal()
         rng = np.random.default_rng(np.random.SeedSequence(study.seed, spawn_key=(2**32,)))
         design = task_smc_design(study, robot, partition, q0, rng, DESIGN_SAMPLES, BANDWIDTH)
-    tasks = [(study, kind, i, design) for kind in study.controllers for i in range(study.trials)]
+    excitation = None
+    if study.identify:
+        excitation, condition = design_study_excitation(study)
+    tasks = [(study, kind, i, design, excitation) for kind in study.kinds for i in range(study.trials)]
     with progress_bar(len(tasks), progress, "trials") as bar:
         bar.unit = "trial"
         results = run_tasks(tasks, run_trial, executor=executor, jobs=jobs, progress=lambda _: bar.update())
-    return {"design": design, "trials": results}
+    out = {"design": design, "trials": results}
+    if excitation is not None:
+        out["excitation"] = {
+            "duration_s": excitation.duration_s,
+            "harmonics": excitation.harmonics,
+            "joints": list(excitation.joints),
+            "condition_number": condition,
+        }
+    return out
 
 
 __all__ = [

@@ -66,6 +66,22 @@ def controller_summary(trials: list[dict], kind: str, nominal_bound: float | Non
         "chattering_Nm_per_s": _stats(t["chattering_Nm_per_s"] for t in rows),
         **(
             {
+                "excitation": {
+                    k: _stats(t["excitation"][k] for t in rows)
+                    for k in (
+                        "duration_s",
+                        "base_turn_deg",
+                        "base_displacement_m",
+                        "passive_excursion_deg",
+                        "peak_torque_Nm",
+                    )
+                }
+            }
+            if rows and "excitation" in rows[0]
+            else {}
+        ),
+        **(
+            {
                 "ee_final_error_m": _stats(t["ee_final_error_m"] for t in rows),
                 "ee_path_deviation_m": _stats(t["ee_path_deviation_m"] for t in rows),
                 "missed": {
@@ -124,8 +140,11 @@ def study_report(study: RobustStudy, result: dict) -> dict:
         "smc_design": design,
         "controllers": {
             kind: controller_summary(result["trials"], kind, bound if kind == "smc" else None)
-            for kind in study.controllers
+            for kind in study.kinds
         },
+        "identify": study.identify,
+        "identify_noise_rad": study.identify_noise_rad,
+        "excitation": result.get("excitation"),
         "trial_results": result["trials"],
     }
 

@@ -1,0 +1,129 @@
+"""Robust trials with identification first: excite, identify, then control with the estimate.
+
+``fsjf robust NAME --identify`` runs every passive-joint controller twice on the same plants
+and disturbances (a paired comparison): as designed on the nominal model (``pd``, ``smc``), and
+on the model identified from an excitation of that trial's plant (``pd+id``, ``smc+id``):
+
+1. the excitation (designed once per study on the nominal model, :func:`design_study_excitation`)
+   runs on the trial's plant from rest at q0, the failed joints free, under the trial's
+   disturbance (an external wrench biases the zero-momentum equations: it is the plant's);
+2. its telemetry is identified with every parameter but the base's mass unknown
+   (:func:`fsjf.scenarios.studies.identification.identify_run`, ``unknown="all"``): the base's
+   mass is told, as the spacecraft's mass is known from its propellant budget; it fixes the scale;
+3. the controller is built on the identified model (``with_parameters(..., physical=False)``:
+   it reproduces M(q), :mod:`fsjf.identify.combinations`), with the study's own design, and runs
+   the task from the state where the excitation ended, for the scenario's duration, with the
+   disturbance running on.
+
+The excitation's cost is reported per trial: its duration, the base's turn and displacement,
+and the passive joints' excursion.  The telemetry noise has its own seed stream, so results
+are bit-identical for any job count.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from fsjf.identify.regressor import parameter_vector, with_parameters
+from fsjf.robot.perturbation import perturb_robot
+from fsjf.scenarios.studies.identification import (
+    ExcitationSettings,
+    IdentificationSettings,
+    design_excitation,
+    identify_run,
+    run_excitation,
+)
+from fsjf.sim.disturbance import draw_disturbance
+
+#: The suffix of a controller run on the identified model.
+IDENTIFIED = "+id"
+#: The seed stream of a trial's telemetry noise: ``SeedSequence(seed, spawn_key=(trial, 2))``
+#: (the trial's plant and disturbance use the keys (trial, 0) and (trial, 1)).
+NOISE_STREAM = 2
+
+
+def base_kind(kind: str) -> str:
+    """``"smc+id"`` -> ``"smc"``; a plain kind unchanged."""
+    return kind[: -len(IDENTIFIED)] if kind.endswith(IDENTIFIED) else kind
+
+
+def design_study_excitation(study, settings: ExcitationSettings | None = None):
+    """(excitation, condition number) for ``study``'s nominal system, every column but the
+    base's mass unknown (:func:`~fsjf.scenarios.studies.identification.design_excitation`;
+    default :class:`~fsjf.scenarios.studies.identification.ExcitationSettings`)."""
+    settings = ExcitationSettings() if settings is None else settings
+    robot, partition, q0 = study.nominal()
+    columns = np.arange(1, parameter_vector(robot).size)
+    return design_excitation(robot, partition, q0, columns, settings)
+
+
+def _shifted(disturbance, offset_s: float):
+    """The disturbance ``offset_s`` later: the task starts where the excitation ended."""
+    if disturbance is None:
+        return None
+    return lambda t, q, v=None: disturbance(t + offset_s, q, v)
+
+
+def identified_trial_physics(study, kind: str, trial: int, design, excitation, *, closed_loop, build):
+    """(physics, plant, partition, extra) of trial ``trial`` of ``kind`` (``"pd+id"`` ...): the
+    module docstring's three steps; ``closed_loop`` and ``build`` are the study's
+    (:func:`fsjf.scenarios.studies.robust.closed_loop`, :func:`~fsjf.scenarios.studies.robust.build_controller`).
+    ``extra`` holds the excitation's cost and the identification's numbers, JSON-ready."""
+    robot, partition, q0 = study.nominal()
+    plant_rng, disturbance_rng = study.trial_rngs(trial)
+    plant = perturb_robot(robot, study.uncertainty, plant_rng)
+    disturbance = None
+    if not study.disturbance.is_zero:
+        disturbance = draw_disturbance(plant, study.disturbance, disturbance_rng)
+    start = time.perf_counter()
+    excited = run_excitation(plant, partition, q0, excitation, robot, disturbance=disturbance)
+    noise_seed = int(
+        np.random.SeedSequence(study.seed, spawn_key=(int(trial), NOISE_STREAM)).generate_state(1)[0]
+    )
+    noise = study.identify_noise_rad
+    settings = IdentificationSettings(
+        unknown="all",
+        angle_noise_rad=noise,
+        rate_noise_rad_s=noise,
+        seed=noise_seed,
+        base_mass_kg=float(plant.model.inertias[1].mass),
+    )
+    found = identify_run(robot, excited, settings)
+    model = with_parameters(robot, found.estimate.estimate, physical=False)
+    identify_s = time.perf_counter() - start
+    controller = build(base_kind(kind), model, partition, study.scenario, design)
+    physics = closed_loop(
+        plant, partition, excited.q[-1], study.scenario, controller, _shifted(disturbance, excitation.duration_s),
+        v0=excited.v[-1],
+    )  # fmt: skip
+    base_turn = pin.log3(
+        pin.Quaternion(*excited.q[0, 3:7]).toRotationMatrix().T
+        @ pin.Quaternion(*excited.q[-1, 3:7]).toRotationMatrix()
+    )
+    passive = [robot.q_index(j) for j in partition.passive]
+    extra = {
+        "excitation": {
+            "completed": bool(excited.success),
+            "duration_s": excitation.duration_s,
+            "base_turn_deg": math.degrees(float(np.linalg.norm(base_turn))),
+            "base_displacement_m": float(np.linalg.norm(excited.q[-1, :3] - excited.q[0, :3])),
+            "passive_excursion_deg": float(np.degrees(np.ptp(excited.q[:, passive], axis=0)).max())
+            if passive
+            else 0.0,
+            "peak_torque_Nm": float(np.abs(excited.tau[:, partition.active_indices]).max()),
+        },
+        "identification": {
+            "rank": int(found.estimate.rank),
+            "residual_norm": found.estimate.residual_norm,
+            "prior_residual_norm": found.estimate.prior_residual_norm,
+            "excite_and_identify_wall_s": identify_s,
+        },
+    }
+    return physics, plant, partition, extra
+
+
+__all__ = ["IDENTIFIED", "base_kind", "design_study_excitation", "identified_trial_physics"]
