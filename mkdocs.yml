@@ -60,6 +60,7 @@ nav:
       - Other arms: robots.md
       - The viewer: viewer.md
       - Fault detection: diagnosis.md
+      - Identification: identification.md
   - Results:
       - results/index.md
       - Reproduction of the paper: results/reproduction.md
@@ -74,6 +75,7 @@ nav:
       - Global indices: api/analysis.md
       - Simulation and results: api/simulation.md
       - Fault detection: api/diagnosis.md
+      - Identification: api/identify.md
       - Scenarios: api/scenarios.md
       - Viewer: api/viewer.md
       - Errors: api/errors.md

@@ -14,13 +14,13 @@ and no module of the package may import them (``from fsjf import X`` names a sub
 
 from __future__ import annotations
 
-import tomllib
 import ast
 import re
 import textwrap
 from pathlib import Path
 
 import pytest
+import tomllib
 
 import fsjf
 

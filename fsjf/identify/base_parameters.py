@@ -132,6 +132,9 @@ def identifiable_parameters(
         scale: (P,) typical magnitudes of the parameters (default :func:`typical_scale`).
         rtol: rank tolerance relative to the largest ``|R_ii|`` (module docstring), in (0, 1).
 
+    Returns:
+        An :class:`Identifiability`: rank, independent and dependent columns, base parameters.
+
     Raises:
         ShapeError, NonFiniteError: a bad ``y``, ``columns`` or ``scale``.
         InvalidArgumentError: repeated or out-of-range ``columns``, ``scale`` <= 0, bad ``rtol``.

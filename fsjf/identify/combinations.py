@@ -15,12 +15,20 @@ parameters (with the known ones set) that fits the samples, in columns scaled by
     dpi = D argmin |x|  subject to  min |Y_u D x + Y pi_prior|      (truncated SVD of Y_u D)
 
 keeping the singular directions above ``rcond`` times the largest.  Directions the samples do
-not see stay nominal.  The truncation is the regularisation: measured on pd-regulate's arm on
-the light base with 20 % mass uncertainty and a 20 kg payload, noise-free 15 s excitation, the
-joint-space block of ``M^-1`` at the samples was off by 2.5 % with ``rcond = 1e-10`` and by
-1.1 % with ``1e-4`` (the nominal model: by a factor of 41, the payload on the wrist); with
-1e-5 rad/s noise (filtered) 13 % at ``1e-4``, and the smaller ``rcond`` let the noise through
-(errors above 100 %).  At 1e-4 rad/s noise no truncation gave a usable model (72 %).
+not see stay nominal.  The truncation is the regularisation.  Measured with
+``python scripts/identify_arm.py --plants 2`` (pd-regulate's arm on the light base, 20 % mass
+uncertainty on every body and a 20 kg payload, a 15 s excitation), the error of the joint block
+of ``M^-1`` over the run, against the nominal model's 3750-4140 % (the payload on the wrist):
+
+| telemetry noise | rcond 1e-10 | rcond 1e-6 | rcond 1e-4 |
+|---|---|---|---|
+| none | 2.5 %, 2.4 % | 2.5 %, 2.6 % | 1.1 %, 30 % |
+| 1e-5 (filtered) | > 1e13 % | > 3e4 % | 13 %, 135 % |
+| 1e-4 (filtered) | > 1e13 % | > 2e4 % | 137 %, 146 % |
+
+So the default, 1e-6, is for noise-free telemetry; with noise, this excitation does not
+identify the whole arm (with noise the scale direction shows in the data, rank 59, and the small
+singular directions carry the noise).
 
 The split among the bodies is one of many, so a body may be unphysical on its own (its mass
 negative, say) while ``M(q)`` is right: build the controller's model with
@@ -40,7 +48,7 @@ from fsjf.identify.regressor import body_numbers, check_parameter_vector, parame
 from fsjf.validation import as_finite_array
 
 #: Singular directions kept: above this fraction of the largest (module docstring).
-COMBINATIONS_RCOND = 1e-4
+COMBINATIONS_RCOND = 1e-6
 
 
 @dataclass(frozen=True)
@@ -93,6 +101,9 @@ def estimate_combinations(
         prior: (P,) the nominal parameters with the known ones set to their known values.
         unknown: (u,) indices of the free columns (not every one: the scale needs a known one).
         rcond: kept singular directions, relative to the largest, in (0, 1).
+
+    Returns:
+        A :class:`CombinationEstimate`: the (P,) estimate [kg, kg m, kg m^2] and the fit's numbers.
 
     Raises:
         InvalidArgumentError: every column free, no column free, ``rcond`` outside (0, 1), or

@@ -156,9 +156,22 @@ def _body_error(body: int, label: str, est: np.ndarray, truth: np.ndarray) -> Bo
 def estimate_parameters(
     model_or_robot, y, known, *, bodies=None, columns=None, scale=None, rtol: float = RANK_RTOL
 ) -> ParameterEstimate:
-    """Estimate the parameters of ``bodies`` (body numbers) or ``columns`` (indices into pi) from
-    ``y`` (6N, P), the others fixed at ``known`` (P,) (its unknown entries are ignored; NaN is
-    fine there).  Module docstring for the method.
+    """Estimate unknown parameters from zero-momentum samples, the others known.
+
+    Module docstring for the method.
+
+    Args:
+        model_or_robot: the nominal ``pin.Model`` or Robot (names, scales).
+        y: (6N, P) stacked momentum regressor.
+        known: (P,) the known parameters [kg, kg m, kg m^2]; its unknown entries are ignored
+            (NaN is fine there).
+        bodies: body numbers (0 = base, k = link k) whose 10 parameters are unknown; or
+        columns: indices into pi of the unknown parameters (one of the two).
+        scale: (P,) typical magnitudes of the parameters (default ``typical_scale``).
+        rtol: rank tolerance relative to the largest ``|R_ii|``.
+
+    Returns:
+        A :class:`ParameterEstimate`.
 
     Raises:
         InvalidArgumentError: neither or both of ``bodies`` / ``columns``; every parameter unknown
@@ -361,10 +374,19 @@ class PayloadEstimate:
 
 
 def payload_from_estimate(nominal, estimate: ParameterEstimate) -> PayloadEstimate:
-    """The payload of ``estimate`` (its body :func:`fsjf.identify.regressor.payload_body` estimated
-    whole) against the ``nominal`` Robot (without payload): difference of the body parameters,
-    moved from the joint frame to the ee frame (``frame.placement.actInv``, linear:
-    :func:`fsjf.identify.physical.change_frame_matrix`), covariance moved alike.
+    """The payload of an estimate, in the ee frame.
+
+    The difference of the body parameters of ``estimate`` (its body
+    :func:`fsjf.identify.regressor.payload_body` estimated whole) and the ``nominal`` Robot's
+    (without payload), moved from the joint frame to the ee frame (``frame.placement.actInv``,
+    linear: :func:`fsjf.identify.physical.change_frame_matrix`), covariance moved alike.
+
+    Args:
+        nominal: the nominal Robot, without payload.
+        estimate: a :class:`ParameterEstimate` of the payload's body.
+
+    Returns:
+        A :class:`PayloadEstimate`: mass [kg], centroid (3,) [m], inertia (3, 3) [kg m^2].
 
     Raises:
         InvalidArgumentError: ``nominal`` is not a Robot, or the payload's body was not estimated whole.

@@ -150,6 +150,14 @@ def with_parameters(robot: Robot, pi, *, physical: bool = True) -> Robot:
     trace in the joint torques), but a body may be unphysical on its own, so use it for M(q) and
     the bias forces (crba, rnea), not for the articulated-body algorithm.
 
+    Args:
+        robot: the Robot to copy.
+        pi: (P,) parameters [kg, kg m, kg m^2] (module docstring's order).
+        physical: check each body (default) or take it unchecked.
+
+    Returns:
+        The copy, a :class:`~fsjf.robot.model.Robot`.
+
     Raises:
         ShapeError, NonFiniteError: ``pi`` is not a finite (P,) array.
         InvalidMassError, InvalidInertiaError: with ``physical``, a body is not physical (mass <= 0,
@@ -214,6 +222,13 @@ def stacked_regressor(model_or_robot, qs, vs) -> np.ndarray:
     the kinematics run batched in numpy over the samples (a few ms for 1500 samples, where a
     Python loop over Pinocchio's bodies takes about 0.3 s); other models go sample by sample
     through :func:`momentum_regressor`'s Pinocchio route.
+
+    Args:
+        model_or_robot: a ``pin.Model`` or Robot.
+        qs: (N, nq) configurations; vs: (N, nv) velocities [m/s, rad/s].
+
+    Returns:
+        (6N, P) the stacked regressor [momentum units per parameter unit].
 
     Raises:
         ShapeError, NonFiniteError: bad ``qs`` / ``vs`` (N differs, wrong width, NaN).

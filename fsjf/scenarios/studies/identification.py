@@ -364,14 +364,25 @@ class RunIdentification:
 def identify_run(
     robot: Robot, run: SimulationResult, settings: IdentificationSettings = IdentificationSettings()
 ):
-    """Identify ``settings.unknown`` from the excitation ``run`` (from rest, momentum zero) of the
-    plant, with ``robot`` the NOMINAL model: telemetry (:func:`momentum_samples`), the low-pass
-    filter when noisy (:func:`smoothed`), the regressor (:func:`~fsjf.identify.regressor.stacked_regressor`),
-    rows whitened (:func:`whitened`), then :func:`~fsjf.identify.estimate.estimate_parameters`
-    (``"payload"``) or :func:`~fsjf.identify.combinations.estimate_combinations` (``"all"``).
+    """Identify a payload, or every identifiable combination, from an excitation run.
 
-    Raises InvalidArgumentError for bad settings or samples that do not identify the unknown
-    parameters (the error names them).
+    Telemetry (:func:`momentum_samples`), the low-pass filter when noisy (:func:`smoothed`), the
+    regressor (:func:`~fsjf.identify.regressor.stacked_regressor`), rows whitened
+    (:func:`whitened`), then :func:`~fsjf.identify.estimate.estimate_parameters` (``"payload"``)
+    or :func:`~fsjf.identify.combinations.estimate_combinations` (``"all"``).
+
+    Args:
+        robot: the NOMINAL model (a Robot).
+        run: the plant's run from rest (momentum zero), sampled at least at ``settings.rate_hz``:
+            t (N,) [s], q (N, nq), v (N, nv).
+        settings: what is unknown, the telemetry's rate [Hz] and noise [rad, rad/s], the filter.
+
+    Returns:
+        A :class:`RunIdentification`.
+
+    Raises:
+        InvalidArgumentError: bad settings, or samples that do not identify the unknown
+            parameters (the error names them).
     """
     from fsjf.identify.base_parameters import identifiable_parameters
     from fsjf.identify.combinations import estimate_combinations
