@@ -124,6 +124,11 @@ class RobustStudy:
     """What to run: the scenario, its robot, the uncertainty, the disturbance, the trials.
 
     ``base`` is ``load_robot``'s base keywords (replacing the scenario's, as in ``fsjf run``).
+    ``identify`` adds each controller run on the model identified from an excitation of the
+    trial's plant (:mod:`fsjf.scenarios.studies.robust_identify`), with telemetry noise
+    ``identify_noise_rad`` (std on angles [rad] and rates [rad/s, m/s]) and the excitation's
+    ``excitation`` settings (an :class:`~fsjf.scenarios.studies.identification.ExcitationSettings`,
+    default its defaults).
     """
 
     scenario: Scenario
@@ -137,6 +142,7 @@ class RobustStudy:
     base: dict | None = None
     identify: bool = False
     identify_noise_rad: float = 0.0
+    excitation: object = None
 
     def __post_init__(self) -> None:
         if isinstance(self.trials, bool) or not isinstance(self.trials, (int, np.integer)) or self.trials < 1:
@@ -390,7 +396,7 @@ def run_study(study: RobustStudy, *, executor=None, jobs: int | None = 1, progre
         design = task_smc_design(study, robot, partition, q0, rng, DESIGN_SAMPLES, BANDWIDTH)
     excitation = None
     if study.identify:
-        excitation, condition = design_study_excitation(study)
+        excitation, condition = design_study_excitation(study, study.excitation)
     tasks = [(study, kind, i, design, excitation) for kind in study.kinds for i in range(study.trials)]
     with progress_bar(len(tasks), progress, "trials") as bar:
         bar.unit = "trial"
