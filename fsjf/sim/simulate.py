@@ -64,11 +64,17 @@ MotionFunction = Callable[[float], tuple[Any, Any, Any]]
 
 
 def _integrate(rhs, setup: SimulationSetup, watch: IntegrationWatch):
-    """solve_ivp on ``y = [q0, v0]`` over the span, with dense output, watched by ``watch``."""
-    return solve_ivp(
+    """solve_ivp on ``y = [q0, v0]`` over the span, with dense output, watched by ``watch``.
+
+    When the very first step fails (the right-hand side overflowed at t0, e.g. a controller
+    built on an unusable model), solve_ivp returns no sample at all (``y`` an empty list); the
+    run then keeps its initial state as its one sample, with solve_ivp's failed status and
+    message, so that the failure is a result and not a crash."""
+    y0 = np.concatenate([setup.q0, setup.v0])
+    sol = solve_ivp(
         rhs,
         (setup.t0, setup.t1),
-        np.concatenate([setup.q0, setup.v0]),
+        y0,
         method=setup.method,
         t_eval=setup.t_eval,
         dense_output=True,
@@ -77,6 +83,10 @@ def _integrate(rhs, setup: SimulationSetup, watch: IntegrationWatch):
         max_step=setup.options["max_step"],
         events=watch.events(),
     )
+    if not isinstance(sol.y, np.ndarray) or sol.y.size == 0:
+        sol.t, sol.y = np.array([setup.t0]), y0[:, None]
+        sol.status = -1 if sol.status == 0 else sol.status
+    return sol
 
 
 def _result(

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -380,3 +382,15 @@ def test_simulate_accepts_a_robot_name_and_refuses_a_bad_partition():
     assert run.success and run.metadata["passive"] == [1]
     with pytest.raises(InvalidArgumentError, match="partition='1'"):
         simulate_torque("ssrms", "1", q0, np.zeros(13), (0.0, 0.5), lambda t, q, v: {3: 1.0})
+
+
+def test_a_run_whose_first_step_fails_is_a_failed_result_not_a_crash(robot, partition, q0):
+    """Torques so large that the first step overflows: solve_ivp keeps no sample at all; the
+    result is the initial state alone, with a failed status (it was an AttributeError)."""
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = simulate_torque(
+            robot, partition, q0, np.zeros(robot.nv), (0.0, 1.0), lambda t, q, v: np.full(6, 1e305)
+        )
+    assert res.status == -1 and not res.success
+    assert res.t.tolist() == [0.0] and np.array_equal(res.q[0], q0) and not res.v.any()

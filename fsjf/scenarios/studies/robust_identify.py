@@ -15,8 +15,11 @@ on the model identified from an excitation of that trial's plant (``pd+id``, ``s
    the task from the state where the excitation ended, for the scenario's duration, with the
    disturbance running on.
 
-The excitation's cost is reported per trial: its duration, the base's turn and displacement,
-and the passive joints' excursion.  The telemetry noise has its own seed stream, so results
+The excitation's cost is reported per trial: its duration, the base's turn at its end and its
+largest on the way, the base's displacement, the passive joints' excursion and the peak torque.
+The identified model's mass matrix is checked positive definite at the task's start
+(``identification.positive_definite``); where it is not, the controller built on it fails
+and the trial is not met.  The telemetry noise has its own seed stream, so results
 are bit-identical for any job count.
 """
 
@@ -94,22 +97,26 @@ def identified_trial_physics(study, kind: str, trial: int, design, excitation, *
     )
     found = identify_run(robot, excited, settings)
     model = with_parameters(robot, found.estimate.estimate, physical=False)
+    mass = pin.crba(model.model, model.data, excited.q[-1])
+    positive = bool(np.linalg.eigvalsh(np.triu(mass) + np.triu(mass, 1).T).min() > 0.0)
     identify_s = time.perf_counter() - start
     controller = build(base_kind(kind), model, partition, study.scenario, design)
     physics = closed_loop(
         plant, partition, excited.q[-1], study.scenario, controller, _shifted(disturbance, excitation.duration_s),
         v0=excited.v[-1],
     )  # fmt: skip
-    base_turn = pin.log3(
-        pin.Quaternion(*excited.q[0, 3:7]).toRotationMatrix().T
-        @ pin.Quaternion(*excited.q[-1, 3:7]).toRotationMatrix()
-    )
+    start_rot = pin.Quaternion(*excited.q[0, 3:7]).toRotationMatrix().T
+    turns = [
+        float(np.linalg.norm(pin.log3(start_rot @ pin.Quaternion(*q[3:7]).toRotationMatrix())))
+        for q in excited.q
+    ]
     passive = [robot.q_index(j) for j in partition.passive]
     extra = {
         "excitation": {
             "completed": bool(excited.success),
             "duration_s": excitation.duration_s,
-            "base_turn_deg": math.degrees(float(np.linalg.norm(base_turn))),
+            "base_turn_deg": math.degrees(turns[-1]),
+            "base_peak_turn_deg": math.degrees(max(turns)),
             "base_displacement_m": float(np.linalg.norm(excited.q[-1, :3] - excited.q[0, :3])),
             "passive_excursion_deg": float(np.degrees(np.ptp(excited.q[:, passive], axis=0)).max())
             if passive
@@ -118,6 +125,7 @@ def identified_trial_physics(study, kind: str, trial: int, design, excitation, *
         },
         "identification": {
             "rank": int(found.estimate.rank),
+            "positive_definite": positive,
             "residual_norm": found.estimate.residual_norm,
             "prior_residual_norm": found.estimate.prior_residual_norm,
             "excite_and_identify_wall_s": identify_s,
