@@ -71,6 +71,7 @@ def controller_summary(trials: list[dict], kind: str, nominal_bound: float | Non
                     for k in (
                         "duration_s",
                         "base_turn_deg",
+                        "base_peak_turn_deg",
                         "base_displacement_m",
                         "passive_excursion_deg",
                         "peak_torque_Nm",
