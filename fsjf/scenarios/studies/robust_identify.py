@@ -5,8 +5,13 @@ and disturbances (a paired comparison): as designed on the nominal model (``pd``
 on the model identified from an excitation of that trial's plant (``pd+id``, ``smc+id``):
 
 1. the excitation (designed once per study on the nominal model, :func:`design_study_excitation`)
-   runs on the trial's plant from rest at q0, the failed joints free, under the trial's
-   disturbance (an external wrench biases the zero-momentum equations: it is the plant's);
+   runs on the trial's plant from rest at q0, the failed joints free, under the joint-torque
+   part of the trial's disturbance (internal: the momentum stays zero) but with its base
+   wrench off: the manoeuvre is flown with the thrusters inhibited, because its premise is
+   zero external wrench.  Measured (``python scripts/identify_arm.py`` conditions, 2 trials of
+   the study's draws): with the study's 0.5 N / 0.5 N m base wrench on during the excitation,
+   the identified joint-space ``M^-1`` was off by 710 % and 1260 % and not positive definite;
+   with the joint torques alone, 2.9 % and 5.1 %, as without any disturbance (3.0 %, 5.0 %);
 2. its telemetry is identified with every parameter but the base's mass unknown
    (:func:`fsjf.scenarios.studies.identification.identify_run`, ``unknown="all"``): the base's
    mass is told, as the spacecraft's mass is known from its propellant budget; it fixes the scale;
@@ -64,6 +69,13 @@ def design_study_excitation(study, settings: ExcitationSettings | None = None):
     return design_excitation(robot, partition, q0, columns, settings)
 
 
+def _internal(disturbance):
+    """The joint-torque part of a disturbance (its base wrench off), or ``None``."""
+    if disturbance is None:
+        return None
+    return lambda t, q, v=None: np.concatenate([np.zeros(6), disturbance.joint_torque(t)])
+
+
 def _shifted(disturbance, offset_s: float):
     """The disturbance ``offset_s`` later: the task starts where the excitation ended."""
     if disturbance is None:
@@ -83,7 +95,7 @@ def identified_trial_physics(study, kind: str, trial: int, design, excitation, *
     if not study.disturbance.is_zero:
         disturbance = draw_disturbance(plant, study.disturbance, disturbance_rng)
     start = time.perf_counter()
-    excited = run_excitation(plant, partition, q0, excitation, robot, disturbance=disturbance)
+    excited = run_excitation(plant, partition, q0, excitation, robot, disturbance=_internal(disturbance))
     noise_seed = int(
         np.random.SeedSequence(study.seed, spawn_key=(int(trial), NOISE_STREAM)).generate_state(1)[0]
     )
