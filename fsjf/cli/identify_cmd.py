@@ -88,8 +88,13 @@ def run(args: argparse.Namespace) -> int:
     try:
         found = identify_run(robot, result, settings)
     except InvalidArgumentError as exc:
-        if exc.name in ("rate_hz", "cutoff_hz"):
-            raise InvalidArgumentError(f"--{exc.name.replace('_', '-')}", exc.value, exc.allowed) from None
+        if exc.name == "rate_hz":
+            allowed = (
+                "a rate whose sample times are among the record's (its own rate, or one that divides it)"
+            )
+            raise InvalidArgumentError("--rate-hz", exc.value, allowed) from None
+        if exc.name == "cutoff_hz":
+            raise InvalidArgumentError("--cutoff-hz", exc.value, exc.allowed) from None
         raise
     report = report_dict(found, robot, result.metadata.get("plant_parameters"))
     if args.json:
@@ -193,14 +198,13 @@ def format_report(r: dict) -> str:
             lines.append(f"  {name}: {e['value']:.6g} (std {std})")
     if r["not_identifiable"]:
         lines.append(
-            f"not identifiable on their own ({len(r['not_identifiable'])}, kept nominal): "
+            f"not identifiable on their own ({len(r['not_identifiable'])}: combinations of the others): "
             + ", ".join(r["not_identifiable"])
         )
     if r["errors"] and r["errors"]["payload"]:
         e = r["errors"]["payload"]
-        text = (
-            f"error against the plant's payload ({e['true_mass_kg']:.4g} kg): mass {e['mass_rel_pct']:.3g} %"
-        )
+        mass = "-" if e["mass_rel_pct"] is None else f"{e['mass_rel_pct']:.3g} %"
+        text = f"error against the plant's payload ({e['true_mass_kg']:.4g} kg): mass {mass}"
         if "centroid_error_m" in e:
             text += f", centroid {1e3 * e['centroid_error_m']:.3g} mm, inertia {e['inertia_rel_pct']:.3g} % (Frobenius)"
         lines.append(text)

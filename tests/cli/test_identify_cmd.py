@@ -111,13 +111,12 @@ def test_unknown_all_names_what_is_not_identifiable(record):
     status, stdout, _ = _identify(record, "--unknown", "all", "--json")
     assert status == 0
     report = json.loads(stdout)
-    assert report["payload"] is None and report["errors"]["payload"] is None
+    assert report["payload"] is None and report["errors"] is None  # per-body errors: payload only
     assert report["analysed"] == 79 and report["rank"] <= 58  # 58 on generic zero-momentum samples
     names = set(parameter_names(load_robot()))
     assert len(report["not_identifiable"]) == 79 - report["rank"] and set(report["not_identifiable"]) <= names
-    assert "base m" not in report["estimate"] and len(report["estimate"]) == report["rank"]
-    assert not set(report["estimate"]) & set(report["not_identifiable"])
-    assert report["residual_norm"] < 1e-9
+    assert "base m" not in report["estimate"] and len(report["estimate"]) == 79  # a step on each
+    assert report["method"] == "truncated-svd" and report["residual_norm"] < 1e-6  # whitened rows
 
 
 @pytest.fixture

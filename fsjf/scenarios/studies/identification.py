@@ -286,6 +286,13 @@ def design_excitation(
             best = (excitation, condition)
     if best is None:
         raise InvalidArgumentError("excitation", "every candidate", "a motion whose simulation completes")
+    if not math.isfinite(best[1]):
+        raise InvalidArgumentError(
+            "duration_s",
+            settings.duration_s,
+            f"an excitation long enough to excite the parameters (sampled at {DESIGN_RATE_HZ:g} Hz in the "
+            "design, it left a column of the regressor zero)",
+        )
     return best
 
 

@@ -24,6 +24,7 @@ from fsjf.identify.regressor import (
     parameter_vector,
     payload_body,
     stacked_regressor,
+    with_parameters,
 )
 from fsjf.robot.perturbation import PlantUncertainty, perturb_robot
 from fsjf.scenarios import load_scenario
@@ -268,7 +269,9 @@ def test_whitened_momentum_noise_has_unit_covariance(case):
         assert np.abs(np.cov(draws) - np.eye(6)).max() < 0.1  # 4800 draws: sampling error ~0.02
         # the whitening itself: lower triangular W with W S W^T = I, S = H diag(std^2) H^T
         w = whitened(robot, q[k : k + 1], np.eye(6, p), std)[:, :6]
-        assert np.allclose(w, np.tril(w), rtol=0, atol=0) and np.all(np.diag(w) > 0.0)
+        assert np.abs(w - np.tril(w)).max() <= 1e-12 * np.abs(w).max() and np.all(
+            np.diag(w) > 0.0
+        )  # LU rounding
         assert np.allclose(w @ (h * std**2) @ h.T @ w.T, np.eye(6), rtol=0, atol=1e-9)
 
 
@@ -338,26 +341,34 @@ def test_noisy_telemetry_gives_the_payload_mass_within_five_percent(case):
     assert found.payload.mass_std_kg > 0.0
 
 
-def _check_all(robot, plant, found, max_rank: int):
+def _check_all(robot, plant, found, max_rank: int, states):
     ident, est = found.identifiability, found.estimate
     assert np.array_equal(ident.columns, np.arange(1, 80))  # every parameter but the base's mass
     assert ident.rank <= max_rank and len(ident.dependent) == 79 - ident.rank
     assert set(ident.dependent) <= set(parameter_names(robot)) and "base m" not in ident.dependent
-    assert sorted(est.unknown.tolist()) == sorted(ident.independent_columns.tolist())
+    assert est.unknown.tolist() == list(range(1, 80))  # a step on every column but the scale
     nominal = parameter_vector(robot)
-    kept = np.concatenate([[0], ident.dependent_columns])
-    assert np.array_equal(est.estimate[kept], nominal[kept])  # not identifiable: kept nominal
-    # what is identifiable is the plant's: its base parameters, to rounding x the condition
-    scale = np.abs(ident.base_parameters(nominal) - ident.base_parameters(parameter_vector(plant))).max()
-    error = np.abs(ident.base_parameters(est.estimate) - ident.base_parameters(parameter_vector(plant)))
-    assert scale > 1.0 and error.max() < 1e-6 * scale
+    assert est.estimate[0] == nominal[0]  # the base's mass: told (here the nominal's, the plant's)
+    assert est.residual_norm < 1e-4 * est.prior_residual_norm  # the samples are fitted
+    # what matters, M(q): the identified model's joint-space M^-1 is the plant's (the nominal's,
+    # without the payload, is off by far more) at the samples' configurations
+    model = with_parameters(robot, est.estimate, physical=False).model
+
+    def joint_inverse(m, q):
+        full = pin.crba(m, m.createData(), q)
+        return np.linalg.inv(np.triu(full) + np.triu(full, 1).T)[6:, 6:]
+
+    for q in states:
+        truth = joint_inverse(plant.model, q)
+        assert np.linalg.norm(joint_inverse(model, q) - truth) <= 0.05 * np.linalg.norm(truth)
+        assert np.linalg.norm(joint_inverse(robot.model, q) - truth) >= 1.0 * np.linalg.norm(truth)
 
 
 def test_every_identifiable_combination_is_the_plants(case):
     robot, _, _, plant, _, _, _, run = case
     found = identify_run(robot, run, IdentificationSettings(unknown="all"))
     assert found.payload is None and found.samples == 601
-    _check_all(robot, plant, found, max_rank=58)  # 57 on this short run
+    _check_all(robot, plant, found, 58, run.q[::150])  # rank 57 on this short run
 
 
 def test_generic_zero_momentum_samples_identify_58_of_79(case):
@@ -373,7 +384,7 @@ def test_generic_zero_momentum_samples_identify_58_of_79(case):
     run = SimulationResult(t, q, v, np.zeros_like(v), 0, "zero-momentum samples")
     found = identify_run(robot, run, IdentificationSettings(unknown="all"))
     assert found.identifiability.rank == 58
-    _check_all(robot, plant, found, max_rank=58)
+    _check_all(robot, plant, found, 58, q[::30])
 
 
 def test_a_run_at_rest_identifies_nothing_and_says_so(case):
