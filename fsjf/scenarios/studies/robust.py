@@ -187,6 +187,17 @@ class RobustStudy:
         partition = Partition.for_robot(robot, self.scenario.passive)
         return robot, partition, initial_configuration(robot, self.scenario)
 
+    def draw_trial(self, trial: int) -> tuple:
+        """(robot, partition, q0, plant, disturbance) of trial ``trial``: the nominal system and
+        the plant and disturbance (``None`` when zero) drawn from the trial's seeds."""
+        robot, partition, q0 = self.nominal()
+        plant_rng, disturbance_rng = self.trial_rngs(trial)
+        plant = perturb_robot(robot, self.uncertainty, plant_rng)
+        disturbance = None
+        if not self.disturbance.is_zero:
+            disturbance = draw_disturbance(plant, self.disturbance, disturbance_rng)
+        return robot, partition, q0, plant, disturbance
+
     def trial_rngs(self, trial: int) -> tuple[np.random.Generator, np.random.Generator]:
         """(plant rng, disturbance rng) of trial ``trial`` (0-based)."""
         plant, disturbance = np.random.SeedSequence(self.seed, spawn_key=(int(trial),)).spawn(2)
@@ -340,12 +351,7 @@ def trial_metrics(physics: SimulationResult, robot, partition: Partition, scenar
 def trial_physics(study: RobustStudy, kind: str, trial: int, design: dict | None):
     """(physics, plant, partition) of trial ``trial`` of controller ``kind``: the plant and
     disturbance drawn from the trial's seeds, the controller built on the nominal robot."""
-    robot, partition, q0 = study.nominal()
-    plant_rng, disturbance_rng = study.trial_rngs(trial)
-    plant = perturb_robot(robot, study.uncertainty, plant_rng)
-    disturbance = None
-    if not study.disturbance.is_zero:
-        disturbance = draw_disturbance(plant, study.disturbance, disturbance_rng)
+    robot, partition, q0, plant, disturbance = study.draw_trial(trial)
     if kind in TASK_CONTROLLERS:
         controller = build_task_controller(kind, robot, partition, study.scenario, q0, design)
     else:

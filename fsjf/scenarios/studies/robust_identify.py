@@ -37,7 +37,6 @@ import numpy as np
 import pinocchio as pin
 
 from fsjf.identify.regressor import parameter_vector, with_parameters
-from fsjf.robot.perturbation import perturb_robot
 from fsjf.scenarios.studies.identification import (
     ExcitationSettings,
     IdentificationSettings,
@@ -45,7 +44,6 @@ from fsjf.scenarios.studies.identification import (
     identify_run,
     run_excitation,
 )
-from fsjf.sim.disturbance import draw_disturbance
 
 #: The suffix of a controller run on the identified model.
 IDENTIFIED = "+id"
@@ -88,12 +86,7 @@ def identified_trial_physics(study, kind: str, trial: int, design, excitation, *
     module docstring's three steps; ``closed_loop`` and ``build`` are the study's
     (:func:`fsjf.scenarios.studies.robust.closed_loop`, :func:`~fsjf.scenarios.studies.robust.build_controller`).
     ``extra`` holds the excitation's cost and the identification's numbers, JSON-ready."""
-    robot, partition, q0 = study.nominal()
-    plant_rng, disturbance_rng = study.trial_rngs(trial)
-    plant = perturb_robot(robot, study.uncertainty, plant_rng)
-    disturbance = None
-    if not study.disturbance.is_zero:
-        disturbance = draw_disturbance(plant, study.disturbance, disturbance_rng)
+    robot, partition, q0, plant, disturbance = study.draw_trial(trial)
     start = time.perf_counter()
     excited = run_excitation(plant, partition, q0, excitation, robot, disturbance=_internal(disturbance))
     noise_seed = int(
