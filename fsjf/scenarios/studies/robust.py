@@ -45,7 +45,6 @@ from fsjf.motion.passive_pd import (
     PassivePD,
     active_for_passive_acceleration,
     constant_reference,
-    settling_time,
 )
 from fsjf.motion.sliding_mode import (
     PassiveSlidingMode,
@@ -55,7 +54,7 @@ from fsjf.motion.sliding_mode import (
 )
 from fsjf.robot.perturbation import PlantUncertainty, perturb_robot
 from fsjf.scenarios.joint_inputs import initial_configuration, passive_targets_si
-from fsjf.scenarios.runner import SAMPLES_PER_S, SIM_TOL, scenario_robot
+from fsjf.scenarios.runner import scenario_robot
 from fsjf.scenarios.spec import Scenario
 from fsjf.scenarios.studies.robust_identify import (
     IDENTIFIED,
@@ -69,8 +68,13 @@ from fsjf.scenarios.studies.robust_task import (
     task_smc_design,
     task_trial_metrics,
 )
+from fsjf.scenarios.studies.robust_trial import (
+    closed_loop,
+    joint_rate_guard,
+    trial_metrics,
+)
 from fsjf.sim.disturbance import DisturbanceBounds, draw_disturbance
-from fsjf.sim.simulate import SimulationResult, simulate_torque
+from fsjf.sim.simulate import simulate_torque
 
 #: The passive-joint controllers (``kind = "pd"`` scenarios) and the task controllers (``kind = "plan"``).
 PASSIVE_CONTROLLERS = ("pd", "smc")
@@ -93,25 +97,6 @@ LAMBDA_MAX = BANDWIDTH / 5.0
 #: Sample period [s] and tolerance of the nominal closed loop over which :func:`smc_design`
 #: estimates its bounds (only the configurations are used).
 DESIGN_PERIOD_S, DESIGN_TOL = 1.0, 1e-7
-#: A trial stops (not completed, so not met) once a joint turns faster than this [rad/s]:
-#: one turn per second, ~100x what a met trial needs, reached only by a diverging loop, whose
-#: 1e6-1e7 N m torques otherwise make the integration crawl (minutes per trial).
-MAX_JOINT_RATE_RAD_S = 2.0 * math.pi
-
-
-def joint_rate_guard(t: float, q, v) -> str | None:
-    """The trials' state guard (:mod:`fsjf.sim.budget`): a reason once any joint rate
-    ``|v[6:]|`` exceeds :data:`MAX_JOINT_RATE_RAD_S`, else ``None``."""
-    rates = np.abs(np.asarray(v)[6:])
-    k = int(np.argmax(rates))
-    if rates[k] <= MAX_JOINT_RATE_RAD_S:
-        return None
-    return (
-        f"joint {k + 1} turns at {rates[k]:.3g} rad/s, more than {MAX_JOINT_RATE_RAD_S:.3g} rad/s: "
-        "the loop diverged"
-    )
-
-
 #: What :func:`smc_design`'s ``nominal_boundary_layer_error_deg`` is (one line, for the reports).
 NOMINAL_BOUND_MEANING = (
     "phi/lambda [deg]: the final passive error the boundary layer enforces while the sliding condition "
@@ -356,60 +341,6 @@ def build_controller(kind: str, robot, partition: Partition, scenario: Scenario,
         return PassivePD(robot, partition, reference, kp=kp, kd=kd, form="exact", null_space=null_space)
     design = {k: design[k] for k in ("lam", "k", "switching_gain", "boundary_layer", "gain_error")}
     return PassiveSlidingMode(robot, partition, reference, null_space=null_space, **design)
-
-
-def closed_loop(
-    plant, partition, q0, scenario: Scenario, controller, disturbance=None, *, v0=None
-) -> SimulationResult:
-    """``controller`` closed loop on ``plant`` for the scenario's duration from ``(q0, v0)``
-    (default at rest): the simulation of ``fsjf run`` (same samples, tolerances and arguments),
-    with the ``disturbance`` added and :func:`joint_rate_guard` (which changes nothing until it
-    stops a diverging trial)."""
-    duration = scenario.duration_s
-    t_eval = np.linspace(0.0, duration, int(round(duration * SAMPLES_PER_S)) + 1)
-    kwargs = {} if disturbance is None else {"disturbance": disturbance}
-    return simulate_torque(
-        plant,
-        partition,
-        q0,
-        np.zeros(plant.nv) if v0 is None else v0,
-        (0.0, duration),
-        controller,
-        t_eval=t_eval,
-        scenario=scenario.name,
-        rtol=SIM_TOL,
-        atol=SIM_TOL,
-        stop=joint_rate_guard,
-        **kwargs,
-    )
-
-
-def trial_metrics(physics: SimulationResult, robot, partition: Partition, scenario: Scenario) -> dict:
-    """The judged numbers of one trial (module docstring), JSON-ready."""
-    duration = scenario.duration_s
-    completed = physics.success and abs(float(physics.t[-1]) - duration) <= 1e-9 * max(1.0, duration)
-    tau = physics.tau[:, partition.active_indices]
-    span = max(float(physics.t[-1] - physics.t[0]), 1e-300)
-    out = {
-        "completed": bool(completed),
-        "task_met": None,
-        "final_error_deg": None,
-        "settling_time_s": None,
-        "peak_torque_Nm": float(np.abs(tau).max()),
-        "chattering_Nm_per_s": float(np.abs(np.diff(tau, axis=0)).sum() / span),
-        "nfev": int(physics.metadata["nfev"]),
-    }
-    if scenario.kind != "pd":  # a task scenario: judged by its targets (robust_task)
-        return out
-    targets = passive_targets_si(robot, scenario)
-    error = targets - physics.q[:, [robot.q_index(j) for j in partition.passive]]
-    band = math.radians(scenario.pd["settle_band_deg"])
-    final = np.degrees(np.abs(error[-1]))
-    settle = [settling_time(physics.t, error[:, k], band) for k in range(error.shape[1])]
-    out["task_met"] = bool(completed and np.all(final <= scenario.pd["settle_band_deg"]))
-    out["final_error_deg"] = float(final.max())
-    out["settling_time_s"] = None if None in settle or not completed else float(max(settle))
-    return out
 
 
 def trial_physics(study: RobustStudy, kind: str, trial: int, design: dict | None):
