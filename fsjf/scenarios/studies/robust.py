@@ -70,6 +70,7 @@ from fsjf.scenarios.studies.robust_task import (
     task_trial_metrics,
 )
 from fsjf.scenarios.studies.robust_trial import (
+    MAX_JOINT_RATE_RAD_S,
     closed_loop,
     joint_rate_guard,
     trial_metrics,
@@ -414,11 +415,13 @@ def run_study(study: RobustStudy, *, executor=None, jobs: int | None = 1, progre
 
 __all__ = [
     "CONTROLLERS",
+    "MAX_JOINT_RATE_RAD_S",
     "NOMINAL_BOUND_MEANING",
     "PASSIVE_CONTROLLERS",
     "RobustStudy",
     "build_controller",
     "closed_loop",
+    "joint_rate_guard",
     "nominal_bound_deg",
     "run_study",
     "run_trial",
