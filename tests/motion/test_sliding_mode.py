@@ -8,7 +8,6 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import PAPER_Q_DEG, random_state
-from scipy.integrate import solve_ivp
 
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
@@ -17,8 +16,6 @@ from fsjf.motion.sliding_mode import (
     PassiveSlidingMode,
     layer_for_band,
     self_motion_damping,
-    settling_bound,
-    sliding_acceleration,
     smc_from_pd_gains,
 )
 from fsjf.robot.perturbation import PlantUncertainty, perturb_robot
@@ -36,7 +33,7 @@ def _passive_acceleration(robot, part, q, v, tau_a):
 
 #: (lam, k, switching_gain, boundary_layer, gain_error): a generic set, and the light base's
 #: design for a 0.5 N m disturbance (lambda raised to 1.85 /s for phi/lambda = band/2).
-GAINS = [(0.3, 0.2, 0.01, 0.05, 0.25), (1.8526, 0.033736, 0.04042, 0.0016167, 0.0)]
+GAINS = [(0.3, 0.2, 0.01, 0.05, 0.25), (1.8526, 0.25, 0.04042, 0.0016167, 0.0)]
 
 
 @pytest.mark.parametrize("gains", GAINS)
@@ -106,15 +103,14 @@ def test_boundary_layer_reached_in_finite_time_on_a_perturbed_plant(ssrms):
 )
 def test_layer_for_band_keeps_phi_over_lambda_within_half_the_band(switching, eps):
     """phi/lambda <= band/2 with the switching slope (D + eta)/((1 - eps) phi) <= bandwidth,
-    lambda raised only when needed, and when raised, to the least value doing both, with
-    k lambda kept."""
+    lambda raised only when needed, and when raised, to the least value doing both."""
     band, bandwidth, lam0 = np.radians(0.1), 25.0, 0.25
-    got = layer_for_band(lam0, lam0, switching, eps, band, bandwidth, lam_max=5.0)
+    got = layer_for_band(lam0, switching, eps, band, bandwidth, lam_max=5.0)
     lam, phi = got["lam"], got["boundary_layer"]
     assert got["band_covered"]
     assert phi / lam <= 0.5 * band * (1 + 1e-12)
     assert switching / ((1 - eps) * phi) <= bandwidth * (1 + 1e-12)
-    assert lam >= lam0 and got["k"] * lam == pytest.approx(lam0 * lam0, rel=1e-12)
+    assert lam >= lam0
     if lam > lam0:  # raised: both conditions bind, a smaller lambda would break one
         assert phi / lam == pytest.approx(0.5 * band, rel=1e-12)
         assert switching / ((1 - eps) * phi) == pytest.approx(bandwidth, rel=1e-12)
@@ -124,42 +120,10 @@ def test_layer_for_band_keeps_phi_over_lambda_within_half_the_band(switching, ep
 
 def test_layer_for_band_says_when_lambda_max_binds():
     band = np.radians(0.1)
-    got = layer_for_band(0.25, 0.25, 0.5, 0.0, band, 25.0, lam_max=5.0)  # would need lambda = 22.9
+    got = layer_for_band(0.25, 0.5, 0.0, band, 25.0, lam_max=5.0)  # would need lambda = 22.9
     assert got["lam"] == 5.0 and not got["band_covered"]
     assert got["boundary_layer"] / got["lam"] > 0.5 * band  # the honest, wider bound
-    assert layer_for_band(0.25, 0.25, 0.5, 0.0, band, 25.0, lam_max=30.0)["band_covered"]
-
-
-@pytest.mark.parametrize(
-    ("lam", "k", "disturbance", "eps", "delta"),
-    [
-        (0.25, 0.25, 0.0, 0.0, 0.0),  # pd-regulate's default design (eta = 1e-4)
-        (1.8526, 0.033736, 0.0202, 0.0, 0.0),  # the light base's, 0.5 N m
-        (0.7408, 0.08437, 0.00577, 0.2856, -0.2856),  # Table 2, U = 0.2, 20 kg, 0.5 N m
-        (0.5, 0.0, 0.01, 0.0, 0.0),  # k = 0
-    ],
-)
-def test_settling_bound_holds_against_the_worst_disturbance(lam, k, disturbance, eps, delta):
-    """The scalar passive loop from rest at 20 deg, on a plant with gain 1 + delta (|delta| <=
-    eps) and the disturbance d = -D sign(s) (the slowest reaching): |e| <= band from the
-    bound on, and the bound is not loose by more than 2.5x."""
-    band, e0 = np.radians(0.1), np.radians(20.0)
-    switching = max(2 * disturbance, 1e-4)
-    phi = max(0.5 * lam * band, switching / (1 - eps) / 25.0)
-    bound = settling_bound(e0, 0.0, lam, k, switching - disturbance, phi, band)
-
-    def rhs(t, y):
-        e, edot = y
-        s = edot + lam * e
-        acc = sliding_acceleration(0.0, e, edot, lam, k, switching, phi, eps)
-        return [edot, -((1 + delta) * acc - disturbance * np.sign(s))]  # e'' = -thetaddot_P
-
-    t = np.linspace(0.0, 2.0 * bound, 4001)
-    sol = solve_ivp(rhs, (0.0, t[-1]), [e0, 0.0], t_eval=t, rtol=1e-10, atol=1e-12, max_step=0.01)
-    outside = np.flatnonzero(np.abs(sol.y[0]) > band)
-    settled = t[outside[-1] + 1]
-    assert settled <= bound < 2.5 * settled
-    assert settling_bound(e0, 0.0, lam, k, 1e-4, 1.01 * lam * band, band) == np.inf  # phi/lambda > band
+    assert layer_for_band(0.25, 0.5, 0.0, band, 25.0, lam_max=30.0)["band_covered"]
 
 
 def test_self_motion_damping_rule():
@@ -192,7 +156,7 @@ def test_null_space_damping_bounds_the_wrist_self_motion(ssrms_light):
             part,
             constant_reference(np.radians([-30.0])),
             lam=1.85,
-            k=0.0338,
+            k=0.25,
             switching_gain=0.0404,
             boundary_layer=0.0016,
             null_space=lambda t, q, v, d=d: -d * v[active],

@@ -50,7 +50,6 @@ from fsjf.motion.sliding_mode import (
     PassiveSlidingMode,
     layer_for_band,
     self_motion_damping,
-    settling_bound,
     smc_from_pd_gains,
 )
 from fsjf.robot.perturbation import PlantUncertainty, perturb_robot
@@ -217,10 +216,17 @@ def _design_states(study: RobustStudy, partition: Partition, q0, design: dict) -
     plant, controller_robot = study.nominal()[0], study.nominal()[0]
     controller = build_controller("smc", controller_robot, partition, study.scenario, design)
     duration = study.scenario.duration_s
-    options = {"rtol": DESIGN_TOL, "atol": DESIGN_TOL, "stop": joint_rate_guard}
-    samples = np.arange(0.0, duration + 1e-9, DESIGN_PERIOD_S)
     run = simulate_torque(
-        plant, partition, q0, np.zeros(plant.nv), (0.0, duration), controller, t_eval=samples, **options
+        plant,
+        partition,
+        q0,
+        np.zeros(plant.nv),
+        (0.0, duration),
+        controller,
+        t_eval=np.arange(0.0, duration + 1e-9, DESIGN_PERIOD_S),
+        rtol=DESIGN_TOL,
+        atol=DESIGN_TOL,
+        stop=joint_rate_guard,
     )
     return [q0, *run.q[1:]]
 
@@ -250,35 +256,31 @@ def _reach(study: RobustStudy, robot, partition: Partition, states, plants) -> t
     return gain_error, passive_reach * scale, active_reach * scale
 
 
-def _gains(study: RobustStudy, reach: tuple[float, float, float], states: int, e0: float) -> dict:
-    """The design of :func:`smc_design` from ``_reach``'s numbers over ``states`` configurations,
-    for the initial passive error ``e0`` [rad] (from rest)."""
+def _gains(study: RobustStudy, reach: tuple[float, float, float], states: int) -> dict:
+    """The design of :func:`smc_design` from ``_reach``'s numbers over ``states`` configurations."""
     gain_error, accel, active_accel = reach
     gains = smc_from_pd_gains(study.scenario.pd["kd"], study.band_rad)
     eps = min(0.95, 1.1 * gain_error)
     switching = max(2.0 * accel, 1e-4)
-    band = study.band_rad
-    layer = layer_for_band(gains["lam"], gains["k"], switching, eps, band, BANDWIDTH, LAMBDA_MAX)
-    lam, phi = layer["lam"], layer["boundary_layer"]
-    settle = settling_bound(e0, 0.0, lam, layer["k"], switching - accel, phi, band)
-    floor = NULL_SPACE_DAMPING_PER_LAM * lam
-    damping = (
-        study.scenario.pd.get("null_space_damping", 0.0)
-        or self_motion_damping(active_accel, SELF_MOTION_RATE_RAD_S, floor, BANDWIDTH)[0]
+    layer = layer_for_band(gains["lam"], switching, eps, study.band_rad, BANDWIDTH, LAMBDA_MAX)
+    given = study.scenario.pd.get("null_space_damping", 0.0)
+    floor = NULL_SPACE_DAMPING_PER_LAM * layer["lam"]
+    damping, rate = (
+        (given, active_accel / given)
+        if given
+        else self_motion_damping(active_accel, SELF_MOTION_RATE_RAD_S, floor, BANDWIDTH)
     )
     return {
         **gains,
         **layer,
-        "band_covered": layer["band_covered"] and settle <= study.scenario.duration_s,
-        "settling_bound_s": settle if math.isfinite(settle) else None,
         "gain_error": eps,
         "switching_gain": switching,
         "disturbance_accel": accel,
         "bandwidth_per_s": BANDWIDTH,
-        "nominal_boundary_layer_error_deg": math.degrees(phi / lam),
+        "nominal_boundary_layer_error_deg": math.degrees(layer["boundary_layer"] / layer["lam"]),
         "null_space_damping": damping,
         "self_motion_accel": active_accel,
-        "self_motion_rate_bound_rad_s": active_accel / damping,
+        "self_motion_rate_bound_rad_s": rate,
         "design_states": int(states),
     }
 
@@ -297,12 +299,11 @@ def smc_design(study: RobustStudy) -> dict:
       acceleration the disturbance bounds can cause there (``sum_j |M^-1[P, j]| b_j`` on the
       nominal model, base force and moment bounds times sqrt(3) for the change of axes, times
       ``1/(1 - mass)``) and ``eta = D`` (a factor 2), at least ``1e-4`` rad/s^2;
-    - ``lam``, ``k`` and ``boundary_layer`` phi from :func:`layer_for_band`: the scenario's
-      ``lam = k = kd/2``, lam raised when needed (at most :data:`LAMBDA_MAX`, k lowered to
-      keep ``k lam``) so that ``phi/lam <= band/2`` with ``K/((1 - eps) phi) <= BANDWIDTH``;
-      ``settling_bound_s`` from :func:`settling_bound` (from rest at q0); ``band_covered``:
-      both held and the bound is within the scenario's duration; ``nominal_boundary_layer_
-      error_deg = phi/lam`` (:data:`NOMINAL_BOUND_MEANING`);
+    - ``k = kd/2``; ``lam`` and ``boundary_layer`` phi from :func:`layer_for_band`: the
+      scenario's ``lam = kd/2``, raised when needed (at most :data:`LAMBDA_MAX`) so that
+      ``phi/lam <= band/2`` with ``K/((1 - eps) phi) <= BANDWIDTH``; ``band_covered`` says
+      whether that held; ``nominal_boundary_layer_error_deg = phi/lam``
+      (:data:`NOMINAL_BOUND_MEANING`);
     - ``null_space_damping`` d [1/s]: eq 78's ``zeta = -d thetadot_A``, the scenario's
       ``[pd] null_space_damping`` where it gives one, else :func:`self_motion_damping`: A /
       :data:`SELF_MOTION_RATE_RAD_S` within ``[2 lam, BANDWIDTH]``, A (``self_motion_accel``)
@@ -311,20 +312,20 @@ def smc_design(study: RobustStudy) -> dict:
       (light base, 0.5 N m, seed 1): with d = 0.5 /s the wrist roll (joint 7, A = 9.4
       rad/s^2) passed the 2 pi rad/s guard in 5 of 20 trials, passive error 0.003-0.03 deg.
 
-    The bounds are sampled, not proven, and D covers the disturbance only, not the model's
-    error in the velocity terms (C_PA): on perturbed plants phi/lambda is no guarantee (Table
-    2 base, U = 0.2, 50 kg payload, seed 3: trials end at 0.19 and 0.17 deg against 0.05 deg).
+    The bounds are sampled, not proven, and D covers the disturbance only: the model's error
+    in the velocity terms (C_PA) and in what the null-space term does to the plant's passive
+    row are in no bound, so on perturbed plants phi/lambda is no guarantee (Table 2 base,
+    U = 0.2, 50 kg payload, seed 3: unmodelled passive accelerations of 1.3e-3 and 2.2e-3
+    rad/s^2 against K = 1e-4; trials end at 0.19 and 0.17 deg against phi/lambda = 0.05 deg).
     """
     robot, partition, q0 = study.nominal()
     plants = []
     if not study.uncertainty.is_zero:
         rng = np.random.default_rng(np.random.SeedSequence(study.seed, spawn_key=(2**32,)))
         plants = [perturb_robot(robot, study.uncertainty, rng) for _ in range(DESIGN_SAMPLES)]
-    theta0 = q0[[robot.q_index(j) for j in partition.passive]]
-    e0 = float(np.max(np.abs(passive_targets_si(robot, study.scenario) - theta0)))
-    first = _gains(study, _reach(study, robot, partition, [q0], plants), 1, e0)
+    first = _gains(study, _reach(study, robot, partition, [q0], plants), 1)
     states = _design_states(study, partition, q0, first)
-    return _gains(study, _reach(study, robot, partition, states, plants), len(states), e0)
+    return _gains(study, _reach(study, robot, partition, states, plants), len(states))
 
 
 def build_controller(kind: str, robot, partition: Partition, scenario: Scenario, design: dict | None):

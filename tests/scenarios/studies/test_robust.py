@@ -102,13 +102,11 @@ def test_smc_design_covers_the_gain_error(pd_regulate):
 def test_smc_design_covers_the_band_on_the_light_base(pd_regulate):
     """Light base, 0.5 N m: lambda is raised (from kd/2 = 0.25) so that phi/lambda <= band/2
     with the switching slope K/((1 - eps) phi) within the bandwidth, and the null-space
-    damping keeps the wrist's self-motion below SELF_MOTION_RATE_RAD_S; the band is reached
-    by the settling bound, within the scenario's 40 s."""
+    damping keeps the wrist's self-motion below SELF_MOTION_RATE_RAD_S."""
     study = RobustStudy(pd_regulate, PlantUncertainty(), DisturbanceBounds(0.5, 0.5, 0.5), 1, base=LIGHT)
     design = smc_design(study)
     lam, phi, band = design["lam"], design["boundary_layer"], study.band_rad
-    assert design["band_covered"] and lam > 0.25 and design["k"] * lam == pytest.approx(0.25**2)
-    assert design["settling_bound_s"] <= pd_regulate.duration_s
+    assert design["band_covered"] and lam > 0.25 and design["k"] == 0.25
     assert phi / lam <= 0.5 * band * (1 + 1e-12)
     assert np.radians(design["nominal_boundary_layer_error_deg"]) <= 0.5 * band * (1 + 1e-12)
     assert design["switching_gain"] / ((1 - design["gain_error"]) * phi) <= BANDWIDTH * (1 + 1e-12)
@@ -122,7 +120,7 @@ def test_smc_design_bounds_hold_along_a_trial(pd_regulate):
     """On a nominal-model trial under the disturbance, light base: the passive and active joint
     accelerations the disturbance causes stay within disturbance_accel and self_motion_accel
     (sampled along the nominal closed loop, checked along the disturbed run), the wrist turns
-    within self_motion_rate_bound_rad_s, and s within the reaching bound of settling_bound."""
+    within self_motion_rate_bound_rad_s, and s enters the layer and stays."""
     short = dataclasses.replace(pd_regulate, duration_s=8.0)
     study = RobustStudy(short, PlantUncertainty(), DisturbanceBounds(0.5, 0.5, 0.5), 2, seed=1, base=LIGHT)
     design = smc_design(study)
@@ -141,11 +139,8 @@ def test_smc_design_bounds_hold_along_a_trial(pd_regulate):
     target = passive_targets_si(plant, short)[0]
     e = target - physics.q[:, [plant.q_index(j) for j in partition.passive]][:, 0]
     s = -physics.v[:, passive[0]] + design["lam"] * e
-    # the reaching bound of the settling time: |s(t)| <= (s0 + eta/k) exp(-k t) - eta/k, or phi
-    c = (design["switching_gain"] - design["disturbance_accel"]) / design["k"]
-    sigma = (abs(s[0]) + c) * np.exp(-design["k"] * physics.t) - c
-    assert np.all(np.abs(s) <= np.maximum(sigma, design["boundary_layer"]) * (1 + 1e-6))
-    assert np.abs(s[-1]) < 0.5 * abs(s[0])  # and it did move
+    inside = np.flatnonzero(np.abs(s) <= design["boundary_layer"])
+    assert inside.size and np.abs(s[inside[0] :]).max() <= design["boundary_layer"]
 
 
 def test_smc_damps_the_self_motion(pd_regulate):
