@@ -32,28 +32,9 @@ every ``s_i`` outside the layer obeys ``s_i s_i' <= -eta |s_i| - k s_i^2``: the 
 reached in finite time, at most ``(|s_i(0)| - phi) / eta``, and never left.  Here
 ``switching_gain = D + eta`` and ``gain_error = eps``; the rule covers exactly the model
 errors within (eps, D), no more.  Inside the layer the law is linear in s with slope
-``k + K/phi``, so ``|s| <= phi`` and, once there, ``|e(t)| <= phi/lambda + (|e(t_r)| -
-phi/lambda) exp(-lambda (t - t_r))`` (the filter ``e' = -lambda e + s`` has unit DC gain
-``1/lambda``): the final error is within ``phi / lambda``, approached at the rate lambda.
-
-**Layer and lambda for a band** (:func:`layer_for_band`).  Two conditions fix phi: the
-band, ``phi / lambda <= band / 2`` (half the band, so that e enters the band in finite
-time), and the bandwidth of the loop inside the layer, ``(D + eta) / ((1 - eps) phi) <=
-bandwidth`` (the slope of the switching term where ``u_n`` is small, i.e. near the end).
-Both hold iff ``lambda >= 2 (D + eta) / ((1 - eps) bandwidth band)``: lambda is raised to
-that when the scenario's is smaller (a stiffer sliding surface, faster error decay, larger
-torques), up to ``lam_max``; beyond it the band is not covered and the rule says so
-(``band_covered`` false).  The slope ``eps ||u_n|| / ((1 - eps) phi)`` of the gain-error
-part is not capped: it is large only while ``u_n`` is, far from the target.
-
-**Self-motion** (:func:`self_motion_damping`).  With fewer passive rows than active joints
-the law leaves the active joints a self-motion; eq 78's ``zeta = -d thetadot_A`` damps it.
-An active joint j that the passive rows do not see (``M_PA[:, j] = 0``: SSRMS's wrist roll,
-joint 7, ``|M_PA[:, 7]| ~ 1e-5 |M_PA|``) then obeys, on the nominal model, ``thetaddot_j =
--d thetadot_j + delta_j`` with ``delta_j`` the acceleration the disturbance causes there;
-so from rest ``|thetadot_j| <= A_j / d`` when ``|delta_j| <= A_j``.  Such a joint is also
-the lightest (joint 7: 0.053 kg m^2, 9.4 rad/s^2 per 0.5 N m), so ``d = A / rate_bound``
-keeps it below ``rate_bound``; for joints the passive rows do see the bound is a guide only.
+``k + K/phi``, so ``|s| <= phi`` and, once there, ``|e| <= phi / lambda`` (the filter
+``e' = -lambda e + s`` has unit DC gain ``1/lambda``): choose ``phi = lambda * tol`` for a
+final error within ``tol``.
 
 **Chattering.**  ``K sign(s)`` would switch the torques at the integrator's rate.  The
 boundary layer replaces it by a continuous, Lipschitz law (slope ``K/phi``), so the
@@ -200,49 +181,9 @@ def smc_from_pd_gains(kd: float, settle_band_rad: float) -> dict:
     return {"lam": lam, "k": lam, "boundary_layer": 0.5 * lam * float(settle_band_rad)}
 
 
-def layer_for_band(lam, switching_gain, gain_error, band, bandwidth, lam_max) -> dict:
-    """lambda and phi for a final error within ``band`` (module docstring, "Layer and lambda
-    for a band"): ``lam`` the scenario's [1/s], ``switching_gain`` D + eta [rad/s^2],
-    ``gain_error`` eps in [0, 1), ``band`` [rad], ``bandwidth`` and ``lam_max`` [1/s].
-
-    Returns ``{"lam", "boundary_layer", "band_covered"}``: ``lam`` raised to ``2 (D + eta) /
-    ((1 - eps) bandwidth band)`` when larger (at most ``lam_max``), ``boundary_layer`` phi =
-    ``max(lam band / 2, (D + eta) / ((1 - eps) bandwidth))``, and ``band_covered`` whether
-    ``phi / lam <= band / 2`` (false only when ``lam_max`` binds).
-    """
-    for name, value in (("lam", lam), ("band", band), ("bandwidth", bandwidth), ("lam_max", lam_max)):
-        check_gain(name, value, positive=True)
-    check_gain("switching_gain", switching_gain)
-    check_gain("gain_error", gain_error, below_one=True)
-    reach = float(switching_gain) / (1.0 - float(gain_error))
-    lam = min(
-        max(float(lam), 2.0 * reach / (float(bandwidth) * float(band))), max(float(lam_max), float(lam))
-    )
-    layer = max(0.5 * lam * float(band), reach / float(bandwidth))
-    return {
-        "lam": lam,
-        "boundary_layer": layer,
-        "band_covered": bool(layer <= 0.5 * lam * band * (1 + 1e-12)),
-    }
-
-
-def self_motion_damping(accel_bound, rate_bound, floor, bandwidth) -> tuple[float, float]:
-    """(d [1/s], A / d [rad/s]) for eq 78's ``zeta = -d thetadot_A`` (module docstring,
-    "Self-motion"): ``d = A / rate_bound`` within ``[floor, bandwidth]``, for ``accel_bound``
-    A [rad/s^2] the largest acceleration the unmodelled forces cause on an active joint and
-    ``rate_bound`` [rad/s]; the second value is the rate bound that d gives."""
-    check_gain("accel_bound", accel_bound)
-    for name, value in (("rate_bound", rate_bound), ("floor", floor), ("bandwidth", bandwidth)):
-        check_gain(name, value, positive=True)
-    d = min(max(float(accel_bound) / float(rate_bound), float(floor)), max(float(bandwidth), float(floor)))
-    return d, float(accel_bound) / d
-
-
 __all__ = [
     "PassiveSlidingMode",
     "check_gain",
-    "layer_for_band",
-    "self_motion_damping",
     "sliding_acceleration",
     "smc_from_pd_gains",
     "switching_gain_rule",
