@@ -112,14 +112,18 @@ def test_identified_trials_do_not_depend_on_the_job_count(short_pd):
         _study(short_pd, PlantUncertainty.relative(0.2, payload_kg=20.0), identify_noise_rad=1e-5), trials=2
     )
     one, two = run_study(study, jobs=1), run_study(study, jobs=2)
-    strip = [{k: v for k, v in t.items() if k not in ("wall_s",)} for t in one["trials"]]
-    for t in strip:
-        t["identification"] = {k: v for k, v in t["identification"].items() if not k.endswith("wall_s")}
-    other = [{k: v for k, v in t.items() if k not in ("wall_s",)} for t in two["trials"]]
-    for t in other:
-        if "identification" in t:
-            t["identification"] = {k: v for k, v in t["identification"].items() if not k.endswith("wall_s")}
-    assert strip == other
+
+    def stable(trials):  # everything but the wall times
+        out = [{k: v for k, v in t.items() if k != "wall_s"} for t in trials]
+        for t in out:
+            if "identification" in t:
+                t["identification"] = {
+                    k: v for k, v in t["identification"].items() if not k.endswith("wall_s")
+                }
+        return out
+
+    assert stable(one["trials"]) == stable(two["trials"])
+    assert [t["controller"] for t in one["trials"]] == ["pd", "pd", "pd+id", "pd+id"]
     report = study_report(study, one)
     assert set(report["controllers"]) == {"pd", "pd+id"} and report["identify"] is True
     assert report["controllers"]["pd+id"]["excitation"]["duration_s"]["median"] == SHORT.duration_s
