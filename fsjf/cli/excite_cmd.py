@@ -23,7 +23,7 @@ import numpy as np
 
 from fsjf.cli.options import add_robot_options, base_override, number_arg, output_dir
 from fsjf.errors import InvalidArgumentError
-from fsjf.fileio import OutputKind
+from fsjf.fileio import OutputKind, write_output_files
 
 #: What ``fsjf excite --out`` writes.
 EXCITE_OUTPUT = OutputKind("excite", "excite.json", frozenset({"result.npz", "excite.json"}))
@@ -72,9 +72,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.seed < 0:
         raise InvalidArgumentError("--seed", args.seed, "a whole number >= 0")
-    for option, value in (("--payload-kg", args.payload_kg),):
-        if not (math.isfinite(value) and value >= 0.0):
-            raise InvalidArgumentError(option, value, "a mass >= 0 kg")
+    if not (math.isfinite(args.payload_kg) and args.payload_kg >= 0.0):
+        raise InvalidArgumentError("--payload-kg", args.payload_kg, "a mass >= 0 kg")
     if not (math.isfinite(args.mass_uncertainty) and 0.0 <= args.mass_uncertainty < 1.0):
         raise InvalidArgumentError("--mass-uncertainty", args.mass_uncertainty, "a number in [0, 1)")
     try:
@@ -117,8 +116,6 @@ def run(args: argparse.Namespace) -> int:
     result.metadata["plant_parameters"] = parameter_vector(plant).tolist()
     with tempfile.TemporaryDirectory() as tmp:
         npz = save_result(Path(tmp) / "result.npz", result).read_bytes()
-    from fsjf.fileio import write_output_files
-
     text = json.dumps(summary, indent=2, allow_nan=False)
     written = write_output_files(out, {"result.npz": npz, "excite.json": text}, EXCITE_OUTPUT)
     print(
