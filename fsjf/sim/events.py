@@ -34,7 +34,6 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from fsjf.coupling.partition import Partition
 from fsjf.coupling.terms import mass_matrix
@@ -45,7 +44,7 @@ from fsjf.sim.brakes import constrained_acceleration, lock_jump
 from fsjf.sim.budget import IntegrationWatch, ProgressHook
 from fsjf.sim.event_result import EventResult, ModeChange, piecewise_dense
 from fsjf.sim.joint_modes import ModeSchedule
-from fsjf.sim.setup import SimulationSetup, active_torques, check_callable
+from fsjf.sim.setup import SimulationSetup, active_torques, check_callable, quiet_solve_ivp
 from fsjf.validation import check_positive, per_joint_values
 
 #: ``tau_active(t [s], q (nq,), v (nv,), modes {joint: mode}) -> {joint: N m} or (a,)``.
@@ -268,7 +267,7 @@ def simulate_with_events(
         if t_eval_all is not None:
             rest = t_eval_all[n_eval_done:]
             seg_eval = rest[rest < t_next] if t_next < setup.t1 else rest
-        sol = solve_ivp(
+        sol = quiet_solve_ivp(
             rhs, (t, t_next), np.concatenate([q, v]), method=setup.method, t_eval=seg_eval,
             dense_output=True, events=[*triggers, *watched] or None, rtol=setup.options["rtol"],
             atol=setup.options["atol"], max_step=setup.options["max_step"],

@@ -23,7 +23,6 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from scipy.integrate import solve_ivp
 
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
@@ -31,7 +30,7 @@ from fsjf.robot.free_flyer import normalize_configuration, state_rate
 from fsjf.robot.model import Robot
 from fsjf.sim.budget import GUARD_STATUS, IntegrationWatch
 from fsjf.sim.results import SimulationResult
-from fsjf.sim.setup import SimulationSetup, check_callable, check_vector
+from fsjf.sim.setup import SimulationSetup, check_callable, check_vector, quiet_solve_ivp
 from fsjf.validation import as_finite_array
 
 #: ``control(k, q_k, v_k) -> (a,)`` active torques [N m] held over knot interval k.
@@ -138,7 +137,7 @@ def simulate_sampled(
             seg_eval = te[(te >= t0) & (te < t1)]
             keep_end = last and te[-1] >= t1
             seg_eval = np.append(seg_eval, t1)
-        sol = solve_ivp(
+        sol = quiet_solve_ivp(
             rhs, (t0, t1), np.concatenate([q_k, v_k]), method=method, t_eval=seg_eval,
             dense_output=True, rtol=opts["rtol"], atol=opts["atol"], max_step=opts["max_step"],
             events=events,

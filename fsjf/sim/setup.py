@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.integrate import solve_ivp
 
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError, NonFiniteError, ShapeError, TimeSpanError
@@ -256,3 +257,13 @@ __all__ = [
     "metadata",
     "urdf_record",
 ]
+
+
+def quiet_solve_ivp(rhs, t_span, y0, **options):
+    """``scipy.integrate.solve_ivp(rhs, t_span, y0, **options)`` with numpy's overflow and
+    invalid-value warnings off.  A right-hand side near the float limit (a diverging
+    controller) overflows inside solve_ivp's own step-size norms; the run then ends with
+    solve_ivp's failed status, which the simulators report as a failed result, instead of a
+    RuntimeWarning (seen in CI, where the suite turns it into an error)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return solve_ivp(rhs, t_span, y0, **options)

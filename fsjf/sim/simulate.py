@@ -42,7 +42,6 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from scipy.integrate import solve_ivp
 
 from fsjf.coupling.partition import Partition
 from fsjf.coupling.second_order import MotionDrivenAcceleration
@@ -52,7 +51,15 @@ from fsjf.robot.model import Robot
 from fsjf.sim.budget import BUDGET_STATUS, GUARD_STATUS, IntegrationWatch, ProgressHook, StateGuard
 from fsjf.sim.monitors import monitor
 from fsjf.sim.results import RESULT_KEYS, NoDenseOutputError, SimulationResult, load_result, save_result
-from fsjf.sim.setup import METHODS, MODES, SimulationSetup, active_torques, check_callable, check_vector
+from fsjf.sim.setup import (
+    METHODS,
+    MODES,
+    SimulationSetup,
+    active_torques,
+    check_callable,
+    check_vector,
+    quiet_solve_ivp,
+)
 from fsjf.validation import as_finite_array
 
 #: ``tau_active(t, q, v) -> (a,)`` active joint torques [N m].
@@ -69,9 +76,9 @@ def _integrate(rhs, setup: SimulationSetup, watch: IntegrationWatch):
     When the very first step fails (the right-hand side overflowed at t0, e.g. a controller
     built on an unusable model), solve_ivp returns no sample at all (``y`` an empty list); the
     run then keeps its initial state as its one sample, with solve_ivp's failed status and
-    message, so that the failure is a result and not a crash."""
+    message, so that the failure is a result and not a crash (:func:`quiet_solve_ivp`)."""
     y0 = np.concatenate([setup.q0, setup.v0])
-    sol = solve_ivp(
+    sol = quiet_solve_ivp(
         rhs,
         (setup.t0, setup.t1),
         y0,

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -386,11 +384,11 @@ def test_simulate_accepts_a_robot_name_and_refuses_a_bad_partition():
 
 def test_a_run_whose_first_step_fails_is_a_failed_result_not_a_crash(robot, partition, q0):
     """Torques so large that the first step overflows: solve_ivp keeps no sample at all; the
-    result is the initial state alone, with a failed status (it was an AttributeError)."""
-    with np.errstate(all="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        res = simulate_torque(
-            robot, partition, q0, np.zeros(robot.nv), (0.0, 1.0), lambda t, q, v: np.full(6, 1e305)
-        )
+    result is the initial state alone, with a failed status (it was an AttributeError).  It
+    runs under the suite's RuntimeWarning-as-error filter: no overflow warning escapes (one did,
+    from solve_ivp's initial-step norm, in CI)."""
+    res = simulate_torque(
+        robot, partition, q0, np.zeros(robot.nv), (0.0, 1.0), lambda t, q, v: np.full(6, 1e305)
+    )
     assert res.status == -1 and not res.success
     assert res.t.tolist() == [0.0] and np.array_equal(res.q[0], q0) and not res.v.any()

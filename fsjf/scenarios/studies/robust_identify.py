@@ -23,8 +23,9 @@ on the model identified from an excitation of that trial's plant (``pd+id``, ``s
 The excitation's cost is reported per trial: its duration, the base's turn at its end and its
 largest on the way, the base's displacement, the passive joints' excursion and the peak torque.
 The identified model's mass matrix is checked positive definite at the task's start
-(``identification.positive_definite``); where it is not, the controller built on it fails
-and the trial is not met.  The telemetry noise has its own seed stream, so results
+(``identification.positive_definite``); where it is not, no controller is built on it (its
+computed torques reach 1e187 N m on the 6 s test excitation of ``tests``): the task is not
+run, the trial is not met, and the report counts it (``not_positive_definite``).  The telemetry noise has its own seed stream, so results
 are bit-identical for any job count.
 """
 
@@ -44,12 +45,25 @@ from fsjf.scenarios.studies.identification import (
     identify_run,
     run_excitation,
 )
+from fsjf.sim.results import SimulationResult
 
 #: The suffix of a controller run on the identified model.
 IDENTIFIED = "+id"
 #: The seed stream of a trial's telemetry noise: ``SeedSequence(seed, spawn_key=(trial, 2))``
 #: (the trial's plant and disturbance use the keys (trial, 0) and (trial, 1)).
 NOISE_STREAM = 2
+
+
+#: The message of a trial whose identified model is unusable.
+NOT_POSITIVE = "the identified mass matrix is not positive definite at the task's start: no controller built"
+
+
+def _not_run(excited, message: str) -> SimulationResult:
+    """A failed result holding the excitation's end state alone: the task was not run."""
+    return SimulationResult(
+        t=np.zeros(1), q=excited.q[-1:].copy(), v=excited.v[-1:].copy(), tau=np.zeros((1, excited.v.shape[1])),
+        status=-1, message=message, metadata={"nfev": 0},
+    )  # fmt: skip
 
 
 def base_kind(kind: str) -> str:
@@ -105,11 +119,14 @@ def identified_trial_physics(study, kind: str, trial: int, design, excitation, *
     mass = pin.crba(model.model, model.data, excited.q[-1])
     positive = bool(np.linalg.eigvalsh(np.triu(mass) + np.triu(mass, 1).T).min() > 0.0)
     identify_s = time.perf_counter() - start
-    controller = build(base_kind(kind), model, partition, study.scenario, design)
-    physics = closed_loop(
-        plant, partition, excited.q[-1], study.scenario, controller, _shifted(disturbance, excitation.duration_s),
-        v0=excited.v[-1],
-    )  # fmt: skip
+    if positive:
+        controller = build(base_kind(kind), model, partition, study.scenario, design)
+        physics = closed_loop(
+            plant, partition, excited.q[-1], study.scenario, controller,
+            _shifted(disturbance, excitation.duration_s), v0=excited.v[-1],
+        )  # fmt: skip
+    else:
+        physics = _not_run(excited, NOT_POSITIVE)
     start_rot = pin.Quaternion(*excited.q[0, 3:7]).toRotationMatrix().T
     turns = [
         float(np.linalg.norm(pin.log3(start_rot @ pin.Quaternion(*q[3:7]).toRotationMatrix())))

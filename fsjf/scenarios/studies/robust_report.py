@@ -82,6 +82,11 @@ def controller_summary(trials: list[dict], kind: str, nominal_bound: float | Non
             else {}
         ),
         **(
+            {"not_positive_definite": sum(not t["identification"]["positive_definite"] for t in rows)}
+            if rows and "identification" in rows[0]
+            else {}
+        ),
+        **(
             {
                 "ee_final_error_m": _stats(t["ee_final_error_m"] for t in rows),
                 "ee_path_deviation_m": _stats(t["ee_path_deviation_m"] for t in rows),
@@ -277,6 +282,14 @@ def markdown_table(report: dict) -> str:
             f"smc nominal boundary-layer error phi/lambda = {bound:.3g} deg; {outside} of {smc['completed']} "
             f"completed trials end outside it.  Meaning: {NOMINAL_BOUND_MEANING}.",
         ]
+    unusable = [
+        f"{kind}: {s['not_positive_definite']} of {s['trials']} identified models were not positive "
+        "definite at the task's start; those tasks were not run (not met)"
+        for kind, s in report["controllers"].items()
+        if s.get("not_positive_definite")
+    ]
+    if unusable:
+        lines += ["", *unusable]
     warnings = bound_warnings(report)
     if warnings:
         lines += ["", *(f"**Warning:** {w}" for w in warnings)]

@@ -127,3 +127,9 @@ def test_identified_trials_do_not_depend_on_the_job_count(short_pd):
     report = study_report(study, one)
     assert set(report["controllers"]) == {"pd", "pd+id"} and report["identify"] is True
     assert report["controllers"]["pd+id"]["excitation"]["duration_s"]["median"] == SHORT.duration_s
+    # an identified model that is not positive definite gets no controller: its task is not run
+    identified = [t for t in one["trials"] if t["controller"] == "pd+id"]
+    unusable = [t for t in identified if not t["identification"]["positive_definite"]]
+    assert all(not t["completed"] and not t["task_met"] and t["nfev"] == 0 for t in unusable)
+    assert all(t["nfev"] > 0 for t in identified if t not in unusable)
+    assert report["controllers"]["pd+id"]["not_positive_definite"] == len(unusable)
