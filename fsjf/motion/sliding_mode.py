@@ -32,9 +32,40 @@ every ``s_i`` outside the layer obeys ``s_i s_i' <= -eta |s_i| - k s_i^2``: the 
 reached in finite time, at most ``(|s_i(0)| - phi) / eta``, and never left.  Here
 ``switching_gain = D + eta`` and ``gain_error = eps``; the rule covers exactly the model
 errors within (eps, D), no more.  Inside the layer the law is linear in s with slope
-``k + K/phi``, so ``|s| <= phi`` and, once there, ``|e| <= phi / lambda`` (the filter
-``e' = -lambda e + s`` has unit DC gain ``1/lambda``): choose ``phi = lambda * tol`` for a
-final error within ``tol``.
+``k + K/phi``, so ``|s| <= phi`` from the reaching time t_r on, and then ``|e(t)| <=
+phi/lambda + |e(t_r)| exp(-lambda (t - t_r))`` (the filter ``e' = -lambda e + s`` has DC
+gain ``1/lambda``): the final error is within ``phi / lambda``, approached at the rate lambda.
+
+**Layer and lambda for a band** (:func:`layer_for_band`).  Two conditions fix phi: the
+band, ``phi / lambda <= band / 2`` (half the band, so that e enters the band in finite
+time), and the bandwidth of the loop inside the layer, ``(D + eta) / ((1 - eps) phi) <=
+bandwidth`` (the slope of the switching term where ``u_n`` is small, i.e. near the end).
+Both hold iff ``lambda >= 2 (D + eta) / ((1 - eps) bandwidth band)``: lambda is raised to
+that when the scenario's is smaller (a stiffer sliding surface, faster error decay, larger
+torques), up to ``lam_max``; beyond it the band is not covered and the rule says so
+(``band_covered`` false).  k is lowered as lambda is raised, keeping ``k lambda`` (the
+stiffness of the linear part ``e'' + (lambda + k) e' + lambda k e``), so a set-point step
+``s(0) = lambda e(0)`` asks for no larger a first acceleration ``k s(0)`` than before: the
+stiffer surface adds damping, not stiffness.  The slope ``eps ||u_n|| / ((1 - eps) phi)``
+of the gain-error part is not capped: it is large only while ``u_n`` is, far from the target.
+
+**Settling** (:func:`settling_bound`).  Outside the layer ``d|s|/dt <= -k |s| - eta``, so
+``|s(t)| <= sigma(t) = (|s(0)| + eta/k) exp(-k t) - eta/k`` until it reaches phi at
+``t_r = ln((|s(0)| + eta/k) / (phi + eta/k)) / k`` (``(|s(0)| - phi)/eta`` for k = 0), and
+``|e(t)| <= beta(t)``, the solution of ``beta' = -lambda beta + sigma``, ``beta(0) =
+|e(0)|`` (closed form); after t_r, ``|e(t)| <= phi/lambda + (beta(t_r) - phi/lambda)
+exp(-lambda (t - t_r))``.  So on every plant within (eps, D) the band holds from ``t_r +
+ln((beta(t_r) - phi/lambda) / (band - phi/lambda)) / lambda`` on (from t_r if ``beta(t_r)
+<= band``).
+
+**Self-motion** (:func:`self_motion_damping`).  With fewer passive rows than active joints
+the law leaves the active joints a self-motion; eq 78's ``zeta = -d thetadot_A`` damps it.
+An active joint j that the passive rows do not see (``M_PA[:, j] = 0``: SSRMS's wrist roll,
+joint 7, ``|M_PA[:, 7]| ~ 1e-5 |M_PA|``) then obeys, on the nominal model, ``thetaddot_j =
+-d thetadot_j + delta_j`` with ``delta_j`` the acceleration the disturbance causes there;
+so from rest ``|thetadot_j| <= A_j / d`` when ``|delta_j| <= A_j``.  On SSRMS that joint is
+also the lightest (0.053 kg m^2: 9.4 rad/s^2 per 0.5 N m), so ``d = A / rate_bound`` keeps it
+below ``rate_bound``; for joints the passive rows do see, the bound is a guide only.
 
 **Chattering.**  ``K sign(s)`` would switch the torques at the integrator's rate.  The
 boundary layer replaces it by a continuous, Lipschitz law (slope ``K/phi``), so the
@@ -48,6 +79,7 @@ Angles [rad], rates [rad/s], accelerations [rad/s^2], torques [N m]; q, v in Pin
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -181,9 +213,78 @@ def smc_from_pd_gains(kd: float, settle_band_rad: float) -> dict:
     return {"lam": lam, "k": lam, "boundary_layer": 0.5 * lam * float(settle_band_rad)}
 
 
+def layer_for_band(lam, k, switching_gain, gain_error, band, bandwidth, lam_max) -> dict:
+    """lambda, k and phi for a final error within ``band`` (module docstring, "Layer and
+    lambda for a band"): ``lam, k`` the scenario's [1/s], ``switching_gain`` D + eta
+    [rad/s^2], ``gain_error`` eps in [0, 1), ``band`` [rad], ``bandwidth``, ``lam_max`` [1/s].
+
+    Returns ``{"lam", "k", "boundary_layer", "band_covered"}``: ``lam`` raised to ``2 (D +
+    eta) / ((1 - eps) bandwidth band)`` when larger (at most ``lam_max``), ``k`` lowered so
+    that ``k lam`` stays, ``boundary_layer`` phi = ``max(lam band / 2, (D + eta) / ((1 - eps)
+    bandwidth))``, and ``band_covered`` whether ``phi / lam <= band / 2`` (false only when
+    ``lam_max`` binds).
+    """
+    for name, value in (("lam", lam), ("band", band), ("bandwidth", bandwidth), ("lam_max", lam_max)):
+        check_gain(name, value, positive=True)
+    check_gain("k", k)
+    check_gain("switching_gain", switching_gain)
+    check_gain("gain_error", gain_error, below_one=True)
+    reach = float(switching_gain) / (1.0 - float(gain_error))
+    least = 2.0 * reach / (float(bandwidth) * float(band))
+    raised = min(max(float(lam), least), max(float(lam_max), float(lam)))
+    layer = max(0.5 * raised * float(band), reach / float(bandwidth))
+    return {
+        "lam": raised,
+        "k": float(k) * float(lam) / raised,
+        "boundary_layer": layer,
+        "band_covered": bool(layer <= 0.5 * raised * band * (1 + 1e-12)),
+    }
+
+
+def settling_bound(e0, edot0, lam, k, eta, boundary_layer, band) -> float:
+    """The time [s] after which ``|e| <= band`` on every plant within the design rule's (eps,
+    D), from ``|e(0)| <= e0`` [rad] and ``|e'(0)| <= edot0`` [rad/s] (module docstring,
+    "Settling"); ``eta`` = switching_gain - D > 0 [rad/s^2]; ``inf`` when phi/lam >= band."""
+    lam, k, eta, phi, e0 = float(lam), float(k), float(eta), float(boundary_layer), float(e0)
+    floor = phi / lam
+    if floor >= band:
+        return math.inf
+    s0 = float(edot0) + lam * float(e0)
+    if s0 <= phi:
+        t_r, e_r = 0.0, max(e0, s0 / lam)
+    else:
+        c = eta / k if k > 0 else 0.0
+        t_r = math.log((s0 + c) / (phi + c)) / k if k > 0 else (s0 - phi) / eta
+        decay = math.exp(-lam * t_r)
+        if k <= 0:  # sigma = s0 - eta t
+            e_r = e0 * decay + (s0 + eta / lam) * (1 - decay) / lam - eta * t_r / lam
+        elif abs(lam - k) > 1e-9 * lam:
+            e_r = e0 * decay + (s0 + c) * (math.exp(-k * t_r) - decay) / (lam - k) - c * (1 - decay) / lam
+        else:
+            e_r = e0 * decay + (s0 + c) * t_r * decay - c * (1 - decay) / lam
+    if e_r <= band:
+        return t_r
+    return t_r + math.log((e_r - floor) / (band - floor)) / lam
+
+
+def self_motion_damping(accel_bound, rate_bound, floor, bandwidth) -> tuple[float, float]:
+    """(d [1/s], A / d [rad/s]) for eq 78's ``zeta = -d thetadot_A`` (module docstring,
+    "Self-motion"): ``d = A / rate_bound`` within ``[floor, bandwidth]``, for ``accel_bound``
+    A [rad/s^2] the largest acceleration the unmodelled forces cause on an active joint and
+    ``rate_bound`` [rad/s]; the second value is the rate bound that d gives."""
+    check_gain("accel_bound", accel_bound)
+    for name, value in (("rate_bound", rate_bound), ("floor", floor), ("bandwidth", bandwidth)):
+        check_gain(name, value, positive=True)
+    d = min(max(float(accel_bound) / float(rate_bound), float(floor)), max(float(bandwidth), float(floor)))
+    return d, float(accel_bound) / d
+
+
 __all__ = [
     "PassiveSlidingMode",
     "check_gain",
+    "layer_for_band",
+    "self_motion_damping",
+    "settling_bound",
     "sliding_acceleration",
     "smc_from_pd_gains",
     "switching_gain_rule",

@@ -48,6 +48,9 @@ from fsjf.motion.passive_pd import (
 )
 from fsjf.motion.sliding_mode import (
     PassiveSlidingMode,
+    layer_for_band,
+    self_motion_damping,
+    settling_bound,
     smc_from_pd_gains,
 )
 from fsjf.robot.perturbation import PlantUncertainty, perturb_robot
@@ -73,6 +76,7 @@ from fsjf.scenarios.studies.robust_trial import (
     trial_metrics,
 )
 from fsjf.sim.disturbance import DisturbanceBounds, draw_disturbance
+from fsjf.sim.simulate import simulate_torque
 
 #: The passive-joint controllers (``kind = "pd"`` scenarios) and the task controllers (``kind = "plan"``).
 PASSIVE_CONTROLLERS = ("pd", "smc")
@@ -83,13 +87,23 @@ CONTROLLERS = PASSIVE_CONTROLLERS + TASK_CONTROLLERS
 BANDWIDTH = 25.0
 #: Plants drawn (from a seed stream of their own) to estimate the SMC's gain error.
 DESIGN_SAMPLES = 16
-#: The SMC's null-space damping d = NULL_SPACE_DAMPING_PER_LAM * lam [1/s] (:func:`smc_design`).
+#: The SMC's least null-space damping d = NULL_SPACE_DAMPING_PER_LAM * lam [1/s] (:func:`smc_design`).
 NULL_SPACE_DAMPING_PER_LAM = 2.0
+#: The rate [rad/s] below which the SMC's null-space damping keeps the self-motion the
+#: disturbance drives (:func:`~fsjf.motion.sliding_mode.self_motion_damping`): about what the
+#: task itself needs (pd-regulate's active joints: <= 0.5 rad/s), 1/12 of the trials' guard.
+SELF_MOTION_RATE_RAD_S = 0.5
+#: Largest lambda [1/s] the SMC's design may raise to (:func:`smc_design`): a fifth of
+#: :data:`BANDWIDTH`, so the error filter stays slower than the loop inside the layer.
+LAMBDA_MAX = BANDWIDTH / 5.0
+#: Sample period [s] and tolerance of the nominal closed loop over which :func:`smc_design`
+#: estimates its bounds (only the configurations are used).
+DESIGN_PERIOD_S, DESIGN_TOL = 1.0, 1e-7
 #: What :func:`smc_design`'s ``nominal_boundary_layer_error_deg`` is (one line, for the reports).
 NOMINAL_BOUND_MEANING = (
     "phi/lambda [deg]: the final passive error the boundary layer enforces while the sliding condition "
     "holds, i.e. on plants whose passive gain error and unmodelled passive acceleration stay within "
-    "gain_error and disturbance_accel, estimated at q0 on the nominal model (disturbance_accel covers the "
+    "gain_error and disturbance_accel, sampled along the nominal closed loop (disturbance_accel covers the "
     "disturbance bounds only, not the model's error in the velocity terms); not a guarantee: "
     "trials_outside_nominal_bound counts the completed trials that end beyond it"
 )
@@ -196,74 +210,121 @@ class RobustStudy:
         return math.radians(self.scenario.pd["settle_band_deg"])
 
 
-def smc_design(study: RobustStudy) -> dict:
-    """The SMC's gains for ``study`` (:mod:`fsjf.motion.sliding_mode`'s design rule), at q0.
+def _design_states(study: RobustStudy, partition: Partition, q0, design: dict) -> list:
+    """q0 and the configurations of the nominal closed loop under ``design`` (the nominal
+    robot as plant, no disturbance, stopped by :func:`joint_rate_guard` only, so the design
+    is deterministic), every :data:`DESIGN_PERIOD_S`: about where the trials go."""
+    plant, controller_robot = study.nominal()[0], study.nominal()[0]
+    controller = build_controller("smc", controller_robot, partition, study.scenario, design)
+    duration = study.scenario.duration_s
+    options = {"rtol": DESIGN_TOL, "atol": DESIGN_TOL, "stop": joint_rate_guard}
+    samples = np.arange(0.0, duration + 1e-9, DESIGN_PERIOD_S)
+    run = simulate_torque(
+        plant, partition, q0, np.zeros(plant.nv), (0.0, duration), controller, t_eval=samples, **options
+    )
+    return [q0, *run.q[1:]]
 
-    - ``lam, k, boundary_layer`` from the scenario (:func:`smc_from_pd_gains`);
-    - ``gain_error`` eps: the largest ``|G - 1|`` over :data:`DESIGN_SAMPLES` plants drawn
-      from the uncertainty (a seed stream apart from the trials'), where G is the plant's
-      passive acceleration per unit of commanded passive acceleration at (q0, v = 0),
-      times 1.1 as a margin; capped at 0.95;
-    - ``switching_gain = D + eta`` with D the largest passive acceleration the disturbance
-      bounds can cause at q0 (``sum_j |M^-1[P, j]| b_j`` on the nominal model, base force
-      and moment bounds times sqrt(3) for the change of axes, times ``1/(1 - mass)``) and
-      ``eta = D`` (a factor 2), at least ``1e-4`` rad/s^2;
-    - ``boundary_layer`` phi: the scenario's ``lam * band / 2``, widened to
-      ``K / (1 - eps) / BANDWIDTH`` when that is larger, so the loop gain inside the layer
-      stays below :data:`BANDWIDTH`; ``nominal_boundary_layer_error_deg = phi / lam`` is the
-      final error the layer enforces while the sliding condition holds (above the band when
-      the uncertainty is too large for it): :data:`NOMINAL_BOUND_MEANING`;
-    - ``null_space_damping`` d [1/s]: eq 78's ``zeta = -d thetadot_A``, the scenario's
-      ``[pd] null_space_damping`` where it gives one, else ``2 lam`` (the sliding surface's
-      own rate, :data:`NULL_SPACE_DAMPING_PER_LAM`).  The passive rows leave the active
-      joints a self-motion (5 of 6 dimensions for one passive joint) that the sliding law
-      neither sees nor controls; on a perturbed plant the model error excites it, and
-      undamped it carries the arm into near-singular states where the law's torques grow
-      without bound (measured on the 100 kg base: 7 of 10 trials stopped at 1e7 N m).
 
-    The bounds are estimated at the initial state, not proven along the run, and D covers the
-    disturbance only: the model's error in the velocity terms (C_PA) and in what the
-    null-space term does to the plant's passive row are in no bound.  So phi/lambda is no
-    guarantee.  Measured (pd-regulate, U = 0.2, 50 kg payload, seed 3, Table 2 base):
-    eps = 0.37 covers the plant's passive gain along trials 0 and 3 (|G - 1| <= 0.19,
-    sampled every 5 s), but with D = 0 the switching gain is its 1e-4 rad/s^2 floor, while
-    the unmodelled passive acceleration there reaches 1.3e-3 and 2.2e-3 rad/s^2 (5-7e-4
-    after 30 s, an active joint still turning at 0.2 rad/s); s stays 3-6 phi outside the
-    layer, and the trials end at 0.193 and 0.174 deg against phi/lambda = 0.05 deg.
-    """
-    robot, partition, q0 = study.nominal()
-    gains = smc_from_pd_gains(study.scenario.pd["kd"], study.band_rad)
-    v0 = np.zeros(robot.nv)
+def _reach(study: RobustStudy, robot, partition: Partition, states, plants) -> tuple[float, float, float]:
+    """(max |G - 1|, D [rad/s^2], A [rad/s^2]) over ``states`` (v = 0): G the passive
+    acceleration of each of ``plants`` per unit commanded on the nominal ``robot``; D and A
+    the largest passive and active joint accelerations the disturbance bounds can cause."""
+    passive, active = partition.passive_indices, partition.active_indices
     unit = np.full(len(partition.passive), 1e-2)
-    gain_errors = [0.0]
-    if not study.uncertainty.is_zero:
-        rng = np.random.default_rng(np.random.SeedSequence(study.seed, spawn_key=(2**32,)))
-        zero = np.zeros(robot.nv)
-        _, tau = active_for_passive_acceleration(
-            robot, partition, "exact", None, 0.0, q0, v0, lambda t, q, v: unit
-        )
-        zero[partition.active_indices] = tau
-        for _ in range(DESIGN_SAMPLES):
-            plant = perturb_robot(robot, study.uncertainty, rng)
-            got = pin.aba(plant.model, plant.data, q0, v0, zero)[partition.passive_indices]
-            gain_errors.append(float(np.max(np.abs(got / unit - 1.0))))
-    eps = min(0.95, 1.1 * max(gain_errors))
-    bounds, inverse_mass = disturbance_reach(robot, study.disturbance, q0)
-    rows = inverse_mass[partition.passive_indices]
-    accel = float(np.max(np.abs(rows) @ bounds)) / (1.0 - study.uncertainty.mass)
+    v0 = np.zeros(robot.nv)
+    gain_error, passive_reach, active_reach = 0.0, 0.0, 0.0
+    for q in states:
+        if plants:
+            _, tau = active_for_passive_acceleration(
+                robot, partition, "exact", None, 0.0, q, v0, lambda t, q, v: unit
+            )
+            command = np.zeros(robot.nv)
+            command[active] = tau
+            for plant in plants:
+                got = pin.aba(plant.model, plant.data, q, v0, command)[passive]
+                gain_error = max(gain_error, float(np.max(np.abs(got / unit - 1.0))))
+        bounds, inverse_mass = disturbance_reach(robot, study.disturbance, q)
+        passive_reach = max(passive_reach, float(np.max(np.abs(inverse_mass[passive]) @ bounds)))
+        active_reach = max(active_reach, float(np.max(np.abs(inverse_mass[active]) @ bounds)))
+    scale = 1.0 / (1.0 - study.uncertainty.mass)
+    return gain_error, passive_reach * scale, active_reach * scale
+
+
+def _gains(study: RobustStudy, reach: tuple[float, float, float], states: int, e0: float) -> dict:
+    """The design of :func:`smc_design` from ``_reach``'s numbers over ``states`` configurations,
+    for the initial passive error ``e0`` [rad] (from rest)."""
+    gain_error, accel, active_accel = reach
+    gains = smc_from_pd_gains(study.scenario.pd["kd"], study.band_rad)
+    eps = min(0.95, 1.1 * gain_error)
     switching = max(2.0 * accel, 1e-4)
-    layer = max(gains["boundary_layer"], switching / (1.0 - eps) / BANDWIDTH)
+    band = study.band_rad
+    layer = layer_for_band(gains["lam"], gains["k"], switching, eps, band, BANDWIDTH, LAMBDA_MAX)
+    lam, phi = layer["lam"], layer["boundary_layer"]
+    settle = settling_bound(e0, 0.0, lam, layer["k"], switching - accel, phi, band)
+    floor = NULL_SPACE_DAMPING_PER_LAM * lam
+    damping = (
+        study.scenario.pd.get("null_space_damping", 0.0)
+        or self_motion_damping(active_accel, SELF_MOTION_RATE_RAD_S, floor, BANDWIDTH)[0]
+    )
     return {
         **gains,
-        "boundary_layer": layer,
+        **layer,
+        "band_covered": layer["band_covered"] and settle <= study.scenario.duration_s,
+        "settling_bound_s": settle if math.isfinite(settle) else None,
         "gain_error": eps,
         "switching_gain": switching,
         "disturbance_accel": accel,
         "bandwidth_per_s": BANDWIDTH,
-        "nominal_boundary_layer_error_deg": math.degrees(layer / gains["lam"]),
-        "null_space_damping": study.scenario.pd.get("null_space_damping", 0.0)
-        or NULL_SPACE_DAMPING_PER_LAM * gains["lam"],
+        "nominal_boundary_layer_error_deg": math.degrees(phi / lam),
+        "null_space_damping": damping,
+        "self_motion_accel": active_accel,
+        "self_motion_rate_bound_rad_s": active_accel / damping,
+        "design_states": int(states),
     }
+
+
+def smc_design(study: RobustStudy) -> dict:
+    """The SMC's gains for ``study`` (:mod:`fsjf.motion.sliding_mode`'s design rule), estimated
+    over the configurations the nominal closed loop visits (:func:`_design_states`: a first
+    design at q0 alone is run on the nominal robot, its samples every :data:`DESIGN_PERIOD_S`
+    and q0 give the final design; each at v = 0).
+
+    - ``gain_error`` eps: the largest ``|G - 1|`` over those configurations and
+      :data:`DESIGN_SAMPLES` plants drawn from the uncertainty (a seed stream apart from the
+      trials'), G the plant's passive acceleration per unit commanded on the nominal model,
+      times 1.1 as a margin; capped at 0.95;
+    - ``switching_gain = D + eta`` with D (``disturbance_accel``) the largest passive
+      acceleration the disturbance bounds can cause there (``sum_j |M^-1[P, j]| b_j`` on the
+      nominal model, base force and moment bounds times sqrt(3) for the change of axes, times
+      ``1/(1 - mass)``) and ``eta = D`` (a factor 2), at least ``1e-4`` rad/s^2;
+    - ``lam``, ``k`` and ``boundary_layer`` phi from :func:`layer_for_band`: the scenario's
+      ``lam = k = kd/2``, lam raised when needed (at most :data:`LAMBDA_MAX`, k lowered to
+      keep ``k lam``) so that ``phi/lam <= band/2`` with ``K/((1 - eps) phi) <= BANDWIDTH``;
+      ``settling_bound_s`` from :func:`settling_bound` (from rest at q0); ``band_covered``:
+      both held and the bound is within the scenario's duration; ``nominal_boundary_layer_
+      error_deg = phi/lam`` (:data:`NOMINAL_BOUND_MEANING`);
+    - ``null_space_damping`` d [1/s]: eq 78's ``zeta = -d thetadot_A``, the scenario's
+      ``[pd] null_space_damping`` where it gives one, else :func:`self_motion_damping`: A /
+      :data:`SELF_MOTION_RATE_RAD_S` within ``[2 lam, BANDWIDTH]``, A (``self_motion_accel``)
+      the largest active joint acceleration the disturbance bounds can cause, so a joint the
+      passive rows do not see turns at most ``self_motion_rate_bound_rad_s = A/d``.  Measured
+      (light base, 0.5 N m, seed 1): with d = 0.5 /s the wrist roll (joint 7, A = 9.4
+      rad/s^2) passed the 2 pi rad/s guard in 5 of 20 trials, passive error 0.003-0.03 deg.
+
+    The bounds are sampled, not proven, and D covers the disturbance only, not the model's
+    error in the velocity terms (C_PA): on perturbed plants phi/lambda is no guarantee (Table
+    2 base, U = 0.2, 50 kg payload, seed 3: trials end at 0.19 and 0.17 deg against 0.05 deg).
+    """
+    robot, partition, q0 = study.nominal()
+    plants = []
+    if not study.uncertainty.is_zero:
+        rng = np.random.default_rng(np.random.SeedSequence(study.seed, spawn_key=(2**32,)))
+        plants = [perturb_robot(robot, study.uncertainty, rng) for _ in range(DESIGN_SAMPLES)]
+    theta0 = q0[[robot.q_index(j) for j in partition.passive]]
+    e0 = float(np.max(np.abs(passive_targets_si(robot, study.scenario) - theta0)))
+    first = _gains(study, _reach(study, robot, partition, [q0], plants), 1, e0)
+    states = _design_states(study, partition, q0, first)
+    return _gains(study, _reach(study, robot, partition, states, plants), len(states), e0)
 
 
 def build_controller(kind: str, robot, partition: Partition, scenario: Scenario, design: dict | None):

@@ -12,10 +12,13 @@ import pytest
 
 from fsjf.errors import InvalidArgumentError, ScenarioError
 from fsjf.robot.perturbation import PlantUncertainty
+from fsjf.scenarios.joint_inputs import passive_targets_si
 from fsjf.scenarios.runner import run_scenario
 from fsjf.scenarios.spec import load_scenario
 from fsjf.scenarios.studies.robust import (
+    BANDWIDTH,
     MAX_JOINT_RATE_RAD_S,
+    SELF_MOTION_RATE_RAD_S,
     RobustStudy,
     joint_rate_guard,
     nominal_bound_deg,
@@ -32,9 +35,11 @@ from fsjf.scenarios.studies.robust_report import (
     study_report,
     write_report,
 )
-from fsjf.sim.disturbance import DisturbanceBounds
+from fsjf.scenarios.studies.robust_task import disturbance_reach
+from fsjf.sim.disturbance import DisturbanceBounds, draw_disturbance
 
 NOMINAL = (PlantUncertainty(), DisturbanceBounds())
+LIGHT = {"base_mass_kg": 100.0, "base_inertia_kg_m2": np.diag([100.0, 100.0, 100.0])}
 SHORT_LINE = Path(__file__).parents[1] / "data" / "track-ee-short-line.toml"
 
 
@@ -92,6 +97,55 @@ def test_smc_design_covers_the_gain_error(pd_regulate):
     )
     zero = smc_design(RobustStudy(pd_regulate, *NOMINAL, 1))
     assert zero["gain_error"] == 0.0
+
+
+def test_smc_design_covers_the_band_on_the_light_base(pd_regulate):
+    """Light base, 0.5 N m: lambda is raised (from kd/2 = 0.25) so that phi/lambda <= band/2
+    with the switching slope K/((1 - eps) phi) within the bandwidth, and the null-space
+    damping keeps the wrist's self-motion below SELF_MOTION_RATE_RAD_S; the band is reached
+    by the settling bound, within the scenario's 40 s."""
+    study = RobustStudy(pd_regulate, PlantUncertainty(), DisturbanceBounds(0.5, 0.5, 0.5), 1, base=LIGHT)
+    design = smc_design(study)
+    lam, phi, band = design["lam"], design["boundary_layer"], study.band_rad
+    assert design["band_covered"] and lam > 0.25 and design["k"] * lam == pytest.approx(0.25**2)
+    assert design["settling_bound_s"] <= pd_regulate.duration_s
+    assert phi / lam <= 0.5 * band * (1 + 1e-12)
+    assert np.radians(design["nominal_boundary_layer_error_deg"]) <= 0.5 * band * (1 + 1e-12)
+    assert design["switching_gain"] / ((1 - design["gain_error"]) * phi) <= BANDWIDTH * (1 + 1e-12)
+    assert design["self_motion_accel"] > 9.0  # the wrist roll: 0.053 kg m^2, 0.5 N m
+    assert design["null_space_damping"] == pytest.approx(design["self_motion_accel"] / SELF_MOTION_RATE_RAD_S)
+    assert design["self_motion_rate_bound_rad_s"] == pytest.approx(SELF_MOTION_RATE_RAD_S)
+    assert design["design_states"] > 1  # q0 and the nominal closed loop's samples
+
+
+def test_smc_design_bounds_hold_along_a_trial(pd_regulate):
+    """On a nominal-model trial under the disturbance, light base: the passive and active joint
+    accelerations the disturbance causes stay within disturbance_accel and self_motion_accel
+    (sampled along the nominal closed loop, checked along the disturbed run), the wrist turns
+    within self_motion_rate_bound_rad_s, and s within the reaching bound of settling_bound."""
+    short = dataclasses.replace(pd_regulate, duration_s=8.0)
+    study = RobustStudy(short, PlantUncertainty(), DisturbanceBounds(0.5, 0.5, 0.5), 2, seed=1, base=LIGHT)
+    design = smc_design(study)
+    physics, plant, partition = trial_physics(study, "smc", 1, design)  # trial 1: 6.3 rad/s before
+    assert physics.success
+    disturbance = draw_disturbance(plant, study.disturbance, study.trial_rngs(1)[1])
+    passive, active = partition.passive_indices, partition.active_indices
+    caused = []
+    for t, q, v in zip(physics.t[::3], physics.q[::3], physics.v[::3], strict=True):
+        accel = disturbance_reach(plant, study.disturbance, q)[1] @ disturbance(t, q, v)
+        caused.append((np.abs(accel[passive]).max(), np.abs(accel[active]).max()))
+    caused = np.array(caused)
+    assert caused[:, 0].max() <= design["disturbance_accel"]
+    assert caused[:, 1].max() <= design["self_motion_accel"]
+    assert np.abs(physics.v[:, -1]).max() <= design["self_motion_rate_bound_rad_s"]
+    target = passive_targets_si(plant, short)[0]
+    e = target - physics.q[:, [plant.q_index(j) for j in partition.passive]][:, 0]
+    s = -physics.v[:, passive[0]] + design["lam"] * e
+    # the reaching bound of the settling time: |s(t)| <= (s0 + eta/k) exp(-k t) - eta/k, or phi
+    c = (design["switching_gain"] - design["disturbance_accel"]) / design["k"]
+    sigma = (abs(s[0]) + c) * np.exp(-design["k"] * physics.t) - c
+    assert np.all(np.abs(s) <= np.maximum(sigma, design["boundary_layer"]) * (1 + 1e-6))
+    assert np.abs(s[-1]) < 0.5 * abs(s[0])  # and it did move
 
 
 def test_smc_damps_the_self_motion(pd_regulate):
