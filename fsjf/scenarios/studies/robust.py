@@ -233,6 +233,7 @@ def _gains(study: RobustStudy, reach: tuple[float, float, float], states: int, e
     layer = layer_for_band(gains["lam"], gains["k"], switching, eps, band, BANDWIDTH, LAMBDA_MAX)
     lam, phi = layer["lam"], layer["boundary_layer"]
     settle = settling_bound(e0, 0.0, lam, layer["k"], switching - accel, phi, band)
+    exact_model = study.uncertainty.is_zero  # else D does not bound the error in C_PA
     floor = NULL_SPACE_DAMPING_PER_LAM * lam
     damping = (
         study.scenario.pd.get("null_space_damping", 0.0)
@@ -241,7 +242,7 @@ def _gains(study: RobustStudy, reach: tuple[float, float, float], states: int, e
     return {
         **gains,
         **layer,
-        "band_covered": layer["band_covered"] and settle <= study.scenario.duration_s,
+        "band_covered": layer["band_covered"] and settle <= study.scenario.duration_s and exact_model,
         "settling_bound_s": settle if math.isfinite(settle) else None,
         "gain_error": eps,
         "switching_gain": switching,
@@ -272,9 +273,10 @@ def smc_design(study: RobustStudy) -> dict:
     - ``lam``, ``k`` and ``boundary_layer`` phi from :func:`layer_for_band`: the scenario's
       ``lam = k = kd/2``, lam raised when needed (at most :data:`LAMBDA_MAX`, k lowered to
       keep ``k lam``) so that ``phi/lam <= band/2`` with ``K/((1 - eps) phi) <= BANDWIDTH``;
-      ``settling_bound_s`` from :func:`settling_bound` (from rest at q0); ``band_covered``:
-      both held and the bound is within the scenario's duration; ``nominal_boundary_layer_
-      error_deg = phi/lam`` (:data:`NOMINAL_BOUND_MEANING`);
+      ``settling_bound_s`` from :func:`settling_bound` (from rest at q0); ``band_covered``
+      (the claim): both held, the bound is within the scenario's duration and the model is
+      exact (no uncertainty: D then bounds every unmodelled acceleration, sampled); phi/lam
+      is ``nominal_boundary_layer_error_deg`` (:data:`NOMINAL_BOUND_MEANING`);
     - ``null_space_damping`` d [1/s]: eq 78's ``zeta = -d thetadot_A``, the scenario's
       ``[pd] null_space_damping`` where it gives one, else :func:`self_motion_damping`: A /
       :data:`SELF_MOTION_RATE_RAD_S` within ``[2 lam, BANDWIDTH]``, A (``self_motion_accel``)

@@ -95,8 +95,10 @@ def test_smc_design_covers_the_gain_error(pd_regulate):
     assert design["boundary_layer"] / design["lam"] == pytest.approx(
         np.radians(design["nominal_boundary_layer_error_deg"])
     )
+    assert not design["band_covered"]  # D does not bound the model's error in C_PA: no claim
     zero = smc_design(RobustStudy(pd_regulate, *NOMINAL, 1))
-    assert zero["gain_error"] == 0.0
+    assert zero["gain_error"] == 0.0 and zero["band_covered"]
+    assert np.radians(zero["nominal_boundary_layer_error_deg"]) <= 0.5 * study.band_rad * (1 + 1e-12)
 
 
 def test_smc_design_covers_the_band_on_the_light_base(pd_regulate):
