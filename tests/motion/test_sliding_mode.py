@@ -155,7 +155,7 @@ def test_settling_bound_holds_against_the_worst_disturbance(lam, k, disturbance,
         return [edot, -((1 + delta) * acc - disturbance * np.sign(s))]  # e'' = -thetaddot_P
 
     t = np.linspace(0.0, 2.0 * bound, 4001)
-    sol = solve_ivp(rhs, (0.0, t[-1]), [e0, 0.0], t_eval=t, rtol=1e-10, atol=1e-12, max_step=0.01)
+    sol = solve_ivp(rhs, (0.0, t[-1]), [e0, 0.0], t_eval=t, rtol=1e-9, atol=1e-12, max_step=0.05)
     outside = np.flatnonzero(np.abs(sol.y[0]) > band)
     settled = t[outside[-1] + 1]
     assert settled <= bound < 2.5 * settled
