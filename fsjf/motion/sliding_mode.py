@@ -41,9 +41,9 @@ band, ``phi / lambda <= band / 2`` (half the band, so that e enters the band in 
 time), and the bandwidth of the loop inside the layer, ``(D + eta) / ((1 - eps) phi) <=
 bandwidth`` (the slope of the switching term where ``u_n`` is small, i.e. near the end).
 Both hold iff ``lambda >= 2 (D + eta) / ((1 - eps) bandwidth band)``: lambda is raised to
-that when the scenario's is smaller (a stiffer sliding surface, faster error decay, larger
-torques), up to ``lam_max``; beyond it the band is not covered and the rule says so
-(``band_covered`` false).  k is lowered as lambda is raised, keeping ``k lambda`` (the
+that when the scenario's is smaller (a stiffer sliding surface, faster error decay), if
+that is at most ``lam_max``; else lambda stays, the band is not covered and the rule says
+so (``band_covered`` false).  k is lowered as lambda is raised, keeping ``k lambda`` (the
 stiffness of the linear part ``e'' + (lambda + k) e' + lambda k e``), so a set-point step
 ``s(0) = lambda e(0)`` asks for no larger a first acceleration ``k s(0)`` than before: the
 stiffer surface adds damping, not stiffness.  The slope ``eps ||u_n|| / ((1 - eps) phi)``
@@ -219,10 +219,10 @@ def layer_for_band(lam, k, switching_gain, gain_error, band, bandwidth, lam_max)
     [rad/s^2], ``gain_error`` eps in [0, 1), ``band`` [rad], ``bandwidth``, ``lam_max`` [1/s].
 
     Returns ``{"lam", "k", "boundary_layer", "band_covered"}``: ``lam`` raised to ``2 (D +
-    eta) / ((1 - eps) bandwidth band)`` when larger (at most ``lam_max``), ``k`` lowered so
-    that ``k lam`` stays, ``boundary_layer`` phi = ``max(lam band / 2, (D + eta) / ((1 - eps)
-    bandwidth))``, and ``band_covered`` whether ``phi / lam <= band / 2`` (false only when
-    ``lam_max`` binds).
+    eta) / ((1 - eps) bandwidth band)`` when larger, unless that exceeds ``lam_max`` (then
+    ``lam`` stays: the band is out of reach, no gain is stiffened for nothing), ``k``
+    lowered so that ``k lam`` stays, ``boundary_layer`` phi = ``max(lam band / 2, (D + eta) /
+    ((1 - eps) bandwidth))``, and ``band_covered`` whether ``phi / lam <= band / 2``.
     """
     for name, value in (("lam", lam), ("band", band), ("bandwidth", bandwidth), ("lam_max", lam_max)):
         check_gain(name, value, positive=True)
@@ -231,7 +231,7 @@ def layer_for_band(lam, k, switching_gain, gain_error, band, bandwidth, lam_max)
     check_gain("gain_error", gain_error, below_one=True)
     reach = float(switching_gain) / (1.0 - float(gain_error))
     least = 2.0 * reach / (float(bandwidth) * float(band))
-    raised = min(max(float(lam), least), max(float(lam_max), float(lam)))
+    raised = max(float(lam), least) if least <= float(lam_max) else float(lam)
     layer = max(0.5 * raised * float(band), reach / float(bandwidth))
     return {
         "lam": raised,

@@ -102,14 +102,14 @@ def test_boundary_layer_reached_in_finite_time_on_a_perturbed_plant(ssrms):
 
 
 @pytest.mark.parametrize(
-    ("switching", "eps"), [(1e-4, 0.0), (1e-4, 0.95), (0.0404, 0.0), (0.0116, 0.29), (0.05, 0.5)]
+    ("switching", "eps"), [(1e-4, 0.0), (1e-4, 0.95), (0.0404, 0.0), (0.0116, 0.29), (0.025, 0.5)]
 )
 def test_layer_for_band_keeps_phi_over_lambda_within_half_the_band(switching, eps):
     """phi/lambda <= band/2 with the switching slope (D + eta)/((1 - eps) phi) <= bandwidth,
     lambda raised only when needed, and when raised, to the least value doing both, with
     k lambda kept."""
     band, bandwidth, lam0 = np.radians(0.1), 25.0, 0.25
-    got = layer_for_band(lam0, lam0, switching, eps, band, bandwidth, lam_max=5.0)
+    got = layer_for_band(lam0, lam0, switching, eps, band, bandwidth, lam_max=2.5)
     lam, phi = got["lam"], got["boundary_layer"]
     assert got["band_covered"]
     assert phi / lam <= 0.5 * band * (1 + 1e-12)
@@ -123,9 +123,12 @@ def test_layer_for_band_keeps_phi_over_lambda_within_half_the_band(switching, ep
 
 
 def test_layer_for_band_says_when_lambda_max_binds():
+    """Out of reach (lambda would have to be 22.9 /s): the scenario's gains stay, phi is the
+    bandwidth's, and the band is not claimed."""
     band = np.radians(0.1)
-    got = layer_for_band(0.25, 0.25, 0.5, 0.0, band, 25.0, lam_max=5.0)  # would need lambda = 22.9
-    assert got["lam"] == 5.0 and not got["band_covered"]
+    got = layer_for_band(0.25, 0.25, 0.5, 0.0, band, 25.0, lam_max=5.0)
+    assert (got["lam"], got["k"]) == (0.25, 0.25) and not got["band_covered"]
+    assert got["boundary_layer"] == pytest.approx(0.5 / 25.0)
     assert got["boundary_layer"] / got["lam"] > 0.5 * band  # the honest, wider bound
     assert layer_for_band(0.25, 0.25, 0.5, 0.0, band, 25.0, lam_max=30.0)["band_covered"]
 

@@ -83,9 +83,10 @@ NULL_SPACE_DAMPING_PER_LAM = 2.0
 #: disturbance drives (:func:`~fsjf.motion.sliding_mode.self_motion_damping`): about what the
 #: task itself needs (pd-regulate's active joints: <= 0.5 rad/s), 1/12 of the trials' guard.
 SELF_MOTION_RATE_RAD_S = 0.5
-#: Largest lambda [1/s] the SMC's design may raise to (:func:`smc_design`): a fifth of
-#: :data:`BANDWIDTH`, so the error filter stays slower than the loop inside the layer.
-LAMBDA_MAX = BANDWIDTH / 5.0
+#: Largest lambda [1/s] the SMC's design may raise to (:func:`smc_design`): a tenth of
+#: :data:`BANDWIDTH`, so the error filter stays 10x slower than the loop inside the layer
+#: (measured: lambda = 5 /s, light base, U = 0.2, 20 kg, 0.5 N m, diverged within 1 s).
+LAMBDA_MAX = BANDWIDTH / 10.0
 #: Sample period [s] and tolerance of the nominal closed loop over which :func:`smc_design`
 #: estimates its bounds (only the configurations are used).
 DESIGN_PERIOD_S, DESIGN_TOL = 1.0, 1e-7
@@ -271,8 +272,8 @@ def smc_design(study: RobustStudy) -> dict:
       nominal model, base force and moment bounds times sqrt(3) for the change of axes, times
       ``1/(1 - mass)``) and ``eta = D`` (a factor 2), at least ``1e-4`` rad/s^2;
     - ``lam``, ``k`` and ``boundary_layer`` phi from :func:`layer_for_band`: the scenario's
-      ``lam = k = kd/2``, lam raised when needed (at most :data:`LAMBDA_MAX`, k lowered to
-      keep ``k lam``) so that ``phi/lam <= band/2`` with ``K/((1 - eps) phi) <= BANDWIDTH``;
+      ``lam = k = kd/2``, lam raised when needed and at most :data:`LAMBDA_MAX` (k lowered
+      to keep ``k lam``) so that ``phi/lam <= band/2`` with ``K/((1 - eps) phi) <= BANDWIDTH``;
       ``settling_bound_s`` from :func:`settling_bound` (from rest at q0); ``band_covered``
       (the claim): both held, the bound is within the scenario's duration and the model is
       exact (no uncertainty: D then bounds every unmodelled acceleration, sampled); phi/lam
