@@ -284,7 +284,7 @@ def smc_design(study: RobustStudy) -> dict:
       the largest active joint acceleration the disturbance bounds can cause, so a joint the
       passive rows do not see turns at most ``self_motion_rate_bound_rad_s = A/d``.  Measured
       (light base, 0.5 N m, seed 1): with d = 0.5 /s the wrist roll (joint 7, A = 9.4
-      rad/s^2) passed the 2 pi rad/s guard in 5 of 20 trials, passive error 0.003-0.03 deg.
+      rad/s^2) passed the 2 pi rad/s guard in 5 of 20 trials (passive errors 0.003-2 deg).
 
     The bounds are sampled, not proven, and D covers the disturbance only, not the model's
     error in the velocity terms (C_PA): on perturbed plants phi/lambda is no guarantee (Table
