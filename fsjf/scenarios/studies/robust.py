@@ -93,9 +93,10 @@ NULL_SPACE_DAMPING_PER_LAM = 2.0
 #: disturbance drives (:func:`~fsjf.motion.sliding_mode.self_motion_damping`): about what the
 #: task itself needs (pd-regulate's active joints: <= 0.5 rad/s), 1/12 of the trials' guard.
 SELF_MOTION_RATE_RAD_S = 0.5
-#: Largest lambda [1/s] the SMC's design may raise to (:func:`smc_design`): a fifth of
-#: :data:`BANDWIDTH`, so the error filter stays slower than the loop inside the layer.
-LAMBDA_MAX = BANDWIDTH / 5.0
+#: Largest lambda [1/s] the SMC's design may raise to (:func:`smc_design`): a tenth of
+#: :data:`BANDWIDTH`, so the error filter stays 10x slower than the loop inside the layer
+#: (measured: lambda = 5 /s, light base, U = 0.2, 20 kg, 0.5 N m, diverged within 1 s).
+LAMBDA_MAX = BANDWIDTH / 10.0
 #: Sample period [s] and tolerance of the nominal closed loop over which :func:`smc_design`
 #: estimates its bounds (only the configurations are used).
 DESIGN_PERIOD_S, DESIGN_TOL = 1.0, 1e-7
@@ -261,6 +262,7 @@ def _gains(study: RobustStudy, reach: tuple[float, float, float], states: int, e
     layer = layer_for_band(gains["lam"], gains["k"], switching, eps, band, BANDWIDTH, LAMBDA_MAX)
     lam, phi = layer["lam"], layer["boundary_layer"]
     settle = settling_bound(e0, 0.0, lam, layer["k"], switching - accel, phi, band)
+    exact_model = study.uncertainty.is_zero  # else D does not bound the error in C_PA
     floor = NULL_SPACE_DAMPING_PER_LAM * lam
     damping = (
         study.scenario.pd.get("null_space_damping", 0.0)
@@ -269,7 +271,7 @@ def _gains(study: RobustStudy, reach: tuple[float, float, float], states: int, e
     return {
         **gains,
         **layer,
-        "band_covered": layer["band_covered"] and settle <= study.scenario.duration_s,
+        "band_covered": layer["band_covered"] and settle <= study.scenario.duration_s and exact_model,
         "settling_bound_s": settle if math.isfinite(settle) else None,
         "gain_error": eps,
         "switching_gain": switching,
@@ -298,18 +300,19 @@ def smc_design(study: RobustStudy) -> dict:
       nominal model, base force and moment bounds times sqrt(3) for the change of axes, times
       ``1/(1 - mass)``) and ``eta = D`` (a factor 2), at least ``1e-4`` rad/s^2;
     - ``lam``, ``k`` and ``boundary_layer`` phi from :func:`layer_for_band`: the scenario's
-      ``lam = k = kd/2``, lam raised when needed (at most :data:`LAMBDA_MAX`, k lowered to
-      keep ``k lam``) so that ``phi/lam <= band/2`` with ``K/((1 - eps) phi) <= BANDWIDTH``;
-      ``settling_bound_s`` from :func:`settling_bound` (from rest at q0); ``band_covered``:
-      both held and the bound is within the scenario's duration; ``nominal_boundary_layer_
-      error_deg = phi/lam`` (:data:`NOMINAL_BOUND_MEANING`);
+      ``lam = k = kd/2``, lam raised when needed and at most :data:`LAMBDA_MAX` (k lowered
+      to keep ``k lam``) so that ``phi/lam <= band/2`` with ``K/((1 - eps) phi) <= BANDWIDTH``;
+      ``settling_bound_s`` from :func:`settling_bound` (from rest at q0); ``band_covered``
+      (the claim): both held, the bound is within the scenario's duration and the model is
+      exact (no uncertainty: D then bounds every unmodelled acceleration, sampled); phi/lam
+      is ``nominal_boundary_layer_error_deg`` (:data:`NOMINAL_BOUND_MEANING`);
     - ``null_space_damping`` d [1/s]: eq 78's ``zeta = -d thetadot_A``, the scenario's
       ``[pd] null_space_damping`` where it gives one, else :func:`self_motion_damping`: A /
       :data:`SELF_MOTION_RATE_RAD_S` within ``[2 lam, BANDWIDTH]``, A (``self_motion_accel``)
       the largest active joint acceleration the disturbance bounds can cause, so a joint the
       passive rows do not see turns at most ``self_motion_rate_bound_rad_s = A/d``.  Measured
       (light base, 0.5 N m, seed 1): with d = 0.5 /s the wrist roll (joint 7, A = 9.4
-      rad/s^2) passed the 2 pi rad/s guard in 5 of 20 trials, passive error 0.003-0.03 deg.
+      rad/s^2) passed the 2 pi rad/s guard in 5 of 20 trials (passive errors 0.003-2 deg).
 
     The bounds are sampled, not proven, and D covers the disturbance only, not the model's
     error in the velocity terms (C_PA): on perturbed plants phi/lambda is no guarantee (Table
