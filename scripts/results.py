@@ -10,7 +10,8 @@ Pages (each a Markdown file in ``--out``, default docs/results, with its figures
   verdict (task met, every target's error and ratio) and figures;
 - ``atlas``: the singles failure atlas (``fsjf atlas --failures singles``), over fsjf's cell
   cache by default (the page says how many cells came from it; ``--atlas-no-cache`` runs all);
-- ``robust``: ``fsjf robust pd-regulate`` with pd and smc, nominal and perturbed plants;
+- ``robust``: ``fsjf robust pd-regulate`` with pd and smc, nominal and perturbed plants, on
+  the Table 2 base and on the light base (the sliding-mode margin, and ``--identify``);
 - ``benchmarks``: the benchmark scripts' reports (scripts/bench*.py);
 - ``index``: the list of pages with when each was made and how long it took (always rewritten).
 
@@ -42,7 +43,7 @@ PAGES = {
     "reproduction": ("Reproduction", "the paper's Tables 3 and 4, printed values against ours in both forms"),
     "scenarios": ("Scenarios", "the paper's five task scenarios with their physics verdicts, targets and figures"),
     "atlas": ("Failure atlas", "every single free-swinging failure over the four planning scenarios, with the heat map"),
-    "robust": ("Robustness", "PD against sliding-mode control on nominal and perturbed plants (pd-regulate)"),
+    "robust": ("Robustness", "PD against sliding-mode control on nominal and perturbed plants, both bases, with identification (pd-regulate)"),
     "benchmarks": ("Benchmarks", "the benchmark scripts' reports: index machinery, OCP, CSQP, CLI start-up"),
 }  # fmt: skip
 INDEX = "index"
@@ -77,7 +78,7 @@ def parse_args(argv):
         type=int,
         default=10,
         metavar="N",
-        help="trials per controller of the perturbed robust study (default 10)",
+        help="trials per controller of the perturbed robust studies (default 10)",
     )
     args = parser.parse_args(argv)
     if args.only is None:

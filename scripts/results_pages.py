@@ -492,10 +492,19 @@ def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> 
 
 #: (label, slug, flags): the two studies on the page, both on pd-regulate with pd and smc.
 ROBUST_STUDIES = (
-    ("nominal plant (no uncertainty, no payload, no disturbance)", "nominal",
-     ["--mass-uncertainty", "0", "--payload-kg", "0", "--disturbance-Nm", "0"], 1),
-    ("perturbed plants: 20 % mass uncertainty, 20 kg unknown payload, 0.5 N m disturbances", "perturbed",
-     ["--mass-uncertainty", "0.2", "--payload-kg", "20", "--disturbance-Nm", "0.5"], None),
+    # (heading, slug, flags, trials (None: --robust-trials), controllers, seed)
+    ("Table 2 base, nominal plant (no uncertainty, no payload, no disturbance)", "nominal",
+     ["--mass-uncertainty", "0", "--payload-kg", "0", "--disturbance-Nm", "0"], 1, "pd,smc", 0),
+    ("Table 2 base, perturbed plants: 20 % mass uncertainty, 20 kg unknown payload, 0.5 N m disturbances",
+     "perturbed", ["--mass-uncertainty", "0.2", "--payload-kg", "20", "--disturbance-Nm", "0.5"], None,
+     "pd,smc", 0),
+    ("light base (100 kg), nominal model, 0.5 N m disturbances: the sliding-mode design's margin",
+     "light-nominal", ["--base", "paper-light", "--mass-uncertainty", "0", "--payload-kg", "0",
+                       "--disturbance-Nm", "0.5"], 20, "smc", 1),
+    ("light base (100 kg), 20 % mass uncertainty, 20 kg unknown payload, 0.5 N m disturbances, "
+     "with and without identification (`--identify`)", "light-identify",
+     ["--base", "paper-light", "--mass-uncertainty", "0.2", "--payload-kg", "20", "--disturbance-Nm", "0.5",
+      "--identify"], None, "pd,smc", 0),
 )  # fmt: skip
 
 
@@ -510,19 +519,20 @@ def robust(ctx: Context, tmp: Path, figures: Path, *, trials: int = 10) -> list[
     body += [
         "The paper's PD law (eq 82) against sliding-mode control (`smc`), both designed on the nominal "
         "robot and run closed loop on plants drawn around it (`fsjf robust pd-regulate`: joint 1 passive, "
-        "to -30 deg in 40 s, the Table 2 base). A trial meets its target when the passive joint ends "
-        "within the scenario's 0.1 deg band under the plant's physics. Trials are seeded (seed 0), so a "
-        "re-run draws the same plants. The perturbed study runs "
-        f"{trials} trials per controller to keep `make results` short (the README's study: 100; "
-        "`--robust-trials N`).",
+        "to -30 deg in 40 s, on the Table 2 base or the paper's light base). A trial meets its target when "
+        "the passive joint ends within the scenario's 0.1 deg band under the plant's physics. Trials are "
+        "seeded, so a re-run draws the same plants. The perturbed studies run "
+        f"{trials} trials per controller to keep `make results` short (the issue's studies: 100; "
+        "`--robust-trials N`). With `--identify`, `pd+id` and `smc+id` are the same controllers built on "
+        "the model identified from an excitation of each trial's plant (the [guide](../robust.md)).",
         "",
     ]
-    for label, slug, flags, fixed_trials in ROBUST_STUDIES:
+    for label, slug, flags, fixed_trials, controllers, seed in ROBUST_STUDIES:
         n = fixed_trials or trials
         out = tmp / f"robust-{slug}"
         cmd = fsjf(
-            "robust", "pd-regulate", "--controller", "pd,smc", *flags, "--trials", str(n), "--seed", "0",
-            "--jobs", "2", "--out", str(out), "--quiet", tmp=tmp,
+            "robust", "pd-regulate", "--controller", controllers, *flags, "--trials", str(n), "--seed",
+            str(seed), "--jobs", "2", "--out", str(out), "--quiet", tmp=tmp,
         )  # fmt: skip
         commands.append(cmd)
         body += [f"## {label[0].upper()}{label[1:]}", ""]
@@ -568,8 +578,30 @@ def robust(ctx: Context, tmp: Path, figures: Path, *, trials: int = 10) -> list[
                 f"smc design: lambda {num(smc.get('lam'))} 1/s, switching gain {num(smc.get('switching_gain'))}, "
                 f"estimated gain error {num(smc.get('gain_error'))}, boundary-layer error phi/lambda "
                 f"{num(smc.get('nominal_boundary_layer_error_deg'))} deg, null-space damping "
-                f"{num(smc.get('null_space_damping'))} 1/s.",
+                f"{num(smc.get('null_space_damping'))} 1/s; the band is covered by the design's claim: "
+                f"{yes_no(smc.get('band_covered'))}.",
             ]
+        excitation = {
+            k: c["excitation"] for k, c in report.get("controllers", {}).items() if "excitation" in c
+        }
+        if excitation:
+            kind, e = sorted(excitation.items())[0]
+            body += [
+                "",
+                f"The excitation ({kind}; each `+id` trial runs its own): {num(e['duration_s'].get('median'))} s; "
+                f"the base turns by up to {_stat(e['base_peak_turn_deg'], ('median', 'max'))} deg (median / max) "
+                f"and ends {_stat(e['base_turn_deg'], ('median', 'max'))} deg off, displaced by "
+                f"{_stat(e['base_displacement_m'], ('median', 'max'))} m; the passive joint moves by "
+                f"{_stat(e['passive_excursion_deg'], ('median', 'max'))} deg; peak torque "
+                f"{_stat(e['peak_torque_Nm'], ('median', 'max'))} N m.",
+            ]
+            unusable = {k: c.get("not_positive_definite", 0) for k, c in report["controllers"].items()}
+            if any(unusable.values()):
+                body += [
+                    "",
+                    "Identified models not positive definite at the task's start (no controller built, not "
+                    "met): " + ", ".join(f"{k} {v}" for k, v in sorted(unusable.items()) if v) + ".",
+                ]
         png = out / "robust.png"
         if png.exists():
             figures.mkdir(parents=True, exist_ok=True)

@@ -6,9 +6,11 @@ NOMINAL robot (the scenario's) and run closed loop on a PLANT drawn around it
 
 - ``pd``: eq 82, exact form (:class:`~fsjf.motion.passive_pd.PassivePD`), built exactly as
   ``fsjf run`` builds it;
-- ``smc``: boundary-layer sliding-mode control (:mod:`fsjf.motion.sliding_mode`), with
-  ``lam = k = kd/2`` and ``phi = lam * band / 2`` from the scenario, and its switching gain
-  from the uncertainty (:func:`smc_design`).
+- ``smc``: boundary-layer sliding-mode control (:mod:`fsjf.motion.sliding_mode`), designed by
+  :func:`smc_design` over the configurations of the nominal closed loop: its switching gain
+  from the uncertainty and the disturbance, lambda raised from the scenario's ``kd/2`` until
+  its layer error is within half the band (at most :data:`LAMBDA_MAX`), and its null-space
+  damping from the self-motion the disturbance can drive.
 
 For a ``kind = "plan"`` scenario (an ee task) the controllers are ``task-pd`` (built as
 ``fsjf run --planner task-pd`` builds it) and ``task-smc`` (its sliding-mode counterpart),
