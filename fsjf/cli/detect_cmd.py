@@ -97,11 +97,19 @@ def report_dict(report, events: list, settings) -> dict:
     out["settings"] = {k: getattr(settings, k) for k in settings.__dataclass_fields__}
     out["true_events"] = [{k: e.get(k) for k in ("t_s", "joint", "old_mode", "new_mode")} for e in events]
     for fault in out["faults"]:
-        truth = [e for e in events if e.get("joint") == fault["joint"] and e.get("new_mode") != "active"]
+        # the joint's last failure (to free or locked) before the detection: release-regulate-lock's
+        # joint 4 becomes free at 0 s and locks at 12.69 s, and a lock found at 12.77 s is the latter
+        truth = [
+            e
+            for e in events
+            if e.get("joint") == fault["joint"]
+            and e.get("new_mode") != "active"
+            and float(e["t_s"]) <= fault["detected_s"]
+        ]
         fault["true_event"] = (
-            None if not truth else {"t_s": truth[0]["t_s"], "new_mode": truth[0]["new_mode"]}
+            None if not truth else {"t_s": truth[-1]["t_s"], "new_mode": truth[-1]["new_mode"]}
         )
-        fault["delay_s"] = None if not truth else fault["detected_s"] - float(truth[0]["t_s"])
+        fault["delay_s"] = None if not truth else fault["detected_s"] - float(truth[-1]["t_s"])
     return out
 
 

@@ -9,10 +9,22 @@ equal to the applied torques, what an arm whose every joint works would have bee
 to move exactly so.  Its residual is the observer's own error along this motion (integration,
 model and noise, nothing else), and ``calibration_runs`` independent noise draws of it set
 each row's level (:func:`fsjf.diagnosis.thresholds.calibrate_thresholds`).
+
+A brake that locks a moving joint stops it by an impulse, ``M (v+ - v-) = e_k J_k``
+(:class:`fsjf.sim.event_result.ModeChange`), which no sampled torque holds.  A working arm
+moving exactly so would have applied that impulse too, so the twin's applied torque carries
+it, spread over the telemetry interval in which the velocity jumps (:func:`brake_impulses`,
+read from the record's ``metadata["mode_events"]``; :func:`twin_torques`), and its held torque
+over each interval is the time mean of the applied torques there (a lock between two
+telemetry samples changes the applied torque mid-interval).  Without it the twin's residual on the
+locked joint jumps by ``K_O J_k`` at the lock, and that row's level rises with it (measured:
+56 N m against 0.1 N m on the other rows, a 3 s record of ``tests/diagnosis``), hiding the
+lock it is there to find.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -68,6 +80,66 @@ def record_rate_hz(t: np.ndarray) -> float:
     return float(1.0 / step)
 
 
+def brake_impulses(robot: Robot, record: Any) -> list[tuple[float, np.ndarray]]:
+    """``[(t_s [s], J (nv,) [N m s])]``: the brake impulses of a record's locks, from its
+    ``metadata["mode_events"]`` (``impulse_Nms`` per joint; none when the record has no events)."""
+    out = []
+    for event in (getattr(record, "metadata", None) or {}).get("mode_events", []):
+        impulse = np.zeros(robot.nv)
+        for joint, value in (event.get("impulse_Nms") or {}).items():
+            impulse[robot.v_index(int(joint))] = float(value)
+        if impulse.any():
+            out.append((float(event["t_s"]), impulse))
+    return out
+
+
+def _with_lock_samples(record_t, applied, impulses):
+    """The record's (times, applied torques) with a sample added at each lock that falls
+    between two record samples: the torques held before it, but on the braked rows the
+    brake's, i.e. the next sample's (the controller's knots are unchanged by the lock)."""
+    t, tau = record_t, applied
+    for t_s, impulse in impulses:
+        i = int(np.searchsorted(t, t_s, side="right") - 1)
+        if i < 0 or i >= t.size - 1 or t_s - t[i] <= 1e-9 * max(1.0, abs(t_s)):
+            continue
+        row = tau[i].copy()
+        rows = impulse != 0.0
+        row[rows] = tau[i + 1, rows]
+        t, tau = np.insert(t, i + 1, t_s), np.insert(tau, i + 1, row, axis=0)
+    return t, tau
+
+
+def twin_torques(record_t, applied, record_v, ts, impulses) -> np.ndarray:
+    """(len(ts), nv) the twin's torque held over each telemetry interval ``[ts_j, ts_j+1)``
+    [N m]: the mean of the record's applied torques over it (each held until the record's
+    next sample, so an event between two telemetry samples is weighted by its time), plus
+    ``J / interval`` for each brake impulse (``impulses``, :func:`brake_impulses`) in the
+    interval where its velocity jump falls.  A record sample at the event time may hold the
+    velocity before or after the jump: the jump is put in the neighbouring record interval
+    whose velocity change on the braked rows is the larger.  The last row is the record's last
+    torque (it is held over no interval)."""
+    record_t, applied, ts = np.asarray(record_t), np.asarray(applied), np.asarray(ts)
+    held_t, held = _with_lock_samples(record_t, applied, impulses)
+    integral = np.concatenate(
+        [np.zeros((1, held.shape[1])), np.cumsum(held[:-1] * np.diff(held_t)[:, None], axis=0)]
+    )
+    at = np.stack([np.interp(ts, held_t, integral[:, c]) for c in range(held.shape[1])], axis=1)
+    tau = np.empty((ts.size, applied.shape[1]))
+    tau[:-1] = np.diff(at, axis=0) / np.diff(ts)[:, None]
+    tau[-1] = applied[-1]
+    for t_s, impulse in impulses:
+        i = int(np.clip(np.searchsorted(record_t, t_s, side="right") - 1, 0, record_t.size - 2))
+        rows = impulse != 0.0
+        if i > 0 and t_s - record_t[i] <= 1e-9 * max(1.0, abs(t_s)):  # a sample at the event time
+            before = np.abs(record_v[i, rows] - record_v[i - 1, rows]).sum()
+            after = np.abs(record_v[i + 1, rows] - record_v[i, rows]).sum()
+            i = i - 1 if before > after else i
+        j = int(np.searchsorted(ts, record_t[i] + 1e-9 * max(1.0, abs(record_t[i])), side="right") - 1)
+        if 0 <= j < ts.size - 1:
+            tau[j] += impulse / (ts[j + 1] - ts[j])
+    return tau
+
+
 def diagnose_record(
     robot: Robot, record: Any, settings: RecordSettings = RecordSettings()
 ) -> DiagnosisReport:
@@ -111,6 +183,9 @@ def diagnose_record(
         sample_telemetry(t, q, v, applied, rate_hz=rate, seed=settings.seed + 1 + i, **noise)
         for i in range(settings.calibration_runs)
     ]
+    if twins:
+        held = twin_torques(t, applied, v, twins[0].t, brake_impulses(robot, record))
+        twins = [dataclasses.replace(twin, tau_cmd=held) for twin in twins]
     observer = robot
     if settings.mass_uncertainty > 0.0:
         uncertainty = PlantUncertainty.relative(settings.mass_uncertainty)
@@ -121,4 +196,4 @@ def diagnose_record(
     )  # fmt: skip
 
 
-__all__ = ["RecordSettings", "diagnose_record", "record_rate_hz"]
+__all__ = ["RecordSettings", "brake_impulses", "diagnose_record", "record_rate_hz", "twin_torques"]
