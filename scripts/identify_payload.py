@@ -14,7 +14,10 @@ On pd-regulate's arm (SSRMS, joint 1 free-swinging) on the paper's light base (1
 
 Prints a table per noise level, the worst errors and the median time of an identification
 (telemetry, filter, regressor, whitening and fit; not the excitation run) with BLAS on one
-thread, as a trial of a study runs it.
+thread, as a trial of a study runs it.  With ``--spread N``, the first plant's run is also
+identified under N noise seeds: the spread of the mass estimate over them against the median
+std that the identification reports (:mod:`fsjf.identify.covariance`), and against the std of
+the formula for independent samples.
 """
 
 from __future__ import annotations
@@ -52,6 +55,7 @@ def main() -> None:
     parser.add_argument("--payload-kg", type=float, default=20.0)
     parser.add_argument("--noise", type=float, default=1e-4, help="angle [rad] and rate [rad/s, m/s] noise")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--spread", type=int, default=0, metavar="N", help="noise seeds for the std check")
     args = parser.parse_args()
     scenario = load_scenario("pd-regulate")
     robot = scenario_robot(scenario, None, None, LIGHT_BASE)
@@ -76,6 +80,8 @@ def main() -> None:
             uncertainty, np.random.default_rng(np.random.SeedSequence(args.seed, spawn_key=(k,)))
         )
         run = run_excitation(plant, partition, q0, excitation, robot, settings=settings)
+        if k == 0 and args.spread > 1:
+            spread(robot, run, truth.mass, args.noise, args.spread)
         peak_rate = float(np.abs(run.v[:, 6:]).max())
         for noise in rows:
             start = time.perf_counter()
@@ -119,6 +125,33 @@ def main() -> None:
             f"inertia {100 * np.nanmax(worst[:, 2]):.3g} %; identification median "
             f"{statistics.median(r[6] for r in table):.3f} s (the first includes imports)"
         )
+
+
+def spread(robot, run, mass_kg: float, noise: float, seeds: int) -> None:
+    """The mass estimate's spread over ``seeds`` noise draws against its reported std."""
+    import fsjf.identify.covariance as covariance
+
+    lag = covariance.correlation_lag
+    found = {}
+    for label, rule in (("reported (Newey-West)", lag), ("independent samples", lambda rate, cutoff: None)):
+        covariance.correlation_lag = rule
+        try:
+            found[label] = [
+                identify_run(
+                    robot, run, IdentificationSettings(angle_noise_rad=noise, rate_noise_rad_s=noise, seed=s)
+                ).payload
+                for s in range(seeds)
+            ]
+        finally:
+            covariance.correlation_lag = lag
+    masses = np.array([p.mass_kg for p in found["reported (Newey-West)"]])
+    print(
+        f"plant 0, noise {noise:g}, {seeds} seeds: mass {masses.mean():.5g} kg (truth {mass_kg:.5g}), "
+        f"spread (std over the seeds) {masses.std(ddof=1):.3g} kg"
+    )
+    for label, payloads in found.items():
+        std = statistics.median(p.mass_std_kg for p in payloads)
+        print(f"  std {label}: median {std:.3g} kg, spread / std = {masses.std(ddof=1) / std:.2f}")
 
 
 if __name__ == "__main__":

@@ -25,7 +25,9 @@ above that start's residual.  With only part of a body unknown (``columns=``), a
 least-squares estimate is returned as it is, ``consistent=False``, and ``message`` says so.
 
 Covariance from the residual r: ``sigma^2 = |r|^2 / (6N - |u|)``, ``cov = sigma^2 (Y_u^T Y_u)^-1``
-(the unconstrained, linearized one, also for a constrained fit: it ignores the constraint).
+(the unconstrained, linearized one, also for a constrained fit: it ignores the constraint), for
+independent samples; with ``correlation_lag`` (low-passed telemetry, whose errors are correlated
+in time) the Newey-West sandwich of :mod:`fsjf.identify.covariance` instead.
 It takes Y as exact; noise on the measured q and v is in Y itself (errors in variables), which
 biases least squares, so with such noise the true error can be several of these standard
 deviations (``scripts/bench_identify.py``: 6 for a payload's mass at 1e-4 noise on 0.1 rad/s rates).
@@ -44,6 +46,7 @@ import scipy.optimize
 
 from fsjf.errors import InvalidArgumentError, NonFiniteError, ShapeError
 from fsjf.identify.base_parameters import RANK_RTOL, check_columns, factored_identifiability, typical_scale
+from fsjf.identify.covariance import correlated_covariance
 from fsjf.identify.physical import (
     centroidal,
     change_frame_matrix,
@@ -154,7 +157,15 @@ def _body_error(body: int, label: str, est: np.ndarray, truth: np.ndarray) -> Bo
 
 
 def estimate_parameters(
-    model_or_robot, y, known, *, bodies=None, columns=None, scale=None, rtol: float = RANK_RTOL
+    model_or_robot,
+    y,
+    known,
+    *,
+    bodies=None,
+    columns=None,
+    scale=None,
+    rtol: float = RANK_RTOL,
+    correlation_lag: int | None = None,
 ) -> ParameterEstimate:
     """Estimate unknown parameters from zero-momentum samples, the others known.
 
@@ -169,6 +180,10 @@ def estimate_parameters(
         columns: indices into pi of the unknown parameters (one of the two).
         scale: (P,) typical magnitudes of the parameters (default ``typical_scale``).
         rtol: rank tolerance relative to the largest ``|R_ii|``.
+        correlation_lag: ``None``: the samples' errors are independent (module docstring's
+            covariance); an integer L >= 0 [samples]: they are correlated up to lag L (low-passed
+            telemetry), and the covariance is Newey-West's
+            (:func:`fsjf.identify.covariance.correlated_covariance`).
 
     Returns:
         A :class:`ParameterEstimate`.
@@ -241,7 +256,12 @@ def estimate_parameters(
     r_inv = scipy.linalg.solve_triangular(factors.r, np.eye(k))
     unscaled = np.empty((k, k))
     unscaled[np.ix_(perm, perm)] = r_inv @ r_inv.T  # (Y_s^T Y_s)^-1, back in `unknown` order
-    cov = (d[:, None] * unscaled * d[None, :]) * (residual_sq / dof if dof > 0 else np.nan)
+    if correlation_lag is None or dof <= 0:
+        cov = (d[:, None] * unscaled * d[None, :]) * (residual_sq / dof if dof > 0 else np.nan)
+    else:  # correlated samples (low-passed telemetry): the sandwich on the scaled columns
+        residual = y[:, unknown] @ full[unknown] - b
+        cov_x = correlated_covariance(y[:, unknown] * d[None, :], residual, 6, correlation_lag)
+        cov = d[:, None] * cov_x * d[None, :]
     std = np.zeros(p)
     std[unknown] = np.sqrt(np.maximum(np.diag(cov), 0.0)) if dof > 0 else np.nan
     return ParameterEstimate(

@@ -393,6 +393,7 @@ def identify_run(
     """
     from fsjf.identify.base_parameters import identifiable_parameters
     from fsjf.identify.combinations import estimate_combinations
+    from fsjf.identify.covariance import correlation_lag
     from fsjf.identify.estimate import estimate_parameters, payload_from_estimate
     from fsjf.identify.regressor import body_columns, parameter_vector, payload_body
 
@@ -416,7 +417,8 @@ def identify_run(
             known[0] = settings.base_mass_kg
     ident = identifiable_parameters(robot, y, columns=columns)
     if settings.unknown == "payload":
-        estimate = estimate_parameters(robot, y, known, bodies=[payload_body(robot)])
+        lag = None if cutoff is None else correlation_lag(settings.rate_hz, cutoff)
+        estimate = estimate_parameters(robot, y, known, bodies=[payload_body(robot)], correlation_lag=lag)
         payload = payload_from_estimate(robot, estimate)
     else:
         estimate = estimate_combinations(robot, y, known, columns)
