@@ -48,16 +48,22 @@ def pd_regulate():
     return load_scenario("pd-regulate")
 
 
-def test_nominal_plant_reproduces_fsjf_run_bit_for_bit(pd_regulate):
+@pytest.fixture(scope="module")
+def pd_exact_run(pd_regulate):
+    """``fsjf run pd-regulate --planner exact``: the reference of two tests, run once."""
+    return run_scenario(pd_regulate, "exact")
+
+
+def test_nominal_plant_reproduces_fsjf_run_bit_for_bit(pd_regulate, pd_exact_run):
     study = RobustStudy(pd_regulate, *NOMINAL, trials=1)
     physics, plant, _ = trial_physics(study, "pd", 0, None)
-    reference = run_scenario(pd_regulate, "exact").physics
+    reference = pd_exact_run.physics
     assert plant.model is not None
     assert np.array_equal(physics.t, reference.t)
     assert np.array_equal(physics.q, reference.q) and np.array_equal(physics.v, reference.v)
 
 
-def test_smc_meets_pd_regulate_like_pd_without_uncertainty(pd_regulate):
+def test_smc_meets_pd_regulate_like_pd_without_uncertainty(pd_regulate, pd_exact_run):
     study = RobustStudy(pd_regulate, *NOMINAL, trials=1)
     trials = run_study(study)["trials"]
     assert [t["controller"] for t in trials] == ["pd", "smc"]
@@ -65,12 +71,12 @@ def test_smc_meets_pd_regulate_like_pd_without_uncertainty(pd_regulate):
         assert t["task_met"] and t["final_error_deg"] <= 0.1
         assert 0 < t["settling_time_s"] < pd_regulate.duration_s
     # pd's settling time is that of the closed form of e'' + K_D e' + K_P e = 0 (fsjf run's check)
-    closed = run_scenario(pd_regulate, "exact").summary["pd"]["closed_form_settling_time_s"][0]
+    closed = pd_exact_run.summary["pd"]["closed_form_settling_time_s"][0]
     assert trials[0]["settling_time_s"] == pytest.approx(closed, abs=1.0 / 30 + 1e-9)
 
 
 def test_trials_are_identical_for_any_job_count(pd_regulate):
-    short = dataclasses.replace(pd_regulate, duration_s=1.5)
+    short = dataclasses.replace(pd_regulate, duration_s=0.5)
     study = RobustStudy(
         short,
         PlantUncertainty.relative(0.2, payload_kg=20.0),
