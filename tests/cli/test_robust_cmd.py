@@ -119,7 +119,7 @@ def test_stdout_states_the_study_conditions(short_scenario, tmp_path, capsys):
     import fsjf
 
     out = tmp_path / "o"
-    argv = ["robust", str(short_scenario), "--controller", "pd,smc", "--trials", "2", "--seed", "5"]
+    argv = ["robust", str(short_scenario), "--controller", "pd,smc", "--trials", "1", "--seed", "5"]
     argv += ["--mass-uncertainty", "0.15", "--payload-kg", "35", "--disturbance-Nm", "0.25"]
     argv += ["--base", "paper-light", "--jobs", "1", "--out", str(out), "--quiet"]
     assert main(argv) == 0
@@ -129,7 +129,7 @@ def test_stdout_states_the_study_conditions(short_scenario, tmp_path, capsys):
         "Scenario pd-regulate (kind pd, 1 s,",
         "controllers pd, smc",
         f"fsjf {fsjf.__version__}",
-        "2 per controller, seed 5",
+        "1 per controller, seed 5",
         "mass uncertainty 0.15",
         "payload 35 kg",
         "base force 0.25 N, base moment 0.25 N m, joint torques 0.25 N m",
