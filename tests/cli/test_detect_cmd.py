@@ -84,3 +84,22 @@ def test_bad_inputs_are_one_line_exit_2_and_nothing_written(record, tmp_path):
         )
         assert needle in lines[0], (needle, lines[0])
     assert not out.exists()
+
+
+def test_the_delay_is_from_the_joints_last_failure_before_the_detection():
+    """release-regulate-lock's joint 4 becomes free at 0 s and locks at 12.69 s: a lock found
+    at 12.77 s is 0.08 s after the lock, not 12.77 s after the release."""
+    from types import SimpleNamespace
+
+    from fsjf.cli.detect_cmd import report_dict
+    from fsjf.diagnosis.record import RecordSettings
+
+    found = SimpleNamespace(as_dict=lambda: {"faults": [{"joint": 4, "detected_s": 12.77}]})
+    events = [
+        {"t_s": 0.0, "joint": 4, "old_mode": "locked", "new_mode": "free"},
+        {"t_s": 12.69, "joint": 4, "old_mode": "free", "new_mode": "locked"},
+        {"t_s": 20.0, "joint": 4, "old_mode": "locked", "new_mode": "free"},  # after the detection
+    ]
+    (fault,) = report_dict(found, events, RecordSettings())["faults"]
+    assert fault["true_event"] == {"t_s": 12.69, "new_mode": "locked"}
+    assert fault["delay_s"] == pytest.approx(0.08)
