@@ -4,6 +4,7 @@ in one line with exit 2 and nothing written."""
 from __future__ import annotations
 
 import json
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -11,6 +12,8 @@ from conftest import LIGHT_BASE
 from fresh_cli import run_fresh
 
 from fsjf.cli import main
+from fsjf.cli.detect_cmd import report_dict
+from fsjf.diagnosis.record import RecordSettings
 from fsjf.fileio import MANIFEST
 from fsjf.robot.model import load_robot
 from fsjf.robot.state import make_configuration
@@ -89,11 +92,6 @@ def test_bad_inputs_are_one_line_exit_2_and_nothing_written(record, tmp_path):
 def test_the_delay_is_from_the_joints_last_failure_before_the_detection():
     """release-regulate-lock's joint 4 becomes free at 0 s and locks at 12.69 s: a lock found
     at 12.77 s is 0.08 s after the lock, not 12.77 s after the release."""
-    from types import SimpleNamespace
-
-    from fsjf.cli.detect_cmd import report_dict
-    from fsjf.diagnosis.record import RecordSettings
-
     found = SimpleNamespace(as_dict=lambda: {"faults": [{"joint": 4, "detected_s": 12.77}]})
     events = [
         {"t_s": 0.0, "joint": 4, "old_mode": "locked", "new_mode": "free"},
