@@ -117,7 +117,15 @@ def twin_torques(record_t, applied, record_v, ts, impulses) -> np.ndarray:
     interval where its velocity jump falls.  A record sample at the event time may hold the
     velocity before or after the jump: the jump is put in the neighbouring record interval
     whose velocity change on the braked rows is the larger.  The last row is the record's last
-    torque (it is held over no interval)."""
+    torque (it is held over no interval).
+
+    Args:
+        record_t: (N,) the record's sample times [s], strictly increasing.
+        applied: (N, nv) the applied generalized forces there [N, N m] (base rows 0).
+        record_v: (N, nv) the record's velocities (LOCAL base twist, then joint rates [rad/s]).
+        ts: (M,) the telemetry's sample times [s], among ``record_t``.
+        impulses: ``[(t_s [s], J (nv,) [N m s])]`` (:func:`brake_impulses`).
+    """
     record_t, applied, ts = np.asarray(record_t), np.asarray(applied), np.asarray(ts)
     held_t, held = _with_lock_samples(record_t, applied, impulses)
     integral = np.concatenate(
