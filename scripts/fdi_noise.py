@@ -6,15 +6,17 @@ keeps commanding every joint it believes active):
 1. the run whose joint 3 fails free at 12 s, and the fault-free run, both to 17 s;
 2. for each rate-noise level (``--rate-noise``, rad/s on the joint rates and the base angular
    rates; angle noise a tenth of it, in rad), the levels from ``calibration`` fault-free noise
-   draws (fsjf's rule: ``--factor`` (3) x max |r| + 0.1 N m, persistence 0.05 s; gain ``--gain``);
+   draws (fsjf's rule: ``--factor`` (3) x max |r| + 0.1 N m, persistence 0.05 s; gain ``--gain``;
+   the smoothed channel's pole ``--smoothing`` (5 /s; 0: the raw residual only));
 3. **the smallest torque loss detected within 1 s**, per joint: a loss of ``d`` N m from 12 s
    on is, to the observer, a commanded torque ``d`` above the applied one (the residual is
    linear in the command), so it is added to the fault-free telemetry's command and ``d``
    is bisected; a fresh fault-free draw (not calibrated on) must raise no alarm;
 4. **the real failure** at each noise level (seeded): when joint 3 is detected, whether it
-   is isolated, and whether any other joint is flagged.
+   is isolated, on which channel (raw or smoothed), and whether any other joint is flagged
+   (isolated instead, or coupled).
 
-Prints a table.  Base linear velocity and position are not noised (no sensor is modelled).
+Prints a Markdown table.  Base linear velocity and position are not noised (no sensor is modelled).
 """
 
 from __future__ import annotations
@@ -101,19 +103,28 @@ def main() -> int:
     parser.add_argument(
         "--factor", type=float, default=3.0, help="level = factor x max |r| + 0.1 N m (default 3)"
     )
+    parser.add_argument(
+        "--smoothing", type=float, default=5.0, help="smoothed channel's pole K_S [1/s] (default 5; 0: none)"
+    )
     args = parser.parse_args()
+    smoothing = args.smoothing if args.smoothing > 0.0 else None
     robot, failed, fault_free = runs()
     print(
-        f"fail-during-track to {T_END:g} s at {RATE:g} Hz, K_O = {args.gain:g} /s; joint 3 free at {T_FAIL:g} s"
+        f"fail-during-track to {T_END:g} s at {RATE:g} Hz, K_O = {args.gain:g} /s, K_S = {smoothing} /s, "
+        f"factor {args.factor:g}; joint 3 free at {T_FAIL:g} s"
     )
-    header = (
-        "rate noise [rad/s] | smallest loss seen within 1 s [N m], joints 1..7 | false alarms | real failure"
+    print()
+    print(
+        "| rate noise [rad/s] | smallest loss seen within 1 s [N m], joints 1..7 | false alarms "
+        "| real failure of joint 3: kind, delay [s] | other joints flagged |"
     )
-    print(header)
+    print("|---:|---|---:|---|---|")
     for sigma in (float(x) for x in args.rate_noise.split(",")):
         calib = [momentum_residual(robot, *_arrays(noisy(fault_free, sigma, args.seed + 10 + i)), args.gain)
                  for i in range(args.calibration)]  # fmt: skip
-        thresholds = calibrate_thresholds(calib, factor=args.factor, floor=0.1, persistence_s=0.05)
+        thresholds = calibrate_thresholds(
+            calib, factor=args.factor, floor=0.1, persistence_s=0.05, smoothing_per_s=smoothing
+        )
         fresh = noisy(fault_free, sigma, args.seed + 99)
         alarms = [
             c.row
@@ -137,8 +148,14 @@ def main() -> int:
                     break
             smallest.append(f"{hi:.3g}")
         report = diagnose(robot, noisy(failed, sigma, args.seed), thresholds, gain=args.gain)
-        found = {f.joint: (f.kind, round(f.detected_s - T_FAIL, 3)) for f in report.faults}
-        print(f"{sigma:g} | {', '.join(smallest)} | {len(alarms)} | {found or 'none detected'}")
+        found = [
+            f"joint {f.joint}: {f.kind}, {f.detected_s - T_FAIL:.2f} ({f.channel})" for f in report.faults
+        ]
+        flagged = [c.joint for c in report.coupled] + [u.joint for u in report.faults if u.joint != 3]
+        print(
+            f"| {sigma:g} | {', '.join(smallest)} | {len(alarms)} | {'; '.join(found) or 'none detected'} "
+            f"| {', '.join(map(str, flagged)) or 'none'} |"
+        )
     return 0
 
 

@@ -37,8 +37,9 @@ def number_arg(text: str) -> float:
 
 
 def add_observer_options(parser: argparse.ArgumentParser) -> None:
-    """``--noise-deg``, ``--noise-deg-s``, ``--mass-uncertainty`` and ``--gain``: the sensor
-    noise, model error and gain of the momentum observer (``fsjf detect``, ``fsjf fdi``);
+    """``--noise-deg``, ``--noise-deg-s``, ``--mass-uncertainty``, ``--gain`` and
+    ``--smoothing``: the sensor noise, model error, gain and smoothing pole of the momentum
+    observer (``fsjf detect``, ``fsjf fdi``);
     :func:`observer_options` checks them."""
     parser.add_argument(
         "--noise-deg",
@@ -59,10 +60,15 @@ def add_observer_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--gain", type=number_arg, default=5.0, metavar="K", help="observer gain K_O [1/s] (default 5)"
     )
+    parser.add_argument(
+        "--smoothing", type=number_arg, default=5.0, metavar="K",
+        help="second pole K_S [1/s] of the smoothed residual, a second detection channel that "
+        "stands rate noise (default 5; 0: the raw residual only)",
+    )  # fmt: skip
 
 
 def observer_options(args: argparse.Namespace) -> dict:
-    """``{noise_deg, noise_deg_s, mass_uncertainty, gain_per_s}`` of :func:`add_observer_options`,
+    """``{noise_deg, noise_deg_s, mass_uncertainty, gain_per_s, smoothing_per_s}`` of :func:`add_observer_options`,
     each checked (InvalidArgumentError naming the option and what is allowed)."""
     checks = (
         ("--noise-deg", "noise_deg", args.noise_deg, lambda x: x >= 0.0, "a std >= 0 deg"),
@@ -70,6 +76,8 @@ def observer_options(args: argparse.Namespace) -> dict:
         ("--mass-uncertainty", "mass_uncertainty", args.mass_uncertainty, lambda x: 0.0 <= x < 1.0,
          "a relative bound in [0, 1)"),
         ("--gain", "gain_per_s", args.gain, lambda x: x > 0.0, "a gain > 0 1/s"),
+        ("--smoothing", "smoothing_per_s", args.smoothing, lambda x: x >= 0.0,
+         "a pole >= 0 1/s (0: the raw residual only)"),
     )  # fmt: skip
     for option, _, value, ok, allowed in checks:
         if not (math.isfinite(value) and ok(value)):

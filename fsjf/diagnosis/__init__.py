@@ -20,7 +20,7 @@ _LAZY = exports_by_module(
             "decide",
             "isolate",
         ),
-        "fsjf.diagnosis.observer": ("MomentumResidual", "filtered", "momentum_residual"),
+        "fsjf.diagnosis.observer": ("MomentumResidual", "filtered", "momentum_residual", "smoothed"),
         "fsjf.diagnosis.record": ("RecordSettings", "diagnose_record"),
         "fsjf.diagnosis.report": ("BASE_ROWS", "DiagnosisReport", "diagnose"),
         "fsjf.diagnosis.telemetry": ("Telemetry", "sample_telemetry"),
@@ -28,6 +28,7 @@ _LAZY = exports_by_module(
             "Crossing",
             "ResidualThresholds",
             "calibrate_thresholds",
+            "channels",
             "persistent_crossings",
         ),
     }

@@ -1,8 +1,9 @@
 """The decision: whether a joint failed, which one, when, how sure; or why a loss could not be seen yet.
 
 **Detection.**  The record has a fault when a joint row's residual crosses its level
-persistently (:mod:`fsjf.diagnosis.thresholds`).  The first such crossing sets the onset
-``t_o`` and the detection time ``t_d`` (the end of its persistence window).
+persistently, on the raw or the smoothed channel (:mod:`fsjf.diagnosis.thresholds`).  The
+first such crossing sets the onset ``t_o``, the detection time ``t_d`` (the end of its
+persistence window) and the channel that the isolation and the margin below are read on.
 
 **Isolation: one joint, the best fit of a single-fault signature.**  In the observer's model a
 torque loss ``d`` on joint k gives ``dr/dt = K (d e_k - r)``: its residual signature is the
@@ -50,14 +51,16 @@ Confidence, in [0, 1], the product of three factors, each in [0, 1]:
 
 - fit: ``1 - sum((r + f y)^2) / sum(r^2)`` (how much of the residual a constant lost
   fraction explains), or for ``locked`` ``1 - rms(qdot) / locked_rate_deg_s``;
-- margin: ``1 - level / rms(r)`` on the window (0 at the level, -> 1 far above it);
+- margin: ``1 - level / rms(r)`` on the window, of the channel that detected (0 at the
+  level, -> 1 far above it);
 - data: ``min(1, window length / window_s)``.
 
 A joint with no crossing is ``not detectable yet`` when even a total loss of its command could
 not surely have crossed its level: ``(1 - model_error)`` times the observer's filter of
 ``|tau_cmd|`` from the record's start (``shown_nm``) does not stay above the level for a
-persistence window within the record's last ``window_s``.  The filter of ``|tau_cmd|`` is the
-largest ``|r|`` that a loss of all of it, from any start, can give in the observer's model.
+persistence window within the record's last ``window_s``, on either channel (the smoothed
+one sees it through its second pole too).  The filter of ``|tau_cmd|`` is the largest ``|r|``
+that a loss of all of it, from any start, can give in the observer's model.
 With the model off the plant's by a relative ``model_error`` (the mass uncertainty), a loss
 ``d`` on row k shows as ``(M_obs M_plant^-1)_kk d``, which that error moves by about
 ``model_error``: a loss is sure to show only as ``1 - model_error`` of it.  Silence then says
@@ -76,7 +79,7 @@ import numpy as np
 
 from fsjf.diagnosis.observer import MomentumResidual, filtered
 from fsjf.diagnosis.telemetry import Telemetry
-from fsjf.diagnosis.thresholds import ResidualThresholds, first_persistent, persistent_crossings
+from fsjf.diagnosis.thresholds import ResidualThresholds, channels, first_persistent, persistent_crossings
 from fsjf.errors import InvalidArgumentError
 
 #: The kinds of fault a decision names.
@@ -99,12 +102,14 @@ class FaultDecision:
         brake_torque_nm: estimated torque the locked joint got [N m] (else ``None``).
         commanded_torque_nm: rms commanded torque on the evaluation window [N m].
         residual_nm: mean residual on the evaluation window [N m].
-        level_nm: the joint's detection level [N m].
+        level_nm: the joint's detection level [N m], on the channel that detected.
         confidence: in [0, 1] (module docstring).
         window_s: (start, end) of the evaluation window [s].
         runner_up: the joint of the second-best signature fit (``None`` for a one-joint arm).
         isolation_ratio: ``sqrt(S_joint / S_runner_up)`` on the isolation window (>= 1; ``None``
             when the runner-up's ``S`` is 0).
+        channel: the residual that detected: ``"raw"`` or ``"smoothed"``
+            (:mod:`fsjf.diagnosis.thresholds`).
     """
 
     joint: int
@@ -121,6 +126,7 @@ class FaultDecision:
     window_s: tuple[float, float]
     runner_up: int | None = None
     isolation_ratio: float | None = None
+    channel: str = "raw"
 
     def as_dict(self) -> dict:
         out = asdict(self)
@@ -137,8 +143,8 @@ class Undetectable:
         commanded_torque_nm: the largest |tau_cmd| over the record's last ``window_s`` [N m].
         shown_nm: the largest residual a total loss of the command could give there (the
             observer's filter of |tau_cmd|) [N m], at most ``level_nm`` but for shorter runs
-            above it than the persistence window.
-        level_nm: the joint's detection level [N m].
+            above it than the persistence window; on the channel where it comes closest.
+        level_nm: the joint's detection level [N m] on that channel.
         reason: the same in words.
     """
 
@@ -227,15 +233,21 @@ def isolate(residual: MomentumResidual, levels: np.ndarray, onset_s: float, dete
     return joints[int(order[0])], joints[int(order[1])], ratio
 
 
-def _undetectable(joint, t, tau, gain, level, persistence_s, window_s, model_error) -> Undetectable | None:
-    """The :class:`Undetectable` of a joint with no crossing, or None when a total loss of its
-    command would have shown (module docstring)."""
-    recent = t >= t[-1] - window_s
-    shown = (1.0 - model_error) * filtered(t, np.abs(tau), gain)[recent]
-    if first_persistent(t[recent], shown > level, persistence_s) is not None:
-        return None
+def _undetectable(joint, row, tau, chans, persistence_s, window_s, model_error) -> Undetectable | None:
+    """The :class:`Undetectable` of a joint (its ``row``) with no crossing, or None when a
+    total loss of its command would have shown on one of the channels ``chans``
+    (:func:`~fsjf.diagnosis.thresholds.channels`; module docstring)."""
+    closest = None
+    for res, levels in chans.values():
+        t, level = res.t, float(levels[row])
+        recent = t >= t[-1] - window_s
+        shown = (1.0 - model_error) * res.response(row, np.abs(tau))[recent]
+        if first_persistent(t[recent], shown > level, persistence_s) is not None:
+            return None
+        if closest is None or shown.max() / level > closest[0] / closest[1]:
+            closest = (float(shown.max()), level)
+    peak, level = closest
     commanded = float(np.abs(tau[recent]).max())
-    peak = float(shown.max())
     model = f" with the model off by {model_error:g}" if model_error else ""
     reason = (
         f"a total loss of its command (at most {commanded:.3g} N m over the last {window_s:g} s) would "
@@ -252,10 +264,14 @@ def _own_onset(t, r, level: float, onset: float) -> float:
     return float(t[above[0]]) if above.size else float(onset)
 
 
-def _kind(t, r, y, rate, tau, fraction, level, start, window_s, locked_rate_deg_s, free_tolerance):
-    """``(kind, fraction, brake, confidence)`` on the evaluation window (module docstring)."""
+def _margin(r: np.ndarray, level: float) -> float:
+    """``1 - level / rms(r)`` clipped to [0, 1] (module docstring: confidence)."""
     rms_r = float(np.sqrt(np.mean(r**2)))
-    margin = _clip01(1.0 - level / rms_r) if rms_r > 0.0 else 0.0
+    return _clip01(1.0 - level / rms_r) if rms_r > 0.0 else 0.0
+
+
+def _kind(t, r, y, rate, tau, fraction, margin, start, window_s, locked_rate_deg_s, free_tolerance):
+    """``(kind, fraction, brake, confidence)`` on the evaluation window (module docstring)."""
     data = _clip01((t[-1] - start) / window_s)
     rms_rate = float(np.degrees(np.sqrt(np.mean(rate**2))))
     brake = None
@@ -329,24 +345,24 @@ def decide(
             },
             "settle >= 0, window_s > 0, locked_rate_deg_s > 0, 0 < free_tolerance < 1, 0 <= model_error < 1",
         )
-    levels = thresholds.levels
+    chans = channels(residual, thresholds)
     crossing = {c.row: c for c in persistent_crossings(residual, thresholds) if c.row >= 6}
     first = min(crossing.values(), key=lambda c: (c.detected_s, c.onset_s), default=None)
     isolated = None
     if first is not None:
-        isolated, runner_up, ratio = isolate(residual, levels, first.onset_s, first.detected_s)
+        isolated, runner_up, ratio = isolate(*chans[first.channel], first.onset_s, first.detected_s)
     faults, quiet, healthy, coupled = [], [], [], []
     for joint in residual.joint_numbers:
         row = residual.row(joint)
-        level = float(levels[row])
         tau = telemetry.tau_cmd[:, row]
         gain = float(residual.gain[row])
         if joint != isolated:
             if row in crossing:
-                peak = float(np.abs(residual.r[:, row]).max() / level)
+                res, levels = chans[crossing[row].channel]
+                peak = float(np.abs(res.r[:, row]).max() / levels[row])
                 coupled.append(Coupled(joint, crossing[row].onset_s, peak))
                 continue
-            nd = _undetectable(joint, t, tau, gain, level, thresholds.persistence_s, window_s, model_error)
+            nd = _undetectable(joint, row, tau, chans, thresholds.persistence_s, window_s, model_error)
             if nd is None:
                 healthy.append(joint)
             else:
@@ -357,10 +373,13 @@ def decide(
         start, fraction, y = _fit_start(tn, residual.r[:n, row], tau, gain, first.onset_s, settle)
         w = tn >= start - 1e-9 * max(1.0, abs(start))
         r = residual.r[:n, row][w]
-        own = _own_onset(tn, residual.r[:n, row], level, first.onset_s)
+        detecting, levels = chans[first.channel]
+        level = float(levels[row])
+        own = _own_onset(tn, detecting.r[:n, row], level, first.onset_s)
         rate = telemetry.v[:n, row][tn >= own - 1e-9 * max(1.0, abs(own))]  # after the onset: the fault
+        margin = _margin(detecting.r[:n, row][w], level)
         kind, fraction, brake, confidence = _kind(
-            tn, r, y[w], rate, tau[w], fraction, level, start, window_s, locked_rate_deg_s, free_tolerance
+            tn, r, y[w], rate, tau[w], fraction, margin, start, window_s, locked_rate_deg_s, free_tolerance
         )
         faults.append(
             FaultDecision(
@@ -378,6 +397,7 @@ def decide(
                 window_s=(float(start), float(tn[-1])),
                 runner_up=runner_up,
                 isolation_ratio=ratio,
+                channel=first.channel,
             )
         )
     return Decisions(tuple(faults), tuple(quiet), tuple(healthy), tuple(coupled))

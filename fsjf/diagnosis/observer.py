@@ -26,10 +26,20 @@ Discretization (exact for held torques).  Over ``[t_{i-1}, t_i]`` (``dt = t_i - 
 
 So a step of missing force ``d`` at a sample time ``t_f`` gives ``r = d (1 - e^{-K (t - t_f)})``
 at the samples, to the trapezoid's error.
+
+The smoothed residual (:func:`smoothed`).  Measurement noise on the rates enters ``p = M v``
+directly, so it reaches ``r`` unfiltered, times K: the residual's noise is white at the
+telemetry rate, and lowering K slows the signal as much as the noise.  A second pole, ``ds/dt
+= K_S (r - s)``, discretized ``s_i = e^{-K_S dt} s_{i-1} + (1 - e^{-K_S dt}) r_i``, divides that
+noise by about ``sqrt(2 / (K_S dt))`` (6.3 at K_S = 5 /s and 100 Hz) for a lag of about
+``1 / K_S`` on the signal.  Its row of a loss is still that joint's (the filter is the same on
+every row), so isolation is unchanged.  Noise-free, the raw residual is the faster of the two;
+with noise, the smoothed one.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -53,12 +63,15 @@ class MomentumResidual:
             ``joint_numbers[i]`` is row ``6 + i``).  ``r[0] = 0``.
         gain: (nv,) observer gain K_O per row [1/s] (time constant ``1 / gain``).
         joint_numbers: the arm joints (1-based) of rows 6.., in v order.
+        smoothing: (nv,) the second pole K_S per row [1/s] of a smoothed residual
+            (:func:`smoothed`), ``None`` for the observer's own.
     """
 
     t: np.ndarray
     r: np.ndarray
     gain: np.ndarray
     joint_numbers: tuple[int, ...]
+    smoothing: np.ndarray | None = None
 
     def row(self, joint_number: int) -> int:
         """The row (index into v) of arm joint ``joint_number`` (1-based)."""
@@ -71,6 +84,13 @@ class MomentumResidual:
     def joint(self, joint_number: int) -> np.ndarray:
         """(N,) residual of arm joint ``joint_number`` [N m]."""
         return self.r[:, self.row(joint_number)]
+
+    def response(self, row: int, loss: np.ndarray) -> np.ndarray:
+        """(N,) what this residual's row ``row`` shows of a held ``loss`` (N,) [N m]
+        (``tau_applied - tau_cmd`` on that row, held from each sample): the observer's filter,
+        then the smoothing pole where this residual has one."""
+        y = filtered(self.t, loss, self.gain[row])
+        return y if self.smoothing is None else _smooth(self.t, y, self.smoothing[row])
 
 
 def observer_gain(gain: Any, nv: int) -> np.ndarray:
@@ -143,4 +163,30 @@ def filtered(t: np.ndarray, u: np.ndarray, gain: np.ndarray) -> np.ndarray:
     return y
 
 
-__all__ = ["MomentumResidual", "filtered", "momentum_and_drift", "momentum_residual", "observer_gain"]
+def _smooth(t: np.ndarray, x: np.ndarray, gain) -> np.ndarray:
+    """``s_i = e^{-K dt} s_{i-1} + (1 - e^{-K dt}) x_i`` from ``s_0 = 0``, of the samples ``x``
+    (N, ...) at ``t`` (N,) [s] (module docstring: the smoothed residual; ``r_0 = 0``)."""
+    s = np.zeros_like(x, dtype=float)
+    for i in range(1, t.size):
+        decay = np.exp(-gain * (t[i] - t[i - 1]))
+        s[i] = decay * s[i - 1] + (1.0 - decay) * x[i]
+    return s
+
+
+def smoothed(residual: MomentumResidual, gain: Any) -> MomentumResidual:
+    """The residual through a second pole ``K_S`` = ``gain`` [1/s] (scalar or (nv,), > 0):
+    the same rows and samples, ``smoothing`` set (module docstring: the smoothed residual)."""
+    if residual.smoothing is not None:
+        raise InvalidArgumentError("residual", "<a smoothed residual>", "the observer's own residual")
+    k = observer_gain(gain, residual.r.shape[1])
+    return dataclasses.replace(residual, r=_smooth(residual.t, residual.r, k), smoothing=k)
+
+
+__all__ = [
+    "MomentumResidual",
+    "filtered",
+    "momentum_and_drift",
+    "momentum_residual",
+    "observer_gain",
+    "smoothed",
+]

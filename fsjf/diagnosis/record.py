@@ -51,6 +51,7 @@ class RecordSettings:
             ``seed + 1`` ...).
         gain_per_s, factor, floor_nm, persistence_s, calibration_runs: the observer gain
             [1/s] and the level rule (:mod:`fsjf.diagnosis.thresholds`).
+        smoothing_per_s: the smoothed channel's pole K_S [1/s] (0: the raw residual only).
     """
 
     rate_hz: float | None = None
@@ -63,6 +64,7 @@ class RecordSettings:
     floor_nm: float = 0.1
     persistence_s: float = 0.05
     calibration_runs: int = 3
+    smoothing_per_s: float = 5.0
 
 
 def record_rate_hz(t: np.ndarray) -> float:
@@ -201,6 +203,7 @@ def diagnose_record(
     return diagnose(
         observer, observed, twins, gain=settings.gain_per_s, factor=settings.factor,
         floor=settings.floor_nm, persistence_s=settings.persistence_s, model_error=settings.mass_uncertainty,
+        smoothing_per_s=settings.smoothing_per_s,
     )  # fmt: skip
 
 

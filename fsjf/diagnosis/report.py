@@ -60,6 +60,10 @@ class DiagnosisReport:
             "coupled": [c.as_dict() for c in self.coupled],
             "base_alarms": list(self.base_alarms),
             "levels_nm": {str(k): float(th.levels[res.row(k)]) for k in res.joint_numbers},
+            "smoothing_per_s": th.smoothing_per_s,
+            "smoothed_levels_nm": None
+            if th.smoothed_levels is None
+            else {str(k): float(th.smoothed_levels[res.row(k)]) for k in res.joint_numbers},
             "persistence_s": th.persistence_s,
             "threshold_rule": {"factor": th.factor, "floor": th.floor, "calibration_runs": th.runs},
             "gain_per_s": {str(k): float(res.gain[res.row(k)]) for k in res.joint_numbers},
@@ -82,6 +86,7 @@ def diagnose(
     factor: float = 3.0,
     floor: float = 0.5,
     persistence_s: float = 0.1,
+    smoothing_per_s: float | None = 5.0,
     **decide_options,
 ) -> DiagnosisReport:
     """Detect, isolate and classify joint faults in ``telemetry``.
@@ -90,9 +95,12 @@ def diagnose(
         robot: the observer's model.
         telemetry: the record to judge.
         fault_free: fault-free records of the same robot (the levels are calibrated on
-            them with ``factor``, ``floor`` [N m] and ``persistence_s`` [s]) or ready
-            :class:`ResidualThresholds`.
+            them with ``factor``, ``floor`` [N m], ``persistence_s`` [s] and
+            ``smoothing_per_s``) or ready :class:`ResidualThresholds`.
         gain: observer gain K_O [1/s], scalar or (nv,).
+        smoothing_per_s: the smoothed channel's pole K_S [1/s] (``None`` or 0: the raw
+            residual only; :mod:`fsjf.diagnosis.thresholds`).  Ignored with ready thresholds, which
+            carry their own.
         decide_options: ``settle``, ``window_s``, ``locked_rate_deg_s``, ``free_tolerance``,
             ``model_error`` of :func:`~fsjf.diagnosis.decision.decide`.
 
@@ -104,7 +112,13 @@ def diagnose(
         thresholds = fault_free
     else:
         calib = [_residual(robot, tel, gain) for tel in fault_free]
-        thresholds = calibrate_thresholds(calib, factor=factor, floor=floor, persistence_s=persistence_s)
+        thresholds = calibrate_thresholds(
+            calib,
+            factor=factor,
+            floor=floor,
+            persistence_s=persistence_s,
+            smoothing_per_s=smoothing_per_s or None,
+        )
     found = decide(residual, telemetry, thresholds, **decide_options)
     base = tuple(BASE_ROWS[c.row] for c in persistent_crossings(residual, thresholds) if c.row < 6)
     return DiagnosisReport(

@@ -10,6 +10,12 @@ integration error (noise-free runs).  A row is *detected* when ``|r_k| > level_k
 sample of a window lasting at least ``persistence_s`` [s]: the onset is the window's first
 sample, the detection time its last (the earliest time a causal detector could decide).
 A single noisy sample above the level is no detection.
+
+Two channels.  With ``smoothing_per_s`` set, the rule also calibrates levels for the
+smoothed residual (:func:`fsjf.diagnosis.observer.smoothed`, the same factor and floor on its
+own fault-free maxima), and a row's crossing is the earlier of its two channels' (``Crossing.
+channel``).  Noise-free, the raw residual crosses first; with rate noise, the smoothed one,
+whose level is several times lower.
 """
 
 from __future__ import annotations
@@ -20,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from fsjf.diagnosis.observer import MomentumResidual
+from fsjf.diagnosis.observer import MomentumResidual, smoothed
 from fsjf.errors import InvalidArgumentError
 from fsjf.validation import as_finite_array
 
@@ -43,6 +49,8 @@ class ResidualThresholds:
         floor: the absolute floor of the rule (same unit as each row).
         calibration_max: (nv,) max |r_k| over the fault-free runs.
         runs: how many fault-free runs were used.
+        smoothing_per_s: the smoothed channel's pole K_S [1/s], ``None`` without that channel.
+        smoothed_levels: (nv,) the smoothed channel's levels (``None`` without it).
     """
 
     levels: np.ndarray
@@ -51,6 +59,8 @@ class ResidualThresholds:
     floor: float
     calibration_max: np.ndarray
     runs: int
+    smoothing_per_s: float | None = None
+    smoothed_levels: np.ndarray | None = None
 
     def level(self, residual: MomentumResidual, joint_number: int) -> float:
         """The level of arm joint ``joint_number``'s row [N m]."""
@@ -63,13 +73,14 @@ def calibrate_thresholds(
     factor: float = 3.0,
     floor: float = 0.5,
     persistence_s: float = 0.1,
+    smoothing_per_s: float | None = None,
 ) -> ResidualThresholds:
     """Levels from the residuals of fault-free runs (one or more, same rows), by the rule of
-    the module docstring.
+    the module docstring; with ``smoothing_per_s`` (K_S [1/s] > 0), the smoothed channel's too.
 
     Raises:
-        InvalidArgumentError: no run, runs with different rows, ``factor <= 0``, ``floor < 0``
-            or ``persistence_s < 0``.
+        InvalidArgumentError: no run, runs with different rows or already smoothed,
+            ``factor <= 0``, ``floor < 0``, ``persistence_s < 0`` or ``smoothing_per_s <= 0``.
     """
     runs = list(fault_free)
     if not runs or not all(isinstance(r, MomentumResidual) for r in runs):
@@ -77,6 +88,10 @@ def calibrate_thresholds(
             "fault_free", f"<{len(runs)} items>", "one or more MomentumResidual of fault-free runs"
         )
     nv = runs[0].r.shape[1]
+    if any(r.smoothing is not None for r in runs):
+        raise InvalidArgumentError(
+            "fault_free", "<smoothed residuals>", "the observer's own residuals (momentum_residual)"
+        )
     if any(r.r.shape[1] != nv or r.joint_numbers != runs[0].joint_numbers for r in runs):
         raise InvalidArgumentError(
             "fault_free", "<residuals of different robots>", f"residuals with {nv} rows each"
@@ -84,6 +99,11 @@ def calibrate_thresholds(
     factor = _number("factor", factor, 0.0, "a factor > 0", strict=True)
     floor = _number("floor", floor, 0.0, "a floor >= 0", strict=False)
     persistence_s = _number("persistence_s", persistence_s, 0.0, "a window >= 0 s", strict=False)
+    smoothed_levels = None
+    if smoothing_per_s is not None:
+        smoothing_per_s = _number("smoothing_per_s", smoothing_per_s, 0.0, "a pole > 0 1/s", strict=True)
+        smooth_peak = np.max([np.abs(smoothed(r, smoothing_per_s).r).max(axis=0) for r in runs], axis=0)
+        smoothed_levels = factor * smooth_peak + floor
     peak = np.max([np.abs(r.r).max(axis=0) for r in runs], axis=0)
     return ResidualThresholds(
         levels=factor * peak + floor,
@@ -92,34 +112,50 @@ def calibrate_thresholds(
         floor=floor,
         calibration_max=peak,
         runs=len(runs),
+        smoothing_per_s=smoothing_per_s,
+        smoothed_levels=smoothed_levels,
     )
 
 
 @dataclass(frozen=True)
 class Crossing:
-    """A persistent crossing of row ``row``: onset and detection times [s]."""
+    """A persistent crossing of row ``row``: onset and detection times [s], and the channel
+    (``"raw"`` or ``"smoothed"``, module docstring) that crossed."""
 
     row: int
     onset_s: float
     detected_s: float
+    channel: str = "raw"
 
 
-def persistent_crossings(residual: MomentumResidual, thresholds: ResidualThresholds) -> tuple[Crossing, ...]:
-    """The first persistent crossing of each row that has one (rows in increasing order)."""
+def channels(
+    residual: MomentumResidual, thresholds: ResidualThresholds
+) -> dict[str, tuple[MomentumResidual, np.ndarray]]:
+    """``{"raw": (residual, levels)}``, and ``"smoothed"`` with its residual and levels where
+    ``thresholds`` has that channel (module docstring)."""
     levels = thresholds.levels
-    if levels.shape != (residual.r.shape[1],):
+    if residual.smoothing is not None or levels.shape != (residual.r.shape[1],):
         raise InvalidArgumentError(
             "thresholds",
             f"<levels of {levels.size} rows>",
-            f"levels for the residual's {residual.r.shape[1]} rows",
+            f"levels for the observer's own residual of {residual.r.shape[1]} rows",
         )
-    t = residual.t
-    out = []
-    for row in range(levels.size):
-        run = first_persistent(t, np.abs(residual.r[:, row]) > levels[row], thresholds.persistence_s)
-        if run is not None:
-            out.append(Crossing(row, float(t[run[0]]), float(t[run[1]])))
-    return tuple(out)
+    out = {"raw": (residual, levels)}
+    if thresholds.smoothing_per_s is not None:
+        out["smoothed"] = (smoothed(residual, thresholds.smoothing_per_s), thresholds.smoothed_levels)
+    return out
+
+
+def persistent_crossings(residual: MomentumResidual, thresholds: ResidualThresholds) -> tuple[Crossing, ...]:
+    """The first persistent crossing of each row that has one, the earlier of its channels'
+    (rows in increasing order)."""
+    t, first = residual.t, {}
+    for name, (res, levels) in channels(residual, thresholds).items():
+        for row in range(levels.size):
+            run = first_persistent(t, np.abs(res.r[:, row]) > levels[row], thresholds.persistence_s)
+            if run is not None and (row not in first or t[run[1]] < first[row].detected_s):
+                first[row] = Crossing(row, float(t[run[0]]), float(t[run[1]]), name)
+    return tuple(first[row] for row in sorted(first))
 
 
 def first_persistent(t: np.ndarray, above: np.ndarray, persistence_s: float) -> tuple[int, int] | None:
@@ -139,6 +175,7 @@ __all__ = [
     "Crossing",
     "ResidualThresholds",
     "calibrate_thresholds",
+    "channels",
     "first_persistent",
     "persistent_crossings",
 ]

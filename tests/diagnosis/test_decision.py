@@ -102,6 +102,25 @@ def test_a_joint_with_no_command_is_reported_not_detectable_yet(thresholds):
     assert "not above its level" in joint7.reason
 
 
+def test_a_loss_below_the_raw_level_is_found_on_the_smoothed_channel():
+    """Joint 3 loses 20 % of its 40 N m: 8 N m, under its raw level (~19 N m, the noise).
+    With the smoothed channel the loss is detected there, isolated to joint 3 and typed
+    partial, f = 0.2 within 0.05 (f is fitted on the raw residual, whose noise moves it by a
+    few hundredths over the window); the level is the smoothed one.  Joint 7's 0.001 N m
+    command stays not detectable on both channels."""
+    calib = [_residual(_telemetry(sampled_run(), s)) for s in (1, 2)]
+    th = calibrate_thresholds(calib, persistence_s=0.1, smoothing_per_s=GAIN)
+    row = robot().v_index(3)
+    assert th.levels[row] > 8.0 > th.smoothed_levels[row]
+    faults, quiet, _, coupled = _decide(sampled_run(3, 0.2), th)
+    (fault,) = faults
+    assert (fault.joint, fault.kind, fault.channel) == (3, "partial", "smoothed") and coupled == ()
+    assert fault.fraction_lost == pytest.approx(0.2, abs=0.05)
+    assert fault.level_nm == th.smoothed_levels[row] and T_FAIL_S < fault.onset_s
+    assert [u.joint for u in quiet] == [7]
+    assert _decide(sampled_run(3, 0.2), calibrate_thresholds(calib, persistence_s=0.1)).faults == ()
+
+
 def test_bad_options_are_refused(thresholds):
     with pytest.raises(InvalidArgumentError):
         _decide(sampled_run(), thresholds, window_s=0.0)

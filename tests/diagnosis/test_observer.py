@@ -8,7 +8,7 @@ import pinocchio as pin
 import pytest
 from fdi_runs import T_FAIL_S, robot, sampled_run
 
-from fsjf.diagnosis.observer import filtered, momentum_and_drift, momentum_residual
+from fsjf.diagnosis.observer import filtered, momentum_and_drift, momentum_residual, smoothed
 from fsjf.errors import InvalidArgumentError
 
 GAIN = 5.0  # [1/s]: time constant 0.2 s
@@ -81,6 +81,35 @@ def test_a_partial_loss_is_the_filtered_missing_fraction():
     missing = np.where(run.t >= T_FAIL_S, -0.4 * run.tau_cmd[:, rob.v_index(2)], 0.0)
     assert np.abs(res.joint(2) - filtered(run.t, missing, GAIN)).max() < 1e-3
     assert np.abs(res.joint(2)).max() > 5.0
+
+
+def test_the_smoothed_residual_is_the_second_order_response_to_a_lost_step():
+    """Joint 3's constant 40 N m lost at t_f, K_S = K: the smoothed row is the cascade of two
+    equal poles, s(tau) = -40 (1 - e^{-K tau} (1 + K tau)).  The second pole takes each sample
+    r_i as held over the interval that ends at it, half a sample early on average, so the
+    samples are s(tau + dt/2) to O(dt^2) (0.01 N m here); one sample late would be off by
+    dt times the peak slope 40 K / e = 0.74 N m.  The loss's response through both filters is
+    the same numbers by the other route; the rows without a loss stay at integration error."""
+    rob = robot()
+    run = sampled_run(3)
+    res = momentum_residual(rob, run.t, run.q, run.v, run.tau_cmd, GAIN)
+    smooth = smoothed(res, GAIN)
+    tau = run.t - T_FAIL_S
+    closed = np.where(
+        tau > 0.0, -40.0 * (1.0 - np.exp(-GAIN * (tau + 0.005)) * (1.0 + GAIN * (tau + 0.005))), 0.0
+    )
+    row = res.row(3)
+    assert np.abs(smooth.r[:, row] - closed).max() < 0.03
+    assert np.abs(smooth.r[:, row] - res.r[:, row]).max() > 5.0  # the lag is there to see
+    lost = np.where(run.t >= T_FAIL_S, -run.tau_cmd[:, row], 0.0)
+    assert np.abs(smooth.response(row, lost) - smooth.r[:, row]).max() < 1e-3
+    assert np.abs(res.response(row, lost) - res.r[:, row]).max() < 1e-3
+    assert np.abs(np.delete(smooth.r, row, axis=1)).max() < 1e-3
+    assert np.array_equal(smooth.smoothing, np.full(rob.nv, GAIN)) and res.smoothing is None
+    with pytest.raises(InvalidArgumentError, match="residual"):
+        smoothed(smooth, GAIN)
+    with pytest.raises(InvalidArgumentError, match="gain"):
+        smoothed(res, 0.0)
 
 
 def test_the_base_rows_show_a_wrong_base_model():

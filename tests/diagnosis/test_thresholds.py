@@ -8,7 +8,7 @@ import pinocchio as pin
 import pytest
 from fdi_runs import T_FAIL_S, robot, sampled_run
 
-from fsjf.diagnosis.observer import MomentumResidual, momentum_residual
+from fsjf.diagnosis.observer import MomentumResidual, momentum_residual, smoothed
 from fsjf.diagnosis.telemetry import sample_telemetry
 from fsjf.diagnosis.thresholds import calibrate_thresholds, persistent_crossings
 from fsjf.errors import InvalidArgumentError
@@ -61,11 +61,44 @@ def test_a_free_swinging_joint_crosses_where_the_first_order_response_says():
     )
     res = _residual(sampled_run(3), noise=False)
     (crossing,) = persistent_crossings(res, th)
-    assert crossing.row == res.row(3)
+    assert crossing.row == res.row(3) and crossing.channel == "raw"
     level = th.level(res, 3)
     predicted = T_FAIL_S + np.log(1.0 / (1.0 - level / 40.0)) / GAIN
     assert predicted <= crossing.onset_s < predicted + 0.01 + 1e-9  # the first sample after it
     assert crossing.detected_s - crossing.onset_s == pytest.approx(0.1, abs=1e-9)
+    # noise-free, the smoothed channel (same floor) lags: the crossing is still the raw one
+    both = calibrate_thresholds(
+        [_residual(sampled_run(), noise=False)],
+        factor=3.0,
+        floor=2.0,
+        persistence_s=0.1,
+        smoothing_per_s=GAIN,
+    )
+    assert persistent_crossings(res, both) == (crossing,)
+
+
+def test_the_smoothed_channel_divides_the_noise_and_sees_a_loss_the_raw_one_cannot():
+    """Through the second pole s_i = a s_{i-1} + (1 - a) r_i (a = e^{-K_S dt}), white noise
+    keeps sqrt((1 - a) / (1 + a)) of its std (0.158 at 5 /s and 100 Hz); the raw residual's
+    noise has less power at low frequency than white (it passes the momentum noise's
+    differences), so it keeps at most that.  A loss of 4 N m on joint 3 (10 % of its 40 N m)
+    stays below the raw level for the whole noisy record, and the smoothed channel finds it."""
+    res = _residual(sampled_run(), seed=4)
+    a = np.exp(-GAIN * 0.01)
+    kept = smoothed(res, GAIN).r.std(axis=0)[:12] / res.r.std(axis=0)[:12]
+    white = np.sqrt((1.0 - a) / (1.0 + a))
+    assert np.all((0.5 * white < kept) & (kept < white)), kept / white
+    calib = [_residual(sampled_run(), seed=s) for s in (1, 2)]
+    raw_only = calibrate_thresholds(calib, factor=3.0, floor=0.5, persistence_s=0.1)
+    both = calibrate_thresholds(calib, factor=3.0, floor=0.5, persistence_s=0.1, smoothing_per_s=GAIN)
+    assert np.array_equal(both.levels, raw_only.levels) and raw_only.smoothed_levels is None
+    assert np.all(both.smoothed_levels[6:10] < both.levels[6:10] / 3.0)  # joints 1-4: noise sets them
+    lossy = _residual(sampled_run(3, 0.1), seed=3)
+    assert persistent_crossings(lossy, raw_only) == ()
+    (crossing,) = persistent_crossings(lossy, both)
+    assert (crossing.row, crossing.channel) == (lossy.row(3), "smoothed")
+    assert T_FAIL_S < crossing.onset_s < crossing.detected_s <= 3.0
+    assert persistent_crossings(_residual(sampled_run(), seed=3), both) == ()  # no false alarm
 
 
 def test_a_crossing_shorter_than_the_window_is_no_detection():
@@ -86,3 +119,9 @@ def test_bad_arguments_are_refused():
             calibrate_thresholds(calib, **kwargs)
     with pytest.raises(InvalidArgumentError, match="fault_free"):
         calibrate_thresholds([])
+    with pytest.raises(InvalidArgumentError, match="smoothing_per_s"):
+        calibrate_thresholds(calib, smoothing_per_s=0.0)
+    with pytest.raises(InvalidArgumentError, match="fault_free"):
+        calibrate_thresholds([smoothed(calib[0], GAIN)])
+    with pytest.raises(InvalidArgumentError, match="thresholds"):
+        persistent_crossings(smoothed(calib[0], GAIN), calibrate_thresholds(calib))

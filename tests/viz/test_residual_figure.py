@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import matplotlib.image
 import numpy as np
 import pytest
@@ -34,3 +36,15 @@ def test_one_panel_per_joint_and_a_png(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["residuals.png"]
     with pytest.raises(InvalidArgumentError):
         write_residual_png(_report(), tmp_path / "missing" / "r.png")
+
+
+def test_the_smoothed_channel_is_drawn_where_the_thresholds_have_one():
+    plain = residual_figure(_report())
+    report = _report()
+    thresholds = dataclasses.replace(
+        report.thresholds, smoothing_per_s=5.0, smoothed_levels=np.full(13, 0.05)
+    )
+    both = residual_figure(dataclasses.replace(report, thresholds=thresholds))
+    assert [len(ax.lines) for ax in both.axes] == [len(ax.lines) + 3 for ax in plain.axes]
+    third = both.axes[2].lines[len(plain.axes[2].lines)]
+    assert third.get_label() == "smoothed" and third.get_ydata().min() < -1.0

@@ -8,6 +8,8 @@ TOML schema (every key optional; ``fsjf run NAME --detect`` is ``[detect]`` with
     rate_hz = 100.0               telemetry and control rate [Hz] > 0 (a digital controller:
                                   its torques are held between samples, as the observer assumes)
     gain_per_s = 5.0              observer gain K_O [1/s] > 0 (time constant 1 / K_O)
+    smoothing_per_s = 5.0         the smoothed residual's second pole K_S [1/s] >= 0 (0: the
+                                  raw residual only; :mod:`fsjf.diagnosis.thresholds`)
     noise_deg = 0.0               joint-angle noise std [deg] >= 0
     noise_deg_s = 0.0             joint- and base-rate noise std [deg/s] >= 0
     mass_uncertainty = 0.0        the observer's model: link masses, inertias and centroids
@@ -40,6 +42,7 @@ class DetectSettings:
 
     rate_hz: float = 100.0
     gain_per_s: float = 5.0
+    smoothing_per_s: float = 5.0
     noise_deg: float = 0.0
     noise_deg_s: float = 0.0
     mass_uncertainty: float = 0.0
@@ -59,6 +62,7 @@ class DetectSettings:
 _RULES = {
     "rate_hz": ("a finite rate > 0 Hz", lambda x: x > 0.0),
     "gain_per_s": ("a finite gain > 0 1/s", lambda x: x > 0.0),
+    "smoothing_per_s": ("a finite pole >= 0 1/s (0: the raw residual only)", lambda x: x >= 0.0),
     "noise_deg": ("a finite std >= 0 deg", lambda x: x >= 0.0),
     "noise_deg_s": ("a finite std >= 0 deg/s", lambda x: x >= 0.0),
     "mass_uncertainty": ("a relative bound in [0, 1)", lambda x: 0.0 <= x < 1.0),

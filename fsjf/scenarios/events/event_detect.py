@@ -129,7 +129,8 @@ def detected_recovery(
         uncertainty = PlantUncertainty.relative(settings["mass_uncertainty"])
         observer_robot = perturb_robot(robot, uncertainty, np.random.default_rng(seed))
     options = {"gain": settings["gain_per_s"], "factor": settings["factor"], "floor": settings["floor_nm"],
-               "persistence_s": settings["persistence_s"], "model_error": settings["mass_uncertainty"]}  # fmt: skip
+               "persistence_s": settings["persistence_s"], "model_error": settings["mass_uncertainty"],
+               "smoothing_per_s": settings["smoothing_per_s"]}  # fmt: skip
     telemetry = _telemetry(undetected, settings, seed)
     whole = diagnose(observer_robot, telemetry, calibration, **options)
     first_event = min((e.t_s for e in undetected.events if e.t_s > 0.0), default=None)

@@ -68,7 +68,8 @@ def markdown_table(report: dict) -> str:
     lines = [
         f"fault detection on {s['scenario']}: {report['faulty_trials']} faulty and {report['fault_free_trials']} "
         f"fault-free trials, seed {s['seed']}; noise {s['noise_deg']:g} deg, {s['noise_deg_s']:g} deg/s; "
-        f"mass uncertainty {s['mass_uncertainty']:g}; K_O {s['gain_per_s']:g} /s, level {s['factor']:g} x max + "
+        f"mass uncertainty {s['mass_uncertainty']:g}; K_O {s['gain_per_s']:g} /s, smoothing K_S "
+        f"{s.get('smoothing_per_s', 0.0):g} /s, level {s['factor']:g} x max + "
         f"{s['floor_nm']:g} N m, persistence {s['persistence_s']:g} s",
         "",
         "| detected | isolated | typed | false alarms / h | delay median [s] | delay p95 [s] | not detectable | recovered task |",

@@ -68,6 +68,7 @@ class FdiStudy:
     mass_uncertainty: float = 0.0
     rate_hz: float = 100.0
     gain_per_s: float = 5.0
+    smoothing_per_s: float = 5.0
     factor: float = 3.0
     floor_nm: float = 0.1
     persistence_s: float = 0.05
@@ -162,6 +163,7 @@ def run_trial(task: tuple) -> dict:
         "floor": study.floor_nm,
         "persistence_s": study.persistence_s,
         "model_error": study.mass_uncertainty,
+        "smoothing_per_s": study.smoothing_per_s,
     }
     if kind == "fault-free":
         report = diagnose(observer, _telemetry(study, *ff, noise_seed), calibration, **rule)

@@ -24,6 +24,7 @@ def test_defaults_and_a_table():
     [
         ("rate_hz", 0, "> 0 Hz"),
         ("gain_per_s", -1.0, "> 0 1/s"),
+        ("smoothing_per_s", -1.0, ">= 0 1/s"),
         ("noise_deg", -0.1, ">= 0 deg"),
         ("noise_deg_s", float("nan"), ">= 0 deg/s"),
         ("mass_uncertainty", 1.0, "[0, 1)"),
