@@ -12,6 +12,8 @@ Pages (each a Markdown file in ``--out``, default docs/results, with its figures
   cache by default (the page says how many cells came from it; ``--atlas-no-cache`` runs all);
 - ``robust``: ``fsjf robust pd-regulate`` with pd and smc, nominal and perturbed plants, on
   the Table 2 base and on the light base (the sliding-mode margin, and ``--identify``);
+- ``diagnosis``: the fault-detection study (``fsjf fdi``) and the observer's noise table
+  (``scripts/fdi_noise.py``);
 - ``benchmarks``: the benchmark scripts' reports (scripts/bench*.py);
 - ``index``: the list of pages with when each was made and how long it took (always rewritten).
 
@@ -35,6 +37,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import results_diagnosis  # noqa: E402
 import results_pages  # noqa: E402
 from results_common import ROOT, Context, header, progress, read_marker, table, write_page  # noqa: E402
 
@@ -44,6 +47,7 @@ PAGES = {
     "scenarios": ("Scenarios", "the paper's five task scenarios with their physics verdicts, targets and figures"),
     "atlas": ("Failure atlas", "every single free-swinging failure over the four planning scenarios, with the heat map"),
     "robust": ("Robustness", "PD against sliding-mode control on nominal and perturbed plants, both bases, with identification (pd-regulate)"),
+    "diagnosis": ("Fault detection", "random failures during a task against fault-free runs, and how much sensor noise the observer stands"),
     "benchmarks": ("Benchmarks", "the benchmark scripts' reports: index machinery, OCP, CSQP, CLI start-up"),
 }  # fmt: skip
 INDEX = "index"
@@ -118,6 +122,8 @@ def make_page(name: str, args, tmp: Path) -> None:
         lines = results_pages.robust(ctx, page_tmp, figures, trials=args.robust_trials)
     elif name == "scenarios":
         lines = results_pages.scenarios(ctx, page_tmp, figures, names=args.scenarios)
+    elif name == "diagnosis":
+        lines = results_diagnosis.diagnosis(ctx, page_tmp, figures)
     else:
         lines = getattr(results_pages, name)(ctx, page_tmp, figures)
     write_page(args.out, name, lines)
