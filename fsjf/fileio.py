@@ -110,6 +110,14 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
+def user_cache_dir(name: str, environ=None) -> Path:
+    """``$XDG_CACHE_HOME/fsjf/NAME``, or ``~/.cache/fsjf/NAME`` when XDG_CACHE_HOME is unset,
+    empty or relative (the XDG base directory rule); ``environ`` defaults to ``os.environ``."""
+    base = (os.environ if environ is None else environ).get("XDG_CACHE_HOME", "")
+    root = Path(base) if base and os.path.isabs(base) else Path.home() / ".cache"
+    return root / "fsjf" / name
+
+
 def file_sha256(path: str | Path) -> str:
     """SHA-256 of the file's bytes, as 64 hex digits (OSError when unreadable)."""
     digest = hashlib.sha256()

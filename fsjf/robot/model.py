@@ -149,7 +149,7 @@ def _check_moving_inertia(model: pin.Model, doc) -> None:
         RobotFileError: naming the joint and its child link.
     """
     diagonal = np.diag(pin.crba(model, model.createData(), pin.neutral(model)))
-    child = {j.name: j.child for j in doc.urdf.robot.joints}
+    child = doc.children
     for jid in range(2, model.njoints):
         if not diagonal[model.joints[jid].idx_v] > 0.0:
             name = model.names[jid]

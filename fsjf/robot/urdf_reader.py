@@ -23,7 +23,9 @@ In this order:
    text handed to Pinocchio (one angle in q, not Pinocchio's (cos, sin)); the object model
    is edited and written by yourdfpy.
 
-:func:`read_urdf` returns a :class:`UrdfDocument`.
+:func:`read_urdf` returns a :class:`UrdfDocument`.  A file that passed every check is
+remembered by content (:mod:`fsjf.robot.urdf_cache`), so the next process that reads the same
+bytes gets the same document without importing yourdfpy (about 1 s, through trimesh).
 """
 
 from __future__ import annotations
@@ -34,15 +36,18 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
-import yourdfpy
-from lxml import etree
 
 from fsjf.errors import InvalidArgumentError, InvalidMassError, RobotFileError
+from fsjf.robot import urdf_cache
 from fsjf.robot.limits import check_joint_limit, unbounded_if_sentinel
 from fsjf.validation import check_inertia
+
+if TYPE_CHECKING:
+    import yourdfpy
 
 _DTD = re.compile(rb"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
 #: Largest URDF accepted [bytes]: real ones are well below 1 MB.
@@ -71,20 +76,20 @@ class UrdfDocument:
     Attributes:
         path: the file.
         xml: the XML text to give Pinocchio (continuous joints turned revolute).
-        urdf: yourdfpy's URDF (object model only: no scene graph, no meshes loaded).
         root_link: name of the root link.
         root_inertia: the root link's inertia about its frame origin (zero if massless).
         continuous_joints: names of the joints that were continuous.
         joint_limits: ``{joint name: UrdfJointLimit}`` of every 1-DOF joint.
+        children: ``{joint name: child link name}`` of every joint.
     """
 
     path: Path
     xml: str
-    urdf: yourdfpy.URDF
     root_link: str
     root_inertia: pin.Inertia
     continuous_joints: tuple[str, ...]
     joint_limits: Mapping[str, UrdfJointLimit]
+    children: Mapping[str, str]
 
 
 def _screened_bytes(path: Path) -> bytes:
@@ -108,6 +113,9 @@ def _screened_bytes(path: Path) -> bytes:
 
 def _parse(raw: bytes, path: Path) -> yourdfpy.URDF:
     """Screened bytes -> yourdfpy's URDF (strict parser; no scene graph, no mesh I/O)."""
+    import yourdfpy
+    from lxml import etree
+
     parser = etree.XMLParser(
         resolve_entities=False,
         load_dtd=False,
@@ -193,6 +201,9 @@ def _link_inertia(link: yourdfpy.Link, path: Path) -> pin.Inertia:
 def _pinocchio_xml(urdf: yourdfpy.URDF, raw: bytes) -> str:
     """Text for Pinocchio: the file itself, or (with continuous joints) a copy of the object
     model with them as revolute +-UNBOUNDED_RAD, written by yourdfpy."""
+    import yourdfpy
+    from lxml import etree
+
     if not any(j.type == "continuous" for j in urdf.robot.joints):
         return raw.decode("utf-8")
     robot = copy.deepcopy(urdf.robot)
@@ -212,6 +223,49 @@ def _pinocchio_xml(urdf: yourdfpy.URDF, raw: bytes) -> str:
     return etree.tostring(copy_urdf.write_xml(), encoding="unicode")
 
 
+def _as_entry(doc: UrdfDocument) -> dict:
+    """``doc``'s checked data, JSON-ready, for :mod:`fsjf.robot.urdf_cache` (floats exact)."""
+    inertia = doc.root_inertia
+    return {
+        "xml": doc.xml,
+        "root_link": doc.root_link,
+        "root_inertia": [float(inertia.mass), [float(x) for x in inertia.lever], inertia.inertia.tolist()],
+        "continuous_joints": list(doc.continuous_joints),
+        "joint_limits": {
+            name: [lim.type, lim.lower, lim.upper, lim.velocity, lim.effort]
+            for name, lim in doc.joint_limits.items()
+        },
+        "children": dict(doc.children),
+    }
+
+
+def _from_entry(entry: dict | None, path: Path) -> UrdfDocument | None:
+    """The :class:`UrdfDocument` of a cache entry (:func:`_as_entry`) for the file ``path``, or
+    ``None`` when there is none or it is not whole (the file is then read again)."""
+    if entry is None:
+        return None
+    try:
+        mass, lever, tensor = entry["root_inertia"]
+        lever, tensor = np.array(lever, dtype=float), np.array(tensor, dtype=float)
+        if lever.shape != (3,) or tensor.shape != (3, 3) or not math.isfinite(mass):
+            return None
+        limits = {
+            str(name): UrdfJointLimit(str(kind), float(lo), float(hi), float(vel), float(eff))
+            for name, (kind, lo, hi, vel, eff) in entry["joint_limits"].items()
+        }
+        return UrdfDocument(
+            path=path,
+            xml=str(entry["xml"]),
+            root_link=str(entry["root_link"]),
+            root_inertia=pin.Inertia(float(mass), lever, tensor),
+            continuous_joints=tuple(str(j) for j in entry["continuous_joints"]),
+            joint_limits=limits,
+            children={str(j): str(c) for j, c in entry["children"].items()},
+        )
+    except (KeyError, TypeError, ValueError, AttributeError):
+        return None
+
+
 def read_urdf(path: str | Path) -> UrdfDocument:
     """Read and check a URDF (see the module docstring).
 
@@ -222,6 +276,10 @@ def read_urdf(path: str | Path) -> UrdfDocument:
     """
     path = Path(path)
     raw = _screened_bytes(path)
+    key = urdf_cache.cache_key(raw)
+    known = _from_entry(urdf_cache.load(key), path)
+    if known is not None:
+        return known
     urdf = _parse(raw, path)
     robot = urdf.robot
     limits = {j.name: _joint_limit(j, path) for j in robot.joints if j.type in ONE_DOF}
@@ -233,9 +291,12 @@ def read_urdf(path: str | Path) -> UrdfDocument:
     if len(roots) != 1:
         raise RobotFileError(path, f"expected one root link, found {roots}")
     continuous = tuple(j.name for j in robot.joints if j.type == "continuous")
-    return UrdfDocument(
-        path, _pinocchio_xml(urdf, raw), urdf, roots[0], inertias[roots[0]], continuous, limits
+    children = {j.name: j.child for j in robot.joints}
+    doc = UrdfDocument(
+        path, _pinocchio_xml(urdf, raw), roots[0], inertias[roots[0]], continuous, limits, children
     )
+    urdf_cache.store(key, _as_entry(doc))
+    return doc
 
 
 __all__ = ["MAX_URDF_BYTES", "UNBOUNDED_RAD", "UrdfDocument", "UrdfJointLimit", "read_urdf"]

@@ -19,15 +19,13 @@ from fsjf.robot.urdf_reader import read_urdf
 @pytest.mark.parametrize("name", ["ssrms", "ur5", "panda", "kinova"])
 def test_pinocchio_and_yourdfpy_agree_on_every_link_frame(name, rng):
     robot = load_robot(name)
-    doc = read_urdf(resolve_robot(name).urdf)
-    fk = yourdfpy.URDF(
-        robot=doc.urdf.robot,
-        build_scene_graph=True,
-        load_meshes=False,
-        filename_handler=yourdfpy.filename_handler_null,
+    path = resolve_robot(name).urdf
+    doc = read_urdf(path)
+    fk = yourdfpy.URDF.load(
+        str(path), build_scene_graph=True, load_meshes=False, filename_handler=yourdfpy.filename_handler_null
     )
     frames = [(k, f.name) for k, f in enumerate(robot.model.frames) if f.type == pin.FrameType.BODY]
-    assert {n for _, n in frames} == {link.name for link in doc.urdf.robot.links}
+    assert {n for _, n in frames} == {link.name for link in fk.robot.links}
     limits = robot.limits
     lower = np.maximum(limits.lower_rad, -2 * math.pi)
     upper = np.minimum(limits.upper_rad, 2 * math.pi)

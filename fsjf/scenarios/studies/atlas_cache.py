@@ -44,7 +44,7 @@ from pathlib import Path
 from typing import Any
 
 from fsjf.errors import FsjfError, InvalidArgumentError
-from fsjf.fileio import atomic_write_text, file_sha256, fsjf_version
+from fsjf.fileio import atomic_write_text, file_sha256, fsjf_version, user_cache_dir
 from fsjf.robot.catalog import resolve_robot
 
 #: Format tag of a cache file (a change of the file layout changes every key too).
@@ -227,10 +227,8 @@ class StoredCellFn:
 
 def default_cache_dir(environ=os.environ) -> Path:
     """``$XDG_CACHE_HOME/fsjf/atlas``, or ``~/.cache/fsjf/atlas`` when XDG_CACHE_HOME is unset,
-    empty or relative (the XDG base directory rule)."""
-    base = environ.get("XDG_CACHE_HOME", "")
-    root = Path(base) if base and os.path.isabs(base) else Path.home() / ".cache"
-    return root / "fsjf" / "atlas"
+    empty or relative (the XDG base directory rule; :func:`fsjf.fileio.user_cache_dir`)."""
+    return user_cache_dir("atlas", environ)
 
 
 __all__ = [
