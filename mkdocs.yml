@@ -67,6 +67,7 @@ nav:
       - Scenarios: results/scenarios.md
       - Atlas: results/atlas.md
       - Robustness: results/robust.md
+      - Fault detection: results/diagnosis.md
       - Benchmarks: results/benchmarks.md
   - API reference:
       - api/index.md
