@@ -10,13 +10,14 @@ import statistics
 import sys
 from pathlib import Path
 
-from results_common import Context, fsjf, header, num, run
+from results_common import Context, fsjf, header, num, run, yes_no
 
 #: The study's options: issue 25's (100 faulty and 100 fault-free trials, 10 % model error,
-#: rate noise 1e-5 rad/s = 5.73e-4 deg/s, angle noise a tenth of it).
+#: rate noise 1e-5 rad/s = 5.73e-4 deg/s, angle noise a tenth of it), and the first four
+#: faulty trials run to the task's end with their recoveries (two re-plans each).
 FDI_FLAGS = (
     "--trials", "100", "--mass-uncertainty", "0.1", "--noise-deg-s", "5.73e-4", "--noise-deg", "5.73e-5",
-    "--seed", "0", "--jobs", "2",
+    "--seed", "0", "--recover", "4", "--jobs", "2",
 )  # fmt: skip
 
 
@@ -50,6 +51,16 @@ def _study_lines(report: dict) -> list[str]:
         f"- Coupled rows (other joints that crossed their level, listed and not reported as faults): in "
         f"{sum(1 for t in found if t['coupled'])} of {len(found)} detected faults.",
     ]
+    for r in report.get("recoveries", []):
+        runs = r["runs"]
+        errors = ", ".join(
+            f"{name} {num(runs[name]['ee_final_error_m'], 3)} m" for name in sorted(runs) if name in runs
+        )
+        lines.append(
+            f"- Recovery trial {r['trial']}: joint {r['joint']} {r['mode']} at {num(r['t_fail_s'], 4)} s, "
+            f"detected {yes_no(r['detected'])} (delay {num(r['delay_s'], 3)} s, isolation right: "
+            f"{yes_no(r['isolation_correct'])}); ee error at the end: {errors}."
+        )
     return lines
 
 

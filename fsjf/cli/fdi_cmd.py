@@ -41,6 +41,11 @@ def build_parser(parser: argparse.ArgumentParser) -> None:
         metavar="F",
         help="level = F x max |r| fault-free + floor (default 3)",
     )
+    parser.add_argument(
+        "--recover", default="0", metavar="N",
+        help="also run faulty trials 0..N-1 to the task's end with the oracle, detected and no recovery, "
+        "judged side by side (two re-plans each, 100-200 s a trial; default 0)",
+    )  # fmt: skip
     parser.add_argument("--jobs", default=None, metavar="J", help="worker processes (default: every core)")
     parser.add_argument(
         "--scheduler", default=None, metavar="ADDRESS", help="a Dask scheduler (tcp://host:8786)"
@@ -77,15 +82,27 @@ def run(args: argparse.Namespace) -> int:
     from fsjf.cli.global_cmd import executor_from_args
     from fsjf.cli.progress import show_progress
     from fsjf.scenarios.outputs import FDI_OUTPUT
+    from fsjf.scenarios.studies.fdi_recovery import recovery_trial
     from fsjf.scenarios.studies.fdi_report import markdown_table, study_report, write_report
     from fsjf.scenarios.studies.fdi_study import run_trial
 
     study = study_from_args(args)
+    recover = parse_count("--recover", args.recover, 0, study.trials)
     out = output_dir(args.out, Path("out") / f"fdi-{study.scenario}", FDI_OUTPUT)
     tasks = [(study, kind, i) for kind in ("faulty", "fault-free") for i in range(study.trials)]
-    with executor_from_args(args) as where, progress_bar(len(tasks), show_progress(args), "trials") as bar:
-        trials = run_tasks(tasks, run_trial, progress=lambda _: bar.update(), **where)
-    report = study_report(study, trials)
+    with executor_from_args(args) as where:
+        with progress_bar(len(tasks), show_progress(args), "trials") as bar:
+            trials = run_tasks(tasks, run_trial, progress=lambda _: bar.update(), **where)
+        recoveries = []
+        if recover:
+            with progress_bar(recover, show_progress(args), "recoveries") as bar:
+                recoveries = run_tasks(
+                    [(study, i) for i in range(recover)],
+                    recovery_trial,
+                    progress=lambda _: bar.update(),
+                    **where,
+                )
+    report = study_report(study, trials, recoveries)
     written = write_report(report, out)
     if args.json:
         print(json.dumps({k: v for k, v in report.items() if k != "trials"}, indent=2, allow_nan=False))

@@ -18,6 +18,7 @@ def test_bad_settings_are_one_line_exit_2_and_nothing_written(tmp_path):
         "--noise-deg-s": ["--noise-deg-s", "-1"],
         "--mass-uncertainty": ["--mass-uncertainty", "1"],
         "--gain": ["--gain", "0"],
+        "--recover": ["--recover", "-1"],
         "--smoothing": ["--smoothing", "-1"],
         "--factor": ["--factor", "0.5"],
         "nope": ["--scenario", "nope"],

@@ -10,10 +10,11 @@ import numpy as np
 
 from fsjf.fileio import write_output_files
 from fsjf.scenarios.outputs import FDI_OUTPUT
+from fsjf.scenarios.studies.fdi_recovery import recovery_summary
 from fsjf.scenarios.studies.fdi_study import FdiStudy
 
 
-def study_report(study: FdiStudy, trials: list[dict]) -> dict:
+def study_report(study: FdiStudy, trials: list[dict], recoveries: list[dict] = ()) -> dict:
     """The summary of every trial (JSON-ready; ``None`` where undefined, never NaN).
 
     ``detection_rate``, ``isolation_rate``, ``typed_rate``: over the faulty trials whose loss
@@ -21,7 +22,8 @@ def study_report(study: FdiStudy, trials: list[dict]) -> dict:
     isolated to their joint alone (the must-show: none); ``not_detectable``: the others, each
     with its loss, the loss shown through the filter, its level [N m] and the decision's reason;
     ``false_alarms_per_hour`` over the fault-free telemetry; ``delay_s`` median and 95th
-    percentile of the detected faults [s].
+    percentile of the detected faults [s]; ``recovered_task_success`` from the ``recoveries``
+    (:func:`fsjf.scenarios.studies.fdi_recovery.recovery_summary`; ``None`` without them).
     """
     faulty = [t for t in trials if t["kind"] == "faulty"]
     clean = [t for t in trials if t["kind"] == "fault-free"]
@@ -52,14 +54,24 @@ def study_report(study: FdiStudy, trials: list[dict]) -> dict:
             {k: t[k] for k in ("trial", "joint", "mode", "loss_nm", "shown_loss_nm", "level_nm", "not_detectable_reason")}
             for t in faulty if t["not_detectable"]
         ],
-        "recovered_task_success": None,
-        "recovered_task_success_meaning": "not measured: a trial does not re-plan (fsjf run NAME --detect does)",
+        "recovered_task_success": recovery_summary(list(recoveries)),
+        "recoveries": list(recoveries),
         "trials": trials,
     }  # fmt: skip
 
 
 def _pct(x) -> str:
     return "-" if x is None else f"{100.0 * x:.1f} %"
+
+
+def _recovered(success: dict | None) -> str:
+    if not success:
+        return "not measured (--recover N)"
+    detected, oracle = success["detected recovery"], success["oracle recovery"]
+    return (
+        f"ee target {detected['ee_target_met']} of {success['trials']} (oracle {oracle['ee_target_met']}, "
+        f"none {success['no recovery']['ee_target_met']}); every target {detected['task_met']}"
+    )
 
 
 def markdown_table(report: dict) -> str:
@@ -76,7 +88,7 @@ def markdown_table(report: dict) -> str:
         "|---:|---:|---:|---:|---:|---:|---:|---|",
         f"| {_pct(report['detection_rate'])} | {_pct(report['isolation_rate'])} | {_pct(report['typed_rate'])} "
         f"| {fmt(report['false_alarms_per_hour'])} | {fmt(d['median'])} | {fmt(d['p95'])} "
-        f"| {len(report['not_detectable'])} of {report['faulty_trials']} | not measured |",
+        f"| {len(report['not_detectable'])} of {report['faulty_trials']} | {_recovered(report['recovered_task_success'])} |",
         "",
         "Rates over the faulty trials whose loss could be seen; a joint whose total loss could not show above its "
         "level is not detectable (listed in fdi.json with its loss, the loss shown, its level and the reason).",

@@ -14,8 +14,9 @@ Each trial draws its noise, its observer model (``mass_uncertainty``) and, if fa
 failure from ``np.random.SeedSequence(seed, spawn_key=(kind, trial))``, so the results are
 bit-identical for any number of workers.  The levels of each trial come from three fault-free
 noise draws through that trial's observer (:func:`fsjf.diagnosis.thresholds.calibrate_thresholds`).
-A trial does not re-plan: whether the recovered task succeeds is not measured here (a
-re-plan per trial costs 20-60 s; ``fsjf run NAME --detect`` measures one).
+A trial does not re-plan: whether the recovered task succeeds is measured by the recovery
+trials of :mod:`fsjf.scenarios.studies.fdi_recovery` (``fsjf fdi --recover N``), the same
+failures run to the task's end, at two re-plans each (about 100-200 s).
 
 A faulty trial's record gives the failure drawn, the decision (the isolated joint, its kind,
 the delay, the isolation ratio, the coupled rows), the joint's level, and two measures of the
@@ -144,17 +145,33 @@ def _telemetry(study: FdiStudy, t, q, v, cmd, seed: int):
     )  # fmt: skip
 
 
-def run_trial(task: tuple) -> dict:
-    """One trial ``(study, kind, index)``, ``kind`` ``"faulty"`` or ``"fault-free"``: its record."""
-    study, kind, index = task
-    start = time.perf_counter()
-    robot, law, believed, armed, fault_free, grid = nominal(study)
+def draw_trial(study: FdiStudy, kind: str, index: int, robot, believed) -> tuple:
+    """``(noise_seed, observer robot, fault)`` of trial ``index`` of ``kind``, from its own
+    ``SeedSequence`` (module docstring); ``fault`` is ``(joint, mode, t_f [s])`` for a faulty
+    trial (``t_f`` on the telemetry grid), ``None`` for a fault-free one."""
     seeds = np.random.SeedSequence(study.seed, spawn_key=(0 if kind == "faulty" else 1, index))
     rng = np.random.default_rng(seeds)
     noise_seed = int(rng.integers(2**31))
     observer = robot
     if study.mass_uncertainty > 0.0:
         observer = perturb_robot(robot, PlantUncertainty.relative(study.mass_uncertainty), rng)
+    if kind != "faulty":
+        return noise_seed, observer, None
+    joint = int(rng.choice(believed))
+    mode = str(rng.choice(sorted(FAILURE_KINDS)))
+    t_f = float(
+        np.round((study.earliest_s + rng.random() * (study.latest_s - study.earliest_s)) * study.rate_hz)
+        / study.rate_hz
+    )
+    return noise_seed, observer, (joint, mode, t_f)
+
+
+def run_trial(task: tuple) -> dict:
+    """One trial ``(study, kind, index)``, ``kind`` ``"faulty"`` or ``"fault-free"``: its record."""
+    study, kind, index = task
+    start = time.perf_counter()
+    robot, law, believed, armed, fault_free, grid = nominal(study)
+    noise_seed, observer, fault = draw_trial(study, kind, index, robot, believed)
     ff = (fault_free.t, fault_free.q, fault_free.v, fault_free.tau_cmd)
     calibration = [_telemetry(study, *ff, noise_seed + 1 + i) for i in range(3)]
     rule = {
@@ -171,12 +188,7 @@ def run_trial(task: tuple) -> dict:
             "kind": kind, "trial": index, "alarms": [f.as_dict() for f in report.faults],
             "hours": float(fault_free.t[-1] - fault_free.t[0]) / 3600.0, "wall_s": time.perf_counter() - start,
         }  # fmt: skip
-    joint = int(rng.choice(believed))
-    mode = str(rng.choice(sorted(FAILURE_KINDS)))
-    t_f = float(
-        np.round((study.earliest_s + rng.random() * (study.latest_s - study.earliest_s)) * study.rate_hz)
-        / study.rate_hz
-    )
+    joint, mode, t_f = fault
     i_f = int(np.flatnonzero(np.abs(grid - t_f) <= 1e-9)[0])
     i_end = min(i_f + int(round(study.watch_s * study.rate_hz)), grid.size - 1)
     end = float(grid[i_end])  # on the grid: t_f + watch_s may fall a bit short of it
@@ -212,4 +224,4 @@ def run_trial(task: tuple) -> dict:
     }  # fmt: skip
 
 
-__all__ = ["FAILURE_KINDS", "TRIAL_WALL_S", "FdiStudy", "nominal", "run_trial"]
+__all__ = ["FAILURE_KINDS", "TRIAL_WALL_S", "FdiStudy", "draw_trial", "nominal", "run_trial"]
