@@ -42,7 +42,13 @@ def correlation_lag(rate_hz: float, cutoff_hz: float | None) -> int:
     return int(math.ceil(float(rate_hz) / float(cutoff_hz)))
 
 
-def correlated_covariance(y_u: np.ndarray, residual: np.ndarray, rows_per_sample: int, lag_samples: int):
+def correlated_covariance(
+    y_u: np.ndarray,
+    residual: np.ndarray,
+    rows_per_sample: int,
+    lag_samples: int,
+    bread: np.ndarray | None = None,
+):
     """(u, u) Newey-West covariance of the least-squares estimate (module docstring).
 
     Args:
@@ -51,6 +57,8 @@ def correlated_covariance(y_u: np.ndarray, residual: np.ndarray, rows_per_sample
         rows_per_sample: rows of one sample (6: a momentum).
         lag_samples: L >= 0, the largest lag [samples] whose correlation is counted (0: the
             samples are taken as independent but not as equally noisy, White's estimator).
+        bread: (u, u) ``(Y_u^T Y_u)^-1`` where the caller has it (a QR's ``R^-1 R^-T``, more
+            stable than inverting the normal matrix, which is done otherwise).
     """
     if int(lag_samples) != lag_samples or lag_samples < 0:
         raise InvalidArgumentError("lag_samples", lag_samples, "an integer number of samples >= 0")
@@ -64,7 +72,12 @@ def correlated_covariance(y_u: np.ndarray, residual: np.ndarray, rows_per_sample
     for lag in range(1, min(int(lag_samples), scores.shape[0] - 1) + 1):
         cross = scores[:-lag].T @ scores[lag:]
         meat += (1.0 - lag / (lag_samples + 1.0)) * (cross + cross.T)
-    bread = np.linalg.inv(y_u.T @ y_u)
+    if bread is None:
+        bread = np.linalg.inv(y_u.T @ y_u)
+    elif bread.shape != (u, u):
+        raise InvalidArgumentError(
+            "bread", bread.shape, f"({u}, {u}), the inverse normal matrix of Y's columns"
+        )
     cov = bread @ meat @ bread
     return 0.5 * (cov + cov.T)
 

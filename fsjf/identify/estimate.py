@@ -260,7 +260,7 @@ def estimate_parameters(
         cov = (d[:, None] * unscaled * d[None, :]) * (residual_sq / dof if dof > 0 else np.nan)
     else:  # correlated samples (low-passed telemetry): the sandwich on the scaled columns
         residual = y[:, unknown] @ full[unknown] - b
-        cov_x = correlated_covariance(y[:, unknown] * d[None, :], residual, 6, correlation_lag)
+        cov_x = correlated_covariance(y[:, unknown] * d[None, :], residual, 6, correlation_lag, unscaled)
         cov = d[:, None] * cov_x * d[None, :]
     std = np.zeros(p)
     std[unknown] = np.sqrt(np.maximum(np.diag(cov), 0.0)) if dof > 0 else np.nan

@@ -79,3 +79,16 @@ def test_the_lag_of_a_low_pass_and_bad_input():
         correlated_covariance(x, np.zeros(x.shape[0]), ROWS, -1)
     with pytest.raises(InvalidArgumentError, match="residual"):
         correlated_covariance(x, np.zeros(x.shape[0] - 1), ROWS, 3)
+
+
+def test_a_qr_bread_gives_the_same_covariance_as_the_inverse_normal_matrix():
+    """Two routes to (Y^T Y)^-1: R^-1 R^-T from a QR of Y, and the inverse of Y^T Y."""
+    rng = np.random.default_rng(3)
+    x = _regressor(400, rng)
+    _, residual = _fit(x, x @ np.array([1.0, 0.0, 2.0]) + _ar1(400, 0.5, rng))
+    r = np.linalg.qr(x, mode="r")
+    r_inv = np.linalg.inv(r)
+    via_qr = correlated_covariance(x, residual, ROWS, 10, r_inv @ r_inv.T)
+    np.testing.assert_allclose(via_qr, correlated_covariance(x, residual, ROWS, 10), rtol=1e-10)
+    with pytest.raises(InvalidArgumentError, match="bread"):
+        correlated_covariance(x, residual, ROWS, 10, np.eye(2))
