@@ -107,6 +107,8 @@ def main() -> int:
         "--smoothing", type=float, default=5.0, help="smoothed channel's pole K_S [1/s] (default 5; 0: none)"
     )
     args = parser.parse_args()
+    if not args.smoothing >= 0.0:
+        parser.error(f"--smoothing: a pole >= 0 1/s (0: none), got {args.smoothing}")
     smoothing = args.smoothing if args.smoothing > 0.0 else None
     robot, failed, fault_free = runs()
     print(

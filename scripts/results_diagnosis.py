@@ -48,6 +48,8 @@ def _study_lines(report: dict) -> list[str]:
         "- Not detectable, by joint: "
         + (", ".join(f"joint {j}: {n}" for j, n in sorted(quiet.items())) or "none")
         + ".",
+        "- Detected first on the smoothed channel: "
+        f"{sum(1 for t in found if t.get('detected_channel') == 'smoothed')} of {len(found)}.",
         f"- Coupled rows (other joints that crossed their level, listed and not reported as faults): in "
         f"{sum(1 for t in found if t['coupled'])} of {len(found)} detected faults.",
     ]

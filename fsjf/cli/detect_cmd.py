@@ -124,7 +124,7 @@ def format_report(r: dict) -> str:
         )
         lines.append(
             f"joint {f['joint']}: {f['kind']}, detected at {f['detected_s']:.3f} s{late}, onset "
-            f"{f['onset_s']:.3f} s{frac}, confidence {f['confidence']:.2f}"
+            f"{f['onset_s']:.3f} s{frac}, confidence {f['confidence']:.2f} ({f['channel']} channel)"
         )
     if not r["faults"]:
         lines.append("no fault detected")
@@ -139,6 +139,9 @@ def format_report(r: dict) -> str:
         lines.append(f"base rows above their level (a model error or an external wrench): {r['base_alarms']}")
     levels = ", ".join(f"{k}: {v:.3g}" for k, v in r["levels_nm"].items())
     lines.append(f"levels [N m] {levels}; persistence {r['persistence_s']:g} s")
+    if r.get("smoothed_levels_nm"):
+        smoothed = ", ".join(f"{k}: {v:.3g}" for k, v in r["smoothed_levels_nm"].items())
+        lines.append(f"smoothed channel (K_S {r['smoothing_per_s']:g} /s) levels [N m] {smoothed}")
     return "\n".join(lines)
 
 

@@ -2,8 +2,10 @@
 
 See :mod:`fsjf.scenarios.studies.fdi_study`.  Prints the table (detection, isolation and typing
 rates, false alarms per hour, the delay's median and 95th percentile, the faults not
-detectable); writes ``fdi.json`` (every trial), ``fdi.md`` and ``fdi.png`` (the delays) under
-``--out`` (default ``out/fdi-NAME``).  Seeded: the same numbers for any ``--jobs``.
+detectable, and with ``--recover N`` the recovered task of faulty trials 0..N-1,
+:mod:`fsjf.scenarios.studies.fdi_recovery`); writes ``fdi.json`` (every trial), ``fdi.md``
+and ``fdi.png`` (the delays) under ``--out`` (default ``out/fdi-NAME``), first without the
+recoveries, then again with them.  Seeded: the same numbers for any ``--jobs``.
 """
 
 from __future__ import annotations
@@ -82,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     from fsjf.cli.global_cmd import executor_from_args
     from fsjf.cli.progress import show_progress
     from fsjf.scenarios.outputs import FDI_OUTPUT
-    from fsjf.scenarios.studies.fdi_recovery import recovery_trial
+    from fsjf.scenarios.studies.fdi_recovery import failed_recovery, recovery_trial
     from fsjf.scenarios.studies.fdi_report import markdown_table, study_report, write_report
     from fsjf.scenarios.studies.fdi_study import run_trial
 
@@ -93,17 +95,16 @@ def run(args: argparse.Namespace) -> int:
     with executor_from_args(args) as where:
         with progress_bar(len(tasks), show_progress(args), "trials") as bar:
             trials = run_tasks(tasks, run_trial, progress=lambda _: bar.update(), **where)
-        recoveries = []
+        report = study_report(study, trials)
+        written = write_report(report, out)  # the detection trials are on disk before any re-plan
         if recover:
             with progress_bar(recover, show_progress(args), "recoveries") as bar:
                 recoveries = run_tasks(
-                    [(study, i) for i in range(recover)],
-                    recovery_trial,
-                    progress=lambda _: bar.update(),
-                    **where,
-                )
-    report = study_report(study, trials, recoveries)
-    written = write_report(report, out)
+                    [(study, i) for i in range(recover)], recovery_trial, progress=lambda _: bar.update(),
+                    on_error=failed_recovery, **where,
+                )  # fmt: skip
+            report = study_report(study, trials, recoveries)
+            written = write_report(report, out)
     if args.json:
         print(json.dumps({k: v for k, v in report.items() if k != "trials"}, indent=2, allow_nan=False))
     else:

@@ -146,6 +146,7 @@ class Undetectable:
             above it than the persistence window; on the channel where it comes closest.
         level_nm: the joint's detection level [N m] on that channel.
         reason: the same in words.
+        channel: that channel, ``"raw"`` or ``"smoothed"``.
     """
 
     joint: int
@@ -154,6 +155,7 @@ class Undetectable:
     level_nm: float
     reason: str
     kind: str = NOT_DETECTABLE
+    channel: str = "raw"
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -238,23 +240,26 @@ def _undetectable(joint, row, tau, chans, persistence_s, window_s, model_error) 
     total loss of its command would have shown on one of the channels ``chans``
     (:func:`~fsjf.diagnosis.thresholds.channels`; module docstring)."""
     closest = None
-    for res, levels in chans.values():
+    for name, (res, levels) in chans.items():
         t, level = res.t, float(levels[row])
         recent = t >= t[-1] - window_s
         shown = (1.0 - model_error) * res.response(row, np.abs(tau))[recent]
         if first_persistent(t[recent], shown > level, persistence_s) is not None:
             return None
-        if closest is None or shown.max() / level > closest[0] / closest[1]:
-            closest = (float(shown.max()), level)
-    peak, level = closest
+        # the channel whose level the loss comes closest to (cross-multiplied: a level may be 0)
+        if closest is None or shown.max() * closest[1] > closest[0] * level:
+            closest = (float(shown.max()), level, name)
+    peak, level, channel = closest
     commanded = float(np.abs(tau[recent]).max())
     model = f" with the model off by {model_error:g}" if model_error else ""
+    through = "the observer's filter" + (" and the smoothing pole" if channel == "smoothed" else "")
+    others = " (nor on the other channel)" if len(chans) > 1 else ""
     reason = (
         f"a total loss of its command (at most {commanded:.3g} N m over the last {window_s:g} s) would "
-        f"surely show only {peak:.3g} N m through the observer's filter{model}, not above its level "
-        f"{level:.3g} N m for a persistence window"
+        f"surely show only {peak:.3g} N m through {through}{model}, not above its {channel} level "
+        f"{level:.3g} N m for a persistence window{others}"
     )
-    return Undetectable(joint, commanded, peak, level, reason)
+    return Undetectable(joint, commanded, peak, level, reason, channel=channel)
 
 
 def _own_onset(t, r, level: float, onset: float) -> float:

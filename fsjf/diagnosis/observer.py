@@ -90,7 +90,7 @@ class MomentumResidual:
         (``tau_applied - tau_cmd`` on that row, held from each sample): the observer's filter,
         then the smoothing pole where this residual has one."""
         y = filtered(self.t, loss, self.gain[row])
-        return y if self.smoothing is None else _smooth(self.t, y, self.smoothing[row])
+        return y if self.smoothing is None else smooth_samples(self.t, y, self.smoothing[row])
 
 
 def observer_gain(gain: Any, nv: int) -> np.ndarray:
@@ -163,7 +163,7 @@ def filtered(t: np.ndarray, u: np.ndarray, gain: np.ndarray) -> np.ndarray:
     return y
 
 
-def _smooth(t: np.ndarray, x: np.ndarray, gain) -> np.ndarray:
+def smooth_samples(t: np.ndarray, x: np.ndarray, gain) -> np.ndarray:
     """``s_i = e^{-K dt} s_{i-1} + (1 - e^{-K dt}) x_i`` from ``s_0 = 0``, of the samples ``x``
     (N, ...) at ``t`` (N,) [s] (module docstring: the smoothed residual; ``r_0 = 0``)."""
     s = np.zeros_like(x, dtype=float)
@@ -179,7 +179,7 @@ def smoothed(residual: MomentumResidual, gain: Any) -> MomentumResidual:
     if residual.smoothing is not None:
         raise InvalidArgumentError("residual", "<a smoothed residual>", "the observer's own residual")
     k = observer_gain(gain, residual.r.shape[1])
-    return dataclasses.replace(residual, r=_smooth(residual.t, residual.r, k), smoothing=k)
+    return dataclasses.replace(residual, r=smooth_samples(residual.t, residual.r, k), smoothing=k)
 
 
 __all__ = [
@@ -188,5 +188,6 @@ __all__ = [
     "momentum_and_drift",
     "momentum_residual",
     "observer_gain",
+    "smooth_samples",
     "smoothed",
 ]

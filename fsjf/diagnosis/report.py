@@ -117,7 +117,7 @@ def diagnose(
             factor=factor,
             floor=floor,
             persistence_s=persistence_s,
-            smoothing_per_s=smoothing_per_s or None,
+            smoothing_per_s=smoothing_per_s,
         )
     found = decide(residual, telemetry, thresholds, **decide_options)
     base = tuple(BASE_ROWS[c.row] for c in persistent_crossings(residual, thresholds) if c.row < 6)

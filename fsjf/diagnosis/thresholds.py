@@ -76,11 +76,12 @@ def calibrate_thresholds(
     smoothing_per_s: float | None = None,
 ) -> ResidualThresholds:
     """Levels from the residuals of fault-free runs (one or more, same rows), by the rule of
-    the module docstring; with ``smoothing_per_s`` (K_S [1/s] > 0), the smoothed channel's too.
+    the module docstring; with ``smoothing_per_s`` (K_S [1/s] > 0), the smoothed channel's too
+    (``None`` or 0: the raw residual only).
 
     Raises:
         InvalidArgumentError: no run, runs with different rows or already smoothed,
-            ``factor <= 0``, ``floor < 0``, ``persistence_s < 0`` or ``smoothing_per_s <= 0``.
+            ``factor <= 0``, ``floor < 0``, ``persistence_s < 0`` or ``smoothing_per_s < 0``.
     """
     runs = list(fault_free)
     if not runs or not all(isinstance(r, MomentumResidual) for r in runs):
@@ -100,8 +101,12 @@ def calibrate_thresholds(
     floor = _number("floor", floor, 0.0, "a floor >= 0", strict=False)
     persistence_s = _number("persistence_s", persistence_s, 0.0, "a window >= 0 s", strict=False)
     smoothed_levels = None
+    if smoothing_per_s is not None and smoothing_per_s == 0.0:
+        smoothing_per_s = None  # 0: the raw residual only, as in every settings table
     if smoothing_per_s is not None:
-        smoothing_per_s = _number("smoothing_per_s", smoothing_per_s, 0.0, "a pole > 0 1/s", strict=True)
+        smoothing_per_s = _number(
+            "smoothing_per_s", smoothing_per_s, 0.0, "a pole >= 0 1/s (0 or None: none)", strict=True
+        )
         smooth_peak = np.max([np.abs(smoothed(r, smoothing_per_s).r).max(axis=0) for r in runs], axis=0)
         smoothed_levels = factor * smooth_peak + floor
     peak = np.max([np.abs(r.r).max(axis=0) for r in runs], axis=0)

@@ -247,7 +247,8 @@ def _from_entry(entry: dict | None, path: Path) -> UrdfDocument | None:
     try:
         mass, lever, tensor = entry["root_inertia"]
         lever, tensor = np.array(lever, dtype=float), np.array(tensor, dtype=float)
-        if lever.shape != (3,) or tensor.shape != (3, 3) or not math.isfinite(mass):
+        finite = math.isfinite(mass) and np.all(np.isfinite(lever)) and np.all(np.isfinite(tensor))
+        if lever.shape != (3,) or tensor.shape != (3, 3) or not finite or mass < 0.0:
             return None
         limits = {
             str(name): UrdfJointLimit(str(kind), float(lo), float(hi), float(vel), float(eff))

@@ -73,7 +73,9 @@ class Target:
     joint: int | None = None
 
 
-def _tolerance(scenario: Scenario, key: str) -> float:
+def target_tolerance(scenario: Scenario, key: str) -> float:
+    """The tolerance of the ``[targets]`` key ``key``: the scenario's, else
+    :data:`DEFAULT_TOLERANCES`' (in the key's unit)."""
     return float(scenario.targets.get(key, DEFAULT_TOLERANCES[key]))
 
 
@@ -94,25 +96,25 @@ def scenario_targets(scenario: Scenario) -> tuple[Target, ...]:
         wanted_rotation = pin.rpy.rpyToMatrix(np.radians(values["ee_target_rpy_deg"]))
     out: list[Target] = []
     if "ee_target_m" in values:
-        tol = _tolerance(scenario, "ee_final_position_m")
+        tol = target_tolerance(scenario, "ee_final_position_m")
         out.append(Target("ee_final_position", "ee_final_position_m", tuple(values["ee_target_m"]), tol, "m"))
     if "path" in values:
-        tol = _tolerance(scenario, "ee_path_deviation_m")
+        tol = target_tolerance(scenario, "ee_path_deviation_m")
         out.append(Target("ee_path_deviation", "ee_path_deviation_m", 0.0, tol, "m"))
     if wanted_rotation is not None:
-        tol = _tolerance(scenario, "ee_final_orientation_deg")
+        tol = target_tolerance(scenario, "ee_final_orientation_deg")
         out.append(Target("ee_final_orientation", "ee_final_orientation_deg", wanted_rotation, tol, "deg"))
-        tol = _tolerance(scenario, "ee_orientation_path_deviation_deg")
+        tol = target_tolerance(scenario, "ee_orientation_path_deviation_deg")
         out.append(
             Target("ee_orientation_path_deviation", "ee_orientation_path_deviation_deg", 0.0, tol, "deg")
         )
     given = passive_target_of(scenario) or ((), ())
     for joint, value, unit in zip(scenario.passive, *given, strict=False):
         kind = f"passive_final_{unit}"
-        tol = _tolerance(scenario, kind)
+        tol = target_tolerance(scenario, kind)
         out.append(Target(f"passive_final_joint_{joint}", kind, float(value), tol, unit, joint))
     if held:
-        tol = _tolerance(scenario, "base_attitude_change_deg")
+        tol = target_tolerance(scenario, "base_attitude_change_deg")
         out.append(Target("base_attitude_change", "base_attitude_change_deg", 0.0, tol, "deg"))
     return tuple(out)
 
@@ -308,6 +310,7 @@ __all__ = [
     "missed_message",
     "rotation_angle_deg",
     "scenario_targets",
+    "target_tolerance",
     "target_entry",
     "worst_entry",
 ]

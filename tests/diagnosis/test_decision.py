@@ -99,7 +99,7 @@ def test_a_joint_with_no_command_is_reported_not_detectable_yet(thresholds):
     (joint7,) = [u for u in quiet if u.joint == 7]
     assert joint7.kind == NOT_DETECTABLE and joint7.commanded_torque_nm == pytest.approx(0.001)
     assert joint7.shown_nm <= joint7.commanded_torque_nm <= joint7.level_nm
-    assert "not above its level" in joint7.reason
+    assert "not above its raw level" in joint7.reason and joint7.channel == "raw"
 
 
 def test_a_loss_below_the_raw_level_is_found_on_the_smoothed_channel():
@@ -119,6 +119,22 @@ def test_a_loss_below_the_raw_level_is_found_on_the_smoothed_channel():
     assert fault.level_nm == th.smoothed_levels[row] and T_FAIL_S < fault.onset_s
     assert [u.joint for u in quiet] == [7]
     assert _decide(sampled_run(3, 0.2), calibrate_thresholds(calib, persistence_s=0.1)).faults == ()
+
+
+def test_a_zero_level_on_both_channels_is_a_verdict_not_a_crash():
+    """A still record with nothing commanded and a floor of 0: every level is 0 on both
+    channels, and each joint is reported not detectable (nothing could show), not a
+    ZeroDivisionError from comparing the channels."""
+    t = np.arange(101) / 100.0
+    zeros = MomentumResidual(t=t, r=np.zeros((101, 8)), gain=np.full(8, GAIN), joint_numbers=(1, 2))
+    th = calibrate_thresholds([zeros], floor=0.0, persistence_s=0.1, smoothing_per_s=GAIN)
+    tel = Telemetry(
+        t=t, q=np.tile([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0], (101, 1)), v=np.zeros((101, 8)), tau_cmd=np.zeros((101, 8)), rate_hz=100.0,
+        seed=None, angle_noise_deg=0.0, rate_noise_deg_s=0.0,
+    )  # fmt: skip
+    faults, quiet, healthy, _ = decide(zeros, tel, th)
+    assert faults == () and healthy == () and [u.joint for u in quiet] == [1, 2]
+    assert all(u.level_nm == 0.0 and u.shown_nm == 0.0 for u in quiet)
 
 
 def test_bad_options_are_refused(thresholds):

@@ -120,7 +120,8 @@ def test_bad_arguments_are_refused():
     with pytest.raises(InvalidArgumentError, match="fault_free"):
         calibrate_thresholds([])
     with pytest.raises(InvalidArgumentError, match="smoothing_per_s"):
-        calibrate_thresholds(calib, smoothing_per_s=0.0)
+        calibrate_thresholds(calib, smoothing_per_s=-1.0)
+    assert calibrate_thresholds(calib, smoothing_per_s=0.0).smoothed_levels is None  # 0: raw only
     with pytest.raises(InvalidArgumentError, match="fault_free"):
         calibrate_thresholds([smoothed(calib[0], GAIN)])
     with pytest.raises(InvalidArgumentError, match="thresholds"):

@@ -64,7 +64,7 @@ from fsjf.motion.ocp_constraints import HardConstraints, joint_box, plan_violati
 from fsjf.robot.model import Robot
 from fsjf.scenarios.limit_targets import scenario_limits
 from fsjf.scenarios.planners.tube_search import TubeSearch, search_tube
-from fsjf.scenarios.targets import DEFAULT_TOLERANCES
+from fsjf.scenarios.targets import target_tolerance
 
 #: The joint range the constraint keeps every joint inside [rad] (the paper's [-180, 180]
 #: deg), intersected with the robot's own limits.
@@ -73,10 +73,6 @@ PAPER_RANGE_RAD = (-math.pi, math.pi)
 DEFAULT_RATE_BOUND_RAD_S = 0.5
 #: How the warning of a constrained solve without a feasible plan begins.
 NO_FEASIBLE_PLAN = "the constrained OCP found no plan that meets every hard constraint"
-
-
-def _tolerance(scenario, key: str) -> float:
-    return float(scenario.targets.get(key, DEFAULT_TOLERANCES[key]))
 
 
 def rate_bound(robot: Robot, scenario, task: OcpTask) -> float:
@@ -117,22 +113,22 @@ def scenario_hard_constraints(robot: Robot, scenario, task: OcpTask) -> HardCons
         kinds = {robot.limits.joint_types[robot.limits.index(j)] for j in task.passive_targets_rad}
         tols = []
         if kinds - {"prismatic"}:
-            tols.append(math.radians(_tolerance(scenario, "passive_final_deg")))
+            tols.append(math.radians(target_tolerance(scenario, "passive_final_deg")))
         if "prismatic" in kinds:
-            tols.append(_tolerance(scenario, "passive_final_m"))
+            tols.append(target_tolerance(scenario, "passive_final_m"))
         passive_tol = min(tols)
     return HardConstraints(
         position_lower_rad=PAPER_RANGE_RAD[0],
         position_upper_rad=PAPER_RANGE_RAD[1],
         use_robot_limits=True,
         velocity_bound_rad_s=rate_bound(robot, scenario, task),
-        ee_path_tolerance_m=_tolerance(scenario, "ee_path_deviation_m") if path else None,
+        ee_path_tolerance_m=target_tolerance(scenario, "ee_path_deviation_m") if path else None,
         ee_final_tolerance_m=(
-            _tolerance(scenario, "ee_final_position_m") if task.ee_target_m is not None else None
+            target_tolerance(scenario, "ee_final_position_m") if task.ee_target_m is not None else None
         ),
         passive_tolerance_rad=passive_tol,
         base_attitude_tolerance_rad=(
-            math.radians(_tolerance(scenario, "base_attitude_change_deg"))
+            math.radians(target_tolerance(scenario, "base_attitude_change_deg"))
             if task.hold_base_attitude
             else None
         ),

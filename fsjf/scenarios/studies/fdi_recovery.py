@@ -28,7 +28,8 @@ import time
 
 from fsjf.scenarios.runner import run_scenario
 from fsjf.scenarios.spec import load_scenario
-from fsjf.scenarios.studies.fdi_study import FdiStudy, draw_trial, nominal
+from fsjf.scenarios.studies.fdi_study import draw_trial, nominal
+from fsjf.scenarios.targets import target_tolerance
 
 
 def recovery_trial(task: tuple) -> dict:
@@ -47,7 +48,8 @@ def recovery_trial(task: tuple) -> dict:
     }  # fmt: skip
     run = run_scenario(scenario, events=[{"t_s": t_f, "joint": joint, "becomes": mode}], detect=detect)
     summary = run.summary
-    tolerance = scenario.targets.get("ee_final_position_m")
+    has_ee = any(row["ee_final_error_m"] is not None for row in summary.get("comparison", []))
+    tolerance = target_tolerance(scenario, "ee_final_position_m") if has_ee else None
     rows = {}
     for row in summary.get("comparison", []):
         error = row["ee_final_error_m"]
@@ -67,13 +69,24 @@ def recovery_trial(task: tuple) -> dict:
     }  # fmt: skip
 
 
+def failed_recovery(task: tuple, exc: BaseException) -> dict:
+    """The record of recovery trial ``task`` = ``(study, index)`` that raised ``exc`` (or whose
+    worker died): counted, not met, with the error (``run_tasks``' ``on_error``)."""
+    return {"trial": task[1], "error": f"{type(exc).__name__}: {exc}", "detected": False, "runs": {}}
+
+
 def recovery_summary(records: list[dict]) -> dict | None:
     """Per run (``oracle recovery``, ``detected recovery``, ``no recovery``): how many of the
-    recovery trials met the task and the ee target; ``None`` without recovery trials."""
+    recovery trials met the task and the ee target; ``failed``: the trials that raised (their
+    errors are in their records, and they count as not met); ``None`` without recovery trials."""
     if not records:
         return None
     names = ("oracle recovery", "detected recovery", "no recovery")
-    out = {"trials": len(records), "detected": sum(r["detected"] for r in records)}
+    out = {
+        "trials": len(records),
+        "detected": sum(r["detected"] for r in records),
+        "failed": [r["trial"] for r in records if "error" in r],
+    }
     for name in names:
         runs = [r["runs"].get(name) for r in records]
         out[name] = {
@@ -87,4 +100,4 @@ def recovery_summary(records: list[dict]) -> dict | None:
     return out
 
 
-__all__ = ["FdiStudy", "recovery_summary", "recovery_trial"]
+__all__ = ["failed_recovery", "recovery_summary", "recovery_trial"]

@@ -47,11 +47,11 @@ def study_report(study: FdiStudy, trials: list[dict], recoveries: list[dict] = (
             "p95": None if not delays.size else float(np.percentile(delays, 95)),
         },
         "not_isolated": [
-            {k: t[k] for k in ("trial", "joint", "mode", "detected_joint", "detected_kind", "coupled", "shown_loss_nm", "level_nm")}
+            {k: t[k] for k in ("trial", "joint", "mode", "detected_joint", "detected_kind", "coupled", "shown_loss_nm", "level_nm", "shown_smoothed_loss_nm", "smoothed_level_nm")}
             for t in seen if not t["isolated"]
         ],
         "not_detectable": [
-            {k: t[k] for k in ("trial", "joint", "mode", "loss_nm", "shown_loss_nm", "level_nm", "not_detectable_reason")}
+            {k: t[k] for k in ("trial", "joint", "mode", "loss_nm", "shown_loss_nm", "level_nm", "shown_smoothed_loss_nm", "smoothed_level_nm", "not_detectable_reason")}
             for t in faulty if t["not_detectable"]
         ],
         "recovered_task_success": recovery_summary(list(recoveries)),
@@ -68,9 +68,10 @@ def _recovered(success: dict | None) -> str:
     if not success:
         return "not measured (--recover N)"
     detected, oracle = success["detected recovery"], success["oracle recovery"]
+    failed = f"; trials that failed: {success['failed']}" if success.get("failed") else ""
     return (
         f"ee target {detected['ee_target_met']} of {success['trials']} (oracle {oracle['ee_target_met']}, "
-        f"none {success['no recovery']['ee_target_met']}); every target {detected['task_met']}"
+        f"none {success['no recovery']['ee_target_met']}); every target {detected['task_met']}{failed}"
     )
 
 

@@ -22,7 +22,10 @@ A faulty trial's record gives the failure drawn, the decision (the isolated join
 the delay, the isolation ratio, the coupled rows), the joint's level, and two measures of the
 true loss [N m]: ``loss_nm``, ``|tau_applied - tau_cmd|`` on the failed joint at the first
 sample after the failure, and ``shown_loss_nm``, the largest ``|r|`` that loss gives through
-the observer's filter over the watch (the applied torques: a lock's impulse is not in it).
+the observer's filter over the watch (the applied torques: a lock's impulse is not in it), with
+``shown_smoothed_loss_nm`` the same through the smoothing pole too; ``level_nm`` and
+``smoothed_level_nm`` are the joint's levels on the two channels, ``detected_channel`` the one
+that detected.
 A joint the decision lists as not detectable carries its reason.
 """
 
@@ -35,7 +38,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from fsjf.coupling.partition import Partition
-from fsjf.diagnosis.observer import filtered
+from fsjf.diagnosis.observer import filtered, smooth_samples
 from fsjf.diagnosis.report import diagnose
 from fsjf.diagnosis.telemetry import sample_telemetry
 from fsjf.errors import InvalidArgumentError
@@ -85,6 +88,10 @@ class FdiStudy:
         if not 0.0 <= self.mass_uncertainty < 1.0:
             raise InvalidArgumentError(
                 "mass_uncertainty", self.mass_uncertainty, "a relative bound in [0, 1)"
+            )
+        if not self.smoothing_per_s >= 0.0:
+            raise InvalidArgumentError(
+                "smoothing_per_s", self.smoothing_per_s, "a pole >= 0 1/s (0: the raw residual only)"
             )
         if self.noise_deg < 0.0 or self.noise_deg_s < 0.0:
             raise InvalidArgumentError(
@@ -201,7 +208,12 @@ def run_trial(task: tuple) -> dict:
     row = robot.v_index(joint)
     lost = after.tau[:, row] - after.tau_cmd[:, row]
     loss = float(np.abs(lost[1])) if after.t.size > 1 else 0.0
-    shown = float(np.abs(filtered(after.t, lost, study.gain_per_s)).max())
+    through_raw = filtered(after.t, lost, study.gain_per_s)
+    shown = float(np.abs(through_raw).max())
+    smoothing = study.smoothing_per_s or None
+    shown_smoothed = (
+        None if smoothing is None else float(np.abs(smooth_samples(after.t, through_raw, smoothing)).max())
+    )
     record = [
         np.concatenate([a[:i_f], b])
         for a, b in zip(ff, (after.t, after.q, after.v, after.tau_cmd), strict=True)
@@ -211,7 +223,8 @@ def run_trial(task: tuple) -> dict:
     quiet = {u.joint: u for u in report.not_detectable}
     return {
         "kind": kind, "trial": index, "joint": joint, "mode": mode, "t_fail_s": t_f, "loss_nm": loss,
-        "shown_loss_nm": shown, "completed": after.status == 0, "detected": first is not None,
+        "shown_loss_nm": shown, "shown_smoothed_loss_nm": shown_smoothed, "completed": after.status == 0,
+        "detected": first is not None, "detected_channel": None if first is None else first.channel,
         "isolated": first is not None and first.joint == joint and len({f.joint for f in report.faults}) == 1,
         "typed": first is not None and first.kind == FAILURE_KINDS[mode],
         "detected_joint": None if first is None else first.joint, "detected_kind": None if first is None else first.kind,
@@ -219,6 +232,8 @@ def run_trial(task: tuple) -> dict:
         "coupled": [c.joint for c in report.coupled],
         "delay_s": None if first is None else first.detected_s - t_f,
         "level_nm": float(report.thresholds.levels[row]),
+        "smoothed_level_nm": None if report.thresholds.smoothed_levels is None
+        else float(report.thresholds.smoothed_levels[row]),
         "not_detectable": joint in quiet, "not_detectable_reason": quiet[joint].reason if joint in quiet else None,
         "wall_s": time.perf_counter() - start,
     }  # fmt: skip

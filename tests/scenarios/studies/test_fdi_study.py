@@ -68,6 +68,7 @@ def _faulty(trial, **kw):
         "shown_loss_nm": 190.0, "completed": True, "detected": True, "isolated": True, "typed": True,
         "detected_joint": 2, "detected_kind": "locked", "isolation_ratio": 14.0, "coupled": [1], "delay_s": 0.05,
         "level_nm": 20.0, "not_detectable": False, "not_detectable_reason": None, "wall_s": 1.0,
+        "shown_smoothed_loss_nm": 150.0, "smoothed_level_nm": 3.0, "detected_channel": "raw",
     }  # fmt: skip
     return out | kw
 
@@ -82,7 +83,8 @@ def test_the_report_lists_wrong_isolations_and_the_losses_not_detectable_with_th
         _faulty(1, isolated=False, detected_joint=1, detected_kind="unexplained", typed=False),
         _faulty(2, joint=7, mode="free", loss_nm=1e-4, shown_loss_nm=1e-4, level_nm=0.13, detected=False,
                 isolated=False, typed=False, detected_joint=None, detected_kind=None, delay_s=None,
-                not_detectable=True, not_detectable_reason=reason),
+                not_detectable=True, not_detectable_reason=reason, shown_smoothed_loss_nm=5e-5,
+                smoothed_level_nm=0.02),
         {"kind": "fault-free", "trial": 0, "alarms": [], "hours": 0.01, "wall_s": 1.0},
     ]  # fmt: skip
     report = study_report(STUDY, trials)
@@ -90,4 +92,5 @@ def test_the_report_lists_wrong_isolations_and_the_losses_not_detectable_with_th
     assert [(t["trial"], t["detected_joint"]) for t in report["not_isolated"]] == [(1, 1)]
     (quiet,) = report["not_detectable"]
     assert (quiet["trial"], quiet["not_detectable_reason"]) == (2, reason)
+    assert (quiet["shown_smoothed_loss_nm"], quiet["smoothed_level_nm"]) == (5e-5, 0.02)  # both channels
     assert "not isolated to their joint alone: [1]" in markdown_table(report)
