@@ -39,12 +39,24 @@ AMPLITUDE = np.array([5.0, -8.0, 30.0, -5.0, 3.0, 0.002])
 OMEGA = 2.0 * np.pi / T_LONG * np.array([1.0, 2.0, 1.0, 2.0, 1.0, 1.0])
 
 
+@pytest.fixture(scope="session")
+def _session_urdf_cache(tmp_path_factory):
+    """One checked-URDF cache for the session (:mod:`fsjf.robot.urdf_cache`): its entries are
+    content-addressed and never stale, so sharing them only spares each fresh interpreter its
+    yourdfpy import; tests of the cache itself set a cache home of their own."""
+    return tmp_path_factory.mktemp("urdf-cache")
+
+
 @pytest.fixture(autouse=True)
-def _private_cache_home(tmp_path, monkeypatch):
-    """Every test's XDG cache home is its own temporary directory: nothing a test runs (e.g.
-    ``fsjf atlas``'s cell cache, :mod:`fsjf.scenarios.studies.atlas_cache`) writes to the real
-    ``~/.cache``."""
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg-cache"))
+def _private_cache_home(tmp_path_factory, monkeypatch, _session_urdf_cache):
+    """Every test's XDG cache home is its own temporary directory, beside its ``tmp_path``
+    (whose contents some tests check): nothing a test runs (e.g. ``fsjf atlas``'s cell cache,
+    :mod:`fsjf.scenarios.studies.atlas_cache`) writes to the real ``~/.cache``.  Its
+    ``fsjf/urdf`` is the session's URDF cache (a symlink)."""
+    home = tmp_path_factory.mktemp("xdg-cache")
+    (home / "fsjf").mkdir()
+    (home / "fsjf" / "urdf").symlink_to(_session_urdf_cache, target_is_directory=True)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(home))
 
 
 @pytest.fixture

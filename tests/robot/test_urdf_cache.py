@@ -27,6 +27,12 @@ CONTINUOUS = (
 )
 
 
+@pytest.fixture(autouse=True)
+def _own_cache_home(tmp_path, monkeypatch):
+    """This file counts entries: a cache home of its own, not the session's shared URDF cache."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "own-cache"))
+
+
 def _entries() -> list:
     directory = urdf_cache.cache_path("x").parent
     return sorted(directory.glob("*.json")) if directory.exists() else []

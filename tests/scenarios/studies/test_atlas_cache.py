@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
+from pathlib import Path
 
 import pytest
 from fsjf.robots import ssrms_urdf_path
@@ -185,7 +187,8 @@ def test_default_cache_dir_follows_xdg(tmp_path):
     home = default_cache_dir({})
     assert home.parts[-3:] == (".cache", "fsjf", "atlas")
     assert default_cache_dir({"XDG_CACHE_HOME": "relative/dir"}) == home  # XDG: relative is ignored
-    assert default_cache_dir() == tmp_path / "xdg-cache" / "fsjf" / "atlas"  # conftest's private home
+    private = Path(os.environ["XDG_CACHE_HOME"])  # conftest's private home, outside ~/.cache
+    assert default_cache_dir() == private / "fsjf" / "atlas" and ".cache" not in private.parts
 
 
 def test_a_cell_stopped_by_its_budget_is_reused_until_the_budget_changes(tmp_path):
