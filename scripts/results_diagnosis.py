@@ -62,6 +62,7 @@ def _study_lines(report: dict) -> list[str]:
             f"- Recovery trial {r['trial']}: joint {r['joint']} {r['mode']} at {num(r['t_fail_s'], 4)} s, "
             f"detected {yes_no(r['detected'])} (delay {num(r['delay_s'], 3)} s, isolation right: "
             f"{yes_no(r['isolation_correct'])}); ee error at the end: {errors}."
+            + ("" if r.get("completed", True) else f" The detected run did not complete: {r.get('message')}.")
         )
     return lines
 

@@ -34,7 +34,9 @@ from fsjf.scenarios.targets import target_tolerance
 
 def recovery_trial(task: tuple) -> dict:
     """Recovery trial ``(study, index)``: faulty trial ``index``'s failure, run to the task's
-    end with the oracle, detected and no recovery (module docstring).  JSON-ready record."""
+    end with the oracle, detected and no recovery (module docstring).  JSON-ready record:
+    the failure, the detection, per run the ee error [m] and the verdicts, and the run's
+    ``completed``, ``message`` and ``warnings`` (why a re-plan or its execution fell short)."""
     study, index = task
     start = time.perf_counter()
     robot, _, believed, _, _, _ = nominal(study)
@@ -65,6 +67,7 @@ def recovery_trial(task: tuple) -> dict:
         "detected": bool(detection.get("detected")), "delay_s": detection.get("delay_s"),
         "isolation_correct": detection.get("isolation_correct"), "runs": rows,
         "ee_tolerance_m": tolerance, "completed": bool(summary.get("completed", True)),
+        "message": summary.get("message"), "warnings": list(summary.get("warnings", [])),
         "wall_s": time.perf_counter() - start,
     }  # fmt: skip
 
