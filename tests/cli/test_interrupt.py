@@ -28,7 +28,13 @@ import pytest
 OFFSETS_S = (0.3, 1.5, 3.0)
 INTERRUPTED = "fsjf run: interrupted"
 #: The fsjf entry point (``fsjf.cli:main``) with a line on stdout once ``import fsjf`` is done.
-_CHILD = "import sys; from fsjf.cli import main; print('ready', flush=True); sys.exit(main(sys.argv[1:]))"
+#: It first restores Python's own SIGINT handler: a test run started in the background by a
+#: non-interactive shell (``make test-slow &``, nohup) passes SIGINT on as ignored, and fsjf
+#: leaves an ignored signal ignored (:mod:`fsjf.interrupts`), so every run would just finish.
+_CHILD = (
+    "import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+    "from fsjf.cli import main; print('ready', flush=True); sys.exit(main(sys.argv[1:]))"
+)
 
 
 @pytest.mark.slow  # SIGINT at many moments of a CLI OCP run: ~10 s; make test-slow (and .ci/run) runs it
