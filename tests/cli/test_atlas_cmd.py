@@ -155,7 +155,9 @@ def test_the_default_cache_is_the_xdg_one_and_no_cache_stores_nothing(tmp_path, 
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "other"))
     code, report, err = _atlas(["--jobs", "1", "--no-cache", "--out", str(tmp_path / "o")], capsys)
     assert code == 0 and report["cache"] is None and "reused" not in err
-    assert [c["cached"] for c in report["cells"]] == [False, False] and not (tmp_path / "other").exists()
+    # no cell stored (the robot's checked URDF may be: fsjf/urdf, robot.urdf_cache, not the atlas's)
+    assert [c["cached"] for c in report["cells"]] == [False, False]
+    assert not (tmp_path / "other" / "fsjf" / "atlas").exists()
 
 
 @pytest.mark.parametrize("which", ["file", "under-file", "empty", "both"])
