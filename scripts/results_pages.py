@@ -25,9 +25,6 @@ from results_common import (
     yes_no,
 )
 
-from fsjf.scenarios.studies.atlas import STATUSES
-from fsjf.scenarios.studies.atlas_report import SYMBOLS, set_label
-
 # ------------------------------------------------------------------------------ reproduction
 
 TABLES = {
@@ -362,6 +359,11 @@ def _home(path: str) -> str:
 
 
 def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> list[str]:
+    # here, not at the top: importing the atlas loads the scenario runner, which a bad
+    # command line (exit 2) should not wait for
+    from fsjf.scenarios.studies.atlas import STATUSES
+    from fsjf.scenarios.studies.atlas_report import SYMBOLS, set_label
+
     out = tmp / "atlas"
     args = ["atlas", "--failures", "singles", "--jobs", ATLAS_JOBS, "--out", str(out), "--quiet"]
     if not use_cache:
