@@ -9,7 +9,10 @@ the median, min and max wall time [s].  The rows:
   it was lazy);
 - ``fsjf.load_robot()``: the SSRMS model read from its URDF (the floor of ``fsjf info`` and of
   every command that builds a robot);
-- ``fsjf --help``, ``fsjf info``, and any ``--cmd "ARGS"`` given (as ``python -m fsjf ARGS``).
+- ``fsjf --help``, ``fsjf info``, and any ``--cmd "ARGS"`` given (as ``python -m fsjf ARGS``);
+- ``fsjf info, URDF cache cold``: ``fsjf info`` with an empty cache home each run, as on a
+  fresh checkout's first command (the other rows run with a cache home of the benchmark's own,
+  filled by one untimed run first: :mod:`fsjf.robot.urdf_cache`).
 
 ``--against REV`` also times the package as it was at git revision ``REV`` (exported with
 ``git archive`` into a temporary folder), in the same run: the two trees' runs alternate, so
@@ -42,21 +45,27 @@ REFERENCE_ROWS = (
     ("fsjf.load_robot()", ["-c", "import fsjf; fsjf.load_robot()"]),
 )
 DEFAULT_COMMANDS = ("--help", "info")
+#: The row of ``fsjf info`` with an empty cache home each run.
+COLD_ROW = "fsjf info, URDF cache cold"
 
 
-def _env(tree: Path) -> dict[str, str]:
-    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(tree), os.environ.get("PYTHONPATH", "")])}
+def _env(tree: Path, cache_home: Path | None = None) -> dict[str, str]:
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tree), os.environ.get("PYTHONPATH", "")])}
+    if cache_home is not None:
+        env["XDG_CACHE_HOME"] = str(cache_home)
+    return env
 
 
-def run_once(argv: list[str], tree: Path, cwd: Path) -> float:
+def run_once(argv: list[str], tree: Path, cwd: Path, cache_home: Path | None = None) -> float:
     """Wall time [s] of ``sys.executable argv`` with ``tree`` first on ``PYTHONPATH``, run in
     ``cwd`` (an empty folder: ``python -c`` and ``-m`` put the working directory first on
-    ``sys.path``, where a checkout's ``fsjf/`` would shadow ``tree``'s); a non-zero exit is an
-    error (a command that fails fast is no measurement)."""
+    ``sys.path``, where a checkout's ``fsjf/`` would shadow ``tree``'s), with ``cache_home`` as
+    its XDG cache home; a non-zero exit is an error (a command that fails fast is no
+    measurement)."""
     start = time.perf_counter()
     proc = subprocess.run(
         [sys.executable, *argv],
-        env=_env(tree),
+        env=_env(tree, cache_home),
         cwd=cwd,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
@@ -141,6 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     commands = args.cmd if args.cmd else list(DEFAULT_COMMANDS)
     rows = [*REFERENCE_ROWS, *((f"fsjf {c}", ["-m", "fsjf", *shlex.split(c)]) for c in commands)]
+    rows.append((COLD_ROW, ["-m", "fsjf", "info"]))
 
     with tempfile.TemporaryDirectory(prefix="fsjf-bench-") as tmp:
         cwd = Path(tmp) / "cwd"
@@ -148,11 +158,15 @@ def main(argv: list[str] | None = None) -> int:
         trees = {"this tree": REPO}
         if args.against:
             trees[args.against] = export_revision(args.against, Path(tmp) / "against")
+        warm = {name: Path(tmp) / f"cache-{k}" for k, name in enumerate(trees)}
+        for name, tree in trees.items():  # fill each tree's URDF cache once, untimed
+            run_once(["-c", "import fsjf; fsjf.load_robot()"], tree, cwd, warm[name])
         times: dict[tuple[str, str], list[float]] = {}
-        for _ in range(args.repeat):  # round-robin: noise falls on every row and tree alike
+        for i in range(args.repeat):  # round-robin: noise falls on every row and tree alike
             for label, row_argv in rows:
                 for name, tree in trees.items():
-                    times.setdefault((label, name), []).append(run_once(row_argv, tree, cwd))
+                    home = Path(tmp) / f"cold-{i}-{name}" if label == COLD_ROW else warm[name]
+                    times.setdefault((label, name), []).append(run_once(row_argv, tree, cwd, home))
 
         print(
             f"wall time [s] of a fresh process, median [min - max] of {args.repeat} runs ({sys.executable})"
