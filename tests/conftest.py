@@ -5,6 +5,9 @@ numpy draws through the ``rng`` fixture or a fixed seed, and Hypothesis through 
 from __future__ import annotations
 
 import os
+import shutil
+import tempfile
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -39,12 +42,34 @@ AMPLITUDE = np.array([5.0, -8.0, 30.0, -5.0, 3.0, 0.002])
 OMEGA = 2.0 * np.pi / T_LONG * np.array([1.0, 2.0, 1.0, 2.0, 1.0, 1.0])
 
 
+def pytest_configure(config):
+    """The session's XDG cache home, a temporary directory, from the start: what runs before
+    any test's own home is set (modules at collection, session- and module-scoped fixtures,
+    which pytest sets up before a test's function-scoped ones) must not write to the real
+    ``~/.cache`` either.  Its ``fsjf/urdf`` is the session's checked-URDF cache."""
+    home = Path(tempfile.mkdtemp(prefix="fsjf-test-cache-"))
+    (home / "fsjf" / "urdf").mkdir(parents=True)
+    config._fsjf_cache_home = (home, os.environ.get("XDG_CACHE_HOME"))
+    os.environ["XDG_CACHE_HOME"] = str(home)
+
+
+def pytest_unconfigure(config):
+    home, before = getattr(config, "_fsjf_cache_home", (None, None))
+    if home is None:
+        return
+    if before is None:
+        os.environ.pop("XDG_CACHE_HOME", None)
+    else:
+        os.environ["XDG_CACHE_HOME"] = before
+    shutil.rmtree(home, ignore_errors=True)
+
+
 @pytest.fixture(scope="session")
-def _session_urdf_cache(tmp_path_factory):
+def _session_urdf_cache(pytestconfig):
     """One checked-URDF cache for the session (:mod:`fsjf.robot.urdf_cache`): its entries are
     content-addressed and never stale, so sharing them only spares each fresh interpreter its
     yourdfpy import; tests of the cache itself set a cache home of their own."""
-    return tmp_path_factory.mktemp("urdf-cache")
+    return pytestconfig._fsjf_cache_home[0] / "fsjf" / "urdf"
 
 
 @pytest.fixture(autouse=True)

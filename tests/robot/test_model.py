@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
@@ -162,7 +163,7 @@ def test_default_urdf_ships_as_package_data(tmp_path):
     out = subprocess.run(
         [sys.executable, "-c", code],
         cwd=tmp_path,
-        env={"PYTHONPATH": str(target)},
+        env={"PYTHONPATH": str(target), "XDG_CACHE_HOME": os.environ["XDG_CACHE_HOME"]},  # not ~/.cache
         capture_output=True,
         text=True,
         check=False,
