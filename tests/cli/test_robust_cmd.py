@@ -54,6 +54,7 @@ def test_task_controller_on_a_pd_scenario_refused(short_scenario, tmp_path, caps
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow  # a CLI study of both controllers with its files: ~6 s; make test-slow (and .ci/run)
 def test_short_study_reports_and_warns(short_scenario, tmp_path, capsys):
     """1 s is too short to settle: the study completes (exit 0), writes its files and warns
     once per controller below 100 %, and once for smc's trials outside its phi/lambda."""

@@ -129,7 +129,12 @@ def test_torque_maps_agree_with_second_order_coupling(ssrms_light, rng):
 
 
 @pytest.mark.parametrize(
-    ("passive", "rows"), [([1], ("ee_linear", "passive")), ([4], ("passive", "base_angular"))]
+    ("passive", "rows"),
+    [
+        # 8 s alone (the ee row's closed loop): make test-slow (and .ci/run) runs it
+        pytest.param([1], ("ee_linear", "passive"), marks=pytest.mark.slow),
+        ([4], ("passive", "base_angular")),
+    ],
 )
 def test_closed_loop_errors_follow_the_pd_closed_form(ssrms_light, passive, rows):
     """Set-point offsets from rest; under simulate_torque each row's error obeys

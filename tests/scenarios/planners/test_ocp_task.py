@@ -146,7 +146,7 @@ def test_execution_budget_override_stops_the_execution():
     data = raw_scenario("regulate-passive")
     data.update(passive=[1], duration_s=20.0)
     data["plan"]["passive_target_deg"] = [-30.0]
-    data["ocp"] = {"knots": 40, "position_bound_deg": 720.0}
+    data["ocp"] = {"knots": 20, "position_bound_deg": 720.0}  # the plan is not judged: few knots
     run = run_scenario(scenario_from_dict(data), "ocp", ocp_overrides={"execution_max_wall_s": 1e-3})
     s = run.summary
     assert not s["completed"] and not s["task_met"] and run.physics.t[-1] < 20.0

@@ -126,6 +126,7 @@ def test_smc_design_covers_the_band_on_the_light_base(pd_regulate):
     assert design["design_states"] > 1  # q0 and the nominal closed loop's samples
 
 
+@pytest.mark.slow  # a disturbed 8 s light-base trial and its design: ~8 s; make test-slow (and .ci/run)
 def test_smc_design_bounds_hold_along_a_trial(pd_regulate):
     """On a nominal-model trial under the disturbance, light base: the passive and active joint
     accelerations the disturbance causes stay within disturbance_accel and self_motion_accel
