@@ -79,11 +79,7 @@ def test_exact_planner_switches_to_second_order_for_joint_4(runs):
     assert [r["final"] for r in s["passive"]] == pytest.approx([-30.0, -30.0], abs=0.05)
 
 
-@pytest.mark.parametrize(
-    "name",
-    # track-ee-and-regulate's paper run: ~5 s; make test-slow (and .ci/run) runs it
-    ["regulate-passive", pytest.param("track-ee-and-regulate", marks=pytest.mark.slow)],
-)
+@pytest.mark.parametrize("name", ["regulate-passive", "track-ee-and-regulate"])
 def test_paper_planner_reports_its_replay_errors(runs, name):
     s = _run(runs, name, "paper").summary
     assert "paper" in s["method"]

@@ -55,7 +55,6 @@ def test_constraints_come_from_the_targets_and_are_tighter():
     assert hard.velocity_bound_rad_s == 0.5  # no bound in the file nor on the robot: the default
 
 
-@pytest.mark.slow  # the coarse two-stage run (module fixture): ~8 s; make test-slow (and .ci/run)
 def test_coarse_constrained_run_stays_inside_the_range_the_soft_plan_breaks(coarse_run):
     run, s = coarse_run, coarse_run.summary
     robot, partition = run.robot, run.partition
@@ -76,7 +75,6 @@ def test_coarse_constrained_run_stays_inside_the_range_the_soft_plan_breaks(coar
     assert s["task_met"] and not [w for w in s["warnings"] if NO_FEASIBLE_PLAN in w]
 
 
-@pytest.mark.slow  # the same module fixture; make test-slow (and .ci/run) runs it
 def test_summary_records_both_stages(coarse_run):
     o = coarse_run.summary["ocp"]
     soft, csqp = o["stages"]["soft"], o["stages"]["csqp"]
