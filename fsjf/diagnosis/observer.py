@@ -165,12 +165,10 @@ def filtered(t: np.ndarray, u: np.ndarray, gain: np.ndarray) -> np.ndarray:
 
 def smooth_samples(t: np.ndarray, x: np.ndarray, gain) -> np.ndarray:
     """``s_i = e^{-K dt} s_{i-1} + (1 - e^{-K dt}) x_i`` from ``s_0 = 0``, of the samples ``x``
-    (N, ...) at ``t`` (N,) [s] (module docstring: the smoothed residual; ``r_0 = 0``)."""
-    s = np.zeros_like(x, dtype=float)
-    for i in range(1, t.size):
-        decay = np.exp(-gain * (t[i] - t[i - 1]))
-        s[i] = decay * s[i - 1] + (1.0 - decay) * x[i]
-    return s
+    (N, ...) at ``t`` (N,) [s] (module docstring: the smoothed residual; ``r_0 = 0``): the
+    recursion of :func:`filtered`, fed each interval's closing sample instead of its opening one."""
+    x = np.asarray(x, dtype=float)
+    return filtered(t, np.concatenate([x[1:], x[-1:]]), gain)  # the last entry is never read
 
 
 def smoothed(residual: MomentumResidual, gain: Any) -> MomentumResidual:
