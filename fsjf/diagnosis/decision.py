@@ -79,7 +79,7 @@ import numpy as np
 
 from fsjf.diagnosis.observer import MomentumResidual, filtered
 from fsjf.diagnosis.telemetry import Telemetry
-from fsjf.diagnosis.thresholds import ResidualThresholds, channels, first_persistent, persistent_crossings
+from fsjf.diagnosis.thresholds import ResidualThresholds, channel_crossings, channels, first_persistent
 from fsjf.errors import InvalidArgumentError
 
 #: The kinds of fault a decision names.
@@ -351,7 +351,7 @@ def decide(
             "settle >= 0, window_s > 0, locked_rate_deg_s > 0, 0 < free_tolerance < 1, 0 <= model_error < 1",
         )
     chans = channels(residual, thresholds)
-    crossing = {c.row: c for c in persistent_crossings(residual, thresholds) if c.row >= 6}
+    crossing = {c.row: c for c in channel_crossings(chans, thresholds.persistence_s) if c.row >= 6}
     first = min(crossing.values(), key=lambda c: (c.detected_s, c.onset_s), default=None)
     isolated = None
     if first is not None:

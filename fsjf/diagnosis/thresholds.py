@@ -154,10 +154,17 @@ def channels(
 def persistent_crossings(residual: MomentumResidual, thresholds: ResidualThresholds) -> tuple[Crossing, ...]:
     """The first persistent crossing of each row that has one, the earlier of its channels'
     (rows in increasing order)."""
-    t, first = residual.t, {}
-    for name, (res, levels) in channels(residual, thresholds).items():
+    return channel_crossings(channels(residual, thresholds), thresholds.persistence_s)
+
+
+def channel_crossings(chans: dict, persistence_s: float) -> tuple[Crossing, ...]:
+    """:func:`persistent_crossings` on channels already built by :func:`channels` (a caller
+    that reads them too need not smooth the residual twice); ``persistence_s`` [s]."""
+    first = {}
+    for name, (res, levels) in chans.items():
+        t = res.t
         for row in range(levels.size):
-            run = first_persistent(t, np.abs(res.r[:, row]) > levels[row], thresholds.persistence_s)
+            run = first_persistent(t, np.abs(res.r[:, row]) > levels[row], persistence_s)
             if run is not None and (row not in first or t[run[1]] < first[row].detected_s):
                 first[row] = Crossing(row, float(t[run[0]]), float(t[run[1]]), name)
     return tuple(first[row] for row in sorted(first))
@@ -180,6 +187,7 @@ __all__ = [
     "Crossing",
     "ResidualThresholds",
     "calibrate_thresholds",
+    "channel_crossings",
     "channels",
     "first_persistent",
     "persistent_crossings",
