@@ -26,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import time
 
+from fsjf.scenarios.events.detect_spec import DETECT_KEYS
 from fsjf.scenarios.runner import run_scenario
 from fsjf.scenarios.spec import load_scenario
 from fsjf.scenarios.studies.fdi_study import draw_trial, nominal
@@ -42,12 +43,8 @@ def recovery_trial(task: tuple) -> dict:
     robot, _, believed, _, _, _ = nominal(study)
     noise_seed, _, (joint, mode, t_f) = draw_trial(study, "faulty", index, robot, believed)
     scenario = dataclasses.replace(load_scenario(study.scenario), events=())
-    detect = {
-        "rate_hz": study.rate_hz, "gain_per_s": study.gain_per_s, "smoothing_per_s": study.smoothing_per_s,
-        "noise_deg": study.noise_deg, "noise_deg_s": study.noise_deg_s,
-        "mass_uncertainty": study.mass_uncertainty, "seed": noise_seed, "factor": study.factor,
-        "floor_nm": study.floor_nm, "persistence_s": study.persistence_s, "watch_s": study.watch_s,
-    }  # fmt: skip
+    # the [detect] keys the study has (the same names), seeded by the trial's noise seed
+    detect = {key: getattr(study, key) for key in DETECT_KEYS if hasattr(study, key)} | {"seed": noise_seed}
     run = run_scenario(scenario, events=[{"t_s": t_f, "joint": joint, "becomes": mode}], detect=detect)
     summary = run.summary
     has_ee = any(row["ee_final_error_m"] is not None for row in summary.get("comparison", []))
