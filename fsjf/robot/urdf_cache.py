@@ -8,9 +8,9 @@ so it is stored once per file content and read back on the next run.
 
 - **Key**: SHA-256 over the file's screened bytes, the source of the modules that read and
   check it (``urdf_reader``, ``limits``, ``validation``, as this process loaded them), the
-  versions of yourdfpy, lxml, numpy and Pinocchio, and :data:`CACHE_FORMAT`.  A changed file, a changed check or another yourdfpy is a new key, so
-  an entry is never stale; old entries are left (they are small, and another checkout may
-  use them).
+  versions of yourdfpy, lxml, numpy and Pinocchio, and :data:`CACHE_FORMAT`.  A changed
+  file, check or library is a new key, so an entry is never stale; old entries are left
+  (about 10 kB each, and another checkout may use them).
 - **What is stored**: only URDFs that passed every check.  A refused file is refused again,
   by the reader, every time.
 - **Where**: ``$XDG_CACHE_HOME/fsjf/urdf`` (``~/.cache/fsjf/urdf``), one JSON file per key,
