@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import tempfile
 from pathlib import Path
 from types import SimpleNamespace
@@ -47,6 +48,11 @@ def pytest_configure(config):
     any test's own home is set (modules at collection, session- and module-scoped fixtures,
     which pytest sets up before a test's function-scoped ones) must not write to the real
     ``~/.cache`` either.  Its ``fsjf/urdf`` is the session's checked-URDF cache."""
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        # a run started in the background (nohup, `cmd &` in a script) inherits SIGINT
+        # ignored, and Python then installs no KeyboardInterrupt handler: the tests of
+        # Ctrl-C handling need the one an interactive run has (its children inherit it)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     home = Path(tempfile.mkdtemp(prefix="fsjf-test-cache-"))
     (home / "fsjf" / "urdf").mkdir(parents=True)
     config._fsjf_cache_home = (home, os.environ.get("XDG_CACHE_HOME"))
