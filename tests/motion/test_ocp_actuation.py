@@ -45,6 +45,21 @@ def test_tau_is_zero_on_base_and_passive_rows_exactly(setup, rng):
     np.testing.assert_array_equal(np.array(data.Mtau) @ tau, u)
 
 
+def test_calls_on_one_data_keep_the_zero_rows_and_the_derivative(setup, rng):
+    """calc writes only the active rows and calcDiff writes nothing (the rest is set by
+    createData): over many calls on one data, as in a solve, tau's other rows stay exactly
+    zero and dtau/du stays S."""
+    robot, partition, state, act = setup
+    data = act.createData()
+    for _ in range(5):
+        x, u = _random_x(robot, state, rng), rng.standard_normal(act.nu) * 100
+        act.calc(data, x, u)
+        act.calcDiff(data, x, u)
+        tau = np.array(data.tau)
+        np.testing.assert_array_equal(tau, act.selection @ u)
+        np.testing.assert_array_equal(np.array(data.dtau_du), act.selection)
+
+
 def test_free_dynamics_derivatives_match_numdiff(setup, rng):
     """Crocoddyl's Python has no ActuationModelNumDiff: check the whole differential model."""
     robot, partition, state, act = setup
