@@ -66,7 +66,11 @@ class CsqpOptions:
         eps_abs, eps_rel: the QP's (ADMM's) absolute and relative tolerances.  mim-solvers'
             defaults (1e-4, 1e-4) stop each QP after 25 ADMM iterations with bounds met to
             ~1e-5 only, and the KKT residual then stalls near 1e-2 (measured on
-            track-ee-and-regulate, 50 knots); 1e-6 and 0 converge in 17 iterations.
+            track-ee-and-regulate, 50 knots).  With eps_rel = 0, eps_abs = 1e-6 converges in
+            17 SQP iterations and 12336 ADMM iterations in all (the first 11 QPs stop at the
+            1000 cap), 2e-6 in 17 and 9433 (KKT 8.3e-4), 3e-6 in 17 and 8632 (KKT 9.1e-4,
+            close to the 1e-3 test); the ADMM iterations are most of CSQP's time (about
+            0.17 ms each, against 50 ms per SQP iteration for the rest), so 2e-6.
         filter_line_search: the filter line search (else the merit function's).
         max_wall_s: wall-time budget [s] (``max_solve_time``), or ``None``.
     """
@@ -74,7 +78,7 @@ class CsqpOptions:
     termination_tolerance: float = 1e-3
     max_iterations: int = 50
     max_qp_iterations: int = 1000
-    eps_abs: float = 1e-6
+    eps_abs: float = 2e-6
     eps_rel: float = 0.0
     filter_line_search: bool = True
     max_wall_s: float | None = None
