@@ -41,7 +41,7 @@ def build_parser(parser: argparse.ArgumentParser) -> None:
     """Fill in the ``fsjf run`` parser: description, options and ``func`` (built on first use)."""
     parser.description = (
         "Run a scenario: " + ", ".join(known_scenarios()) + ", or a scenario .toml file. "
-        "Writes result.npz, summary.json and figures to --out."
+        "Writes result.npz, summary.json and figures (unless --no-figures) to --out."
     )
     parser.add_argument("scenario", metavar="NAME", help="scenario name or path to a .toml file")
     parser.add_argument(
@@ -87,6 +87,11 @@ def build_parser(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print summary.json to stdout")
     parser.add_argument(
         "--html", action="store_true", help="also write replay.html (offline meshcat animation)"
+    )
+    parser.add_argument(
+        "--no-figures",
+        action="store_true",
+        help="write result.npz and summary.json (and replay.html) but no PNG figures; for batch runs",
     )
     add_robot_options(parser)
     group = parser.add_argument_group("scenario overrides (e.g. to run pd-regulate on another arm)")
@@ -217,7 +222,9 @@ def run(args: argparse.Namespace) -> int:
             attempt_infeasible=args.attempt_infeasible,
             detect=True if args.detect and scenario.recovery.get("detect") is None else None,
         )
-    written = write_outputs(result, out, html_writer=write_replay_html if args.html else None)
+    written = write_outputs(
+        result, out, html_writer=write_replay_html if args.html else None, figures=not args.no_figures
+    )
     if args.json:
         print(json.dumps(result.summary, indent=2, allow_nan=False))
     else:

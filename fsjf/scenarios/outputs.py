@@ -26,7 +26,9 @@ ATLAS_OUTPUT = OutputKind("atlas", "atlas.json", frozenset({"atlas.md", "atlas.p
 FDI_OUTPUT = OutputKind("fdi", "fdi.json", frozenset({"fdi.json", "fdi.md", "fdi.png"}))
 
 
-def write_outputs(run: ScenarioRun, out_dir: str | Path, html_writer: HtmlWriter | None = None) -> list[Path]:
+def write_outputs(
+    run: ScenarioRun, out_dir: str | Path, html_writer: HtmlWriter | None = None, *, figures: bool = True
+) -> list[Path]:
     """Write result.npz, the figures, replay.html (with ``html_writer``) and summary.json into ``out_dir``.
 
     Args:
@@ -36,6 +38,8 @@ def write_outputs(run: ScenarioRun, out_dir: str | Path, html_writer: HtmlWriter
         html_writer: writes the self-contained replay page, usually
             :func:`fsjf.viz.write_replay_html` (the viewer is a layer above the scenarios,
             so it is handed in); ``None`` writes no page.
+        figures: ``False`` writes no PNG figure (for batch runs; matplotlib takes ~1 s of CPU
+            a figure), and ``summary["files"]`` lists none.
 
     Returns:
         The paths written, ``summary.json`` last (the files hold SI units, angles [deg] in
@@ -52,7 +56,8 @@ def write_outputs(run: ScenarioRun, out_dir: str | Path, html_writer: HtmlWriter
     out = Path(out_dir)
     with output_directory(out, RUN_OUTPUT) as tmp:
         names = [save_result(tmp / "result.npz", run.physics).name]
-        names += [p.name for p in scenario_figures(run, tmp)]
+        if figures:
+            names += [p.name for p in scenario_figures(run, tmp)]
         if html_writer is not None:
             names.append(html_writer(run.robot, tmp / "result.npz", tmp / "replay.html").name)
         names.append("summary.json")

@@ -192,6 +192,7 @@ def test_bad_input_one_line_exit_2(tmp_path, capsys, argv, needle):
         (["--knot-interval-s", "1s"], "argument --knot-interval-s: expected a number, got '1s'"),
         (["--no-such-option"], "unrecognized arguments: --no-such-option"),
         (["--knots", "5", "--knot-interval-s", "1"], "not allowed with argument --knots"),
+        (["--no-figures=yes"], "argument --no-figures: ignored explicit argument 'yes'"),
     ],
 )
 def test_argparse_errors_are_one_line_and_exit_2(capsys, argv, needle):
@@ -259,3 +260,36 @@ def test_an_exceeded_urdf_velocity_limit_is_a_missed_target_naming_the_joint(tmp
     assert velocity["time_s"] == pytest.approx(np.load(out / "result.npz")["t"][worst])
     warned = [line for line in captured.err.splitlines() if "joint_velocity_limits" in line]
     assert len(warned) == 1 and "joint 1" in warned[0]
+
+
+def test_no_figures_writes_no_png_and_drops_an_earlier_runs(tmp_path, capsys, monkeypatch):
+    """--no-figures: result.npz and summary.json, no PNG, and summary["files"] names none; into
+    an earlier run's directory it removes that run's figures (fsjf's files it no longer writes)
+    and keeps the user's.  (The earlier run's figures are stand-ins under the real names: what
+    is tested is which files the re-run leaves, not what a figure shows.)"""
+    import fsjf.scenarios.outputs as outputs
+    from fsjf.fileio import MANIFEST
+    from fsjf.scenarios.figures import figure_names
+
+    def stand_ins(run, out_dir):
+        paths = [Path(out_dir) / name for name in figure_names(run)]
+        for path in paths:
+            path.write_bytes(b"\x89PNG stand-in")
+        return paths
+
+    out, scenario = tmp_path / "run", str(_short_pd(tmp_path))
+    with monkeypatch.context() as patch:
+        patch.setattr(outputs, "scenario_figures", stand_ins)
+        main(["run", scenario, "--out", str(out)])
+    assert list(out.glob("*.png"))  # the run to be replaced has figures
+    (out / "notes.txt").write_text("mine")
+    capsys.readouterr()
+    status = main(["run", scenario, "--no-figures", "--out", str(out), "--json"])  # the real writer
+    summary = json.loads(capsys.readouterr().out)
+    assert status == 1  # 2 s: joint 1 short of its target, as above
+    assert summary["files"] == [str(out / "result.npz"), str(out / "summary.json")]
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        [MANIFEST, "notes.txt", "result.npz", "summary.json"]
+    )
+    assert (out / "notes.txt").read_text() == "mine"
+    assert json.loads((out / "summary.json").read_text()) == summary

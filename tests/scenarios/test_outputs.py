@@ -48,6 +48,13 @@ def test_files_without_a_page(short_run, tmp_path):
     np.testing.assert_array_equal(load_result(out / "result.npz").q, short_run.physics.q)
 
 
+def test_no_figures_writes_the_record_and_no_png(short_run, tmp_path):
+    out = tmp_path / "run"
+    written = write_outputs(short_run, out, figures=False)
+    assert [p.name for p in written] == ["result.npz", "summary.json"] and not list(out.glob("*.png"))
+    assert json.loads((out / "summary.json").read_text())["files"] == [str(p) for p in written]
+
+
 def test_the_handed_in_writer_makes_the_page(short_run, tmp_path, stub_figures):
     seen = []
 
