@@ -79,7 +79,8 @@ COMMANDS = {
         "--out",
         str(tmp / "robust"),
     ],
-    "run": lambda tmp: ["run", _short(tmp, "pd-regulate", 2.0), "--out", str(tmp / "run")],
+    # --no-figures: the bar is the simulation's; the figures are drawn after it, without one
+    "run": lambda tmp: ["run", _short(tmp, "pd-regulate", 2.0), "--no-figures", "--out", str(tmp / "run")],
 }
 
 

@@ -25,19 +25,23 @@ def _short_pd(tmp_path, duration_s: float = 2.0):
     return path
 
 
-def test_a_met_task_exits_0_with_no_warning(tmp_path, capsys, monkeypatch):
+def test_a_met_task_exits_0_with_no_warning(tmp_path, capsys):
     """tests/data/prismatic-pd.toml brings passive prismatic joint 3 to 0.1 m within 1 mm in
     12 s and stays in every joint's range: every target met, exit 0, nothing warned.  (The
-    figures are left out to keep the test fast; the verdict does not read them.)"""
+    figures are left out, --no-figures, to keep the test fast; the verdict does not read them.)"""
     import numpy as np
 
-    import fsjf.scenarios.outputs as outputs
     from fsjf.robot.model import load_robot
 
-    monkeypatch.setattr(outputs, "scenario_figures", lambda run, out_dir: [])
     data = Path(__file__).resolve().parents[1] / "data"
     out = tmp_path / "run"
-    argv = ["run", str(data / "prismatic-pd.toml"), "--robot", str(data / "arm4_prismatic.urdf")]
+    argv = [
+        "run",
+        str(data / "prismatic-pd.toml"),
+        "--robot",
+        str(data / "arm4_prismatic.urdf"),
+        "--no-figures",
+    ]
     status = main([*argv, "--out", str(out), "--json"])
     captured = capsys.readouterr()
     summary = json.loads(captured.out)
@@ -93,8 +97,9 @@ def joint_4_exact(tmp_path_factory):
 
 
 def test_an_unreachable_ee_target_stops_before_planning_and_says_so(tmp_path, capsys):
-    out = tmp_path / "run"
-    status = main(["run", "track-ee-and-regulate", "--passive", "4", "--out", str(out), "--json"])
+    out = tmp_path / "run"  # --no-figures: what is checked is the verdict, not the figures
+    argv = ["run", "track-ee-and-regulate", "--passive", "4", "--no-figures"]
+    status = main([*argv, "--out", str(out), "--json"])
     captured = capsys.readouterr()
     summary = json.loads(captured.out)
     assert status == 1 and summary["task_met"] is False and summary["completed"] is False
@@ -127,8 +132,9 @@ def test_the_pd_fallback_misses_the_ee_target_and_says_so(joint_4_exact):
 
 
 def test_a_tiny_wall_budget_stops_the_run_reports_and_exits_1(tmp_path, capsys):
-    out = tmp_path / "cut"
-    status = main(["run", "pd-regulate", "--max-wall-s", "0.001", "--out", str(out), "--json"])
+    out = tmp_path / "cut"  # --no-figures: what is checked is the stop and its report
+    argv = ["run", "pd-regulate", "--max-wall-s", "0.001", "--no-figures"]
+    status = main([*argv, "--out", str(out), "--json"])
     captured = capsys.readouterr()
     summary = json.loads(captured.out)
     assert status == 1
@@ -244,8 +250,9 @@ def test_an_exceeded_urdf_velocity_limit_is_a_missed_target_naming_the_joint(tmp
 
     urdf = ssrms_urdf_with_limits(tmp_path, 1, f"velocity_limit_deg_s = {float(np.degrees(0.01))!r}")
     capsys.readouterr()  # what fsjf urdf printed
-    out = tmp_path / "run"
-    status = main(["run", str(_short_pd(tmp_path)), "--robot", str(urdf), "--out", str(out), "--json"])
+    out = tmp_path / "run"  # --no-figures: the verdict reads the physics, not the figures
+    argv = ["run", str(_short_pd(tmp_path)), "--robot", str(urdf), "--no-figures"]
+    status = main([*argv, "--out", str(out), "--json"])
     captured = capsys.readouterr()
     summary = json.loads(captured.out)
     assert status == 1 and summary["task_met"] is False
