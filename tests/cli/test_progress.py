@@ -58,10 +58,12 @@ COMMANDS = {
     "global": lambda tmp: ["global", *SAMPLING, "--json"],
     "sweep-mass": lambda tmp: ["sweep-mass", *SAMPLING, "--masses", "1e3,1e6", "--json"],
     "select-active": lambda tmp: ["select-active", "--samples", "64", "--jobs", "1", "--task-dim", "5"],
+    # atlas and robust draw one bar step per cell or trial, whatever it runs: the cheapest
+    # scenario there is (pd-regulate for 1 s, no plan to solve) and the fewest trials
     "atlas": lambda tmp: [
         "atlas",
         "--scenario",
-        _short(tmp, "regulate-passive", 2.0),
+        _short(tmp, "pd-regulate", 1.0),
         "--failures",
         "1",
         "--jobs",
@@ -73,7 +75,7 @@ COMMANDS = {
         "robust",
         _short(tmp, "pd-regulate", 1.0),
         "--trials",
-        "2",
+        "1",
         "--jobs",
         "1",
         "--out",
