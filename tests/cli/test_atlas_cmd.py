@@ -45,10 +45,14 @@ def test_bad_failure_sets_are_named(text, error, named):
 
 @pytest.fixture
 def short_regulate(tmp_path):
-    """regulate-passive cut to 4 s (fast cells)."""
+    """regulate-passive cut to 4 s and 100 plan steps (fast cells: the first-order plan's 400
+    RK4 steps are most of a cell's cost; the atlas's files do not depend on its resolution)."""
     text = scenario_dir().joinpath("regulate-passive.toml").read_text()
+    assert "\nsteps = 400\n" in text  # the edit below takes effect
     path = tmp_path / "short-regulate.toml"
-    path.write_text(text.replace("duration_s = 40.0", "duration_s = 4.0"))
+    path.write_text(
+        text.replace("duration_s = 40.0", "duration_s = 4.0").replace("\nsteps = 400\n", "\nsteps = 100\n")
+    )
     return path
 
 

@@ -32,9 +32,12 @@ from fsjf.sim.budget import GUARD_STATUS
 SSRMS = load_robot()  # the arm the cells run on
 
 
-def short(name: str, duration_s: float = 4.0):
-    """A shipped scenario cut to ``duration_s`` (fast cells)."""
-    return dataclasses.replace(load_scenario(name), duration_s=duration_s)
+def short(name: str, duration_s: float = 4.0, steps: int = 100):
+    """A shipped scenario cut to ``duration_s`` and to ``steps`` first-order plan steps (fast
+    cells: the plan's RK4 steps, 400 in regulate-passive.toml whatever the duration, are most of a
+    cell's cost; what these tests check is how a cell is judged and run, not the plan's resolution)."""
+    scenario = load_scenario(name)
+    return dataclasses.replace(scenario, duration_s=duration_s, plan={**scenario.plan, "steps": steps})
 
 
 def test_cell_scenario_carries_the_failure_set_and_its_target():
