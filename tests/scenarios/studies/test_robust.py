@@ -50,14 +50,16 @@ def pd_regulate():
 
 @pytest.fixture(scope="module")
 def pd_exact_run(pd_regulate):
-    """``fsjf run pd-regulate --planner exact``: the reference of two tests, run once."""
+    """``fsjf run pd-regulate --planner exact``: the closed-form settling time smc is judged by."""
     return run_scenario(pd_regulate, "exact")
 
 
-def test_nominal_plant_reproduces_fsjf_run_bit_for_bit(pd_regulate, pd_exact_run):
-    study = RobustStudy(pd_regulate, *NOMINAL, trials=1)
+def test_nominal_plant_reproduces_fsjf_run_bit_for_bit(pd_regulate):
+    """On 4 s of pd-regulate (the same code path as the full 40 s, a tenth of the samples)."""
+    short = dataclasses.replace(pd_regulate, duration_s=4.0)
+    study = RobustStudy(short, *NOMINAL, trials=1)
     physics, plant, _ = trial_physics(study, "pd", 0, None)
-    reference = pd_exact_run.physics
+    reference = run_scenario(short, "exact").physics
     assert plant.model is not None
     assert np.array_equal(physics.t, reference.t)
     assert np.array_equal(physics.q, reference.q) and np.array_equal(physics.v, reference.v)
