@@ -13,8 +13,9 @@ A cell is one scenario run with one failure set (the free-swinging joints) and o
   proved; the range with joints held comes from a seeded multi-start local search, so a
   wider true range is not excluded);
 - ``missed``: ran and missed a target; ``reason`` says why: no convergence (OCP not
-  converged), dynamic singularity (task-pd ``near_singularity``), a run stopped by its
-  wall-time budget, and the missed targets; or not run: the planner has no plan (``exact``
+  converged), dynamic singularity (task-pd ``near_singularity``), a run or a
+  constrained solve (CSQP, the tube search) stopped by its wall-time budget, and the
+  missed targets; or not run: the planner has no plan (``exact``
   without a first-order relation, on a task without a passive target);
 - ``failed``: the cell raised, or its worker process died (``error``: the message); it
   never takes the other cells down.
@@ -224,6 +225,16 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
         reasons.append(
             f"{REASONS['convergence']}: OCP not converged ({ocp.get('message')}, {ocp.get('iterations')} iterations)"
         )
+    if ocp is not None and ocp.get("constrained") and not ocp.get("constrained_feasible", True):
+        # the constrained solve found no plan: where its budget cut CSQP or the tube search,
+        # the cell's verdict depends on the machine's load, as for a cut FDDP solve
+        csqp = ((ocp.get("stages") or {}).get("csqp") or {}).get("message") or ""
+        tube = ocp.get("tube_search_stopped") or ""
+        cut = [m for m in (csqp, tube) if "wall-time budget" in m]
+        if cut:
+            if "budget" not in kinds:
+                kinds.append("budget")
+            reasons.append(f"{REASONS['budget']} in the constrained solve: {'; '.join(cut)}")
     task_pd = summary.get("task_pd") or {}
     if task_pd.get("near_singularity"):
         kinds.append("singularity")

@@ -213,6 +213,20 @@ def test_classify_names_each_reason():
         "knot_defects": {"max_angle_deg": 0.04, "coarse": False},
     }  # below the threshold
     assert classify({**departed, "ocp": fine})[1] == ["diverged"]
+    # a constrained solve that its budget cut: CSQP's own stop and the tube search's
+    cut = {
+        "converged": True, "constrained": True, "constrained_feasible": False,
+        "stages": {"csqp": {"message": "CSQP stopped by the wall-time budget 28 s after 41 iterations"}},
+        "tube_search_stopped": "the wall-time budget ran out before the 2 x tube",
+    }  # fmt: skip
+    _, kinds, reasons = classify(_summary(task=[missed], ocp=cut))
+    assert kinds == ["budget", "missed"]
+    assert "wall-time budget ran out in the constrained solve: CSQP stopped by" in reasons[0]
+    assert "before the 2 x tube" in reasons[0]
+    # infeasible on its own (all iterations used, no budget cut): not a budget reason
+    spent = {**cut, "stages": {"csqp": {"message": "CSQP did not converge in 50 iterations"}}}
+    assert classify(_summary(task=[missed], ocp={**spent, "tube_search_stopped": None}))[1] == ["missed"]
+    assert classify(_summary(task=[missed], ocp={**cut, "constrained_feasible": True}))[1] == ["missed"]
 
 
 def test_worst_target_ranks_limits_by_their_use_like_every_ratio():
