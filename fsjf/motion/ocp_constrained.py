@@ -44,8 +44,9 @@ from fsjf.validation import as_finite_array
 #: Least joint-velocity weight of the soft warm start (issue 23's w_v).
 WARM_VELOCITY_WEIGHT = 1e3
 #: A CSQP plan whose largest violation (:func:`plan_violations`, SI units) is above this is infeasible:
-#: ADMM meets bounds to ~1e-6 (measured 8e-7 m on the ee box); 1e-5 (10 um, 6e-4 deg) is far
-#: inside every margin (0.1 deg on the range, 45 % of the tube).
+#: ADMM meets bounds to about its ``eps_abs`` (measured 1.1e-6 m on the ee box at 2e-6, 8e-7 m
+#: at 1e-6); 1e-5 (10 um, 6e-4 deg) is far inside every margin (0.1 deg on the range, 45 % of
+#: the tube).
 FEASIBILITY_TOLERANCE = 1e-5
 #: A CSQP iterate whose dynamics gap norm (L1 over the knots) is above this is not a
 #: trajectory of the dynamics, so it is not feasible, whatever its states meet (measured: a
@@ -233,7 +234,7 @@ def plan_ocp_constrained(
         message = f"CSQP met its KKT test in {iters} iterations but the plan breaks {worst_name} by {worst:.3g} ({facts})"
     elif kkt_met:
         message = f"CSQP met its KKT test in {iters} iterations but its dynamics gaps are open ({facts})"
-    elif timed_out:
+    elif timed_out and iters < options.max_iterations:  # the flag can be set at the last iteration too
         message = f"CSQP stopped by the wall-time budget {options.max_wall_s:g} s after {iters} iterations ({facts})"
     else:
         message = f"CSQP did not converge in {iters} iterations ({facts}; tolerance {options.termination_tolerance:g})"

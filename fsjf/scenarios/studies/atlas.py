@@ -51,7 +51,7 @@ from fsjf.scenarios.runner import run_scenario, scenario_robot
 from fsjf.scenarios.spec import Scenario
 from fsjf.scenarios.studies.atlas_cache import CellCache, StoredCellFn, cell_key
 from fsjf.scenarios.targets import entry_ratio, worst_entry
-from fsjf.sim.budget import GUARD_STATUS
+from fsjf.sim.budget import BUDGET_STATUS, GUARD_STATUS
 
 #: The four planning scenarios of Section 5.1, the atlas's default rows.
 DEFAULT_SCENARIOS = ("track-ee", "regulate-passive", "track-ee-and-regulate", "regulate-fixed-attitude")
@@ -208,9 +208,16 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
         return "met", [], []
     kinds, reasons = [], []
     if not summary["completed"]:
-        budget = "wall-time budget" in " ".join(summary["warnings"])
-        diverged = summary.get("status") == GUARD_STATUS  # the OCP execution's departure guard
-        kinds.append("budget" if budget else "diverged" if diverged else "missed")
+        status = summary.get("status")
+        diverged = status == GUARD_STATUS  # the OCP execution's departure guard
+        # the simulator's own mark (a constrained run's warnings may name a CSQP budget stop
+        # while its execution was stopped by the guard); older summaries: the warnings' words
+        budget = (
+            status == BUDGET_STATUS
+            if status is not None
+            else "wall-time budget" in " ".join(summary["warnings"])
+        )
+        kinds.append("diverged" if diverged else "budget" if budget else "missed")
         reasons.append(f"the run did not complete: {summary['message']}")
     ocp = summary.get("ocp")
     defects = (ocp or {}).get("knot_defects", {})
@@ -222,15 +229,20 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
         )
     if ocp is not None and not ocp.get("converged", True):
         kinds.append("convergence")
+        if "wall-time budget" in (ocp.get("message") or ""):  # FDDP stopped by its budget
+            kinds.append("budget")
         reasons.append(
             f"{REASONS['convergence']}: OCP not converged ({ocp.get('message')}, {ocp.get('iterations')} iterations)"
         )
     if ocp is not None and ocp.get("constrained") and not ocp.get("constrained_feasible", True):
-        # the constrained solve found no plan: where its budget cut CSQP or the tube search,
-        # the cell's verdict depends on the machine's load, as for a cut FDDP solve
+        # the constrained solve found no plan: where its budget cut CSQP or the tube search
+        # (its stop before a rung, or its last rung's own solve), the cell's verdict depends on
+        # the machine's load, as where the budget cut the FDDP solve
         csqp = ((ocp.get("stages") or {}).get("csqp") or {}).get("message") or ""
         tube = ocp.get("tube_search_stopped") or ""
-        cut = [m for m in (csqp, tube) if "wall-time budget" in m]
+        rungs = ocp.get("tube_search") or []
+        last = (rungs[-1].get("message") or "") if rungs and not tube else ""
+        cut = [m for m in (csqp, tube, last) if "wall-time budget" in m]
         if cut:
             if "budget" not in kinds:
                 kinds.append("budget")

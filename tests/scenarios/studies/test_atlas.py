@@ -27,7 +27,7 @@ from fsjf.scenarios.studies.atlas import (
     worst_target,
 )
 from fsjf.scenarios.targets import target_entry
-from fsjf.sim.budget import GUARD_STATUS
+from fsjf.sim.budget import BUDGET_STATUS, GUARD_STATUS
 
 SSRMS = load_robot()  # the arm the cells run on
 
@@ -205,6 +205,10 @@ def test_classify_names_each_reason():
         message="stopped at t = 12.4 s: the physics left the plan by 123.1 deg on joint 7 (more than 90 deg)",
     )
     assert classify(departed)[1] == ["diverged"]
+    # the guard's stop, though a warning names a CSQP budget stop: the simulator's mark decides
+    noisy = {**departed, "warnings": ["no constrained plan: CSQP stopped by the wall-time budget 20 s"]}
+    assert classify(noisy)[1] == ["diverged"]
+    assert classify({**noisy, "status": BUDGET_STATUS})[1] == ["budget"]
     coarse = {"converged": True, "knot_defects": {"max_angle_deg": 3.1, "coarse": True}}
     _, kinds, reasons = classify({**departed, "ocp": coarse})
     assert kinds == ["diverged", "coarse_knots"] and "ends 3.1 deg from the plan" in reasons[1]
@@ -227,6 +231,20 @@ def test_classify_names_each_reason():
     spent = {**cut, "stages": {"csqp": {"message": "CSQP did not converge in 50 iterations"}}}
     assert classify(_summary(task=[missed], ocp={**spent, "tube_search_stopped": None}))[1] == ["missed"]
     assert classify(_summary(task=[missed], ocp={**cut, "constrained_feasible": True}))[1] == ["missed"]
+    # the last rung's own solve cut (the search then reports no stop of its own)
+    last = {**spent, "tube_search_stopped": None, "tube_search": [
+        {"factor": 2.0, "message": "CSQP did not converge in 50 iterations"},
+        {"factor": 10.0, "message": "CSQP stopped by the wall-time budget 4 s after 9 iterations"},
+    ]}  # fmt: skip
+    _, kinds, reasons = classify(_summary(task=[missed], ocp=last))
+    assert kinds == ["budget", "missed"] and "after 9 iterations" in reasons[0]
+    # an FDDP solve cut by its budget is a budget reason too, beside the convergence one
+    fddp = {"converged": False, "message": "FDDP stopped by the wall-time budget 24 s after 111 iterations"}
+    assert classify(_summary(task=[missed], ocp={**fddp, "iterations": 111}))[1] == [
+        "convergence",
+        "budget",
+        "missed",
+    ]
 
 
 def test_worst_target_ranks_limits_by_their_use_like_every_ratio():
