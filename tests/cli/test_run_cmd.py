@@ -97,8 +97,8 @@ def joint_4_exact(tmp_path_factory):
 
 
 def test_an_unreachable_ee_target_stops_before_planning_and_says_so(tmp_path, capsys):
-    out = tmp_path / "run"  # --no-figures: what is checked is the verdict, not the figures
-    argv = ["run", "track-ee-and-regulate", "--passive", "4", "--no-figures"]
+    out = tmp_path / "run"  # with its figures: the one run whose record is a single sample
+    argv = ["run", "track-ee-and-regulate", "--passive", "4"]
     status = main([*argv, "--out", str(out), "--json"])
     captured = capsys.readouterr()
     summary = json.loads(captured.out)
@@ -107,6 +107,9 @@ def test_an_unreachable_ee_target_stops_before_planning_and_says_so(tmp_path, ca
     assert "out of reach" in summary["stop_reason"] and "--attempt-infeasible" in summary["stop_reason"]
     assert any("not run" in line and "infeasible for any planner" in line for line in _lines(captured.err))
     assert json.loads((out / "summary.json").read_text())["task_met"] is False
+    # the figures of a run that never started are drawn too (a single sample at t = 0)
+    figures = sorted(p.name for p in out.glob("*.png"))
+    assert figures and figures == sorted(Path(f).name for f in summary["files"] if f.endswith(".png"))
 
 
 @pytest.mark.slow  # the full 40 s PD fallback through the CLI: ~10 s; make test-slow (and .ci/run) runs it

@@ -47,17 +47,22 @@ def test_tau_is_zero_on_base_and_passive_rows_exactly(setup, rng):
 
 def test_calls_on_one_data_keep_the_zero_rows_and_the_derivative(setup, rng):
     """calc writes only the active rows and calcDiff writes nothing (the rest is set by
-    createData): over many calls on one data, as in a solve, tau's other rows stay exactly
-    zero and dtau/du stays S."""
+    createData): over many calls on the data Crocoddyl's forward-dynamics model makes and
+    uses, as in a solve, tau's other rows stay exactly zero, dtau/du stays S and the model's
+    Fu stays M^-1 S."""
     robot, partition, state, act = setup
-    data = act.createData()
+    costs = crocoddyl.CostModelSum(state, act.nu)
+    diff = crocoddyl.DifferentialActionModelFreeFwdDynamics(state, act, costs)
+    data = diff.createData()
     for _ in range(5):
         x, u = _random_x(robot, state, rng), rng.standard_normal(act.nu) * 100
-        act.calc(data, x, u)
-        act.calcDiff(data, x, u)
-        tau = np.array(data.tau)
-        np.testing.assert_array_equal(tau, act.selection @ u)
-        np.testing.assert_array_equal(np.array(data.dtau_du), act.selection)
+        diff.calc(data, x, u)
+        diff.calcDiff(data, x, u)
+        actuation = data.multibody.actuation
+        np.testing.assert_array_equal(np.array(actuation.tau), act.selection @ u)
+        np.testing.assert_array_equal(np.array(actuation.dtau_du), act.selection)
+        m_inv = np.linalg.inv(mass_matrix(robot, x[: robot.nq]))
+        np.testing.assert_allclose(data.Fu, m_inv @ act.selection, rtol=1e-8, atol=1e-10)
 
 
 def test_free_dynamics_derivatives_match_numdiff(setup, rng):

@@ -87,8 +87,9 @@ def test_constraints_hold_at_every_knot_where_the_soft_plan_breaks_them(solved):
     rates = plan.v[:, [robot.v_index(j) for j in robot.joint_numbers]]
     assert np.abs(rates).max() <= 0.5 + 1e-5
     assert np.abs(ee_positions(robot, plan.q) - refs).max() <= 0.55 * TUBE_M + 1e-5
-    assert abs(plan.q[-1, robot.q_index(1)]) <= 0.5 * PASSIVE_TOL_RAD + 1e-6
-    assert np.abs(rates[-1]).max() <= HARD.rest_tolerance_rad_s + 1e-6
+    # ADMM meets a bound to about its eps_abs (2e-6): what "feasible" allows
+    assert abs(plan.q[-1, robot.q_index(1)]) <= 0.5 * PASSIVE_TOL_RAD + FEASIBILITY_TOLERANCE
+    assert np.abs(rates[-1]).max() <= HARD.rest_tolerance_rad_s + FEASIBILITY_TOLERANCE
 
 
 def test_executed_plan_stays_in_range_and_meets_the_targets(solved):
