@@ -379,8 +379,8 @@ def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> 
             f"(`{_home(c['dir'])}`), {c['ran']} ran now. A cached cell is the record stored by the run that "
             "computed it, numbers and wall time included; its key covers every fsjf source file, the "
             "scenario, the robot, the budget and the numerical libraries' versions, so it is reused only "
-            "for unchanged code. `--atlas-no-cache` runs every cell (when no cell came from the cache, "
-            "the page's header gives the time they took)."
+            "for unchanged code. `--atlas-no-cache` runs every cell (when none came from the cache, "
+            '"this run took" below is the time all of them took).'
         )
     elif report is not None:
         notes.append("**Source of the cells:** every cell ran now (`--no-cache`).")

@@ -49,9 +49,9 @@ def pytest_configure(config):
     which pytest sets up before a test's function-scoped ones) must not write to the real
     ``~/.cache`` either.  Its ``fsjf/urdf`` is the session's checked-URDF cache."""
     if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
-        # a run started in the background (nohup, `cmd &` in a script) inherits SIGINT
-        # ignored, and Python then installs no KeyboardInterrupt handler: the tests of
-        # Ctrl-C handling need the one an interactive run has (its children inherit it)
+        # a run started in the background by a non-interactive shell (`cmd &` in a script)
+        # inherits SIGINT ignored, and Python then installs no KeyboardInterrupt handler: the
+        # tests of Ctrl-C handling need the one an interactive run has (children inherit it)
         signal.signal(signal.SIGINT, signal.default_int_handler)
     home = Path(tempfile.mkdtemp(prefix="fsjf-test-cache-"))
     (home / "fsjf" / "urdf").mkdir(parents=True)
