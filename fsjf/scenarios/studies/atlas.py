@@ -68,6 +68,9 @@ REASONS = {
     "no_plan": "the planner has no plan for this failure",
     "missed": "missed target(s)",
 }
+#: What a solver's message says when its wall-time budget stopped it (fsjf.motion.ocp, CSQP,
+#: the tube search).
+BUDGET_WORDS = "wall-time budget"
 #: Task rows of each eq 42 row group (``passive``: one per passive joint).
 ROW_SIZES = {"base_linear": 3, "base_angular": 3, "ee_linear": 3, "ee_angular": 3}
 DEFAULT_CELL_WALL_S = 60.0  #: wall-time budget of one cell [s] (``fsjf atlas --max-wall-s``)
@@ -208,16 +211,12 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
         return "met", [], []
     kinds, reasons = [], []
     if not summary["completed"]:
-        status = summary.get("status")
-        diverged = status == GUARD_STATUS  # the OCP execution's departure guard
-        # the simulator's own mark (a constrained run's warnings may name a CSQP budget stop
-        # while its execution was stopped by the guard); older summaries: the warnings' words
-        budget = (
-            status == BUDGET_STATUS
-            if status is not None
-            else "wall-time budget" in " ".join(summary["warnings"])
+        # the simulator's own mark, not the warnings' words: a constrained run's warnings may
+        # name a CSQP budget stop while the guard stopped its execution
+        status = summary["status"]
+        kinds.append(
+            "diverged" if status == GUARD_STATUS else "budget" if status == BUDGET_STATUS else "missed"
         )
-        kinds.append("diverged" if diverged else "budget" if budget else "missed")
         reasons.append(f"the run did not complete: {summary['message']}")
     ocp = summary.get("ocp")
     defects = (ocp or {}).get("knot_defects", {})
@@ -229,7 +228,7 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
         )
     if ocp is not None and not ocp.get("converged", True):
         kinds.append("convergence")
-        if "wall-time budget" in (ocp.get("message") or ""):  # FDDP stopped by its budget
+        if BUDGET_WORDS in (ocp.get("message") or ""):  # FDDP stopped by its budget
             kinds.append("budget")
         reasons.append(
             f"{REASONS['convergence']}: OCP not converged ({ocp.get('message')}, {ocp.get('iterations')} iterations)"
@@ -242,7 +241,7 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
         tube = ocp.get("tube_search_stopped") or ""
         rungs = ocp.get("tube_search") or []
         last = (rungs[-1].get("message") or "") if rungs and not tube else ""
-        cut = [m for m in (csqp, tube, last) if "wall-time budget" in m]
+        cut = [m for m in (csqp, tube, last) if BUDGET_WORDS in m]
         if cut:
             if "budget" not in kinds:
                 kinds.append("budget")

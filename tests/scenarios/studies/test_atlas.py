@@ -195,7 +195,10 @@ def test_classify_names_each_reason():
     )
     assert kinds == ["singularity", "missed"] and "sigma_min 0.0001" in reasons[0]
     truncated = _summary(
-        completed=False, t_end_s=12.0, warnings=["... the run's wall-time budget of 5 s ran out ..."]
+        completed=False,
+        t_end_s=12.0,
+        status=BUDGET_STATUS,
+        warnings=["... the run's wall-time budget of 5 s ran out ..."],
     )
     assert classify(truncated)[1] == ["budget"]
     departed = _summary(
