@@ -15,7 +15,14 @@ printed step by step (feasible, SQP iterations, KKT, gap norm, wall time):
    moved on, N steps in all (stops at the first infeasible step);
 3. **tube continuation**: CSQP from the soft plan with the ee tube wide enough to hold that
    plan (1.2 x its largest deviation / the box fraction), then halved step by step down to
-   the task's tolerance, each from the previous feasible plan.
+   the task's tolerance, each from the previous feasible plan;
+4. **soft homotopy** (``[ocp] hard_start = "homotopy"``,
+   :mod:`fsjf.motion.ocp_homotopy`): where the soft solve from rest does not converge,
+   FDDP along the passive target at 0, 25, 50, 75 and 100 % of its swing, each step from
+   the last, then CSQP from its plan where it converged.
+
+``--only 1,4`` runs some of them (``fsjf run`` uses the task's own knots: give them with
+``--knots``, e.g. 100 for track-ee-and-regulate).
 
 Single core (BLAS pinned to one thread); one run each (a continuation is a sequence of
 solves, not a repeatable kernel).
@@ -62,7 +69,9 @@ def main() -> None:
     parser.add_argument("--target-deg", type=float, default=-135.0)
     parser.add_argument("--knots", type=int, default=50)
     parser.add_argument("--steps", type=int, default=3)
+    parser.add_argument("--only", default="1,2,3,4", help="which starts to run, e.g. 1,4")
     args = parser.parse_args()
+    only = {int(x) for x in args.only.split(",")}
     base = load_scenario(args.scenario)
     robot = scenario_robot(base)
     scenario = with_overrides(base, robot, passive=(args.passive,), targets_deg=[args.target_deg])
@@ -75,6 +84,17 @@ def main() -> None:
     joint = args.passive
     print(f"{args.scenario}, joint {joint} passive -> {args.target_deg:g} deg, {task.knots} knots")
 
+    if 1 in only:
+        two_stage(robot, partition, q0, v0, task, hard)
+    if 2 in only:
+        passive_steps(robot, partition, q0, v0, task, hard, joint, args.steps)
+    if 3 in only:
+        tube_continuation(robot, partition, q0, v0, task, hard)
+    if 4 in only:
+        soft_homotopy(robot, partition, q0, v0, task, hard)
+
+
+def two_stage(robot, partition, q0, v0, task, hard) -> None:
     print("1. two-stage")
     start = time.perf_counter()
     two = plan_two_stage(robot, partition, q0, v0, task, hard)
@@ -82,12 +102,14 @@ def main() -> None:
     _line("CSQP", two.plan)
     print(f"  total {time.perf_counter() - start:.1f} s")
 
-    print(f"2. passive-target homotopy, {args.steps} steps")
+
+def passive_steps(robot, partition, q0, v0, task, hard, joint, steps) -> None:
+    print(f"2. passive-target homotopy, {steps} steps")
     start = time.perf_counter()
     theta0, target = q0[robot.q_index(joint)], task.passive_targets_rad[joint]
     previous = None
-    for step in range(1, args.steps + 1):
-        angle = theta0 + step / args.steps * (target - theta0)
+    for step in range(1, steps + 1):
+        angle = theta0 + step / steps * (target - theta0)
         step_task = dataclasses.replace(task, passive_targets_rad={joint: angle})
         label = f"target {math.degrees(angle):.1f} deg"
         if previous is None:
@@ -101,6 +123,8 @@ def main() -> None:
         previous = plan
     print(f"  total {time.perf_counter() - start:.1f} s")
 
+
+def tube_continuation(robot, partition, q0, v0, task, hard) -> None:
     print("3. tube continuation from the soft plan")
     start = time.perf_counter()
     soft = plan_ocp(robot, partition, q0, v0, task)
@@ -116,6 +140,22 @@ def main() -> None:
         if not _line(f"tube {tube:.3g} m", plan) or tube <= hard.ee_path_tolerance_m:
             break
         previous, tube = plan, max(0.5 * tube, hard.ee_path_tolerance_m)
+    print(f"  total {time.perf_counter() - start:.1f} s")
+
+
+def soft_homotopy(robot, partition, q0, v0, task, hard) -> None:
+    print("4. soft homotopy on the passive targets, then CSQP")
+    start = time.perf_counter()
+    stages = plan_two_stage(robot, partition, q0, v0, task, hard, hard_start="homotopy")
+    rest = stages.soft if stages.from_rest is None else stages.from_rest
+    print(f"  soft from rest: {rest.status.message} ({rest.status.wall_s:.1f} s)")
+    for step in [] if stages.homotopy is None else stages.homotopy.steps:
+        print(f"  step at {step['fraction']:g} of the swing: {step['message']} ({step['wall_s']:.1f} s)")
+    start_from = stages.hard_start()["warm_start_from"]
+    violations = stages.plan.status.violations
+    broken = {k: f"{v:.3g}" for k, v in violations.items() if v > 0 and k != "ee_path_norm_m"}
+    _line(f"CSQP from the {start_from} plan", stages.plan)
+    print(f"  CSQP's plan breaks {broken or 'nothing'} (SI units)")
     print(f"  total {time.perf_counter() - start:.1f} s")
 
 

@@ -18,6 +18,7 @@ _LAZY = exports_by_module(
             "plan_two_stage",
         ),
         "fsjf.motion.ocp_constraints": ("HardConstraints",),
+        "fsjf.motion.ocp_homotopy": ("HomotopyStart", "passive_homotopy"),
         "fsjf.motion.passive_pd": ("PassivePD", "pd_error_closed_form", "settling_time"),
         "fsjf.motion.reachability": ("ReachabilityReport", "check_ee_reachability", "reach_bound"),
         "fsjf.motion.trajectories": (

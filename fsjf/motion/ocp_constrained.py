@@ -38,6 +38,8 @@ from fsjf.motion.csqp_import import import_mim_solvers
 from fsjf.motion.ocp import OcpPlan, OcpStatus, OcpTask, check_ocp_inputs, plan_ocp, torque_bounds
 from fsjf.motion.ocp_constraints import HardConstraints, constraint_builder, plan_violations
 from fsjf.motion.ocp_costs import build_problem
+from fsjf.motion.ocp_homotopy import HomotopyStart, passive_homotopy
+from fsjf.motion.ocp_spec import HARD_STARTS
 from fsjf.robot.model import Robot
 from fsjf.validation import as_finite_array
 
@@ -251,21 +253,41 @@ def plan_ocp_constrained(
 
 @dataclass(frozen=True, eq=False)
 class TwoStagePlan:
-    """The two stages of :func:`plan_two_stage`: ``soft`` (FDDP) and ``plan`` (CSQP, the one to run)."""
+    """The two stages of :func:`plan_two_stage`: ``soft`` (FDDP: the warm start CSQP ran
+    from) and ``plan`` (CSQP, the one to run); ``homotopy``: the hard start
+    (:func:`~fsjf.motion.ocp_homotopy.passive_homotopy`) where one ran, and ``from_rest``
+    the soft solve from rest that did not converge (``None`` where no homotopy ran)."""
 
     soft: OcpPlan
     plan: OcpPlan
     hard: HardConstraints
+    homotopy: HomotopyStart | None = None
+    from_rest: OcpPlan | None = None
 
     @property
     def wall_s(self) -> float:
-        """Both solves' wall time [s]."""
-        return self.soft.status.wall_s + self.plan.status.wall_s
+        """Every solve's wall time [s]: the soft solve from rest, the homotopy, CSQP."""
+        first = self.soft if self.from_rest is None else self.from_rest
+        extra = 0.0 if self.homotopy is None else self.homotopy.wall_s
+        return first.status.wall_s + extra + self.plan.status.wall_s
+
+    def hard_start(self) -> dict:
+        """JSON-ready: which warm start CSQP ran from (``"rest"`` or ``"homotopy"``), the
+        soft solve from rest and the homotopy's steps (where one ran)."""
+        if self.homotopy is None:
+            return {"warm_start_from": "rest"}
+        used = self.soft is not self.from_rest
+        return {
+            "warm_start_from": "homotopy" if used else "rest",
+            "from_rest": self.from_rest.status.as_dict(),
+            "homotopy": self.homotopy.as_dict(),
+        }
 
     def as_dict(self) -> dict:
-        """JSON-ready facts of both stages (solver statuses) and the constraints."""
+        """JSON-ready facts of both stages (solver statuses), the hard start and the constraints."""
         return {
             "warm_start": self.soft.status.as_dict(),
+            "hard_start": self.hard_start(),
             "csqp": self.plan.status.as_dict(),
             "constraints": self.hard.as_dict(),
             "wall_s": self.wall_s,
@@ -287,6 +309,7 @@ def plan_two_stage(
     *,
     warm_velocity_weight: float = WARM_VELOCITY_WEIGHT,
     options: CsqpOptions | None = None,
+    hard_start: str = "rest",
 ) -> TwoStagePlan:
     """Soft FDDP on ``task`` with its velocity weight raised to at least
     ``warm_velocity_weight``, then CSQP from that plan on the same costs plus ``hard``
@@ -294,24 +317,46 @@ def plan_two_stage(
     cost in the CSQP stage gave a path 0.957 cm off under the physics and joint 1 at
     -0.007 deg; CSQP on the task's own velocity weight (1e-2), 0.981 cm, and its KKT stalled.
 
+    ``hard_start`` (one of :data:`~fsjf.motion.ocp_spec.HARD_STARTS`): ``"rest"``
+    (default) starts CSQP from the soft solve from rest, converged or not; ``"homotopy"``
+    runs, where that solve did not converge and the task has passive targets, the homotopy
+    on those targets (:func:`fsjf.motion.ocp_homotopy.passive_homotopy`), and CSQP starts
+    from its plan where that converged (else from the one from rest).  It is not the
+    default because it bought no feasible plan where it was measured (the module docstring
+    of :mod:`fsjf.motion.ocp_homotopy`), and it spends the budget CSQP and the tube search
+    would use.
+
     The CSQP stage runs even when the soft stage did not converge (its status says so);
     ``result.plan.status.converged`` is the verdict on the plan.  ``options.max_wall_s`` is
-    the budget of both stages: CSQP gets what the soft stage left (at least
-    :data:`MIN_STAGE_WALL_S`).
+    the budget of every stage: the homotopy and CSQP get what the earlier ones left (CSQP at
+    least :data:`MIN_STAGE_WALL_S`).
     """
     w = float(as_finite_array("warm_velocity_weight", warm_velocity_weight, ()))
     if not w >= 0.0:
         raise InvalidArgumentError("warm_velocity_weight", warm_velocity_weight, "a weight >= 0")
     if not isinstance(hard, HardConstraints):
         raise InvalidArgumentError("hard", hard, "a HardConstraints")
+    if hard_start not in HARD_STARTS:
+        raise InvalidArgumentError("hard_start", hard_start, f"one of {', '.join(HARD_STARTS)}")
+    budget = None if options is None else options.max_wall_s
     weights = dataclasses.replace(task.weights, velocity=max(task.weights.velocity, w))
     warm_task = dataclasses.replace(task, weights=weights)
+    if budget is not None:  # the soft solve from rest gets at most the whole budget
+        own = budget if task.max_wall_s is None else min(budget, task.max_wall_s)
+        warm_task = dataclasses.replace(warm_task, max_wall_s=own)
     soft = plan_ocp(robot, partition, q0, v0, warm_task)
-    if options is not None and options.max_wall_s is not None:  # one budget for both stages
-        left = max(float(options.max_wall_s) - soft.status.wall_s, MIN_STAGE_WALL_S)
-        options = dataclasses.replace(options, max_wall_s=left)
+    spent = soft.status.wall_s
+    homotopy, from_rest = None, None
+    if hard_start == "homotopy" and not soft.status.converged and task.passive_targets_rad:
+        deadline = None if budget is None else time.perf_counter() + float(budget) - spent
+        homotopy, from_rest = passive_homotopy(robot, partition, q0, v0, warm_task, deadline=deadline), soft
+        spent += homotopy.wall_s
+        if homotopy.converged:
+            soft = homotopy.plan
+    if budget is not None:  # CSQP gets what the earlier solves left
+        options = dataclasses.replace(options, max_wall_s=max(float(budget) - spent, MIN_STAGE_WALL_S))
     plan = plan_ocp_constrained(robot, partition, q0, v0, warm_task, hard, warm_start=soft, options=options)
-    return TwoStagePlan(soft, plan, hard)
+    return TwoStagePlan(soft, plan, hard, homotopy, from_rest)
 
 
 __all__ = [

@@ -31,6 +31,8 @@ Schema (every scenario)::
                                   coarse knots, fsjf.scenarios.planners.ocp_task),
                                   hard_constraints (bool, default true: the two-stage
                                   solve, ...planners.ocp_hard; false: soft FDDP alone),
+                                  hard_start ("rest" | "homotopy": where CSQP starts,
+                                  fsjf.motion.ocp_homotopy; default "rest"),
                                   and [ocp.weights] (OcpWeights)
     [task_pd] (optional)          --planner task-pd / ocp+task-pd: kp [1/s^2], kd [1/s],
                                   weights (each a number or a table {row block: number}),
@@ -221,6 +223,7 @@ ALLOWED_KEYS = {
         "max_iterations",
         "max_wall_s",
         "warm_start",
+        "hard_start",
         "refine",
         "hard_constraints",
         "weights",

@@ -7,7 +7,7 @@ import math
 from typing import Any
 
 from fsjf.errors import ScenarioError
-from fsjf.motion.ocp_spec import OcpWeights
+from fsjf.motion.ocp_spec import HARD_STARTS, OcpWeights
 
 INTEGRATORS = ("rk4", "euler")
 WARM_STARTS = ("rest", "first-order")
@@ -123,6 +123,8 @@ def ocp_table(top: _Reader) -> dict:
         out["integrator"] = ocp.choice("integrator", INTEGRATORS)
     if "warm_start" in ocp.data:
         out["warm_start"] = ocp.choice("warm_start", WARM_STARTS)
+    if "hard_start" in ocp.data:
+        out["hard_start"] = ocp.choice("hard_start", HARD_STARTS)
     for key in ("refine", "hard_constraints"):
         if key in ocp.data:
             out[key] = ocp.get(key, kind=bool)

@@ -96,3 +96,23 @@ def test_a_table_that_is_not_a_table(tmp_path):
     path.write_text(text.replace('kind = "pd"', 'kind = "pd"\nbase = 3'))
     with pytest.raises(ScenarioError, match=r"key 'base': expected a table \[base\], got 3"):
         load_scenario(path)
+
+
+def test_ocp_hard_start_is_read_and_a_bad_one_names_the_choices(tmp_path):
+    good = _edited(
+        tmp_path,
+        "track-ee-and-regulate",
+        "velocity_bound_rad_s = 0.5",
+        'velocity_bound_rad_s = 0.5\nhard_start = "homotopy"',
+    )
+    assert load_scenario(good).ocp["hard_start"] == "homotopy"
+    bad = _edited(
+        tmp_path,
+        "track-ee-and-regulate",
+        "velocity_bound_rad_s = 0.5",
+        'velocity_bound_rad_s = 0.5\nhard_start = "clipped"',
+    )
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(bad)
+    message = str(info.value)
+    assert "'clipped' is not one of rest, homotopy" in message and "\n" not in message, message

@@ -61,6 +61,7 @@ from fsjf.motion.ocp_constrained import (
     plan_two_stage,
 )
 from fsjf.motion.ocp_constraints import HardConstraints, joint_box, plan_violations
+from fsjf.motion.ocp_homotopy import HomotopyStart
 from fsjf.robot.model import Robot
 from fsjf.scenarios.limit_targets import scenario_limits
 from fsjf.scenarios.planners.tube_search import TubeSearch, search_tube
@@ -216,6 +217,7 @@ class HardPlan:
         return {
             "stages": {
                 "soft": {**soft.as_dict(), "violations": self.soft_violations},
+                "hard_start": self.stages.hard_start(),
                 "csqp": csqp.as_dict(),
                 "wall_s": self.stages.wall_s,
             },
@@ -232,7 +234,13 @@ def _failure(stages: TwoStagePlan, options: CsqpOptions) -> str:
     """What failed, in words: the warm start, the QP cap, the constraints never met."""
     soft, csqp = stages.soft.status, stages.plan.status
     parts = []
-    if not soft.converged:
+    homotopy = stages.homotopy
+    if homotopy is not None:
+        parts.append(
+            f"the soft FDDP solve from rest did not converge ({stages.from_rest.status.message}); "
+            + homotopy_outcome(homotopy)
+        )
+    elif not soft.converged:
         parts.append(f"the soft FDDP warm start did not converge ({soft.message})")
     if csqp.qp_iterations >= options.max_qp_iterations:
         parts.append(f"the last QP stopped at its cap of {options.max_qp_iterations} ADMM iterations")
@@ -246,6 +254,18 @@ def _failure(stages: TwoStagePlan, options: CsqpOptions) -> str:
     return "; ".join(parts)
 
 
+def homotopy_outcome(homotopy: HomotopyStart) -> str:
+    """What the homotopy on the passive targets gave, in words (for :func:`_failure`)."""
+    steps = len(homotopy.steps)
+    its = sum(st["iterations"] for st in homotopy.steps)
+    done = f"{steps} steps, {its} FDDP iterations, {homotopy.wall_s:.3g} s"
+    if homotopy.converged:
+        return f"the homotopy on the passive targets converged ({done}), and CSQP started from its plan"
+    if homotopy.stopped:
+        return f"the homotopy on the passive targets stopped: {homotopy.stopped} ({done})"
+    return f"the homotopy on the passive targets did not converge at the task's own targets ({done})"
+
+
 def plan_hard(
     robot: Robot,
     partition: Partition,
@@ -254,6 +274,7 @@ def plan_hard(
     task: OcpTask,
     *,
     options: CsqpOptions | None = None,
+    hard_start: str = "rest",
 ) -> HardPlan:
     """The two-stage constrained solve of ``scenario``'s ``task`` (module docstring).
 
@@ -261,7 +282,8 @@ def plan_hard(
     matches the hard one); ``options`` default to :class:`CsqpOptions` with the task's
     wall-time budget, shared by both stages and the tube search
     (:func:`~fsjf.scenarios.planners.tube_search.search_tube`, run where the CSQP plan is
-    infeasible on a task with a path)."""
+    infeasible on a task with a path).  ``hard_start``: where CSQP starts
+    (:func:`~fsjf.motion.ocp_constrained.plan_two_stage`)."""
     hard = scenario_hard_constraints(robot, scenario, task)
     task = dataclasses.replace(
         task,
@@ -271,7 +293,9 @@ def plan_hard(
     if options is None:
         options = CsqpOptions(max_wall_s=task.max_wall_s)
     start = time.perf_counter()
-    stages = plan_two_stage(robot, partition, q0, np.zeros(robot.nv), task, hard, options=options)
+    stages = plan_two_stage(
+        robot, partition, q0, np.zeros(robot.nv), task, hard, options=options, hard_start=hard_start
+    )
     soft, csqp = stages.soft, stages.plan
     soft_violations = plan_violations(robot, soft.xs, soft.us, soft.task, hard, soft.tau_lb, soft.tau_ub)
     if csqp.status.feasible:
@@ -305,6 +329,7 @@ __all__ = [
     "HardPlan",
     "plan_hard",
     "effort_bound",
+    "homotopy_outcome",
     "rate_bound",
     "relative_violation",
     "scenario_hard_constraints",

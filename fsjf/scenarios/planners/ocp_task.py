@@ -14,7 +14,8 @@ Translation of the scenario's ``[plan]`` table:
 
 The optional ``[ocp]`` table (and the CLI's ``--knots``, ``--integrator``, ``--tau-max``)
 sets ``knots`` or ``knot_interval_s``, ``integrator``, ``tau_max_Nm``,
-``velocity_bound_rad_s``, ``warm_start`` (``"rest"``, default, or ``"first-order"``), ``position_bound_deg`` (default 179: inside the paper's [-180, 180]
+``velocity_bound_rad_s``, ``warm_start`` (``"rest"``, default, or ``"first-order"``), ``hard_start``
+(``"rest"``, default, or ``"homotopy"``: where the two-stage solve's CSQP starts), ``position_bound_deg`` (default 179: inside the paper's [-180, 180]
 deg), ``max_iterations`` (default 300), ``max_wall_s`` (solver budget, default 120 s), ``refine``
 (default true, below) and ``[ocp.weights]`` (the fields of
 :class:`~fsjf.motion.ocp.OcpWeights`).
@@ -216,6 +217,16 @@ def _attempt(plan: OcpPlan, defects: KnotDefects, physics: SimulationResult) -> 
     }
 
 
+def _two_stage_start(hard) -> str:
+    """How the two-stage plan began, in words (``summary["ocp"]["warm_start"]``)."""
+    if hard.stages.hard_start()["warm_start_from"] == "homotopy":
+        return (
+            "soft FDDP from rest (velocity weight >= 1e3) did not converge; the homotopy on the passive "
+            "targets did, then CSQP from its plan"
+        )
+    return "soft FDDP from rest (velocity weight >= 1e3), then CSQP from it"
+
+
 def plan_scenario_ocp(
     robot: Robot,
     partition: Partition,
@@ -247,7 +258,10 @@ def plan_scenario_ocp(
     warm, hard, runnable = None, None, None
     if constrained:
         share = None if task.max_wall_s is None else CONSTRAINED_SHARE * task.max_wall_s
-        hard = plan_hard(robot, partition, scenario, q0, task, options=CsqpOptions(max_wall_s=share))
+        hard = plan_hard(
+            robot, partition, scenario, q0, task, options=CsqpOptions(max_wall_s=share),
+            hard_start=settings.get("hard_start", "rest"),
+        )  # fmt: skip
         runnable = hard.runnable_plan
         if runnable is not None:  # the CSQP plan, or the one feasible in a wider tube
             plan, task = runnable, runnable.task
@@ -286,8 +300,7 @@ def plan_scenario_ocp(
     summary = {
         "constrained": bool(constrained),
         "warm_start": (
-            "soft FDDP from rest (velocity weight >= 1e3), then CSQP from it" if two_stage
-            else "first-order plan" if warm is not None else "rest"
+            _two_stage_start(hard) if two_stage else "first-order plan" if warm is not None else "rest"
         ),
         "tau_max_Nm": None if task.tau_max_Nm is None else np.asarray(task.tau_max_Nm).tolist(),
         "position_bound_deg": None if task.position_bound_rad is None else math.degrees(task.position_bound_rad),

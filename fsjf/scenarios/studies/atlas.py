@@ -241,7 +241,10 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
         tube = ocp.get("tube_search_stopped") or ""
         rungs = ocp.get("tube_search") or []
         last = (rungs[-1].get("message") or "") if rungs and not tube else ""
-        cut = [m for m in (csqp, tube, last) if BUDGET_WORDS in m]
+        homotopy = (((ocp.get("stages") or {}).get("hard_start") or {}).get("homotopy")) or {}
+        steps = homotopy.get("steps") or []
+        start = homotopy.get("stopped") or ((steps[-1].get("message") or "") if steps else "")
+        cut = [m for m in (start, csqp, tube, last) if BUDGET_WORDS in m]
         if cut:
             if "budget" not in kinds:
                 kinds.append("budget")

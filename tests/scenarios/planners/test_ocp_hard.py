@@ -87,6 +87,7 @@ def test_summary_records_both_stages(coarse_run):
     assert csqp["qp_iterations"] >= 1 and csqp["violations"]["ee_path_norm_m"] < 0.01
     assert o["stages"]["wall_s"] == pytest.approx(soft["wall_s"] + csqp["wall_s"])
     assert o["constraints"]["ee_path_tolerance_m"] == 0.01 and o["constrained_feasible"]
+    assert o["stages"]["hard_start"] == {"warm_start_from": "rest"}  # the default: no homotopy ran
     assert o["iterations"] == csqp["iterations"]  # the top-level facts are the plan that ran
     assert "two stages" in coarse_run.summary["method"]
 
@@ -141,3 +142,41 @@ def test_cli_bad_tube_or_torque_bound_is_one_line_exit_2(edit, argv, needle, bad
     proc = bad_tube_runs[BAD_TUBES_OR_BOUNDS.index((edit, argv, needle))]
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert needle in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_ocp_hard_start_reaches_the_two_stage_solve(monkeypatch):
+    """``[ocp] hard_start`` is handed to the constrained solve (the default "rest")."""
+    from fsjf.scenarios.planners import ocp_task
+
+    seen = []
+
+    class Stop(Exception):
+        pass
+
+    def capture(*args, hard_start, **kwargs):
+        seen.append(hard_start)
+        raise Stop
+
+    monkeypatch.setattr(ocp_task, "plan_hard", capture)
+    for given, expected in (({}, "rest"), ({"hard_start": "homotopy"}, "homotopy")):
+        s = _coarse_line(**given)
+        robot, partition, q0 = scenario_setup(s)
+        with pytest.raises(Stop):
+            ocp_task.plan_scenario_ocp(robot, partition, s, q0)
+        assert seen[-1] == expected
+
+
+def test_the_failure_says_what_the_homotopy_gave():
+    from fsjf.motion.ocp_homotopy import HomotopyStart
+    from fsjf.scenarios.planners.ocp_hard import homotopy_outcome
+
+    steps = [{"iterations": 65, "wall_s": 2.5}, {"iterations": 92, "wall_s": 4.0}]
+    stopped = HomotopyStart(
+        steps=steps, stopped="the wall-time budget ran out before the step at 0.5 of the swing"
+    )
+    assert homotopy_outcome(stopped) == (
+        "the homotopy on the passive targets stopped: the wall-time budget ran out before the step at 0.5 "
+        "of the swing (2 steps, 157 FDDP iterations, 6.5 s)"
+    )
+    unconverged = HomotopyStart(steps=steps, complete=True)  # no plan: not converged
+    assert "did not converge at the task's own targets (2 steps" in homotopy_outcome(unconverged)

@@ -241,6 +241,24 @@ def test_classify_names_each_reason():
     ]}  # fmt: skip
     _, kinds, reasons = classify(_summary(task=[missed], ocp=last))
     assert kinds == ["budget", "missed"] and "after 9 iterations" in reasons[0]
+    # the homotopy on the passive targets stopped by the budget (its own stop, or its last step cut)
+    homotopy = {"steps": [{"message": "FDDP converged in 65 iterations"}], "stopped": None}
+    stopped = {**homotopy, "stopped": "the wall-time budget ran out before the step at 0.25 of the swing"}
+    started = {
+        **spent,
+        "tube_search_stopped": None,
+        "stages": {**spent["stages"], "hard_start": {"homotopy": stopped}},
+    }
+    _, kinds, reasons = classify(_summary(task=[missed], ocp=started))
+    assert kinds == ["budget", "missed"] and "before the step at 0.25 of the swing" in reasons[0]
+    step_cut = {
+        **homotopy,
+        "steps": [{"message": "FDDP stopped by the wall-time budget 9 s after 80 iterations"}],
+    }
+    started["stages"]["hard_start"]["homotopy"] = step_cut
+    assert classify(_summary(task=[missed], ocp=started))[1] == ["budget", "missed"]
+    started["stages"]["hard_start"]["homotopy"] = homotopy  # it ran to the end: not a budget reason
+    assert classify(_summary(task=[missed], ocp=started))[1] == ["missed"]
     # an FDDP solve cut by its budget is a budget reason too, beside the convergence one
     fddp = {"converged": False, "message": "FDDP stopped by the wall-time budget 24 s after 111 iterations"}
     assert classify(_summary(task=[missed], ocp={**fddp, "iterations": 111}))[1] == [
