@@ -120,6 +120,16 @@ class OcpPlan:
         return self.us[k].copy()
 
 
+def time_left_s(deadline: float | None, least_s: float) -> float | None:
+    """Wall time [s] left until ``deadline`` (a ``time.perf_counter()`` value): ``None``
+    without a deadline, ``0.0`` where less than ``least_s`` [s] is left (too little to start
+    another solve: the caller stops and says so), else what is left."""
+    if deadline is None:
+        return None
+    left = deadline - time.perf_counter()
+    return left if left >= least_s else 0.0
+
+
 def torque_bounds(robot: Robot, partition: Partition, task: OcpTask) -> tuple[np.ndarray, np.ndarray]:
     """``(tau_lb, tau_ub)`` (a,) [N m]: ``task.tau_max_Nm`` or the robot's effort limits (capped at 1e12)."""
     act = partition.active_indices
@@ -262,5 +272,6 @@ __all__ = [
     "OcpWeights",
     "check_ocp_inputs",
     "plan_ocp",
+    "time_left_s",
     "torque_bounds",
 ]

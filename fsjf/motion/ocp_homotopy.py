@@ -38,14 +38,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
-from fsjf.motion.ocp import OcpPlan, OcpTask, plan_ocp
+from fsjf.motion.ocp import OcpPlan, OcpTask, plan_ocp, time_left_s
 from fsjf.robot.model import Robot
 from fsjf.validation import as_finite_array
 
@@ -144,16 +143,13 @@ def passive_homotopy(
     out = HomotopyStart()
     warm = None
     for fraction in steps:
-        step_task = task
-        if deadline is not None:
-            left = deadline - time.perf_counter()
-            if left < MIN_STEP_WALL_S:
-                out.stopped = f"the wall-time budget ran out before the step at {fraction:g} of the swing"
-                break
-            budget = left if task.max_wall_s is None else min(left, task.max_wall_s)
-            step_task = dataclasses.replace(step_task, max_wall_s=budget)
+        left = time_left_s(deadline, MIN_STEP_WALL_S)
+        if left == 0.0:
+            out.stopped = f"the wall-time budget ran out before the step at {fraction:g} of the swing"
+            break
+        budget = task.max_wall_s if left is None else min(left, task.max_wall_s or math.inf)
         targets = {j: start[j] + fraction * (t - start[j]) for j, t in task.passive_targets_rad.items()}
-        step_task = dataclasses.replace(step_task, passive_targets_rad=targets)
+        step_task = dataclasses.replace(task, passive_targets_rad=targets, max_wall_s=budget)
         plan = plan_ocp(robot, partition, q0, v0, step_task, warm_start=warm)
         status = plan.status
         out.steps.append({

@@ -137,3 +137,15 @@ def test_ctrl_c_inside_the_solvers_callbacks_is_a_keyboard_interrupt_after_the_c
         "calcDiff 1 interrupted",
         "calcDiff 500 interrupted",
     ]
+
+
+def test_time_left_s_is_none_without_a_deadline_zero_below_the_least_and_else_what_is_left():
+    import time
+
+    from fsjf.motion.ocp import time_left_s
+
+    assert time_left_s(None, 1.0) is None
+    assert time_left_s(time.perf_counter() + 0.5, 1.0) == 0.0  # too little to start a solve
+    assert time_left_s(time.perf_counter() - 5.0, 1.0) == 0.0  # past the deadline
+    left = time_left_s(time.perf_counter() + 100.0, 1.0)
+    assert 99.0 < left <= 100.0

@@ -32,13 +32,12 @@ knots (feasible at 50 iterations) ended with gaps of 3.6.
 from __future__ import annotations
 
 import dataclasses
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from fsjf.coupling.partition import Partition
-from fsjf.motion.ocp import OcpPlan, OcpTask
+from fsjf.motion.ocp import OcpPlan, OcpTask, time_left_s
 from fsjf.motion.ocp_constrained import MIN_STAGE_WALL_S, CsqpOptions, plan_ocp_constrained
 from fsjf.motion.ocp_constraints import HardConstraints
 from fsjf.robot.model import Robot
@@ -119,13 +118,11 @@ def search_tube(
     options = CsqpOptions() if options is None else options
     v0 = np.zeros(robot.nv)
     for factor in TUBE_FACTORS:
-        rung_options = options
-        if deadline is not None:
-            left = deadline - time.perf_counter()
-            if left < MIN_STAGE_WALL_S:
-                search.stopped = f"the wall-time budget ran out before the {factor:g} x tube"
-                break
-            rung_options = dataclasses.replace(options, max_wall_s=left)
+        left = time_left_s(deadline, MIN_STAGE_WALL_S)
+        if left == 0.0:
+            search.stopped = f"the wall-time budget ran out before the {factor:g} x tube"
+            break
+        rung_options = options if left is None else dataclasses.replace(options, max_wall_s=left)
         widened = dataclasses.replace(hard, ee_path_tolerance_m=factor * tolerance)
         plan = plan_ocp_constrained(
             robot, partition, q0, v0, task, widened, warm_start=warm_start, options=rung_options
