@@ -6,7 +6,7 @@ CSQP plan where the two-stage solve (soft FDDP, then CSQP) does not?
 
 Default: track-ee-and-regulate with joint 4 passive, its target -135 deg, 50 knots.  The
 constraints and the task are those of ``fsjf run NAME --planner ocp``
-(:func:`fsjf.scenarios.planners.ocp_hard.scenario_hard_constraints`).  Three starts, each
+(:func:`fsjf.scenarios.planners.ocp_hard.scenario_hard_constraints`).  Four starts, each
 printed step by step (feasible, SQP iterations, KKT, gap norm, wall time):
 
 1. **two-stage**: the default (soft FDDP with a velocity cost, then CSQP from it);
@@ -71,7 +71,10 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=3)
     parser.add_argument("--only", default="1,2,3,4", help="which starts to run, e.g. 1,4")
     args = parser.parse_args()
-    only = {int(x) for x in args.only.split(",")}
+    only = {x.strip() for x in args.only.split(",")}
+    if not only <= {"1", "2", "3", "4"}:
+        parser.error(f"--only {args.only!r}: expected some of 1,2,3,4 (comma-separated)")
+    only = {int(x) for x in only}
     base = load_scenario(args.scenario)
     robot = scenario_robot(base)
     scenario = with_overrides(base, robot, passive=(args.passive,), targets_deg=[args.target_deg])

@@ -32,6 +32,7 @@ from fsjf.scenarios.events.event_spec import parse_cli_event
 from fsjf.scenarios.headline import passive_line
 from fsjf.scenarios.joint_inputs import check_joint_inputs, with_overrides
 from fsjf.scenarios.outputs import RUN_OUTPUT, write_outputs
+from fsjf.scenarios.planners.ocp_hard import soft_stage_in_words
 from fsjf.scenarios.runner import PLANNERS, run_scenario, scenario_robot
 from fsjf.scenarios.spec import known_scenarios, load_scenario
 from fsjf.viz import write_replay_html
@@ -315,10 +316,9 @@ def format_summary(s: dict) -> str:
             )
         )
         if o.get("constrained"):
-            soft, csqp = o["stages"]["soft"], o["stages"]["csqp"]
+            csqp = o["stages"]["csqp"]
             lines.append(
-                f"  OCP stages: soft FDDP {soft['iterations']} iterations, {soft['wall_s']:.2f} s"
-                f"{'' if soft['converged'] else ' (not converged)'}; "
+                f"  OCP stages: {soft_stage_in_words(o['stages'])}; "
                 + (
                     f"CSQP aborted after {csqp['wall_s']:.2f} s ({csqp['aborted']}); "
                     if csqp.get("aborted")

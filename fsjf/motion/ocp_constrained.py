@@ -264,6 +264,14 @@ class TwoStagePlan:
     homotopy: HomotopyStart | None = None
     from_rest: OcpPlan | None = None
 
+    def __post_init__(self) -> None:
+        if (self.homotopy is None) != (self.from_rest is None):
+            raise InvalidArgumentError(
+                "homotopy / from_rest",
+                (self.homotopy, self.from_rest),
+                "both given (a hard start ran) or neither",
+            )
+
     @property
     def wall_s(self) -> float:
         """Every solve's wall time [s]: the soft solve from rest, the homotopy, CSQP."""

@@ -3,14 +3,15 @@
 Where the soft FDDP stage of :func:`fsjf.motion.ocp_constrained.plan_two_stage`, started
 from rest, does not converge, :func:`passive_homotopy` reaches the same task along a path of
 easier ones.  Each passive target is moved from the joint's start by the fractions
-:data:`HOMOTOPY_FRACTIONS` of its swing: at 0 the passive joint ends where it starts (only
-the ee task and rest remain), at 1 it is the task itself.  Each step is an FDDP solve of
+:data:`HOMOTOPY_FRACTIONS` of its swing: at 0 the passive cost holds the joint where it
+starts, at 1 it is the task itself (its own targets, exactly).  Each step is an FDDP solve of
 the same costs warm-started by the last step's plan.
 
 Measured on the cells of the singles atlas that miss (``python scripts/bench_hard_starts.py
 --passive J --target-deg 0 --knots K --only 4``; the atlas's tasks, joint rates within
-0.5 rad/s, velocity weight 1e3, no wall budget), each passive joint swung from its start
-to 0 deg:
+0.5 rad/s, velocity weight 1e3, each solve within the task's 120 s, no overall budget),
+each passive joint swung from its start to 0 deg.  The homotopy's 30-51 s are more than
+an atlas cell's constrained share (36 s of its 60 s) leaves after the solve from rest:
 
 - track-ee-and-regulate (100 knots), joint 2 (-170 deg): from rest, FDDP stopped at its cap
   of 300 iterations at stop 9.55; along the homotopy every step converged (65, 92, 242, 158
@@ -44,7 +45,7 @@ import numpy as np
 
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
-from fsjf.motion.ocp import OcpPlan, OcpTask, plan_ocp, time_left_s
+from fsjf.motion.ocp import OcpPlan, OcpTask, check_ocp_inputs, plan_ocp, time_left_s
 from fsjf.robot.model import Robot
 from fsjf.validation import as_finite_array
 
@@ -60,8 +61,8 @@ class HomotopyStart:
     """What :func:`passive_homotopy` did.
 
     Attributes:
-        steps: one dict per step solved: ``fraction``, ``passive_targets`` {joint: target
-            [deg, or m for a prismatic joint]}, ``converged``, ``iterations``, ``stop``
+        steps: one dict per step solved: ``fraction``, ``passive_targets_rad`` {joint:
+            target [rad, or m for a prismatic joint]}, ``converged``, ``iterations``, ``stop``
             (FDDP's stopping value), ``wall_s`` [s] and the solver's ``message``.
         plan: the plan of the last step solved (its ``task`` has that step's targets: the
             task's own where ``complete``), or ``None`` where none ran.
@@ -108,11 +109,6 @@ def check_fractions(fractions) -> tuple[float, ...]:
     return tuple(float(f) for f in arr)
 
 
-def _shown(robot: Robot, joint: int, value: float) -> float:
-    kind = robot.limits.joint_types[robot.limits.index(joint)]
-    return float(value) if kind == "prismatic" else math.degrees(value)
-
-
 def passive_homotopy(
     robot: Robot,
     partition: Partition,
@@ -138,7 +134,7 @@ def passive_homotopy(
     if not task.passive_targets_rad:
         raise InvalidArgumentError("task.passive_targets_rad", {}, "at least one passive target to move")
     steps = check_fractions(fractions)
-    q0 = np.asarray(q0, float)
+    q0, v0 = check_ocp_inputs(robot, partition, q0, v0, task)
     start = {j: float(q0[robot.q_index(j)]) for j in task.passive_targets_rad}
     out = HomotopyStart()
     warm = None
@@ -148,13 +144,17 @@ def passive_homotopy(
             out.stopped = f"the wall-time budget ran out before the step at {fraction:g} of the swing"
             break
         budget = task.max_wall_s if left is None else min(left, task.max_wall_s or math.inf)
-        targets = {j: start[j] + fraction * (t - start[j]) for j, t in task.passive_targets_rad.items()}
+        targets = (
+            dict(task.passive_targets_rad)
+            if fraction == 1.0
+            else {j: start[j] + fraction * (t - start[j]) for j, t in task.passive_targets_rad.items()}
+        )
         step_task = dataclasses.replace(task, passive_targets_rad=targets, max_wall_s=budget)
         plan = plan_ocp(robot, partition, q0, v0, step_task, warm_start=warm)
         status = plan.status
         out.steps.append({
             "fraction": fraction,
-            "passive_targets": {str(j): _shown(robot, j, t) for j, t in targets.items()},
+            "passive_targets_rad": {str(j): float(t) for j, t in targets.items()},
             "converged": bool(status.converged), "iterations": int(status.iterations),
             "stop": float(status.stop), "wall_s": float(status.wall_s), "message": status.message,
         })  # fmt: skip

@@ -31,8 +31,7 @@ Schema (every scenario)::
                                   coarse knots, fsjf.scenarios.planners.ocp_task),
                                   hard_constraints (bool, default true: the two-stage
                                   solve, ...planners.ocp_hard; false: soft FDDP alone),
-                                  hard_start ("rest" | "homotopy": where CSQP starts,
-                                  fsjf.motion.ocp_homotopy; default "rest"),
+                                  hard_start ("rest" | "homotopy", ...motion.ocp_homotopy),
                                   and [ocp.weights] (OcpWeights)
     [task_pd] (optional)          --planner task-pd / ocp+task-pd: kp [1/s^2], kd [1/s],
                                   weights (each a number or a table {row block: number}),
@@ -213,21 +212,10 @@ ALLOWED_KEYS = {
     },
     "targets": set(TARGET_KEYS),
     "limits": {"effort_Nm", "velocity_rad_s"},
-    "ocp": {
-        "knots",
-        "knot_interval_s",
-        "integrator",
-        "tau_max_Nm",
-        "velocity_bound_rad_s",
-        "position_bound_deg",
-        "max_iterations",
-        "max_wall_s",
-        "warm_start",
-        "hard_start",
-        "refine",
-        "hard_constraints",
-        "weights",
-    },
+    "ocp": set(
+        "knots knot_interval_s integrator tau_max_Nm velocity_bound_rad_s position_bound_deg max_iterations "
+        "max_wall_s warm_start hard_start refine hard_constraints weights".split()
+    ),
     "task_pd": set(TASK_PD_KEYS),
 }
 

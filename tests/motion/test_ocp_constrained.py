@@ -151,17 +151,19 @@ def test_both_stages_share_one_wall_budget(monkeypatch, budget_s, soft_s, csqp_g
     from fsjf.motion.ocp_constrained import CsqpOptions, plan_two_stage
 
     given = {}
-    monkeypatch.setattr(
-        ocp_constrained,
-        "plan_ocp",
-        lambda *a, **k: SimpleNamespace(status=SimpleNamespace(wall_s=soft_s, converged=True)),
-    )
+
+    def soft(robot, partition, q0, v0, task):
+        given["soft_max_wall_s"] = task.max_wall_s
+        return SimpleNamespace(status=SimpleNamespace(wall_s=soft_s, converged=True))
+
+    monkeypatch.setattr(ocp_constrained, "plan_ocp", soft)
     monkeypatch.setattr(
         ocp_constrained, "plan_ocp_constrained", lambda *a, options, **k: given.setdefault("options", options)
     )
-    task = OcpTask(duration_s=4.0, knots=4, passive_targets_rad={1: 0.0})
+    task = OcpTask(duration_s=4.0, knots=4, passive_targets_rad={1: 0.0}, max_wall_s=20.0)
     plan_two_stage(None, None, None, None, task, HardConstraints(), options=CsqpOptions(max_wall_s=budget_s))
     assert given["options"].max_wall_s == pytest.approx(max(csqp_gets_s, ocp_constrained.MIN_STAGE_WALL_S))
+    assert given["soft_max_wall_s"] == min(budget_s, 20.0)  # the soft solve gets at most the budget
 
 
 def test_the_homotopy_shares_the_wall_budget_with_both_stages(monkeypatch):

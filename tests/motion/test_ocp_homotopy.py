@@ -13,7 +13,7 @@ import pytest
 from conftest import PAPER_Q_DEG
 
 from fsjf.coupling.partition import Partition
-from fsjf.errors import InvalidArgumentError
+from fsjf.errors import FsjfError, InvalidArgumentError
 from fsjf.motion.ocp import OcpTask, plan_ocp
 from fsjf.motion.ocp_constrained import plan_two_stage
 from fsjf.motion.ocp_constraints import HardConstraints
@@ -50,7 +50,8 @@ def test_each_step_aims_at_its_fraction_of_the_swing_and_the_last_is_the_task(se
     assert [s["fraction"] for s in homotopy.steps] == list(FRACTIONS)
     for step in homotopy.steps:
         expected = start_deg + step["fraction"] * (TARGET_DEG - start_deg)
-        assert step["passive_targets"]["1"] == pytest.approx(expected, abs=1e-9)
+        assert math.degrees(step["passive_targets_rad"]["1"]) == pytest.approx(expected, abs=1e-9)
+    assert homotopy.steps[-1]["passive_targets_rad"]["1"] == task.passive_targets_rad[1]  # exactly
     assert homotopy.complete and homotopy.converged, homotopy.steps
     assert homotopy.plan.task.passive_targets_rad == task.passive_targets_rad
     # the plan meets the task's own terminal target (a soft cost of weight 1e6: to ~1e-3 deg)
@@ -90,10 +91,13 @@ def test_default_fractions_are_valid_and_end_at_the_task():
     assert HOMOTOPY_FRACTIONS[-1] == 1.0
 
 
-def test_a_task_without_passive_targets_is_refused(setup):
+def test_a_task_without_passive_targets_or_a_bad_start_is_refused(setup):
     robot, partition, q0, v0, task = setup
     with pytest.raises(InvalidArgumentError, match="passive_targets_rad"):
         passive_homotopy(robot, partition, q0, v0, dataclasses.replace(task, passive_targets_rad={}))
+    with pytest.raises(FsjfError) as err:  # a short q0: one line from the OCP's own checks
+        passive_homotopy(robot, partition, q0[:5], v0, task)
+    assert "\n" not in str(err.value)
 
 
 HARD = HardConstraints(velocity_bound_rad_s=0.5, passive_tolerance_rad=math.radians(0.1))

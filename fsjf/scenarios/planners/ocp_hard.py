@@ -165,7 +165,8 @@ class HardPlan:
     """The outcome of :func:`plan_hard`: both stages, the plan that runs and why.
 
     Attributes:
-        stages: the :class:`TwoStagePlan` (``soft``, ``plan`` = CSQP, ``hard``).
+        stages: the :class:`TwoStagePlan` (``soft``, ``plan`` = CSQP, ``hard``, and the
+            ``homotopy`` and ``from_rest`` of a hard start).
         plan: the plan to execute (``stages.plan``, or ``stages.soft`` where it breaks less).
         executed: ``"csqp"`` or ``"soft"``.
         feasible: whether the CSQP plan meets every constraint.
@@ -254,6 +255,26 @@ def _failure(stages: TwoStagePlan, options: CsqpOptions) -> str:
     return "; ".join(parts)
 
 
+def soft_stage_in_words(stages: dict) -> str:
+    """The soft stage of ``summary["ocp"]["stages"]`` in words: the FDDP solve from rest and,
+    where one ran, the homotopy on the passive targets (steps, iterations, time)."""
+    start = stages.get("hard_start") or {}
+    soft = stages["soft"] if "from_rest" not in start else start["from_rest"]
+    words = (
+        f"soft FDDP {soft['iterations']} iterations, {soft['wall_s']:.2f} s"
+        f"{'' if soft['converged'] else ' (not converged)'}"
+    )
+    homotopy = start.get("homotopy")
+    if homotopy is not None:
+        its = sum(st["iterations"] for st in homotopy["steps"])
+        words += (
+            f", then the homotopy on the passive targets ({len(homotopy['steps'])} steps, {its} iterations, "
+            f"{homotopy['wall_s']:.2f} s, {'converged' if homotopy['converged'] else 'not converged'}; "
+            f"CSQP started from the {start['warm_start_from']} plan)"
+        )
+    return words
+
+
 def homotopy_outcome(homotopy: HomotopyStart) -> str:
     """What the homotopy on the passive targets gave, in words (for :func:`_failure`)."""
     steps = len(homotopy.steps)
@@ -330,6 +351,7 @@ __all__ = [
     "plan_hard",
     "effort_bound",
     "homotopy_outcome",
+    "soft_stage_in_words",
     "rate_bound",
     "relative_violation",
     "scenario_hard_constraints",

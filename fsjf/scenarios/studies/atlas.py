@@ -241,10 +241,13 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
         tube = ocp.get("tube_search_stopped") or ""
         rungs = ocp.get("tube_search") or []
         last = (rungs[-1].get("message") or "") if rungs and not tube else ""
-        homotopy = (((ocp.get("stages") or {}).get("hard_start") or {}).get("homotopy")) or {}
+        stages = ocp.get("stages") or {}
+        hard_start = stages.get("hard_start") or {}
+        homotopy = hard_start.get("homotopy") or {}
         steps = homotopy.get("steps") or []
         start = homotopy.get("stopped") or ((steps[-1].get("message") or "") if steps else "")
-        cut = [m for m in (start, csqp, tube, last) if BUDGET_WORDS in m]
+        rest = ((hard_start.get("from_rest") or stages.get("soft")) or {}).get("message") or ""
+        cut = [m for m in (rest, start, csqp, tube, last) if BUDGET_WORDS in m]
         if cut:
             if "budget" not in kinds:
                 kinds.append("budget")

@@ -145,8 +145,8 @@ def test_cli_bad_tube_or_torque_bound_is_one_line_exit_2(edit, argv, needle, bad
 
 
 def test_ocp_hard_start_reaches_the_two_stage_solve(monkeypatch):
-    """``[ocp] hard_start`` is handed to the constrained solve (the default "rest")."""
-    from fsjf.scenarios.planners import ocp_task
+    """``[ocp] hard_start`` is handed on to plan_two_stage (the default "rest")."""
+    from fsjf.scenarios.planners import ocp_hard, ocp_task
 
     seen = []
 
@@ -157,7 +157,7 @@ def test_ocp_hard_start_reaches_the_two_stage_solve(monkeypatch):
         seen.append(hard_start)
         raise Stop
 
-    monkeypatch.setattr(ocp_task, "plan_hard", capture)
+    monkeypatch.setattr(ocp_hard, "plan_two_stage", capture)
     for given, expected in (({}, "rest"), ({"hard_start": "homotopy"}, "homotopy")):
         s = _coarse_line(**given)
         robot, partition, q0 = scenario_setup(s)
@@ -166,17 +166,25 @@ def test_ocp_hard_start_reaches_the_two_stage_solve(monkeypatch):
         assert seen[-1] == expected
 
 
-def test_the_failure_says_what_the_homotopy_gave():
+def test_the_soft_stage_and_the_failure_say_what_the_homotopy_gave():
     from fsjf.motion.ocp_homotopy import HomotopyStart
-    from fsjf.scenarios.planners.ocp_hard import homotopy_outcome
+    from fsjf.scenarios.planners.ocp_hard import homotopy_outcome, soft_stage_in_words
 
     steps = [{"iterations": 65, "wall_s": 2.5}, {"iterations": 92, "wall_s": 4.0}]
-    stopped = HomotopyStart(
-        steps=steps, stopped="the wall-time budget ran out before the step at 0.5 of the swing"
-    )
-    assert homotopy_outcome(stopped) == (
-        "the homotopy on the passive targets stopped: the wall-time budget ran out before the step at 0.5 "
-        "of the swing (2 steps, 157 FDDP iterations, 6.5 s)"
-    )
+    cut = "the wall-time budget ran out before the step at 0.5 of the swing"
+    words = homotopy_outcome(HomotopyStart(steps=steps, stopped=cut))
+    assert cut in words and "2 steps, 157 FDDP iterations" in words  # 65 + 92
     unconverged = HomotopyStart(steps=steps, complete=True)  # no plan: not converged
-    assert "did not converge at the task's own targets (2 steps" in homotopy_outcome(unconverged)
+    assert "did not converge at the task's own targets" in homotopy_outcome(unconverged)
+    rest = {"iterations": 300, "wall_s": 15.0, "converged": False}
+    plain = soft_stage_in_words({"soft": rest})
+    assert plain == "soft FDDP 300 iterations, 15.00 s (not converged)" and "homotopy" not in plain
+    last = {"iterations": 182, "wall_s": 7.0, "converged": True}
+    hard_start = {
+        "warm_start_from": "homotopy", "from_rest": rest,
+        "homotopy": {"steps": steps, "wall_s": 6.5, "converged": True},
+    }  # fmt: skip
+    words = soft_stage_in_words({"soft": last, "hard_start": hard_start})
+    # the solve from rest is reported, not the homotopy's last step that stands in "soft"
+    assert words.startswith("soft FDDP 300 iterations") and "(2 steps, 157 iterations" in words
+    assert "CSQP started from the homotopy plan" in words

@@ -259,6 +259,12 @@ def test_classify_names_each_reason():
     assert classify(_summary(task=[missed], ocp=started))[1] == ["budget", "missed"]
     started["stages"]["hard_start"]["homotopy"] = homotopy  # it ran to the end: not a budget reason
     assert classify(_summary(task=[missed], ocp=started))[1] == ["missed"]
+    # the soft solve from rest cut by its budget (reported in the hard start, or as the soft stage)
+    rest_cut = {"message": "FDDP stopped by the wall-time budget 36 s after 250 iterations"}
+    started["stages"]["hard_start"]["from_rest"] = rest_cut
+    assert classify(_summary(task=[missed], ocp=started))[1] == ["budget", "missed"]
+    soft_cut = {**spent, "tube_search_stopped": None, "stages": {**spent["stages"], "soft": rest_cut}}
+    assert classify(_summary(task=[missed], ocp=soft_cut))[1] == ["budget", "missed"]
     # an FDDP solve cut by its budget is a budget reason too, beside the convergence one
     fddp = {"converged": False, "message": "FDDP stopped by the wall-time budget 24 s after 111 iterations"}
     assert classify(_summary(task=[missed], ocp={**fddp, "iterations": 111}))[1] == [
