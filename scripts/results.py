@@ -10,6 +10,8 @@ Pages (each a Markdown file in ``--out``, default docs/results, with its figures
   verdict (task met, every target's error and ratio) and figures;
 - ``atlas``: the singles failure atlas (``fsjf atlas --failures singles``), over fsjf's cell
   cache by default (the page says how many cells came from it; ``--atlas-no-cache`` runs all);
+- ``exact-tracking``: track-ee's only exact motion under each single failure
+  (``fsjf run track-ee --planner task-pd --passive J``, scripts/results_exact.py);
 - ``robust``: ``fsjf robust pd-regulate`` with pd and smc, nominal and perturbed plants, on
   the Table 2 base and on the light base (the sliding-mode margin, and ``--identify``);
 - ``diagnosis``: the fault-detection study (``fsjf fdi``) and the observer's noise table
@@ -38,6 +40,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import results_diagnosis  # noqa: E402
+import results_exact  # noqa: E402
 import results_pages  # noqa: E402
 from results_common import ROOT, Context, header, progress, read_marker, table, write_page  # noqa: E402
 
@@ -46,6 +49,7 @@ PAGES = {
     "reproduction": ("Reproduction", "the paper's Tables 3 and 4, printed values against ours in both forms"),
     "scenarios": ("Scenarios", "the paper's five task scenarios with their physics verdicts, targets and figures"),
     "atlas": ("Failure atlas", "every single free-swinging failure over the four planning scenarios, with the heat map"),
+    "exact-tracking": ("Exact tracking", "track-ee's only exact motion under each single failure: why the atlas's track-ee row misses"),
     "robust": ("Robustness", "PD against sliding-mode control on nominal and perturbed plants, both bases, with identification (pd-regulate)"),
     "diagnosis": ("Fault detection", "random failures during a task against fault-free runs, and how much sensor noise the observer stands"),
     "benchmarks": ("Benchmarks", "the benchmark scripts' reports: index machinery, OCP, CSQP, CLI start-up"),
@@ -124,6 +128,8 @@ def make_page(name: str, args, tmp: Path) -> None:
         lines = results_pages.scenarios(ctx, page_tmp, figures, names=args.scenarios)
     elif name == "diagnosis":
         lines = results_diagnosis.diagnosis(ctx, page_tmp, figures)
+    elif name == "exact-tracking":
+        lines = results_exact.exact_tracking(ctx, page_tmp, figures)
     else:
         lines = getattr(results_pages, name)(ctx, page_tmp, figures)
     write_page(args.out, name, lines)

@@ -1,0 +1,106 @@
+"""The exact-tracking page of ``scripts/results.py``: track-ee's only exact motion under each
+single failure, and why no planner meets track-ee inside the joint range.
+
+track-ee prescribes the ee pose (6 rows) and SSRMS with one failed joint has 6 active
+joints.  With zero momentum and tau_b = tau_P = 0, the ee acceleration is a 6 x 6 map of
+the active torques (the exact M_etau, eq 63) plus terms of the state.  Where that map is
+invertible, the reference fixes the torques, and so the whole motion from rest: it is the
+only motion that tracks the ee pose exactly.  ``fsjf run track-ee --planner task-pd`` with
+the exact model realizes it (its error obeys ``e'' + K_D e' + K_P e = 0`` from e(0) = 0, so
+it stays 0), and its task-matrix monitor reports where the map becomes singular (the
+torques the exact motion needs then grow without bound).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from results_common import Context, fsjf, header, num, table
+
+#: The failure sets of the page: SSRMS's seven joints, each alone passive.
+JOINTS = tuple(range(1, 8))
+
+
+def _entry(summary: dict, name: str) -> dict:
+    return next((e for e in summary["task"] if e["name"] == name), {})
+
+
+def why(summary: dict) -> str:
+    """Why the exact motion cannot meet the task inside the joint range, in words."""
+    monitor = summary.get("task_pd") or {}
+    limits = _entry(summary, "joint_position_limits")
+    path, turn = _entry(summary, "ee_path_deviation"), _entry(summary, "ee_orientation_path_deviation")
+    if monitor.get("near_singularity"):
+        calls, singular = monitor.get("calls") or 0, monitor.get("singular_calls") or 0
+        when = "at every call of the run" if calls and singular == calls else "during the run"
+        first = min(monitor.get("singular_times_s") or [float("nan")])
+        return (
+            f"the 6 x 6 task matrix is singular {when} (smallest singular value {num(monitor['sigma_min'], 3)}, "
+            f"first at t = {num(first, 3)} s): the exact motion does not exist there"
+        )
+    if path.get("met") and turn.get("met") and not limits.get("met", True):
+        return (
+            f"tracks the arc and its orientation exactly (to {num(path['reached'], 2)} m and {num(turn['reached'], 2)} deg) "
+            f"and leaves the joint range: joint {limits['at_joint']} at {num(limits['reached'], 4)} deg "
+            f"(limit use {num(limits['ratio'], 4)})"
+        )
+    return (
+        "met: the exact motion stays inside the range" if summary.get("task_met") else "missed (see the row)"
+    )
+
+
+def exact_tracking(ctx: Context, tmp: Path, figures: Path) -> list[str]:
+    commands, rows = [], []
+    for joint in JOINTS:
+        out = tmp / f"joint-{joint}"
+        cmd = fsjf(
+            "run", "track-ee", "--planner", "task-pd", "--passive", str(joint), "--no-figures",
+            "--out", str(out), "--json", "--quiet", tmp=tmp,
+        )  # fmt: skip
+        commands.append(cmd)
+        try:
+            summary = json.loads(cmd.stdout)
+        except (TypeError, ValueError):
+            rows.append([str(joint), f"**the command failed**: {cmd.failure_note()}"] + ["-"] * 6)
+            continue
+        path, turn = _entry(summary, "ee_path_deviation"), _entry(summary, "ee_orientation_path_deviation")
+        limits, monitor = _entry(summary, "joint_position_limits"), summary.get("task_pd") or {}
+        rows.append([
+            str(joint),
+            f"{'yes' if summary['completed'] else 'no'}, to {num(summary['t_end_s'], 3)} s",
+            num(path.get("reached"), 2), num(turn.get("reached"), 2),
+            f"{num(limits.get('ratio'), 4)} (joint {limits.get('at_joint')})",
+            num(monitor.get("sigma_min"), 3), num(summary.get("peak_active_torque_Nm"), 3),
+            why(summary),
+        ])  # fmt: skip
+    body = [
+        "track-ee (Section 5.1.1) prescribes the ee position along its arc and its orientation along the "
+        "geodesic: 6 task rows.  With one joint failed free, SSRMS has 6 active joints.  From rest the "
+        "momentum stays zero, and with tau_b = tau_P = 0 the ee acceleration is a 6 x 6 map of the active "
+        "torques (the exact M_etau, eq 63) plus terms of the state.  Where that map is invertible, the "
+        "reference fixes the torques and so the whole motion from rest: **it is the only motion that tracks "
+        "the ee pose exactly.**  `--planner task-pd` with the exact model realizes it (its error obeys "
+        "e'' + K_D e' + K_P e = 0 from e(0) = 0), and it reports where the map becomes singular.",
+        "",
+        "So where that motion leaves the joint range, or meets a singular map, no planner tracks the pose "
+        "exactly inside the range.  The targets are tolerances (1 cm and 0.1 deg), and motions within them "
+        "that differ from the exact one exist; this page does not bound how far they can differ, so it is the "
+        "reason the atlas's track-ee row misses, measured, not a proof for every motion inside the tolerances.",
+        "",
+    ]
+    body += table(
+        ["passive", "ran to the end", "ee path [m]", "ee orientation [deg]", "joint range use",
+         "smallest singular value", "peak torque [N m]", "why"],
+        rows, align="l" + "r" * 6 + "l",
+    )  # fmt: skip
+    body += [
+        "",
+        "The ee path and orientation columns are the largest deviations from the reference under the "
+        "physics, at the scenario's samples; the joint range use is the worst joint's (1 is on the limit).  "
+        "The [atlas](atlas.md)'s track-ee row gives what the planners reach instead.",
+    ]
+    return header("Exact tracking of track-ee", "exact-tracking", ctx, commands) + body
+
+
+__all__ = ["JOINTS", "exact_tracking", "why"]
