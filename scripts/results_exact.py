@@ -33,11 +33,18 @@ def why(summary: dict) -> str:
     path, turn = _entry(summary, "ee_path_deviation"), _entry(summary, "ee_orientation_path_deviation")
     if monitor.get("near_singularity"):
         calls, singular = monitor.get("calls") or 0, monitor.get("singular_calls") or 0
-        when = "at every call of the run" if calls and singular == calls else "during the run"
+        threshold = (monitor.get("damping") or {}).get("singular_threshold")
         first = min(monitor.get("singular_times_s") or [float("nan")])
+        if calls and singular == calls:
+            return (
+                f"the 6 x 6 task matrix is singular at every call, from t = 0 (smallest singular value "
+                f"{num(monitor['sigma_min'], 3)}): the active torques cannot drive every ee direction, so no "
+                "exact motion exists"
+            )
         return (
-            f"the 6 x 6 task matrix is singular {when} (smallest singular value {num(monitor['sigma_min'], 3)}, "
-            f"first at t = {num(first, 3)} s): the exact motion does not exist there"
+            f"the 6 x 6 task matrix comes within {num(threshold, 3)} of singular at t = {num(first, 3)} s "
+            f"(smallest singular value {num(monitor['sigma_min'], 3)}): the exact motion needs torques that grow "
+            "without bound there, and the damped run leaves it"
         )
     if path.get("met") and turn.get("met") and not limits.get("met", True):
         return (
