@@ -18,12 +18,19 @@ from pathlib import Path
 
 from results_common import Context, fsjf, header, num, table
 
+from fsjf.sim.budget import BUDGET_STATUS
+
 #: The failure sets of the page: SSRMS's seven joints, each alone passive.
 JOINTS = tuple(range(1, 8))
 
 
 def _entry(summary: dict, name: str) -> dict:
     return next((e for e in summary["task"] if e["name"] == name), {})
+
+
+def _stop(summary: dict) -> str:
+    """What stopped a run before its end, in two words."""
+    return {BUDGET_STATUS: "wall-time budget", -1: "integrator failed"}.get(summary.get("status"), "stopped")
 
 
 def why(summary: dict) -> str:
@@ -75,7 +82,7 @@ def exact_tracking(ctx: Context, tmp: Path, figures: Path) -> list[str]:
         limits, monitor = _entry(summary, "joint_position_limits"), summary.get("task_pd") or {}
         rows.append([
             str(joint),
-            f"{'yes' if summary['completed'] else 'no'}, to {num(summary['t_end_s'], 3)} s",
+            "yes" if summary["completed"] else f"no, to {num(summary['t_end_s'], 3)} s ({_stop(summary)})",
             num(path.get("reached"), 2), num(turn.get("reached"), 2),
             f"{num(limits.get('ratio'), 4)} (joint {limits.get('at_joint')})",
             num(monitor.get("sigma_min"), 3), num(summary.get("peak_active_torque_Nm"), 3),
@@ -105,6 +112,9 @@ def exact_tracking(ctx: Context, tmp: Path, figures: Path) -> list[str]:
         "",
         "The ee path and orientation columns are the largest deviations from the reference under the "
         "physics, at the scenario's samples; the joint range use is the worst joint's (1 is on the limit).  "
+        "Past a near-singular instant the run is damped least squares, no longer the exact motion, and the "
+        "stiff dynamics there make how far it gets depend on the machine (the run's 120 s wall-time budget); "
+        "the first near-singular time and everything before it do not.  "
         "The [atlas](atlas.md)'s track-ee row gives what the planners reach instead.",
     ]
     return header("Exact tracking of track-ee", "exact-tracking", ctx, commands) + body
