@@ -7,10 +7,11 @@ easier ones.  Each passive target is moved from the joint's start by the fractio
 starts, at 1 it is the task itself (its own targets, exactly).  Each step is an FDDP solve of
 the same costs warm-started by the last step's plan.
 
-Measured on the cells of the singles atlas that miss (``python scripts/bench_hard_starts.py
---passive J --target-deg 0 --knots K --only 4``; the atlas's tasks, joint rates within
-0.5 rad/s, velocity weight 1e3, each solve within the task's 120 s, no overall budget),
-each passive joint swung from its start to 0 deg.  The homotopy's 30-51 s are more than
+Measured on the cells of the singles atlas that miss (the atlas's tasks, joint rates within
+0.5 rad/s, velocity weight 1e3, each solve within the task's 120 s, no overall budget), each
+passive joint swung from its start to 0 deg; joints 2 and 4 re-run with ``python
+scripts/bench_hard_starts.py --passive J --target-deg T --knots 100 --only 4`` (the same
+iteration counts), the others with a probe of the same steps outside the repository.  The homotopy's 30-51 s are more than
 an atlas cell's constrained share (36 s of its 60 s) leaves after the solve from rest:
 
 - track-ee-and-regulate (100 knots), joint 2 (-170 deg): from rest, FDDP stopped at its cap
