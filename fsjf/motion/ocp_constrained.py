@@ -279,14 +279,18 @@ class TwoStagePlan:
         extra = 0.0 if self.homotopy is None else self.homotopy.wall_s
         return first.status.wall_s + extra + self.plan.status.wall_s
 
+    @property
+    def warm_start_from(self) -> str:
+        """Which plan CSQP ran from: ``"homotopy"`` (the homotopy's) or ``"rest"`` (the soft solve from rest's)."""
+        return "rest" if self.homotopy is None or self.soft is self.from_rest else "homotopy"
+
     def hard_start(self) -> dict:
-        """JSON-ready: which warm start CSQP ran from (``"rest"`` or ``"homotopy"``), the
-        soft solve from rest and the homotopy's steps (where one ran)."""
+        """JSON-ready: which warm start CSQP ran from (:attr:`warm_start_from`), the soft
+        solve from rest and the homotopy's steps (where one ran)."""
         if self.homotopy is None:
             return {"warm_start_from": "rest"}
-        used = self.soft is not self.from_rest
         return {
-            "warm_start_from": "homotopy" if used else "rest",
+            "warm_start_from": self.warm_start_from,
             "from_rest": self.from_rest.status.as_dict(),
             "homotopy": self.homotopy.as_dict(),
         }

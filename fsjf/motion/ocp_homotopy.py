@@ -86,13 +86,20 @@ class HomotopyStart:
         """Wall time [s] of every step."""
         return float(sum(s["wall_s"] for s in self.steps))
 
+    @property
+    def iterations(self) -> int:
+        """FDDP iterations of every step."""
+        return int(sum(s["iterations"] for s in self.steps))
+
     def as_dict(self) -> dict:
-        """JSON-ready: the steps, whether the task was reached and converged, and ``stopped``."""
+        """JSON-ready: the steps, whether the task was reached and converged, their iterations
+        and wall time [s], and ``stopped``."""
         return {
             "fractions": [s["fraction"] for s in self.steps],
             "steps": list(self.steps),
             "complete": bool(self.complete),
             "converged": self.converged,
+            "iterations": self.iterations,
             "wall_s": self.wall_s,
             "stopped": self.stopped,
         }

@@ -58,6 +58,7 @@ def test_each_step_aims_at_its_fraction_of_the_swing_and_the_last_is_the_task(se
     final_deg = math.degrees(homotopy.plan.xs[-1][robot.q_index(1)])
     assert final_deg == pytest.approx(TARGET_DEG, abs=0.01)
     assert homotopy.wall_s == pytest.approx(sum(s["wall_s"] for s in homotopy.steps))
+    assert homotopy.as_dict()["iterations"] == sum(s["iterations"] for s in homotopy.steps)
 
 
 def test_the_homotopy_reaches_the_optimum_of_the_solve_from_rest(setup, homotopy):

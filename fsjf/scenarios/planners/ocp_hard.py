@@ -266,9 +266,9 @@ def soft_stage_in_words(stages: dict) -> str:
     )
     homotopy = start.get("homotopy")
     if homotopy is not None:
-        its = sum(st["iterations"] for st in homotopy["steps"])
         words += (
-            f", then the homotopy on the passive targets ({len(homotopy['steps'])} steps, {its} iterations, "
+            f", then the homotopy on the passive targets ({len(homotopy['steps'])} steps, "
+            f"{homotopy['iterations']} iterations, "
             f"{homotopy['wall_s']:.2f} s, {'converged' if homotopy['converged'] else 'not converged'}; "
             f"CSQP started from the {start['warm_start_from']} plan)"
         )
@@ -277,9 +277,7 @@ def soft_stage_in_words(stages: dict) -> str:
 
 def homotopy_outcome(homotopy: HomotopyStart) -> str:
     """What the homotopy on the passive targets gave, in words (for :func:`_failure`)."""
-    steps = len(homotopy.steps)
-    its = sum(st["iterations"] for st in homotopy.steps)
-    done = f"{steps} steps, {its} FDDP iterations, {homotopy.wall_s:.3g} s"
+    done = f"{len(homotopy.steps)} steps, {homotopy.iterations} FDDP iterations, {homotopy.wall_s:.3g} s"
     if homotopy.converged:
         return f"the homotopy on the passive targets converged ({done}), and CSQP started from its plan"
     if homotopy.stopped:

@@ -219,7 +219,7 @@ def _attempt(plan: OcpPlan, defects: KnotDefects, physics: SimulationResult) -> 
 
 def _two_stage_start(hard) -> str:
     """How the two-stage plan began, in words (``summary["ocp"]["warm_start"]``)."""
-    if hard.stages.hard_start()["warm_start_from"] == "homotopy":
+    if hard.stages.warm_start_from == "homotopy":
         return (
             "soft FDDP from rest (velocity weight >= 1e3) did not converge; the homotopy on the passive "
             "targets did, then CSQP from its plan"

@@ -237,11 +237,11 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
         # the constrained solve found no plan: where its budget cut CSQP or the tube search
         # (its stop before a rung, or its last rung's own solve), the cell's verdict depends on
         # the machine's load, as where the budget cut the FDDP solve
-        csqp = ((ocp.get("stages") or {}).get("csqp") or {}).get("message") or ""
+        stages = ocp.get("stages") or {}
+        csqp = (stages.get("csqp") or {}).get("message") or ""
         tube = ocp.get("tube_search_stopped") or ""
         rungs = ocp.get("tube_search") or []
         last = (rungs[-1].get("message") or "") if rungs and not tube else ""
-        stages = ocp.get("stages") or {}
         hard_start = stages.get("hard_start") or {}
         homotopy = hard_start.get("homotopy") or {}
         steps = homotopy.get("steps") or []

@@ -170,7 +170,10 @@ def test_the_soft_stage_and_the_failure_say_what_the_homotopy_gave():
     from fsjf.motion.ocp_homotopy import HomotopyStart
     from fsjf.scenarios.planners.ocp_hard import homotopy_outcome, soft_stage_in_words
 
-    steps = [{"iterations": 65, "wall_s": 2.5}, {"iterations": 92, "wall_s": 4.0}]
+    steps = [
+        {"fraction": 0.0, "iterations": 65, "wall_s": 2.5},
+        {"fraction": 1.0, "iterations": 92, "wall_s": 4.0},
+    ]
     cut = "the wall-time budget ran out before the step at 0.5 of the swing"
     words = homotopy_outcome(HomotopyStart(steps=steps, stopped=cut))
     assert cut in words and "2 steps, 157 FDDP iterations" in words  # 65 + 92
@@ -182,7 +185,7 @@ def test_the_soft_stage_and_the_failure_say_what_the_homotopy_gave():
     last = {"iterations": 182, "wall_s": 7.0, "converged": True}
     hard_start = {
         "warm_start_from": "homotopy", "from_rest": rest,
-        "homotopy": {"steps": steps, "wall_s": 6.5, "converged": True},
+        "homotopy": HomotopyStart(steps=steps, complete=True).as_dict(),  # as the summary holds it
     }  # fmt: skip
     words = soft_stage_in_words({"soft": last, "hard_start": hard_start})
     # the solve from rest is reported, not the homotopy's last step that stands in "soft"
