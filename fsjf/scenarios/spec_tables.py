@@ -7,9 +7,8 @@ import math
 from typing import Any
 
 from fsjf.errors import ScenarioError
-from fsjf.motion.ocp_spec import HARD_STARTS, OcpWeights
+from fsjf.motion.ocp_spec import HARD_STARTS, INTEGRATORS, OcpWeights
 
-INTEGRATORS = ("rk4", "euler")
 WARM_STARTS = ("rest", "first-order")
 #: The weights ``[ocp.weights]`` may set: the fields of :class:`fsjf.motion.ocp_spec.OcpWeights`.
 OCP_WEIGHTS = tuple(OcpWeights.__dataclass_fields__)
