@@ -149,7 +149,7 @@ def screenshot(
     size: tuple[int, int] = (1280, 800),
     budget_ms: int = 3000,
     timeout_s: float = 90.0,
-    attempts: int = 2,
+    attempts: int = 3,
 ) -> Path:
     """Load ``url`` in a fresh headless Chromium and save a ``size`` PNG after ``budget_ms``
     of virtual time (the page's clocks, so animations, advance by that much).
@@ -157,7 +157,8 @@ def screenshot(
     A Chromium that has not finished within ``timeout_s`` is killed and started again with a
     fresh profile, up to ``attempts`` times: alone a page takes 3-14 s here, but with the
     other test worker busy one start in a full ``-n 2`` run once hung past 60 s, and the
-    next start of the same page finished.  The timeout guards against a hang; it measures
+    next start of the same page finished; on a slow CI machine two starts of one page both
+    passed 90 s, hence three attempts.  The timeout guards against a hang; it measures
     nothing."""
     png_path = Path(png_path)
     for attempt in range(1, attempts + 1):

@@ -86,11 +86,16 @@ def test_replay_page_draws_the_arm_and_moves_between_times(browser, replay_page,
 
 
 def test_replay_page_autoplays_offline(browser, replay_page, tmp_path):
-    """No time given: the animation plays by itself; 0.3 s and 4 s of virtual time differ."""
+    """No time given: the animation plays by itself; 0.3 s and 1.5 s of virtual time differ.
+
+    An autoplaying page draws every frame of its virtual time in software WebGL, so the wall
+    time grows with the budget (here 1.8 s for 0.3 s, 3.2 s for 1.5 s, 6.7 s for 4 s at
+    640x400).  A CI machine once took over 90 s, twice, for 4 s; 1.5 s still moves ~6100
+    robot pixels at 1280x800 here, three times ``MIN_MOVED_PIXELS``."""
     _, html = replay_page
     shots = both(
         lambda: screenshot(file_url(html, "legend=0"), tmp_path / "early.png", budget_ms=300),
-        lambda: screenshot(file_url(html, "legend=0"), tmp_path / "late.png", budget_ms=4000),
+        lambda: screenshot(file_url(html, "legend=0"), tmp_path / "late.png", budget_ms=1500),
     )
     for png in shots:
         assert_arm_drawn(png)
