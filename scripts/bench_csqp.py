@@ -31,8 +31,8 @@ import statistics  # noqa: E402
 import numpy as np  # noqa: E402
 
 from fsjf.coupling.partition import Partition  # noqa: E402
-from fsjf.motion.ocp_constrained import plan_two_stage  # noqa: E402
 from fsjf.motion.ocp_constraints import HardConstraints  # noqa: E402
+from fsjf.motion.ocp_two_stage import plan_two_stage  # noqa: E402
 from fsjf.scenarios.planners.ocp_task import ocp_task_from_scenario  # noqa: E402
 from fsjf.scenarios.runner import SAMPLES_PER_S, initial_configuration, scenario_robot  # noqa: E402
 from fsjf.scenarios.spec import load_scenario  # noqa: E402

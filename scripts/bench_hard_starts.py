@@ -44,8 +44,9 @@ import numpy as np  # noqa: E402
 
 from fsjf.coupling.partition import Partition  # noqa: E402
 from fsjf.motion.ocp import plan_ocp  # noqa: E402
-from fsjf.motion.ocp_constrained import WARM_VELOCITY_WEIGHT, plan_ocp_constrained, plan_two_stage  # noqa: E402
+from fsjf.motion.ocp_constrained import plan_ocp_constrained  # noqa: E402
 from fsjf.motion.ocp_constraints import plan_violations  # noqa: E402
+from fsjf.motion.ocp_two_stage import WARM_VELOCITY_WEIGHT, plan_two_stage  # noqa: E402
 from fsjf.scenarios.joint_inputs import initial_configuration, with_overrides  # noqa: E402
 from fsjf.scenarios.planners.ocp_hard import scenario_hard_constraints  # noqa: E402
 from fsjf.scenarios.planners.ocp_task import ocp_task_from_scenario  # noqa: E402

@@ -32,7 +32,7 @@ from fsjf.scenarios.events.event_spec import parse_cli_event
 from fsjf.scenarios.headline import passive_line
 from fsjf.scenarios.joint_inputs import check_joint_inputs, with_overrides
 from fsjf.scenarios.outputs import RUN_OUTPUT, write_outputs
-from fsjf.scenarios.planners.ocp_hard import soft_stage_in_words
+from fsjf.scenarios.planners.ocp_hard import rescue_in_words, soft_stage_in_words
 from fsjf.scenarios.runner import PLANNERS, run_scenario, scenario_robot
 from fsjf.scenarios.spec import known_scenarios, load_scenario
 from fsjf.viz import write_replay_html
@@ -326,6 +326,8 @@ def format_summary(s: dict) -> str:
                     f"constraint norm {csqp['constraint_norm']:.2e}, gap norm {csqp['gap_norm']:.2e}, "
                     f"{csqp['qp_iterations']} QP iterations; "
                 )
+                + rescue_in_words(o["stages"].get("rescue") or {}).lstrip()
+                + ("; " if (o["stages"].get("rescue") or {}).get("ran") else "")
                 + ("every hard constraint met" if o["constrained_feasible"] else "NO feasible plan")
                 + f"; the {o['executed_plan']} plan ran"
             )

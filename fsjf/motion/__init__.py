@@ -10,13 +10,9 @@ _LAZY = exports_by_module(
     {
         "fsjf.motion.first_order_planner": ("Plan", "plan_first_order"),
         "fsjf.motion.ocp": ("OcpPlan", "OcpStatus", "OcpTask", "OcpWeights", "plan_ocp"),
-        "fsjf.motion.ocp_constrained": (
-            "CsqpOptions",
-            "CsqpStatus",
-            "TwoStagePlan",
-            "plan_ocp_constrained",
-            "plan_two_stage",
-        ),
+        "fsjf.motion.ocp_constrained": ("CsqpOptions", "CsqpStatus", "plan_ocp_constrained"),
+        "fsjf.motion.ocp_gains": ("riccati_gains",),
+        "fsjf.motion.ocp_two_stage": ("TwoStagePlan", "plan_two_stage"),
         "fsjf.motion.ocp_constraints": ("HardConstraints",),
         "fsjf.motion.ocp_homotopy": ("HomotopyStart", "passive_homotopy"),
         "fsjf.motion.passive_pd": ("PassivePD", "pd_error_closed_form", "settling_time"),

@@ -3,20 +3,17 @@
 :func:`plan_ocp_constrained` solves the problem of :func:`fsjf.motion.ocp_costs.build_problem`
 (RK4 knots, the selection actuation, the task's costs) with the hard constraints of a
 :class:`~fsjf.motion.ocp_constraints.HardConstraints` at every knot, by ``SolverCSQP``
-(sequential quadratic programming, each QP solved by ADMM; it stops on a KKT test).
-:func:`plan_two_stage` is the whole recipe of issue 23:
+(sequential quadratic programming, each QP solved by ADMM; it stops on a KKT test), from a
+warm start: CSQP from rest fails (the filter line search lets the gaps grow to 1e7; the
+merit one crawls with every QP at its cap).  :mod:`fsjf.motion.ocp_two_stage` is the whole
+recipe of issue 23 (a soft FDDP warm start, CSQP, the merit rescue).
 
-1. a soft FDDP solve (:func:`fsjf.motion.ocp.plan_ocp`) with a joint-velocity cost of at
-   least :data:`WARM_VELOCITY_WEIGHT` (without one, FDDP spins joint 7 like a reaction
-   wheel: -4655 deg at 210 rad/s on track-ee-and-regulate);
-2. CSQP from that plan.  CSQP from rest fails (the filter line search lets the gaps grow to
-   1e7; the merit one crawls with every QP at its cap), so it is always warm-started.
-
-Both return :class:`~fsjf.motion.ocp.OcpPlan` (the CSQP plan's ``status`` is a
-:class:`CsqpStatus`), so :meth:`OcpPlan.control` and
-:func:`fsjf.sim.ocp_execution.execute_ocp` run it with the solver's gains ``K`` as they run
-an FDDP plan.  The solver's ``xs``, ``us`` and ``K`` are copied to numpy right after
-``solve()``: reading ``solver.us`` later once gave a torque above 1e4 N m at knot 0.
+It returns an :class:`~fsjf.motion.ocp.OcpPlan` (its ``status`` a :class:`CsqpStatus`), so
+:meth:`OcpPlan.control` and :func:`fsjf.sim.ocp_execution.execute_ocp` run it with feedback
+gains ``K`` as they run an FDDP plan: the solver's where it met its KKT test, else those of
+an FDDP backward pass about the plan (:mod:`fsjf.motion.ocp_gains`).  The solver's ``xs``,
+``us`` and ``K`` are copied to numpy right after ``solve()``: reading ``solver.us`` later
+once gave a torque above 1e4 N m at knot 0.
 
 State ``x = [q (nq), v (nv)]`` (free-flyer layout, base twist LOCAL); torques [N m];
 times [s]; angles [rad].
@@ -35,16 +32,16 @@ from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.motion.child_call import call_in_child
 from fsjf.motion.csqp_import import import_mim_solvers
-from fsjf.motion.ocp import OcpPlan, OcpStatus, OcpTask, check_ocp_inputs, plan_ocp, torque_bounds
+from fsjf.motion.ocp import OcpPlan, OcpStatus, OcpTask, check_ocp_inputs, torque_bounds
 from fsjf.motion.ocp_constraints import HardConstraints, constraint_builder, plan_violations
 from fsjf.motion.ocp_costs import build_problem
-from fsjf.motion.ocp_homotopy import HomotopyStart, passive_homotopy
-from fsjf.motion.ocp_spec import HARD_STARTS
+from fsjf.motion.ocp_gains import riccati_gains
 from fsjf.robot.model import Robot
 from fsjf.validation import as_finite_array
 
-#: Least joint-velocity weight of the soft warm start (issue 23's w_v).
-WARM_VELOCITY_WEIGHT = 1e3
+#: Penalty of CSQP's merit line search on the dynamics gaps and on the constraint violations
+#: (mim-solvers' ``mu_dynamic`` and ``mu_constraint``, default 10; module docstring).
+MERIT_PENALTY = 1e5
 #: A CSQP plan whose largest violation (:func:`plan_violations`, SI units) is above this is infeasible:
 #: ADMM meets bounds to about its ``eps_abs`` (measured 1.1e-6 m on the ee box at 2e-6, 8e-7 m
 #: at 1e-6); 1e-5 (10 um, 6e-4 deg) is far inside every margin (0.1 deg on the range, 45 % of
@@ -75,6 +72,8 @@ class CsqpOptions:
             close to the 1e-3 test); the ADMM iterations are most of CSQP's time (about
             0.17 ms each, against 50 ms per SQP iteration for the rest), so 2e-6.
         filter_line_search: the filter line search (else the merit function's).
+        merit_penalty: the merit function's weight on the gap and constraint norms (> 0;
+            used with ``filter_line_search=False``), default :data:`MERIT_PENALTY`.
         max_wall_s: wall-time budget [s] (``max_solve_time``), or ``None``.
     """
 
@@ -84,10 +83,11 @@ class CsqpOptions:
     eps_abs: float = 2e-6
     eps_rel: float = 0.0
     filter_line_search: bool = True
+    merit_penalty: float = MERIT_PENALTY
     max_wall_s: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ("termination_tolerance", "eps_abs"):
+        for name in ("termination_tolerance", "eps_abs", "merit_penalty"):
             if not float(as_finite_array(name, getattr(self, name), ())) > 0.0:
                 raise InvalidArgumentError(name, getattr(self, name), "a finite number > 0")
         if not float(as_finite_array("eps_rel", self.eps_rel, ())) >= 0.0:
@@ -116,7 +116,9 @@ class CsqpStatus(OcpStatus):
     process died (:meth:`~fsjf.motion.child_call.ChildOutcome.describe`), ``""`` when it
     returned.  The solve runs in a forked child (:func:`~fsjf.motion.child_call.call_in_child`):
     an abort there (mim-solvers' NaN trial step) leaves the warm start as the plan, with
-    NaN solver measures and ``converged = False``.
+    NaN solver measures and ``converged = False``.  ``gains``: where the plan's feedback
+    gains come from, ``"csqp"`` (the solver's) or ``"fddp"`` (a feasible plan short of its
+    KKT test: :func:`~fsjf.motion.ocp_gains.riccati_gains`).
     """
 
     kkt: float = float("nan")
@@ -126,6 +128,7 @@ class CsqpStatus(OcpStatus):
     feasible: bool = False
     violations: dict = field(default_factory=dict)
     aborted: str = ""
+    gains: str = "csqp"
 
     def as_dict(self) -> dict:
         """:meth:`OcpStatus.as_dict`, with a measure the solver never gave (NaN, after an
@@ -191,6 +194,7 @@ def plan_ocp_constrained(
     solver.max_qp_iters = options.max_qp_iterations
     solver.eps_abs, solver.eps_rel = options.eps_abs, options.eps_rel
     solver.use_filter_line_search = bool(options.filter_line_search)
+    solver.mu_dynamic = solver.mu_constraint = float(options.merit_penalty)
     if options.max_wall_s is not None:
         solver.max_solve_time = float(options.max_wall_s)
     solver.setCallbacks([])
@@ -245,139 +249,21 @@ def plan_ocp_constrained(
         solver="CSQP", kkt=kkt, constraint_norm=cnorm, gap_norm=gnorm, qp_iterations=qp, feasible=feasible,
         violations=violations, aborted=aborted,
     )  # fmt: skip
-    return OcpPlan(
+    plan = OcpPlan(
         t=task.times, xs=xs, us=us, K=gains, status=status, task=task, tau_lb=tau_lb, tau_ub=tau_ub,
         bounded=True, active_v=partition.active_indices.copy(), state=state,
     )  # fmt: skip
-
-
-@dataclass(frozen=True, eq=False)
-class TwoStagePlan:
-    """The two stages of :func:`plan_two_stage`: ``soft`` (FDDP: the warm start CSQP ran
-    from) and ``plan`` (CSQP, the one to run); ``homotopy``: the hard start
-    (:func:`~fsjf.motion.ocp_homotopy.passive_homotopy`) where one ran, and ``from_rest``
-    the soft solve from rest that did not converge (``None`` where no homotopy ran)."""
-
-    soft: OcpPlan
-    plan: OcpPlan
-    hard: HardConstraints
-    homotopy: HomotopyStart | None = None
-    from_rest: OcpPlan | None = None
-
-    def __post_init__(self) -> None:
-        if (self.homotopy is None) != (self.from_rest is None):
-            raise InvalidArgumentError(
-                "homotopy / from_rest",
-                (self.homotopy, self.from_rest),
-                "both given (a hard start ran) or neither",
-            )
-
-    @property
-    def wall_s(self) -> float:
-        """Every solve's wall time [s]: the soft solve from rest, the homotopy, CSQP."""
-        first = self.soft if self.from_rest is None else self.from_rest
-        extra = 0.0 if self.homotopy is None else self.homotopy.wall_s
-        return first.status.wall_s + extra + self.plan.status.wall_s
-
-    @property
-    def warm_start_from(self) -> str:
-        """Which plan CSQP ran from: ``"homotopy"`` (the homotopy's) or ``"rest"`` (the soft solve from rest's)."""
-        return "rest" if self.homotopy is None or self.soft is self.from_rest else "homotopy"
-
-    def hard_start(self) -> dict:
-        """JSON-ready: which warm start CSQP ran from (:attr:`warm_start_from`), the soft
-        solve from rest and the homotopy's steps (where one ran)."""
-        if self.homotopy is None:
-            return {"warm_start_from": "rest"}
-        return {
-            "warm_start_from": self.warm_start_from,
-            "from_rest": self.from_rest.status.as_dict(),
-            "homotopy": self.homotopy.as_dict(),
-        }
-
-    def as_dict(self) -> dict:
-        """JSON-ready facts of both stages (solver statuses), the hard start and the constraints."""
-        return {
-            "warm_start": self.soft.status.as_dict(),
-            "hard_start": self.hard_start(),
-            "csqp": self.plan.status.as_dict(),
-            "constraints": self.hard.as_dict(),
-            "wall_s": self.wall_s,
-        }
-
-
-#: The least wall time [s] the CSQP stage gets when the soft stage used up the budget (one
-#: iteration at 100 knots takes about 0.5-2 s here): it then stops at once, with its status.
-MIN_STAGE_WALL_S = 1.0
-
-
-def plan_two_stage(
-    robot: Robot,
-    partition: Partition,
-    q0,
-    v0,
-    task: OcpTask,
-    hard: HardConstraints,
-    *,
-    warm_velocity_weight: float = WARM_VELOCITY_WEIGHT,
-    options: CsqpOptions | None = None,
-    hard_start: str = "rest",
-) -> TwoStagePlan:
-    """Soft FDDP on ``task`` with its velocity weight raised to at least
-    ``warm_velocity_weight``, then CSQP from that plan on the same costs plus ``hard``
-    (module docstring).  Measured on track-ee-and-regulate (50 knots), keeping the velocity
-    cost in the CSQP stage gave a path 0.957 cm off under the physics and joint 1 at
-    -0.007 deg; CSQP on the task's own velocity weight (1e-2), 0.981 cm, and its KKT stalled.
-
-    ``hard_start`` (one of :data:`~fsjf.motion.ocp_spec.HARD_STARTS`): ``"rest"``
-    (default) starts CSQP from the soft solve from rest, converged or not; ``"homotopy"``
-    runs, where that solve did not converge and the task has passive targets, the homotopy
-    on those targets (:func:`fsjf.motion.ocp_homotopy.passive_homotopy`), and CSQP starts
-    from its plan where that converged (else from the one from rest).  It is not the
-    default because it bought no feasible plan where it was measured (the module docstring
-    of :mod:`fsjf.motion.ocp_homotopy`), and it spends the budget CSQP and the tube search
-    would use.
-
-    The CSQP stage runs even when the soft stage did not converge (its status says so);
-    ``result.plan.status.converged`` is the verdict on the plan.  ``options.max_wall_s`` is
-    the budget of every stage: the homotopy and CSQP get what the earlier ones left (CSQP at
-    least :data:`MIN_STAGE_WALL_S`).
-    """
-    w = float(as_finite_array("warm_velocity_weight", warm_velocity_weight, ()))
-    if not w >= 0.0:
-        raise InvalidArgumentError("warm_velocity_weight", warm_velocity_weight, "a weight >= 0")
-    if not isinstance(hard, HardConstraints):
-        raise InvalidArgumentError("hard", hard, "a HardConstraints")
-    if hard_start not in HARD_STARTS:
-        raise InvalidArgumentError("hard_start", hard_start, f"one of {', '.join(HARD_STARTS)}")
-    budget = None if options is None else options.max_wall_s
-    weights = dataclasses.replace(task.weights, velocity=max(task.weights.velocity, w))
-    warm_task = dataclasses.replace(task, weights=weights)
-    if budget is not None:  # the soft solve from rest gets at most the whole budget
-        own = budget if task.max_wall_s is None else min(budget, task.max_wall_s)
-        warm_task = dataclasses.replace(warm_task, max_wall_s=own)
-    soft = plan_ocp(robot, partition, q0, v0, warm_task)
-    spent = soft.status.wall_s
-    homotopy, from_rest = None, None
-    if hard_start == "homotopy" and not soft.status.converged and task.passive_targets_rad:
-        deadline = None if budget is None else time.perf_counter() + float(budget) - spent
-        homotopy, from_rest = passive_homotopy(robot, partition, q0, v0, warm_task, deadline=deadline), soft
-        spent += homotopy.wall_s
-        if homotopy.converged:
-            soft = homotopy.plan
-    if budget is not None:  # CSQP gets what the earlier solves left
-        options = dataclasses.replace(options, max_wall_s=max(float(budget) - spent, MIN_STAGE_WALL_S))
-    plan = plan_ocp_constrained(robot, partition, q0, v0, warm_task, hard, warm_start=soft, options=options)
-    return TwoStagePlan(soft, plan, hard, homotopy, from_rest)
+    if feasible and not kkt_met:  # the last QP's gains are not the plan's (fsjf.motion.ocp_gains)
+        status = dataclasses.replace(status, gains="fddp")
+        plan = dataclasses.replace(plan, K=riccati_gains(robot, partition, plan), status=status)
+    return plan
 
 
 __all__ = [
     "FEASIBILITY_TOLERANCE",
     "GAP_TOLERANCE",
-    "WARM_VELOCITY_WEIGHT",
+    "MERIT_PENALTY",
     "CsqpOptions",
     "CsqpStatus",
-    "TwoStagePlan",
     "plan_ocp_constrained",
-    "plan_two_stage",
 ]

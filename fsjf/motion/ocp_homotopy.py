@@ -1,6 +1,6 @@
 """A hard start for the soft warm start: a homotopy (continuation) on the passive targets.
 
-Where the soft FDDP stage of :func:`fsjf.motion.ocp_constrained.plan_two_stage`, started
+Where the soft FDDP stage of :func:`fsjf.motion.ocp_two_stage.plan_two_stage`, started
 from rest, does not converge, :func:`passive_homotopy` reaches the same task along a path of
 easier ones.  Each passive target is moved from the joint's start by the fractions
 :data:`HOMOTOPY_FRACTIONS` of its swing: at 0 the passive cost holds the joint where it

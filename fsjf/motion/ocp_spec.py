@@ -18,7 +18,7 @@ from fsjf.errors import InvalidArgumentError
 from fsjf.validation import as_finite_array
 
 INTEGRATORS = ("rk4", "euler")
-#: Where the two-stage solve's CSQP starts (:func:`fsjf.motion.ocp_constrained.plan_two_stage`):
+#: Where the two-stage solve's CSQP starts (:func:`fsjf.motion.ocp_two_stage.plan_two_stage`):
 #: ``"rest"``, the soft FDDP solve from rest (the default); ``"homotopy"``, that, and where it
 #: does not converge on a task with passive targets, the homotopy on those targets
 #: (:mod:`fsjf.motion.ocp_homotopy`).

@@ -52,7 +52,7 @@ from fsjf.scenarios.joint_inputs import (  # noqa: F401  (initial_configuration:
 )
 from fsjf.scenarios.limit_targets import judge_limits
 from fsjf.scenarios.planners.first_order_task import run_first_order
-from fsjf.scenarios.planners.ocp_hard import soft_stage_in_words
+from fsjf.scenarios.planners.ocp_hard import rescue_in_words, soft_stage_in_words
 from fsjf.scenarios.planners.ocp_task import run_ocp
 from fsjf.scenarios.planners.pd_task import run_pd_task
 from fsjf.scenarios.planners.planner_choice import PLANNERS, choose_planner_with_plan
@@ -310,8 +310,8 @@ def run_scenario(
         if o.get("constrained") and o["constrained_feasible"]:
             csqp = o["stages"]["csqp"]
             solve = (
-                f"two stages: {soft_stage_in_words(o['stages'])}, then CSQP "
-                f"with hard constraints ({csqp['iterations']} iterations, {csqp['wall_s']:.2f} s, every "
+                f"two stages: {soft_stage_in_words(o['stages'])}, then CSQP"
+                f"{rescue_in_words(o['stages'].get('rescue') or {})} with hard constraints ({csqp['iterations']} iterations, {csqp['wall_s']:.2f} s, every "
                 f"constraint met), {plan.task.knots} {plan.task.integrator.upper()} knots"
             )
         elif o.get("constrained"):

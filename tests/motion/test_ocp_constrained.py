@@ -5,7 +5,6 @@ plan executed on fsjf's zero-torque physics stays inside the range and meets the
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pinocchio as pin
@@ -20,9 +19,9 @@ from fsjf.motion.ocp_constrained import (
     CsqpOptions,
     CsqpStatus,
     plan_ocp_constrained,
-    plan_two_stage,
 )
 from fsjf.motion.ocp_constraints import HardConstraints
+from fsjf.motion.ocp_two_stage import plan_two_stage
 from fsjf.motion.trajectories import LinePath, QuarticSpeedProfile, Trajectory
 from fsjf.robot.state import make_configuration
 from fsjf.sim.ocp_execution import execute_ocp
@@ -134,71 +133,9 @@ def test_bad_inputs_raise_one_line(solved):
         lambda: CsqpOptions(max_iterations=0),
         lambda: CsqpOptions(termination_tolerance=-1e-3),
         lambda: CsqpOptions(max_wall_s=0.0),
+        lambda: CsqpOptions(merit_penalty=0.0),
     ]
     for case in cases:
         with pytest.raises(InvalidArgumentError) as err:
             case()
         assert "\n" not in str(err.value)
-
-
-@pytest.mark.parametrize(("budget_s", "soft_s", "csqp_gets_s"), [(30.0, 12.0, 18.0), (10.0, 25.0, 1.0)])
-def test_both_stages_share_one_wall_budget(monkeypatch, budget_s, soft_s, csqp_gets_s):
-    """The CSQP stage gets what the soft stage left of ``max_wall_s`` (at least
-    MIN_STAGE_WALL_S), so a run's budget bounds the two-stage solve, not each stage."""
-    from types import SimpleNamespace
-
-    from fsjf.motion import ocp_constrained
-    from fsjf.motion.ocp_constrained import CsqpOptions, plan_two_stage
-
-    given = {}
-
-    def soft(robot, partition, q0, v0, task):
-        given["soft_max_wall_s"] = task.max_wall_s
-        return SimpleNamespace(status=SimpleNamespace(wall_s=soft_s, converged=True))
-
-    monkeypatch.setattr(ocp_constrained, "plan_ocp", soft)
-    monkeypatch.setattr(
-        ocp_constrained, "plan_ocp_constrained", lambda *a, options, **k: given.setdefault("options", options)
-    )
-    task = OcpTask(duration_s=4.0, knots=4, passive_targets_rad={1: 0.0}, max_wall_s=20.0)
-    plan_two_stage(None, None, None, None, task, HardConstraints(), options=CsqpOptions(max_wall_s=budget_s))
-    assert given["options"].max_wall_s == pytest.approx(max(csqp_gets_s, ocp_constrained.MIN_STAGE_WALL_S))
-    assert given["soft_max_wall_s"] == min(budget_s, 20.0)  # the soft solve gets at most the budget
-
-
-def test_the_homotopy_shares_the_wall_budget_with_both_stages(monkeypatch):
-    """Where the soft solve from rest did not converge, the homotopy gets what it left (as a
-    deadline) and CSQP what both left: 30 s - 12 s - 10 s = 8 s."""
-    from types import SimpleNamespace
-
-    from fsjf.motion import ocp_constrained
-    from fsjf.motion.ocp_constrained import CsqpOptions, plan_two_stage
-
-    given = {}
-    monkeypatch.setattr(
-        ocp_constrained,
-        "plan_ocp",
-        lambda *a, **k: SimpleNamespace(status=SimpleNamespace(wall_s=12.0, converged=False)),
-    )
-
-    def homotopy(*args, deadline, **kwargs):
-        given["deadline_left_s"] = deadline - time.perf_counter()
-        return SimpleNamespace(wall_s=10.0, converged=False, plan=None)
-
-    monkeypatch.setattr(ocp_constrained, "passive_homotopy", homotopy)
-    monkeypatch.setattr(
-        ocp_constrained, "plan_ocp_constrained", lambda *a, options, **k: given.setdefault("options", options)
-    )
-    task = OcpTask(duration_s=4.0, knots=4, passive_targets_rad={1: 0.0})
-    plan_two_stage(
-        None,
-        None,
-        None,
-        None,
-        task,
-        HardConstraints(),
-        options=CsqpOptions(max_wall_s=30.0),
-        hard_start="homotopy",
-    )
-    assert 17.0 < given["deadline_left_s"] <= 18.0
-    assert given["options"].max_wall_s == pytest.approx(8.0)

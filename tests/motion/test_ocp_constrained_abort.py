@@ -86,6 +86,11 @@ def test_the_cell_that_aborted_fsjf_now_gives_a_verdict(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["task_met"] is (done.returncode == 0)
     assert "terminate called" not in done.stderr
-    csqp = summary["ocp"]["stages"]["csqp"]
-    if csqp["aborted"]:  # as measured with mim-solvers 0.3.0: the cause is on record
-        assert "SIGABRT" in csqp["aborted"] and not summary["ocp"]["constrained_feasible"]
+    stages = summary["ocp"]["stages"]
+    solves = [
+        stages["csqp"],
+        (stages.get("rescue") or {}).get("filter") or {},
+    ]  # the rescue's and the filter's
+    for csqp in solves:
+        if csqp.get("aborted"):  # as measured with mim-solvers 0.3.0 (the filter's): the cause is on record
+            assert "SIGABRT" in csqp["aborted"] and not summary["ocp"]["constrained_feasible"]

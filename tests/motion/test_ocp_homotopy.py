@@ -15,9 +15,9 @@ from conftest import PAPER_Q_DEG
 from fsjf.coupling.partition import Partition
 from fsjf.errors import FsjfError, InvalidArgumentError
 from fsjf.motion.ocp import OcpTask, plan_ocp
-from fsjf.motion.ocp_constrained import plan_two_stage
 from fsjf.motion.ocp_constraints import HardConstraints
 from fsjf.motion.ocp_homotopy import HOMOTOPY_FRACTIONS, check_fractions, passive_homotopy
+from fsjf.motion.ocp_two_stage import plan_two_stage
 from fsjf.robot.state import make_configuration
 
 TARGET_DEG = -30.0  # joint 1 starts at -50 deg (the paper's q0)
@@ -137,7 +137,7 @@ def test_plan_two_stage_refuses_an_unknown_hard_start(setup):
 def test_plan_two_stage_starts_csqp_from_a_converged_homotopy(setup, monkeypatch):
     """The solve from rest is made to fail (its status says not converged); the homotopy,
     solved for real, converges, and CSQP starts from its plan."""
-    import fsjf.motion.ocp_constrained as constrained
+    import fsjf.motion.ocp_two_stage as two_stage
 
     robot, partition, q0, v0, task = setup
 
@@ -145,7 +145,7 @@ def test_plan_two_stage_starts_csqp_from_a_converged_homotopy(setup, monkeypatch
         plan = plan_ocp(*args, **kwargs)
         return dataclasses.replace(plan, status=dataclasses.replace(plan.status, converged=False))
 
-    monkeypatch.setattr(constrained, "plan_ocp", failing_from_rest)
+    monkeypatch.setattr(two_stage, "plan_ocp", failing_from_rest)
     stages = plan_two_stage(robot, partition, q0, v0, task, HARD, hard_start="homotopy")
     assert stages.homotopy.converged and stages.soft is stages.homotopy.plan
     assert stages.hard_start()["warm_start_from"] == "homotopy"

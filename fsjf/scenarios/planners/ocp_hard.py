@@ -32,7 +32,7 @@ The tolerances are the scenario's ``[targets]`` (with the defaults of
 than the target the physics is judged against.  The ee *orientation* targets of track-ee
 have no constraint: they stay the task's costs, and the physics judges them.
 
-:func:`plan_hard` runs :func:`fsjf.motion.ocp_constrained.plan_two_stage` (a soft FDDP solve
+:func:`plan_hard` runs :func:`fsjf.motion.ocp_two_stage.plan_two_stage` (a soft FDDP solve
 with a velocity cost, then CSQP from it) and picks the plan to execute: the CSQP plan where
 it meets every constraint (:data:`~fsjf.motion.ocp_constrained.FEASIBILITY_TOLERANCE`);
 else the one of the two (CSQP's last iterate, the soft plan) with the smaller largest
@@ -53,15 +53,10 @@ import numpy as np
 
 from fsjf.coupling.partition import Partition
 from fsjf.motion.ocp import OcpPlan, OcpTask
-from fsjf.motion.ocp_constrained import (
-    FEASIBILITY_TOLERANCE,
-    GAP_TOLERANCE,
-    CsqpOptions,
-    TwoStagePlan,
-    plan_two_stage,
-)
+from fsjf.motion.ocp_constrained import FEASIBILITY_TOLERANCE, GAP_TOLERANCE, CsqpOptions
 from fsjf.motion.ocp_constraints import HardConstraints, joint_box, plan_violations
 from fsjf.motion.ocp_homotopy import HomotopyStart
+from fsjf.motion.ocp_two_stage import RESCUE_ITERATIONS, TwoStagePlan, plan_two_stage
 from fsjf.robot.model import Robot
 from fsjf.scenarios.limit_targets import scenario_limits
 from fsjf.scenarios.planners.tube_search import TubeSearch, search_tube
@@ -220,6 +215,7 @@ class HardPlan:
                 "soft": {**soft.as_dict(), "violations": self.soft_violations},
                 "hard_start": self.stages.hard_start(),
                 "csqp": csqp.as_dict(),
+                "rescue": self.stages.rescue(),
                 "wall_s": self.stages.wall_s,
             },
             "constraints": self.stages.hard.as_dict(),
@@ -243,16 +239,38 @@ def _failure(stages: TwoStagePlan, options: CsqpOptions) -> str:
         )
     elif not soft.converged:
         parts.append(f"the soft FDDP warm start did not converge ({soft.message})")
+    cap = options.max_iterations
+    if stages.filter_plan is not None:
+        parts.append(rescue_in_words(stages.rescue()).strip())
+        cap = max(cap, RESCUE_ITERATIONS) if stages.plan is not stages.filter_plan else cap
     if csqp.qp_iterations >= options.max_qp_iterations:
         parts.append(f"the last QP stopped at its cap of {options.max_qp_iterations} ADMM iterations")
-    if csqp.iterations >= options.max_iterations and not csqp.converged:
-        parts.append(f"CSQP used all {options.max_iterations} SQP iterations")
+    if csqp.iterations >= cap and not csqp.converged:
+        parts.append(f"CSQP used all {cap} SQP iterations")
     broken = {k: v for k, v in csqp.violations.items() if k != "ee_path_norm_m" and v > 0.0}
     never = [f"{k} by {v:.3g}" for k, v in broken.items() if v > FEASIBILITY_TOLERANCE]
     if never:
         parts.append("constraints never met: " + ", ".join(never) + " (SI units)")
     parts.append(csqp.message)
     return "; ".join(parts)
+
+
+def rescue_in_words(rescue: dict) -> str:
+    """The merit rescue of ``summary["ocp"]["stages"]["rescue"]`` in words, with a leading
+    space (``""`` where it did not run)."""
+    if not rescue.get("ran"):
+        return ""
+    first = rescue["filter"]
+    kept = "the rescue's plan was kept" if rescue["chosen"] == "merit" else "the filter's plan was kept"
+    how = (
+        f"aborted: {first['aborted']}"
+        if first.get("aborted")
+        else f"{first['iterations']} iterations, {first['wall_s']:.2f} s, gap norm {first['gap_norm']:.2e}"
+    )
+    return (
+        f" after the filter line search ended infeasible ({how}), the merit line search from the "
+        f"same soft plan ({kept})"
+    )
 
 
 def soft_stage_in_words(stages: dict) -> str:
@@ -302,7 +320,7 @@ def plan_hard(
     wall-time budget, shared by both stages and the tube search
     (:func:`~fsjf.scenarios.planners.tube_search.search_tube`, run where the CSQP plan is
     infeasible on a task with a path).  ``hard_start``: where CSQP starts
-    (:func:`~fsjf.motion.ocp_constrained.plan_two_stage`)."""
+    (:func:`~fsjf.motion.ocp_two_stage.plan_two_stage`)."""
     hard = scenario_hard_constraints(robot, scenario, task)
     task = dataclasses.replace(
         task,
@@ -352,5 +370,6 @@ __all__ = [
     "soft_stage_in_words",
     "rate_bound",
     "relative_violation",
+    "rescue_in_words",
     "scenario_hard_constraints",
 ]

@@ -64,7 +64,8 @@ import numpy as np
 
 from fsjf.coupling.partition import Partition
 from fsjf.motion.ocp import OcpPlan, OcpTask, OcpWeights, plan_ocp
-from fsjf.motion.ocp_constrained import MIN_STAGE_WALL_S, CsqpOptions
+from fsjf.motion.ocp_constrained import CsqpOptions
+from fsjf.motion.ocp_two_stage import MIN_STAGE_WALL_S
 from fsjf.motion.reachability import check_ee_reachability
 from fsjf.robot.model import Robot
 from fsjf.scenarios.joint_inputs import passive_targets_si

@@ -38,8 +38,9 @@ import numpy as np
 
 from fsjf.coupling.partition import Partition
 from fsjf.motion.ocp import OcpPlan, OcpTask, time_left_s
-from fsjf.motion.ocp_constrained import MIN_STAGE_WALL_S, CsqpOptions, plan_ocp_constrained
+from fsjf.motion.ocp_constrained import CsqpOptions, plan_ocp_constrained
 from fsjf.motion.ocp_constraints import HardConstraints
+from fsjf.motion.ocp_two_stage import MIN_STAGE_WALL_S
 from fsjf.robot.model import Robot
 
 #: The tube widths tried, as multiples of the task's path tolerance, smallest first.
@@ -111,7 +112,7 @@ def search_tube(
 
     ``q0`` (nq,): the start (at rest).  ``deadline``: a ``time.perf_counter()`` value after
     which no rung starts; each rung's CSQP gets what is left (at least
-    :data:`~fsjf.motion.ocp_constrained.MIN_STAGE_WALL_S`).  ``hard`` must have a path
+    :data:`~fsjf.motion.ocp_two_stage.MIN_STAGE_WALL_S`).  ``hard`` must have a path
     tolerance (a task with a path)."""
     tolerance = float(hard.ee_path_tolerance_m)
     search = TubeSearch(tolerance)

@@ -247,7 +247,8 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
         steps = homotopy.get("steps") or []
         start = homotopy.get("stopped") or ((steps[-1].get("message") or "") if steps else "")
         rest = ((hard_start.get("from_rest") or stages.get("soft")) or {}).get("message") or ""
-        cut = [m for m in (rest, start, csqp, tube, last) if BUDGET_WORDS in m]
+        first = ((stages.get("rescue") or {}).get("filter") or {}).get("message") or ""
+        cut = [m for m in (rest, start, first, csqp, tube, last) if BUDGET_WORDS in m]
         if cut:
             if "budget" not in kinds:
                 kinds.append("budget")

@@ -1,0 +1,86 @@
+"""CSQP's line searches on one cell: the filter (fsjf's first CSQP solve), the merit search
+with mim-solvers' default penalty (10), and the merit rescue
+(:data:`~fsjf.motion.ocp_constrained.MERIT_PENALTY`), each from the same soft FDDP plan.
+
+``python scripts/bench_csqp_line_search.py [--scenario NAME] [--passive J] [--target-deg DEG]
+[--knots K] [--iterations N]``
+
+Default: track-ee-and-regulate with joint 2 passive, its target 0 deg, 50 knots, with the
+constraints and the task of ``fsjf run NAME --planner ocp``
+(:func:`fsjf.scenarios.planners.ocp_hard.scenario_hard_constraints`).  For each search it
+prints whether the plan is feasible, the SQP iterations, KKT, the gap and constraint norms,
+the largest constraint violation and the wall time.  ``--iterations`` caps every search
+(default :data:`~fsjf.motion.ocp_two_stage.RESCUE_ITERATIONS`).
+
+Single core (BLAS pinned to one thread); one run each: a solve from a fixed start is
+deterministic, and the wall times are the machine's.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import dataclasses  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from fsjf.coupling.partition import Partition  # noqa: E402
+from fsjf.motion.ocp import plan_ocp  # noqa: E402
+from fsjf.motion.ocp_constrained import MERIT_PENALTY, CsqpOptions, plan_ocp_constrained  # noqa: E402
+from fsjf.motion.ocp_two_stage import RESCUE_ITERATIONS, WARM_VELOCITY_WEIGHT  # noqa: E402
+from fsjf.scenarios.joint_inputs import initial_configuration, with_overrides  # noqa: E402
+from fsjf.scenarios.planners.ocp_hard import scenario_hard_constraints  # noqa: E402
+from fsjf.scenarios.planners.ocp_task import ocp_task_from_scenario  # noqa: E402
+from fsjf.scenarios.runner import scenario_robot  # noqa: E402
+from fsjf.scenarios.spec import load_scenario  # noqa: E402
+
+#: (label, line-search options) compared, each from the same soft plan.
+SEARCHES = (
+    ("filter", {"filter_line_search": True}),
+    ("merit, penalty 10", {"filter_line_search": False, "merit_penalty": 10.0}),
+    (f"merit, penalty {MERIT_PENALTY:g}", {"filter_line_search": False, "merit_penalty": MERIT_PENALTY}),
+)
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--scenario", default="track-ee-and-regulate")
+    parser.add_argument("--passive", type=int, default=2)
+    parser.add_argument("--target-deg", type=float, default=0.0)
+    parser.add_argument("--knots", type=int, default=50)
+    parser.add_argument("--iterations", type=int, default=RESCUE_ITERATIONS)
+    args = parser.parse_args(argv)
+    if args.knots < 1 or args.iterations < 1:
+        parser.error(
+            f"--knots {args.knots}, --iterations {args.iterations}: each must be a whole number >= 1"
+        )
+    base = load_scenario(args.scenario)
+    robot = scenario_robot(base)
+    scenario = with_overrides(base, robot, passive=(args.passive,), targets_deg=[args.target_deg])
+    partition = Partition.for_robot(robot, scenario.passive)
+    q0, v0 = initial_configuration(robot, scenario), np.zeros(robot.nv)
+    task = ocp_task_from_scenario(robot, scenario, q0, {"knots": args.knots})
+    hard = scenario_hard_constraints(robot, scenario, task)
+    weights = dataclasses.replace(task.weights, velocity=max(task.weights.velocity, WARM_VELOCITY_WEIGHT))
+    task = dataclasses.replace(task, velocity_bound_rad_s=hard.velocity_bound_rad_s, weights=weights)
+    print(f"{args.scenario}, joint {args.passive} passive -> {args.target_deg:g} deg, {task.knots} knots")
+    soft = plan_ocp(robot, partition, q0, v0, task)
+    print(f"soft: {soft.status.message} ({soft.status.wall_s:.1f} s)")
+    for label, settings in SEARCHES:
+        options = CsqpOptions(max_iterations=args.iterations, **settings)
+        plan = plan_ocp_constrained(robot, partition, q0, v0, task, hard, warm_start=soft, options=options)
+        st = plan.status
+        worst = max((v, k) for k, v in st.violations.items() if k != "ee_path_norm_m")
+        print(
+            f"  {label}: feasible {st.feasible}, {st.iterations} SQP iterations, KKT {st.kkt:.2e}, "
+            f"gap norm {st.gap_norm:.1e}, constraint norm {st.constraint_norm:.1e}, "
+            f"largest violation {worst[0]:.2g} ({worst[1]}), {st.wall_s:.1f} s"
+        )
+
+
+if __name__ == "__main__":
+    main()
