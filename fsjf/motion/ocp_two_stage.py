@@ -17,8 +17,9 @@ the merit rescue.
 Why the rescue (``python scripts/bench_csqp_line_search.py``, numbers in
 ``docs/planners.md``): on the cells it rescues, the filter accepts every full step while
 each QP stops at its ADMM cap, and the gaps open; the merit search with a large penalty
-closes them.  It is not the first solve: the filter is faster where it works, and on one
-cell (regulate-fixed-attitude, joint 4) only the filter reached a feasible plan.
+closes them.  It is not the first solve: the filter is faster where it works (on the
+paper's 5.1.3, joint 1 passive, 17 iterations against the merit search's 21-22), and the
+cells it solves keep the solve they had.
 
 State ``x = [q (nq), v (nv)]``; torques [N m]; times [s]; angles [rad].
 """

@@ -167,3 +167,63 @@ def test_no_rescue_when_it_is_off_or_the_budget_is_spent(monkeypatch, budget_s, 
     assert stages.rescue()["ran"] == (calls == 2)
     if calls == 2:
         assert given["calls"][1]["options"].max_wall_s is None
+
+
+@pytest.mark.slow
+def test_the_rescue_meets_every_constraint_where_the_filter_does_not():
+    """track-ee-and-regulate with joint 2 passive (-170 -> 0 deg), 50 knots, solved for real:
+    the filter's CSQP plan is infeasible, the rescue's meets every constraint, checked here
+    by forward kinematics and by stepping each knot's RK4 model (its gaps), and runs with
+    an FDDP pass's gains (it stops short of its KKT test)."""
+    import dataclasses
+    import math
+
+    import numpy as np
+
+    from fsjf.coupling.partition import Partition
+    from fsjf.motion.ocp_costs import build_problem
+    from fsjf.motion.ocp_gains import riccati_gains
+    from fsjf.motion.ocp_two_stage import WARM_VELOCITY_WEIGHT, plan_two_stage
+    from fsjf.scenarios.joint_inputs import initial_configuration, with_overrides
+    from fsjf.scenarios.planners.ocp_hard import scenario_hard_constraints
+    from fsjf.scenarios.planners.ocp_task import ocp_task_from_scenario
+    from fsjf.scenarios.runner import scenario_robot
+    from fsjf.scenarios.spec import load_scenario
+    from fsjf.sim.replay import ee_positions
+
+    base = load_scenario("track-ee-and-regulate")
+    robot = scenario_robot(base)
+    scenario = with_overrides(base, robot, passive=(2,), targets_deg=[0.0])
+    partition = Partition.for_robot(robot, (2,))
+    q0 = initial_configuration(robot, scenario)
+    task = ocp_task_from_scenario(robot, scenario, q0, {"knots": 50})
+    hard = scenario_hard_constraints(robot, scenario, task)
+    task = dataclasses.replace(task, velocity_bound_rad_s=hard.velocity_bound_rad_s)
+    stages = plan_two_stage(robot, partition, q0, np.zeros(robot.nv), task, hard)
+    assert stages.filter_plan is not None and not stages.filter_plan.status.feasible
+    plan = stages.plan
+    assert plan is stages.rescue_plan and plan.status.feasible, plan.status.message
+    # every joint 0.1 deg inside [-180, 180] deg, rates within the bound, at every knot
+    joints = np.degrees(plan.q[:, [robot.q_index(j) for j in robot.joint_numbers]])
+    assert np.abs(joints).max() <= 180.0 - 0.1 + 1e-3
+    rates = plan.v[:, [robot.v_index(j) for j in robot.joint_numbers]]
+    assert np.abs(rates).max() <= hard.velocity_bound_rad_s + 1e-5
+    # the ee inside its box about the reference at every knot, and joint 2 at its target
+    ee = ee_positions(robot, plan.q)
+    path_box, final_box = (
+        hard.ee_box_fraction * tol for tol in (hard.ee_path_tolerance_m, hard.ee_final_tolerance_m)
+    )
+    assert np.abs(ee[:-1] - task.ee_references()).max() <= path_box + 1e-5
+    assert np.abs(ee[-1] - task.ee_target_m).max() <= final_box + 1e-5
+    assert abs(math.degrees(plan.q[-1, robot.q_index(2)])) <= 0.05 + 1e-3
+    # the gaps: each knot's RK4 model, stepped from the plan's state, lands on the next one
+    weights = dataclasses.replace(task.weights, velocity=max(task.weights.velocity, WARM_VELOCITY_WEIGHT))
+    problem, state = build_problem(robot, partition, plan.xs[0], plan.task, plan.tau_lb, plan.tau_ub)
+    worst = 0.0
+    for k, (model, data) in enumerate(zip(problem.runningModels, problem.runningDatas, strict=True)):
+        model.calc(data, plan.xs[k], plan.us[k])
+        worst = max(worst, float(np.abs(state.diff(plan.xs[k + 1], data.xnext)).max()))
+    assert worst <= 1e-6
+    assert plan.task.weights == weights  # the rescue ran on the warm task's costs
+    assert plan.status.gains == "fddp"
+    np.testing.assert_allclose(plan.K, riccati_gains(robot, partition, plan), rtol=0, atol=1e-9)
