@@ -24,19 +24,12 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
-import dataclasses  # noqa: E402
 
-import numpy as np  # noqa: E402
+from bench_cells import constrained_cell  # noqa: E402
 
-from fsjf.coupling.partition import Partition  # noqa: E402
 from fsjf.motion.ocp import plan_ocp  # noqa: E402
 from fsjf.motion.ocp_constrained import MERIT_PENALTY, CsqpOptions, plan_ocp_constrained  # noqa: E402
-from fsjf.motion.ocp_two_stage import RESCUE_ITERATIONS, WARM_VELOCITY_WEIGHT  # noqa: E402
-from fsjf.scenarios.joint_inputs import initial_configuration, with_overrides  # noqa: E402
-from fsjf.scenarios.planners.ocp_hard import scenario_hard_constraints  # noqa: E402
-from fsjf.scenarios.planners.ocp_task import ocp_task_from_scenario  # noqa: E402
-from fsjf.scenarios.runner import scenario_robot  # noqa: E402
-from fsjf.scenarios.spec import load_scenario  # noqa: E402
+from fsjf.motion.ocp_two_stage import RESCUE_ITERATIONS  # noqa: E402
 
 #: (label, line-search options) compared, each from the same soft plan.
 SEARCHES = (
@@ -58,15 +51,8 @@ def main(argv=None) -> None:
         parser.error(
             f"--knots {args.knots}, --iterations {args.iterations}: each must be a whole number >= 1"
         )
-    base = load_scenario(args.scenario)
-    robot = scenario_robot(base)
-    scenario = with_overrides(base, robot, passive=(args.passive,), targets_deg=[args.target_deg])
-    partition = Partition.for_robot(robot, scenario.passive)
-    q0, v0 = initial_configuration(robot, scenario), np.zeros(robot.nv)
-    task = ocp_task_from_scenario(robot, scenario, q0, {"knots": args.knots})
-    hard = scenario_hard_constraints(robot, scenario, task)
-    weights = dataclasses.replace(task.weights, velocity=max(task.weights.velocity, WARM_VELOCITY_WEIGHT))
-    task = dataclasses.replace(task, velocity_bound_rad_s=hard.velocity_bound_rad_s, weights=weights)
+    cell = constrained_cell(args.scenario, args.passive, args.target_deg, args.knots)
+    robot, partition, q0, v0, task, hard = cell.robot, cell.partition, cell.q0, cell.v0, cell.task, cell.hard
     print(f"{args.scenario}, joint {args.passive} passive -> {args.target_deg:g} deg, {task.knots} knots")
     soft = plan_ocp(robot, partition, q0, v0, task)
     print(f"soft: {soft.status.message} ({soft.status.wall_s:.1f} s)")

@@ -40,18 +40,12 @@ import dataclasses  # noqa: E402
 import math  # noqa: E402
 import time  # noqa: E402
 
-import numpy as np  # noqa: E402
+from bench_cells import constrained_cell  # noqa: E402
 
-from fsjf.coupling.partition import Partition  # noqa: E402
 from fsjf.motion.ocp import plan_ocp  # noqa: E402
 from fsjf.motion.ocp_constrained import plan_ocp_constrained  # noqa: E402
 from fsjf.motion.ocp_constraints import plan_violations  # noqa: E402
-from fsjf.motion.ocp_two_stage import WARM_VELOCITY_WEIGHT, plan_two_stage  # noqa: E402
-from fsjf.scenarios.joint_inputs import initial_configuration, with_overrides  # noqa: E402
-from fsjf.scenarios.planners.ocp_hard import scenario_hard_constraints  # noqa: E402
-from fsjf.scenarios.planners.ocp_task import ocp_task_from_scenario  # noqa: E402
-from fsjf.scenarios.runner import scenario_robot  # noqa: E402
-from fsjf.scenarios.spec import load_scenario  # noqa: E402
+from fsjf.motion.ocp_two_stage import plan_two_stage  # noqa: E402
 
 
 def _line(label: str, plan) -> bool:
@@ -76,15 +70,8 @@ def main() -> None:
     if not only <= {"1", "2", "3", "4"}:
         parser.error(f"--only {args.only!r}: expected some of 1,2,3,4 (comma-separated)")
     only = {int(x) for x in only}
-    base = load_scenario(args.scenario)
-    robot = scenario_robot(base)
-    scenario = with_overrides(base, robot, passive=(args.passive,), targets_deg=[args.target_deg])
-    partition = Partition.for_robot(robot, scenario.passive)
-    q0, v0 = initial_configuration(robot, scenario), np.zeros(robot.nv)
-    task = ocp_task_from_scenario(robot, scenario, q0, {"knots": args.knots})
-    hard = scenario_hard_constraints(robot, scenario, task)
-    weights = dataclasses.replace(task.weights, velocity=max(task.weights.velocity, WARM_VELOCITY_WEIGHT))
-    task = dataclasses.replace(task, velocity_bound_rad_s=hard.velocity_bound_rad_s, weights=weights)
+    cell = constrained_cell(args.scenario, args.passive, args.target_deg, args.knots)
+    robot, partition, q0, v0, task, hard = cell.robot, cell.partition, cell.q0, cell.v0, cell.task, cell.hard
     joint = args.passive
     print(f"{args.scenario}, joint {joint} passive -> {args.target_deg:g} deg, {task.knots} knots")
 
