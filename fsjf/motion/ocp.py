@@ -44,7 +44,8 @@ CHUNK_WALL_S = 0.5
 
 @dataclass(frozen=True)
 class OcpStatus:
-    """The solver's outcome.  ``converged`` is Crocoddyl's own test (``stop < th_stop``)."""
+    """The solver's outcome.  ``converged`` is Crocoddyl's own test (``stop < th_stop``);
+    ``stopped_by_budget``: the wall-time budget stopped the solve (its message says so too)."""
 
     converged: bool
     iterations: int
@@ -53,6 +54,7 @@ class OcpStatus:
     wall_s: float
     message: str
     solver: str
+    stopped_by_budget: bool = False
 
     def as_dict(self) -> dict:
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
@@ -182,7 +184,9 @@ def _solve(problem, task: OcpTask, bounded: bool, xs0, us0):
         message = f"{name} stopped by the wall-time budget {budget:g} s after {done} iterations (stop {solver.stop:.2e})"
     else:
         message = f"{name} did not converge in {done} iterations (stop {solver.stop:.2e} >= {task.th_stop:g})"
-    status = OcpStatus(converged, done, float(solver.cost), float(solver.stop), wall, message, name)
+    status = OcpStatus(
+        converged, done, float(solver.cost), float(solver.stop), wall, message, name, out_of_time
+    )
     return solver, status
 
 
@@ -247,6 +251,7 @@ def plan_ocp(
         status = OcpStatus(
             status.converged, first.iterations + status.iterations, status.cost, status.stop,
             first.wall_s + status.wall_s, f"effort limits exceeded by FDDP; {status.message}", status.solver,
+            status.stopped_by_budget,
         )  # fmt: skip
         bounded = True
     return OcpPlan(

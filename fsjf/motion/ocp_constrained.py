@@ -231,6 +231,8 @@ def plan_ocp_constrained(
     worst_name = max((k for k in violations if k != "ee_path_norm_m"), key=violations.get)
     worst = violations[worst_name]
     feasible = worst <= FEASIBILITY_TOLERANCE and gnorm <= GAP_TOLERANCE
+    # the solver's flag can be set at the last iteration too: a stop by the budget is one before the cap
+    budget_stop = not aborted and not kkt_met and timed_out and iters < options.max_iterations
     facts = f"KKT {kkt:.2e}, constraint norm {cnorm:.2e}, gap norm {gnorm:.2e}, {qp} QP iterations"
     if aborted:
         message = f"CSQP aborted the process it ran in ({aborted}); the plan is its warm start"
@@ -240,7 +242,7 @@ def plan_ocp_constrained(
         message = f"CSQP met its KKT test in {iters} iterations but the plan breaks {worst_name} by {worst:.3g} ({facts})"
     elif kkt_met:
         message = f"CSQP met its KKT test in {iters} iterations but its dynamics gaps are open ({facts})"
-    elif timed_out and iters < options.max_iterations:  # the flag can be set at the last iteration too
+    elif budget_stop:
         message = f"CSQP stopped by the wall-time budget {options.max_wall_s:g} s after {iters} iterations ({facts})"
     else:
         message = f"CSQP did not converge in {iters} iterations ({facts}; tolerance {options.termination_tolerance:g})"
@@ -248,6 +250,7 @@ def plan_ocp_constrained(
         converged=kkt_met and feasible, iterations=iters, cost=cost, stop=kkt, wall_s=wall, message=message,
         solver="CSQP", kkt=kkt, constraint_norm=cnorm, gap_norm=gnorm, qp_iterations=qp, feasible=feasible,
         violations=violations, aborted=aborted,
+        stopped_by_budget=budget_stop,
     )  # fmt: skip
     plan = OcpPlan(
         t=task.times, xs=xs, us=us, K=gains, status=status, task=task, tau_lb=tau_lb, tau_ub=tau_ub,

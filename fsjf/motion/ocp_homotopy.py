@@ -165,6 +165,7 @@ def passive_homotopy(
             "passive_targets_rad": {str(j): float(t) for j, t in targets.items()},
             "converged": bool(status.converged), "iterations": int(status.iterations),
             "stop": float(status.stop), "wall_s": float(status.wall_s), "message": status.message,
+            "stopped_by_budget": bool(status.stopped_by_budget),
         })  # fmt: skip
         out.plan, out.complete = plan, fraction == 1.0
         warm = (plan.xs, plan.us)

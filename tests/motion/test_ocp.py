@@ -149,3 +149,15 @@ def test_time_left_s_is_none_without_a_deadline_zero_below_the_least_and_else_wh
     assert time_left_s(time.perf_counter() - 5.0, 1.0) == 0.0  # past the deadline
     left = time_left_s(time.perf_counter() + 100.0, 1.0)
     assert 99.0 < left <= 100.0
+
+
+def test_a_solve_stopped_by_its_budget_says_so_in_its_flag(case):
+    """The status's own flag, not only its words: set where the wall-time budget stopped
+    FDDP, unset where it stopped at its iteration cap."""
+    robot, partition, q0, v0 = case
+    cut = plan_ocp(robot, partition, q0, v0, _task(max_wall_s=1e-6))
+    assert cut.status.stopped_by_budget and not cut.status.converged
+    assert "stopped by the wall-time budget" in cut.status.message
+    assert cut.status.as_dict()["stopped_by_budget"] is True
+    capped = plan_ocp(robot, partition, q0, v0, _task(max_iterations=1))
+    assert not capped.status.stopped_by_budget and not capped.status.converged

@@ -118,6 +118,12 @@ def test_an_unconverged_solve_says_so(solved):
         options=CsqpOptions(max_iterations=1),
     )  # fmt: skip
     assert plan.status.converged is False and "did not converge" in plan.status.message
+    assert not plan.status.stopped_by_budget  # the iteration cap stopped it
+    cut = plan_ocp_constrained(
+        robot, partition, q0, np.zeros(robot.nv), task, HARD, warm_start=result.soft,
+        options=CsqpOptions(max_wall_s=1e-6),
+    )  # fmt: skip
+    assert cut.status.stopped_by_budget and "stopped by the wall-time budget" in cut.status.message
 
 
 def test_bad_inputs_raise_one_line(solved):

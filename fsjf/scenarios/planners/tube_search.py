@@ -132,7 +132,7 @@ def search_tube(
         search.attempts.append({
             "factor": factor, "tube_m": factor * tolerance, "feasible": bool(status.feasible),
             "iterations": int(status.iterations), "kkt": float(status.kkt), "wall_s": float(status.wall_s),
-            "message": status.message,
+            "message": status.message, "stopped_by_budget": bool(status.stopped_by_budget),
         })  # fmt: skip
         if status.feasible:
             search.plan, search.hard = plan, widened

@@ -68,9 +68,6 @@ REASONS = {
     "no_plan": "the planner has no plan for this failure",
     "missed": "missed target(s)",
 }
-#: What a solver's message says when its wall-time budget stopped it (fsjf.motion.ocp, CSQP,
-#: the tube search).
-BUDGET_WORDS = "wall-time budget"
 #: Task rows of each eq 42 row group (``passive``: one per passive joint).
 ROW_SIZES = {"base_linear": 3, "base_angular": 3, "ee_linear": 3, "ee_angular": 3}
 DEFAULT_CELL_WALL_S = 60.0  #: wall-time budget of one cell [s] (``fsjf atlas --max-wall-s``)
@@ -228,7 +225,7 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
         )
     if ocp is not None and not ocp.get("converged", True):
         kinds.append("convergence")
-        if BUDGET_WORDS in (ocp.get("message") or ""):  # FDDP stopped by its budget
+        if ocp.get("stopped_by_budget"):  # FDDP stopped by its budget (its status's own flag)
             kinds.append("budget")
         reasons.append(
             f"{REASONS['convergence']}: OCP not converged ({ocp.get('message')}, {ocp.get('iterations')} iterations)"
@@ -237,18 +234,7 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
         # the constrained solve found no plan: where its budget cut CSQP or the tube search
         # (its stop before a rung, or its last rung's own solve), the cell's verdict depends on
         # the machine's load, as where the budget cut the FDDP solve
-        stages = ocp.get("stages") or {}
-        csqp = (stages.get("csqp") or {}).get("message") or ""
-        tube = ocp.get("tube_search_stopped") or ""
-        rungs = ocp.get("tube_search") or []
-        last = (rungs[-1].get("message") or "") if rungs and not tube else ""
-        hard_start = stages.get("hard_start") or {}
-        homotopy = hard_start.get("homotopy") or {}
-        steps = homotopy.get("steps") or []
-        start = homotopy.get("stopped") or ((steps[-1].get("message") or "") if steps else "")
-        rest = ((hard_start.get("from_rest") or stages.get("soft")) or {}).get("message") or ""
-        first = ((stages.get("rescue") or {}).get("filter") or {}).get("message") or ""
-        cut = [m for m in (rest, start, first, csqp, tube, last) if BUDGET_WORDS in m]
+        cut = constrained_budget_stops(ocp)
         if cut:
             if "budget" not in kinds:
                 kinds.append("budget")
@@ -263,6 +249,28 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
         shown = ", ".join(_shown(e) for e in missed)
         reasons.append(f"missed {shown}")
     return "missed", kinds, reasons
+
+
+def constrained_budget_stops(ocp: dict) -> list[str]:
+    """The messages of the constrained solve's stages that its wall-time budget stopped, by
+    their own records (``summary["ocp"]``): a solve whose status has ``stopped_by_budget``
+    (the soft solve from rest, the homotopy's last step, the filter's CSQP, the kept CSQP,
+    the tube search's last rung), a homotopy or tube search that stopped before a step (their
+    ``stopped``, set only by the budget)."""
+    stages = ocp.get("stages") or {}
+    hard_start = stages.get("hard_start") or {}
+    homotopy = hard_start.get("homotopy") or {}
+    steps = homotopy.get("steps") or []
+    rungs = ocp.get("tube_search") or []
+    solves = [
+        (hard_start.get("from_rest") or stages.get("soft")) or {},
+        steps[-1] if steps else {},
+        (stages.get("rescue") or {}).get("filter") or {},
+        stages.get("csqp") or {},
+        rungs[-1] if rungs and not ocp.get("tube_search_stopped") else {},
+    ]
+    cut = [s["message"] for s in solves if s.get("stopped_by_budget")]
+    return cut + [m for m in (homotopy.get("stopped"), ocp.get("tube_search_stopped")) if m]
 
 
 def run_cell(cell: AtlasCell) -> dict:

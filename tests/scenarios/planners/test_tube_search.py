@@ -27,7 +27,14 @@ def _stand_in(needed_m: float, calls: list):
     def solve(robot, partition, q0, v0, task, hard, *, warm_start, options):
         calls.append(hard.ee_path_tolerance_m)
         ok = hard.ee_path_tolerance_m >= needed_m
-        status = SimpleNamespace(feasible=ok, iterations=3, kkt=1e-4 if ok else 1.0, wall_s=0.01, message="m")
+        status = SimpleNamespace(
+            feasible=ok,
+            iterations=3,
+            kkt=1e-4 if ok else 1.0,
+            wall_s=0.01,
+            message="m",
+            stopped_by_budget=False,
+        )
         return SimpleNamespace(status=status, task=task)
 
     return solve

@@ -223,7 +223,8 @@ def test_classify_names_each_reason():
     # a constrained solve that its budget cut: CSQP's own stop and the tube search's
     cut = {
         "converged": True, "constrained": True, "constrained_feasible": False,
-        "stages": {"csqp": {"message": "CSQP stopped by the wall-time budget 28 s after 41 iterations"}},
+        "stages": {"csqp": {"message": "CSQP stopped by the wall-time budget 28 s after 41 iterations",
+                            "stopped_by_budget": True}},
         "tube_search_stopped": "the wall-time budget ran out before the 2 x tube",
     }  # fmt: skip
     _, kinds, reasons = classify(_summary(task=[missed], ocp=cut))
@@ -237,7 +238,8 @@ def test_classify_names_each_reason():
     # the last rung's own solve cut (the search then reports no stop of its own)
     last = {**spent, "tube_search_stopped": None, "tube_search": [
         {"factor": 2.0, "message": "CSQP did not converge in 50 iterations"},
-        {"factor": 10.0, "message": "CSQP stopped by the wall-time budget 4 s after 9 iterations"},
+        {"factor": 10.0, "message": "CSQP stopped by the wall-time budget 4 s after 9 iterations",
+         "stopped_by_budget": True},
     ]}  # fmt: skip
     _, kinds, reasons = classify(_summary(task=[missed], ocp=last))
     assert kinds == ["budget", "missed"] and "after 9 iterations" in reasons[0]
@@ -253,25 +255,52 @@ def test_classify_names_each_reason():
     assert kinds == ["budget", "missed"] and "before the step at 0.25 of the swing" in reasons[0]
     step_cut = {
         **homotopy,
-        "steps": [{"message": "FDDP stopped by the wall-time budget 9 s after 80 iterations"}],
+        "steps": [
+            {
+                "message": "FDDP stopped by the wall-time budget 9 s after 80 iterations",
+                "stopped_by_budget": True,
+            }
+        ],
     }
     started["stages"]["hard_start"]["homotopy"] = step_cut
     assert classify(_summary(task=[missed], ocp=started))[1] == ["budget", "missed"]
     started["stages"]["hard_start"]["homotopy"] = homotopy  # it ran to the end: not a budget reason
     assert classify(_summary(task=[missed], ocp=started))[1] == ["missed"]
     # the soft solve from rest cut by its budget (reported in the hard start, or as the soft stage)
-    rest_cut = {"message": "FDDP stopped by the wall-time budget 36 s after 250 iterations"}
+    rest_cut = {
+        "message": "FDDP stopped by the wall-time budget 36 s after 250 iterations",
+        "stopped_by_budget": True,
+    }
     started["stages"]["hard_start"]["from_rest"] = rest_cut
     assert classify(_summary(task=[missed], ocp=started))[1] == ["budget", "missed"]
     soft_cut = {**spent, "tube_search_stopped": None, "stages": {**spent["stages"], "soft": rest_cut}}
     assert classify(_summary(task=[missed], ocp=soft_cut))[1] == ["budget", "missed"]
     # an FDDP solve cut by its budget is a budget reason too, beside the convergence one
-    fddp = {"converged": False, "message": "FDDP stopped by the wall-time budget 24 s after 111 iterations"}
+    fddp = {
+        "converged": False,
+        "message": "FDDP stopped by the wall-time budget 24 s after 111 iterations",
+        "stopped_by_budget": True,
+    }
     assert classify(_summary(task=[missed], ocp={**fddp, "iterations": 111}))[1] == [
         "convergence",
         "budget",
         "missed",
     ]
+    # the statuses' own flags decide, never the words of a message
+    assert classify(_summary(task=[missed], ocp={**fddp, "iterations": 111, "stopped_by_budget": False}))[
+        1
+    ] == [
+        "convergence",
+        "missed",
+    ]
+    worded = {**spent, "tube_search_stopped": None, "stages": {"csqp": {"message": "wall-time budget"}}}
+    assert classify(_summary(task=[missed], ocp=worded))[1] == ["missed"]
+    # the filter's CSQP, where the merit rescue ran after it, cut by the budget
+    rescued = {
+        **worded,
+        "stages": {"csqp": {"message": "merit"}, "rescue": {"ran": True, "filter": rest_cut}},
+    }
+    assert classify(_summary(task=[missed], ocp=rescued))[1] == ["budget", "missed"]
 
 
 def test_worst_target_ranks_limits_by_their_use_like_every_ratio():
