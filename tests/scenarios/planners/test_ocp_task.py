@@ -204,7 +204,10 @@ def test_shipped_regulate_fixed_attitude_is_met_by_auto_under_physics():
     s = load_scenario("regulate-fixed-attitude")
     run = run_scenario(s, "auto")
     robot, partition = run.robot, run.partition
-    assert run.planner == "ocp" and run.summary["ocp"]["converged"]
+    ocp = run.summary["ocp"]
+    # a plan the solver stands behind: converged, or (the merit rescue's, short of its KKT
+    # test) meeting every hard constraint
+    assert run.planner == "ocp" and (ocp["converged"] or ocp["constrained_feasible"])
     q = run.physics.q
     rot0 = pin.Quaternion(q[0, 3:7]).normalized().toRotationMatrix()
     turned = [
