@@ -206,8 +206,9 @@ def plan_two_stage(
 
 def _merit_rescue(problem_args: tuple, soft: OcpPlan, options, max_wall_s) -> OcpPlan:
     """CSQP on ``problem_args`` = (robot, partition, q0, v0, task, hard) from the ``soft``
-    plan with the merit line search (``options.merit_penalty``, at least
-    :data:`RESCUE_ITERATIONS` iterations, ``max_wall_s`` [s] or ``None``)."""
+    plan with the merit line search (``options.merit_penalty``; an iteration cap of
+    ``options.max_iterations`` or :data:`RESCUE_ITERATIONS`, the larger; ``max_wall_s`` [s]
+    or ``None``)."""
     options = CsqpOptions() if options is None else options
     iterations = max(options.max_iterations, RESCUE_ITERATIONS)
     merit_options = dataclasses.replace(
