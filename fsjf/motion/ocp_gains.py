@@ -1,7 +1,7 @@
 """Riccati feedback gains about a given plan: one FDDP backward pass of the task's soft costs.
 
 A CSQP solve that stops before its KKT test (the merit rescue of
-:mod:`fsjf.motion.ocp_constrained` usually does: its plan meets every constraint with the
+:mod:`fsjf.motion.ocp_two_stage` usually does: its plan meets every constraint with the
 gaps closed while the KKT residual is still 0.1-4) leaves in ``solver.K`` the gains of its
 last QP, whose Hessians carry ADMM's penalty terms for that iterate.  Executed with those
 gains, such plans left the physics within seconds; the gains of an FDDP backward pass about
@@ -27,8 +27,10 @@ from fsjf.robot.model import Robot
 
 def riccati_gains(robot: Robot, partition: Partition, plan) -> np.ndarray:
     """(K, a, 2 nv) feedback gains of an FDDP backward pass of ``plan.task``'s costs about
-    ``plan.xs`` (K + 1, nq + nv) and ``plan.us`` (K, a) [N m], for ``u = us[k] - K[k] (x
-    (-) xs[k])`` with the state difference in the tangent space (nv positions, nv rates).
+    ``plan.xs`` (K + 1, nq + nv; free-flyer layout, base pose in the inertial frame, base
+    twist LOCAL) and ``plan.us`` (K, a) [N m], for ``u = us[k] - K[k] (x (-) xs[k])`` with
+    the state difference in the tangent space (nv positions, nv rates); units of K are
+    N m per rad, m, rad/s or m/s of the state entry.
 
     ``plan``: an :class:`~fsjf.motion.ocp.OcpPlan` (its ``xs[0]`` is the start)."""
     problem, _ = build_problem(robot, partition, np.asarray(plan.xs[0]), plan.task, plan.tau_lb, plan.tau_ub)

@@ -43,9 +43,15 @@ from fsjf.validation import as_finite_array
 
 #: Least joint-velocity weight of the soft warm start (issue 23's w_v).
 WARM_VELOCITY_WEIGHT = 1e3
-#: SQP iteration cap of the merit rescue : it took about 200 where it
-#: closed the gaps at 50 knots, 120-300 at 100 knots.
+#: Least SQP iteration cap of the merit rescue: it took about 200 where it closed the gaps
+#: at 50 knots, 120-300 at 100 knots.
 RESCUE_ITERATIONS = 300
+
+
+def rescue_iterations(options: CsqpOptions | None) -> int:
+    """The merit rescue's SQP iteration cap: ``options.max_iterations`` or
+    :data:`RESCUE_ITERATIONS`, the larger."""
+    return max((CsqpOptions() if options is None else options).max_iterations, RESCUE_ITERATIONS)
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,12 +95,17 @@ class TwoStagePlan:
         return first.status.wall_s + extra + sum(c.status.wall_s for c in csqp)
 
     def rescue(self) -> dict:
-        """JSON-ready: whether the merit rescue ran, the filter solve's status where it did,
-        and which of the two is ``plan`` (``"merit"`` or ``"filter"``)."""
+        """JSON-ready: whether the merit rescue ran, both CSQP solves' statuses where it did
+        (``filter``, ``merit``), and which of the two is ``plan`` (``chosen``)."""
         if self.filter_plan is None:
             return {"ran": False}
         chosen = "filter" if self.plan is self.filter_plan else "merit"
-        return {"ran": True, "filter": self.filter_plan.status.as_dict(), "chosen": chosen}
+        return {
+            "ran": True,
+            "filter": self.filter_plan.status.as_dict(),
+            "merit": self.rescue_plan.status.as_dict(),
+            "chosen": chosen,
+        }
 
     @property
     def warm_start_from(self) -> str:
@@ -206,13 +217,13 @@ def plan_two_stage(
 
 def _merit_rescue(problem_args: tuple, soft: OcpPlan, options, max_wall_s) -> OcpPlan:
     """CSQP on ``problem_args`` = (robot, partition, q0, v0, task, hard) from the ``soft``
-    plan with the merit line search (``options.merit_penalty``; an iteration cap of
-    ``options.max_iterations`` or :data:`RESCUE_ITERATIONS`, the larger; ``max_wall_s`` [s]
-    or ``None``)."""
-    options = CsqpOptions() if options is None else options
-    iterations = max(options.max_iterations, RESCUE_ITERATIONS)
+    plan with the merit line search (``options.merit_penalty``, :func:`rescue_iterations`,
+    ``max_wall_s`` [s] or ``None``)."""
     merit_options = dataclasses.replace(
-        options, filter_line_search=False, max_iterations=iterations, max_wall_s=max_wall_s
+        CsqpOptions() if options is None else options,
+        filter_line_search=False,
+        max_iterations=rescue_iterations(options),
+        max_wall_s=max_wall_s,
     )
     return plan_ocp_constrained(*problem_args, warm_start=soft, options=merit_options)
 
@@ -223,4 +234,5 @@ __all__ = [
     "WARM_VELOCITY_WEIGHT",
     "TwoStagePlan",
     "plan_two_stage",
+    "rescue_iterations",
 ]

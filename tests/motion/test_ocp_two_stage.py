@@ -143,7 +143,7 @@ def test_the_merit_rescue_runs_after_an_infeasible_filter_solve_in_what_is_left(
     assert stages.plan.n == kept and stages.filter_plan.n == 0
     record = stages.rescue()
     assert record["ran"] and record["chosen"] == ("merit" if kept else "filter")
-    assert stages.rescue_plan.n == 1 and record["filter"] == {"call": 0}
+    assert stages.rescue_plan.n == 1 and record["filter"] == {"call": 0} and record["merit"] == {"call": 1}
     assert stages.wall_s == pytest.approx(12.0 + 10.0 + 10.0)  # both CSQP solves, whichever is kept
 
 

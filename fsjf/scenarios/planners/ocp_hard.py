@@ -56,7 +56,7 @@ from fsjf.motion.ocp import OcpPlan, OcpTask
 from fsjf.motion.ocp_constrained import FEASIBILITY_TOLERANCE, GAP_TOLERANCE, CsqpOptions
 from fsjf.motion.ocp_constraints import HardConstraints, joint_box, plan_violations
 from fsjf.motion.ocp_homotopy import HomotopyStart
-from fsjf.motion.ocp_two_stage import RESCUE_ITERATIONS, TwoStagePlan, plan_two_stage
+from fsjf.motion.ocp_two_stage import TwoStagePlan, plan_two_stage, rescue_iterations
 from fsjf.robot.model import Robot
 from fsjf.scenarios.limit_targets import scenario_limits
 from fsjf.scenarios.planners.tube_search import TubeSearch, search_tube
@@ -242,7 +242,7 @@ def _failure(stages: TwoStagePlan, options: CsqpOptions) -> str:
     cap = options.max_iterations
     if stages.filter_plan is not None:
         parts.append(rescue_in_words(stages.rescue()).strip())
-        cap = max(cap, RESCUE_ITERATIONS) if stages.plan is not stages.filter_plan else cap
+        cap = rescue_iterations(options) if stages.plan is stages.rescue_plan else cap
     if csqp.qp_iterations >= options.max_qp_iterations:
         parts.append(f"the last QP stopped at its cap of {options.max_qp_iterations} ADMM iterations")
     if csqp.iterations >= cap and not csqp.converged:

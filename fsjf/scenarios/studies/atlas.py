@@ -254,19 +254,24 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
 def constrained_budget_stops(ocp: dict) -> list[str]:
     """The messages of the constrained solve's stages that its wall-time budget stopped, by
     their own records (``summary["ocp"]``): a solve whose status has ``stopped_by_budget``
-    (the soft solve from rest, the homotopy's last step, the filter's CSQP, the kept CSQP,
-    the tube search's last rung), a homotopy or tube search that stopped before a step (their
-    ``stopped``, set only by the budget)."""
+    (the soft solve from rest, the homotopy's last step, CSQP or, where the merit rescue
+    ran, both its solves, the tube search's last rung), and a homotopy or tube search that
+    stopped before a step (their ``stopped``, set only by the budget)."""
     stages = ocp.get("stages") or {}
     hard_start = stages.get("hard_start") or {}
     homotopy = hard_start.get("homotopy") or {}
     steps = homotopy.get("steps") or []
     rungs = ocp.get("tube_search") or []
+    rescue = stages.get("rescue") or {}
+    csqp = (
+        [rescue.get("filter") or {}, rescue.get("merit") or {}]
+        if rescue.get("ran")
+        else [stages.get("csqp") or {}]
+    )
     solves = [
         (hard_start.get("from_rest") or stages.get("soft")) or {},
         steps[-1] if steps else {},
-        (stages.get("rescue") or {}).get("filter") or {},
-        stages.get("csqp") or {},
+        *csqp,
         rungs[-1] if rungs and not ocp.get("tube_search_stopped") else {},
     ]
     cut = [s["message"] for s in solves if s.get("stopped_by_budget")]

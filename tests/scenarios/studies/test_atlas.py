@@ -296,11 +296,18 @@ def test_classify_names_each_reason():
     worded = {**spent, "tube_search_stopped": None, "stages": {"csqp": {"message": "wall-time budget"}}}
     assert classify(_summary(task=[missed], ocp=worded))[1] == ["missed"]
     # the filter's CSQP, where the merit rescue ran after it, cut by the budget
-    rescued = {
-        **worded,
-        "stages": {"csqp": {"message": "merit"}, "rescue": {"ran": True, "filter": rest_cut}},
-    }
+    merit = {"message": "merit"}
+    rescue = {"ran": True, "filter": rest_cut, "merit": merit, "chosen": "merit"}
+    rescued = {**worded, "stages": {"csqp": merit, "rescue": rescue}}
     assert classify(_summary(task=[missed], ocp=rescued))[1] == ["budget", "missed"]
+    # the rescue's own cut counts where the filter's plan was kept (and is the one in csqp)
+    kept = {**rescue, "filter": merit, "merit": rest_cut, "chosen": "filter"}
+    assert classify(_summary(task=[missed], ocp={**rescued, "stages": {"csqp": merit, "rescue": kept}}))[
+        1
+    ] == [
+        "budget",
+        "missed",
+    ]
 
 
 def test_worst_target_ranks_limits_by_their_use_like_every_ratio():
