@@ -7,11 +7,14 @@ rotation matrices in inertial axes; passive angles [rad].
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
 from fsjf.coupling.partition import Partition
 from fsjf.motion.first_order_planner import Plan, plan_first_order
+from fsjf.motion.passive_spin import TurnBound, body_spin, conserved_spin_axis, orientation_tube_turn_bound
 from fsjf.motion.trajectories import (
     ArcPath,
     GeodesicOrientation,
@@ -24,6 +27,10 @@ from fsjf.robot.model import Robot
 from fsjf.robot.state import base_rotation
 from fsjf.scenarios.joint_inputs import passive_targets_si
 from fsjf.scenarios.spec import Scenario
+from fsjf.scenarios.targets import target_tolerance
+
+#: Reference samples per second for :func:`spin_turn_bound` (exact for a geodesic at any count).
+SPIN_BOUND_SAMPLES_PER_S = 10
 
 
 def speed_profile(kind: str, duration_s: float, length: float):
@@ -159,3 +166,28 @@ def scenario_first_order_plan(
         robot, partition, q0, rows, task_velocity, scenario.duration_s, form=form,
         steps=scenario.plan["steps"], damping=scenario.plan["damping"], limit_weighting=limit_weighting,
     )  # fmt: skip
+
+
+def spin_turn_bound(
+    robot: Robot, partition: Partition, scenario: Scenario, q0, trajectory: Trajectory | None
+) -> TurnBound | None:
+    """What the ee's orientation tube (``ee_orientation_path_deviation_deg``) needs where a
+    passive joint keeps the ee's spin (:mod:`fsjf.motion.passive_spin`), from rest at ``q0``
+    over the scenario's duration; ``None`` without an orientation reference, without such a
+    joint, or where the tube absorbs the reference's turning about the axis."""
+    if trajectory is None or trajectory.orientation is None:
+        return None
+    axis = conserved_spin_axis(robot, partition)
+    if axis is None:
+        return None
+    times = np.linspace(
+        0.0, scenario.duration_s, int(round(scenario.duration_s * SPIN_BOUND_SAMPLES_PER_S)) + 1
+    )
+    _, rotations = sample_trajectory(trajectory, times)
+    start = ee_pose(robot, q0).rotation
+    bound = orientation_tube_turn_bound(
+        axis, rotations, times, math.radians(target_tolerance(scenario, "ee_orientation_path_deviation_deg")),
+        spin_rad_s=body_spin(robot, axis, q0, np.zeros(robot.nv)),
+        start_error_rad=float(np.linalg.norm(pin.log3(rotations[0].T @ start))),
+    )  # fmt: skip
+    return bound if bound.least_turn_rad > 0.0 else None

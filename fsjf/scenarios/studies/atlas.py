@@ -12,7 +12,9 @@ A cell is one scenario run with one failure set (the free-swinging joints) and o
   (:func:`fsjf.motion.reachability.check_ee_reachability`: beyond the reach bound it is
   proved; the range with joints held comes from a seeded multi-start local search, so a
   wider true range is not excluded);
-- ``missed``: ran and missed a target; ``reason`` says why: no convergence (OCP not
+- ``missed``: ran and missed a target; ``reason`` says why: first, where a passive joint
+  keeps the ee's spin, the least ee turning its orientation tube needs (proved for every
+  planner, but finite: :mod:`fsjf.motion.passive_spin`); no convergence (OCP not
   converged), dynamic singularity (task-pd ``near_singularity``), a run or a
   constrained solve (CSQP, the tube search) stopped by its wall-time budget, and the
   missed targets; or not run: the planner has no plan (``exact``
@@ -42,6 +44,7 @@ from fsjf.analysis.executors import progress_bar, run_tasks
 from fsjf.coupling.first_order import first_order_coupling
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
+from fsjf.motion.passive_spin import TurnBound
 from fsjf.motion.reachability import check_ee_reachability
 from fsjf.robot.model import Robot
 from fsjf.scenarios.joint_inputs import initial_configuration, passive_targets_si, with_overrides
@@ -62,6 +65,7 @@ REASONS = {
     "reach": "target outside the reachable workspace",
     "convergence": "no convergence",
     "singularity": "dynamic singularity",
+    "spin": "a passive joint keeps the ee's spin (fsjf.motion.passive_spin)",
     "budget": "wall-time budget ran out",
     "diverged": "the execution left the plan (its feedback no longer applies)",
     "coarse_knots": "the OCP's knots are coarse for its motion (fsjf.sim.knot_defects)",
@@ -207,6 +211,10 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
     if summary["task_met"]:
         return "met", [], []
     kinds, reasons = [], []
+    spin = summary.get("spin_bound")
+    if spin:  # proved for every planner, so it comes first
+        kinds.append("spin")
+        reasons.append(f"{REASONS['spin']}: {TurnBound(**spin).in_words()}")
     if not summary["completed"]:
         # the simulator's own mark, not the warnings' words: a constrained run's warnings may
         # name a CSQP budget stop while the guard stopped its execution

@@ -182,6 +182,19 @@ def _summary(**changes) -> dict:
     return {**summary, **changes}
 
 
+def test_classify_puts_the_proved_spin_bound_first():
+    """A passive joint that keeps the ee's spin (fsjf.motion.passive_spin) is the first reason."""
+    missed = target_entry("ee_orientation_path_deviation", 0.0, 47.2, 47.2, 0.1, "deg")
+    spin = {
+        "joint": 7, "spin_rad_s": 0.0, "reference_turn_about_axis_rad": 0.8238, "reference_turn_rad": 3.065,
+        "tolerance_rad": 0.001745, "least_turn_rad": 932.5, "least_mean_rate_rad_s": 23.31, "duration_s": 40.0,
+    }  # fmt: skip
+    status, kinds, reasons = classify(_summary(task=[missed], spin_bound=spin))
+    assert status == "missed" and kinds == ["spin", "missed"]
+    assert "keeps the ee's spin" in reasons[0] and "at least 932.5 rad in 40 s" in reasons[0]
+    assert classify(_summary(task=[missed], spin_bound=None))[1] == ["missed"]
+
+
 def test_classify_names_each_reason():
     missed = target_entry("ee_final_position", [4, 2, 3], [4, 2, 3.5], 0.5, 0.01, "m")
     assert classify(_summary(task_met=True)) == ("met", [], [])
