@@ -9,8 +9,21 @@ For each interval k, :func:`knot_defects` starts the physics (:func:`fsjf.sim.sa
 simulate_sampled`: ``pin.aba``, DOP853) at the planned state ``xs[k]``, holds the plan's
 feed-forward torque ``us[k]`` over ``[t_k, t_k+1]``, and compares the end with the planned
 ``xs[k+1]`` in the tangent space (``xs[k+1] (+) d = x_physics``).  The defect of a joint is
-``|d|`` on its angle [rad] and its rate [rad/s]; the base rows are left out (the joints'
-defects carry the same error through momentum conservation).
+``|d|`` on its angle [rad] and its rate [rad/s]; of the base, ``|d|`` on its position [m]
+and its attitude [rad] (the base's LOCAL tangent rows).
+
+**The plan's own momentum.**  With no external force the physics conserves the total
+momentum, so the system CoM moves on the line ``c0 + P0 t / M`` (from rest it does not
+move).  One RK4 step per knot does not conserve it: the base rows of its defects add up
+over the knots even where the joints' are small, and the plan then moves its CoM where the
+physics cannot follow.  Measured on track-ee-and-regulate with joint 2 passive at 50
+knots, a CSQP plan meeting every constraint: joint defects 0.011 deg at most, base defects
+0.154 deg per interval, and the plan's CoM 26 cm off its line (linear momentum up to 3.2
+kg m/s, from 0); the physics, with the CoM fixed, ended 30 cm off the ee line.  The same
+task at 200 knots: 0.2 mm.  So :class:`KnotDefects` also records, at every knot, the plan's
+CoM off that line [m] and the change of its momentum (linear [kg m/s], angular about the
+inertial origin [kg m^2/s]), and a plan whose CoM leaves the line by more than
+:data:`COM_DRIFT_WARN_M` is coarse as well.
 
 A defect is a property of the plan alone: whatever follows the plan (the Riccati feedback
 of an OCP run, task-pd tracking it as a reference) has to absorb it at every knot.
@@ -31,8 +44,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from fsjf.coupling.partition import Partition
+from fsjf.coupling.terms import momentum_world
 from fsjf.motion.ocp import OcpPlan
 from fsjf.robot.model import Robot
 from fsjf.sim.sampled import simulate_sampled
@@ -40,6 +55,9 @@ from fsjf.sim.sampled import simulate_sampled
 #: A largest joint-angle defect above this [deg] is reported as a warning: more than the
 #: finest tolerance the shipped scenarios set on an angle (0.1 deg).
 KNOT_DEFECT_WARN_DEG = 0.1
+#: A plan whose CoM leaves the line the physics keeps it on by more than this [m] is coarse:
+#: the finest tolerance the shipped scenarios set on a length (1 cm).
+COM_DRIFT_WARN_M = 0.01
 #: How :meth:`KnotDefects.warning` begins.
 KNOT_DEFECT_WARNING_START = "the OCP's knots are coarse for its motion"
 
@@ -54,6 +72,12 @@ class KnotDefects:
         joints: the chain joint numbers of the columns.
         knot_times_s: (K + 1,) the plan's knot times [s].
         incomplete: the intervals whose physics run did not reach the next knot.
+        base_position_m: (K,) |base position defect| [m] per interval (base LOCAL rows).
+        base_attitude_rad: (K,) |base attitude defect| [rad] per interval.
+        com_drift_m: (K + 1,) the plan's CoM off the line ``c0 + P0 t / M`` at each knot [m]
+            (NaN at a non-finite knot).
+        momentum_change: (K + 1, 2) ``|P_k - P_0|`` [kg m/s] and ``|L_k - L_0|`` [kg m^2/s]
+            (about the inertial origin) of the plan at each knot.
     """
 
     angle_rad: np.ndarray
@@ -61,6 +85,10 @@ class KnotDefects:
     joints: tuple[int, ...]
     knot_times_s: np.ndarray
     incomplete: tuple[int, ...] = ()
+    base_position_m: np.ndarray | None = None
+    base_attitude_rad: np.ndarray | None = None
+    com_drift_m: np.ndarray | None = None
+    momentum_change: np.ndarray | None = None
 
     @property
     def max_angle_deg(self) -> float:
@@ -68,10 +96,21 @@ class KnotDefects:
         return math.degrees(float(self.angle_rad.max())) if self.angle_rad.size else 0.0
 
     @property
+    def max_com_drift_m(self) -> float:
+        """The plan's largest CoM departure from its momentum line [m] (0 when not recorded)."""
+        drift = self.com_drift_m
+        return 0.0 if drift is None or not drift.size else float(np.nanmax(drift))
+
+    @property
     def coarse(self) -> bool:
         """The plan is coarse for its motion: :attr:`max_angle_deg` above
-        :data:`KNOT_DEFECT_WARN_DEG`, or an interval :attr:`incomplete`."""
-        return self.max_angle_deg > KNOT_DEFECT_WARN_DEG or bool(self.incomplete)
+        :data:`KNOT_DEFECT_WARN_DEG`, its CoM off its line by more than
+        :data:`COM_DRIFT_WARN_M`, or an interval :attr:`incomplete`."""
+        return (
+            self.max_angle_deg > KNOT_DEFECT_WARN_DEG
+            or self.max_com_drift_m > COM_DRIFT_WARN_M
+            or bool(self.incomplete)
+        )
 
     @property
     def worst(self) -> tuple[int, int]:
@@ -90,7 +129,17 @@ class KnotDefects:
             "worst_interval_s": [float(self.knot_times_s[k]), float(self.knot_times_s[k + 1])],
             "worst_joint": joint,
             "incomplete_intervals": list(self.incomplete),
-            "meaning": "|physics - plan| at knot k+1, starting the physics at knot k with us[k] held",
+            "max_base_position_m": _largest(self.base_position_m),
+            "max_base_attitude_deg": math.degrees(_largest(self.base_attitude_rad)),
+            "max_com_drift_m": self.max_com_drift_m,
+            "max_linear_momentum_change": _largest(
+                None if self.momentum_change is None else self.momentum_change[:, 0]
+            ),
+            "max_angular_momentum_change": _largest(
+                None if self.momentum_change is None else self.momentum_change[:, 1]
+            ),
+            "meaning": "|physics - plan| at knot k+1, starting the physics at knot k with us[k] held; "
+            "the plan's CoM off the line c0 + P0 t / M the physics keeps it on, and its momentum change",
         }
 
     def warning(self) -> str | None:
@@ -102,8 +151,17 @@ class KnotDefects:
             f"{KNOT_DEFECT_WARNING_START}: over interval {k} "
             f"([{self.knot_times_s[k]:.4g}, {self.knot_times_s[k + 1]:.4g}] s) the physics ends "
             f"{self.max_angle_deg:.3g} deg from the planned angle of joint {joint} (more than "
-            f"{KNOT_DEFECT_WARN_DEG:g} deg is coarse); whatever follows the plan must absorb that at every "
-            "knot (more knots, or a velocity bound, make the plan closer to the physics)"
+            f"{KNOT_DEFECT_WARN_DEG:g} deg is coarse)"
+        )
+        if self.max_com_drift_m > COM_DRIFT_WARN_M:
+            text += (
+                f"; the plan moves the system CoM {100.0 * self.max_com_drift_m:.3g} cm off the line the "
+                f"physics keeps it on (its momentum is not conserved between its knots; more than "
+                f"{100.0 * COM_DRIFT_WARN_M:g} cm is coarse)"
+            )
+        text += (
+            "; whatever follows the plan must absorb that at every knot (more knots, or a velocity "
+            "bound, make the plan closer to the physics)"
         )
         if self.incomplete:
             text += f"; intervals {list(self.incomplete)} could not be run on the physics"
@@ -120,6 +178,8 @@ def knot_defects(
     nv = robot.nv
     knots = len(plan.us)
     angle, rate = np.zeros((knots, len(joints))), np.zeros((knots, len(joints)))
+    base_position, base_attitude = np.zeros(knots), np.zeros(knots)
+    com_drift, momentum_change = _momentum_consistency(robot, plan)
     incomplete = []
     for k in range(knots):
         span = plan.t[k : k + 2]
@@ -138,7 +198,44 @@ def knot_defects(
             incomplete.append(k)
         gap = plan.state.diff(plan.xs[k + 1], np.concatenate([run.q[-1], run.v[-1]]))
         angle[k], rate[k] = np.abs(gap[cols]), np.abs(gap[nv + cols])
-    return KnotDefects(angle, rate, joints, np.asarray(plan.t, float).copy(), tuple(incomplete))
+        base_position[k], base_attitude[k] = np.linalg.norm(gap[:3]), np.linalg.norm(gap[3:6])
+    return KnotDefects(
+        angle, rate, joints, np.asarray(plan.t, float).copy(), tuple(incomplete),
+        base_position, base_attitude, com_drift, momentum_change,
+    )  # fmt: skip
 
 
-__all__ = ["KNOT_DEFECT_WARNING_START", "KNOT_DEFECT_WARN_DEG", "KnotDefects", "knot_defects"]
+def _largest(values) -> float:
+    return (
+        0.0 if values is None or not np.size(values) or np.isnan(values).all() else float(np.nanmax(values))
+    )
+
+
+def _momentum_consistency(robot: Robot, plan: OcpPlan) -> tuple[np.ndarray, np.ndarray]:
+    """``(com_drift_m (K + 1,), momentum_change (K + 1, 2))`` of the plan's knots (the
+    :class:`KnotDefects` attributes), NaN at a non-finite knot."""
+    model, data = robot.model, robot.data
+    mass = robot.total_mass_kg()
+    drift = np.full(len(plan.t), np.nan)
+    change = np.full((len(plan.t), 2), np.nan)
+    if not np.isfinite(plan.xs[0]).all():
+        return drift, change
+    start = momentum_world(robot, plan.q[0], plan.v[0])
+    com0 = pin.centerOfMass(model, data, plan.q[0]).copy()
+    for k, t in enumerate(plan.t):
+        if not np.isfinite(plan.xs[k]).all():
+            continue
+        h = momentum_world(robot, plan.q[k], plan.v[k])
+        line = com0 + start[:3] * (float(t) - float(plan.t[0])) / mass
+        drift[k] = np.linalg.norm(pin.centerOfMass(model, data, plan.q[k]) - line)
+        change[k] = np.linalg.norm(h[:3] - start[:3]), np.linalg.norm(h[3:] - start[3:])
+    return drift, change
+
+
+__all__ = [
+    "COM_DRIFT_WARN_M",
+    "KNOT_DEFECT_WARNING_START",
+    "KNOT_DEFECT_WARN_DEG",
+    "KnotDefects",
+    "knot_defects",
+]

@@ -227,3 +227,10 @@ def test_the_rescue_meets_every_constraint_where_the_filter_does_not():
     assert plan.task.weights == weights  # the rescue ran on the warm task's costs
     assert plan.status.gains == "fddp"
     np.testing.assert_allclose(plan.K, riccati_gains(robot, partition, plan), rtol=0, atol=1e-9)
+    # and yet its RK4 knots do not conserve momentum: the plan's CoM leaves the point where
+    # the physics keeps it (fsjf.sim.knot_defects), which is why this plan misses under the physics
+    from fsjf.sim.knot_defects import COM_DRIFT_WARN_M, knot_defects
+
+    defects = knot_defects(robot, partition, plan)
+    assert defects.max_com_drift_m > 10 * COM_DRIFT_WARN_M and defects.coarse
+    assert defects.max_angle_deg < 0.1  # the joints' defects alone would not call it coarse

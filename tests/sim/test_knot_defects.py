@@ -8,8 +8,9 @@ import math
 import numpy as np
 import pytest
 
+from fsjf.coupling.terms import momentum_world
 from fsjf.motion.ocp import OcpTask, plan_ocp
-from fsjf.sim.knot_defects import KNOT_DEFECT_WARN_DEG, KnotDefects, knot_defects
+from fsjf.sim.knot_defects import COM_DRIFT_WARN_M, KNOT_DEFECT_WARN_DEG, KnotDefects, knot_defects
 from fsjf.sim.sampled import simulate_sampled
 
 
@@ -108,3 +109,43 @@ def test_the_coarse_threshold_is_in_degrees(fraction, coarse):
     assert defects.max_angle_deg == pytest.approx(fraction * KNOT_DEFECT_WARN_DEG, rel=1e-12)
     assert defects.coarse is coarse and defects.as_dict()["coarse"] is coarse
     assert (defects.warning() is not None) is coarse
+
+
+def test_physics_knots_keep_the_com_on_its_line_and_a_moved_base_knot_is_seen(light_case, plan):
+    """Momentum conservation: knots that are the physics (from a moving start) keep the plan's
+    CoM on c0 + P0 t / M and its momentum constant; a base moved at one knot shows in the base
+    rows of the two intervals around it and in the CoM drift there, not elsewhere."""
+    robot, partition, q0, _ = light_case
+    v0 = np.zeros(robot.nv)
+    v0[:3] = [0.02, -0.01, 0.005]  # a drifting start: the line is not a point
+    moving = dataclasses.replace(plan, xs=np.vstack([np.concatenate([q0, v0]), plan.xs[1:]]))
+    exact = _physics_knots(light_case, moving)
+    defects = knot_defects(robot, partition, exact, rtol=1e-12, atol=1e-12)
+    assert defects.max_com_drift_m < 1e-9 and np.nanmax(defects.momentum_change) < 1e-8
+    assert defects.base_position_m.max() < 1e-9 and defects.base_attitude_rad.max() < 1e-9
+    com_travel = np.linalg.norm(momentum_world(robot, q0, v0)[:3]) / robot.total_mass_kg() * 10.0
+    assert com_travel > 1e-3  # the CoM did move: the test follows its line, not a fixed point
+    xs = exact.xs.copy()
+    k, shift = 9, np.array([0.02, 0.0, 0.0])  # 2 cm of base position at knot k: the whole arm moves
+    xs[k, :3] += shift
+    moved = knot_defects(robot, partition, dataclasses.replace(exact, xs=xs), rtol=1e-12, atol=1e-12)
+    assert moved.base_position_m[k - 1] == pytest.approx(0.02, rel=1e-6)
+    assert np.delete(moved.base_position_m, [k - 1, k]).max() < 1e-9
+    assert moved.com_drift_m[k] == pytest.approx(0.02, rel=1e-6)
+    assert np.nanmax(np.delete(moved.com_drift_m, k)) < 1e-9
+    assert moved.max_angle_deg < 1e-6  # the joints did not see it
+    assert moved.coarse is (moved.max_com_drift_m > COM_DRIFT_WARN_M)
+    record = moved.as_dict()
+    assert record["max_base_position_m"] == pytest.approx(0.02, rel=1e-6)
+    assert record["max_com_drift_m"] == pytest.approx(moved.max_com_drift_m)
+
+
+@pytest.mark.parametrize(("fraction", "coarse"), [(0.5, False), (1.5, True)])
+def test_a_plan_whose_com_leaves_its_line_is_coarse(fraction, coarse):
+    angle = np.zeros((4, 3))
+    drift = np.zeros(5)
+    drift[3] = fraction * COM_DRIFT_WARN_M
+    defects = KnotDefects(angle, angle.copy(), (1, 2, 3), np.linspace(0.0, 4.0, 5), com_drift_m=drift)
+    assert defects.coarse is coarse and (defects.warning() is not None) is coarse
+    if coarse:
+        assert "moves the system CoM 1.5 cm off the line" in defects.warning()

@@ -55,6 +55,7 @@ from fsjf.scenarios.spec import Scenario
 from fsjf.scenarios.studies.atlas_cache import CellCache, StoredCellFn, cell_key
 from fsjf.scenarios.targets import entry_ratio, worst_entry
 from fsjf.sim.budget import BUDGET_STATUS, GUARD_STATUS
+from fsjf.sim.knot_defects import COM_DRIFT_WARN_M
 
 #: The four planning scenarios of Section 5.1, the atlas's default rows.
 DEFAULT_SCENARIOS = ("track-ee", "regulate-passive", "track-ee-and-regulate", "regulate-fixed-attitude")
@@ -228,9 +229,13 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
     if defects.get("coarse"):  # the plan's own rule (fsjf.sim.knot_defects.KnotDefects.coarse)
         defect = defects["max_angle_deg"]
         kinds.append("coarse_knots")
-        reasons.append(
-            f"{REASONS['coarse_knots']}: over one knot interval the physics ends {defect:.3g} deg from the plan"
-        )
+        text = f"{REASONS['coarse_knots']}: over one knot interval the physics ends {defect:.3g} deg from the plan"
+        drift = defects.get("max_com_drift_m") or 0.0
+        if drift > COM_DRIFT_WARN_M:
+            text += (
+                f"; the plan moves the system CoM {100.0 * drift:.3g} cm off the line the physics keeps it on"
+            )
+        reasons.append(text)
     if ocp is not None and not ocp.get("converged", True):
         kinds.append("convergence")
         if ocp.get("stopped_by_budget"):  # FDDP stopped by its budget (its status's own flag)
