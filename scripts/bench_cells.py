@@ -21,7 +21,7 @@ from fsjf.scenarios.spec import load_scenario
 
 
 def constrained_cell(scenario_name: str, passive: int, target_deg: float, knots: int) -> SimpleNamespace:
-    """``robot``, ``partition``, ``q0`` (nq,), ``v0`` (nv,) zeros, ``task`` (its rate bound the
+    """``scenario`` (with the failure set), ``robot``, ``partition``, ``q0`` (nq,), ``v0`` (nv,) zeros, ``task`` (its rate bound the
     constraints', its velocity weight at least WARM_VELOCITY_WEIGHT) and ``hard`` of
     ``scenario_name`` with joint ``passive`` passive, its target ``target_deg`` [deg], over
     ``knots`` knots."""
@@ -35,5 +35,11 @@ def constrained_cell(scenario_name: str, passive: int, target_deg: float, knots:
     weights = dataclasses.replace(task.weights, velocity=max(task.weights.velocity, WARM_VELOCITY_WEIGHT))
     task = dataclasses.replace(task, velocity_bound_rad_s=hard.velocity_bound_rad_s, weights=weights)
     return SimpleNamespace(
-        robot=robot, partition=partition, q0=q0, v0=np.zeros(robot.nv), task=task, hard=hard
+        scenario=scenario,
+        robot=robot,
+        partition=partition,
+        q0=q0,
+        v0=np.zeros(robot.nv),
+        task=task,
+        hard=hard,
     )

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from results_common import Context, fsjf, header, num, table
 
+from fsjf.motion.passive_spin import TurnBound
 from fsjf.sim.budget import BUDGET_STATUS
 
 #: The failure sets of the page: SSRMS's seven joints, each alone passive.
@@ -34,7 +35,16 @@ def _stop(summary: dict) -> str:
 
 
 def why(summary: dict) -> str:
-    """Why the exact motion cannot meet the task inside the joint range, in words."""
+    """Why the exact motion cannot meet the task inside the joint range, in words; where a
+    passive joint keeps the ee's spin, what any motion in the orientation tube needs, too."""
+    reason = _exact_reason(summary)
+    spin = summary.get("spin_bound")
+    if spin:
+        reason += f"; and for any motion (proved, fsjf.motion.passive_spin): {TurnBound(**spin).in_words()}"
+    return reason
+
+
+def _exact_reason(summary: dict) -> str:
     monitor = summary.get("task_pd") or {}
     limits = _entry(summary, "joint_position_limits")
     path, turn = _entry(summary, "ee_path_deviation"), _entry(summary, "ee_orientation_path_deviation")
@@ -100,7 +110,10 @@ def exact_tracking(ctx: Context, tmp: Path, figures: Path) -> list[str]:
         "So where that motion leaves the joint range, or meets a singular map, no planner tracks the pose "
         "exactly inside the range.  The targets are tolerances (1 cm and 0.1 deg), and motions within them "
         "that differ from the exact one exist; this page does not bound how far they can differ, so it is the "
-        "reason the atlas's track-ee row misses, measured, not a proof for every motion inside the tolerances.",
+        "reason the atlas's track-ee row misses, measured, not a proof for every motion inside the tolerances.  "
+        "The exception is joint 7: free-swinging, it keeps the ee's spin about z7 at zero (link 7 is "
+        "axisymmetric about z7), and `fsjf.motion.passive_spin` proves how much the ee must turn, chattering "
+        "inside the 0.1 deg tube, to follow a geodesic that turns about z7 (the row's reason).",
         "",
     ]
     body += table(

@@ -66,3 +66,13 @@ def test_an_exact_motion_that_leaves_the_range_says_which_joint():
 def test_what_stopped_a_run():
     assert _stop({"status": BUDGET_STATUS}) == "wall-time budget"
     assert _stop({"status": -1}) == "integrator failed"
+
+
+def test_a_conserved_spin_adds_its_proved_bound_to_the_reason():
+    spin = {
+        "joint": 7, "spin_rad_s": 0.0, "reference_turn_about_axis_rad": 0.8238, "reference_turn_rad": 3.065,
+        "tolerance_rad": 0.001745, "least_turn_rad": 932.5, "least_mean_rate_rad_s": 23.31, "duration_s": 40.0,
+    }  # fmt: skip
+    words = why({**_summary(REGULAR), "spin_bound": spin})
+    assert words.startswith(why(_summary(REGULAR)))
+    assert "proved" in words and "at least 932.5 rad in 40 s" in words
