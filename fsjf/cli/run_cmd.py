@@ -78,6 +78,15 @@ def build_parser(parser: argparse.ArgumentParser) -> None:
         help="torque bound on every active joint [N m]",
     )
     ocp.add_argument(
+        "--fine-knots",
+        type=whole_number_arg,
+        default=None,
+        metavar="N",
+        help="where the constrained plan's knots are coarse for its motion (its CoM leaves the line the "
+        "physics keeps it on), solve it again at N knots from it and run that plan (opt-in: about 2 min "
+        "at 200 knots; give --max-wall-s room for it)",
+    )
+    ocp.add_argument(
         "--no-refine",
         action="store_true",
         help="never refine (default: where the execution leaves a plan whose knots are coarse for its "
@@ -176,7 +185,7 @@ OVERRIDE_NAMES = {
 
 
 def ocp_overrides(args: argparse.Namespace, duration_s: float) -> dict:
-    """``{"knots", "knot_interval_s", "integrator", "tau_max_Nm", "refine"}`` from the CLI (``None``
+    """``{"fine_knots", "knots", "knot_interval_s", "integrator", "tau_max_Nm", "refine"}`` from the CLI (``None``
     where not given), checked against the scenario's ``duration_s`` [s]."""
     if args.knots is not None and args.knots < 1:
         raise InvalidArgumentError(
@@ -190,7 +199,10 @@ def ocp_overrides(args: argparse.Namespace, duration_s: float) -> dict:
             raise InvalidArgumentError("--knot-interval-s", dt, exc.allowed) from None
     if args.tau_max is not None and not (math.isfinite(args.tau_max) and args.tau_max > 0.0):
         raise InvalidArgumentError("--tau-max", args.tau_max, "a torque bound > 0 N m")
+    if args.fine_knots is not None and args.fine_knots < 1:
+        raise InvalidArgumentError("--fine-knots", args.fine_knots, "a whole number >= 1 (more than --knots)")
     return {
+        "fine_knots": args.fine_knots,
         "knots": args.knots,
         "knot_interval_s": dt,
         "integrator": args.integrator,

@@ -13,6 +13,13 @@ _LAZY = exports_by_module(
         "fsjf.motion.ocp_constrained": ("CsqpOptions", "CsqpStatus", "plan_ocp_constrained"),
         "fsjf.motion.ocp_gains": ("riccati_gains",),
         "fsjf.motion.ocp_two_stage": ("TwoStagePlan", "plan_two_stage"),
+        "fsjf.motion.ocp_fine": ("FinePlan", "plan_fine", "resample_plan"),
+        "fsjf.motion.passive_spin": (
+            "SpinAxis",
+            "TurnBound",
+            "conserved_spin_axis",
+            "orientation_tube_turn_bound",
+        ),
         "fsjf.motion.ocp_constraints": ("HardConstraints",),
         "fsjf.motion.ocp_homotopy": ("HomotopyStart", "passive_homotopy"),
         "fsjf.motion.passive_pd": ("PassivePD", "pd_error_closed_form", "settling_time"),

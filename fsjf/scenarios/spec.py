@@ -32,6 +32,7 @@ Schema (every scenario)::
                                   hard_constraints (bool, default true: the two-stage
                                   solve, ...planners.ocp_hard; false: soft FDDP alone),
                                   hard_start ("rest" | "homotopy", ...motion.ocp_homotopy),
+                                  fine_knots (opt-in, ...planners.ocp_fine_task),
                                   and [ocp.weights] (OcpWeights)
     [task_pd] (optional)          --planner task-pd / ocp+task-pd: kp [1/s^2], kd [1/s],
                                   weights (each a number or a table {row block: number}),
@@ -214,7 +215,7 @@ ALLOWED_KEYS = {
     "limits": {"effort_Nm", "velocity_rad_s"},
     "ocp": set(
         "knots knot_interval_s integrator tau_max_Nm velocity_bound_rad_s position_bound_deg max_iterations "
-        "max_wall_s warm_start hard_start refine hard_constraints weights".split()
+        "max_wall_s warm_start hard_start refine hard_constraints fine_knots weights".split()
     ),
     "task_pd": set(TASK_PD_KEYS),
 }

@@ -109,7 +109,7 @@ def ocp_table(top: _Reader) -> dict:
     """The validated ``[ocp]`` table (only the keys given)."""
     ocp = top.table("ocp")
     out: dict = {}
-    for key in ("knots", "max_iterations"):
+    for key in ("knots", "max_iterations", "fine_knots"):
         if key in ocp.data:
             value = ocp.get(key, kind=int, what="a whole number >= 1")
             if value < 1:

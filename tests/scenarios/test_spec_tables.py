@@ -116,3 +116,22 @@ def test_ocp_hard_start_is_read_and_a_bad_one_names_the_choices(tmp_path):
         load_scenario(bad)
     message = str(info.value)
     assert "'clipped' is not one of rest, homotopy" in message and "\n" not in message, message
+
+
+def test_ocp_fine_knots_is_read_and_a_bad_one_is_refused(tmp_path):
+    good = _edited(
+        tmp_path,
+        "track-ee-and-regulate",
+        "velocity_bound_rad_s = 0.5",
+        "velocity_bound_rad_s = 0.5\nfine_knots = 200",
+    )
+    assert load_scenario(good).ocp["fine_knots"] == 200
+    for value in ("0", "2.5", '"many"'):
+        bad = _edited(
+            tmp_path,
+            "track-ee-and-regulate",
+            "velocity_bound_rad_s = 0.5",
+            f"velocity_bound_rad_s = 0.5\nfine_knots = {value}",
+        )
+        with pytest.raises(ScenarioError, match="fine_knots"):
+            load_scenario(bad)

@@ -17,8 +17,9 @@ sets ``knots`` or ``knot_interval_s``, ``integrator``, ``tau_max_Nm``,
 ``velocity_bound_rad_s``, ``warm_start`` (``"rest"``, default, or ``"first-order"``), ``hard_start``
 (``"rest"``, default, or ``"homotopy"``: where the two-stage solve's CSQP starts), ``position_bound_deg`` (default 179: inside the paper's [-180, 180]
 deg), ``max_iterations`` (default 300), ``max_wall_s`` (solver budget, default 120 s), ``refine``
-(default true, below) and ``[ocp.weights]`` (the fields of
-:class:`~fsjf.motion.ocp.OcpWeights`).
+(default true, below), ``fine_knots`` (opt-in: the constrained plan solved again at that
+many knots where its own are coarse, :mod:`fsjf.scenarios.planners.ocp_fine_task`) and
+``[ocp.weights]`` (the fields of :class:`~fsjf.motion.ocp.OcpWeights`).
 
 **Hard constraints (the default).**  The plan is the two-stage solve of issue 23
 (:mod:`fsjf.scenarios.planners.ocp_hard`): a soft FDDP solve with a velocity cost, then
@@ -63,12 +64,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fsjf.coupling.partition import Partition
+from fsjf.errors import InvalidArgumentError
 from fsjf.motion.ocp import OcpPlan, OcpTask, OcpWeights, plan_ocp
 from fsjf.motion.ocp_constrained import CsqpOptions
 from fsjf.motion.ocp_two_stage import MIN_STAGE_WALL_S
 from fsjf.motion.reachability import check_ee_reachability
 from fsjf.robot.model import Robot
 from fsjf.scenarios.joint_inputs import passive_targets_si
+from fsjf.scenarios.planners.ocp_fine_task import fine_stage
 from fsjf.scenarios.planners.ocp_hard import NO_FEASIBLE_PLAN, plan_hard
 from fsjf.scenarios.planners.task_reference import ee_trajectory
 from fsjf.sim.budget import GUARD_STATUS
@@ -249,6 +252,10 @@ def plan_scenario_ocp(
     settings = ocp_settings(scenario, overrides)
     if constrained is None:
         constrained = bool(settings.get("hard_constraints", True))
+    if settings.get("fine_knots") is not None and settings["fine_knots"] <= task.knots:
+        raise InvalidArgumentError(
+            "fine_knots", settings["fine_knots"], f"more knots than the plan's {task.knots}"
+        )
     notes, warnings = [], []
     reach = None
     if task.ee_target_m is not None:
@@ -256,7 +263,7 @@ def plan_scenario_ocp(
             robot, q0, v0, task.duration_s, task.ee_target_m, task.passive_targets_rad
         )
         (notes if reach.feasible else warnings).append(f"reachability: {reach.reason}")
-    warm, hard, runnable = None, None, None
+    warm, hard, runnable, fine = None, None, None, None
     if constrained:
         share = None if task.max_wall_s is None else CONSTRAINED_SHARE * task.max_wall_s
         hard = plan_hard(
@@ -264,12 +271,20 @@ def plan_scenario_ocp(
             hard_start=settings.get("hard_start", "rest"),
         )  # fmt: skip
         runnable = hard.runnable_plan
+        if settings.get("fine_knots"):  # opt-in: finer knots where these do not conserve momentum
+            left = None if task.max_wall_s is None else max(task.max_wall_s - hard.wall_s, 0.0)
+            fine = fine_stage(robot, partition, q0, hard, settings["fine_knots"], left)
+            kept = fine.chosen and fine.plan.status.feasible
+            (notes if kept or not fine.chosen else warnings).append(f"fine knots: {fine.reason}")
+            runnable = fine.plan if fine.chosen else runnable
         if runnable is not None:  # the CSQP plan, or the one feasible in a wider tube
             plan, task = runnable, runnable.task
             defects = knot_defects(robot, partition, plan)
             if defects.warning() is not None:
                 warnings.append(defects.warning())
-        if hard.feasible:
+        if fine is not None and fine.chosen:
+            pass  # its own note or warning, above
+        elif hard.feasible:
             if first_order is not None:
                 notes.append(
                     "the constrained OCP's soft stage starts from rest, not from the first-order plan"
@@ -287,7 +302,8 @@ def plan_scenario_ocp(
                 "as with [ocp] hard_constraints = false) runs instead, and the physics judges every target"
             )
     two_stage = runnable is not None
-    widened = two_stage and not hard.feasible
+    refined = fine is not None and fine.chosen
+    widened = two_stage and not hard.feasible and not refined
     if not two_stage:
         if first_order is not None:
             warm = warm_start_from(first_order, task, len(partition.active))
@@ -318,6 +334,10 @@ def plan_scenario_ocp(
         summary["executed_plan"] = "soft-only"
     elif widened:
         summary["executed_plan"] = "csqp-widened-tube"
+    elif refined:
+        summary["executed_plan"] = "csqp-fine-knots"
+    if fine is not None:
+        summary["fine"] = fine.as_dict()
     refine = not two_stage and bool(settings.get("refine", True))
     soft = None if hard is None else hard.stages.soft
     return OcpPlanned(plan, task, reach, summary, notes, warnings, defects, refine, soft)

@@ -226,6 +226,38 @@ def test_shipped_regulate_fixed_attitude_is_met_by_auto_under_physics():
     assert run.summary["task_met"]
 
 
+@pytest.mark.slow
+def test_fine_knots_meet_track_ee_and_regulate_with_joint_2_where_50_knots_miss():
+    """``[ocp] fine_knots``: with joint 2 passive the 50-knot constrained plan moves the system
+    CoM by decimetres (its RK4 knots do not conserve momentum) and misses the line under the
+    physics; solved again at 200 knots from it, the plan keeps its CoM within 1 cm and the
+    physics meets every target, recomputed here: the line within 1 cm at every sample, the
+    ee at its target, joint 2 at 0 deg, every joint inside the range, momentum conserved."""
+    from fsjf.scenarios.joint_inputs import with_overrides
+    from fsjf.sim.knot_defects import COM_DRIFT_WARN_M
+    from fsjf.sim.replay import ee_positions
+
+    base = load_scenario("track-ee-and-regulate")
+    robot, _, _ = scenario_setup(base)
+    scenario = with_overrides(base, robot, passive=(2,), targets_deg=[0.0])
+    overrides = {"knots": 50, "fine_knots": 200, "max_wall_s": 400.0}  # room for all 150 iterations
+    run = run_scenario(scenario, "ocp", ocp_overrides=overrides, max_wall_s=900.0)  # the run's own budget
+    robot, partition, physics = run.robot, run.partition, run.physics
+    assert run.summary["completed"] and physics.t[-1] == pytest.approx(40.0), run.summary["stop_reason"]
+    fine = run.summary["ocp"]["fine"]
+    assert fine["chosen"] and run.summary["ocp"]["executed_plan"] == "csqp-fine-knots"
+    assert fine["coarse_max_com_drift_m"] > 10 * COM_DRIFT_WARN_M > 10 * fine["fine_max_com_drift_m"]
+    assert run.plan.task.knots == 200
+    error = np.linalg.norm(ee_positions(robot, physics.q) - run.ee_desired_m, axis=1)
+    assert error.max() <= 0.01 and error[-1] <= 0.01
+    assert abs(math.degrees(physics.q[-1, robot.q_index(2)])) <= 0.1
+    cols = [robot.q_index(j) for j in robot.joint_numbers]
+    assert np.abs(np.degrees(physics.q[:, cols])).max() <= 180.0
+    assert np.all(physics.tau[:, partition.passive_indices] == 0.0)
+    assert monitor(robot, physics)["momentum_drift"] < 1e-6
+    assert run.summary["task_met"]
+
+
 def test_refined_task_halves_the_knot_interval_and_bounds_the_rates():
     task = OcpTask(40.0, knots=50)
     finer = refined_task(task)
