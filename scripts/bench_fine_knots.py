@@ -1,11 +1,11 @@
 """What finer knots do to a constrained plan that misses under the physics: one cell, its
 plan at ``--knots`` (the two-stage solve of ``fsjf run``: soft FDDP, CSQP, the merit
-rescue), then the same task at ``--fine`` knots warm-started from it (a soft FDDP pass with
+rescue), then the same task at ``--fine`` knots warm-started from it
+(:func:`fsjf.motion.ocp_fine.plan_fine`, as ``fsjf run --fine-knots``: a soft FDDP pass with
 the path and limit weights raised, then CSQP with the merit line search).
 
 ``python scripts/bench_fine_knots.py [--scenario NAME] [--passive J] [--target-deg DEG]
-[--knots K] [--fine F] [--fddp-iterations N] [--csqp-iterations N] [--path-weight W]
-[--limits-weight W]``
+[--knots K] [--fine F]``
 
 Default: track-ee-and-regulate with joint 2 passive, 50 then 200 knots.  For each plan it
 prints the solve (iterations, wall time, feasible by fsjf's rule), the plan's CoM off the
@@ -23,14 +23,12 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
-import dataclasses  # noqa: E402
 
 import numpy as np  # noqa: E402
-import pinocchio as pin  # noqa: E402
 from bench_cells import constrained_cell  # noqa: E402
 
-from fsjf.motion.ocp import plan_ocp  # noqa: E402
-from fsjf.motion.ocp_constrained import CsqpOptions, plan_ocp_constrained  # noqa: E402
+from fsjf.motion.ocp_constrained import CsqpOptions  # noqa: E402
+from fsjf.motion.ocp_fine import FINE_LIMITS_WEIGHT, FINE_PATH_WEIGHT, plan_fine  # noqa: E402
 from fsjf.motion.ocp_two_stage import RESCUE_ITERATIONS, plan_two_stage  # noqa: E402
 from fsjf.scenarios.limit_targets import judge_limits  # noqa: E402
 from fsjf.scenarios.planners.task_reference import ee_trajectory, sample_trajectory  # noqa: E402
@@ -40,23 +38,6 @@ from fsjf.sim.ocp_execution import execute_ocp  # noqa: E402
 
 #: Samples per second of the judged execution (as ``fsjf run``).
 SAMPLES_PER_S = 30
-
-
-def resampled(robot, times, xs, us, new_times):
-    """``(xs (N, nx), us (N - 1, a))`` of a plan on knots ``times`` at ``new_times`` [s]:
-    configurations interpolated on the configuration space (``pin.interpolate``: the base
-    quaternion stays a rotation), velocities linearly, torques held per coarse interval."""
-    nq = robot.model.nq
-    out_x = np.zeros((len(new_times), xs.shape[1]))
-    out_u = np.zeros((len(new_times) - 1, us.shape[1]))
-    for i, t in enumerate(new_times):
-        k = min(int(np.searchsorted(times, t, side="right")) - 1, len(times) - 2)
-        s = (t - times[k]) / (times[k + 1] - times[k])
-        out_x[i, :nq] = pin.interpolate(robot.model, xs[k, :nq], xs[k + 1, :nq], s)
-        out_x[i, nq:] = (1.0 - s) * xs[k, nq:] + s * xs[k + 1, nq:]
-        if i < len(out_u):
-            out_u[i] = us[k]
-    return out_x, out_u
 
 
 def judged(cell, plan) -> str:
@@ -95,20 +76,9 @@ def main(argv=None) -> None:
     parser.add_argument("--target-deg", type=float, default=0.0)
     parser.add_argument("--knots", type=int, default=50)
     parser.add_argument("--fine", type=int, default=200)
-    parser.add_argument("--fddp-iterations", type=int, default=100)
-    parser.add_argument("--csqp-iterations", type=int, default=150)
-    parser.add_argument("--path-weight", type=float, default=1e4)
-    parser.add_argument("--limits-weight", type=float, default=1e5)
     args = parser.parse_args(argv)
-    counts = (args.knots, args.fine, args.fddp_iterations, args.csqp_iterations)
-    if min(counts) < 1 or args.fine <= args.knots:
-        parser.error(
-            f"--knots, --fine, --fddp-iterations, --csqp-iterations {counts}: whole numbers >= 1, --fine > --knots"
-        )
-    if not (args.path_weight > 0 and args.limits_weight > 0):
-        parser.error(
-            f"--path-weight {args.path_weight}, --limits-weight {args.limits_weight}: each must be > 0"
-        )
+    if min(args.knots, args.fine) < 1 or args.fine <= args.knots:
+        parser.error(f"--knots {args.knots}, --fine {args.fine}: whole numbers >= 1, --fine > --knots")
     coarse = constrained_cell(args.scenario, args.passive, args.target_deg, args.knots)
     print(f"{args.scenario}, joint {args.passive} passive -> {args.target_deg:g} deg")
     stages = plan_two_stage(
@@ -116,17 +86,15 @@ def main(argv=None) -> None:
         options=CsqpOptions(max_iterations=RESCUE_ITERATIONS),
     )  # fmt: skip
     report("two-stage", coarse, stages.plan)
-    fine = constrained_cell(args.scenario, args.passive, args.target_deg, args.fine)
-    warm = resampled(fine.robot, stages.plan.t, stages.plan.xs, stages.plan.us, fine.task.times)
-    weights = dataclasses.replace(fine.task.weights, ee_path=args.path_weight, limits=args.limits_weight)
-    polish_task = dataclasses.replace(fine.task, weights=weights, max_iterations=args.fddp_iterations)
-    polish = plan_ocp(fine.robot, fine.partition, fine.q0, fine.v0, polish_task, warm_start=warm)
-    report(f"soft FDDP pass (path weight {args.path_weight:g}, limits {args.limits_weight:g})", fine, polish)
-    options = CsqpOptions(max_iterations=args.csqp_iterations, filter_line_search=False)
-    plan = plan_ocp_constrained(
-        fine.robot, fine.partition, fine.q0, fine.v0, fine.task, fine.hard, warm_start=polish, options=options
+    fine = plan_fine(
+        coarse.robot, coarse.partition, coarse.q0, coarse.v0, stages.plan, coarse.hard, args.fine
     )
-    report("CSQP, merit line search", fine, plan)
+    report(
+        f"soft FDDP pass (path weight >= {FINE_PATH_WEIGHT:g}, limits >= {FINE_LIMITS_WEIGHT:g})",
+        coarse,
+        fine.soft,
+    )
+    report("CSQP, merit line search", coarse, fine.plan)
 
 
 if __name__ == "__main__":
