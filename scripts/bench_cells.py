@@ -20,6 +20,15 @@ from fsjf.scenarios.runner import scenario_robot
 from fsjf.scenarios.spec import load_scenario
 
 
+def add_cell_arguments(parser, passive: int = 2, target_deg: float = 0.0, knots: int = 50) -> None:
+    """``--scenario``, ``--passive``, ``--target-deg`` and ``--knots`` of :func:`constrained_cell`
+    on an ``argparse`` parser, with these defaults (the scenario's: track-ee-and-regulate)."""
+    parser.add_argument("--scenario", default="track-ee-and-regulate")
+    parser.add_argument("--passive", type=int, default=passive)
+    parser.add_argument("--target-deg", type=float, default=target_deg)
+    parser.add_argument("--knots", type=int, default=knots)
+
+
 def constrained_cell(scenario_name: str, passive: int, target_deg: float, knots: int) -> SimpleNamespace:
     """``scenario`` (with the failure set), ``robot``, ``partition``, ``q0`` (nq,), ``v0`` (nv,) zeros, ``task`` (its rate bound the
     constraints', its velocity weight at least WARM_VELOCITY_WEIGHT) and ``hard`` of

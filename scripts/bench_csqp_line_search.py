@@ -25,7 +25,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 
-from bench_cells import constrained_cell  # noqa: E402
+from bench_cells import add_cell_arguments, constrained_cell  # noqa: E402
 
 from fsjf.motion.ocp import plan_ocp  # noqa: E402
 from fsjf.motion.ocp_constrained import MERIT_PENALTY, CsqpOptions, plan_ocp_constrained  # noqa: E402
@@ -41,10 +41,7 @@ SEARCHES = (
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--scenario", default="track-ee-and-regulate")
-    parser.add_argument("--passive", type=int, default=2)
-    parser.add_argument("--target-deg", type=float, default=0.0)
-    parser.add_argument("--knots", type=int, default=50)
+    add_cell_arguments(parser)
     parser.add_argument("--iterations", type=int, default=RESCUE_ITERATIONS)
     args = parser.parse_args(argv)
     if args.knots < 1 or args.iterations < 1:

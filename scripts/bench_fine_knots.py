@@ -25,7 +25,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import argparse  # noqa: E402
 
 import numpy as np  # noqa: E402
-from bench_cells import constrained_cell  # noqa: E402
+from bench_cells import add_cell_arguments, constrained_cell  # noqa: E402
 
 from fsjf.motion.ocp_constrained import CsqpOptions  # noqa: E402
 from fsjf.motion.ocp_fine import FINE_LIMITS_WEIGHT, FINE_PATH_WEIGHT, plan_fine  # noqa: E402
@@ -71,10 +71,7 @@ def report(label, cell, plan) -> None:
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--scenario", default="track-ee-and-regulate")
-    parser.add_argument("--passive", type=int, default=2)
-    parser.add_argument("--target-deg", type=float, default=0.0)
-    parser.add_argument("--knots", type=int, default=50)
+    add_cell_arguments(parser)
     parser.add_argument("--fine", type=int, default=200)
     args = parser.parse_args(argv)
     if min(args.knots, args.fine) < 1 or args.fine <= args.knots:

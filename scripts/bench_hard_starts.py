@@ -40,7 +40,7 @@ import dataclasses  # noqa: E402
 import math  # noqa: E402
 import time  # noqa: E402
 
-from bench_cells import constrained_cell  # noqa: E402
+from bench_cells import add_cell_arguments, constrained_cell  # noqa: E402
 
 from fsjf.motion.ocp import plan_ocp  # noqa: E402
 from fsjf.motion.ocp_constrained import plan_ocp_constrained  # noqa: E402
@@ -59,10 +59,7 @@ def _line(label: str, plan) -> bool:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--scenario", default="track-ee-and-regulate")
-    parser.add_argument("--passive", type=int, default=4)
-    parser.add_argument("--target-deg", type=float, default=-135.0)
-    parser.add_argument("--knots", type=int, default=50)
+    add_cell_arguments(parser, passive=4, target_deg=-135.0)
     parser.add_argument("--steps", type=int, default=3)
     parser.add_argument("--only", default="1,2,3,4", help="which starts to run, e.g. 1,4")
     args = parser.parse_args()
