@@ -98,8 +98,7 @@ class KnotDefects:
     @property
     def max_com_drift_m(self) -> float:
         """The plan's largest CoM departure from its momentum line [m] (0 when not recorded)."""
-        drift = self.com_drift_m
-        return 0.0 if drift is None or not drift.size else float(np.nanmax(drift))
+        return _largest(self.com_drift_m)  # a non-finite knot has none: the finite knots' largest
 
     @property
     def coarse(self) -> bool:

@@ -97,6 +97,9 @@ def test_a_non_finite_planned_state_is_listed_not_run(light_case, plan):
     defects = knot_defects(robot, partition, dataclasses.replace(plan, xs=xs))
     assert defects.incomplete == (4, 5) and defects.coarse and "intervals [4, 5]" in defects.warning()
     assert np.isfinite(defects.angle_rad).all()
+    # that knot has no CoM: the record gives the finite knots' largest, never NaN (JSON-safe)
+    assert math.isnan(defects.com_drift_m[5]) and math.isfinite(defects.max_com_drift_m)
+    assert all(math.isfinite(v) for v in defects.as_dict().values() if isinstance(v, float))
 
 
 @pytest.mark.parametrize(("fraction", "coarse"), [(0.5, False), (0.99, False), (1.5, True)])
