@@ -48,7 +48,8 @@ FINE_LIMITS_WEIGHT = 1e5
 FINE_SOFT_ITERATIONS = 100
 #: Iteration cap of CSQP at the finer knots.
 FINE_CSQP_ITERATIONS = 150
-#: Wall time [s] below which a stage is not started.
+#: Wall time [s] below which a stage is not started (:func:`plan_fine`'s CSQP, and the whole
+#: stage in :mod:`fsjf.scenarios.planners.ocp_fine_task`).
 MIN_FINE_STAGE_S = 1.0
 
 
@@ -123,6 +124,8 @@ def plan_fine(
         raise InvalidArgumentError(
             "knots", knots, f"a whole number of knots > the plan's {coarse.task.knots}"
         )
+    if max_wall_s is not None and not float(as_finite_array("max_wall_s", max_wall_s, ())) > 0.0:
+        raise InvalidArgumentError("max_wall_s", max_wall_s, "a time > 0 s, or None")
     start = time.perf_counter()
 
     def left() -> float | None:
@@ -150,6 +153,7 @@ __all__ = [
     "FINE_LIMITS_WEIGHT",
     "FINE_PATH_WEIGHT",
     "FINE_SOFT_ITERATIONS",
+    "MIN_FINE_STAGE_S",
     "FinePlan",
     "plan_fine",
     "resample_plan",

@@ -146,25 +146,25 @@ class KnotDefects:
         if not self.coarse:
             return None
         k, joint = self.worst
-        text = (
-            f"{KNOT_DEFECT_WARNING_START}: over interval {k} "
-            f"([{self.knot_times_s[k]:.4g}, {self.knot_times_s[k + 1]:.4g}] s) the physics ends "
-            f"{self.max_angle_deg:.3g} deg from the planned angle of joint {joint} (more than "
-            f"{KNOT_DEFECT_WARN_DEG:g} deg is coarse)"
-        )
+        causes = []  # only the criteria that fired
+        if self.max_angle_deg > KNOT_DEFECT_WARN_DEG:
+            causes.append(
+                f"over interval {k} ([{self.knot_times_s[k]:.4g}, {self.knot_times_s[k + 1]:.4g}] s) the physics "
+                f"ends {self.max_angle_deg:.3g} deg from the planned angle of joint {joint} (more than "
+                f"{KNOT_DEFECT_WARN_DEG:g} deg is coarse)"
+            )
         if self.max_com_drift_m > COM_DRIFT_WARN_M:
-            text += (
-                f"; the plan moves the system CoM {100.0 * self.max_com_drift_m:.3g} cm off the line the "
-                f"physics keeps it on (its momentum is not conserved between its knots; more than "
+            causes.append(
+                f"the plan moves the system CoM {100.0 * self.max_com_drift_m:.3g} cm off the line the physics "
+                f"keeps it on (its momentum is not conserved between its knots; more than "
                 f"{100.0 * COM_DRIFT_WARN_M:g} cm is coarse)"
             )
-        text += (
-            "; whatever follows the plan must absorb that at every knot (more knots, or a velocity "
-            "bound, make the plan closer to the physics)"
-        )
         if self.incomplete:
-            text += f"; intervals {list(self.incomplete)} could not be run on the physics"
-        return text
+            causes.append(f"intervals {list(self.incomplete)} could not be run on the physics")
+        return (
+            f"{KNOT_DEFECT_WARNING_START}: {'; '.join(causes)}; whatever follows the plan must absorb that at "
+            "every knot (more knots, or a velocity bound, make the plan closer to the physics)"
+        )
 
 
 def knot_defects(

@@ -3,6 +3,7 @@ orientation tube (fsjf.motion.passive_spin)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -177,5 +178,11 @@ def test_track_ee_with_joint_7_needs_the_turn_of_the_closed_form():
     assert bound.least_turn_rad == pytest.approx(closed - np.linalg.norm(axis_angle), rel=1e-9)
     assert bound.least_mean_rate_rad_s > 20.0  # rad/s: 7 joints at 0.5 rad/s add at most 3.5
     assert spin_turn_bound(robot, Partition.for_robot(robot, [6]), scenario, q0, trajectory) is None
+    wide = dataclasses.replace(
+        scenario, targets={**scenario.targets, "ee_orientation_path_deviation_deg": 120.0}
+    )
+    assert (
+        spin_turn_bound(robot, partition, wide, q0, trajectory) is None
+    )  # a tube that wide absorbs any turn
     line = as_scenario("track-ee-and-regulate")  # no orientation reference
     assert spin_turn_bound(robot, partition, line, q0, ee_trajectory(robot, line.plan, q0, 40.0)) is None

@@ -137,10 +137,11 @@ def test_physics_knots_keep_the_com_on_its_line_and_a_moved_base_knot_is_seen(li
     assert moved.com_drift_m[k] == pytest.approx(0.02, rel=1e-6)
     assert np.nanmax(np.delete(moved.com_drift_m, k)) < 1e-9
     assert moved.max_angle_deg < 1e-6  # the joints did not see it
-    assert moved.coarse is (moved.max_com_drift_m > COM_DRIFT_WARN_M)
+    assert 0.02 > COM_DRIFT_WARN_M and moved.coarse is True  # by the CoM alone: the joints are clean
+    assert "moves the system CoM 2 cm" in moved.warning() and "planned angle" not in moved.warning()
     record = moved.as_dict()
     assert record["max_base_position_m"] == pytest.approx(0.02, rel=1e-6)
-    assert record["max_com_drift_m"] == pytest.approx(moved.max_com_drift_m)
+    assert record["max_com_drift_m"] == pytest.approx(0.02, rel=1e-6)
 
 
 @pytest.mark.parametrize(("fraction", "coarse"), [(0.5, False), (1.5, True)])

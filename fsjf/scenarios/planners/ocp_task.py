@@ -252,11 +252,15 @@ def plan_scenario_ocp(
     settings = ocp_settings(scenario, overrides)
     if constrained is None:
         constrained = bool(settings.get("hard_constraints", True))
-    if settings.get("fine_knots") is not None and settings["fine_knots"] <= task.knots:
-        raise InvalidArgumentError(
-            "fine_knots", settings["fine_knots"], f"more knots than the plan's {task.knots}"
-        )
     notes, warnings = [], []
+    fine_knots = settings.get("fine_knots")
+    if fine_knots is not None and not constrained:
+        notes.append(
+            "fine_knots applies to the constrained solve only ([ocp] hard_constraints = false): not used"
+        )
+        fine_knots = None
+    if fine_knots is not None and fine_knots <= task.knots:
+        raise InvalidArgumentError("fine_knots", fine_knots, f"more knots than the plan's {task.knots}")
     reach = None
     if task.ee_target_m is not None:
         reach = check_ee_reachability(
@@ -271,9 +275,9 @@ def plan_scenario_ocp(
             hard_start=settings.get("hard_start", "rest"),
         )  # fmt: skip
         runnable = hard.runnable_plan
-        if settings.get("fine_knots"):  # opt-in: finer knots where these do not conserve momentum
+        if fine_knots is not None:  # opt-in: finer knots where these do not conserve momentum
             left = None if task.max_wall_s is None else max(task.max_wall_s - hard.wall_s, 0.0)
-            fine = fine_stage(robot, partition, q0, hard, settings["fine_knots"], left)
+            fine = fine_stage(robot, partition, q0, hard, fine_knots, left)
             kept = fine.chosen and fine.plan.status.feasible
             (notes if kept or not fine.chosen else warnings).append(f"fine knots: {fine.reason}")
             runnable = fine.plan if fine.chosen else runnable
@@ -282,13 +286,12 @@ def plan_scenario_ocp(
             defects = knot_defects(robot, partition, plan)
             if defects.warning() is not None:
                 warnings.append(defects.warning())
-        if fine is not None and fine.chosen:
-            pass  # its own note or warning, above
+        if first_order is not None and (hard.feasible or (fine is not None and fine.chosen)):
+            notes.append("the constrained OCP's soft stage starts from rest, not from the first-order plan")
+        if fine is not None and fine.chosen:  # its own note or warning, above
+            if not hard.feasible:
+                warnings.append(f"{NO_FEASIBLE_PLAN} at {hard.stages.plan.task.knots} knots: {hard.failure}")
         elif hard.feasible:
-            if first_order is not None:
-                notes.append(
-                    "the constrained OCP's soft stage starts from rest, not from the first-order plan"
-                )
             if not plan.status.converged:
                 notes.append(
                     f"CSQP stopped before its KKT test, with every constraint met: {plan.status.message}"
@@ -309,7 +312,8 @@ def plan_scenario_ocp(
             warm = warm_start_from(first_order, task, len(partition.active))
             notes.append("OCP warm-started from the exact first-order plan")
         if hard is not None and task.max_wall_s is not None:  # the fallback shares the budget
-            left = max(task.max_wall_s - hard.wall_s, MIN_STAGE_WALL_S)
+            spent = hard.wall_s + (0.0 if fine is None or fine.fine is None else fine.fine.wall_s)
+            left = max(task.max_wall_s - spent, MIN_STAGE_WALL_S)
             task = dataclasses.replace(task, max_wall_s=left)
         plan = plan_ocp(robot, partition, q0, v0, task, warm_start=warm)
         defects = knot_defects(robot, partition, plan)

@@ -180,13 +180,16 @@ def spin_turn_bound(
     axis = conserved_spin_axis(robot, partition)
     if axis is None:
         return None
+    delta = math.radians(target_tolerance(scenario, "ee_orientation_path_deviation_deg"))
+    if delta > math.pi / 2:  # |D| <= V <= pi for a geodesic: such a tube absorbs any turn about the axis
+        return None
     times = np.linspace(
         0.0, scenario.duration_s, int(round(scenario.duration_s * SPIN_BOUND_SAMPLES_PER_S)) + 1
     )
     _, rotations = sample_trajectory(trajectory, times)
     start = ee_pose(robot, q0).rotation
     bound = orientation_tube_turn_bound(
-        axis, rotations, times, math.radians(target_tolerance(scenario, "ee_orientation_path_deviation_deg")),
+        axis, rotations, times, delta,
         spin_rad_s=body_spin(robot, axis, q0, np.zeros(robot.nv)),
         start_error_rad=float(np.linalg.norm(pin.log3(rotations[0].T @ start))),
     )  # fmt: skip

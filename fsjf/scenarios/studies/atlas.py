@@ -55,7 +55,7 @@ from fsjf.scenarios.spec import Scenario
 from fsjf.scenarios.studies.atlas_cache import CellCache, StoredCellFn, cell_key
 from fsjf.scenarios.targets import entry_ratio, worst_entry
 from fsjf.sim.budget import BUDGET_STATUS, GUARD_STATUS
-from fsjf.sim.knot_defects import COM_DRIFT_WARN_M
+from fsjf.sim.knot_defects import COM_DRIFT_WARN_M, KNOT_DEFECT_WARN_DEG
 
 #: The four planning scenarios of Section 5.1, the atlas's default rows.
 DEFAULT_SCENARIOS = ("track-ee", "regulate-passive", "track-ee-and-regulate", "regulate-fixed-attitude")
@@ -229,12 +229,14 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
     if defects.get("coarse"):  # the plan's own rule (fsjf.sim.knot_defects.KnotDefects.coarse)
         defect = defects["max_angle_deg"]
         kinds.append("coarse_knots")
-        text = f"{REASONS['coarse_knots']}: over one knot interval the physics ends {defect:.3g} deg from the plan"
         drift = defects.get("max_com_drift_m") or 0.0
-        if drift > COM_DRIFT_WARN_M:
-            text += (
-                f"; the plan moves the system CoM {100.0 * drift:.3g} cm off the line the physics keeps it on"
+        causes = [f"over one knot interval the physics ends {defect:.3g} deg from the plan"]
+        if drift > COM_DRIFT_WARN_M:  # lead with the criterion that fired
+            moved = (
+                f"the plan moves the system CoM {100.0 * drift:.3g} cm off the line the physics keeps it on"
             )
+            causes = [moved] + (causes if defect > KNOT_DEFECT_WARN_DEG else [])
+        text = f"{REASONS['coarse_knots']}: {'; '.join(causes)}"
         reasons.append(text)
     if ocp is not None and not ocp.get("converged", True):
         kinds.append("convergence")

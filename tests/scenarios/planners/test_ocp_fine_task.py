@@ -92,7 +92,7 @@ def test_a_coarse_finer_plan_or_none_does_not_run(stubbed):
     assert not stage.chosen and stage.plan is None and "coarse too" in stage.reason
     stubbed(0.26, 0.0, None)
     stage = _stage(_plan(50))
-    assert not stage.chosen and stage.reason == "budget ran out"
+    assert not stage.chosen and stage.reason.startswith("budget ran out")
 
 
 def test_where_no_constrained_plan_runs_it_starts_from_csqps_last_iterate(stubbed):
