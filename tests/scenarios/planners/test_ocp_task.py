@@ -18,6 +18,7 @@ from fsjf.scenarios.planners.ocp_task import (
     REFINE_MAX_KNOTS,
     REFINE_VELOCITY_BOUND_RAD_S,
     ocp_task_from_scenario,
+    plan_scenario_ocp,
     refined_task,
     run_ocp,
 )
@@ -344,3 +345,16 @@ def test_no_refinement_when_the_run_has_no_time_left_for_another_solve():
     run = run_ocp(robot, partition, s, q0, clock=clock)
     assert run.physics.status == GUARD_STATUS  # the execution left the plan: refinement was due
     assert run.summary["refinement"] is None and run.plan.task.knots == 10
+
+
+def test_fine_knots_is_checked_before_solving_and_a_note_where_it_cannot_apply():
+    scenario = load_scenario("track-ee-and-regulate")
+    robot, partition, q0 = scenario_setup(scenario)
+    with pytest.raises(InvalidArgumentError, match="more knots than the plan's 10"):
+        plan_scenario_ocp(robot, partition, scenario, q0, overrides={"knots": 10, "fine_knots": 10})
+    soft = plan_scenario_ocp(
+        robot, partition, scenario, q0, overrides={"knots": 10, "fine_knots": 40, "max_iterations": 5},
+        constrained=False,
+    )  # fmt: skip
+    assert any("fine_knots applies to the constrained solve only" in n for n in soft.notes)
+    assert "fine" not in soft.summary and soft.plan.task.knots == 10
