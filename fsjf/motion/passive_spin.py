@@ -11,6 +11,8 @@ force acts at a point of the axis, which passes through the centroid, so it has 
 along n either; with ``I_1 = I_2`` the body's spin ``omega . n`` (inertial angular velocity
 of the body along its own axis) is constant, whatever the other joints' torques and the
 base do.  From rest it stays 0: the ee can never turn about n relative to inertial space.
+(It assumes the joint truly free: no friction, stop or disturbance torque on it, as in
+fsjf's zero-torque physics.)
 :func:`conserved_spin_axis` finds such a joint; :func:`body_spin` evaluates the spin.
 
 **What an orientation tube then needs.**  Let the ee follow a reference ``R_ref(t)`` with
@@ -188,8 +190,10 @@ def orientation_tube_turn_bound(
     (ee -> inertial) at ``times_s`` (N,) [s], tolerance ``tolerance_rad`` in (0, pi/2].
 
     The reference's body angular velocity is integrated by its increments ``log(R_i^T
-    R_i+1)`` (exact for a geodesic, whose increments share one axis).  ``start_error_rad``:
-    ``|phi(0)|``, the ee's start off the reference [rad]."""
+    R_i+1)``: exact for a geodesic (its increments share one axis) and for any reference that
+    is geodesic between its samples; for another smooth reference V is then a sum of chords,
+    a little short, and ``W_min`` a little high.  ``start_error_rad``: ``|phi(0)|``, the ee's
+    start off the reference [rad] (at most ``tolerance_rad`` for a motion in the tube)."""
     rotations = as_finite_array("reference_rotations", reference_rotations, (-1, 3, 3))
     times = as_finite_array("times_s", times_s, (len(rotations),))
     if len(times) < 2 or np.any(np.diff(times) <= 0.0):
