@@ -59,7 +59,7 @@ from fsjf.scenarios.planners.planner_choice import PLANNERS, choose_planner_with
 from fsjf.scenarios.planners.task_pd_task import run_task_pd
 from fsjf.scenarios.planners.task_reference import build_task as _build_task
 from fsjf.scenarios.planners.task_reference import sample_trajectory, scenario_first_order_plan
-from fsjf.scenarios.planners.task_reference import spin_turn_bound as _spin_turn_bound
+from fsjf.scenarios.planners.task_reference import task_bounds as _task_bounds
 from fsjf.scenarios.spec import Scenario, as_scenario
 from fsjf.scenarios.targets import apply_verdict, failure_set_text, judge_task, scenario_targets, target_entry
 from fsjf.sim.budget import check_budget, stop_reason_in_words
@@ -397,10 +397,9 @@ def run_scenario(
         "warnings": warnings,
         **summary,
     }
-    spin = _spin_turn_bound(robot, partition, scenario, q0, trajectory)  # proved, for every planner
-    if spin is not None:
-        summary["spin_bound"] = spin.as_dict()
-        warnings.append(spin.in_words())
+    bounds, bound_warnings = _task_bounds(robot, partition, scenario, q0, trajectory, reference, clock())
+    summary.update(bounds)  # for every planner: the spin bound (proved) and the exact-tracking motion
+    warnings.extend(bound_warnings)
     verdict = judge_task(physics, robot, partition, scenario_targets(scenario), ee_desired, ee_rotation)
     summary["limits"], limit_entries = judge_limits(robot, partition, physics, scenario)
     apply_verdict(summary, verdict + limit_entries, completed)

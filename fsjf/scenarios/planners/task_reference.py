@@ -13,8 +13,10 @@ import numpy as np
 import pinocchio as pin
 
 from fsjf.coupling.partition import Partition
+from fsjf.motion.exact_tracking import ExactTracking, exact_tracking_motion
 from fsjf.motion.first_order_planner import Plan, plan_first_order
 from fsjf.motion.passive_spin import TurnBound, body_spin, conserved_spin_axis, orientation_tube_turn_bound
+from fsjf.motion.task_pd import TaskReference, task_blocks
 from fsjf.motion.trajectories import (
     ArcPath,
     GeodesicOrientation,
@@ -31,6 +33,9 @@ from fsjf.scenarios.targets import target_tolerance
 
 #: Reference samples per second for :func:`spin_turn_bound` (exact for a geodesic at any count).
 SPIN_BOUND_SAMPLES_PER_S = 10
+#: Wall-time cap [s] of :func:`exact_tracking_bound`'s integration (measured on track-ee:
+#: 0.0-4.3 s a failure set).
+EXACT_TRACKING_MAX_WALL_S = 20.0
 
 
 def speed_profile(kind: str, duration_s: float, length: float):
@@ -194,3 +199,58 @@ def spin_turn_bound(
         start_error_rad=float(np.linalg.norm(pin.log3(rotations[0].T @ start))),
     )  # fmt: skip
     return bound if bound.least_turn_rad > 0.0 else None
+
+
+def exact_tracking_bound(
+    robot: Robot,
+    partition: Partition,
+    scenario: Scenario,
+    q0,
+    trajectory: Trajectory | None,
+    passive_reference,
+    max_wall_s: float | None = EXACT_TRACKING_MAX_WALL_S,
+) -> ExactTracking | None:
+    """Where the scenario's rows leave no redundancy (as many rows as active joints), the
+    only motion that tracks them exactly (:mod:`fsjf.motion.exact_tracking`), from rest at
+    ``q0``, judged against the paper's joint range; ``None`` for a task with redundancy or
+    no time left (``max_wall_s``)."""
+    if scenario.kind != "plan" or (max_wall_s is not None and max_wall_s < 1.0):
+        return None
+    rows = task_blocks(scenario.plan["rows"])
+    n_rows = sum(len(partition.passive) if b == "passive" else 3 for b in rows)
+    if n_rows != len(partition.active):
+        return None
+    reference = TaskReference(ee=trajectory, passive=passive_reference, base_rotation=base_rotation(q0))
+    cap = EXACT_TRACKING_MAX_WALL_S if max_wall_s is None else min(max_wall_s, EXACT_TRACKING_MAX_WALL_S)
+    return exact_tracking_motion(robot, partition, rows, reference, q0, scenario.duration_s, max_wall_s=cap)
+
+
+def task_bounds(
+    robot: Robot,
+    partition: Partition,
+    scenario: Scenario,
+    q0,
+    trajectory,
+    passive_reference,
+    sim_options: dict,
+) -> tuple[dict, list[str]]:
+    """``({summary key: record}, warnings)`` of what bounds the task for any planner:
+    ``spin_bound`` (:func:`spin_turn_bound`) and ``exact_tracking``
+    (:func:`exact_tracking_bound`, within ``sim_options["max_wall_s"]``, the run's budget
+    left), each where it applies; a warning for the spin bound and where exact tracking
+    inside the joint range is ruled out."""
+    records, warnings = {}, []
+    spin = spin_turn_bound(robot, partition, scenario, q0, trajectory)
+    if spin is not None:
+        records["spin_bound"] = spin.as_dict()
+        warnings.append(spin.in_words())
+    if isinstance(passive_reference, TaskReference):  # task-pd's whole reference
+        passive_reference = passive_reference.passive
+    exact = exact_tracking_bound(
+        robot, partition, scenario, q0, trajectory, passive_reference, sim_options.get("max_wall_s")
+    )
+    if exact is not None:
+        records["exact_tracking"] = exact.as_dict()
+        if exact.rules_out_exact_tracking_in_range:
+            warnings.append(exact.in_words())
+    return records, warnings

@@ -14,7 +14,9 @@ A cell is one scenario run with one failure set (the free-swinging joints) and o
   wider true range is not excluded);
 - ``missed``: ran and missed a target; ``reason`` says why: first, where a passive joint
   keeps the ee's spin, the least ee turning its orientation tube needs (proved for every
-  planner, but finite: :mod:`fsjf.motion.passive_spin`); no convergence (OCP not
+  planner, but finite: :mod:`fsjf.motion.passive_spin`); where the task leaves no
+  redundancy, what rules out exact tracking inside the joint range
+  (:mod:`fsjf.motion.exact_tracking`); no convergence (OCP not
   converged), dynamic singularity (task-pd ``near_singularity``), a run or a
   constrained solve (CSQP, the tube search) stopped by its wall-time budget, and the
   missed targets; or not run: the planner has no plan (``exact``
@@ -44,6 +46,7 @@ from fsjf.analysis.executors import progress_bar, run_tasks
 from fsjf.coupling.first_order import first_order_coupling
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
+from fsjf.motion.exact_tracking import ExactTracking
 from fsjf.motion.passive_spin import TurnBound
 from fsjf.motion.reachability import check_ee_reachability
 from fsjf.robot.model import Robot
@@ -67,6 +70,7 @@ REASONS = {
     "convergence": "no convergence",
     "singularity": "dynamic singularity",
     "spin": "a passive joint keeps the ee's spin (fsjf.motion.passive_spin)",
+    "exact": "no exact tracking inside the joint range (fsjf.motion.exact_tracking)",
     "budget": "wall-time budget ran out",
     "diverged": "the execution left the plan (its feedback no longer applies)",
     "coarse_knots": "the OCP's knots are coarse for its motion (fsjf.sim.knot_defects)",
@@ -216,6 +220,10 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
     if spin:  # proved for every planner, so it comes first
         kinds.append("spin")
         reasons.append(f"{REASONS['spin']}: {TurnBound(**spin).in_words()}")
+    exact = summary.get("exact_tracking")
+    if exact and exact.get("rules_out_exact_tracking_in_range"):  # exact for exact tracking, any planner
+        kinds.append("exact")
+        reasons.append(f"{REASONS['exact']}: {ExactTracking.from_dict(exact).in_words()}")
     if not summary["completed"]:
         # the simulator's own mark, not the warnings' words: a constrained run's warnings may
         # name a CSQP budget stop while the guard stopped its execution

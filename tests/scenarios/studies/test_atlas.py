@@ -195,6 +195,23 @@ def test_classify_puts_the_proved_spin_bound_first():
     assert classify(_summary(task=[missed], spin_bound=None))[1] == ["missed"]
 
 
+def test_classify_gives_what_rules_out_exact_tracking_after_the_spin_bound():
+    """Where the task leaves no redundancy (fsjf.motion.exact_tracking), what rules out exact
+    tracking inside the range is a reason; a record that rules nothing out is not."""
+    missed = target_entry("ee_orientation_path_deviation", 0.0, 35.2, 35.2, 0.1, "deg")
+    exact = {
+        "n_rows": 6, "n_active": 6, "sigma_start": 0.4, "structural": False, "unique": True, "stop": None,
+        "t_stop_s": 40.0, "duration_s": 40.0, "joint": 2, "t_leaves_range_s": 6.83, "angle_deg": -225.3,
+        "t_angle_s": 18.1, "bound_deg": -180.0, "angle_past_bound_deg": 45.3, "sigma_stop": 0.2,
+        "rules_out_exact_tracking_in_range": True,
+    }  # fmt: skip
+    status, kinds, reasons = classify(_summary(task=[missed], exact_tracking=exact))
+    assert status == "missed" and kinds == ["exact", "missed"]
+    assert "takes joint 2 past -180 deg at t = 6.83 s and to -225.3 deg" in reasons[0]
+    inside = {**exact, "joint": None, "rules_out_exact_tracking_in_range": False}
+    assert classify(_summary(task=[missed], exact_tracking=inside))[1] == ["missed"]
+
+
 def test_classify_names_each_reason():
     missed = target_entry("ee_final_position", [4, 2, 3], [4, 2, 3.5], 0.5, 0.01, "m")
     assert classify(_summary(task_met=True)) == ("met", [], [])

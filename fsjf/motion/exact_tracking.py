@@ -1,0 +1,283 @@
+"""The only motion that tracks a task exactly, where the task leaves no redundancy.
+
+With tau_b = 0 and the passive torques zero, the free-floating arm's accelerations obey
+``M(q) qddot + c(q, v) = S^T tau_A``.  A task of ``m`` rows prescribes ``m`` accelerations,
+``a = A thetaddot_A + b`` (:mod:`fsjf.motion.task_pd`: ``A = M_task M_tauA``, the exact
+eq 63 maps).  Where the task has as many rows as there are active joints (``m = a``: the
+ee's six rows with one joint of a 7-DOF arm free-swinging) and ``A`` is regular, the
+accelerations are fixed by the state: ``thetaddot_A = A^-1 (a_ref - b)``.  From a start on
+the reference (the ee there, at rest, like the paper's scenarios), the motion that meets the
+reference *exactly* is then the solution of one ordinary differential equation, so it is
+unique: there is no other.  :func:`exact_tracking_motion` integrates it on the zero-torque
+physics (the task-PD law with the exact maps; on the reference its error terms stay zero,
+and the closed form ``e'' + K_D e' + K_P e = 0`` keeps them there) to the end, or until
+``A`` becomes nearly singular (``"singular"``, sigma_min below the threshold: the exact
+motion needs unbounded torque there, eq 63's dynamic singularity).  On the way it records the
+first joint that leaves the joint range, when, and how far it goes: any motion that stays in
+the range differs from the exact one there by at least the angle it went past its bound,
+while it must still stay in the ee's tube.
+
+Where ``A`` is singular at *every* configuration (:func:`structural_rank_loss`), no
+motion tracks a generic reference exactly: one combination of the ee accelerations is set by
+the state, whatever the torques.  Measured on SSRMS with joint 6 or 7 passive: sigma_min
+of ``A`` is 1e-15 of its largest at the start and at random configurations (joint 7: link 7
+keeps its spin, :mod:`fsjf.motion.passive_spin`; joint 6: link 6 is axisymmetric about z6,
+and z7, link 7's symmetry axis, passes through z6).
+
+The results page ``exact-tracking`` (``scripts/results_exact.py``) runs the same motion
+with ``--planner task-pd`` past the singular instants, damped; this module stops there, so
+that every run (``summary["exact_tracking"]``, :func:`fsjf.scenarios.planners.task_reference.task_bounds`)
+and the atlas's reasons can carry it (0.0-4.3 s a failure set on track-ee).
+
+What this proves and what it does not: it is exact for exact tracking.  A tube of
+tolerance around the reference admits other motions; the numbers say how far they must be
+from the exact one (``angle_past_bound_deg``), not that none exists.
+
+Units: SI, angles [rad] (``*_deg`` fields [deg]); ee errors in the inertial frame.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from fsjf.coupling.partition import Partition
+from fsjf.errors import InvalidArgumentError
+from fsjf.motion.task_pd import TaskPD, TaskReference
+from fsjf.robot.model import Robot
+from fsjf.sim.simulate import simulate_torque
+
+#: sigma_min / sigma_max below which ``A`` counts as singular at a configuration.
+STRUCTURAL_RELATIVE_SIGMA = 1e-10
+#: Configurations sampled (with the start) by :func:`structural_rank_loss`.
+STRUCTURAL_SAMPLES = 8
+#: sigma_min of ``A`` [units of A: m/rad for linear rows, 1 for angular] where the exact
+#: motion stops as singular (the task-PD default threshold).
+SINGULAR_SIGMA = 1e-3
+
+
+@dataclass(frozen=True)
+class ExactTracking:
+    """What :func:`exact_tracking_motion` found.
+
+    Attributes:
+        n_rows, n_active: task rows and active joints; ``redundancy = n_active - n_rows``.
+        sigma_start: sigma_min of ``A`` at the start; ``structural``: singular at every
+            sampled configuration (:func:`structural_rank_loss`).
+        unique: the exact motion is unique (no redundancy, regular at the start); only then
+            is it integrated.
+        stop: why the integration ended early: ``"singular"`` (sigma_min of ``A`` below
+            the threshold), ``"budget"`` (wall time), ``None`` (it reached ``duration_s``),
+            or ``"not-integrated"`` (not unique).
+        t_stop_s: simulated time where it ended [s]; ``duration_s``: the task's [s].
+        joint: the first joint (1-based) to leave the range, or ``None``;
+            ``t_leaves_range_s`` when [s]; ``angle_deg`` the farthest it went (at
+            ``t_angle_s``) and ``bound_deg`` the bound it passed [deg];
+            ``angle_past_bound_deg``: how far past.
+        sigma_stop: sigma_min of ``A`` where it ended.
+        max_ee_error_m, max_ee_error_deg: the largest ee position / orientation error from
+            the reference up to then (inertial frame): how exact the integration was.
+    """
+
+    n_rows: int
+    n_active: int
+    sigma_start: float
+    structural: bool
+    unique: bool
+    stop: str | None
+    t_stop_s: float
+    duration_s: float
+    joint: int | None = None
+    t_leaves_range_s: float | None = None
+    angle_deg: float | None = None
+    t_angle_s: float | None = None
+    bound_deg: float | None = None
+    angle_past_bound_deg: float | None = None
+    sigma_stop: float | None = None
+    max_ee_error_m: float = 0.0
+    max_ee_error_deg: float = 0.0
+
+    @property
+    def redundancy(self) -> int:
+        return self.n_active - self.n_rows
+
+    @property
+    def rules_out_exact_tracking_in_range(self) -> bool:
+        """No motion tracks the reference exactly inside the range: the task matrix is
+        singular everywhere, or the unique exact motion leaves the range or meets a
+        singularity before the end."""
+        if self.structural:
+            return True
+        return self.unique and (self.joint is not None or self.stop == "singular")
+
+    @classmethod
+    def from_dict(cls, record: dict) -> ExactTracking:
+        """The result back from :meth:`as_dict` (a run summary's ``exact_tracking``)."""
+        return cls(**{k: record[k] for k in cls.__dataclass_fields__ if k in record})
+
+    def as_dict(self) -> dict:
+        return {
+            **asdict(self),
+            "redundancy": self.redundancy,
+            "rules_out_exact_tracking_in_range": self.rules_out_exact_tracking_in_range,
+        }
+
+    def in_words(self) -> str:
+        """One sentence: what exact tracking does (for a warning or an atlas reason)."""
+        rows = f"{self.n_rows} task rows on {self.n_active} active joints"
+        if self.structural:
+            return (
+                f"{rows}: the task matrix is singular at every configuration sampled (sigma_min "
+                f"{self.sigma_start:.2g} at the start), so one combination of the ee accelerations "
+                "is set by the state whatever the torques: no motion tracks the reference exactly"
+            )
+        if not self.unique:
+            return f"{rows} (redundancy {self.redundancy}, sigma_min {self.sigma_start:.2g} at the start): exact tracking is not unique"
+        parts = [f"{rows} leave no redundancy: the only motion that tracks the reference exactly"]
+        if self.joint is not None:
+            parts.append(
+                f"takes joint {self.joint} past {self.bound_deg:.0f} deg at t = {self.t_leaves_range_s:.3g} s "
+                f"and to {self.angle_deg:.1f} deg at t = {self.t_angle_s:.3g} s"
+            )
+        if self.stop == "singular":
+            parts.append(
+                f"{'and then ' if self.joint is not None else ''}meets a dynamic singularity at "
+                f"t = {self.t_stop_s:.3g} s (sigma_min {self.sigma_stop:.2g}), where it needs unbounded torque"
+            )
+        elif self.stop == "budget":
+            parts.append(f"(integrated to t = {self.t_stop_s:.3g} s of {self.duration_s:g} s: budget)")
+        elif self.joint is None:
+            parts.append(f"stays inside the joint range for the whole {self.duration_s:g} s")
+        text = " ".join(parts)
+        text += f" (the ee within {self.max_ee_error_m:.1e} m and {self.max_ee_error_deg:.1e} deg of it until then)"
+        if self.joint is not None:
+            text += ": a motion inside the range must leave the exact one, within the ee's tube"
+        return text
+
+
+def _task_matrix(controller: TaskPD, q, v) -> np.ndarray:
+    return controller.command(0.0, q, v)["A"]
+
+
+def _relative_sigma(a_mat: np.ndarray) -> tuple[float, float]:
+    s = np.linalg.svd(a_mat, compute_uv=False)
+    return float(s[-1]), float(s[-1] / s[0]) if s[0] > 0.0 else 0.0
+
+
+def structural_rank_loss(
+    robot: Robot, controller: TaskPD, q0, *, samples: int = STRUCTURAL_SAMPLES, seed: int = 0
+) -> bool:
+    """Whether ``A`` is singular (sigma_min / sigma_max below
+    :data:`STRUCTURAL_RELATIVE_SIGMA`) at ``q0`` and at ``samples`` configurations drawn
+    uniformly in [-pi, pi] per joint (seeded, the base as in ``q0``), at rest."""
+    v0 = np.zeros(robot.nv)
+    if _relative_sigma(_task_matrix(controller, q0, v0))[1] >= STRUCTURAL_RELATIVE_SIGMA:
+        return False
+    rng = np.random.default_rng(seed)
+    cols = [robot.q_index(j) for j in robot.joint_numbers]
+    for _ in range(samples):
+        q = np.array(q0, float)
+        q[cols] = rng.uniform(-math.pi, math.pi, len(cols))
+        if _relative_sigma(_task_matrix(controller, q, v0))[1] >= STRUCTURAL_RELATIVE_SIGMA:
+            return False
+    return True
+
+
+def exact_tracking_motion(
+    robot: Robot,
+    partition: Partition,
+    rows,
+    reference: TaskReference,
+    q0,
+    duration_s: float,
+    *,
+    range_rad: tuple[float, float] = (-math.pi, math.pi),
+    max_wall_s: float | None = 30.0,
+    singular_sigma: float = SINGULAR_SIGMA,
+) -> ExactTracking:
+    """The exact-tracking motion of ``rows`` (:data:`fsjf.motion.task_pd.TASK_BLOCKS`) on
+    ``reference`` from ``q0`` (nq,) at rest over ``duration_s`` [s] (module docstring),
+    judged against ``range_rad`` (lower, upper) [rad] on every joint.
+
+    Raises:
+        InvalidArgumentError: a range with lower >= upper, a duration <= 0.
+    """
+    lo, hi = (float(x) for x in range_rad)
+    if not lo < hi:
+        raise InvalidArgumentError("range_rad", range_rad, "(lower, upper) with lower < upper [rad]")
+    if not (math.isfinite(duration_s) and duration_s > 0.0):
+        raise InvalidArgumentError("duration_s", duration_s, "a duration > 0 [s]")
+    controller = TaskPD(robot, partition, rows, reference, damping=0.0, max_damping=0.0)
+    q0 = np.asarray(q0, float)
+    v0 = np.zeros(robot.nv)
+    sigma0, _ = _relative_sigma(_task_matrix(controller, q0, v0))
+    n_rows, n_active = controller.n_rows, len(partition.active)
+    structural = structural_rank_loss(robot, controller, q0)
+    unique = n_rows == n_active and not structural and sigma0 >= singular_sigma
+    base = dict(n_rows=n_rows, n_active=n_active, sigma_start=sigma0, structural=structural, unique=unique)
+    if not unique:
+        return ExactTracking(**base, stop="not-integrated", t_stop_s=0.0, duration_s=float(duration_s))
+    cols = np.array([robot.q_index(j) for j in robot.joint_numbers])
+    worst = {"m": 0.0, "deg": 0.0}
+    found: dict = {}
+
+    def guard(t, q, v):
+        angles = q[cols]
+        if "first" not in found:
+            out = np.flatnonzero((angles < lo) | (angles > hi))
+            if out.size:
+                found["first"] = (int(out[0]), float(t))
+        if "first" in found:  # how far that joint goes while the motion stays exact
+            i = found["first"][0]
+            if abs(angles[i]) > abs(found.get("extreme", (0.0, 0.0))[0]):
+                found["extreme"] = (float(angles[i]), float(t))
+        ref = controller.reference.ee(t)
+        pin.framesForwardKinematics(robot.model, robot.data, q)
+        pose = robot.data.oMf[robot.ee_frame_id]
+        worst["m"] = max(worst["m"], float(np.linalg.norm(pose.translation - ref.position)))
+        if ref.rotation is not None:
+            angle = float(np.linalg.norm(pin.log3(np.asarray(ref.rotation).T @ pose.rotation)))
+            worst["deg"] = max(worst["deg"], math.degrees(angle))
+        sigma = _relative_sigma(_task_matrix(controller, q, v))[0]
+        if sigma < singular_sigma:
+            found["sigma"] = sigma
+            return "singular"
+        return None
+
+    physics = simulate_torque(
+        robot, partition, q0, v0, (0.0, float(duration_s)), controller,
+        rtol=1e-10, atol=1e-10, max_wall_s=max_wall_s, stop=guard,
+    )  # fmt: skip
+    t_end = float(physics.t[-1])
+    stop = None
+    if "sigma" in found:
+        stop = "singular"
+    elif t_end < duration_s * (1.0 - 1e-9):
+        stop = "budget"
+    extra = {}
+    if "first" in found:
+        i, t_first = found["first"]
+        angle, t_extreme = found["extreme"]
+        bound = lo if angle < lo else hi
+        extra = dict(
+            joint=int(robot.joint_numbers[i]), t_leaves_range_s=t_first, angle_deg=math.degrees(angle),
+            t_angle_s=t_extreme, bound_deg=math.degrees(bound), angle_past_bound_deg=math.degrees(abs(angle - bound)),
+        )  # fmt: skip
+    q_end, v_end = physics.q[-1], physics.v[-1]
+    return ExactTracking(
+        **base, stop=stop, t_stop_s=t_end, duration_s=float(duration_s), **extra,
+        sigma_stop=found.get("sigma", _relative_sigma(_task_matrix(controller, q_end, v_end))[0]),
+        max_ee_error_m=worst["m"], max_ee_error_deg=worst["deg"],
+    )  # fmt: skip
+
+
+__all__ = [
+    "SINGULAR_SIGMA",
+    "STRUCTURAL_RELATIVE_SIGMA",
+    "ExactTracking",
+    "exact_tracking_motion",
+    "structural_rank_loss",
+]
