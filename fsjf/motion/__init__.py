@@ -8,7 +8,6 @@ from fsjf.lazy_exports import exports_by_module, lazy_attributes
 #: imports none of them; every name of ``__all__`` resolves, and ``dir()`` lists it).
 _LAZY = exports_by_module(
     {
-        "fsjf.motion.exact_tracking": ("ExactTracking", "exact_tracking_motion", "structural_rank_loss"),
         "fsjf.motion.first_order_planner": ("Plan", "plan_first_order"),
         "fsjf.motion.ocp": ("OcpPlan", "OcpStatus", "OcpTask", "OcpWeights", "plan_ocp"),
         "fsjf.motion.ocp_constrained": ("CsqpOptions", "CsqpStatus", "plan_ocp_constrained"),

@@ -1,7 +1,8 @@
 """Simulation under the zero-torque physics: the torque- and motion-driven simulator, its
 setup and monitors (conservation, torques, joint limits), sample-and-hold control, results and
 their file format, the physics replay of plans, the execution of optimal-control plans with
-feedback, and runs whose joints switch mode (active, free, locked) at events.
+feedback, runs whose joints switch mode (active, free, locked) at events, and the only motion
+that tracks a task without redundancy exactly.
 """
 
 from fsjf.lazy_exports import exports_by_module, lazy_attributes
@@ -11,6 +12,7 @@ from fsjf.lazy_exports import exports_by_module, lazy_attributes
 _LAZY = exports_by_module(
     {
         "fsjf.sim.event_result": ("EventResult", "ModeChange"),
+        "fsjf.sim.exact_tracking": ("ExactTracking", "exact_tracking_motion", "structural_rank_loss"),
         "fsjf.sim.events": ("simulate_with_events",),
         "fsjf.sim.joint_modes": ("JOINT_MODES", "ModeEvent", "ModeSchedule"),
         "fsjf.sim.limit_monitor": ("LimitReport", "LimitViolation", "monitor_limits"),

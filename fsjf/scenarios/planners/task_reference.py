@@ -13,7 +13,6 @@ import numpy as np
 import pinocchio as pin
 
 from fsjf.coupling.partition import Partition
-from fsjf.motion.exact_tracking import ExactTracking, exact_tracking_motion
 from fsjf.motion.first_order_planner import Plan, plan_first_order
 from fsjf.motion.passive_spin import TurnBound, body_spin, conserved_spin_axis, orientation_tube_turn_bound
 from fsjf.motion.task_pd import TaskReference, task_blocks
@@ -30,6 +29,7 @@ from fsjf.robot.state import base_rotation
 from fsjf.scenarios.joint_inputs import passive_targets_si
 from fsjf.scenarios.spec import Scenario
 from fsjf.scenarios.targets import target_tolerance
+from fsjf.sim.exact_tracking import ExactTracking, exact_tracking_motion
 
 #: Reference samples per second for :func:`spin_turn_bound` (exact for a geodesic at any count).
 SPIN_BOUND_SAMPLES_PER_S = 10
@@ -211,7 +211,7 @@ def exact_tracking_bound(
     max_wall_s: float | None = EXACT_TRACKING_MAX_WALL_S,
 ) -> ExactTracking | None:
     """Where the scenario's rows leave no redundancy (as many rows as active joints), the
-    only motion that tracks them exactly (:mod:`fsjf.motion.exact_tracking`), from rest at
+    only motion that tracks them exactly (:mod:`fsjf.sim.exact_tracking`), from rest at
     ``q0``, judged against the paper's joint range; ``None`` for a task with redundancy or
     no time left (``max_wall_s``)."""
     if scenario.kind != "plan" or (max_wall_s is not None and max_wall_s < 1.0):

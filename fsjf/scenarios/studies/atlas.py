@@ -16,7 +16,7 @@ A cell is one scenario run with one failure set (the free-swinging joints) and o
   keeps the ee's spin, the least ee turning its orientation tube needs (proved for every
   planner, but finite: :mod:`fsjf.motion.passive_spin`); where the task leaves no
   redundancy, what rules out exact tracking inside the joint range
-  (:mod:`fsjf.motion.exact_tracking`); no convergence (OCP not
+  (:mod:`fsjf.sim.exact_tracking`); no convergence (OCP not
   converged), dynamic singularity (task-pd ``near_singularity``), a run or a
   constrained solve (CSQP, the tube search) stopped by its wall-time budget, and the
   missed targets; or not run: the planner has no plan (``exact``
@@ -46,7 +46,6 @@ from fsjf.analysis.executors import progress_bar, run_tasks
 from fsjf.coupling.first_order import first_order_coupling
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
-from fsjf.motion.exact_tracking import ExactTracking
 from fsjf.motion.passive_spin import TurnBound
 from fsjf.motion.reachability import check_ee_reachability
 from fsjf.robot.model import Robot
@@ -58,6 +57,7 @@ from fsjf.scenarios.spec import Scenario
 from fsjf.scenarios.studies.atlas_cache import CellCache, StoredCellFn, cell_key
 from fsjf.scenarios.targets import entry_ratio, worst_entry
 from fsjf.sim.budget import BUDGET_STATUS, GUARD_STATUS
+from fsjf.sim.exact_tracking import ExactTracking
 from fsjf.sim.knot_defects import COM_DRIFT_WARN_M, KNOT_DEFECT_WARN_DEG
 
 #: The four planning scenarios of Section 5.1, the atlas's default rows.
@@ -70,7 +70,7 @@ REASONS = {
     "convergence": "no convergence",
     "singularity": "dynamic singularity",
     "spin": "a passive joint keeps the ee's spin (fsjf.motion.passive_spin)",
-    "exact": "no exact tracking inside the joint range (fsjf.motion.exact_tracking)",
+    "exact": "no exact tracking inside the joint range (fsjf.sim.exact_tracking)",
     "budget": "wall-time budget ran out",
     "diverged": "the execution left the plan (its feedback no longer applies)",
     "coarse_knots": "the OCP's knots are coarse for its motion (fsjf.sim.knot_defects)",

@@ -196,7 +196,7 @@ def test_classify_puts_the_proved_spin_bound_first():
 
 
 def test_classify_gives_what_rules_out_exact_tracking_after_the_spin_bound():
-    """Where the task leaves no redundancy (fsjf.motion.exact_tracking), what rules out exact
+    """Where the task leaves no redundancy (fsjf.sim.exact_tracking), what rules out exact
     tracking inside the range is a reason; a record that rules nothing out is not."""
     missed = target_entry("ee_orientation_path_deviation", 0.0, 35.2, 35.2, 0.1, "deg")
     exact = {

@@ -1,4 +1,4 @@
-"""The unique exact-tracking motion of a task without redundancy (fsjf.motion.exact_tracking)."""
+"""The unique exact-tracking motion of a task without redundancy (fsjf.sim.exact_tracking)."""
 
 from __future__ import annotations
 
@@ -10,13 +10,13 @@ import pytest
 
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
-from fsjf.motion.exact_tracking import ExactTracking, exact_tracking_motion, structural_rank_loss
 from fsjf.motion.task_pd import TaskPD
 from fsjf.scenarios.joint_inputs import initial_configuration, with_overrides
 from fsjf.scenarios.planners.task_pd_task import scenario_task_reference
 from fsjf.scenarios.planners.task_reference import build_task, exact_tracking_bound
 from fsjf.scenarios.runner import scenario_robot
 from fsjf.scenarios.spec import as_scenario
+from fsjf.sim.exact_tracking import ExactTracking, exact_tracking_motion, structural_rank_loss
 from fsjf.sim.simulate import monitor, simulate_torque
 
 

@@ -22,7 +22,7 @@ motion tracks a generic reference exactly: one combination of the ee acceleratio
 the state, whatever the torques.  Measured on SSRMS with joint 6 or 7 passive: sigma_min
 of ``A`` is 1e-15 of its largest at the start and at random configurations, and by a second
 route (Pinocchio's forward dynamics) one combination of the ee accelerations is the same for
-any torques (``tests/motion/test_exact_tracking.py``).  Joint 7: link 7 keeps its spin
+any torques (``tests/sim/test_exact_tracking.py``).  Joint 7: link 7 keeps its spin
 (:mod:`fsjf.motion.passive_spin`).  Joint 6: links 6 and 7 are each axisymmetric about their
 joint axes with the centroid on them, and z7 passes through z6, so that (a sketch, not a
 derivation checked here) turning links 6 and 7 about the z7 line puts no torque on joint
