@@ -228,6 +228,9 @@ def test_shipped_regulate_fixed_attitude_is_met_by_auto_under_physics():
 
 
 @pytest.mark.slow
+# its OCP has a 400 s budget of its own (all 150 CSQP iterations), beyond pytest-timeout's
+# 300 s: 124 s on an idle machine, over 300 s on a slower one sharing its two cores
+@pytest.mark.timeout(1200)
 def test_fine_knots_meet_track_ee_and_regulate_with_joint_2_where_50_knots_miss():
     """``[ocp] fine_knots``: with joint 2 passive the 50-knot constrained plan moves the system
     CoM by decimetres (its RK4 knots do not conserve momentum) and misses the line under the
