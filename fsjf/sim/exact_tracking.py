@@ -52,12 +52,15 @@ from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.motion.task_pd import TaskPD, TaskReference
 from fsjf.robot.model import Robot
+from fsjf.sim.budget import BUDGET_STATUS
 from fsjf.sim.simulate import simulate_torque
 
 #: sigma_min / sigma_max below which ``A`` counts as singular at a configuration.
 STRUCTURAL_RELATIVE_SIGMA = 1e-10
 #: Configurations sampled (with the start) by :func:`structural_rank_loss`.
 STRUCTURAL_SAMPLES = 8
+#: How far from the reference [m, rad; m/s, rad/s] the start may be for exact tracking.
+START_TOLERANCE = 1e-6
 #: sigma_min of ``A`` [units of A: m/rad for linear rows, 1 for angular] where the exact
 #: motion stops as singular (the task-PD default threshold).
 SINGULAR_SIGMA = 1e-3
@@ -72,10 +75,13 @@ class ExactTracking:
         sigma_start: sigma_min of ``A`` at the start; ``structural``: singular at every
             sampled configuration (:func:`structural_rank_loss`).
         unique: the exact motion is unique (no redundancy, regular at the start); only then
-            is it integrated.
+            is it integrated, and only from a start on the reference
+            (``start_on_reference``: the ee there, within :data:`START_TOLERANCE`, and the
+            reference at rest, like the system).
         stop: why the integration ended early: ``"singular"`` (sigma_min of ``A`` below
-            the threshold), ``"budget"`` (wall time), ``None`` (it reached ``duration_s``),
-            or ``"not-integrated"`` (not unique).
+            the threshold), ``"budget"`` (wall time), ``"failed"`` (the integrator;
+            ``stop_message`` says why), ``None`` (it reached ``duration_s``), or
+            ``"not-integrated"`` (not unique, or the start off the reference).
         t_stop_s: simulated time where it ended [s]; ``duration_s``: the task's [s].
         joint: the first joint (1-based) to leave the range, or ``None``;
             ``t_leaves_range_s`` when [s]; ``angle_deg`` the farthest it went (at
@@ -94,6 +100,8 @@ class ExactTracking:
     stop: str | None
     t_stop_s: float
     duration_s: float
+    start_on_reference: bool = True
+    stop_message: str | None = None
     joint: int | None = None
     t_leaves_range_s: float | None = None
     angle_deg: float | None = None
@@ -115,7 +123,7 @@ class ExactTracking:
         singularity before the end."""
         if self.structural:
             return True
-        return self.unique and (self.joint is not None or self.stop == "singular")
+        return self.unique and self.start_on_reference and (self.joint is not None or self.stop == "singular")
 
     @classmethod
     def from_dict(cls, record: dict) -> ExactTracking:
@@ -138,6 +146,8 @@ class ExactTracking:
                 f"{self.sigma_start:.2g} at the start), so one combination of the ee accelerations "
                 "is set by the state whatever the torques: no motion tracks the reference exactly"
             )
+        if self.unique and not self.start_on_reference:
+            return f"{rows}: the start is not on the reference (or the reference not at rest there), so no motion from rest tracks it exactly"
         if not self.unique:
             return f"{rows} (redundancy {self.redundancy}, sigma_min {self.sigma_start:.2g} at the start): exact tracking is not unique"
         parts = [f"{rows} leave no redundancy: the only motion that tracks the reference exactly"]
@@ -153,6 +163,10 @@ class ExactTracking:
             )
         elif self.stop == "budget":
             parts.append(f"(integrated to t = {self.t_stop_s:.3g} s of {self.duration_s:g} s: budget)")
+        elif self.stop == "failed":
+            parts.append(
+                f"(integrated to t = {self.t_stop_s:.3g} s of {self.duration_s:g} s: {self.stop_message})"
+            )
         elif self.joint is None:
             parts.append(f"stays inside the joint range for the whole {self.duration_s:g} s")
         text = " ".join(parts)
@@ -169,6 +183,35 @@ def _task_matrix(controller: TaskPD, q, v) -> np.ndarray:
 def _relative_sigma(a_mat: np.ndarray) -> tuple[float, float]:
     s = np.linalg.svd(a_mat, compute_uv=False)
     return float(s[-1]), float(s[-1] / s[0]) if s[0] > 0.0 else 0.0
+
+
+def _ee_error(robot: Robot, point, q) -> tuple[float, float]:
+    """(|p_ee - p_ref| [m], angle of R_ref^T R_ee [rad], 0 without an orientation) at q."""
+    pin.framesForwardKinematics(robot.model, robot.data, q)
+    pose = robot.data.oMf[robot.ee_frame_id]
+    error_m = float(np.linalg.norm(pose.translation - point.position))
+    if point.rotation is None:
+        return error_m, 0.0
+    return error_m, float(np.linalg.norm(pin.log3(np.asarray(point.rotation).T @ pose.rotation)))
+
+
+def _start_on_reference(robot: Robot, partition: Partition, reference: TaskReference, q0) -> bool:
+    """The ee at the reference at t = 0 and the reference at rest there (the system starts at
+    rest), within :data:`START_TOLERANCE`; the passive reference likewise."""
+    if reference.ee is not None:
+        point = reference.ee(0.0)
+        rates = [point.velocity] + ([] if point.angular_velocity is None else [point.angular_velocity])
+        if (
+            max(_ee_error(robot, point, q0)) > START_TOLERANCE
+            or max(float(np.abs(r).max()) for r in rates) > START_TOLERANCE
+        ):
+            return False
+    if reference.passive is not None:
+        theta, rate, _ = reference.passive(0.0)
+        angles = np.array([q0[robot.q_index(j)] for j in partition.passive])
+        if np.abs(np.asarray(theta) - angles).max() > START_TOLERANCE or np.abs(rate).max() > START_TOLERANCE:
+            return False
+    return True
 
 
 def structural_rank_loss(
@@ -222,8 +265,15 @@ def exact_tracking_motion(
     structural = structural_rank_loss(robot, controller, q0)
     unique = n_rows == n_active and not structural and sigma0 >= singular_sigma
     base = dict(n_rows=n_rows, n_active=n_active, sigma_start=sigma0, structural=structural, unique=unique)
-    if not unique:
-        return ExactTracking(**base, stop="not-integrated", t_stop_s=0.0, duration_s=float(duration_s))
+    on_reference = _start_on_reference(robot, partition, controller.reference, q0)
+    if not (unique and on_reference):
+        return ExactTracking(
+            **base,
+            stop="not-integrated",
+            t_stop_s=0.0,
+            duration_s=float(duration_s),
+            start_on_reference=on_reference,
+        )
     cols = np.array([robot.q_index(j) for j in robot.joint_numbers])
     worst = {"m": 0.0, "deg": 0.0}
     found: dict = {}
@@ -234,17 +284,14 @@ def exact_tracking_motion(
             out = np.flatnonzero((angles < lo) | (angles > hi))
             if out.size:
                 found["first"] = (int(out[0]), float(t))
-        if "first" in found:  # how far that joint goes while the motion stays exact
+        if "first" in found:  # how far that joint goes past its bound while the motion stays exact
             i = found["first"][0]
-            if abs(angles[i]) > abs(found.get("extreme", (0.0, 0.0))[0]):
-                found["extreme"] = (float(angles[i]), float(t))
-        ref = controller.reference.ee(t)
-        pin.framesForwardKinematics(robot.model, robot.data, q)
-        pose = robot.data.oMf[robot.ee_frame_id]
-        worst["m"] = max(worst["m"], float(np.linalg.norm(pose.translation - ref.position)))
-        if ref.rotation is not None:
-            angle = float(np.linalg.norm(pin.log3(np.asarray(ref.rotation).T @ pose.rotation)))
-            worst["deg"] = max(worst["deg"], math.degrees(angle))
+            excess = max(lo - angles[i], angles[i] - hi)
+            if excess > found.get("extreme", (0.0, 0.0, -math.inf))[2]:
+                found["extreme"] = (float(angles[i]), float(t), float(excess))
+        if controller.reference.ee is not None:
+            error_m, error_rad = _ee_error(robot, controller.reference.ee(t), q)
+            worst["m"], worst["deg"] = max(worst["m"], error_m), max(worst["deg"], math.degrees(error_rad))
         sigma = _relative_sigma(_task_matrix(controller, q, v))[0]
         if sigma < singular_sigma:
             found["sigma"] = sigma
@@ -256,15 +303,16 @@ def exact_tracking_motion(
         rtol=1e-10, atol=1e-10, max_wall_s=max_wall_s, stop=guard,
     )  # fmt: skip
     t_end = float(physics.t[-1])
-    stop = None
+    stop = message = None
     if "sigma" in found:
         stop = "singular"
     elif t_end < duration_s * (1.0 - 1e-9):
-        stop = "budget"
+        stop = "budget" if physics.status == BUDGET_STATUS else "failed"
+        message = None if stop == "budget" else str(physics.message)
     extra = {}
     if "first" in found:
         i, t_first = found["first"]
-        angle, t_extreme = found["extreme"]
+        angle, t_extreme, _ = found["extreme"]
         bound = lo if angle < lo else hi
         extra = dict(
             joint=int(robot.joint_numbers[i]), t_leaves_range_s=t_first, angle_deg=math.degrees(angle),
@@ -272,7 +320,7 @@ def exact_tracking_motion(
         )  # fmt: skip
     q_end, v_end = physics.q[-1], physics.v[-1]
     return ExactTracking(
-        **base, stop=stop, t_stop_s=t_end, duration_s=float(duration_s), **extra,
+        **base, stop=stop, t_stop_s=t_end, duration_s=float(duration_s), stop_message=message, **extra,
         sigma_stop=found.get("sigma", _relative_sigma(_task_matrix(controller, q_end, v_end))[0]),
         max_ee_error_m=worst["m"], max_ee_error_deg=worst["deg"],
     )  # fmt: skip

@@ -147,3 +147,15 @@ def test_the_record_round_trips_and_bad_input_is_refused():
         exact_tracking_motion(robot, partition, rows, reference, q0, 40.0, range_rad=(1.0, -1.0))
     with pytest.raises(InvalidArgumentError, match="duration_s"):
         exact_tracking_motion(robot, partition, rows, reference, q0, 0.0)
+
+
+def test_a_start_off_the_reference_is_not_integrated():
+    """From rest 0.01 rad off the start, no motion tracks the reference exactly from t = 0: the
+    result says so and rules nothing out."""
+    robot, partition, scenario, q0, rows, reference = _cell("track-ee", 2)
+    moved = q0.copy()
+    moved[robot.q_index(4)] += 0.01
+    result = exact_tracking_motion(robot, partition, rows, reference, moved, scenario.duration_s)
+    assert result.unique and not result.start_on_reference and result.stop == "not-integrated"
+    assert not result.rules_out_exact_tracking_in_range
+    assert "the start is not on the reference" in result.in_words()
