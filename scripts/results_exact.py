@@ -55,8 +55,9 @@ def _exact_reason(summary: dict) -> str:
         if calls and singular == calls:
             return (
                 f"the 6 x 6 task matrix is singular at every call, from t = 0 (smallest singular value "
-                f"{num(monitor['sigma_min'], 3)}): the active torques cannot drive every ee direction, so no "
-                "exact motion exists"
+                f"{num(monitor['sigma_min'], 3)}): the active torques cannot set one combination of the ee "
+                "accelerations at any instant, so there is no unique exact motion to follow (whether the state "
+                "can hold that combination on the reference is not decided: fsjf.sim.exact_tracking)"
             )
         return (
             f"the 6 x 6 task matrix comes within {num(threshold, 3)} of singular at t = {num(first, 3)} s "

@@ -15,18 +15,19 @@ and the closed form ``e'' + K_D e' + K_P e = 0`` keeps them there) to the end, o
 motion needs unbounded torque there, eq 63's dynamic singularity).  On the way it records the
 first joint that leaves the joint range, when, and how far it goes: any motion that stays in
 the range differs from the exact one there by at least the angle it went past its bound,
-while it must still stay in the ee's tube.
+while it must still stay within the task's tolerances.
 
-Where ``A`` is singular at *every* configuration (:func:`structural_rank_loss`), no
-motion tracks a generic reference exactly: one combination of the ee accelerations is set by
-the state, whatever the torques.  Measured on SSRMS with joint 6 or 7 passive: sigma_min
-of ``A`` is 1e-15 of its largest at the start and at random configurations, and by a second
-route (Pinocchio's forward dynamics) one combination of the ee accelerations is the same for
-any torques (``tests/sim/test_exact_tracking.py``).  Joint 7: link 7 keeps its spin
-(:mod:`fsjf.motion.passive_spin`).  Joint 6: links 6 and 7 are each axisymmetric about their
-joint axes with the centroid on them, and z7 passes through z6, so that (a sketch, not a
-derivation checked here) turning links 6 and 7 about the z7 line puts no torque on joint
-6's axis and the passive equation holds no acceleration that the ee pose leaves free.
+Where ``A`` is singular at *every* configuration (:func:`structural_rank_loss`), the
+torques cannot set one combination of the task accelerations at any instant, so exact
+tracking is no longer one ODE: that combination must be held on the reference by the state,
+which the torques steer only at a higher derivative.  This module does not decide whether
+they can (``rules_out_exact_tracking_in_range`` stays false).  Measured on SSRMS with joint
+6 or 7 passive: sigma_min of ``A`` is 1e-15 of its largest at the start and at random
+configurations, and by a second route (Pinocchio's forward dynamics) one combination of the
+ee accelerations is the same for any torques (``tests/sim/test_exact_tracking.py``).  For
+joint 7 that combination stays fixed at every order (link 7 keeps its spin, proved in
+:mod:`fsjf.motion.passive_spin`); for joint 6 its rate does depend on the torques, so
+nothing is proved there.
 
 The results page ``exact-tracking`` (``scripts/results_exact.py``) runs the same motion
 with ``--planner task-pd`` past the singular instants, damped; this module stops there, so
@@ -74,14 +75,15 @@ class ExactTracking:
         n_rows, n_active: task rows and active joints; ``redundancy = n_active - n_rows``.
         sigma_start: sigma_min of ``A`` at the start; ``structural``: singular at every
             sampled configuration (:func:`structural_rank_loss`).
-        unique: the exact motion is unique (no redundancy, regular at the start); only then
-            is it integrated, and only from a start on the reference
+        unique: the exact motion is one ODE's solution (no redundancy, ``A`` not singular
+            everywhere); it is integrated only from a start on the reference
             (``start_on_reference``: the ee there, within :data:`START_TOLERANCE`, and the
-            reference at rest, like the system).
+            reference at rest, like the system) where ``A`` is regular.
         stop: why the integration ended early: ``"singular"`` (sigma_min of ``A`` below
-            the threshold), ``"budget"`` (wall time), ``"failed"`` (the integrator;
-            ``stop_message`` says why), ``None`` (it reached ``duration_s``), or
-            ``"not-integrated"`` (not unique, or the start off the reference).
+            the threshold), ``"budget"`` (wall time, or ``integrate=False``), ``"failed"``
+            (the integrator; ``stop_message`` says why), ``None`` (it reached
+            ``duration_s``), ``"singular-at-start"``, or ``"not-integrated"`` (not unique, or
+            the start off the reference).
         t_stop_s: simulated time where it ended [s]; ``duration_s``: the task's [s].
         joint: the first joint (1-based) to leave the range, or ``None``;
             ``t_leaves_range_s`` when [s]; ``angle_deg`` the farthest it went (at
@@ -89,7 +91,8 @@ class ExactTracking:
             ``angle_past_bound_deg``: how far past.
         sigma_stop: sigma_min of ``A`` where it ended.
         max_ee_error_m, max_ee_error_deg: the largest ee position / orientation error from
-            the reference up to then (inertial frame): how exact the integration was.
+            the reference up to then (inertial frame): how exact the integration was;
+            ``None`` without ee rows.
     """
 
     n_rows: int
@@ -109,8 +112,8 @@ class ExactTracking:
     bound_deg: float | None = None
     angle_past_bound_deg: float | None = None
     sigma_stop: float | None = None
-    max_ee_error_m: float = 0.0
-    max_ee_error_deg: float = 0.0
+    max_ee_error_m: float | None = None
+    max_ee_error_deg: float | None = None
 
     @property
     def redundancy(self) -> int:
@@ -118,11 +121,11 @@ class ExactTracking:
 
     @property
     def rules_out_exact_tracking_in_range(self) -> bool:
-        """No motion tracks the reference exactly inside the range: the task matrix is
-        singular everywhere, or the unique exact motion leaves the range or meets a
-        singularity before the end."""
-        if self.structural:
-            return True
+        """No motion tracks the reference exactly inside the range: the unique exact motion,
+        from a start on the reference, leaves the range or meets a singularity before the
+        end.  A task matrix singular everywhere (``structural``) does not rule it out: the
+        torques then cannot set one combination of the task accelerations at an instant, but
+        they may still steer it through the state (at a higher derivative)."""
         return self.unique and self.start_on_reference and (self.joint is not None or self.stop == "singular")
 
     @classmethod
@@ -143,13 +146,16 @@ class ExactTracking:
         if self.structural:
             return (
                 f"{rows}: the task matrix is singular at every configuration sampled (sigma_min "
-                f"{self.sigma_start:.2g} at the start), so one combination of the ee accelerations "
-                "is set by the state whatever the torques: no motion tracks the reference exactly"
+                f"{self.sigma_start:.2g} at the start): the torques cannot set one combination of the task "
+                "accelerations at any instant, so exact tracking has no unique motion to integrate; whether "
+                "the state can hold that combination on the reference is not decided here"
             )
-        if self.unique and not self.start_on_reference:
+        if self.redundancy != 0:
+            return f"{rows} (redundancy {self.redundancy}): exact tracking is not unique"
+        if not self.start_on_reference:
             return f"{rows}: the start is not on the reference (or the reference not at rest there), so no motion from rest tracks it exactly"
-        if not self.unique:
-            return f"{rows} (redundancy {self.redundancy}, sigma_min {self.sigma_start:.2g} at the start): exact tracking is not unique"
+        if self.stop == "singular-at-start":
+            return f"{rows}: the task matrix is nearly singular at the start (sigma_min {self.sigma_start:.2g}): not integrated"
         parts = [f"{rows} leave no redundancy: the only motion that tracks the reference exactly"]
         if self.joint is not None:
             parts.append(
@@ -170,9 +176,10 @@ class ExactTracking:
         elif self.joint is None:
             parts.append(f"stays inside the joint range for the whole {self.duration_s:g} s")
         text = " ".join(parts)
-        text += f" (the ee within {self.max_ee_error_m:.1e} m and {self.max_ee_error_deg:.1e} deg of it until then)"
+        if self.max_ee_error_m is not None:
+            text += f" (the ee within {self.max_ee_error_m:.1e} m and {self.max_ee_error_deg:.1e} deg of it until then)"
         if self.joint is not None:
-            text += ": a motion inside the range must leave the exact one, within the ee's tube"
+            text += ": a motion inside the range must leave the exact one, within the task's tolerances"
         return text
 
 
@@ -241,20 +248,32 @@ def exact_tracking_motion(
     q0,
     duration_s: float,
     *,
-    range_rad: tuple[float, float] = (-math.pi, math.pi),
+    range_rad=(-math.pi, math.pi),
     max_wall_s: float | None = 30.0,
     singular_sigma: float = SINGULAR_SIGMA,
+    integrate: bool = True,
 ) -> ExactTracking:
     """The exact-tracking motion of ``rows`` (:data:`fsjf.motion.task_pd.TASK_BLOCKS`) on
     ``reference`` from ``q0`` (nq,) at rest over ``duration_s`` [s] (module docstring),
-    judged against ``range_rad`` (lower, upper) [rad] on every joint.
+    judged against ``range_rad = (lower, upper)`` [rad]: each a number for every joint or an
+    (n,) array in ``robot.joint_numbers`` order (a scenario's: :func:`fsjf.scenarios.limit_targets.scenario_limits`).
+    ``integrate=False``: the rank and uniqueness checks only (``stop = "budget"`` where it
+    would have integrated).
 
     Raises:
-        InvalidArgumentError: a range with lower >= upper, a duration <= 0.
+        InvalidArgumentError: a range with lower >= upper on a joint, a duration <= 0.
     """
-    lo, hi = (float(x) for x in range_rad)
-    if not lo < hi:
-        raise InvalidArgumentError("range_rad", range_rad, "(lower, upper) with lower < upper [rad]")
+    n = robot.n_joints
+    try:
+        lo, hi = (np.broadcast_to(np.asarray(x, float), (n,)).copy() for x in range_rad)
+    except (TypeError, ValueError) as exc:
+        raise InvalidArgumentError(
+            "range_rad", range_rad, f"(lower, upper), each a number or {n} [rad]"
+        ) from exc
+    if not np.all(lo < hi):
+        raise InvalidArgumentError(
+            "range_rad", range_rad, "(lower, upper) with lower < upper on every joint [rad]"
+        )
     if not (math.isfinite(duration_s) and duration_s > 0.0):
         raise InvalidArgumentError("duration_s", duration_s, "a duration > 0 [s]")
     controller = TaskPD(robot, partition, rows, reference, damping=0.0, max_damping=0.0)
@@ -263,18 +282,22 @@ def exact_tracking_motion(
     sigma0, _ = _relative_sigma(_task_matrix(controller, q0, v0))
     n_rows, n_active = controller.n_rows, len(partition.active)
     structural = structural_rank_loss(robot, controller, q0)
-    unique = n_rows == n_active and not structural and sigma0 >= singular_sigma
+    unique = n_rows == n_active and not structural
     base = dict(n_rows=n_rows, n_active=n_active, sigma_start=sigma0, structural=structural, unique=unique)
     on_reference = _start_on_reference(robot, partition, controller.reference, q0)
+    early = None
     if not (unique and on_reference):
+        early = "not-integrated"
+    elif sigma0 < singular_sigma:
+        early = "singular-at-start"
+    elif not integrate:
+        early = "budget"
+    if early is not None:
         return ExactTracking(
-            **base,
-            stop="not-integrated",
-            t_stop_s=0.0,
-            duration_s=float(duration_s),
-            start_on_reference=on_reference,
+            **base, stop=early, t_stop_s=0.0, duration_s=float(duration_s), start_on_reference=on_reference
         )
     cols = np.array([robot.q_index(j) for j in robot.joint_numbers])
+    has_ee = controller.reference.ee is not None and any(b.startswith("ee_") for b in controller.rows)
     worst = {"m": 0.0, "deg": 0.0}
     found: dict = {}
 
@@ -286,10 +309,10 @@ def exact_tracking_motion(
                 found["first"] = (int(out[0]), float(t))
         if "first" in found:  # how far that joint goes past its bound while the motion stays exact
             i = found["first"][0]
-            excess = max(lo - angles[i], angles[i] - hi)
+            excess = max(lo[i] - angles[i], angles[i] - hi[i])
             if excess > found.get("extreme", (0.0, 0.0, -math.inf))[2]:
                 found["extreme"] = (float(angles[i]), float(t), float(excess))
-        if controller.reference.ee is not None:
+        if has_ee:
             error_m, error_rad = _ee_error(robot, controller.reference.ee(t), q)
             worst["m"], worst["deg"] = max(worst["m"], error_m), max(worst["deg"], math.degrees(error_rad))
         sigma = _relative_sigma(_task_matrix(controller, q, v))[0]
@@ -313,7 +336,7 @@ def exact_tracking_motion(
     if "first" in found:
         i, t_first = found["first"]
         angle, t_extreme, _ = found["extreme"]
-        bound = lo if angle < lo else hi
+        bound = lo[i] if angle < lo[i] else hi[i]
         extra = dict(
             joint=int(robot.joint_numbers[i]), t_leaves_range_s=t_first, angle_deg=math.degrees(angle),
             t_angle_s=t_extreme, bound_deg=math.degrees(bound), angle_past_bound_deg=math.degrees(abs(angle - bound)),
@@ -322,7 +345,7 @@ def exact_tracking_motion(
     return ExactTracking(
         **base, stop=stop, t_stop_s=t_end, duration_s=float(duration_s), stop_message=message, **extra,
         sigma_stop=found.get("sigma", _relative_sigma(_task_matrix(controller, q_end, v_end))[0]),
-        max_ee_error_m=worst["m"], max_ee_error_deg=worst["deg"],
+        max_ee_error_m=worst["m"] if has_ee else None, max_ee_error_deg=worst["deg"] if has_ee else None,
     )  # fmt: skip
 
 

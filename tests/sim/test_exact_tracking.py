@@ -109,8 +109,10 @@ def test_joint_6_or_7_passive_leaves_one_ee_acceleration_to_the_state(joint):
     assert np.ptp(np.array(spread), axis=0).max() > 1e-3  # the torques do move the ee
     result = exact_tracking_motion(robot, partition, rows, reference, q0, scenario.duration_s)
     assert result.structural and not result.unique and result.stop == "not-integrated"
-    assert result.rules_out_exact_tracking_in_range
+    # an instantaneous rank loss: the torques may still steer that combination through the state
+    assert not result.rules_out_exact_tracking_in_range
     assert "singular at every configuration sampled" in result.in_words()
+    assert "not decided here" in result.in_words()
 
 
 def test_a_full_rank_failure_is_not_structural():
@@ -145,6 +147,8 @@ def test_the_record_round_trips_and_bad_input_is_refused():
     robot, partition, _, q0, rows, reference = _cell("track-ee", 2)
     with pytest.raises(InvalidArgumentError, match="range_rad"):
         exact_tracking_motion(robot, partition, rows, reference, q0, 40.0, range_rad=(1.0, -1.0))
+    with pytest.raises(InvalidArgumentError, match="range_rad"):
+        exact_tracking_motion(robot, partition, rows, reference, q0, 40.0, range_rad=([0.0] * 3, 1.0))
     with pytest.raises(InvalidArgumentError, match="duration_s"):
         exact_tracking_motion(robot, partition, rows, reference, q0, 0.0)
 
@@ -159,3 +163,18 @@ def test_a_start_off_the_reference_is_not_integrated():
     assert result.unique and not result.start_on_reference and result.stop == "not-integrated"
     assert not result.rules_out_exact_tracking_in_range
     assert "the start is not on the reference" in result.in_words()
+
+
+def test_each_joint_is_judged_against_its_own_bounds():
+    """A range wider on joint 2 only (to -4 rad): the exact motion's first joint out is then
+    another one, or none, and never joint 2 at -180 deg; integrate=False only checks ranks."""
+    robot, partition, scenario, q0, rows, reference = _cell("track-ee", 2)
+    lower = np.full(robot.n_joints, -math.pi)
+    lower[robot.joint_numbers.index(2)] = -4.0
+    wide = exact_tracking_motion(
+        robot, partition, rows, reference, q0, 10.0, range_rad=(lower, math.pi), max_wall_s=60
+    )
+    assert wide.joint != 2
+    checked = exact_tracking_motion(robot, partition, rows, reference, q0, 40.0, integrate=False)
+    assert checked.unique and checked.stop == "budget" and checked.t_stop_s == 0.0
+    assert not checked.rules_out_exact_tracking_in_range

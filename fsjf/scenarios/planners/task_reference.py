@@ -27,6 +27,7 @@ from fsjf.motion.trajectories import (
 from fsjf.robot.model import Robot
 from fsjf.robot.state import base_rotation
 from fsjf.scenarios.joint_inputs import passive_targets_si
+from fsjf.scenarios.limit_targets import scenario_limits
 from fsjf.scenarios.spec import Scenario
 from fsjf.scenarios.targets import target_tolerance
 from fsjf.sim.exact_tracking import ExactTracking, exact_tracking_motion
@@ -212,17 +213,26 @@ def exact_tracking_bound(
 ) -> ExactTracking | None:
     """Where the scenario's rows leave no redundancy (as many rows as active joints), the
     only motion that tracks them exactly (:mod:`fsjf.sim.exact_tracking`), from rest at
-    ``q0``, judged against the paper's joint range; ``None`` for a task with redundancy or
-    no time left (``max_wall_s``)."""
-    if scenario.kind != "plan" or (max_wall_s is not None and max_wall_s < 1.0):
+    ``q0``, judged against the scenario's joint limits (:func:`fsjf.scenarios.limit_targets.scenario_limits`,
+    as the run's verdict is); ``None`` for a task with redundancy or without the references
+    its rows need.  With less than 1 s of ``max_wall_s`` left, only its rank checks."""
+    if scenario.kind != "plan":
         return None
     rows = task_blocks(scenario.plan["rows"])
     n_rows = sum(len(partition.passive) if b == "passive" else 3 for b in rows)
     if n_rows != len(partition.active):
         return None
+    if ("passive" in rows and passive_reference is None) or (
+        any(b.startswith("ee_") for b in rows) and trajectory is None
+    ):
+        return None
     reference = TaskReference(ee=trajectory, passive=passive_reference, base_rotation=base_rotation(q0))
     cap = EXACT_TRACKING_MAX_WALL_S if max_wall_s is None else min(max_wall_s, EXACT_TRACKING_MAX_WALL_S)
-    return exact_tracking_motion(robot, partition, rows, reference, q0, scenario.duration_s, max_wall_s=cap)
+    limits = scenario_limits(robot, scenario)
+    return exact_tracking_motion(
+        robot, partition, rows, reference, q0, scenario.duration_s, max_wall_s=cap,
+        range_rad=(limits.lower_rad, limits.upper_rad), integrate=cap >= 1.0,
+    )  # fmt: skip
 
 
 def task_bounds(
@@ -238,14 +248,16 @@ def task_bounds(
     ``spin_bound`` (:func:`spin_turn_bound`) and ``exact_tracking``
     (:func:`exact_tracking_bound`, within ``sim_options["max_wall_s"]``, the run's budget
     left), each where it applies; a warning for the spin bound and where exact tracking
-    inside the joint range is ruled out."""
+    inside the joint range is ruled out.  ``passive_reference``: the scenario's (a
+    task-pd :class:`~fsjf.motion.task_pd.TaskReference` gives its own; one that follows an
+    OCP plan, ``ocp+task-pd``, is the plan's, so it is not used)."""
     records, warnings = {}, []
     spin = spin_turn_bound(robot, partition, scenario, q0, trajectory)
     if spin is not None:
         records["spin_bound"] = spin.as_dict()
         warnings.append(spin.in_words())
     if isinstance(passive_reference, TaskReference):  # task-pd's whole reference
-        passive_reference = passive_reference.passive
+        passive_reference = None if passive_reference.active is not None else passive_reference.passive
     exact = exact_tracking_bound(
         robot, partition, scenario, q0, trajectory, passive_reference, sim_options.get("max_wall_s")
     )

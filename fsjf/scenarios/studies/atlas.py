@@ -15,8 +15,8 @@ A cell is one scenario run with one failure set (the free-swinging joints) and o
 - ``missed``: ran and missed a target; ``reason`` says why: first, where a passive joint
   keeps the ee's spin, the least ee turning its orientation tube needs (proved for every
   planner, but finite: :mod:`fsjf.motion.passive_spin`); where the task leaves no
-  redundancy, what rules out exact tracking inside the joint range
-  (:mod:`fsjf.sim.exact_tracking`); no convergence (OCP not
+  redundancy, what rules out exact tracking inside the joint range, or a task matrix
+  singular everywhere, which does not (:mod:`fsjf.sim.exact_tracking`); no convergence (OCP not
   converged), dynamic singularity (task-pd ``near_singularity``), a run or a
   constrained solve (CSQP, the tube search) stopped by its wall-time budget, and the
   missed targets; or not run: the planner has no plan (``exact``
@@ -71,6 +71,7 @@ REASONS = {
     "singularity": "dynamic singularity",
     "spin": "a passive joint keeps the ee's spin (fsjf.motion.passive_spin)",
     "exact": "no exact tracking inside the joint range (fsjf.sim.exact_tracking)",
+    "singular_task": "the task matrix is singular at every configuration (fsjf.sim.exact_tracking)",
     "budget": "wall-time budget ran out",
     "diverged": "the execution left the plan (its feedback no longer applies)",
     "coarse_knots": "the OCP's knots are coarse for its motion (fsjf.sim.knot_defects)",
@@ -224,6 +225,9 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
     if exact and exact.get("rules_out_exact_tracking_in_range"):  # exact for exact tracking, any planner
         kinds.append("exact")
         reasons.append(f"{REASONS['exact']}: {ExactTracking.from_dict(exact).in_words()}")
+    elif exact and exact.get("structural"):  # a fact about the task, not a proof that it fails
+        kinds.append("singular_task")
+        reasons.append(f"{REASONS['singular_task']}: {ExactTracking.from_dict(exact).in_words()}")
     if not summary["completed"]:
         # the simulator's own mark, not the warnings' words: a constrained run's warnings may
         # name a CSQP budget stop while the guard stopped its execution

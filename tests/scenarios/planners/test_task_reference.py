@@ -23,9 +23,9 @@ def test_track_ee_with_joint_7_free_carries_the_spin_bound_and_the_singular_task
     records, warnings = _bounds("track-ee", 7)
     assert set(records) == {"spin_bound", "exact_tracking"}
     exact = records["exact_tracking"]
-    assert exact["structural"] and exact["rules_out_exact_tracking_in_range"] and exact["redundancy"] == 0
-    assert len(warnings) == 2 and "keeps the ee's spin" in warnings[0]
-    assert "singular at every configuration sampled" in warnings[1]
+    assert exact["structural"] and exact["redundancy"] == 0
+    assert not exact["rules_out_exact_tracking_in_range"]  # a rank loss, not a proof: no warning
+    assert warnings == [warnings[0]] and "keeps the ee's spin" in warnings[0]
 
 
 def test_a_task_with_redundancy_carries_nothing():
@@ -33,7 +33,9 @@ def test_a_task_with_redundancy_carries_nothing():
     assert _bounds("regulate-passive", 2) == ({}, [])
 
 
-def test_no_exact_tracking_without_time_left_of_the_run():
-    records, warnings = _bounds("track-ee", 6, max_wall_s=0.5)
-    assert "exact_tracking" not in records and warnings == []
-    assert _bounds("track-ee", 6, max_wall_s=30.0)[0]["exact_tracking"]["structural"]
+def test_without_time_left_of_the_run_only_the_ranks_are_checked():
+    """The structural check needs no integration, so it does not depend on the budget."""
+    assert _bounds("track-ee", 6, max_wall_s=0.5)[0]["exact_tracking"]["structural"]
+    records, warnings = _bounds("track-ee", 2, max_wall_s=0.5)
+    exact = records["exact_tracking"]
+    assert exact["unique"] and exact["stop"] == "budget" and exact["t_stop_s"] == 0.0 and warnings == []

@@ -210,6 +210,9 @@ def test_classify_gives_what_rules_out_exact_tracking_after_the_spin_bound():
     assert "takes joint 2 past -180 deg at t = 6.83 s and to -225.3 deg" in reasons[0]
     inside = {**exact, "joint": None, "rules_out_exact_tracking_in_range": False}
     assert classify(_summary(task=[missed], exact_tracking=inside))[1] == ["missed"]
+    singular = {**inside, "structural": True, "unique": False, "stop": "not-integrated"}
+    status, kinds, reasons = classify(_summary(task=[missed], exact_tracking=singular))
+    assert kinds == ["singular_task", "missed"] and "not decided here" in reasons[0]
 
 
 def test_classify_names_each_reason():
