@@ -25,7 +25,6 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
-import resource  # noqa: E402
 import statistics  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
@@ -39,6 +38,7 @@ from fsjf.coupling.batch import batch_indices  # noqa: E402
 from fsjf.coupling.batch_check import compare_with_single_path  # noqa: E402
 from fsjf.coupling.indices import index_terms, local_indices  # noqa: E402
 from fsjf.coupling.partition import Partition  # noqa: E402
+from fsjf.motion.child_call import cpu_seconds  # noqa: E402
 
 LIGHT = RobotSpec.create(base_mass_kg=100.0, base_inertia_kg_m2=[100.0, 100.0, 100.0])
 
@@ -69,21 +69,14 @@ def wall(fn, repeats: int) -> float:
     return wall_and_cpu(fn, repeats)[0]
 
 
-def _cpu_seconds() -> float:
-    """CPU time of this process and of its finished children (pool workers) [s]."""
-    own = resource.getrusage(resource.RUSAGE_SELF)
-    children = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
-
-
 def wall_and_cpu(fn, repeats: int) -> tuple[float, float]:
     """Median wall time and median CPU time (incl. worker processes) of ``fn`` [s]."""
     walls, cpus = [], []
     for _ in range(repeats):
-        c0, t0 = _cpu_seconds(), time.perf_counter()
+        c0, t0 = cpu_seconds(), time.perf_counter()
         fn()
         walls.append(time.perf_counter() - t0)
-        cpus.append(_cpu_seconds() - c0)
+        cpus.append(cpu_seconds() - c0)
     return statistics.median(walls), statistics.median(cpus)
 
 

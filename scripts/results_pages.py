@@ -414,7 +414,7 @@ def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> 
         + ", ".join(f"{counts.get(s, 0)} {s}" for s in STATUSES)
         + f"; robot {report['robot']}, planner {report['planner']}, budget {num(report['max_wall_s_per_cell'])} s a cell; "
         f"this run took {fixed(report['total_wall_s'], 1)} s; the cells' own wall times sum to "
-        f"{fixed(sum(r.get('wall_s') or 0.0 for r in report['cells']), 1)} s, their CPU times to "
+        f"{fixed(sum(r.get('wall_s') or 0.0 for r in report['cells']), 1)} s, their CPU times (the solves' forked processes included) to "
         f"{fixed(sum(r.get('cpu_s') or 0.0 for r in report['cells']), 1)} s.",
         "",
         "## Map",

@@ -76,6 +76,19 @@ class ChildOutcome:
         return f"{how}: {said}" if said else how
 
 
+def cpu_seconds() -> float:
+    """CPU time [s], user + system, of this process and of its children that have ended and
+    been waited for (:func:`call_in_child`'s forks among them, and a process pool's workers
+    once they have been joined).
+
+    ``time.process_time()`` counts this process only, so a solve run by :func:`call_in_child`
+    is missing from it: take the difference of two calls of this function instead.  On
+    Windows (no fork) the children's share is 0.
+    """
+    times = os.times()
+    return times.user + times.system + times.children_user + times.children_system
+
+
 def _child(fn: Callable[[], Any], write_fd: int, stderr_fd: int) -> None:
     """The child's side: run, send ``("ok", value)`` or ``("raised", exception)``, leave."""
     try:

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import os
 import signal
+import time
 
 import numpy as np
 import pytest
 
 from fsjf.errors import InvalidArgumentError
-from fsjf.motion.child_call import ChildOutcome, call_in_child
+from fsjf.motion.child_call import ChildOutcome, call_in_child, cpu_seconds
 
 
 def test_a_value_comes_back_whole():
@@ -86,3 +87,28 @@ def test_a_call_from_a_worker_thread_comes_back_too():
     worker.start()
     worker.join()
     assert outcome["o"] == ChildOutcome(value=42)
+
+
+def _spin_for(cpu_s: float) -> float:
+    """Burn ``cpu_s`` of this process's CPU time [s]; returns the time burnt."""
+    start = time.process_time()
+    while time.process_time() - start < cpu_s:
+        pass
+    return time.process_time() - start
+
+
+def test_cpu_seconds_counts_the_childs_work_that_process_time_misses():
+    own, total = time.process_time(), cpu_seconds()
+    outcome = call_in_child(lambda: _spin_for(0.3))
+    own, total = time.process_time() - own, cpu_seconds() - total
+    assert outcome.value >= 0.3  # the child burnt it, by its own clock
+    # this process only waited (pickling a float); the child's 0.3 s is in cpu_seconds only
+    # (os.times counts in clock ticks, 10 ms here)
+    assert own < 0.1
+    assert total >= 0.3 - 0.02 and total >= own + 0.25
+
+
+def test_cpu_seconds_counts_this_process_too():
+    before = cpu_seconds()
+    burnt = _spin_for(0.2)
+    assert cpu_seconds() - before >= burnt - 0.02

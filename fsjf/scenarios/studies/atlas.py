@@ -46,6 +46,7 @@ from fsjf.analysis.executors import progress_bar, run_tasks
 from fsjf.coupling.first_order import first_order_coupling
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
+from fsjf.motion.child_call import cpu_seconds
 from fsjf.motion.passive_spin import TurnBound
 from fsjf.motion.reachability import check_ee_reachability
 from fsjf.robot.model import Robot
@@ -306,13 +307,17 @@ def constrained_budget_stops(ocp: dict) -> list[str]:
 
 
 def run_cell(cell: AtlasCell) -> dict:
-    """Run one cell and classify it, with its wall and CPU times [s]; a cell that raises is ``failed``."""
-    start, cpu = time.perf_counter(), time.process_time()
+    """Run one cell and classify it, with its wall and CPU times [s]; a cell that raises is ``failed``.
+
+    ``cpu_s`` counts the forked children the cell's solves ran in (:func:`cpu_seconds`), not
+    only the worker's own process.
+    """
+    start, cpu = time.perf_counter(), cpu_seconds()
     try:
         record = _judged(cell)
     except Exception as exc:  # noqa: BLE001 - a failed cell is reported, never fatal
         record = failed_cell(cell, exc)
-    return {**record, "wall_s": time.perf_counter() - start, "cpu_s": time.process_time() - cpu}
+    return {**record, "wall_s": time.perf_counter() - start, "cpu_s": cpu_seconds() - cpu}
 
 
 def _judged(cell: AtlasCell) -> dict:

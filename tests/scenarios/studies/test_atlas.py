@@ -6,15 +6,18 @@ import dataclasses
 import math
 import os
 import signal
+import time
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from fsjf.errors import InvalidArgumentError
+from fsjf.motion.child_call import call_in_child
 from fsjf.robot.model import load_robot
 from fsjf.scenarios.runner import initial_configuration, scenario_robot
 from fsjf.scenarios.spec import load_scenario
+from fsjf.scenarios.studies import atlas as atlas_module
 from fsjf.scenarios.studies.atlas import (
     AtlasCell,
     build_cells,
@@ -127,6 +130,23 @@ def test_met_cell_reports_the_physics_verdict():
     assert 0.0 <= record["worst_task_ratio"] <= record["worst_ratio"] <= 1.0
     assert record["peak_active_torque_Nm"] > 0.0 and record["solver_iterations"] is None
     assert record["task_rows"] == 1 and record["limits_met"] is True
+
+
+def test_a_cells_cpu_time_counts_the_child_its_solve_ran_in(monkeypatch):
+    def judged_in_a_child(cell):  # a cell whose whole cost is in a fork, like its CSQP solves
+        def spin():
+            start = time.process_time()
+            while time.process_time() - start < 0.3:
+                pass
+            return {"status": "met"}
+
+        return call_in_child(spin).value
+
+    monkeypatch.setattr(atlas_module, "_judged", judged_in_a_child)
+    [cell] = build_cells([short("regulate-passive")], ((1,),), "exact", SSRMS)
+    record = run_cell(cell)
+    assert record["status"] == "met"
+    assert record["cpu_s"] >= 0.28 and record["wall_s"] >= 0.28  # time.process_time() here: ~0
 
 
 def test_a_raising_cell_is_failed_and_the_others_run():
