@@ -167,12 +167,9 @@ class ExactTracking:
                 f"{'and then ' if self.joint is not None else ''}meets a dynamic singularity at "
                 f"t = {self.t_stop_s:.3g} s (sigma_min {self.sigma_stop:.2g}), where it needs unbounded torque"
             )
-        elif self.stop == "budget":
-            parts.append(f"(integrated to t = {self.t_stop_s:.3g} s of {self.duration_s:g} s: budget)")
-        elif self.stop == "failed":
-            parts.append(
-                f"(integrated to t = {self.t_stop_s:.3g} s of {self.duration_s:g} s: {self.stop_message})"
-            )
+        elif self.stop in ("budget", "failed"):
+            why = "budget" if self.stop == "budget" else self.stop_message
+            parts.append(f"(integrated to t = {self.t_stop_s:.3g} s of {self.duration_s:g} s: {why})")
         elif self.joint is None:
             parts.append(f"stays inside the joint range for the whole {self.duration_s:g} s")
         text = " ".join(parts)

@@ -178,3 +178,20 @@ def test_each_joint_is_judged_against_its_own_bounds():
     checked = exact_tracking_motion(robot, partition, rows, reference, q0, 40.0, integrate=False)
     assert checked.unique and checked.stop == "budget" and checked.t_stop_s == 0.0
     assert not checked.rules_out_exact_tracking_in_range
+
+
+@pytest.mark.parametrize(
+    ("stop", "message", "said"),
+    [
+        ("budget", None, "of 40 s: budget)"),
+        ("failed", "step size too small", "of 40 s: step size too small)"),
+    ],
+)
+def test_an_early_stop_says_how_far_it_got_and_why(stop, message, said):
+    record = ExactTracking(
+        n_rows=6, n_active=6, sigma_start=0.2, structural=False, unique=True, stop=stop, t_stop_s=12.5,
+        duration_s=40.0, stop_message=message, max_ee_error_m=1e-11, max_ee_error_deg=1e-10,
+    )  # fmt: skip
+    words = record.in_words()
+    assert f"(integrated to t = 12.5 s {said}" in words
+    assert not record.rules_out_exact_tracking_in_range  # stopped early, inside the range: nothing ruled out
