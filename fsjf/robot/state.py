@@ -57,6 +57,13 @@ def base_rotation(q: np.ndarray) -> np.ndarray:
     return quat.toRotationMatrix()
 
 
+def rotation_angle_rad(r_a, r_b) -> float:
+    """Angle [rad], in [0, pi], of the relative rotation ``r_a^T r_b`` of two (3, 3) rotation
+    matrices given in one frame: ``|log3(r_a^T r_b)|``, how far ``r_b`` is turned from ``r_a``
+    (symmetric in the two).  The one formula fsjf uses for every attitude and orientation error."""
+    return float(np.linalg.norm(pin.log3(np.asarray(r_a, float).T @ np.asarray(r_b, float))))
+
+
 def base_twist_world_from_local(q: np.ndarray) -> np.ndarray:
     """(6, 6) ``blockdiag(R_0, R_0)``: maps Pinocchio's local ``v[:6]`` to the paper's thetadot_b."""
     rot = base_rotation(q)

@@ -34,7 +34,7 @@ import pinocchio as pin
 from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError, ShapeError
 from fsjf.robot.model import Robot
-from fsjf.robot.state import base_rotation
+from fsjf.robot.state import base_rotation, rotation_angle_rad
 from fsjf.scenarios.spec import Scenario, passive_target_of
 from fsjf.sim.replay import ee_positions
 from fsjf.sim.results import SimulationResult
@@ -172,7 +172,7 @@ def worst_entry(entries: list[dict]) -> dict | None:
 
 def rotation_angle_deg(r_a: np.ndarray, r_b: np.ndarray) -> float:
     """Angle [deg] of the relative rotation ``r_a^T r_b`` of two (3, 3) rotations."""
-    return float(np.degrees(np.linalg.norm(pin.log3(np.asarray(r_a).T @ np.asarray(r_b)))))
+    return math.degrees(rotation_angle_rad(r_a, r_b))
 
 
 def _ee_rotations(robot: Robot, qs: np.ndarray) -> np.ndarray:

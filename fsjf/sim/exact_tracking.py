@@ -53,6 +53,7 @@ from fsjf.coupling.partition import Partition
 from fsjf.errors import InvalidArgumentError
 from fsjf.motion.task_pd import TaskPD, TaskReference
 from fsjf.robot.model import Robot
+from fsjf.robot.state import rotation_angle_rad
 from fsjf.sim.budget import BUDGET_STATUS
 from fsjf.sim.simulate import simulate_torque
 
@@ -196,7 +197,7 @@ def _ee_error(robot: Robot, point, q) -> tuple[float, float]:
     error_m = float(np.linalg.norm(pose.translation - point.position))
     if point.rotation is None:
         return error_m, 0.0
-    return error_m, float(np.linalg.norm(pin.log3(np.asarray(point.rotation).T @ pose.rotation)))
+    return error_m, rotation_angle_rad(point.rotation, pose.rotation)
 
 
 def _start_on_reference(robot: Robot, partition: Partition, reference: TaskReference, q0) -> bool:

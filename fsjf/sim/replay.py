@@ -14,6 +14,7 @@ plan's v to get the planned accelerations for the inverse dynamics.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,7 +24,7 @@ from scipy.interpolate import CubicSpline, PPoly, make_interp_spline
 from fsjf.coupling.partition import Partition
 from fsjf.motion.first_order_planner import Plan
 from fsjf.robot.model import Robot
-from fsjf.robot.state import base_rotation
+from fsjf.robot.state import base_rotation, rotation_angle_rad
 from fsjf.sim.simulate import SimulationResult, simulate_motion
 
 
@@ -57,8 +58,7 @@ class ReplayReport:
 
 def attitude_change_deg(q_start, q_end) -> float:
     """Rotation angle [deg] between the base attitudes of two configurations."""
-    relative = base_rotation(q_start).T @ base_rotation(q_end)
-    return float(np.degrees(np.linalg.norm(pin.log3(relative))))
+    return math.degrees(rotation_angle_rad(base_rotation(q_start), base_rotation(q_end)))
 
 
 def ee_positions(robot: Robot, qs: np.ndarray) -> np.ndarray:

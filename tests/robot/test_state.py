@@ -15,6 +15,7 @@ from fsjf.robot.state import (
     make_configuration,
     paper_from_pinocchio,
     pinocchio_from_paper,
+    rotation_angle_rad,
 )
 
 
@@ -103,3 +104,19 @@ def test_make_configuration_degree_and_mapping_forms(ssrms):
         make_configuration(ssrms, np.radians(deg), joint_angles_deg=deg)
     with pytest.raises(JointNumberError, match="joint_angles_deg key=8"):
         make_configuration(ssrms, joint_angles_deg={8: 1.0})
+
+
+@pytest.mark.parametrize("angle", [0.0, 1e-7, 0.3, 2.0, np.pi - 1e-6])
+def test_rotation_angle_is_the_angle_of_the_relative_axis_angle_rotation(angle):
+    """Closed form: r_b = r_a Exp(angle u) is turned by ``angle`` from r_a, for any r_a and
+    unit u, in either order; a second route, the quaternions' 2 acos |<q_a, q_b>|."""
+    rng = np.random.default_rng(3)
+    r_a = pin.exp3(rng.normal(size=3))
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    r_b = r_a @ pin.exp3(angle * axis)
+    assert rotation_angle_rad(r_a, r_b) == pytest.approx(angle, abs=1e-9)
+    assert rotation_angle_rad(r_b, r_a) == pytest.approx(angle, abs=1e-9)
+    q_a, q_b = pin.Quaternion(r_a).coeffs(), pin.Quaternion(r_b).coeffs()
+    by_quaternions = 2.0 * np.arccos(min(1.0, abs(float(q_a @ q_b))))
+    assert rotation_angle_rad(r_a, r_b) == pytest.approx(by_quaternions, abs=1e-6)

@@ -26,7 +26,7 @@ import pinocchio as pin
 from scipy.interpolate import CubicSpline
 
 from fsjf.robot.joint_units import joint_units
-from fsjf.robot.state import base_rotation
+from fsjf.robot.state import base_rotation, rotation_angle_rad
 from fsjf.scenarios.figures.style import PHYSICS, PLAN
 from fsjf.scenarios.spec import passive_target_of
 from fsjf.sim.monitors import monitor
@@ -51,7 +51,7 @@ def base_rpy_deg(qs: np.ndarray) -> np.ndarray:
 def deflection_deg(qs: np.ndarray) -> np.ndarray:
     """(N,) rotation angle [deg] of the base from its attitude at the first sample."""
     r0 = base_rotation(qs[0])
-    return np.degrees([np.linalg.norm(pin.log3(r0.T @ base_rotation(q))) for q in qs])
+    return np.degrees([rotation_angle_rad(r0, base_rotation(q)) for q in qs])
 
 
 @dataclass

@@ -25,7 +25,7 @@ from fsjf.motion.trajectories import (
     Trajectory,
 )
 from fsjf.robot.model import Robot
-from fsjf.robot.state import base_rotation
+from fsjf.robot.state import base_rotation, rotation_angle_rad
 from fsjf.scenarios.joint_inputs import passive_targets_si
 from fsjf.scenarios.limit_targets import scenario_limits
 from fsjf.scenarios.spec import Scenario
@@ -197,7 +197,7 @@ def spin_turn_bound(
     bound = orientation_tube_turn_bound(
         axis, rotations, times, delta,
         spin_rad_s=body_spin(robot, axis, q0, np.zeros(robot.nv)),
-        start_error_rad=float(np.linalg.norm(pin.log3(rotations[0].T @ start))),
+        start_error_rad=rotation_angle_rad(rotations[0], start),
     )  # fmt: skip
     return bound if bound.least_turn_rad > 0.0 else None
 

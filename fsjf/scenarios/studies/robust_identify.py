@@ -38,6 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from fsjf.identify.regressor import parameter_vector, with_parameters
+from fsjf.robot.state import base_rotation, rotation_angle_rad
 from fsjf.scenarios.studies.identification import (
     ExcitationSettings,
     IdentificationSettings,
@@ -127,11 +128,8 @@ def identified_trial_physics(study, kind: str, trial: int, design, excitation, *
         )  # fmt: skip
     else:
         physics = _not_run(excited, NOT_POSITIVE)
-    start_rot = pin.Quaternion(*excited.q[0, 3:7]).toRotationMatrix().T
-    turns = [
-        float(np.linalg.norm(pin.log3(start_rot @ pin.Quaternion(*q[3:7]).toRotationMatrix())))
-        for q in excited.q
-    ]
+    start_rot = base_rotation(excited.q[0])
+    turns = [rotation_angle_rad(start_rot, base_rotation(q)) for q in excited.q]
     passive = [robot.q_index(j) for j in partition.passive]
     extra = {
         "excitation": {

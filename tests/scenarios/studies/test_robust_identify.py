@@ -101,6 +101,13 @@ def test_the_task_starts_where_the_excitation_ended(payload_trial):
     assert np.array_equal(physics.q[0], captured["q0"]) and np.array_equal(physics.v[0], captured["v0"])
     assert extra["excitation"]["completed"] and extra["excitation"]["duration_s"] == SHORT.duration_s
     assert extra["excitation"]["base_turn_deg"] > 0.0 and extra["excitation"]["passive_excursion_deg"] > 0.0
+    # the base's turn, by a second route: the excitation starts from the scenario's base
+    # attitude (identity), so its end quaternion (x y z w) turns it by 2 atan2(|xyz|, |w|)
+    assert study.scenario.base_pose[3:] == (0.0, 0.0, 0.0)
+    quat = captured["q0"][3:7]
+    turn_deg = np.degrees(2.0 * np.arctan2(np.linalg.norm(quat[:3]), abs(quat[3])))
+    assert extra["excitation"]["base_turn_deg"] == pytest.approx(turn_deg, rel=1e-9)
+    assert extra["excitation"]["base_peak_turn_deg"] >= extra["excitation"]["base_turn_deg"]
     # momentum is still zero when the task starts (no disturbance): the excitation kept it
     h = pin.computeCentroidalMomentum(plant.model, plant.data, captured["q0"], captured["v0"]).vector
     assert np.abs(h).max() < 1e-5
