@@ -52,7 +52,7 @@ from fsjf.scenarios.joint_inputs import (  # noqa: F401  (initial_configuration:
 )
 from fsjf.scenarios.limit_targets import judge_limits
 from fsjf.scenarios.planners.first_order_task import run_first_order
-from fsjf.scenarios.planners.ocp_hard import rescue_in_words, soft_stage_in_words
+from fsjf.scenarios.planners.ocp_hard import constrained_solve_in_words
 from fsjf.scenarios.planners.ocp_task import run_ocp
 from fsjf.scenarios.planners.pd_task import run_pd_task
 from fsjf.scenarios.planners.planner_choice import PLANNERS, choose_planner_with_plan
@@ -301,22 +301,7 @@ def run_scenario(
         physics, plan = ocp_run.physics, ocp_run.plan
         notes.extend(ocp_run.notes)
         warnings.extend(ocp_run.warnings)
-        status = plan.status
-        solve = (
-            f"Crocoddyl {status.solver}, {plan.task.knots} {plan.task.integrator.upper()} knots, "
-            f"{'converged' if status.converged else 'NOT converged'} in {status.iterations} iterations, "
-            f"{status.wall_s:.2f} s"
-        )
-        o = ocp_run.summary
-        if o.get("constrained") and o["constrained_feasible"]:
-            csqp = o["stages"]["csqp"]
-            solve = (
-                f"two stages: {soft_stage_in_words(o['stages'])}, then CSQP"
-                f"{rescue_in_words(o['stages'].get('rescue') or {})} with hard constraints ({csqp['iterations']} iterations, {csqp['wall_s']:.2f} s, every "
-                f"constraint met), {plan.task.knots} {plan.task.integrator.upper()} knots"
-            )
-        elif o.get("constrained"):
-            solve = f"the soft-only solve, as the constrained one found no feasible plan: {solve}"
+        solve = constrained_solve_in_words(ocp_run.summary, plan)
         method = (
             f"optimal control ({solve}) executed with sampled Riccati feedback on the zero-torque physics"
         )

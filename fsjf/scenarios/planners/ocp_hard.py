@@ -33,11 +33,16 @@ than the target the physics is judged against.  The ee *orientation* targets of 
 have no constraint: they stay the task's costs, and the physics judges them.
 
 :func:`plan_hard` runs :func:`fsjf.motion.ocp_two_stage.plan_two_stage` (a soft FDDP solve
-with a velocity cost, then CSQP from it) and picks the plan to execute: the CSQP plan where
-it meets every constraint (:data:`~fsjf.motion.ocp_constrained.FEASIBILITY_TOLERANCE`);
-else the one of the two (CSQP's last iterate, the soft plan) with the smaller largest
-violation relative to its bound (CSQP's only where its dynamics gaps are closed,
-:data:`GAP_TOLERANCE`), and a warning saying what failed (the warm start, the QP
+with a velocity cost, then CSQP from it) and picks the constrained plan to execute
+(:attr:`HardPlan.runnable_plan`): the CSQP plan where it meets every constraint
+(:data:`~fsjf.motion.ocp_constrained.FEASIBILITY_TOLERANCE`, its dynamics gaps closed to
+:data:`~fsjf.motion.ocp_constrained.GAP_TOLERANCE`); else CSQP's last iterate where it is
+nearly feasible and its knots hold under the physics
+(:mod:`fsjf.scenarios.planners.ocp_near_feasible`: it keeps the task's own tube to within
+5 %, so no widened tube is searched); else the plan of the smallest feasible widened tube
+(:mod:`fsjf.scenarios.planners.tube_search`, on a task with a path); else none, and the
+caller runs the soft-only plan.
+Where the CSQP plan is infeasible a warning says what failed (the warm start, the QP
 iteration cap, the constraints never met).  The run is still judged on every target under
 the physics.
 """
@@ -53,12 +58,13 @@ import numpy as np
 
 from fsjf.coupling.partition import Partition
 from fsjf.motion.ocp import OcpPlan, OcpTask
-from fsjf.motion.ocp_constrained import FEASIBILITY_TOLERANCE, GAP_TOLERANCE, CsqpOptions
-from fsjf.motion.ocp_constraints import HardConstraints, joint_box, plan_violations
+from fsjf.motion.ocp_constrained import FEASIBILITY_TOLERANCE, CsqpOptions
+from fsjf.motion.ocp_constraints import HardConstraints, plan_violations
 from fsjf.motion.ocp_homotopy import HomotopyStart
 from fsjf.motion.ocp_two_stage import TwoStagePlan, plan_two_stage, rescue_iterations
 from fsjf.robot.model import Robot
 from fsjf.scenarios.limit_targets import scenario_limits
+from fsjf.scenarios.planners.ocp_near_feasible import NearlyFeasible, nearly_feasible
 from fsjf.scenarios.planners.tube_search import TubeSearch, search_tube
 from fsjf.scenarios.targets import target_tolerance
 
@@ -132,29 +138,6 @@ def scenario_hard_constraints(robot: Robot, scenario, task: OcpTask) -> HardCons
     )
 
 
-def _bound_scales(robot: Robot, hard: HardConstraints, plan: OcpPlan) -> dict:
-    """Each constraint family's bound (the scale of its violation), for comparing plans."""
-    lo, hi = joint_box(robot, hard)
-    finite = np.abs(np.asarray(plan.tau_ub, float))
-    finite = finite[finite < 1e11]
-    scales = {
-        "joint_range": float(np.min(hi - lo)) / 2.0,
-        "joint_rate": hard.velocity_bound_rad_s or 1.0,
-        "ee_box": hard.ee_box_fraction * (hard.ee_path_tolerance_m or 1.0),
-        "passive_final": hard.terminal_fraction * (hard.passive_tolerance_rad or 1.0),
-        "rest": hard.rest_tolerance_rad_s,
-        "torque": float(finite.min()) if finite.size else 1.0,
-        "base_attitude": hard.ee_box_fraction * (hard.base_attitude_tolerance_rad or 1.0),
-    }
-    return scales
-
-
-def relative_violation(robot: Robot, hard: HardConstraints, plan: OcpPlan, violations: dict) -> float:
-    """The largest violation of ``plan`` relative to its family's bound (0 where all are met)."""
-    scales = _bound_scales(robot, hard, plan)
-    return max((v / scales[k] for k, v in violations.items() if k in scales), default=0.0)
-
-
 @dataclass
 class HardPlan:
     """The outcome of :func:`plan_hard`: both stages, the plan that runs and why.
@@ -162,25 +145,23 @@ class HardPlan:
     Attributes:
         stages: the :class:`TwoStagePlan` (``soft``, ``plan`` = CSQP, ``hard``, and the
             ``homotopy`` and ``from_rest`` of a hard start).
-        plan: the plan to execute (``stages.plan``, or ``stages.soft`` where it breaks less).
-        executed: ``"csqp"`` or ``"soft"``.
         feasible: whether the CSQP plan meets every constraint.
         failure: what failed (``None`` where the CSQP plan is feasible).
         soft_violations: :func:`plan_violations` of the soft plan under the same constraints.
-        choice: why ``plan`` is the better of the two stages' plans (``None`` where feasible).
         tube: the search for the smallest feasible ee path tube
             (:mod:`fsjf.scenarios.planners.tube_search`), where the CSQP plan is infeasible
             on a task with a path; else ``None``.
+        near: whether CSQP's infeasible last iterate runs
+            (:mod:`fsjf.scenarios.planners.ocp_near_feasible`), where the CSQP plan is
+            infeasible (the tube search then runs only where it does not); else ``None``.
     """
 
     stages: TwoStagePlan
-    plan: OcpPlan
-    executed: str
     feasible: bool
     failure: str | None
     soft_violations: dict
-    choice: str | None = None
     tube: TubeSearch | None = None
+    near: NearlyFeasible | None = None
 
     @property
     def wall_s(self) -> float:
@@ -190,14 +171,25 @@ class HardPlan:
 
     @property
     def runnable_plan(self) -> OcpPlan | None:
-        """The constrained plan to run: ``plan`` (CSQP's) where it is feasible, else the
-        tube search's plan in the smallest feasible tube (wider than the task's tolerance),
-        else ``None`` (no constrained plan runs; the caller falls back to a soft plan)."""
+        """The constrained plan to run: CSQP's where it is feasible, else CSQP's last iterate
+        where it is nearly feasible and its knots hold (:attr:`near`), else the tube search's
+        plan in the smallest feasible tube (wider than the task's tolerance), else ``None`` (no
+        constrained plan runs; the caller falls back to the soft-only plan)."""
         if self.feasible:
-            return self.plan
-        if self.tube is not None and self.tube.plan is not None:
-            return self.tube.plan
-        return None
+            return self.stages.plan
+        if self.near is not None and self.near.plan is not None:
+            return self.near.plan
+        return None if self.tube is None else self.tube.plan
+
+    @property
+    def executed(self) -> str:
+        """Which plan runs: ``"csqp"``, ``"csqp-widened-tube"``, ``"csqp-nearly-feasible"``
+        or ``"soft-only"`` (the caller's fallback)."""
+        if self.feasible:
+            return "csqp"
+        if self.near is not None and self.near.plan is not None:
+            return "csqp-nearly-feasible"
+        return "soft-only" if self.runnable_plan is None else "csqp-widened-tube"
 
     def smallest_feasible_tube_m(self) -> float | None:
         """The smallest ee path tube [m] with a feasible plan: the task's own tolerance where
@@ -223,6 +215,7 @@ class HardPlan:
             "executed_plan": self.executed,
             "constrained_failure": self.failure,
             "smallest_feasible_tube_m": self.smallest_feasible_tube_m(),
+            **({} if self.near is None else {"nearly_feasible": self.near.as_dict()}),
             **({} if self.tube is None else self.tube.as_dict()),
         }
 
@@ -293,6 +286,34 @@ def soft_stage_in_words(stages: dict) -> str:
     return words
 
 
+def constrained_solve_in_words(ocp: dict, plan: OcpPlan) -> str:
+    """The solve of the plan that ran (``plan``), for a run's ``method``: the two stages where
+    ``ocp`` (``summary["ocp"]``) has a feasible constrained plan, else what ran instead
+    (``executed_plan``), with the facts of that plan's own solve."""
+    status = plan.status
+    solve = (
+        f"Crocoddyl {status.solver}, {plan.task.knots} {plan.task.integrator.upper()} knots, "
+        f"{'converged' if status.converged else 'NOT converged'} in {status.iterations} iterations, "
+        f"{status.wall_s:.2f} s"
+    )
+    if not ocp.get("constrained"):
+        return solve
+    if ocp["constrained_feasible"]:
+        csqp = ocp["stages"]["csqp"]
+        return (
+            f"two stages: {soft_stage_in_words(ocp['stages'])}, then CSQP"
+            f"{rescue_in_words(ocp['stages'].get('rescue') or {})} with hard constraints "
+            f"({csqp['iterations']} iterations, {csqp['wall_s']:.2f} s, every constraint met), "
+            f"{plan.task.knots} {plan.task.integrator.upper()} knots"
+        )
+    instead = {
+        "csqp-nearly-feasible": "CSQP's last iterate, nearly feasible",
+        "csqp-widened-tube": f"CSQP in the widened ee path tube of {ocp.get('smallest_feasible_tube_m')} m",
+        "csqp-fine-knots": "CSQP at finer knots",
+    }.get(ocp.get("executed_plan"), "the soft-only solve")
+    return f"{instead}, as the constrained solve found no feasible plan: {solve}"
+
+
 def homotopy_outcome(homotopy: HomotopyStart) -> str:
     """What the homotopy on the passive targets gave, in words (for :func:`_failure`)."""
     done = f"{len(homotopy.steps)} steps, {homotopy.iterations} FDDP iterations, {homotopy.wall_s:.3g} s"
@@ -336,31 +357,19 @@ def plan_hard(
     soft, csqp = stages.soft, stages.plan
     soft_violations = plan_violations(robot, soft.xs, soft.us, soft.task, hard, soft.tau_lb, soft.tau_ub)
     if csqp.status.feasible:
-        return HardPlan(stages, csqp, "csqp", True, None, soft_violations)
+        return HardPlan(stages, True, None, soft_violations)
     failure = _failure(stages, options)
+    near = nearly_feasible(robot, partition, hard, csqp)
     tube = None
-    if hard.ee_path_tolerance_m is not None:
+    if hard.ee_path_tolerance_m is not None and near.plan is None:  # a near plan keeps the task's tube
         deadline = None if options.max_wall_s is None else start + float(options.max_wall_s)
         tube = search_tube(robot, partition, q0, csqp.task, hard, soft, options=options, deadline=deadline)
-    csqp_worst = relative_violation(robot, hard, csqp, csqp.status.violations)
-    soft_worst = relative_violation(robot, hard, soft, soft_violations)
-    consistent = csqp.status.gap_norm <= GAP_TOLERANCE  # else CSQP's iterate is no trajectory
-    executed = "csqp" if consistent and csqp_worst <= soft_worst else "soft"
-    if not consistent:
-        why = f"CSQP's last iterate has dynamics gaps (norm {csqp.status.gap_norm:.2g}): the soft plan runs"
-    else:
-        why = (
-            f"the {executed} plan runs: its largest violation is {min(csqp_worst, soft_worst):.3g} x its bound "
-            f"(the other plan's {max(csqp_worst, soft_worst):.3g} x)"
-        )
-    return HardPlan(
-        stages, csqp if executed == "csqp" else soft, executed, False, failure, soft_violations, why, tube
-    )
+    return HardPlan(stages, False, failure, soft_violations, tube, near)
 
 
 __all__ = [
+    "constrained_solve_in_words",
     "DEFAULT_RATE_BOUND_RAD_S",
-    "GAP_TOLERANCE",
     "NO_FEASIBLE_PLAN",
     "PAPER_RANGE_RAD",
     "HardPlan",
@@ -369,7 +378,6 @@ __all__ = [
     "homotopy_outcome",
     "soft_stage_in_words",
     "rate_bound",
-    "relative_violation",
     "rescue_in_words",
     "scenario_hard_constraints",
 ]

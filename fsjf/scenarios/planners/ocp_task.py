@@ -27,9 +27,11 @@ mim-solvers' CSQP from it with hard constraints from the robot and the task (joi
 with a 0.1 deg margin, joint rates, torques, the ee tube, the base attitude band, and at the
 end the passive targets, the ee target and rest, each tighter than its ``[targets]``
 tolerance).  ``summary["ocp"]["stages"]`` records both solves.  Where CSQP reaches no
-feasible plan, the soft-only plan (below: what ran before the hard constraints) runs
-instead, with a warning saying what failed (``summary["ocp"]["executed_plan"] =
-"soft-only"``); measured on regulate-fixed-attitude (50 knots): CSQP stopped with every QP
+feasible plan, its last iterate runs if it is nearly feasible and its knots hold under the
+physics (:mod:`fsjf.scenarios.planners.ocp_near_feasible`, ``executed_plan =
+"csqp-nearly-feasible"``), else a widened tube's plan, else the soft-only plan (below: what
+ran before the hard constraints), with a warning saying what failed
+(``summary["ocp"]["executed_plan"] = "soft-only"``); measured on regulate-fixed-attitude (50 knots): CSQP stopped with every QP
 at its cap and the base band broken by 1.3e-4 rad, and the two-stage soft plan left the
 base attitude band by 0.23 deg under the physics.
 ``[ocp] hard_constraints = false`` gives the soft FDDP solve alone (what ``ocp+task-pd``
@@ -296,17 +298,15 @@ def plan_scenario_ocp(
                 notes.append(
                     f"CSQP stopped before its KKT test, with every constraint met: {plan.status.message}"
                 )
-        elif runnable is not None:
-            warnings.append(f"{NO_FEASIBLE_PLAN}: {hard.failure}; {hard.tube.summary_line()}")
-        else:
+        else:  # CSQP's nearly feasible iterate, a wider tube's plan, or the soft-only fallback
             tube = "" if hard.tube is None else f"; {hard.tube.summary_line()}"
-            warnings.append(
-                f"{NO_FEASIBLE_PLAN}: {hard.failure}{tube}; the soft-only plan (FDDP on the task's own costs, "
-                "as with [ocp] hard_constraints = false) runs instead, and the physics judges every target"
-            )
+            fallback = "" if runnable is not None else (
+                "; the soft-only plan (FDDP on the task's own costs, as with [ocp] hard_constraints = false) "
+                "runs instead, and the physics judges every target"
+            )  # fmt: skip
+            warnings.append(f"{NO_FEASIBLE_PLAN}: {hard.failure}; {hard.near.reason}{tube}{fallback}")
     two_stage = runnable is not None
     refined = fine is not None and fine.chosen
-    widened = two_stage and not hard.feasible and not refined
     if not two_stage:
         if first_order is not None:
             warm = warm_start_from(first_order, task, len(partition.active))
@@ -334,12 +334,8 @@ def plan_scenario_ocp(
         "knot_defects": defects.as_dict(),
         **({} if hard is None else hard.as_dict()),
     }  # fmt: skip
-    if hard is not None and not two_stage:
-        summary["executed_plan"] = "soft-only"
-    elif widened:
-        summary["executed_plan"] = "csqp-widened-tube"
-    elif refined:
-        summary["executed_plan"] = "csqp-fine-knots"
+    if hard is not None:
+        summary["executed_plan"] = "csqp-fine-knots" if refined else hard.executed
     if fine is not None:
         summary["fine"] = fine.as_dict()
     refine = not two_stage and bool(settings.get("refine", True))

@@ -191,3 +191,30 @@ def test_the_soft_stage_and_the_failure_say_what_the_homotopy_gave():
     # the solve from rest is reported, not the homotopy's last step that stands in "soft"
     assert words.startswith("soft FDDP 300 iterations") and "(2 steps, 157 iterations" in words
     assert "CSQP started from the homotopy plan" in words
+
+
+@pytest.mark.parametrize(
+    ("executed", "words"),
+    [
+        ("soft-only", "the soft-only solve, as the constrained solve found no feasible plan"),
+        ("csqp-nearly-feasible", "CSQP's last iterate, nearly feasible, as the constrained solve"),
+        ("csqp-widened-tube", "CSQP in the widened ee path tube of 0.02 m, as the constrained solve"),
+    ],
+)
+def test_the_method_names_the_plan_that_ran_where_none_was_feasible(executed, words):
+    """A run's method says what ran, not the soft-only solve whatever ran (as before)."""
+    from types import SimpleNamespace
+
+    from fsjf.scenarios.planners.ocp_hard import constrained_solve_in_words
+
+    status = SimpleNamespace(solver="CSQP", converged=False, iterations=203, wall_s=50.0)
+    plan = SimpleNamespace(status=status, task=SimpleNamespace(knots=100, integrator="rk4"))
+    ocp = {"constrained": True, "constrained_feasible": False, "executed_plan": executed,
+           "smallest_feasible_tube_m": 0.02}  # fmt: skip
+    text = constrained_solve_in_words(ocp, plan)
+    assert text.startswith(words) and text.endswith(
+        "CSQP, 100 RK4 knots, NOT converged in 203 iterations, 50.00 s"
+    )
+    assert constrained_solve_in_words({"constrained": False}, plan).startswith(
+        "Crocoddyl CSQP, 100 RK4 knots"
+    )
