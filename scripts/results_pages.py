@@ -362,7 +362,7 @@ def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> 
     # here, not at the top: importing the atlas loads the scenario runner, which a bad
     # command line (exit 2) should not wait for
     from fsjf.scenarios.studies.atlas import STATUSES
-    from fsjf.scenarios.studies.atlas_report import SYMBOLS, set_label
+    from fsjf.scenarios.studies.atlas_report import cell_text, set_label
 
     out = tmp / "atlas"
     args = ["atlas", "--failures", "singles", "--jobs", ATLAS_JOBS, "--out", str(out), "--quiet"]
@@ -395,7 +395,10 @@ def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> 
         "alone passive (the failure set replaces the scenario's passive joints), over the four planning "
         "scenarios, planner `auto`, 60 s wall budget per cell, judged under the zero-torque physics. "
         "✓ met, ✗ missed, ∅ infeasible (decided before running), ! failed (the cell raised or its worker "
-        "died). The number is the worst error / tolerance over the cell's targets (met when <= 1).",
+        "died). In the map, as `fsjf atlas` prints it and the heat map shows it, the number is the worst "
+        "error / tolerance over the task's targets (met when <= 1), then the planner used, `+limits` where "
+        "a joint limit was crossed too, and the smallest feasible tube where one was searched; the Cells "
+        "table's ratio counts each limit's use as well (1 is at the limit).",
         "",
     ]
     if report is None:
@@ -428,8 +431,7 @@ def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> 
             if r is None:
                 row.append("")
                 continue
-            ratio = "" if r.get("worst_ratio") is None else " " + num(r["worst_ratio"], 3)
-            row.append(f"{SYMBOLS.get(r['status'], r['status'])}{ratio}")
+            row.append(cell_text(r))  # the CLI's own words for a cell
         rows.append(row)
     body += table(["scenario \\ passive joint"] + [set_label(s) for s in sets], rows, "l" + "r" * len(sets))
     png = out / "atlas.png"

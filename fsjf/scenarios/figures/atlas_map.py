@@ -38,10 +38,13 @@ def tube_note(record: dict) -> str:
     """``"feasible at 3.2 cm"`` for a cell not met whose constrained OCP was feasible only in a
     tube wider than its path tolerance (``smallest_feasible_tube_m``), ``"no tube feasible"``
     where the search found none, ``"tube search cut by budget"`` where the wall-time budget
-    stopped it first, else ``""``."""
+    stopped it first, ``"nearly feasible"`` where no tube was searched because CSQP's nearly
+    feasible last iterate ran (``executed_plan``), else ``""``."""
     tube, tolerance = record.get("smallest_feasible_tube_m"), record.get("tube_tolerance_m")
     if record["status"] != "missed" or tolerance is None:
         return ""
+    if record.get("executed_plan") == "csqp-nearly-feasible":
+        return "nearly feasible"
     if tube is None:
         return "tube search cut by budget" if record.get("tube_search_stopped") else "no tube feasible"
     return f"feasible at {100.0 * tube:.2g} cm" if tube > tolerance else ""

@@ -348,6 +348,7 @@ def _judged(cell: AtlasCell) -> dict:
         extra["smallest_feasible_tube_m"] = ocp.get("smallest_feasible_tube_m")
         extra["tube_tolerance_m"] = (ocp.get("constraints") or {}).get("ee_path_tolerance_m")
         extra["tube_search_stopped"] = ocp.get("tube_search_stopped")
+        extra["executed_plan"] = ocp.get("executed_plan")
     return _record(
         cell, status, planner=s["planner"], planner_reason=s.get("planner_reason"), worst_target=name,
         worst_ratio=worst, peak_active_torque_Nm=s["peak_active_torque_Nm"],

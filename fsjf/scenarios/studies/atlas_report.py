@@ -93,7 +93,8 @@ def markdown_table(report: dict) -> str:
         "task rows; reach: target outside the reachable workspace), ! failed; the number is the worst error / "
         "tolerance under the physics of the task's targets (-: one not judged; +limits: a joint limit crossed "
         'too), then the planner used; "feasible at X cm": the constrained OCP met every hard constraint only '
-        "with the ee path tube widened to X cm (no tube feasible: not even at 10 x the tolerance).",
+        "with the ee path tube widened to X cm (no tube feasible: not even at 10 x the tolerance; nearly "
+        "feasible: CSQP's last iterate, within 5 % of its bounds, ran, and no tube was searched).",
     ]
     notes = [r for r in report["cells"] if r["status"] != "met"]
     if notes:

@@ -71,6 +71,9 @@ def test_a_missed_cell_shows_its_smallest_feasible_tube_in_centimetres():
     assert cell_note({**missed, "smallest_feasible_tube_m": None}) == "ocp no tube feasible"
     cut = {**missed, "smallest_feasible_tube_m": None, "tube_search_stopped": "the budget ran out"}
     assert cell_note(cut) == "ocp tube search cut by budget"
+    # no tube was searched where CSQP's nearly feasible last iterate ran: not "no tube feasible"
+    near = {**missed, "smallest_feasible_tube_m": None, "executed_plan": "csqp-nearly-feasible"}
+    assert cell_note(near) == "ocp nearly feasible"
     # the task's own tube was feasible (the miss is elsewhere), or the cell was met: no note
     assert cell_note({**missed, "smallest_feasible_tube_m": 0.01}) == "ocp"
     met = {**_cell("a", (1,), "met", 0.5), "planner": "ocp", "tube_tolerance_m": 0.01}
