@@ -397,7 +397,8 @@ def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> 
         "✓ met, ✗ missed, ∅ infeasible (decided before running), ! failed (the cell raised or its worker "
         "died). In the map, as `fsjf atlas` prints it and the heat map shows it, the number is the worst "
         "error / tolerance over the task's targets (met when <= 1), then the planner used, `+limits` where "
-        "a joint limit was crossed too, and the smallest feasible tube where one was searched; the Cells "
+        "a joint limit was crossed too, and what the tube search found (feasible at X cm, no tube feasible, "
+        "tube search cut by budget; nearly feasible: CSQP's last iterate ran, and no tube was searched); the Cells "
         "table's ratio counts each limit's use as well (1 is at the limit).",
         "",
     ]

@@ -2,7 +2,8 @@
 finer knots where its own knots do not conserve momentum (:mod:`fsjf.motion.ocp_fine`).
 
 Opt-in, and after the two-stage solve of :mod:`fsjf.scenarios.planners.ocp_hard`: where the
-plan that would run (CSQP's, or the smallest feasible tube's; else CSQP's last iterate) is
+plan that would run (CSQP's, its nearly feasible last iterate, or the smallest feasible
+tube's; else CSQP's last iterate) is
 coarse for its motion (:attr:`fsjf.sim.knot_defects.KnotDefects.coarse`: a joint defect
 above 0.1 deg, or the plan's CoM more than 1 cm off the line the physics keeps it on),
 :func:`~fsjf.motion.ocp_fine.plan_fine` solves the task at ``fine_knots`` knots from it in

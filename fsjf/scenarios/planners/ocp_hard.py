@@ -38,8 +38,8 @@ with a velocity cost, then CSQP from it) and picks the constrained plan to execu
 (:data:`~fsjf.motion.ocp_constrained.FEASIBILITY_TOLERANCE`, its dynamics gaps closed to
 :data:`~fsjf.motion.ocp_constrained.GAP_TOLERANCE`); else CSQP's last iterate where it is
 nearly feasible and its knots hold under the physics
-(:mod:`fsjf.scenarios.planners.ocp_near_feasible`: it keeps the task's own tube to within
-5 %, so no widened tube is searched); else the plan of the smallest feasible widened tube
+(:mod:`fsjf.scenarios.planners.ocp_near_feasible`: its ee box is broken by at most 5 % of
+its half-width, so no widened tube is searched); else the plan of the smallest feasible widened tube
 (:mod:`fsjf.scenarios.planners.tube_search`, on a task with a path); else none, and the
 caller runs the soft-only plan.
 Where the CSQP plan is infeasible a warning says what failed (the warm start, the QP
@@ -150,10 +150,11 @@ class HardPlan:
         soft_violations: :func:`plan_violations` of the soft plan under the same constraints.
         tube: the search for the smallest feasible ee path tube
             (:mod:`fsjf.scenarios.planners.tube_search`), where the CSQP plan is infeasible
-            on a task with a path; else ``None``.
-        near: whether CSQP's infeasible last iterate runs
-            (:mod:`fsjf.scenarios.planners.ocp_near_feasible`), where the CSQP plan is
-            infeasible (the tube search then runs only where it does not); else ``None``.
+            on a task with a path and its last iterate does not run (:attr:`near`); else
+            ``None``.
+        near: the :class:`~fsjf.scenarios.planners.ocp_near_feasible.NearlyFeasible` check
+            of CSQP's last iterate (whether it runs, and why), where the CSQP plan is
+            infeasible; else ``None``.
     """
 
     stages: TwoStagePlan
@@ -165,9 +166,9 @@ class HardPlan:
 
     @property
     def wall_s(self) -> float:
-        """Wall time [s] of both stages and the tube search."""
+        """Wall time [s] of both stages, the near-feasibility check and the tube search."""
         tube = 0.0 if self.tube is None else sum(a["wall_s"] for a in self.tube.attempts)
-        return self.stages.wall_s + tube
+        return self.stages.wall_s + (0.0 if self.near is None else self.near.wall_s) + tube
 
     @property
     def runnable_plan(self) -> OcpPlan | None:
@@ -194,7 +195,8 @@ class HardPlan:
     def smallest_feasible_tube_m(self) -> float | None:
         """The smallest ee path tube [m] with a feasible plan: the task's own tolerance where
         the CSQP plan is feasible, the search's answer where it is not; ``None`` without a
-        path, or where no tube was feasible."""
+        path, where no tube was feasible, or where none was searched (CSQP's nearly feasible
+        last iterate runs)."""
         if self.tube is not None:
             return self.tube.smallest_feasible_tube_m
         return self.stages.hard.ee_path_tolerance_m if self.feasible else None
@@ -298,6 +300,8 @@ def constrained_solve_in_words(ocp: dict, plan: OcpPlan) -> str:
     )
     if not ocp.get("constrained"):
         return solve
+    if ocp.get("executed_plan") == "csqp-fine-knots":
+        return f"CSQP at {plan.task.knots} finer knots, from the constrained plan: {solve}"
     if ocp["constrained_feasible"]:
         csqp = ocp["stages"]["csqp"]
         return (
@@ -306,12 +310,12 @@ def constrained_solve_in_words(ocp: dict, plan: OcpPlan) -> str:
             f"({csqp['iterations']} iterations, {csqp['wall_s']:.2f} s, every constraint met), "
             f"{plan.task.knots} {plan.task.integrator.upper()} knots"
         )
-    instead = {
-        "csqp-nearly-feasible": "CSQP's last iterate, nearly feasible",
-        "csqp-widened-tube": f"CSQP in the widened ee path tube of {ocp.get('smallest_feasible_tube_m')} m",
-        "csqp-fine-knots": "CSQP at finer knots",
-    }.get(ocp.get("executed_plan"), "the soft-only solve")
-    return f"{instead}, as the constrained solve found no feasible plan: {solve}"
+    if ocp.get("executed_plan") == "csqp-widened-tube":
+        tube = ocp.get("smallest_feasible_tube_m")
+        return f"CSQP in the widened ee path tube of {tube:.3g} m (no feasible plan in the task's own tube): {solve}"
+    if ocp.get("executed_plan") == "csqp-nearly-feasible":
+        return f"CSQP's last iterate, nearly feasible (no plan met every hard constraint): {solve}"
+    return f"the soft-only solve, as the constrained solve found no feasible plan: {solve}"
 
 
 def homotopy_outcome(homotopy: HomotopyStart) -> str:
@@ -340,7 +344,8 @@ def plan_hard(
     matches the hard one); ``options`` default to :class:`CsqpOptions` with the task's
     wall-time budget, shared by both stages and the tube search
     (:func:`~fsjf.scenarios.planners.tube_search.search_tube`, run where the CSQP plan is
-    infeasible on a task with a path).  ``hard_start``: where CSQP starts
+    infeasible on a task with a path, unless CSQP's last iterate is nearly feasible and
+    runs, :mod:`~fsjf.scenarios.planners.ocp_near_feasible`).  ``hard_start``: where CSQP starts
     (:func:`~fsjf.motion.ocp_two_stage.plan_two_stage`)."""
     hard = scenario_hard_constraints(robot, scenario, task)
     task = dataclasses.replace(

@@ -3,14 +3,20 @@
 Where the constrained solve of :func:`fsjf.scenarios.planners.ocp_hard.plan_hard` ends
 without a plan that meets every hard constraint to fsjf's rule
 (:data:`~fsjf.motion.ocp_constrained.FEASIBILITY_TOLERANCE`,
-:data:`~fsjf.motion.ocp_constrained.GAP_TOLERANCE`) and no widened tube is feasible, the run
-falls back to the soft-only plan, which breaks the constraints by far more.  CSQP's last
-iterate often misses the rule only narrowly, because the wall-time budget stopped it.
-:func:`nearly_feasible` lets that iterate run instead, where all of these hold:
+:data:`~fsjf.motion.ocp_constrained.GAP_TOLERANCE`), the run used to search for a widened
+tube and, where none was feasible, fall back to the soft-only plan, which breaks the
+constraints by far more.  CSQP's last iterate often misses the rule only narrowly, because
+the wall-time budget stopped it.  :func:`nearly_feasible` lets that iterate run instead (and
+then no widened tube is searched), where all of these hold:
 
 - the solve returned (its process did not abort);
 - its dynamics gap norm (L1 over the knots) is at most :data:`NEAR_GAP_NORM`;
-- its largest violation is at most :data:`NEAR_VIOLATION_FRACTION` of its family's bound
+- the robot's limits (:data:`ROBOT_LIMIT_FAMILIES`: the joint range, the rates, the torques)
+  are met to feasibility's own tolerance: the physics judges each against the robot, and the
+  execution clips the torques, so nothing is given there (5 % of half the joint range would
+  be 9 deg);
+- the task's own constraints (the ee box, the terminal passive bound, rest, the base
+  attitude band) are broken by at most :data:`NEAR_VIOLATION_FRACTION` of their bound
   (:func:`relative_violation`: e.g. 5 % of the ee box's half-width, 0.275 mm for a 1 cm
   tube);
 - its knots hold under the physics: :func:`fsjf.sim.knot_defects.knot_defects` runs each
@@ -38,12 +44,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from fsjf.coupling.partition import Partition
 from fsjf.motion.ocp import OcpPlan
+from fsjf.motion.ocp_constrained import FEASIBILITY_TOLERANCE
 from fsjf.motion.ocp_constraints import NO_TORQUE_BOUND_NM, HardConstraints, joint_box
 from fsjf.motion.ocp_gains import riccati_gains
 from fsjf.robot.model import Robot
@@ -51,8 +59,11 @@ from fsjf.sim.knot_defects import KnotDefects, knot_defects
 
 #: Largest dynamics gap norm (L1 over the knots, CSQP's ``gap_norm``) of an iterate that may run.
 NEAR_GAP_NORM = 1e-3
-#: Largest violation of an iterate that may run, as a fraction of its family's bound.
+#: Largest violation of the task's own constraints in an iterate that may run, as a fraction of the bound.
 NEAR_VIOLATION_FRACTION = 0.05
+#: Constraint families that are the robot's limits: an iterate that may run meets them to
+#: :data:`~fsjf.motion.ocp_constrained.FEASIBILITY_TOLERANCE` (module docstring).
+ROBOT_LIMIT_FAMILIES = ("joint_range", "joint_rate", "torque")
 
 
 def bound_scales(robot: Robot, hard: HardConstraints, plan: OcpPlan) -> dict:
@@ -92,6 +103,7 @@ class NearlyFeasible:
         worst: the family of that violation (``None`` where every bound is met).
         gap_norm: its dynamics gap norm (NaN where the solve aborted).
         defects: its knot defects, where the other tests passed and they were measured.
+        wall_s: wall time of the check [s] (the knot defects and the FDDP gains).
     """
 
     plan: OcpPlan | None
@@ -100,6 +112,7 @@ class NearlyFeasible:
     worst: str | None
     gap_norm: float
     defects: KnotDefects | None = None
+    wall_s: float = 0.0
 
     def as_dict(self) -> dict:
         """JSON-ready: ``summary["ocp"]["nearly_feasible"]``."""
@@ -111,6 +124,7 @@ class NearlyFeasible:
             "gap_norm": self.gap_norm if math.isfinite(self.gap_norm) else None,
             "max_com_drift_m": None if self.defects is None else self.defects.max_com_drift_m,
             "max_knot_defect_deg": None if self.defects is None else self.defects.max_angle_deg,
+            "wall_s": self.wall_s,
         }
 
 
@@ -119,6 +133,7 @@ def nearly_feasible(
 ) -> NearlyFeasible:
     """Whether CSQP's infeasible last iterate ``plan`` (its status a
     :class:`~fsjf.motion.ocp_constrained.CsqpStatus`) runs (module docstring)."""
+    start = time.perf_counter()
     status = plan.status
     violations = {k: v for k, v in status.violations.items() if k != "ee_path_norm_m"}
     scales = bound_scales(robot, hard, plan)
@@ -134,6 +149,10 @@ def nearly_feasible(
         return NearlyFeasible(
             None, f"CSQP's last iterate has gap norm {gap:.2g} > {NEAR_GAP_NORM:g}", **facts
         )
+    limit = max(ROBOT_LIMIT_FAMILIES, key=lambda k: violations.get(k, 0.0))
+    if violations.get(limit, 0.0) > FEASIBILITY_TOLERANCE:
+        why = f"CSQP's last iterate breaks the robot's {limit} by {violations[limit]:.3g} (SI units)"
+        return NearlyFeasible(None, why, **facts)
     if not ratio <= NEAR_VIOLATION_FRACTION:
         why = f"CSQP's last iterate breaks {worst} by {ratio:.3g} x its bound (> {NEAR_VIOLATION_FRACTION:g})"
         return NearlyFeasible(None, why, **facts)
@@ -144,7 +163,7 @@ def nearly_feasible(
             f"{near} but its knots do not hold under the physics (CoM {100.0 * defects.max_com_drift_m:.3g} cm "
             f"off its line, largest joint defect {defects.max_angle_deg:.3g} deg)"
         )
-        return NearlyFeasible(None, why, defects=defects, **facts)
+        return NearlyFeasible(None, why, defects=defects, wall_s=time.perf_counter() - start, **facts)
     status = dataclasses.replace(status, gains="fddp")
     runnable = dataclasses.replace(plan, K=riccati_gains(robot, partition, plan), status=status)
     why = (
@@ -152,12 +171,13 @@ def nearly_feasible(
         f"line, largest joint defect {defects.max_angle_deg:.3g} deg), so it runs, with FDDP gains; the physics "
         "judges it"
     )
-    return NearlyFeasible(runnable, why, defects=defects, **facts)
+    return NearlyFeasible(runnable, why, defects=defects, wall_s=time.perf_counter() - start, **facts)
 
 
 __all__ = [
     "NEAR_GAP_NORM",
     "NEAR_VIOLATION_FRACTION",
+    "ROBOT_LIMIT_FAMILIES",
     "NearlyFeasible",
     "bound_scales",
     "nearly_feasible",

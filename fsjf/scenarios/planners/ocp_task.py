@@ -283,12 +283,17 @@ def plan_scenario_ocp(
             kept = fine.chosen and fine.plan.status.feasible
             (notes if kept or not fine.chosen else warnings).append(f"fine knots: {fine.reason}")
             runnable = fine.plan if fine.chosen else runnable
-        if runnable is not None:  # the CSQP plan, or the one feasible in a wider tube
+        if runnable is not None:  # CSQP's plan (feasible or nearly), or a wider tube's
             plan, task = runnable, runnable.task
-            defects = knot_defects(robot, partition, plan)
+            near = hard.near
+            defects = (
+                near.defects
+                if near is not None and plan is near.plan
+                else knot_defects(robot, partition, plan)
+            )
             if defects.warning() is not None:
                 warnings.append(defects.warning())
-        if first_order is not None and (hard.feasible or (fine is not None and fine.chosen)):
+        if first_order is not None and runnable is not None:
             notes.append("the constrained OCP's soft stage starts from rest, not from the first-order plan")
         if fine is not None and fine.chosen:  # its own note or warning, above
             if not hard.feasible:

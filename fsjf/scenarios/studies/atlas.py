@@ -162,7 +162,7 @@ def _shown(entry: dict) -> str:
 _UNKNOWN = (
     "planner", "planner_reason", "worst_target", "worst_ratio", "peak_active_torque_Nm", "solver_iterations",
     "worst_task_ratio", "limits_met", "task_rows", "reason", "error", "wall_s", "cpu_s",
-    "smallest_feasible_tube_m", "tube_tolerance_m", "tube_search_stopped",
+    "smallest_feasible_tube_m", "tube_tolerance_m", "tube_search_stopped", "executed_plan",
 )  # fmt: skip
 
 

@@ -94,7 +94,8 @@ def markdown_table(report: dict) -> str:
         "tolerance under the physics of the task's targets (-: one not judged; +limits: a joint limit crossed "
         'too), then the planner used; "feasible at X cm": the constrained OCP met every hard constraint only '
         "with the ee path tube widened to X cm (no tube feasible: not even at 10 x the tolerance; nearly "
-        "feasible: CSQP's last iterate, within 5 % of its bounds, ran, and no tube was searched).",
+        "feasible: CSQP's last iterate, within 5 % of the task's own bounds and inside the robot's limits, ran, "
+        "and no tube was searched).",
     ]
     notes = [r for r in report["cells"] if r["status"] != "met"]
     if notes:

@@ -197,8 +197,12 @@ def test_the_soft_stage_and_the_failure_say_what_the_homotopy_gave():
     ("executed", "words"),
     [
         ("soft-only", "the soft-only solve, as the constrained solve found no feasible plan"),
-        ("csqp-nearly-feasible", "CSQP's last iterate, nearly feasible, as the constrained solve"),
-        ("csqp-widened-tube", "CSQP in the widened ee path tube of 0.02 m, as the constrained solve"),
+        ("csqp-nearly-feasible", "CSQP's last iterate, nearly feasible (no plan met every hard constraint)"),
+        (
+            "csqp-widened-tube",
+            "CSQP in the widened ee path tube of 0.02 m (no feasible plan in the task's own",
+        ),
+        ("csqp-fine-knots", "CSQP at 100 finer knots, from the constrained plan"),
     ],
 )
 def test_the_method_names_the_plan_that_ran_where_none_was_feasible(executed, words):
@@ -210,7 +214,7 @@ def test_the_method_names_the_plan_that_ran_where_none_was_feasible(executed, wo
     status = SimpleNamespace(solver="CSQP", converged=False, iterations=203, wall_s=50.0)
     plan = SimpleNamespace(status=status, task=SimpleNamespace(knots=100, integrator="rk4"))
     ocp = {"constrained": True, "constrained_feasible": False, "executed_plan": executed,
-           "smallest_feasible_tube_m": 0.02}  # fmt: skip
+           "smallest_feasible_tube_m": 0.020000000000000004}  # fmt: skip
     text = constrained_solve_in_words(ocp, plan)
     assert text.startswith(words) and text.endswith(
         "CSQP, 100 RK4 knots, NOT converged in 203 iterations, 50.00 s"

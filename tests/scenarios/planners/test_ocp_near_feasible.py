@@ -54,7 +54,7 @@ def feasible(ssrms_light):
     )  # fmt: skip
     partition = Partition.for_robot(robot, [1])
     plan = plan_two_stage(robot, partition, q0, np.zeros(robot.nv), task, HARD).plan
-    assert plan.status.feasible
+    assert plan.status.feasible and plan.status.gains == "csqp"  # converged: CSQP's own gains
     return robot, partition, plan
 
 
@@ -83,7 +83,7 @@ def test_an_iterate_a_little_over_its_box_runs_with_fddp_gains(feasible):
     near = nearly_feasible(robot, partition, hard, near_plan)
     assert near.plan is not None and near.worst == "ee_box" and "so it runs" in near.reason
     assert near.plan.status.gains == "fddp"
-    # the gains are an FDDP backward pass about the iterate (a second route), not CSQP's
+    # the gains are those of an FDDP backward pass about the iterate, not CSQP's
     assert np.allclose(near.plan.K, riccati_gains(robot, partition, near_plan))
     assert not np.allclose(near.plan.K, plan.K)
     assert np.array_equal(near.plan.xs, plan.xs) and np.array_equal(near.plan.us, plan.us)
@@ -92,13 +92,34 @@ def test_an_iterate_a_little_over_its_box_runs_with_fddp_gains(feasible):
     assert record["runs"] and record["gap_norm"] == plan.status.gap_norm
 
 
-def test_an_iterate_further_over_its_box_is_refused(feasible):
+@pytest.mark.parametrize("over", [0.98 * NEAR_VIOLATION_FRACTION, 1.02 * NEAR_VIOLATION_FRACTION, 0.1])
+def test_the_box_may_be_broken_by_at_most_the_near_fraction(feasible, over):
     robot, partition, plan = feasible
-    hard, far_plan = _tighter(plan, robot, over=2.0 * NEAR_VIOLATION_FRACTION)
-    near = nearly_feasible(robot, partition, hard, far_plan)
-    assert near.plan is None and near.defects is None
-    assert near.relative_violation == pytest.approx(2.0 * NEAR_VIOLATION_FRACTION, rel=1e-6)
-    assert "breaks ee_box by 0.1 x its bound" in near.reason
+    hard, over_plan = _tighter(plan, robot, over=over)
+    near = nearly_feasible(robot, partition, hard, over_plan)
+    assert near.relative_violation == pytest.approx(over, rel=1e-6)
+    if over <= NEAR_VIOLATION_FRACTION:
+        assert near.plan is not None
+    else:
+        assert near.plan is None and near.defects is None
+        assert f"breaks ee_box by {over:.3g} x its bound" in near.reason
+
+
+@pytest.mark.parametrize(
+    ("family", "excess"), [("joint_range", 1e-3), ("joint_rate", 1e-3), ("torque", 5e-3)]
+)
+def test_a_robot_limit_broken_at_all_is_refused(feasible, family, excess):
+    """The joint range, the rates and the torques are the robot's limits (which the physics
+    judges, and which the execution's clipping would break): there the rule is feasibility's
+    own tolerance, not 5 % of the bound (5 % of half the joint range would be 9 deg)."""
+    robot, partition, plan = feasible
+    assert excess > FEASIBILITY_TOLERANCE and excess < 0.01 * bound_scales(robot, HARD, plan)[family]
+    violations = {**plan.status.violations, family: excess}
+    broken = dataclasses.replace(
+        plan, status=dataclasses.replace(plan.status, violations=violations, feasible=False)
+    )
+    near = nearly_feasible(robot, partition, HARD, broken)
+    assert near.plan is None and near.worst == family and f"breaks the robot's {family}" in near.reason
 
 
 @pytest.mark.parametrize("gap", [10.0 * NEAR_GAP_NORM, float("nan")])

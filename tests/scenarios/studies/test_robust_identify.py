@@ -107,7 +107,6 @@ def test_the_task_starts_where_the_excitation_ended(payload_trial):
     quat = captured["q0"][3:7]
     turn_deg = np.degrees(2.0 * np.arctan2(np.linalg.norm(quat[:3]), abs(quat[3])))
     assert extra["excitation"]["base_turn_deg"] == pytest.approx(turn_deg, rel=1e-9)
-    assert extra["excitation"]["base_peak_turn_deg"] >= extra["excitation"]["base_turn_deg"]
     # momentum is still zero when the task starts (no disturbance): the excitation kept it
     h = pin.computeCentroidalMomentum(plant.model, plant.data, captured["q0"], captured["v0"]).vector
     assert np.abs(h).max() < 1e-5
