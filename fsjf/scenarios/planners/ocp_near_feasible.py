@@ -10,7 +10,7 @@ the wall-time budget stopped it.  :func:`nearly_feasible` lets that iterate run 
 then no widened tube is searched), where all of these hold:
 
 - the solve returned (its process did not abort);
-- its dynamics gap norm (L1 over the knots) is at most :data:`NEAR_GAP_NORM`;
+- its dynamics gap norm (L1 over the knots) is at most :data:`NEAR_GAP_NORM` (a pre-filter);
 - the robot's limits (:data:`ROBOT_LIMIT_FAMILIES`: the joint range, the rates, the torques)
   are met to feasibility's own tolerance: the physics judges each against the robot, and the
   execution clips the torques, so nothing is given there (5 % of half the joint range would
@@ -29,15 +29,16 @@ It runs with the gains of an FDDP backward pass about it
 does (CSQP's own are its last QP's).  The run is judged on every target under the physics,
 as always, and its warning gives the largest violation and the gap norm.
 
-Measured: ``fsjf run track-ee-and-regulate --passive 2`` (100 knots, the run's 120 s):
-CSQP's merit rescue stopped at the budget after 203 iterations with the ee box over by
-5.8e-5 m (1.05 % of its 5.5 mm half-width) and gap norm 5.5e-4; its knots hold (CoM 1.1 mm
-off its line, joint defects 2.9e-4 deg); it met every target (path 0.992 cm), where the
-soft-only plan left the line by 4.9 cm (a verdict that depends on the load: fewer
-iterations leave a worse iterate).  With joints 3 and 5 passive (a 240 s budget, the merit
-search first), the iterates came as close to the rule (gap norms 6.1e-6 and 1.8e-6,
-constraint norms 5.9e-6) but moved their CoM 26 and 55 cm off its line: run anyway (with
-CSQP's gains), their executions left them by 1155 and 312 deg; the knot test refuses them.
+Measured: ``fsjf run track-ee-and-regulate --passive 2`` (100 knots, the run's 120 s),
+three runs: CSQP's merit rescue stopped at the budget after 190-206 iterations with the ee
+box over by 4.5e-5 to 6.1e-5 m (0.8-1.1 % of its 5.5 mm half-width) and gap norms 5.2e-4
+to 8.4e-4; its knots hold (CoM 1.2 mm off its line at most, joint defects 3e-4 deg); each
+met every target (path 0.992-0.993 cm), where the soft-only plan left the line by 4.9 cm.
+The verdict depends on the load: a fourth run stopped after 179 iterations
+(:data:`NEAR_GAP_NORM`).  With joints 3 and 5 passive (a 240 s budget, the merit search
+first), the iterates came as close to the rule (gap norms 6.1e-6 and 1.8e-6, constraint
+norms 5.9e-6) but moved their CoM 26 and 55 cm off its line: run anyway (with CSQP's
+gains), their executions left them by 1155 and 312 deg; the knot test refuses them.
 """
 
 from __future__ import annotations
@@ -57,8 +58,13 @@ from fsjf.motion.ocp_gains import riccati_gains
 from fsjf.robot.model import Robot
 from fsjf.sim.knot_defects import KnotDefects, knot_defects
 
-#: Largest dynamics gap norm (L1 over the knots, CSQP's ``gap_norm``) of an iterate that may run.
-NEAR_GAP_NORM = 1e-3
+#: Largest dynamics gap norm (L1 over the knots, CSQP's ``gap_norm``) of an iterate that may
+#: run.  A pre-filter only, so that the knot test (which decides, and whose physics runs
+#: include every gap) is not run on iterates that are no trajectory: the filter line
+#: search's diverged iterates have 0.3 to 2.  At 1e-3, one run of track-ee-and-regulate with
+#: joint 2 passive was refused at 1.4e-3 (the budget stopped CSQP after 179 iterations, where
+#: two others stopped after 203 and 205, at 5.5e-4 and 5.2e-4).
+NEAR_GAP_NORM = 1e-2
 #: Largest violation of the task's own constraints in an iterate that may run, as a fraction of the bound.
 NEAR_VIOLATION_FRACTION = 0.05
 #: Constraint families that are the robot's limits: an iterate that may run meets them to
