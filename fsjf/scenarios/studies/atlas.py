@@ -76,6 +76,8 @@ REASONS = {
     "budget": "wall-time budget ran out",
     "diverged": "the execution left the plan (its feedback no longer applies)",
     "coarse_knots": "the OCP's knots are coarse for its motion (fsjf.sim.knot_defects)",
+    "nearly_feasible": "no constrained plan met every hard constraint; CSQP's last iterate ran "
+    "(fsjf.scenarios.planners.ocp_near_feasible)",
     "no_plan": "the planner has no plan for this failure",
     "missed": "missed target(s)",
 }
@@ -267,6 +269,11 @@ def classify(summary: dict) -> tuple[str, list[str], list[str]]:
             if "budget" not in kinds:
                 kinds.append("budget")
             reasons.append(f"{REASONS['budget']} in the constrained solve: {'; '.join(cut)}")
+        if ocp.get("executed_plan") == "csqp-nearly-feasible":  # what ran instead, in its own words
+            kinds.append("nearly_feasible")
+            reasons.append(
+                f"{REASONS['nearly_feasible']}: {(ocp.get('nearly_feasible') or {}).get('reason')}"
+            )
     task_pd = summary.get("task_pd") or {}
     if task_pd.get("near_singularity"):
         kinds.append("singularity")

@@ -288,6 +288,11 @@ def test_classify_names_each_reason():
     spent = {**cut, "stages": {"csqp": {"message": "CSQP did not converge in 50 iterations"}}}
     assert classify(_summary(task=[missed], ocp={**spent, "tube_search_stopped": None}))[1] == ["missed"]
     assert classify(_summary(task=[missed], ocp={**cut, "constrained_feasible": True}))[1] == ["missed"]
+    # CSQP's nearly feasible last iterate ran: the reason says so, in the check's own words
+    near = {**spent, "tube_search_stopped": None, "executed_plan": "csqp-nearly-feasible",
+            "nearly_feasible": {"runs": True, "reason": "CSQP's last iterate is nearly feasible (ee_box 0.01 x)"}}  # fmt: skip
+    _, kinds, reasons = classify(_summary(task=[missed], ocp=near))
+    assert kinds == ["nearly_feasible", "missed"] and "ee_box 0.01 x" in reasons[0]
     # the last rung's own solve cut (the search then reports no stop of its own)
     last = {**spent, "tube_search_stopped": None, "tube_search": [
         {"factor": 2.0, "message": "CSQP did not converge in 50 iterations"},
