@@ -170,27 +170,30 @@ class HardPlan:
         tube = 0.0 if self.tube is None else sum(a["wall_s"] for a in self.tube.attempts)
         return self.stages.wall_s + (0.0 if self.near is None else self.near.wall_s) + tube
 
+    def _choice(self) -> tuple[str, OcpPlan | None]:
+        """``(executed, plan)``, in this order: CSQP's plan where it is feasible, else CSQP's
+        last iterate where it is nearly feasible and its knots hold (:attr:`near`), else the
+        tube search's plan in the smallest feasible tube (wider than the task's tolerance),
+        else none (the caller falls back to the soft-only plan)."""
+        if self.feasible:
+            return "csqp", self.stages.plan
+        if self.near is not None and self.near.plan is not None:
+            return "csqp-nearly-feasible", self.near.plan
+        if self.tube is not None and self.tube.plan is not None:
+            return "csqp-widened-tube", self.tube.plan
+        return "soft-only", None
+
     @property
     def runnable_plan(self) -> OcpPlan | None:
-        """The constrained plan to run: CSQP's where it is feasible, else CSQP's last iterate
-        where it is nearly feasible and its knots hold (:attr:`near`), else the tube search's
-        plan in the smallest feasible tube (wider than the task's tolerance), else ``None`` (no
-        constrained plan runs; the caller falls back to the soft-only plan)."""
-        if self.feasible:
-            return self.stages.plan
-        if self.near is not None and self.near.plan is not None:
-            return self.near.plan
-        return None if self.tube is None else self.tube.plan
+        """The constrained plan to run (:meth:`_choice`), or ``None`` (no constrained plan
+        runs; the caller falls back to the soft-only plan)."""
+        return self._choice()[1]
 
     @property
     def executed(self) -> str:
-        """Which plan runs: ``"csqp"``, ``"csqp-widened-tube"``, ``"csqp-nearly-feasible"``
-        or ``"soft-only"`` (the caller's fallback)."""
-        if self.feasible:
-            return "csqp"
-        if self.near is not None and self.near.plan is not None:
-            return "csqp-nearly-feasible"
-        return "soft-only" if self.runnable_plan is None else "csqp-widened-tube"
+        """Which plan runs (:meth:`_choice`): ``"csqp"``, ``"csqp-nearly-feasible"``,
+        ``"csqp-widened-tube"`` or ``"soft-only"`` (the caller's fallback)."""
+        return self._choice()[0]
 
     def smallest_feasible_tube_m(self) -> float | None:
         """The smallest ee path tube [m] with a feasible plan: the task's own tolerance where

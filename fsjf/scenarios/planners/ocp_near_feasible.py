@@ -91,11 +91,22 @@ def bound_scales(robot: Robot, hard: HardConstraints, plan: OcpPlan) -> dict:
     }
 
 
-def relative_violation(robot: Robot, hard: HardConstraints, plan: OcpPlan, violations: dict) -> float:
-    """The largest violation of ``plan`` (:func:`~fsjf.motion.ocp_constraints.plan_violations`)
-    relative to its family's bound (:func:`bound_scales`; 0 where all are met)."""
+def worst_relative_violation(
+    robot: Robot, hard: HardConstraints, plan: OcpPlan, violations: dict
+) -> tuple[str | None, float]:
+    """``(family, ratio)``: the family of ``plan``'s largest violation
+    (:func:`~fsjf.motion.ocp_constraints.plan_violations`) relative to its bound
+    (:func:`bound_scales`), and that ratio; ``(None, 0.0)`` where every bound is met."""
     scales = bound_scales(robot, hard, plan)
-    return max((v / scales[k] for k, v in violations.items() if k in scales), default=0.0)
+    ratios = {k: v / scales[k] for k, v in violations.items() if k in scales}
+    worst = max(ratios, key=ratios.get, default=None)
+    return (worst, ratios[worst]) if worst is not None and ratios[worst] > 0.0 else (None, 0.0)
+
+
+def relative_violation(robot: Robot, hard: HardConstraints, plan: OcpPlan, violations: dict) -> float:
+    """The largest violation of ``plan`` relative to its family's bound (0 where all are met):
+    :func:`worst_relative_violation`'s ratio."""
+    return worst_relative_violation(robot, hard, plan, violations)[1]
 
 
 @dataclass(frozen=True)
@@ -142,10 +153,7 @@ def nearly_feasible(
     start = time.perf_counter()
     status = plan.status
     violations = {k: v for k, v in status.violations.items() if k != "ee_path_norm_m"}
-    scales = bound_scales(robot, hard, plan)
-    ratios = {k: v / scales[k] for k, v in violations.items() if k in scales}
-    worst = max(ratios, key=ratios.get) if ratios and max(ratios.values()) > 0.0 else None
-    ratio = ratios[worst] if worst is not None else 0.0
+    worst, ratio = worst_relative_violation(robot, hard, plan, violations)
     gap = float(status.gap_norm)
     facts = dict(relative_violation=ratio, worst=worst, gap_norm=gap)
     broken = "every bound met" if worst is None else f"{worst} {ratio:.3g} x its bound over"
@@ -188,4 +196,5 @@ __all__ = [
     "bound_scales",
     "nearly_feasible",
     "relative_violation",
+    "worst_relative_violation",
 ]
