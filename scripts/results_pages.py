@@ -362,7 +362,7 @@ def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> 
     # here, not at the top: importing the atlas loads the scenario runner, which a bad
     # command line (exit 2) should not wait for
     from fsjf.scenarios.studies.atlas import STATUSES
-    from fsjf.scenarios.studies.atlas_report import cell_text, set_label
+    from fsjf.scenarios.studies.atlas_report import map_rows, set_label
 
     out = tmp / "atlas"
     args = ["atlas", "--failures", "singles", "--jobs", ATLAS_JOBS, "--out", str(out), "--quiet"]
@@ -424,16 +424,7 @@ def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> 
         "## Map",
         "",
     ]
-    rows = []
-    for name in report["scenarios"]:
-        row = [name]
-        for s in sets:
-            r = cells.get((name, s))
-            if r is None:
-                row.append("")
-                continue
-            row.append(cell_text(r))  # the CLI's own words for a cell
-        rows.append(row)
+    rows = map_rows(report)  # the CLI's own words for each cell
     body += table(["scenario \\ passive joint"] + [set_label(s) for s in sets], rows, "l" + "r" * len(sets))
     png = out / "atlas.png"
     if png.exists():

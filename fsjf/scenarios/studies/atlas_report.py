@@ -72,10 +72,20 @@ def cell_text(record: dict) -> str:
     return " ".join(x for x in (SYMBOLS[record["status"]], cell_label(record), cell_note(record)) if x)
 
 
+def map_rows(report: dict) -> list[list[str]]:
+    """The map of an atlas report: a row per scenario, ``[name, cell text per failure set]``
+    (:func:`cell_text`; ``""`` where the grid has no cell), in the report's order."""
+    cells = {(r["scenario"], tuple(r["failure_set"])): r for r in report["cells"]}
+    sets = [tuple(s) for s in report["failure_sets"]]
+    return [
+        [name] + [cell_text(cells[(name, s)]) if (name, s) in cells else "" for s in sets]
+        for name in report["scenarios"]
+    ]
+
+
 def markdown_table(report: dict) -> str:
     """Scenarios as rows x failure sets as columns, a legend, then every cell not met with its reason."""
     c = report["counts"]
-    cells = {(r["scenario"], tuple(r["failure_set"])): r for r in report["cells"]}
     sets = [tuple(s) for s in report["failure_sets"]]
     lines = [
         f"fsjf atlas: robot {report['robot']}, planner {report['planner']}; {len(report['cells'])} cells: "
@@ -84,9 +94,7 @@ def markdown_table(report: dict) -> str:
         "| scenario \\ passive joints | " + " | ".join(set_label(s) for s in sets) + " |",
         "|---|" + "---|" * len(sets),
     ]
-    for name in report["scenarios"]:
-        row = [cell_text(cells[(name, s)]) if (name, s) in cells else "" for s in sets]
-        lines.append(f"| {name} | " + " | ".join(row) + " |")
+    lines += ["| " + " | ".join(row) + " |" for row in map_rows(report)]
     lines += [
         "",
         "✓ met, ✗ missed (no_plan: the planner has no plan), ∅ infeasible (rows: fewer active joints than "
