@@ -3,10 +3,13 @@
 ``python scripts/bench_csqp.py [--repeats N] [--knots 50,100] [--scenario NAME] [--passive J]``
 
 For each knot count: the scenario's OCP task (as ``--planner ocp`` builds it, read only),
-the hard constraints of issue 23 (every joint in [-180, 180] deg with a 0.1 deg margin,
-rates within the scenario's bound or 0.5 rad/s, the ee inside 0.55 x the path tolerance
-per axis around the reference at each knot, at the end the passive joints within half
-their tolerance and every joint rate within 1e-3 rad/s), solved ``--repeats`` times on one
+with the hard constraints the planner puts on it
+(:func:`fsjf.scenarios.planners.ocp_hard.scenario_hard_constraints`: every joint in
+[-180, 180] deg with a 0.1 deg margin, rates within the scenario's bound or 0.5 rad/s, the
+ee inside 0.55 x the path tolerance per axis around the reference at each knot, at the end
+the passive joints within half their tolerance and every joint rate within 1e-3 rad/s, and
+the base attitude band where the task holds it) and the task's rate and torque bounds set as
+:func:`~fsjf.scenarios.planners.ocp_hard.plan_hard` sets them, solved ``--repeats`` times on one
 core (BLAS pinned to one thread).  It prints the median wall time of each stage with its
 iterations, the CSQP measures (KKT, constraint and gap norms, QP iterations), then runs
 the last plan under fsjf's physics (``execute_ocp``: pin.aba + DOP853 at 1e-12, torques
@@ -25,36 +28,19 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import dataclasses  # noqa: E402
-import math  # noqa: E402
 import statistics  # noqa: E402
 
 import numpy as np  # noqa: E402
 
 from fsjf.coupling.partition import Partition  # noqa: E402
-from fsjf.motion.ocp_constraints import HardConstraints  # noqa: E402
 from fsjf.motion.ocp_two_stage import plan_two_stage  # noqa: E402
+from fsjf.scenarios.planners.ocp_hard import effort_bound, scenario_hard_constraints  # noqa: E402
 from fsjf.scenarios.planners.ocp_task import ocp_task_from_scenario  # noqa: E402
 from fsjf.scenarios.runner import SAMPLES_PER_S, initial_configuration, scenario_robot  # noqa: E402
 from fsjf.scenarios.spec import load_scenario  # noqa: E402
 from fsjf.sim.monitors import relative_momentum_drift  # noqa: E402
 from fsjf.sim.ocp_execution import execute_ocp  # noqa: E402
 from fsjf.sim.replay import ee_positions  # noqa: E402
-
-#: Rate bound [rad/s] where the scenario gives none.
-DEFAULT_RATE_BOUND_RAD_S = 0.5
-
-
-def hard_constraints(scenario, task) -> HardConstraints:
-    """Issue 23's constraints from the scenario's ``[targets]`` tolerances."""
-    targets = scenario.targets
-    path_tol = targets.get("ee_path_deviation_m") if task.ee_path is not None else None
-    passive_tol = targets.get("passive_final_deg") if task.passive_targets_rad else None
-    return HardConstraints(
-        velocity_bound_rad_s=task.velocity_bound_rad_s or DEFAULT_RATE_BOUND_RAD_S,
-        ee_path_tolerance_m=path_tol,
-        ee_final_tolerance_m=targets.get("ee_final_position_m") if task.ee_target_m is not None else None,
-        passive_tolerance_rad=None if passive_tol is None else math.radians(passive_tol),
-    )
 
 
 def physics(robot, partition, scenario, task, plan) -> dict:
@@ -88,7 +74,12 @@ def bench(scenario, knots: int, repeats: int) -> None:
     partition = Partition.for_robot(robot, scenario.passive)
     q0 = initial_configuration(robot, scenario)
     task = ocp_task_from_scenario(robot, scenario, q0, {"knots": knots})
-    hard = hard_constraints(scenario, task)
+    hard = scenario_hard_constraints(robot, scenario, task)
+    task = dataclasses.replace(  # as plan_hard sets them
+        task,
+        velocity_bound_rad_s=hard.velocity_bound_rad_s,
+        tau_max_Nm=effort_bound(robot, partition, scenario, task),
+    )
     runs = [plan_two_stage(robot, partition, q0, np.zeros(robot.nv), task, hard) for _ in range(repeats)]
     soft, csqp = runs[-1].soft.status, runs[-1].plan.status
     soft_s = statistics.median(r.soft.status.wall_s for r in runs)
