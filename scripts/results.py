@@ -10,6 +10,8 @@ Pages (each a Markdown file in ``--out``, default docs/results, with its figures
   verdict (task met, every target's error and ratio) and figures;
 - ``atlas``: the singles failure atlas (``fsjf atlas --failures singles``), over fsjf's cell
   cache by default (the page says how many cells came from it; ``--atlas-no-cache`` runs all);
+- ``atlas-budget``: the cells that atlas misses, run again with 10 x its budget and raised
+  iteration caps (scripts/atlas_budget.py, scripts/results_budget.py; about an hour);
 - ``exact-tracking``: track-ee's only exact motion under each single failure
   (``fsjf run track-ee --planner task-pd --passive J``, scripts/results_exact.py);
 - ``robust``: ``fsjf robust pd-regulate`` with pd and smc, nominal and perturbed plants, on
@@ -39,6 +41,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import results_budget  # noqa: E402
 import results_diagnosis  # noqa: E402
 import results_exact  # noqa: E402
 import results_pages  # noqa: E402
@@ -49,6 +52,7 @@ PAGES = {
     "reproduction": ("Reproduction", "the paper's Tables 3 and 4, printed values against ours in both forms"),
     "scenarios": ("Scenarios", "the paper's five task scenarios with their physics verdicts, targets and figures"),
     "atlas": ("Failure atlas", "every single free-swinging failure over the four planning scenarios, with the heat map"),
+    "atlas-budget": ("Atlas budget", "the cells the atlas misses, again with 10 x its budget and raised iteration caps: what the budget buys"),
     "exact-tracking": ("Exact tracking", "track-ee's only exact motion under each single failure: why the atlas's track-ee row misses"),
     "robust": ("Robustness", "PD against sliding-mode control on nominal and perturbed plants, both bases, with identification (pd-regulate)"),
     "diagnosis": ("Fault detection", "random failures during a task against fault-free runs, and how much sensor noise the observer stands"),
@@ -122,6 +126,8 @@ def make_page(name: str, args, tmp: Path) -> None:
     page_tmp.mkdir()
     if name == "atlas":
         lines = results_pages.atlas(ctx, page_tmp, figures, use_cache=not args.atlas_no_cache)
+    elif name == "atlas-budget":
+        lines = results_budget.atlas_budget(ctx, page_tmp, figures, use_cache=not args.atlas_no_cache)
     elif name == "robust":
         lines = results_pages.robust(ctx, page_tmp, figures, trials=args.robust_trials)
     elif name == "scenarios":
