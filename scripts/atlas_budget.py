@@ -152,7 +152,8 @@ def markdown(args, rows: list[dict]) -> list[str]:
         f"reach and were not run again: the larger budget takes the atlas to {counts['met'] + len(gained)} "
         f"of {feasible}.",
         "",
-        "Knots coarse: the plan moves the system CoM off the line the physics keeps it on, or the physics "
+        "Plan that ran: the constrained solve's plan (`csqp`, `csqp-nearly-feasible`, `csqp-widened-tube`, "
+        "`soft-only`, `csqp-fine-knots`; -: no constrained solve ran). Knots coarse: the plan moves the system CoM off the line the physics keeps it on, or the physics "
         "ends a knot interval away from the plan's next knot (fsjf.sim.knot_defects): the solver met its "
         "knots' dynamics, and the physics does not follow them.",
         "",

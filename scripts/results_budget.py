@@ -19,8 +19,8 @@ def atlas_budget(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = Tr
     atlas = fsjf(*args, tmp=tmp)
     commands = [atlas]
     body = [
-        "The singles atlas (60 s a cell, [its page](atlas.md)) misses most of its cells. Is its budget what "
-        "stops them? Each cell it missed runs again here with the whole 10 min that the atlas's must-show "
+        "Is the budget of the singles atlas (60 s a cell, [its page](atlas.md)) what stops the cells it "
+        "misses? Each cell it missed runs again here with the whole 10 min that the atlas's must-show "
         "allows for all of its cells, given to that one cell on one core, with the solvers' iteration caps "
         "raised as well (the soft FDDP stage's, and the CSQP merit rescue's), with planner `ocp` where the "
         "atlas's `auto` ran the exact plan. A cell proved out of reach for any motion (track-ee joint 7, "

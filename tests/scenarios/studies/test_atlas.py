@@ -420,3 +420,25 @@ def test_exact_without_a_plan_is_missed_not_failed():
     )
     assert "do not conserve" in record["reason"] and record["wall_s"] < 10.0
     assert planner_gap(conserving) is None  # joint 1 conserves its momentum: the exact plan exists
+
+
+def test_a_constrained_cell_records_the_plan_that_ran_with_or_without_a_path(monkeypatch):
+    """regulate-fixed-attitude has no ee path: its record names the plan that ran all the same,
+    and carries no tube fields (they belong to a path)."""
+    from types import SimpleNamespace
+
+    missed = {"name": "base_attitude_change", "met": False, "ratio": 3.5, "error": 0.35, "tolerance": 0.1}
+    summary = {
+        "task_met": False, "task": [missed], "planner": "ocp", "planner_reason": "no exact plan",
+        "peak_active_torque_Nm": 5.0, "completed": True,
+        "ocp": {"constrained": True, "constrained_feasible": False, "executed_plan": "csqp-nearly-feasible",
+                "iterations": 7, "converged": False},
+    }  # fmt: skip
+    monkeypatch.setattr(atlas_module, "run_scenario", lambda *a, **k: SimpleNamespace(summary=summary))
+    [cell] = build_cells([short("regulate-fixed-attitude")], ((1,),), "auto", SSRMS)
+    record = run_cell(cell)
+    assert record["status"] == "missed" and record["executed_plan"] == "csqp-nearly-feasible"
+    assert record["tube_tolerance_m"] is None and record["smallest_feasible_tube_m"] is None
+    unconstrained = {**summary, "ocp": {"constrained": False, "executed_plan": "soft-only"}}
+    monkeypatch.setattr(atlas_module, "run_scenario", lambda *a, **k: SimpleNamespace(summary=unconstrained))
+    assert run_cell(cell)["executed_plan"] is None  # no constrained solve: no plan label
