@@ -4,20 +4,20 @@
 
 For each knot count: the scenario's OCP task (as ``--planner ocp`` builds it, read only),
 with the hard constraints the planner puts on it
-(:func:`fsjf.scenarios.planners.ocp_hard.scenario_hard_constraints`: every joint in
-[-180, 180] deg with a 0.1 deg margin, rates within the scenario's bound or 0.5 rad/s, the
-ee inside 0.55 x the path tolerance per axis around the reference at each knot, at the end
-the passive joints within half their tolerance and every joint rate within 1e-3 rad/s, and
-the base attitude band where the task holds it) and the task's rate and torque bounds set as
-:func:`~fsjf.scenarios.planners.ocp_hard.plan_hard` sets them, solved ``--repeats`` times on one
-core (BLAS pinned to one thread).  It prints the median wall time of each stage with its
-iterations, the CSQP measures (KKT, constraint and gap norms, QP iterations), then runs
-the last plan under fsjf's physics (``execute_ocp``: pin.aba + DOP853 at 1e-12, torques
-held per knot with the solver's gains) and prints, at the scenario's 30 samples per
-second: the final ee error, the largest Euclidean distance from the reference at the same
-time, the passive joints' final angles, the largest |joint angle|, the peak torque, the
-largest |tau_b|, |tau_P| applied and the momentum drift.
-"""
+(:func:`fsjf.scenarios.planners.ocp_hard.scenario_hard_constraints`: every joint in [-180,
+180] deg with a 0.1 deg margin, rates within the smallest of the scenario's bound and the
+robot's finite velocity limits (else 0.5 rad/s), the ee inside 0.55 x the path tolerance per
+axis around the reference at each knot, at the end the passive joints within half their
+tolerance and every joint rate within 1e-3 rad/s, and the base attitude band where the task
+holds it) and the task's rate and torque bounds set as
+:func:`~fsjf.scenarios.planners.ocp_hard.plan_hard` sets them, solved ``--repeats`` times on
+one core (BLAS pinned to one thread). It prints the median wall time of each stage with its
+iterations, the CSQP measures (KKT, constraint and gap norms, QP iterations), then runs the
+last plan under fsjf's physics (``execute_ocp``: pin.aba + DOP853 at 1e-12, torques held per
+knot with the solver's gains) and prints, at the scenario's 30 samples per second: the final
+ee error, the largest Euclidean distance from the reference at the same time, the passive
+joints' final angles, the largest |joint angle|, the peak torque, the largest |tau_b|,
+|tau_P| applied and the momentum drift."""
 
 from __future__ import annotations
 

@@ -11,7 +11,8 @@ Pages (each a Markdown file in ``--out``, default docs/results, with its figures
 - ``atlas``: the singles failure atlas (``fsjf atlas --failures singles``), over fsjf's cell
   cache by default (the page says how many cells came from it; ``--atlas-no-cache`` runs all);
 - ``atlas-budget``: the cells that atlas misses, run again with 10 x its budget and raised
-  iteration caps (scripts/atlas_budget.py, scripts/results_budget.py; about an hour);
+  iteration caps (scripts/atlas_budget.py, scripts/results_budget.py; 25 min measured on
+  2 cores, and up to twice the budget a cell, 20 min, where every cell uses all of it);
 - ``exact-tracking``: track-ee's only exact motion under each single failure
   (``fsjf run track-ee --planner task-pd --passive J``, scripts/results_exact.py);
 - ``robust``: ``fsjf robust pd-regulate`` with pd and smc, nominal and perturbed plants, on
@@ -32,7 +33,6 @@ is a terminal.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import tempfile
 import time
@@ -45,7 +45,16 @@ import results_budget  # noqa: E402
 import results_diagnosis  # noqa: E402
 import results_exact  # noqa: E402
 import results_pages  # noqa: E402
-from results_common import ROOT, Context, header, progress, read_marker, table, write_page  # noqa: E402
+from results_common import (  # noqa: E402
+    ROOT,
+    Context,
+    OneLineParser,
+    header,
+    progress,
+    read_marker,
+    table,
+    write_page,
+)
 
 #: page name -> (title, what it holds), in the order they are made and listed.
 PAGES = {
@@ -61,14 +70,8 @@ PAGES = {
 INDEX = "index"
 
 
-class Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, exit 2
-        print(f"results.py: error: {message}", file=sys.stderr)
-        sys.exit(2)
-
-
 def parse_args(argv):
-    parser = Parser(prog="results.py", description=__doc__.split("\n\n")[0])
+    parser = OneLineParser(prog="results.py", description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "--only",
         metavar="PAGE[,PAGE]",

@@ -1,13 +1,15 @@
 """The atlas-budget page of ``scripts/results.py``: the cells the singles atlas misses, run again
 with ten times its budget and raised iteration caps (``scripts/atlas_budget.py``), to tell a
-miss the budget causes from one it does not.  About an hour on 2 cores."""
+miss the budget causes from one it does not.  25 min measured on 2 cores (a cell may take up
+to twice its 600 s budget)."""
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
-from results_common import Context, fsjf, header, run
+from results_common import Context, fsjf, header, num, run
 from results_pages import ATLAS_JOBS
 
 
@@ -18,18 +20,19 @@ def atlas_budget(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = Tr
         args.append("--no-cache")
     atlas = fsjf(*args, tmp=tmp)
     commands = [atlas]
+    if not (out / "atlas.json").exists():
+        body = [f"**The atlas command failed** (`{atlas.shown}`): {atlas.failure_note()}", ""]
+        return header("Failure atlas: what a larger budget buys", "atlas-budget", ctx, commands) + body
+    report = json.loads((out / "atlas.json").read_text(encoding="utf-8"))
     body = [
-        "Is the budget of the singles atlas (60 s a cell, [its page](atlas.md)) what stops the cells it "
-        "misses? Each cell it missed runs again here with the whole 10 min that the atlas's must-show "
-        "allows for all of its cells, given to that one cell on one core, with the solvers' iteration caps "
-        "raised as well (the soft FDDP stage's, and the CSQP merit rescue's), with planner `ocp` where the "
-        "atlas's `auto` ran the exact plan. A cell proved out of reach for any motion (track-ee joint 7, "
-        "`fsjf.motion.passive_spin`) is not run again. The physics judges every target, as in the atlas.",
+        f"Is the budget of the {report['planner']} singles atlas ({num(report['max_wall_s_per_cell'])} s a "
+        "cell, [its page](atlas.md)) what stops the cells it does not meet? Each of them (missed or failed; "
+        "not the infeasible ones) runs again here with the whole 10 min that the atlas's must-show allows "
+        "for all of its cells, given to that one cell on one core, with the solvers' iteration caps raised "
+        "as well (the soft FDDP stage's, and the CSQP merit rescue's), and with planner `ocp` where the "
+        "atlas ran the exact plan. The physics judges every target, as in the atlas.",
         "",
     ]
-    if not (out / "atlas.json").exists():
-        body += [f"**The atlas command failed** (`{atlas.shown}`): {atlas.failure_note()}", ""]
-        return header("Failure atlas: what a larger budget buys", "atlas-budget", ctx, commands) + body
     study = run(
         [sys.executable, "scripts/atlas_budget.py", "--atlas", str(out / "atlas.json"), "--jobs", ATLAS_JOBS],
         tmp,

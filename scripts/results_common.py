@@ -9,6 +9,7 @@ header.
 
 from __future__ import annotations
 
+import argparse
 import datetime
 import math
 import os
@@ -37,6 +38,14 @@ def progress(message: str) -> None:
 
 
 # ---------------------------------------------------------------------------------- formats
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line, ``PROG: error: MESSAGE``, and exit 2."""
+
+    def error(self, message):
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        sys.exit(2)
 
 
 def num(x, digits: int = 4) -> str:
