@@ -66,6 +66,7 @@ nav:
       - Reproduction of the paper: results/reproduction.md
       - Scenarios: results/scenarios.md
       - Atlas: results/atlas.md
+      - "Atlas: what a larger budget buys": results/atlas-budget.md
       - Exact tracking of track-ee: results/exact-tracking.md
       - Robustness: results/robust.md
       - Fault detection: results/diagnosis.md
