@@ -9,16 +9,12 @@ import json
 import sys
 from pathlib import Path
 
-from results_common import Context, fsjf, header, num, run
-from results_pages import ATLAS_JOBS
+from results_common import Context, header, num, run
+from results_pages import ATLAS_JOBS, singles_atlas
 
 
 def atlas_budget(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> list[str]:
-    out = tmp / "atlas"
-    args = ["atlas", "--failures", "singles", "--jobs", ATLAS_JOBS, "--out", str(out), "--quiet"]
-    if not use_cache:
-        args.append("--no-cache")
-    atlas = fsjf(*args, tmp=tmp)
+    atlas, out = singles_atlas(tmp, use_cache=use_cache)
     commands = [atlas]
     if not (out / "atlas.json").exists():
         body = [f"**The atlas command failed** (`{atlas.shown}`): {atlas.failure_note()}", ""]

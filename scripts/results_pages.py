@@ -15,6 +15,7 @@ from pathlib import Path
 
 from results_common import (
     ROOT,
+    Command,
     Context,
     fixed,
     fsjf,
@@ -358,17 +359,23 @@ def _home(path: str) -> str:
     return "~" + path[len(home) :] if path.startswith(home + "/") else path
 
 
+def singles_atlas(tmp: Path, *, use_cache: bool = True) -> tuple[Command, Path]:
+    """``fsjf atlas --failures singles`` with :data:`ATLAS_JOBS` jobs into ``tmp/atlas``, over the
+    cell cache unless ``use_cache`` is false: (the command, its output directory)."""
+    out = tmp / "atlas"
+    args = ["atlas", "--failures", "singles", "--jobs", ATLAS_JOBS, "--out", str(out), "--quiet"]
+    if not use_cache:
+        args.append("--no-cache")
+    return fsjf(*args, tmp=tmp), out
+
+
 def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> list[str]:
     # here, not at the top: importing the atlas loads the scenario runner, which a bad
     # command line (exit 2) should not wait for
     from fsjf.scenarios.studies.atlas import STATUSES
     from fsjf.scenarios.studies.atlas_report import map_rows, set_label
 
-    out = tmp / "atlas"
-    args = ["atlas", "--failures", "singles", "--jobs", ATLAS_JOBS, "--out", str(out), "--quiet"]
-    if not use_cache:
-        args.append("--no-cache")
-    cmd = fsjf(*args, tmp=tmp)
+    cmd, out = singles_atlas(tmp, use_cache=use_cache)
     report = _load_json(out / "atlas.json")
     notes = []
     if report is not None and report.get("cache"):
