@@ -87,8 +87,9 @@ def report_problem(report) -> str | None:
     if report["robot"] != ROBOT:
         return f"its robot is {report['robot']!r} (this study runs {ROBOT}'s atlas only)"
     for k, c in enumerate(report["cells"]):
-        if not isinstance(c, dict) or any(key not in c for key in CELL_KEYS):
-            return f"cell {k} has no {', '.join(key for key in CELL_KEYS if not isinstance(c, dict) or key not in c)}"
+        missing = [key for key in CELL_KEYS if not isinstance(c, dict) or key not in c]
+        if missing:
+            return f"cell {k} has no {', '.join(missing)}"
     for name in dict.fromkeys(c["scenario"] for c in report["cells"]):
         try:
             load_scenario(name)
@@ -145,6 +146,8 @@ def _coarse(record: dict) -> str:
 
 def markdown(args, rows: list[dict]) -> list[str]:
     """The table of the study, the count it comes to, and each cell's reasons with the larger budget."""
+    from fsjf.scenarios.studies.atlas_report import set_label
+
     report, counts = args.report, args.report["counts"]
     feasible = sum(counts.values()) - counts.get("infeasible", 0)
     gained = [row for row in rows if row["large"]["status"] == "met"]
@@ -163,7 +166,7 @@ def markdown(args, rows: list[dict]) -> list[str]:
     for row in rows:
         old, new = row["atlas"], row["large"]
         body.append([
-            old["scenario"], ",".join(map(str, old["failure_set"])), old["status"], num(old.get("worst_ratio"), 3),
+            old["scenario"], set_label(old["failure_set"]), old["status"], num(old.get("worst_ratio"), 3),
             old.get("planner") or "-", new["status"], new.get("planner") or "-",
             f"`{new.get('worst_target')}`" if new.get("worst_target") else "-", num(new.get("worst_ratio"), 3),
             new.get("executed_plan") or "-", _coarse(new), fixed(new.get("wall_s"), 1),
@@ -194,7 +197,7 @@ def markdown(args, rows: list[dict]) -> list[str]:
             continue
         why = new.get("error") if new["status"] == "failed" else new.get("reason")
         lines.append(
-            f"- **{old['scenario']}, joint {','.join(map(str, old['failure_set']))}** ({new['status']}): {why}"
+            f"- **{old['scenario']}, joint {set_label(old['failure_set'])}** ({new['status']}): {why}"
         )
     return lines
 

@@ -5,21 +5,20 @@ to twice its 600 s budget)."""
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
 from results_common import Context, header, num, run
-from results_pages import ATLAS_JOBS, singles_atlas
+from results_pages import ATLAS_JOBS, load_json, singles_atlas
 
 
 def atlas_budget(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> list[str]:
     atlas, out = singles_atlas(tmp, use_cache=use_cache)
     commands = [atlas]
-    if not (out / "atlas.json").exists():
+    report = load_json(out / "atlas.json")
+    if report is None:
         body = [f"**The atlas command failed** (`{atlas.shown}`): {atlas.failure_note()}", ""]
         return header("Failure atlas: what a larger budget buys", "atlas-budget", ctx, commands) + body
-    report = json.loads((out / "atlas.json").read_text(encoding="utf-8"))
     body = [
         f"Is the budget of the {report['planner']} singles atlas ({num(report['max_wall_s_per_cell'])} s a "
         "cell, [its page](atlas.md)) what stops the cells it does not meet? Each of them (missed or failed; "

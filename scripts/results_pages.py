@@ -103,7 +103,8 @@ SCENARIOS = (
 SCENARIO_NAMES = tuple(name for name, _ in SCENARIOS)
 
 
-def _load_json(path: Path):
+def load_json(path: Path):
+    """The JSON in ``path``, or ``None`` where it is missing or not JSON."""
     try:
         return json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError):
@@ -162,7 +163,7 @@ def scenarios(ctx: Context, tmp: Path, figures: Path, *, names=SCENARIO_NAMES) -
         out = tmp / name
         cmd = fsjf("run", name, "--out", str(out), "--quiet", tmp=tmp)
         commands.append(cmd)
-        runs.append((name, section, cmd, _load_json(out / "summary.json"), out))
+        runs.append((name, section, cmd, load_json(out / "summary.json"), out))
     body = [
         "Each scenario as shipped, `fsjf run NAME` with the default planner (`auto`), judged under the "
         "zero-torque physics (pin.aba and DOP853; tau_P = 0 on every passive joint). A scenario that "
@@ -376,7 +377,7 @@ def atlas(ctx: Context, tmp: Path, figures: Path, *, use_cache: bool = True) -> 
     from fsjf.scenarios.studies.atlas_report import map_rows, set_label
 
     cmd, out = singles_atlas(tmp, use_cache=use_cache)
-    report = _load_json(out / "atlas.json")
+    report = load_json(out / "atlas.json")
     notes = []
     if report is not None and report.get("cache"):
         c = report["cache"]
@@ -540,7 +541,7 @@ def robust(ctx: Context, tmp: Path, figures: Path, *, trials: int = 10) -> list[
         )  # fmt: skip
         commands.append(cmd)
         body += [f"## {label[0].upper()}{label[1:]}", ""]
-        report = _load_json(out / "robust.json")
+        report = load_json(out / "robust.json")
         if report is None:
             body += [f"**The command failed** (`{cmd.shown}`), no robust.json: {cmd.failure_note()}", ""]
             continue

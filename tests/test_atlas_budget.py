@@ -4,7 +4,6 @@ and bad input (one line, exit 2)."""
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -16,6 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "scripts"))
 
 import atlas_budget  # noqa: E402
+from results_common import child_env  # noqa: E402
 
 import fsjf.motion.ocp_two_stage as two_stage  # noqa: E402
 import fsjf.scenarios.studies.atlas as atlas_module  # noqa: E402
@@ -132,11 +132,10 @@ def test_report_problems_are_named(change, words):
 
 
 def _run(*args):
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
     return subprocess.run(
         [sys.executable, str(ROOT / "scripts" / "atlas_budget.py"), *args],
         cwd=ROOT,
-        env=env,
+        env=child_env(),  # this checkout first on PYTHONPATH, as the results pages run it
         capture_output=True,
         text=True,
         timeout=120,

@@ -351,12 +351,12 @@ def _judged(cell: AtlasCell) -> dict:
     extra["worst_task_ratio"] = worst_target([e for e in entries if not is_limit_entry(e)])[1]
     extra["limits_met"] = all(e["met"] for e in entries if is_limit_entry(e))
     ocp = s.get("ocp") or {}
-    if ocp.get("constrained"):  # which plan ran, with or without a path tube
-        extra["executed_plan"] = ocp.get("executed_plan")
-    if ocp.get("constrained") and "ee_path_deviation" in {e["name"] for e in entries}:
-        extra["smallest_feasible_tube_m"] = ocp.get("smallest_feasible_tube_m")
-        extra["tube_tolerance_m"] = (ocp.get("constraints") or {}).get("ee_path_tolerance_m")
-        extra["tube_search_stopped"] = ocp.get("tube_search_stopped")
+    if ocp.get("constrained"):
+        extra["executed_plan"] = ocp.get("executed_plan")  # with or without a path tube
+        if "ee_path_deviation" in {e["name"] for e in entries}:
+            extra["smallest_feasible_tube_m"] = ocp.get("smallest_feasible_tube_m")
+            extra["tube_tolerance_m"] = (ocp.get("constraints") or {}).get("ee_path_tolerance_m")
+            extra["tube_search_stopped"] = ocp.get("tube_search_stopped")
     return _record(
         cell, status, planner=s["planner"], planner_reason=s.get("planner_reason"), worst_target=name,
         worst_ratio=worst, peak_active_torque_Nm=s["peak_active_torque_Nm"],
